@@ -1,0 +1,433 @@
+//! Tracking controllers in the reduced coordinates, behind one interface.
+//!
+//! Errors (spec `paper-scenario.md`): `e = η − η_d`, `ė = v − v_d`,
+//! `v_r = v_d − γ e`, `v̇_r = v̇_d − γ ė`, `s = v − v_r = ė + γ e` (paper eq. 21).
+//!
+//! | controller | law |
+//! |---|---|
+//! | [`Pid`] (eq. 14) | `τ = kp(η_d − η) + ki ∫(η_d − η) dt + kd(v_d − v)` |
+//! | [`PassivityBased`] (eqs. 15–23) | `τ = D̂ v̇_r + F̂ v_r + N̂ − kd1 s` |
+//! | [`AdaptivePassivity`] (eqs. 30, 38–42) | `τ = Y(q, q̇, v_r, v̇_r) α̂ − kd1 s − τ̂_p`, `α̂̇ = −Γ_α Yᵀ s`, `τ̂̇_p = Γ_d s` |
+//! | [`ComputedTorque`] | `τ = D̂(v̇_d − kd ė − kp e) + F̂ v + N̂` |
+//!
+//! Hats are the nominal model (the controller's knowledge). Each controller owns its
+//! internal state `z` (the PID integral, `α̂` and `τ̂_p`), integrated with the plant.
+
+use serde::{Deserialize, Serialize};
+
+use crate::{Alpha, MobileManipulator, ReferenceSample, Vector4, Vector5, N_ALPHA};
+
+/// Most internal states any controller here has (`α̂` and `τ̂_p`).
+pub const MAX_CONTROLLER_STATES: usize = N_ALPHA + 4;
+
+/// What a controller sees at one instant: time, the true state and the reference.
+#[derive(Clone, Copy, Debug)]
+pub struct ControlInput<'a> {
+    /// Time (s).
+    pub t: f64,
+    /// Generalized coordinates `q = [x, y, θ, θ1, θ2]`.
+    pub q: Vector5,
+    /// Reduced coordinates `η = [θr, θl, θ1, θ2]`.
+    pub eta: Vector4,
+    /// Reduced rates `v`.
+    pub v: Vector4,
+    /// The reference at `t`.
+    pub reference: ReferenceSample,
+    /// The robot model the controller uses (its geometry is known).
+    pub robot: &'a MobileManipulator,
+    /// The nominal inertial parameters known to the controller.
+    pub nominal: &'a Alpha,
+}
+
+/// Values a controller exposes for output and for its Lyapunov function.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Diagnostics {
+    /// The sliding variable `s = ė + γ e`, where defined.
+    pub s: Option<Vector4>,
+    /// The parameter estimate `α̂`, where adapted.
+    pub alpha_hat: Option<Alpha>,
+    /// The disturbance estimate `τ̂_p`, where adapted.
+    pub tau_hat: Option<Vector4>,
+}
+
+/// A tracking controller with internal state.
+pub trait Controller {
+    /// Short name (`pid`, `pbc`, `apbc`, `computed-torque`).
+    fn name(&self) -> &'static str;
+    /// Number of internal states (at most [`MAX_CONTROLLER_STATES`]).
+    fn n_states(&self) -> usize;
+    /// Writes the initial internal state into `z` (length [`Self::n_states`]).
+    fn initial_state(&self, nominal: &Alpha, z: &mut [f64]);
+    /// The control torque, and the derivative of the internal state into `z_dot`.
+    fn control(&self, input: &ControlInput<'_>, z: &[f64], z_dot: &mut [f64]) -> Vector4;
+    /// Diagnostics at this instant.
+    fn diagnostics(&self, input: &ControlInput<'_>, z: &[f64]) -> Diagnostics;
+    /// The Lyapunov function of the closed loop, given the plant's true `α` and
+    /// disturbance (eqs. 24, 31, 43, with `eᵀγ kd1 e`, see `docs/model.md`).
+    fn lyapunov(&self, input: &ControlInput<'_>, z: &[f64], plant_alpha: &Alpha, dist: &Vector4) -> Option<f64>;
+}
+
+fn check(name: &str, values: &[f64], min: f64, strict: bool) -> Result<(), GainError> {
+    for (i, &v) in values.iter().enumerate() {
+        let ok = v.is_finite() && if strict { v > min } else { v >= min };
+        if !ok {
+            return Err(GainError {
+                key: format!("{name}[{i}]"),
+                value: v,
+                allowed: if strict { "a finite number > 0" } else { "a finite number >= 0" },
+            });
+        }
+    }
+    Ok(())
+}
+
+/// A gain outside its allowed range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("gain `{key}` = {value} is not allowed: expected {allowed}")]
+pub struct GainError {
+    /// The gain's key, with its index.
+    pub key: String,
+    /// The value given.
+    pub value: f64,
+    /// The allowed range.
+    pub allowed: &'static str,
+}
+
+/// PID gains (paper eq. 14), diagonal.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pid {
+    /// Proportional gains.
+    pub kp: [f64; 4],
+    /// Integral gains.
+    pub ki: [f64; 4],
+    /// Derivative gains.
+    pub kd: [f64; 4],
+}
+
+impl Pid {
+    /// Checks `kp, kd > 0`, `ki ≥ 0`.
+    pub fn validate(&self) -> Result<(), GainError> {
+        check("kp", &self.kp, 0.0, true)?;
+        check("ki", &self.ki, 0.0, false)?;
+        check("kd", &self.kd, 0.0, true)
+    }
+}
+
+impl Controller for Pid {
+    fn name(&self) -> &'static str {
+        "pid"
+    }
+    fn n_states(&self) -> usize {
+        4
+    }
+    fn initial_state(&self, _: &Alpha, z: &mut [f64]) {
+        z[..4].fill(0.0);
+    }
+    #[inline]
+    fn control(&self, u: &ControlInput<'_>, z: &[f64], z_dot: &mut [f64]) -> Vector4 {
+        let ep = u.reference.eta - u.eta;
+        let ev = u.reference.v - u.v;
+        let mut tau = Vector4::zeros();
+        for i in 0..4 {
+            tau[i] = self.kp[i] * ep[i] + self.ki[i] * z[i] + self.kd[i] * ev[i];
+            z_dot[i] = ep[i];
+        }
+        tau
+    }
+    fn diagnostics(&self, _: &ControlInput<'_>, _: &[f64]) -> Diagnostics {
+        Diagnostics::default()
+    }
+    fn lyapunov(&self, _: &ControlInput<'_>, _: &[f64], _: &Alpha, _: &Vector4) -> Option<f64> {
+        None
+    }
+}
+
+/// Errors and reference rates of the passivity-based laws.
+#[derive(Clone, Copy, Debug)]
+struct Sliding {
+    e: Vector4,
+    vr: Vector4,
+    vr_dot: Vector4,
+    s: Vector4,
+}
+
+#[inline]
+fn sliding(u: &ControlInput<'_>, gamma: &[f64; 4]) -> Sliding {
+    let g = Vector4::from(*gamma);
+    let e = u.eta - u.reference.eta;
+    let ed = u.v - u.reference.v;
+    let vr = u.reference.v - g.component_mul(&e);
+    let vr_dot = u.reference.a - g.component_mul(&ed);
+    Sliding {
+        e,
+        vr,
+        vr_dot,
+        s: u.v - vr,
+    }
+}
+
+fn lyapunov_base(u: &ControlInput<'_>, sl: &Sliding, gamma: &[f64; 4], kd1: &[f64; 4], alpha: &Alpha) -> f64 {
+    let red = u.robot.reduced(&u.q, &u.v, alpha);
+    let mut v = 0.5 * sl.s.dot(&(red.d * sl.s));
+    for i in 0..4 {
+        v += sl.e[i] * gamma[i] * kd1[i] * sl.e[i];
+    }
+    v
+}
+
+/// Slotine–Li passivity-based control with the nominal model (paper eqs. 15–23).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PassivityBased {
+    /// `γ` of `s = ė + γ e`.
+    pub gamma: [f64; 4],
+    /// Damping `kd1`.
+    pub kd1: [f64; 4],
+}
+
+impl PassivityBased {
+    /// Checks `γ, kd1 > 0`.
+    pub fn validate(&self) -> Result<(), GainError> {
+        check("gamma", &self.gamma, 0.0, true)?;
+        check("kd1", &self.kd1, 0.0, true)
+    }
+}
+
+impl Controller for PassivityBased {
+    fn name(&self) -> &'static str {
+        "pbc"
+    }
+    fn n_states(&self) -> usize {
+        0
+    }
+    fn initial_state(&self, _: &Alpha, _: &mut [f64]) {}
+    #[inline]
+    fn control(&self, u: &ControlInput<'_>, _: &[f64], _: &mut [f64]) -> Vector4 {
+        let sl = sliding(u, &self.gamma);
+        let red = u.robot.reduced(&u.q, &u.v, u.nominal);
+        red.d * sl.vr_dot + red.f * sl.vr + red.n - Vector4::from(self.kd1).component_mul(&sl.s)
+    }
+    fn diagnostics(&self, u: &ControlInput<'_>, _: &[f64]) -> Diagnostics {
+        Diagnostics {
+            s: Some(sliding(u, &self.gamma).s),
+            ..Diagnostics::default()
+        }
+    }
+    fn lyapunov(&self, u: &ControlInput<'_>, _: &[f64], alpha: &Alpha, _: &Vector4) -> Option<f64> {
+        Some(lyapunov_base(u, &sliding(u, &self.gamma), &self.gamma, &self.kd1, alpha))
+    }
+}
+
+/// The paper's adaptive passivity-based controller: regressor-based parameter
+/// adaptation (eq. 42) and an adaptive disturbance estimate (eq. 30), each switchable.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptivePassivity {
+    /// `γ` of `s = ė + γ e`.
+    pub gamma: [f64; 4],
+    /// Damping `kd1`.
+    pub kd1: [f64; 4],
+    /// Adaptation gains `Γ_α` (diagonal), one per entry of `α` the model uses.
+    pub gamma_alpha: Vec<f64>,
+    /// Disturbance-estimate gains `Γ_d` (diagonal).
+    pub gamma_d: [f64; 4],
+    /// Adapt `α̂` (eq. 42).
+    #[serde(default = "yes")]
+    pub adapt_parameters: bool,
+    /// Adapt `τ̂_p` (eq. 30).
+    #[serde(default = "yes")]
+    pub adapt_disturbance: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl AdaptivePassivity {
+    /// Checks `γ, kd1 > 0`, `Γ_α, Γ_d ≥ 0`, and that `Γ_α` has `n_alpha` entries.
+    pub fn validate(&self, n_alpha: usize) -> Result<(), GainError> {
+        check("gamma", &self.gamma, 0.0, true)?;
+        check("kd1", &self.kd1, 0.0, true)?;
+        check("gamma_alpha", &self.gamma_alpha, 0.0, false)?;
+        check("gamma_d", &self.gamma_d, 0.0, false)?;
+        if self.gamma_alpha.len() != n_alpha {
+            return Err(GainError {
+                key: "gamma_alpha".into(),
+                value: self.gamma_alpha.len() as f64,
+                allowed: "an array with one entry per parameter of the model (6 for `paper`, 7 for `rigid`)",
+            });
+        }
+        Ok(())
+    }
+
+    fn gain_alpha(&self) -> Alpha {
+        let mut g = Alpha::zeros();
+        for (k, v) in self.gamma_alpha.iter().take(N_ALPHA).enumerate() {
+            g[k] = *v;
+        }
+        g
+    }
+}
+
+impl Controller for AdaptivePassivity {
+    fn name(&self) -> &'static str {
+        "apbc"
+    }
+    fn n_states(&self) -> usize {
+        N_ALPHA + 4
+    }
+    fn initial_state(&self, nominal: &Alpha, z: &mut [f64]) {
+        z[..N_ALPHA].copy_from_slice(nominal.as_slice());
+        z[N_ALPHA..N_ALPHA + 4].fill(0.0);
+    }
+    #[inline]
+    fn control(&self, u: &ControlInput<'_>, z: &[f64], z_dot: &mut [f64]) -> Vector4 {
+        let sl = sliding(u, &self.gamma);
+        let y = u.robot.regressor(&u.q, &u.v, &sl.vr, &sl.vr_dot);
+        let alpha_hat = Alpha::from_column_slice(&z[..N_ALPHA]);
+        let tau_hat = Vector4::from_column_slice(&z[N_ALPHA..N_ALPHA + 4]);
+        if self.adapt_parameters {
+            let ys = y.transpose() * sl.s;
+            for k in 0..N_ALPHA {
+                z_dot[k] = -self.gamma_alpha.get(k).copied().unwrap_or(0.0) * ys[k];
+            }
+        } else {
+            z_dot[..N_ALPHA].fill(0.0);
+        }
+        for i in 0..4 {
+            z_dot[N_ALPHA + i] = if self.adapt_disturbance { self.gamma_d[i] * sl.s[i] } else { 0.0 };
+        }
+        y * alpha_hat - Vector4::from(self.kd1).component_mul(&sl.s) - tau_hat
+    }
+    fn diagnostics(&self, u: &ControlInput<'_>, z: &[f64]) -> Diagnostics {
+        Diagnostics {
+            s: Some(sliding(u, &self.gamma).s),
+            alpha_hat: Some(Alpha::from_column_slice(&z[..N_ALPHA])),
+            tau_hat: Some(Vector4::from_column_slice(&z[N_ALPHA..N_ALPHA + 4])),
+        }
+    }
+    fn lyapunov(&self, u: &ControlInput<'_>, z: &[f64], alpha: &Alpha, dist: &Vector4) -> Option<f64> {
+        let sl = sliding(u, &self.gamma);
+        let mut v = lyapunov_base(u, &sl, &self.gamma, &self.kd1, alpha);
+        if self.adapt_parameters {
+            let g = self.gain_alpha();
+            for k in 0..N_ALPHA {
+                if g[k] > 0.0 {
+                    let d = z[k] - alpha[k];
+                    v += 0.5 * d * d / g[k];
+                }
+            }
+        }
+        if self.adapt_disturbance {
+            for i in 0..4 {
+                if self.gamma_d[i] > 0.0 {
+                    let d = z[N_ALPHA + i] - dist[i];
+                    v += 0.5 * d * d / self.gamma_d[i];
+                }
+            }
+        }
+        Some(v)
+    }
+}
+
+/// Computed-torque (inverse dynamics) baseline with the nominal model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComputedTorque {
+    /// Proportional gains.
+    pub kp: [f64; 4],
+    /// Derivative gains.
+    pub kd: [f64; 4],
+}
+
+impl ComputedTorque {
+    /// Checks `kp, kd > 0`.
+    pub fn validate(&self) -> Result<(), GainError> {
+        check("kp", &self.kp, 0.0, true)?;
+        check("kd", &self.kd, 0.0, true)
+    }
+}
+
+impl Controller for ComputedTorque {
+    fn name(&self) -> &'static str {
+        "computed-torque"
+    }
+    fn n_states(&self) -> usize {
+        0
+    }
+    fn initial_state(&self, _: &Alpha, _: &mut [f64]) {}
+    #[inline]
+    fn control(&self, u: &ControlInput<'_>, _: &[f64], _: &mut [f64]) -> Vector4 {
+        let e = u.eta - u.reference.eta;
+        let ed = u.v - u.reference.v;
+        let red = u.robot.reduced(&u.q, &u.v, u.nominal);
+        let a = u.reference.a - Vector4::from(self.kd).component_mul(&ed) - Vector4::from(self.kp).component_mul(&e);
+        red.d * a + red.f * u.v + red.n
+    }
+    fn diagnostics(&self, _: &ControlInput<'_>, _: &[f64]) -> Diagnostics {
+        Diagnostics::default()
+    }
+    fn lyapunov(&self, _: &ControlInput<'_>, _: &[f64], _: &Alpha, _: &Vector4) -> Option<f64> {
+        None
+    }
+}
+
+/// Any of the controllers above, chosen in a scenario file by `type`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case")]
+pub enum AnyController {
+    /// `type = "pid"`.
+    Pid(Pid),
+    /// `type = "pbc"`.
+    Pbc(PassivityBased),
+    /// `type = "apbc"`.
+    Apbc(AdaptivePassivity),
+    /// `type = "computed-torque"`.
+    ComputedTorque(ComputedTorque),
+}
+
+impl AnyController {
+    /// Validates the gains for a model with `n_alpha` parameters.
+    pub fn validate(&self, n_alpha: usize) -> Result<(), GainError> {
+        match self {
+            Self::Pid(c) => c.validate(),
+            Self::Pbc(c) => c.validate(),
+            Self::Apbc(c) => c.validate(n_alpha),
+            Self::ComputedTorque(c) => c.validate(),
+        }
+    }
+}
+
+macro_rules! dispatch {
+    ($self:ident, $c:ident => $e:expr) => {
+        match $self {
+            AnyController::Pid($c) => $e,
+            AnyController::Pbc($c) => $e,
+            AnyController::Apbc($c) => $e,
+            AnyController::ComputedTorque($c) => $e,
+        }
+    };
+}
+
+impl Controller for AnyController {
+    fn name(&self) -> &'static str {
+        dispatch!(self, c => c.name())
+    }
+    fn n_states(&self) -> usize {
+        dispatch!(self, c => c.n_states())
+    }
+    fn initial_state(&self, nominal: &Alpha, z: &mut [f64]) {
+        dispatch!(self, c => c.initial_state(nominal, z))
+    }
+    #[inline]
+    fn control(&self, input: &ControlInput<'_>, z: &[f64], z_dot: &mut [f64]) -> Vector4 {
+        dispatch!(self, c => c.control(input, z, z_dot))
+    }
+    fn diagnostics(&self, input: &ControlInput<'_>, z: &[f64]) -> Diagnostics {
+        dispatch!(self, c => c.diagnostics(input, z))
+    }
+    fn lyapunov(&self, input: &ControlInput<'_>, z: &[f64], alpha: &Alpha, dist: &Vector4) -> Option<f64> {
+        dispatch!(self, c => c.lyapunov(input, z, alpha, dist))
+    }
+}

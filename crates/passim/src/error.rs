@@ -1,0 +1,38 @@
+//! Errors of the model layer.
+
+use thiserror::Error;
+
+/// An error of the model layer: an unknown or non-physical parameter, or a state
+/// where the reduced inertia matrix cannot be factorised.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ModelError {
+    /// A parameter name that no model knows.
+    #[error("unknown parameter `{name}` (known: m_p, m_1, m_2, I_p, I_1, I_2, I_2a, r, D, l1, l2, g)")]
+    UnknownParameter {
+        /// The name given.
+        name: String,
+    },
+    /// A parameter outside its physical range.
+    #[error("parameter `{name}` = {value} is not allowed: expected {allowed}")]
+    InvalidParameter {
+        /// The parameter's name.
+        name: String,
+        /// The value given.
+        value: f64,
+        /// The allowed range, as text.
+        allowed: &'static str,
+    },
+    /// A model name that is neither `paper` nor `rigid`.
+    #[error("unknown model `{name}` (known: paper, rigid)")]
+    UnknownModel {
+        /// The name given.
+        name: String,
+    },
+    /// The reduced inertia matrix `D` is not (numerically) positive definite.
+    #[error("reduced inertia matrix D is singular or not positive definite (reciprocal condition estimate {rcond:e})")]
+    SingularInertia {
+        /// Ratio of the smallest to the largest Cholesky pivot squared.
+        rcond: f64,
+    },
+}

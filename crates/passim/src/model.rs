@@ -1,0 +1,435 @@
+//! The two models of the mobile manipulator, `paper` and `rigid`, behind one interface.
+//!
+//! Both kinetic energies are sums of squares of *rows*: `T = ½ Σ_b w_b (j_b(q) q̇)²`,
+//! where each weight `w_b` is one entry of `α` (a mass for a translational row, an
+//! inertia for a rotational one) and `j_b` a 1×5 Jacobian row. So
+//! `M(q) = Σ_k α_k M_k(q)` with `M_k = Σ_{b∈k} j_bᵀ j_b`, and every derivative of `M`
+//! follows from the closed-form derivatives of the rows. The rows are a handful of
+//! trigonometric expressions written out by hand: this is cheaper than automatic
+//! differentiation of the energies and keeps every term visible and greppable next to
+//! the equations it comes from. Linearity in `α` gives the regressor for free: its
+//! column `k` is the reduced dynamics of `M_k, G_k` alone.
+
+use nalgebra::{Cholesky, RowSVector, SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+use crate::params::{Alpha, Geometry, N_ALPHA};
+use crate::ModelError;
+
+/// A 5-vector in generalized coordinates `q = [x, y, θ, θ1, θ2]`.
+pub type Vector5 = SVector<f64, 5>;
+/// A 4-vector in reduced coordinates `η = [θr, θl, θ1, θ2]` (or torques `τ`).
+pub type Vector4 = SVector<f64, 4>;
+/// 5×5 matrix (full dynamics).
+pub type Matrix5 = SMatrix<f64, 5, 5>;
+/// 4×4 matrix (reduced dynamics).
+pub type Matrix4 = SMatrix<f64, 4, 4>;
+/// 5×4 matrix (`S`, `Ṡ`, `B`).
+pub type Matrix5x4 = SMatrix<f64, 5, 4>;
+/// The regressor `Y` (4×7), `Y α = D v̇_r + F v_r + N`.
+pub type Regressor = SMatrix<f64, 4, N_ALPHA>;
+
+/// Below this ratio of smallest to largest squared Cholesky pivot, `D` is reported
+/// singular: the forward dynamics would amplify rounding by more than 1e12.
+pub const MIN_PIVOT_RATIO: f64 = 1e-12;
+
+/// Which model of the robot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelKind {
+    /// The paper's energies, eqs. (10)–(11), as written (inconsistencies kept).
+    Paper,
+    /// The same robot as consistent rigid bodies (spec `model.md`).
+    Rigid,
+}
+
+impl ModelKind {
+    /// Parses `paper` or `rigid`.
+    pub fn parse(name: &str) -> Result<Self, ModelError> {
+        match name {
+            "paper" => Ok(Self::Paper),
+            "rigid" => Ok(Self::Rigid),
+            _ => Err(ModelError::UnknownModel {
+                name: name.to_string(),
+            }),
+        }
+    }
+
+    /// The model's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Rigid => "rigid",
+        }
+    }
+
+    /// How many entries of `α` the model uses (`I_2a` only in `rigid`).
+    pub fn n_alpha(self) -> usize {
+        match self {
+            Self::Paper => 6,
+            Self::Rigid => 7,
+        }
+    }
+}
+
+/// The full (5-coordinate) dynamics `M q̈ + C q̇ + G = B τ + Aᵀ λ` (paper eq. 13).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FullDynamics {
+    /// Inertia matrix `M(q)`.
+    pub m: Matrix5,
+    /// Coriolis/centrifugal matrix `C(q, q̇)`, Christoffel form.
+    pub c: Matrix5,
+    /// Gravity vector `G(q)`.
+    pub g: Vector5,
+}
+
+/// The reduced dynamics `D v̇ + F v + N = τ + τ_dist` (paper eq. 16).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReducedDynamics {
+    /// `D = SᵀMS`, symmetric positive definite.
+    pub d: Matrix4,
+    /// `F = Sᵀ(MṠ + CS)`; `Ḋ − 2F` is skew-symmetric.
+    pub f: Matrix4,
+    /// `N = SᵀG`.
+    pub n: Vector4,
+}
+
+/// Per-parameter pieces of the dynamics: `M = Σ α_k m[k]`, `∂M/∂q_{2+i} = Σ α_k dm[k][i]`,
+/// `G = Σ α_k g[k]`. Only `θ, θ1, θ2` (indices 2, 3, 4) appear in `M`.
+#[derive(Clone, Copy, Debug)]
+struct Basis {
+    m: [Matrix5; N_ALPHA],
+    dm: [[Matrix5; 3]; N_ALPHA],
+    g: [Vector5; N_ALPHA],
+}
+
+type Row = RowSVector<f64, 5>;
+
+impl Basis {
+    fn zero() -> Self {
+        Self {
+            m: [Matrix5::zeros(); N_ALPHA],
+            dm: [[Matrix5::zeros(); 3]; N_ALPHA],
+            g: [Vector5::zeros(); N_ALPHA],
+        }
+    }
+
+    /// Adds the row `j` with derivatives `dj[i] = ∂j/∂q_{2+i}` to parameter `k`.
+    fn add(&mut self, k: usize, j: Row, dj: [Row; 3]) {
+        self.m[k] += j.transpose() * j;
+        for (dm, dji) in self.dm[k].iter_mut().zip(dj.iter()) {
+            let cross = dji.transpose() * j;
+            *dm += cross + cross.transpose();
+        }
+    }
+
+    /// Adds a row that does not depend on `q`.
+    fn add_const(&mut self, k: usize, j: Row) {
+        self.m[k] += j.transpose() * j;
+    }
+}
+
+const ZERO: Row = Row::new(0.0, 0.0, 0.0, 0.0, 0.0);
+const EX: Row = Row::new(1.0, 0.0, 0.0, 0.0, 0.0);
+const EY: Row = Row::new(0.0, 1.0, 0.0, 0.0, 0.0);
+const ETH: Row = Row::new(0.0, 0.0, 1.0, 0.0, 0.0);
+const ETH1: Row = Row::new(0.0, 0.0, 0.0, 1.0, 0.0);
+const ETH2: Row = Row::new(0.0, 0.0, 0.0, 0.0, 1.0);
+
+// Indices into α.
+const M_P: usize = 0;
+const M_1: usize = 1;
+const M_2: usize = 2;
+const I_P: usize = 3;
+const I_1: usize = 4;
+const I_2: usize = 5;
+const I_2A: usize = 6;
+
+/// A nonholonomic mobile manipulator: a model and its known geometry.
+///
+/// The inertial parameters `α` are passed to every call, because the plant's vary in
+/// time (paper eqs. 52–53) and the adaptive controller uses its estimate `α̂`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MobileManipulator {
+    /// Which model.
+    pub kind: ModelKind,
+    /// The known geometry.
+    pub geometry: Geometry,
+}
+
+impl MobileManipulator {
+    /// A robot of model `kind` with geometry `geometry`.
+    pub fn new(kind: ModelKind, geometry: Geometry) -> Self {
+        Self { kind, geometry }
+    }
+
+    /// The heading as a function of the wheel angles: `θ = θ(0) + (r/2D)(θr − θl)`.
+    pub fn heading(&self, theta0: f64, theta_r: f64, theta_l: f64) -> f64 {
+        theta0 + self.geometry.r / (2.0 * self.geometry.d) * (theta_r - theta_l)
+    }
+
+    /// The constraint row `A(q) = [sin θ, −cos θ, 0, 0, 0]` (paper eq. 6).
+    pub fn constraint(&self, q: &Vector5) -> Row {
+        Row::new(q[2].sin(), -q[2].cos(), 0.0, 0.0, 0.0)
+    }
+
+    /// `S(q)` of paper eq. (8): `q̇ = S(q) v`.
+    pub fn s_matrix(&self, q: &Vector5) -> Matrix5x4 {
+        let Geometry { r, d, .. } = self.geometry;
+        let (s, c) = q[2].sin_cos();
+        let mut m = Matrix5x4::zeros();
+        m[(0, 0)] = 0.5 * r * c;
+        m[(0, 1)] = 0.5 * r * c;
+        m[(1, 0)] = 0.5 * r * s;
+        m[(1, 1)] = 0.5 * r * s;
+        m[(2, 0)] = r / (2.0 * d);
+        m[(2, 1)] = -r / (2.0 * d);
+        m[(3, 2)] = 1.0;
+        m[(4, 3)] = 1.0;
+        m
+    }
+
+    /// `Ṡ(q, q̇)` along `q̇ = S v`; only the heading varies in `S`.
+    pub fn s_dot(&self, q: &Vector5, v: &Vector4) -> Matrix5x4 {
+        let Geometry { r, d, .. } = self.geometry;
+        let (s, c) = q[2].sin_cos();
+        let theta_dot = r / (2.0 * d) * (v[0] - v[1]);
+        let mut m = Matrix5x4::zeros();
+        m[(0, 0)] = -0.5 * r * s * theta_dot;
+        m[(0, 1)] = m[(0, 0)];
+        m[(1, 0)] = 0.5 * r * c * theta_dot;
+        m[(1, 1)] = m[(1, 0)];
+        m
+    }
+
+    /// The input matrix `B(q)`: base rows `(1/r)[[cos θ, cos θ], [sin θ, sin θ], [D, −D]]`,
+    /// arm rows the identity, so that `Sᵀ B = I₄`.
+    pub fn input_matrix(&self, q: &Vector5) -> Matrix5x4 {
+        let Geometry { r, d, .. } = self.geometry;
+        let (s, c) = q[2].sin_cos();
+        let mut m = Matrix5x4::zeros();
+        m[(0, 0)] = c / r;
+        m[(0, 1)] = c / r;
+        m[(1, 0)] = s / r;
+        m[(1, 1)] = s / r;
+        m[(2, 0)] = d / r;
+        m[(2, 1)] = -d / r;
+        m[(3, 2)] = 1.0;
+        m[(4, 3)] = 1.0;
+        m
+    }
+
+    fn basis(&self, q: &Vector5) -> Basis {
+        match self.kind {
+            ModelKind::Paper => self.paper_basis(q),
+            ModelKind::Rigid => self.rigid_basis(q),
+        }
+    }
+
+    /// Paper eqs. (4), (10), (11): `T = ½(m_p+m_1)(ẋ²+ẏ²) + ½I_pθ̇² + ½I_1θ̇1²
+    /// + ½m_2(ẋ2²+ẏ2²) + ½I_2(θ̇1²+θ̇2²)` with `x2 = x − l2 sinθ2 cosψ`,
+    /// `y2 = y − l2 sinθ2 sinψ`, `ψ = θ+θ1`; `V = ½l1 m_1 g sinθ1 + m_2 g(l1 + ½l2 sinθ2)`.
+    fn paper_basis(&self, q: &Vector5) -> Basis {
+        let Geometry { l1, l2, g, .. } = self.geometry;
+        let (sp, cp) = (q[2] + q[3]).sin_cos();
+        let c1 = q[3].cos();
+        let (s2, c2) = q[4].sin_cos();
+        let mut b = Basis::zero();
+        for k in [M_P, M_1] {
+            b.add_const(k, EX);
+            b.add_const(k, EY);
+        }
+        b.add_const(I_P, ETH);
+        b.add_const(I_1, ETH1);
+        b.add_const(I_2, ETH1);
+        b.add_const(I_2, ETH2);
+        // ẋ2 row and its derivatives w.r.t. ψ (θ and θ1 alike) and θ2.
+        let (a, bb) = (l2 * s2, l2 * c2);
+        let x2 = Row::new(1.0, 0.0, a * sp, a * sp, -bb * cp);
+        let x2_psi = Row::new(0.0, 0.0, a * cp, a * cp, bb * sp);
+        let x2_t2 = Row::new(0.0, 0.0, bb * sp, bb * sp, a * cp);
+        b.add(M_2, x2, [x2_psi, x2_psi, x2_t2]);
+        let y2 = Row::new(0.0, 1.0, -a * cp, -a * cp, -bb * sp);
+        let y2_psi = Row::new(0.0, 0.0, a * sp, a * sp, -bb * cp);
+        let y2_t2 = Row::new(0.0, 0.0, -bb * cp, -bb * cp, a * sp);
+        b.add(M_2, y2, [y2_psi, y2_psi, y2_t2]);
+        b.g[M_1][3] = 0.5 * l1 * g * c1;
+        b.g[M_2][4] = 0.5 * l2 * g * c2;
+        b
+    }
+
+    /// Spec `model.md`, model `rigid`: link-2 centre `(x, y, l1) + (l2/2) u` with
+    /// `u = (cosθ2 cosψ, cosθ2 sinψ, sinθ2)`; angular velocity of link 2 has components
+    /// `ψ̇ sinθ2` along `u`, `θ̇2` and `ψ̇ cosθ2` about its transverse axes.
+    fn rigid_basis(&self, q: &Vector5) -> Basis {
+        let Geometry { l2, g, .. } = self.geometry;
+        let a = 0.5 * l2;
+        let (sp, cp) = (q[2] + q[3]).sin_cos();
+        let (s2, c2) = q[4].sin_cos();
+        let mut b = Basis::zero();
+        for k in [M_P, M_1] {
+            b.add_const(k, EX);
+            b.add_const(k, EY);
+        }
+        b.add_const(I_P, ETH);
+        b.add_const(I_1, Row::new(0.0, 0.0, 1.0, 1.0, 0.0));
+        let x2 = Row::new(1.0, 0.0, -a * c2 * sp, -a * c2 * sp, -a * s2 * cp);
+        let x2_psi = Row::new(0.0, 0.0, -a * c2 * cp, -a * c2 * cp, a * s2 * sp);
+        let x2_t2 = Row::new(0.0, 0.0, a * s2 * sp, a * s2 * sp, -a * c2 * cp);
+        b.add(M_2, x2, [x2_psi, x2_psi, x2_t2]);
+        let y2 = Row::new(0.0, 1.0, a * c2 * cp, a * c2 * cp, -a * s2 * sp);
+        let y2_psi = Row::new(0.0, 0.0, -a * c2 * sp, -a * c2 * sp, -a * s2 * cp);
+        let y2_t2 = Row::new(0.0, 0.0, -a * s2 * cp, -a * s2 * cp, -a * c2 * sp);
+        b.add(M_2, y2, [y2_psi, y2_psi, y2_t2]);
+        let z2 = Row::new(0.0, 0.0, 0.0, 0.0, a * c2);
+        let z2_t2 = Row::new(0.0, 0.0, 0.0, 0.0, -a * s2);
+        b.add(M_2, z2, [ZERO, ZERO, z2_t2]);
+        b.add_const(I_2, ETH2);
+        let tr = Row::new(0.0, 0.0, c2, c2, 0.0);
+        let tr_t2 = Row::new(0.0, 0.0, -s2, -s2, 0.0);
+        b.add(I_2, tr, [ZERO, ZERO, tr_t2]);
+        let ax = Row::new(0.0, 0.0, s2, s2, 0.0);
+        let ax_t2 = Row::new(0.0, 0.0, c2, c2, 0.0);
+        b.add(I_2A, ax, [ZERO, ZERO, ax_t2]);
+        b.g[M_2][4] = g * a * c2;
+        b
+    }
+
+    /// Potential energy `V(q)` (up to a constant), with `G = ∂V/∂q`.
+    pub fn potential(&self, q: &Vector5, alpha: &Alpha) -> f64 {
+        let Geometry { l1, l2, g, .. } = self.geometry;
+        match self.kind {
+            ModelKind::Paper => {
+                0.5 * l1 * alpha[M_1] * g * q[3].sin() + alpha[M_2] * g * (l1 + 0.5 * l2 * q[4].sin())
+            }
+            ModelKind::Rigid => {
+                alpha[M_1] * g * 0.5 * l1 + alpha[M_2] * g * (l1 + 0.5 * l2 * q[4].sin())
+            }
+        }
+    }
+
+    /// Inertia matrix `M(q)`.
+    pub fn mass_matrix(&self, q: &Vector5, alpha: &Alpha) -> Matrix5 {
+        let b = self.basis(q);
+        combine(&b.m, alpha)
+    }
+
+    /// `M`, Christoffel `C` and `G` of the full model at `(q, q̇)`.
+    pub fn full(&self, q: &Vector5, qdot: &Vector5, alpha: &Alpha) -> FullDynamics {
+        let b = self.basis(q);
+        let m = combine(&b.m, alpha);
+        let dm = [0, 1, 2].map(|i| {
+            let mut s = Matrix5::zeros();
+            for k in 0..N_ALPHA {
+                s += b.dm[k][i] * alpha[k];
+            }
+            s
+        });
+        let c = christoffel(&dm, qdot);
+        let g = combine(&b.g, alpha);
+        FullDynamics { m, c, g }
+    }
+
+    /// Reduced dynamics `D, F, N` at `(q, v)`, with `q̇ = S(q) v`.
+    pub fn reduced(&self, q: &Vector5, v: &Vector4, alpha: &Alpha) -> ReducedDynamics {
+        let s = self.s_matrix(q);
+        let sd = self.s_dot(q, v);
+        let full = self.full(q, &(s * v), alpha);
+        reduce(&full, &s, &sd)
+    }
+
+    /// Regressor `Y(q, q̇, v_r, v̇_r)` with `Y α = D v̇_r + F v_r + N` (paper eq. 38).
+    pub fn regressor(&self, q: &Vector5, v: &Vector4, vr: &Vector4, vr_dot: &Vector4) -> Regressor {
+        let s = self.s_matrix(q);
+        let sd = self.s_dot(q, v);
+        let qdot = s * v;
+        let b = self.basis(q);
+        let mut y = Regressor::zeros();
+        for k in 0..self.kind.n_alpha() {
+            let c = christoffel(&b.dm[k], &qdot);
+            let red = reduce(
+                &FullDynamics {
+                    m: b.m[k],
+                    c,
+                    g: b.g[k],
+                },
+                &s,
+                &sd,
+            );
+            y.set_column(k, &(red.d * vr_dot + red.f * vr + red.n));
+        }
+        y
+    }
+
+    /// Forward dynamics `v̇ = D⁻¹(τ − F v − N)`; `tau` includes any disturbance.
+    pub fn forward_dynamics(
+        &self,
+        q: &Vector5,
+        v: &Vector4,
+        alpha: &Alpha,
+        tau: &Vector4,
+    ) -> Result<Vector4, ModelError> {
+        let red = self.reduced(q, v, alpha);
+        solve_spd(&red.d, &(tau - red.f * v - red.n))
+    }
+
+    /// Kinetic energy `½ vᵀ D v`.
+    pub fn kinetic(&self, q: &Vector5, v: &Vector4, alpha: &Alpha) -> f64 {
+        let s = self.s_matrix(q);
+        let qd = s * v;
+        0.5 * (qd.transpose() * self.mass_matrix(q, alpha) * qd)[0]
+    }
+}
+
+/// Solves `D x = rhs` for symmetric positive definite `D` by Cholesky, refusing a
+/// numerically singular `D` (see [`MIN_PIVOT_RATIO`]).
+pub fn solve_spd(d: &Matrix4, rhs: &Vector4) -> Result<Vector4, ModelError> {
+    let Some(chol) = Cholesky::new(*d) else {
+        return Err(ModelError::SingularInertia { rcond: 0.0 });
+    };
+    let l = chol.l_dirty();
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
+    for i in 0..4 {
+        let p = l[(i, i)] * l[(i, i)];
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let rcond = lo / hi;
+    if !(rcond >= MIN_PIVOT_RATIO) {
+        return Err(ModelError::SingularInertia { rcond });
+    }
+    Ok(chol.solve(rhs))
+}
+
+fn combine<T>(parts: &[T; N_ALPHA], alpha: &Alpha) -> T
+where
+    T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>,
+{
+    let mut acc = parts[0] * alpha[0];
+    for k in 1..N_ALPHA {
+        acc = acc + parts[k] * alpha[k];
+    }
+    acc
+}
+
+/// Christoffel form `C_ij = Σ_k ½(∂_k M_ij + ∂_j M_ik − ∂_i M_jk) q̇_k`, written as
+/// `C = ½(Ṁ + P − Pᵀ)` with `P_ij = (∂_j M q̇)_i`; `dm[i] = ∂M/∂q_{2+i}`.
+fn christoffel(dm: &[Matrix5; 3], qdot: &Vector5) -> Matrix5 {
+    let mut mdot = Matrix5::zeros();
+    let mut p = Matrix5::zeros();
+    for i in 0..3 {
+        mdot += dm[i] * qdot[2 + i];
+        p.set_column(2 + i, &(dm[i] * qdot));
+    }
+    (mdot + p - p.transpose()) * 0.5
+}
+
+fn reduce(full: &FullDynamics, s: &Matrix5x4, sd: &Matrix5x4) -> ReducedDynamics {
+    let st = s.transpose();
+    let ms = full.m * s;
+    ReducedDynamics {
+        d: st * ms,
+        f: st * (full.m * sd + full.c * s),
+        n: st * full.g,
+    }
+}

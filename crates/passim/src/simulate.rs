@@ -1,0 +1,466 @@
+//! The closed loop: plant, reference, controller, integrated together.
+//!
+//! State layout (fixed size, so the loop allocates nothing):
+//! `[x, y, θr, θl, θ1, θ2, ωr, ωl, ω1, ω2, ∫‖τ‖²dt, z…]` where `z` is the controller's
+//! internal state. The heading is not a state: `θ = θ(0) + (r/2D)(θr − θl)`.
+//!
+//! Plant: `D(q, α(t)) v̇ + F v + N = τ + τ_dist(t)`, `q̇ = S(q) v`.
+
+use nalgebra::SVector;
+
+use crate::controller::{ControlInput, Controller, Diagnostics, MAX_CONTROLLER_STATES};
+use crate::integrate::{dopri5, rk4_step, Dopri5Settings, Dopri5Stop};
+use crate::{Alpha, MobileManipulator, ParameterPerturbation, Reference, TorqueDisturbance, Vector4, Vector5};
+
+const PLANT: usize = 10;
+const EFFORT: usize = 10;
+const CTRL: usize = 11;
+/// Dimension of the closed-loop state.
+pub const STATE_DIM: usize = CTRL + MAX_CONTROLLER_STATES;
+/// The closed-loop state vector.
+pub type State = SVector<f64, STATE_DIM>;
+
+/// The simulated robot: its model, its true parameters, and what disturbs it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plant {
+    /// Model and geometry.
+    pub robot: MobileManipulator,
+    /// True inertial parameters (before any perturbation).
+    pub alpha: Alpha,
+    /// External torques, if applied.
+    pub disturbance: Option<TorqueDisturbance>,
+    /// Time-varying parameters, if applied.
+    pub perturbation: Option<ParameterPerturbation>,
+}
+
+impl Plant {
+    /// True `α` at `t`.
+    #[inline]
+    pub fn alpha_at(&self, t: f64) -> Alpha {
+        match &self.perturbation {
+            Some(p) => p.apply(&self.alpha, t),
+            None => self.alpha,
+        }
+    }
+
+    /// External torque at `t`.
+    #[inline]
+    pub fn disturbance_at(&self, t: f64) -> Vector4 {
+        match &self.disturbance {
+            Some(d) => d.at(t),
+            None => Vector4::zeros(),
+        }
+    }
+
+    fn breakpoints(&self) -> Vec<f64> {
+        let mut b = Vec::new();
+        if let Some(d) = &self.disturbance {
+            b.push(d.start);
+        }
+        if let Some(p) = &self.perturbation {
+            b.push(p.start);
+        }
+        b
+    }
+}
+
+/// Initial state: `q(0)`, wheel angles and reduced rates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InitialState {
+    /// `q(0) = [x, y, θ, θ1, θ2]`.
+    pub q: [f64; 5],
+    /// `[θr(0), θl(0)]`.
+    pub wheels: [f64; 2],
+    /// `v(0) = [ωr, ωl, ω1, ω2]`.
+    pub v: [f64; 4],
+}
+
+/// Which integrator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// Classical RK4 with the fixed step of [`SimulationSettings::step`].
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4) (continuous-time control only).
+    Dopri5(Dopri5Settings),
+}
+
+/// How a run is integrated and sampled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimulationSettings {
+    /// Final time (s).
+    pub horizon: f64,
+    /// RK4 step (s).
+    pub step: f64,
+    /// Integrator.
+    pub method: Method,
+    /// Time between output records (s), a multiple of `step` for RK4.
+    pub output_interval: f64,
+    /// Zero-order-hold period of the controller (s), a multiple of `step`; `None`
+    /// for continuous-time control.
+    pub sample_period: Option<f64>,
+    /// A plant state beyond this magnitude counts as diverged.
+    pub divergence_bound: f64,
+}
+
+/// Why a run stopped early.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DivergenceReason {
+    /// A state became NaN or infinite.
+    NonFinite,
+    /// A plant state exceeded the divergence bound.
+    Bound {
+        /// The bound.
+        bound: f64,
+    },
+    /// The reduced inertia matrix was singular (not positive definite).
+    SingularInertia,
+    /// The adaptive integrator could not keep its tolerance.
+    StepSizeUnderflow,
+}
+
+impl std::fmt::Display for DivergenceReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NonFinite => write!(f, "a state became non-finite"),
+            Self::Bound { bound } => write!(f, "a state exceeded the divergence bound {bound:e}"),
+            Self::SingularInertia => write!(f, "the reduced inertia matrix D became singular"),
+            Self::StepSizeUnderflow => write!(f, "the adaptive step size fell below its minimum"),
+        }
+    }
+}
+
+/// How a run ended. A diverged run is an outcome, not an error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Status {
+    /// Reached the horizon.
+    Completed,
+    /// Stopped at `t`.
+    Diverged {
+        /// Time of the fault (s).
+        t: f64,
+        /// What happened.
+        reason: DivergenceReason,
+    },
+}
+
+/// One output sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Record {
+    /// Time (s).
+    pub t: f64,
+    /// `q = [x, y, θ, θ1, θ2]`.
+    pub q: Vector5,
+    /// `η`.
+    pub eta: Vector4,
+    /// `η_d`.
+    pub eta_d: Vector4,
+    /// `v`.
+    pub v: Vector4,
+    /// `v_d`.
+    pub v_d: Vector4,
+    /// Controller output `τ` (without the disturbance).
+    pub tau: Vector4,
+    /// External disturbance torque.
+    pub tau_dist: Vector4,
+    /// The plant's true `α` at `t`.
+    pub alpha: Alpha,
+    /// Controller diagnostics (`s`, `α̂`, `τ̂_p`).
+    pub diagnostics: Diagnostics,
+    /// Lyapunov function, for the passivity-based controllers.
+    pub lyapunov: Option<f64>,
+    /// `∫₀ᵗ ‖τ‖² dt`.
+    pub effort: f64,
+}
+
+impl Record {
+    /// Tracking error `e = η − η_d`.
+    pub fn error(&self) -> Vector4 {
+        self.eta - self.eta_d
+    }
+}
+
+/// Receives the records of a run, in time order.
+pub trait Observer {
+    /// Called at every output time.
+    fn observe(&mut self, record: &Record);
+}
+
+impl<F: FnMut(&Record)> Observer for F {
+    fn observe(&mut self, record: &Record) {
+        self(record)
+    }
+}
+
+/// What a run did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// How it ended.
+    pub status: Status,
+    /// Integrator steps taken (accepted, for the adaptive method).
+    pub steps: usize,
+}
+
+#[derive(Clone, Copy)]
+struct Held {
+    tau: Vector4,
+    z_dot: [f64; MAX_CONTROLLER_STATES],
+}
+
+/// A closed-loop simulation of one controller on one plant.
+#[derive(Clone, Debug)]
+pub struct Simulation<'a, C> {
+    /// The plant.
+    pub plant: &'a Plant,
+    /// The nominal parameters the controller knows.
+    pub nominal: Alpha,
+    /// The reference.
+    pub reference: &'a Reference,
+    /// The controller.
+    pub controller: &'a C,
+    /// The initial state.
+    pub initial: InitialState,
+    /// Integration and output settings.
+    pub settings: SimulationSettings,
+}
+
+impl<'a, C: Controller> Simulation<'a, C> {
+    /// The initial closed-loop state.
+    pub fn initial_state(&self) -> State {
+        let mut x = State::zeros();
+        let i = &self.initial;
+        x[0] = i.q[0];
+        x[1] = i.q[1];
+        x[2] = i.wheels[0];
+        x[3] = i.wheels[1];
+        x[4] = i.q[3];
+        x[5] = i.q[4];
+        for k in 0..4 {
+            x[6 + k] = i.v[k];
+        }
+        let n = self.controller.n_states();
+        self.controller
+            .initial_state(&self.nominal, &mut x.as_mut_slice()[CTRL..CTRL + n]);
+        x
+    }
+
+    #[inline]
+    fn input(&self, t: f64, x: &State, wheel_rates: [f64; 2]) -> ControlInput<'_> {
+        let robot = &self.plant.robot;
+        let theta = robot.heading(self.initial.q[2], x[2] - self.initial.wheels[0], x[3] - self.initial.wheels[1]);
+        ControlInput {
+            t,
+            q: Vector5::new(x[0], x[1], theta, x[4], x[5]),
+            eta: Vector4::new(x[2], x[3], x[4], x[5]),
+            v: Vector4::new(x[6], x[7], x[8], x[9]),
+            reference: self.reference.sample(t, wheel_rates),
+            robot,
+            nominal: &self.nominal,
+        }
+    }
+
+    #[inline]
+    fn control(&self, input: &ControlInput<'_>, x: &State) -> Held {
+        let n = self.controller.n_states();
+        let mut z_dot = [0.0; MAX_CONTROLLER_STATES];
+        let tau = self
+            .controller
+            .control(input, &x.as_slice()[CTRL..CTRL + n], &mut z_dot[..n]);
+        Held { tau, z_dot }
+    }
+
+    /// The closed-loop right-hand side; `None` where `D` is singular.
+    #[inline]
+    fn rhs(&self, t: f64, x: &State, held: Option<&Held>, wheel_rates: [f64; 2]) -> Option<State> {
+        let u = &self.input(t, x, wheel_rates);
+        let h = match held {
+            Some(h) => *h,
+            None => self.control(u, x),
+        };
+        let dist = self.plant.disturbance_at(t);
+        let alpha = self.plant.alpha_at(t);
+        let vdot = self
+            .plant
+            .robot
+            .forward_dynamics(&u.q, &u.v, &alpha, &(h.tau + dist))
+            .ok()?;
+        let r = self.plant.robot.geometry.r;
+        let speed = 0.5 * r * (u.v[0] + u.v[1]);
+        let (s, c) = u.q[2].sin_cos();
+        let mut dx = State::zeros();
+        dx[0] = speed * c;
+        dx[1] = speed * s;
+        for k in 0..4 {
+            dx[2 + k] = u.v[k];
+            dx[6 + k] = vdot[k];
+        }
+        dx[EFFORT] = h.tau.norm_squared();
+        for k in 0..self.controller.n_states() {
+            dx[CTRL + k] = h.z_dot[k];
+        }
+        Some(dx)
+    }
+
+    fn record(&self, t: f64, x: &State, held: Option<&Held>, wheel_rates: [f64; 2]) -> Record {
+        let u = &self.input(t, x, wheel_rates);
+        let tau = match held {
+            Some(h) => h.tau,
+            None => self.control(u, x).tau,
+        };
+        let n = self.controller.n_states();
+        let z = &x.as_slice()[CTRL..CTRL + n];
+        let dist = self.plant.disturbance_at(t);
+        let alpha = self.plant.alpha_at(t);
+        Record {
+            t,
+            q: u.q,
+            eta: u.eta,
+            eta_d: u.reference.eta,
+            v: u.v,
+            v_d: u.reference.v,
+            tau,
+            tau_dist: dist,
+            alpha,
+            diagnostics: self.controller.diagnostics(u, z),
+            lyapunov: self.controller.lyapunov(u, z, &alpha, &dist),
+            effort: x[EFFORT],
+        }
+    }
+
+    fn fault(&self, x: &State) -> Option<DivergenceReason> {
+        if x.iter().any(|v| !v.is_finite()) {
+            return Some(DivergenceReason::NonFinite);
+        }
+        let bound = self.settings.divergence_bound;
+        if x.iter().take(PLANT).any(|v| v.abs() > bound) {
+            return Some(DivergenceReason::Bound { bound });
+        }
+        None
+    }
+
+    /// Runs to the horizon (or the first fault), sending every output record to `observer`.
+    pub fn run<O: Observer>(&self, observer: &mut O) -> Outcome {
+        match self.settings.method {
+            Method::Rk4 => self.run_rk4(observer),
+            Method::Dopri5(s) => self.run_dopri5(&s, observer),
+        }
+    }
+
+    fn run_rk4<O: Observer>(&self, observer: &mut O) -> Outcome {
+        let st = &self.settings;
+        let h = st.step;
+        let n_steps = (st.horizon / h).round() as usize;
+        let out_every = ((st.output_interval / h).round() as usize).max(1);
+        let hold_every = st.sample_period.map(|p| ((p / h).round() as usize).max(1));
+        let wheel_rates = self.reference.wheel_rates(&self.plant.robot.geometry);
+        let breaks: Vec<usize> = self
+            .plant
+            .breakpoints()
+            .iter()
+            .map(|b| (b / h).round() as usize)
+            .collect();
+        let mut x = self.initial_state();
+        let mut held: Option<Held> = None;
+        for k in 0..n_steps {
+            let t = k as f64 * h;
+            if let Some(m) = hold_every {
+                if k % m == 0 {
+                    held = Some(self.control(&self.input(t, &x, wheel_rates), &x));
+                }
+            }
+            if k % out_every == 0 {
+                observer.observe(&self.record(t, &x, held.as_ref(), wheel_rates));
+            }
+            let left_limit = breaks.contains(&(k + 1));
+            let mut f = |tt: f64, xx: &State| self.rhs(tt, xx, held.as_ref(), wheel_rates);
+            let t_next = (k + 1) as f64 * h;
+            let Some(x_new) = rk4_step(&mut f, t, &x, h, left_limit) else {
+                return Outcome {
+                    status: Status::Diverged {
+                        t,
+                        reason: DivergenceReason::SingularInertia,
+                    },
+                    steps: k,
+                };
+            };
+            if let Some(reason) = self.fault(&x_new) {
+                return Outcome {
+                    status: Status::Diverged { t: t_next, reason },
+                    steps: k + 1,
+                };
+            }
+            x = x_new;
+        }
+        if n_steps % out_every == 0 {
+            let t = n_steps as f64 * h;
+            if let Some(m) = hold_every {
+                if n_steps % m == 0 {
+                    held = Some(self.control(&self.input(t, &x, wheel_rates), &x));
+                }
+            }
+            observer.observe(&self.record(t, &x, held.as_ref(), wheel_rates));
+        }
+        Outcome {
+            status: Status::Completed,
+            steps: n_steps,
+        }
+    }
+
+    fn run_dopri5<O: Observer>(&self, settings: &Dopri5Settings, observer: &mut O) -> Outcome {
+        let st = &self.settings;
+        let wheel_rates = self.reference.wheel_rates(&self.plant.robot.geometry);
+        let singular = std::cell::Cell::new(false);
+        let mut f = |t: f64, x: &State| {
+            let dx = self.rhs(t, x, None, wheel_rates);
+            if dx.is_none() {
+                singular.set(true);
+            }
+            dx
+        };
+        let mut fault = None;
+        let mut obs = |t: f64, x: &State| {
+            if let Some(r) = self.fault(x) {
+                fault = Some((t, r));
+                return false;
+            }
+            observer.observe(&self.record(t, x, None, wheel_rates));
+            true
+        };
+        let res = dopri5(
+            &mut f,
+            0.0,
+            self.initial_state(),
+            st.horizon,
+            st.output_interval,
+            &self.plant.breakpoints(),
+            settings,
+            &mut obs,
+        );
+        match res {
+            Ok(stats) => Outcome {
+                status: Status::Completed,
+                steps: stats.accepted,
+            },
+            Err((stop, stats)) => {
+                let status = match (stop, fault) {
+                    (_, Some((t, reason))) => Status::Diverged { t, reason },
+                    (Dopri5Stop::Failed { t } | Dopri5Stop::Stopped { t }, None) if singular.get() => {
+                        Status::Diverged {
+                            t,
+                            reason: DivergenceReason::SingularInertia,
+                        }
+                    }
+                    (Dopri5Stop::Failed { t } | Dopri5Stop::Stopped { t } | Dopri5Stop::TooManySteps { t }, None) => {
+                        Status::Diverged {
+                            t,
+                            reason: DivergenceReason::StepSizeUnderflow,
+                        }
+                    }
+                };
+                Outcome {
+                    status,
+                    steps: stats.accepted,
+                }
+            }
+        }
+    }
+}
