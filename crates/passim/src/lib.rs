@@ -8,6 +8,7 @@ mod metrics;
 mod model;
 mod params;
 mod reference;
+mod scenario;
 mod signal;
 mod simulate;
 
@@ -24,6 +25,10 @@ pub use model::{
 };
 pub use params::{parameter_range, Alpha, Geometry, Parameters, ALPHA_NAMES, N_ALPHA, PARAMETER_NAMES};
 pub use reference::{BaseReference, Reference, ReferenceSample};
+pub use scenario::{
+    is_multiple, FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, RunSpec, Scenario,
+    ScenarioError, SimulationSection,
+};
 pub use signal::{Harmonic, Signal, Wave};
 pub use simulate::{
     DivergenceReason, InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings,

@@ -1,0 +1,87 @@
+//! `passim dynamics`: the model's matrices at one state, as JSON.
+
+use passim::{MobileManipulator, ModelKind, Parameters, Vector4, Vector5};
+use serde_json::{json, Value};
+
+use crate::UsageError;
+
+/// Parses a comma-separated list of exactly `n` finite numbers for argument `arg`.
+pub fn parse_vector(arg: &str, text: &str, n: usize) -> Result<Vec<f64>, UsageError> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != n {
+        return Err(UsageError(format!(
+            "{arg}: expected {n} comma-separated numbers, got {} in {text:?}",
+            parts.len()
+        )));
+    }
+    parts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let v: f64 = p
+                .parse()
+                .map_err(|_| UsageError(format!("{arg}: entry {i} ({p:?}) is not a number")))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(UsageError(format!("{arg}: entry {i} is {v}, expected a finite number")))
+            }
+        })
+        .collect()
+}
+
+/// Applies `NAME=VALUE` settings to the default parameters.
+pub fn parse_params(settings: &[String]) -> Result<Parameters, UsageError> {
+    let mut p = Parameters::default();
+    for s in settings {
+        let Some((name, value)) = s.split_once('=') else {
+            return Err(UsageError(format!("--param: expected NAME=VALUE, got {s:?}")));
+        };
+        let name = name.trim();
+        let v: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| UsageError(format!("--param {name}: {value:?} is not a number")))?;
+        p.set(name, v).map_err(|e| UsageError(format!("--param {name}: {e}")))?;
+    }
+    Ok(p)
+}
+
+fn rows<const R: usize, const C: usize>(m: &passim::nalgebra::SMatrix<f64, R, C>) -> Value {
+    Value::Array((0..R).map(|i| json!((0..C).map(|j| m[(i, j)]).collect::<Vec<_>>())).collect())
+}
+
+fn vector<const R: usize>(v: &passim::nalgebra::SVector<f64, R>) -> Value {
+    json!(v.iter().copied().collect::<Vec<_>>())
+}
+
+/// Computes the JSON object of `passim dynamics`.
+pub fn dynamics_json(model: &str, q: &str, v: &str, tau: Option<&str>, params: &[String]) -> Result<Value, UsageError> {
+    let kind = ModelKind::parse(model).map_err(|e| UsageError(format!("--model: {e}")))?;
+    let q = Vector5::from_column_slice(&parse_vector("--q", q, 5)?);
+    let v = Vector4::from_column_slice(&parse_vector("--v", v, 4)?);
+    let tau = match tau {
+        Some(t) => Vector4::from_column_slice(&parse_vector("--tau", t, 4)?),
+        None => Vector4::zeros(),
+    };
+    let p = parse_params(params)?;
+    let robot = MobileManipulator::new(kind, p.geometry());
+    let alpha = p.alpha();
+    let s = robot.s_matrix(&q);
+    let full = robot.full(&q, &(s * v), &alpha);
+    let red = robot.reduced(&q, &v, &alpha);
+    let vdot = robot
+        .forward_dynamics(&q, &v, &alpha, &tau)
+        .map_err(|e| UsageError(format!("at this state and these parameters: {e}")))?;
+    Ok(json!({
+        "model": kind.name(),
+        "M": rows(&full.m),
+        "C": rows(&full.c),
+        "G": vector(&full.g),
+        "S": rows(&s),
+        "D": rows(&red.d),
+        "F": rows(&red.f),
+        "N": vector(&red.n),
+        "vdot": vector(&vdot),
+    }))
+}

@@ -1,0 +1,165 @@
+//! Files of a study: one CSV per run and `summary.json`. Every file is written under a
+//! temporary name and renamed once complete, so an interrupted study never leaves a
+//! truncated file that looks complete.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use passim::{Scenario, Status, ALPHA_NAMES};
+use serde_json::{json, Map, Value};
+
+use crate::study::RunResult;
+
+const JOINTS: [&str; 4] = ["r", "l", "1", "2"];
+
+/// Writes `bytes` to `path` through `path.tmp` and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = tmp_path(path);
+    let mut f = fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    f.write_all(bytes)
+        .and_then(|_| f.sync_all())
+        .with_context(|| format!("cannot write {}", tmp.display()))?;
+    drop(f);
+    fs::rename(&tmp, path).with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
+}
+
+/// The temporary name used while `path` is written.
+pub fn tmp_path(path: &Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".tmp");
+    PathBuf::from(s)
+}
+
+fn num(v: f64) -> String {
+    // Shortest representation that round-trips: byte-identical across runs and machines.
+    format!("{v}")
+}
+
+/// The CSV header of a run.
+pub fn csv_header(run: &RunResult) -> Vec<String> {
+    let mut h: Vec<String> = vec!["t".into()];
+    let names = ["theta_r", "theta_l", "theta_1", "theta_2"];
+    h.extend(names.iter().map(|s| s.to_string()));
+    h.extend(names.iter().map(|s| format!("{s}_d")));
+    h.extend(JOINTS.iter().map(|j| format!("e_{j}")));
+    h.extend(JOINTS.iter().map(|j| format!("tau_{j}")));
+    h.extend(["x", "y", "theta"].map(String::from));
+    h.extend(JOINTS.iter().map(|j| format!("omega_{j}")));
+    h.extend(JOINTS.iter().map(|j| format!("omega_{j}_d")));
+    h.extend(JOINTS.iter().map(|j| format!("tau_dist_{j}")));
+    let first = run.records.first();
+    if first.is_some_and(|r| r.diagnostics.s.is_some()) {
+        h.extend(JOINTS.iter().map(|j| format!("s_{j}")));
+    }
+    if first.is_some_and(|r| r.diagnostics.alpha_hat.is_some()) {
+        h.extend(ALPHA_NAMES.iter().map(|n| format!("alpha_hat_{n}")));
+    }
+    if first.is_some_and(|r| r.diagnostics.tau_hat.is_some()) {
+        h.extend(JOINTS.iter().map(|j| format!("tau_hat_{j}")));
+    }
+    if first.is_some_and(|r| r.lyapunov.is_some()) {
+        h.push("lyapunov".into());
+    }
+    h.push("effort".into());
+    h
+}
+
+/// The CSV text of a run.
+pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(csv_header(run))?;
+    let mut row: Vec<String> = Vec::with_capacity(64);
+    for r in &run.records {
+        row.clear();
+        row.push(num(r.t));
+        let e = r.error();
+        for v in r.eta.iter().chain(r.eta_d.iter()).chain(e.iter()).chain(r.tau.iter()) {
+            row.push(num(*v));
+        }
+        for v in [r.q[0], r.q[1], r.q[2]] {
+            row.push(num(v));
+        }
+        for v in r.v.iter().chain(r.v_d.iter()).chain(r.tau_dist.iter()) {
+            row.push(num(*v));
+        }
+        if let Some(s) = r.diagnostics.s {
+            row.extend(s.iter().map(|v| num(*v)));
+        }
+        if let Some(a) = r.diagnostics.alpha_hat {
+            row.extend(a.iter().map(|v| num(*v)));
+        }
+        if let Some(t) = r.diagnostics.tau_hat {
+            row.extend(t.iter().map(|v| num(*v)));
+        }
+        if let Some(l) = r.lyapunov {
+            row.push(num(l));
+        }
+        row.push(num(r.effort));
+        w.write_record(&row)?;
+    }
+    Ok(w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))?)
+}
+
+fn finite_or_null(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+/// Status as text: `completed` or `diverged at t = … s: reason`.
+pub fn status_text(status: &Status) -> String {
+    match status {
+        Status::Completed => "completed".into(),
+        Status::Diverged { t, reason } => format!("diverged at t = {t} s: {reason}"),
+    }
+}
+
+/// The `summary.json` value.
+pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
+    let coords = ["theta_r", "theta_l", "theta_1", "theta_2"];
+    let runs_json: Vec<Value> = runs
+        .iter()
+        .map(|r| {
+            let mut windows = Map::new();
+            for w in &r.windows {
+                let per = |vals: &[f64; 4]| {
+                    let mut m = Map::new();
+                    for (c, v) in coords.iter().zip(vals) {
+                        m.insert(c.to_string(), finite_or_null(*v));
+                    }
+                    Value::Object(m)
+                };
+                windows.insert(
+                    w.window.clone(),
+                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "samples": w.samples}),
+                );
+            }
+            let (status, t_div, reason) = match r.outcome.status {
+                Status::Completed => ("completed", Value::Null, Value::Null),
+                Status::Diverged { t, reason } => ("diverged", json!(t), json!(reason.to_string())),
+            };
+            json!({
+                "name": r.name,
+                "controller": r.controller,
+                "disturbance": r.disturbance,
+                "perturbation": r.perturbation,
+                "status": status,
+                "diverged_at": t_div,
+                "reason": reason,
+                "steps": r.outcome.steps,
+                "effort": finite_or_null(r.effort),
+                "windows": Value::Object(windows),
+            })
+        })
+        .collect();
+    json!({
+        "scenario": scenario.name,
+        "model": scenario.model.name.name(),
+        "units": {"error": "rad", "effort": "N^2 m^2 s"},
+        "runs": runs_json,
+    })
+}

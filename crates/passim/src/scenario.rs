@@ -1,0 +1,480 @@
+//! Scenario files (TOML): one file describes a whole study.
+//!
+//! Every number of a study lives here: model and parameters, initial state,
+//! reference, disturbances, perturbations, horizon, integrator, output rate, metric
+//! windows, figures and the list of named runs. Unknown keys are errors. See
+//! `scenarios/paper.toml` for a complete, commented example.
+
+use std::collections::BTreeSet;
+
+use serde::{Deserialize, Serialize};
+
+use crate::integrate::Dopri5Settings;
+use crate::{
+    AnyController, InitialState, Method, MobileManipulator, ModelKind, ParameterPerturbation, Parameters, Plant,
+    Reference, SimulationSettings, TorqueDisturbance, Window,
+};
+
+/// Errors of the scenario layer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// The file is not valid TOML or does not match the schema (the parser's message
+    /// carries line, column and key).
+    #[error("{file}: {message}")]
+    Parse {
+        /// The file.
+        file: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A value outside its allowed range.
+    #[error("{file}: `{key}` = {value} is not allowed: expected {allowed}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// Dotted key path.
+        key: String,
+        /// The value, as text.
+        value: String,
+        /// The allowed range.
+        allowed: String,
+    },
+}
+
+/// `[model]`: which model and its nominal parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    /// `paper` or `rigid`.
+    pub name: ModelKind,
+    /// Nominal parameters (known to the controllers; the plant's before perturbation).
+    #[serde(default)]
+    pub params: Parameters,
+}
+
+/// `[initial]`: the initial state.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSection {
+    /// `q(0) = [x, y, θ, θ1, θ2]`.
+    pub q: [f64; 5],
+    /// `[θr(0), θl(0)]`.
+    #[serde(default)]
+    pub wheels: [f64; 2],
+    /// `v(0) = [ωr, ωl, ω1, ω2]`.
+    #[serde(default)]
+    pub v: [f64; 4],
+}
+
+/// Integrator names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum IntegratorName {
+    /// Fixed-step RK4.
+    #[default]
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4).
+    Dopri5,
+}
+
+/// `[simulation]`: horizon, integration and output.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSection {
+    /// Final time (s).
+    pub horizon: f64,
+    /// RK4 step (s).
+    pub step: f64,
+    /// Time between output rows (s).
+    pub output_interval: f64,
+    /// `rk4` or `dopri5`.
+    #[serde(default)]
+    pub integrator: IntegratorName,
+    /// Relative tolerance of `dopri5`.
+    #[serde(default = "default_rtol")]
+    pub rtol: f64,
+    /// Absolute tolerance of `dopri5`.
+    #[serde(default = "default_atol")]
+    pub atol: f64,
+    /// Zero-order-hold period of the controllers (s); 0 = continuous time.
+    #[serde(default)]
+    pub sample_period: f64,
+    /// A plant state beyond this magnitude counts as diverged.
+    #[serde(default = "default_bound")]
+    pub divergence_bound: f64,
+}
+
+fn default_rtol() -> f64 {
+    1e-9
+}
+fn default_atol() -> f64 {
+    1e-12
+}
+fn default_bound() -> f64 {
+    1e6
+}
+
+/// `[metrics]`: the windows of the error statistics.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct MetricsSection {
+    /// Windows, e.g. `[0,10)`, `[5,10)`, `[15,30]`.
+    pub windows: Vec<Window>,
+}
+
+/// What a figure shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FigureKind {
+    /// Each coordinate of `η` against its reference (one run).
+    Tracking,
+    /// Tracking errors `e` (one or more runs overlaid).
+    Errors,
+    /// Control torques `τ` (one run).
+    Torques,
+    /// Top view of the base's path against its reference (one or more runs).
+    Path,
+}
+
+/// `[[figure]]`: one PNG written by the study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FigureSpec {
+    /// File name inside the output directory (`.png`).
+    pub file: String,
+    /// What it shows.
+    pub kind: FigureKind,
+    /// Runs shown, by name.
+    pub runs: Vec<String>,
+    /// Title.
+    pub title: String,
+    /// Optional time window `[t0, t1]` shown (s); the whole horizon by default.
+    #[serde(default)]
+    pub time: Option<[f64; 2]>,
+}
+
+/// `[[run]]`: one named run of the study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Name; also the CSV file's stem.
+    pub name: String,
+    /// Apply `[disturbance]`.
+    #[serde(default)]
+    pub disturbance: bool,
+    /// Apply `[perturbation]`.
+    #[serde(default)]
+    pub perturbation: bool,
+    /// The controller and its gains (`type = "pid" | "pbc" | "apbc" | "computed-torque"`).
+    pub controller: AnyController,
+}
+
+/// A whole study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name of the study.
+    pub name: String,
+    /// One-line description.
+    #[serde(default)]
+    pub description: String,
+    /// Model and nominal parameters.
+    pub model: ModelSection,
+    /// Initial state.
+    pub initial: InitialSection,
+    /// Reference.
+    pub reference: Reference,
+    /// External torques (applied in runs with `disturbance = true`).
+    #[serde(default)]
+    pub disturbance: TorqueDisturbance,
+    /// Parameter variation (applied in runs with `perturbation = true`).
+    #[serde(default)]
+    pub perturbation: ParameterPerturbation,
+    /// Integration and output.
+    pub simulation: SimulationSection,
+    /// Metric windows.
+    #[serde(default)]
+    pub metrics: MetricsSection,
+    /// Figures.
+    #[serde(default, rename = "figure")]
+    pub figures: Vec<FigureSpec>,
+    /// Runs.
+    #[serde(rename = "run")]
+    pub runs: Vec<RunSpec>,
+}
+
+/// True when `a` is an integer multiple of `b` (to rounding).
+pub fn is_multiple(a: f64, b: f64) -> bool {
+    let k = (a / b).round();
+    k >= 1.0 && ((a - k * b).abs() <= 1e-9 * a.abs().max(b))
+}
+
+impl Scenario {
+    /// Parses and validates a scenario; `file` names the source in messages.
+    pub fn from_toml(text: &str, file: &str) -> Result<Self, ScenarioError> {
+        let sc: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            file: file.to_string(),
+            message: e.to_string().trim_end().replace('\n', " | "),
+        })?;
+        sc.validate(file)?;
+        Ok(sc)
+    }
+
+    /// Serializes back to TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Checks every value against its allowed range.
+    pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
+        let bad = |key: &str, value: String, allowed: &str| ScenarioError::Invalid {
+            file: file.to_string(),
+            key: key.to_string(),
+            value,
+            allowed: allowed.to_string(),
+        };
+        let finite = |key: String, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(bad(&key, v.to_string(), "a finite number"))
+            }
+        };
+        if let Err(crate::ModelError::InvalidParameter { name, value, allowed }) = self.model.params.validate() {
+            return Err(bad(&format!("model.params.{name}"), value.to_string(), allowed));
+        }
+        for (i, v) in self.initial.q.iter().enumerate() {
+            finite(format!("initial.q[{i}]"), *v)?;
+        }
+        for (i, v) in self.initial.wheels.iter().enumerate() {
+            finite(format!("initial.wheels[{i}]"), *v)?;
+        }
+        for (i, v) in self.initial.v.iter().enumerate() {
+            finite(format!("initial.v[{i}]"), *v)?;
+        }
+        let b = &self.reference.base;
+        finite("reference.base.speed".into(), b.speed)?;
+        finite("reference.base.yaw_rate".into(), b.yaw_rate)?;
+        finite("reference.base.heading0".into(), b.heading0)?;
+        for (name, sig) in [("theta_1", &self.reference.theta_1), ("theta_2", &self.reference.theta_2)] {
+            for (k, v) in sig.numbers() {
+                finite(format!("reference.{name}.{k}"), v)?;
+            }
+        }
+        let sim = &self.simulation;
+        let pos = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(bad(key, v.to_string(), "a finite number > 0"))
+            }
+        };
+        pos("simulation.horizon", sim.horizon)?;
+        pos("simulation.step", sim.step)?;
+        pos("simulation.output_interval", sim.output_interval)?;
+        pos("simulation.divergence_bound", sim.divergence_bound)?;
+        if sim.step > sim.horizon {
+            return Err(bad("simulation.step", sim.step.to_string(), &format!("at most the horizon {}", sim.horizon)));
+        }
+        if sim.horizon / sim.step > 1e9 {
+            return Err(bad(
+                "simulation.step",
+                sim.step.to_string(),
+                &format!("at least horizon / 1e9 = {:e} s", sim.horizon / 1e9),
+            ));
+        }
+        if sim.output_interval < sim.step * (1.0 - 1e-9) {
+            return Err(bad(
+                "simulation.output_interval",
+                sim.output_interval.to_string(),
+                &format!("at least the step {} s", sim.step),
+            ));
+        }
+        if sim.integrator == IntegratorName::Rk4 && !is_multiple(sim.output_interval, sim.step) {
+            return Err(bad(
+                "simulation.output_interval",
+                sim.output_interval.to_string(),
+                &format!("an integer multiple of the step {} s", sim.step),
+            ));
+        }
+        if !(sim.sample_period.is_finite() && sim.sample_period >= 0.0) {
+            return Err(bad("simulation.sample_period", sim.sample_period.to_string(), "0 (continuous) or a multiple of the step"));
+        }
+        if sim.sample_period > 0.0 {
+            if sim.integrator != IntegratorName::Rk4 {
+                return Err(bad(
+                    "simulation.sample_period",
+                    sim.sample_period.to_string(),
+                    "0 with integrator = \"dopri5\" (sampled-data control needs rk4)",
+                ));
+            }
+            if !is_multiple(sim.sample_period, sim.step) {
+                return Err(bad(
+                    "simulation.sample_period",
+                    sim.sample_period.to_string(),
+                    &format!("an integer multiple of the step {} s", sim.step),
+                ));
+            }
+        }
+        if sim.integrator == IntegratorName::Dopri5 {
+            pos("simulation.rtol", sim.rtol)?;
+            pos("simulation.atol", sim.atol)?;
+        }
+        for (sec, start, chans) in [
+            ("disturbance", self.disturbance.start, self.disturbance.channels().to_vec()),
+            ("perturbation", self.perturbation.start, self.perturbation.channels().to_vec()),
+        ] {
+            if !(start.is_finite() && start >= 0.0) {
+                return Err(bad(&format!("{sec}.start"), start.to_string(), "a finite number >= 0"));
+            }
+            if sim.integrator == IntegratorName::Rk4 && start > 0.0 && !is_multiple(start, sim.step) {
+                return Err(bad(
+                    &format!("{sec}.start"),
+                    start.to_string(),
+                    &format!("a multiple of the step {} s, so that a step ends where the input switches on", sim.step),
+                ));
+            }
+            for (name, hs) in chans {
+                for (i, h) in hs.iter().enumerate() {
+                    finite(format!("{sec}.{name}[{i}].amplitude"), h.amplitude)?;
+                    finite(format!("{sec}.{name}[{i}].frequency"), h.frequency)?;
+                    finite(format!("{sec}.{name}[{i}].phase"), h.phase)?;
+                }
+            }
+        }
+        let mut names = BTreeSet::new();
+        for (i, w) in self.metrics.windows.iter().enumerate() {
+            finite(format!("metrics.windows[{i}].start"), w.start)?;
+            finite(format!("metrics.windows[{i}].end"), w.end)?;
+            if w.end <= w.start {
+                return Err(bad(
+                    &format!("metrics.windows[{i}].end"),
+                    w.end.to_string(),
+                    &format!("greater than its start {}", w.start),
+                ));
+            }
+            if w.name.is_empty() || !names.insert(w.name.clone()) {
+                return Err(bad(&format!("metrics.windows[{i}].name"), format!("{:?}", w.name), "a non-empty name used once"));
+            }
+        }
+        if self.runs.is_empty() {
+            return Err(bad("run", "[]".into(), "at least one [[run]]"));
+        }
+        let n_alpha = self.model.name.n_alpha();
+        let mut run_names = BTreeSet::new();
+        for (i, r) in self.runs.iter().enumerate() {
+            let ok_name = !r.name.is_empty()
+                && r.name.len() <= 64
+                && r.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
+                && !r.name.starts_with('.');
+            if !ok_name {
+                return Err(bad(
+                    &format!("run[{i}].name"),
+                    format!("{:?}", r.name),
+                    "1–64 characters from A–Z a–z 0–9 - _ . (not starting with .)",
+                ));
+            }
+            if !run_names.insert(r.name.clone()) {
+                return Err(bad(&format!("run[{i}].name"), format!("{:?}", r.name), "a name used by one run only"));
+            }
+            if r.name == "summary" || r.name == "report" {
+                return Err(bad(&format!("run[{i}].name"), format!("{:?}", r.name), "a name other than summary and report"));
+            }
+            if let Err(e) = r.controller.validate(n_alpha) {
+                return Err(bad(&format!("run[{i}].controller.{}", e.key), e.value.to_string(), e.allowed));
+            }
+        }
+        for (i, f) in self.figures.iter().enumerate() {
+            let ok_file = f.file.ends_with(".png")
+                && f.file.len() > 4
+                && f.file.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.');
+            if !ok_file {
+                return Err(bad(&format!("figure[{i}].file"), format!("{:?}", f.file), "a plain file name ending in .png"));
+            }
+            if f.runs.is_empty() {
+                return Err(bad(&format!("figure[{i}].runs"), "[]".into(), "at least one run name"));
+            }
+            for r in &f.runs {
+                if !run_names.contains(r) {
+                    return Err(bad(&format!("figure[{i}].runs"), format!("{r:?}"), "names of runs of this scenario"));
+                }
+            }
+            if let Some([a, b]) = f.time {
+                if !(a.is_finite() && b.is_finite() && a < b) {
+                    return Err(bad(&format!("figure[{i}].time"), format!("[{a}, {b}]"), "[t0, t1] with t0 < t1"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The robot model with the scenario's geometry.
+    pub fn robot(&self) -> MobileManipulator {
+        MobileManipulator::new(self.model.name, self.model.params.geometry())
+    }
+
+    /// The plant of run `run`.
+    pub fn plant(&self, run: &RunSpec) -> Plant {
+        Plant {
+            robot: self.robot(),
+            alpha: self.model.params.alpha(),
+            disturbance: run.disturbance.then(|| self.disturbance.clone()),
+            perturbation: run.perturbation.then(|| self.perturbation.clone()),
+        }
+    }
+
+    /// The initial state.
+    pub fn initial_state(&self) -> InitialState {
+        InitialState {
+            q: self.initial.q,
+            wheels: self.initial.wheels,
+            v: self.initial.v,
+        }
+    }
+
+    /// Integration settings.
+    pub fn settings(&self) -> SimulationSettings {
+        let s = &self.simulation;
+        SimulationSettings {
+            horizon: s.horizon,
+            step: s.step,
+            method: match s.integrator {
+                IntegratorName::Rk4 => Method::Rk4,
+                IntegratorName::Dopri5 => Method::Dopri5(Dopri5Settings {
+                    rtol: s.rtol,
+                    atol: s.atol,
+                    ..Dopri5Settings::default()
+                }),
+            },
+            output_interval: s.output_interval,
+            sample_period: (s.sample_period > 0.0).then_some(s.sample_period),
+            divergence_bound: s.divergence_bound,
+        }
+    }
+
+    /// Index of the run called `name`.
+    pub fn run_index(&self, name: &str) -> Option<usize> {
+        self.runs.iter().position(|r| r.name == name)
+    }
+}
+
+impl Scenario {
+    /// Simulates run `index`, sending its records to `observer`.
+    ///
+    /// # Panics
+    /// If `index` is out of range.
+    pub fn simulate<O: crate::Observer>(&self, index: usize, observer: &mut O) -> crate::Outcome {
+        let run = &self.runs[index];
+        let plant = self.plant(run);
+        let sim = crate::Simulation {
+            plant: &plant,
+            nominal: self.model.params.alpha(),
+            reference: &self.reference,
+            controller: &run.controller,
+            initial: self.initial_state(),
+            settings: self.settings(),
+        };
+        sim.run(observer)
+    }
+}
