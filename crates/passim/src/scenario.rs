@@ -154,6 +154,30 @@ pub struct FigureSpec {
     pub time: Option<[f64; 2]>,
 }
 
+/// `[report]`: which runs and windows the report's claims compare (the paper's three
+/// claims, spec `paper-scenario.md`). Optional; without it the report only tables.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportSection {
+    /// PID without disturbance.
+    pub pid_nominal: String,
+    /// Adaptive passivity-based without disturbance.
+    pub apbc_nominal: String,
+    /// PID with disturbance.
+    pub pid_disturbed: String,
+    /// Adaptive passivity-based with disturbance.
+    pub apbc_disturbed: String,
+    /// Window of the steady state (claims 2 and 3), e.g. `"15-30"`.
+    pub late_window: String,
+    /// Window before the disturbance (claim 2's baseline), e.g. `"5-10"`.
+    pub early_window: String,
+    /// An error counts as settled once `|e|` stays below this (rad).
+    pub settle_tolerance: f64,
+    /// Claim 3 holds when the counteraction gain `k` (see the report) exceeds this on
+    /// every input: that fraction of the disturbance is cancelled by the torques.
+    pub counteraction_min: f64,
+}
+
 /// `[[run]]`: one named run of the study.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -202,6 +226,9 @@ pub struct Scenario {
     /// Runs.
     #[serde(rename = "run")]
     pub runs: Vec<RunSpec>,
+    /// The claims the report checks.
+    #[serde(default)]
+    pub report: Option<ReportSection>,
 }
 
 /// True when `a` is an integer multiple of `b` (to rounding).
@@ -383,6 +410,29 @@ impl Scenario {
             }
             if let Err(e) = r.controller.validate(n_alpha) {
                 return Err(bad(&format!("run[{i}].controller.{}", e.key), e.value.to_string(), e.allowed));
+            }
+        }
+        if let Some(rep) = &self.report {
+            for (key, name) in [
+                ("report.pid_nominal", &rep.pid_nominal),
+                ("report.apbc_nominal", &rep.apbc_nominal),
+                ("report.pid_disturbed", &rep.pid_disturbed),
+                ("report.apbc_disturbed", &rep.apbc_disturbed),
+            ] {
+                if !run_names.contains(name) {
+                    return Err(bad(key, format!("{name:?}"), "the name of a run of this scenario"));
+                }
+            }
+            for (key, name) in [("report.late_window", &rep.late_window), ("report.early_window", &rep.early_window)] {
+                if !names.contains(name) {
+                    return Err(bad(key, format!("{name:?}"), "the name of a window of [metrics]"));
+                }
+            }
+            if !(rep.counteraction_min.is_finite() && rep.counteraction_min > 0.0) {
+                return Err(bad("report.counteraction_min", rep.counteraction_min.to_string(), "a finite number > 0"));
+            }
+            if !(rep.settle_tolerance.is_finite() && rep.settle_tolerance > 0.0) {
+                return Err(bad("report.settle_tolerance", rep.settle_tolerance.to_string(), "a finite number > 0"));
             }
         }
         for (i, f) in self.figures.iter().enumerate() {
