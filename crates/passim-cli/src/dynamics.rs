@@ -48,7 +48,11 @@ pub fn parse_params(settings: &[String]) -> Result<Parameters, UsageError> {
 }
 
 fn rows<const R: usize, const C: usize>(m: &passim::nalgebra::SMatrix<f64, R, C>) -> Value {
-    Value::Array((0..R).map(|i| json!((0..C).map(|j| m[(i, j)]).collect::<Vec<_>>())).collect())
+    Value::Array(
+        (0..R)
+            .map(|i| json!((0..C).map(|j| m[(i, j)]).collect::<Vec<_>>()))
+            .collect(),
+    )
 }
 
 fn vector<const R: usize>(v: &passim::nalgebra::SVector<f64, R>) -> Value {

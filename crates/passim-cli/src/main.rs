@@ -32,7 +32,11 @@ impl std::fmt::Display for UsageError {
 impl std::error::Error for UsageError {}
 
 #[derive(Parser)]
-#[command(name = "passim", version, about = "Model, simulate and control nonholonomic mobile manipulators")]
+#[command(
+    name = "passim",
+    version,
+    about = "Model, simulate and control nonholonomic mobile manipulators"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -134,7 +138,8 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Run { scenario, args } => {
             let text = fs::read_to_string(&scenario)
                 .map_err(|e| UsageError(format!("{}: cannot read: {e}", scenario.display())))?;
-            let sc = Scenario::from_toml(&text, &scenario.display().to_string()).map_err(|e| UsageError(e.to_string()))?;
+            let sc =
+                Scenario::from_toml(&text, &scenario.display().to_string()).map_err(|e| UsageError(e.to_string()))?;
             run_study(&sc, &args)
         }
         Command::Paper { args, print_scenario } => {
@@ -185,7 +190,11 @@ fn run_study(sc: &Scenario, args: &StudyArgs) -> Result<()> {
         .context("cannot start worker threads")?;
     let start = Instant::now();
     let n = sc.runs.len();
-    eprintln!("passim: scenario `{}`: {n} runs, model {}", sc.name, sc.model.name.name());
+    eprintln!(
+        "passim: scenario `{}`: {n} runs, model {}",
+        sc.name,
+        sc.model.name.name()
+    );
     let done = std::sync::atomic::AtomicUsize::new(0);
     let results = pool.install(|| {
         study::run_all(sc, &|r| {

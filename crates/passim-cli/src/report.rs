@@ -25,7 +25,13 @@ pub fn summary_table(scenario: &Scenario, runs: &[RunResult]) -> String {
                 Some(st) => st.rms.iter().map(|v| format!("{v:>10.3e}")).collect(),
                 None => vec![format!("{:>10}", "-"); 4],
             };
-            let _ = writeln!(s, "{:<18} {}  {}", r.name, cells.join(" "), status_text(&r.outcome.status));
+            let _ = writeln!(
+                s,
+                "{:<18} {}  {}",
+                r.name,
+                cells.join(" "),
+                status_text(&r.outcome.status)
+            );
         }
     }
     s
@@ -102,7 +108,13 @@ fn verdict(ok: bool) -> &'static str {
 /// The Markdown report.
 pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[String]) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "# Study `{}` (model `{}`)\n\n{}\n", scenario.name, scenario.model.name.name(), scenario.description);
+    let _ = writeln!(
+        s,
+        "# Study `{}` (model `{}`)\n\n{}\n",
+        scenario.name,
+        scenario.model.name.name(),
+        scenario.description
+    );
     let sim = &scenario.simulation;
     let _ = writeln!(
         s,
@@ -149,7 +161,12 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
     if !figures.is_empty() {
         let _ = writeln!(s, "\n## Figures\n");
         for f in figures {
-            let title = scenario.figures.iter().find(|x| &x.file == f).map(|x| x.title.as_str()).unwrap_or(f);
+            let title = scenario
+                .figures
+                .iter()
+                .find(|x| &x.file == f)
+                .map(|x| x.title.as_str())
+                .unwrap_or(f);
             let _ = writeln!(s, "### {title}\n\n![{title}]({f})\n");
         }
     }
@@ -287,13 +304,24 @@ fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, runs: &[RunR
         let ka = counteraction(&ad.records, &an.records, j, t0, t1);
         cancels &= ka > rep.counteraction_min;
         pid_cancels &= kp > rep.counteraction_min;
-        let est = rms_of(&ad.records, t0, t1, |r| r.diagnostics.tau_hat.map_or(f64::NAN, |h| h[j] - r.tau_dist[j]))
-            / rms_of(&ad.records, t0, t1, |r| r.tau_dist[j]);
-        let _ = writeln!(s, "| τ{} | {:.3} | {:.3} | {} |", ["r", "l", "1", "2"][j], kp, ka, e3(est));
+        let est = rms_of(&ad.records, t0, t1, |r| {
+            r.diagnostics.tau_hat.map_or(f64::NAN, |h| h[j] - r.tau_dist[j])
+        }) / rms_of(&ad.records, t0, t1, |r| r.tau_dist[j]);
+        let _ = writeln!(
+            s,
+            "| τ{} | {:.3} | {:.3} | {} |",
+            ["r", "l", "1", "2"][j],
+            kp,
+            ka,
+            e3(est)
+        );
     }
     let _ = writeln!(
         s,
-        "\n- The adaptive controller's torques cancel more than {} of the disturbance on every input (k > {}): {cancels} → {}.\n         - The paper reads fig. 7 as PID failing to counteract; measured, PID's k exceeds {} on every input too: {pid_cancels}.          Both feedback laws push back against the disturbance; what differs is the error left (claim 2).          Δτ also contains the response to the parameter perturbation, which runs together with the disturbance.",
+        "\n- The adaptive controller's torques cancel more than {} of the disturbance on every input (k > {}): {cancels} → {}.\n\
+         - The paper reads fig. 7 as PID failing to counteract; measured, PID's k exceeds {} on every input too: {pid_cancels}. \
+         Both feedback laws push back against the disturbance; what differs is the error left (claim 2). \
+         Δτ also contains the response to the parameter perturbation, which runs together with the disturbance.",
         rep.counteraction_min,
         rep.counteraction_min,
         verdict(cancels),

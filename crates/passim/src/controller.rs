@@ -74,7 +74,11 @@ fn check(name: &str, values: &[f64], min: f64, strict: bool) -> Result<(), GainE
             return Err(GainError {
                 key: format!("{name}[{i}]"),
                 value: v,
-                allowed: if strict { "a finite number > 0" } else { "a finite number >= 0" },
+                allowed: if strict {
+                    "a finite number > 0"
+                } else {
+                    "a finite number >= 0"
+                },
             });
         }
     }
@@ -215,7 +219,13 @@ impl Controller for PassivityBased {
         }
     }
     fn lyapunov(&self, u: &ControlInput<'_>, _: &[f64], alpha: &Alpha, _: &Vector4) -> Option<f64> {
-        Some(lyapunov_base(u, &sliding(u, &self.gamma), &self.gamma, &self.kd1, alpha))
+        Some(lyapunov_base(
+            u,
+            &sliding(u, &self.gamma),
+            &self.gamma,
+            &self.kd1,
+            alpha,
+        ))
     }
 }
 
@@ -296,7 +306,11 @@ impl Controller for AdaptivePassivity {
             z_dot[..N_ALPHA].fill(0.0);
         }
         for i in 0..4 {
-            z_dot[N_ALPHA + i] = if self.adapt_disturbance { self.gamma_d[i] * sl.s[i] } else { 0.0 };
+            z_dot[N_ALPHA + i] = if self.adapt_disturbance {
+                self.gamma_d[i] * sl.s[i]
+            } else {
+                0.0
+            };
         }
         y * alpha_hat - Vector4::from(self.kd1).component_mul(&sl.s) - tau_hat
     }

@@ -178,7 +178,9 @@ where
         }
         let k2 = f(t + C2 * h, &(x + k1 * (A21 * h)));
         let Some(k2) = k2 else { return fail(t, stats) };
-        let Some(k3) = f(t + C3 * h, &(x + (k1 * A31 + k2 * A32) * h)) else { return fail(t, stats) };
+        let Some(k3) = f(t + C3 * h, &(x + (k1 * A31 + k2 * A32) * h)) else {
+            return fail(t, stats);
+        };
         let Some(k4) = f(t + C4 * h, &(x + (k1 * A41 + k2 * A42 + k3 * A43) * h)) else {
             return fail(t, stats);
         };
@@ -188,9 +190,13 @@ where
         // A step that lands on a breakpoint sees the right-hand side's left limit there.
         let t_end_stage = if landing { (t + h).next_down() } else { t + h };
         let x6 = x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h;
-        let Some(k6) = f(t_end_stage, &x6) else { return fail(t, stats) };
+        let Some(k6) = f(t_end_stage, &x6) else {
+            return fail(t, stats);
+        };
         let x_new = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
-        let Some(k7) = f(t_end_stage, &x_new) else { return fail(t, stats) };
+        let Some(k7) = f(t_end_stage, &x_new) else {
+            return fail(t, stats);
+        };
         let err_vec = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
         let mut err = 0.0;
         for i in 0..N {

@@ -1,9 +1,9 @@
-#![doc = include_str!("../README.md")]
+#![doc = include_str!("../../../README.md")]
 
 mod controller;
 mod error;
-pub mod integrate;
 mod inputs;
+pub mod integrate;
 mod metrics;
 mod model;
 mod params;
@@ -13,26 +13,26 @@ mod signal;
 mod simulate;
 
 pub use controller::{
-    AdaptivePassivity, AnyController, ComputedTorque, ControlInput, Controller, Diagnostics, GainError,
-    PassivityBased, Pid, MAX_CONTROLLER_STATES,
+    AdaptivePassivity, AnyController, ComputedTorque, ControlInput, Controller, Diagnostics, GainError, PassivityBased,
+    Pid, MAX_CONTROLLER_STATES,
 };
 pub use error::ModelError;
 pub use inputs::{ParameterPerturbation, TorqueDisturbance};
 pub use metrics::{MetricsObserver, Window, WindowStats};
 pub use model::{
-    solve_spd, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics,
-    Regressor, Vector4, Vector5, MIN_PIVOT_RATIO,
+    solve_spd, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics, Regressor,
+    Vector4, Vector5, MIN_PIVOT_RATIO,
 };
 pub use params::{parameter_range, Alpha, Geometry, Parameters, ALPHA_NAMES, N_ALPHA, PARAMETER_NAMES};
 pub use reference::{BaseReference, Reference, ReferenceSample};
 pub use scenario::{
-    is_multiple, FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, ReportSection, RunSpec, Scenario,
-    ScenarioError, SimulationSection,
+    is_multiple, FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, ReportSection,
+    RunSpec, Scenario, ScenarioError, SimulationSection,
 };
 pub use signal::{Harmonic, Signal, Wave};
 pub use simulate::{
-    DivergenceReason, InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings,
-    State, Status, STATE_DIM,
+    DivergenceReason, InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings, State,
+    Status, STATE_DIM,
 };
 
 /// Re-export of the linear algebra crate used in every signature.

@@ -49,9 +49,7 @@ impl ModelKind {
         match name {
             "paper" => Ok(Self::Paper),
             "rigid" => Ok(Self::Rigid),
-            _ => Err(ModelError::UnknownModel {
-                name: name.to_string(),
-            }),
+            _ => Err(ModelError::UnknownModel { name: name.to_string() }),
         }
     }
 
@@ -299,12 +297,8 @@ impl MobileManipulator {
     pub fn potential(&self, q: &Vector5, alpha: &Alpha) -> f64 {
         let Geometry { l1, l2, g, .. } = self.geometry;
         match self.kind {
-            ModelKind::Paper => {
-                0.5 * l1 * alpha[M_1] * g * q[3].sin() + alpha[M_2] * g * (l1 + 0.5 * l2 * q[4].sin())
-            }
-            ModelKind::Rigid => {
-                alpha[M_1] * g * 0.5 * l1 + alpha[M_2] * g * (l1 + 0.5 * l2 * q[4].sin())
-            }
+            ModelKind::Paper => 0.5 * l1 * alpha[M_1] * g * q[3].sin() + alpha[M_2] * g * (l1 + 0.5 * l2 * q[4].sin()),
+            ModelKind::Rigid => alpha[M_1] * g * 0.5 * l1 + alpha[M_2] * g * (l1 + 0.5 * l2 * q[4].sin()),
         }
     }
 
@@ -395,7 +389,7 @@ pub fn solve_spd(d: &Matrix4, rhs: &Vector4) -> Result<Vector4, ModelError> {
         hi = hi.max(p);
     }
     let rcond = lo / hi;
-    if !(rcond >= MIN_PIVOT_RATIO) {
+    if rcond.is_nan() || rcond < MIN_PIVOT_RATIO {
         return Err(ModelError::SingularInertia { rcond });
     }
     Ok(chol.solve(rhs))

@@ -93,9 +93,7 @@ pub struct Geometry {
 impl Parameters {
     /// The inertial vector `α`.
     pub fn alpha(&self) -> Alpha {
-        Alpha::from([
-            self.m_p, self.m_1, self.m_2, self.i_p, self.i_1, self.i_2, self.i_2a,
-        ])
+        Alpha::from([self.m_p, self.m_1, self.m_2, self.i_p, self.i_1, self.i_2, self.i_2a])
     }
 
     /// Replaces the inertial entries by `alpha`.
@@ -123,7 +121,7 @@ impl Parameters {
 
     /// Value of the parameter called `name` (a name of [`PARAMETER_NAMES`]).
     pub fn get(&self, name: &str) -> Option<f64> {
-        self.slot(name).map(|s| *s)
+        self.slot(name).copied()
     }
 
     fn slot(&self, name: &str) -> Option<&f64> {
@@ -159,11 +157,7 @@ impl Parameters {
             "l1" => &mut self.l1,
             "l2" => &mut self.l2,
             "g" => &mut self.g,
-            _ => {
-                return Err(ModelError::UnknownParameter {
-                    name: name.to_string(),
-                })
-            }
+            _ => return Err(ModelError::UnknownParameter { name: name.to_string() }),
         };
         *slot = value;
         check_one(name, value)

@@ -69,7 +69,11 @@ impl Reference {
         let b = &self.base;
         let th = b.heading0 + b.yaw_rate * t;
         if b.yaw_rate.abs() < 1e-12 {
-            (x0 + b.speed * t * b.heading0.cos(), y0 + b.speed * t * b.heading0.sin(), th)
+            (
+                x0 + b.speed * t * b.heading0.cos(),
+                y0 + b.speed * t * b.heading0.sin(),
+                th,
+            )
         } else {
             let rho = b.speed / b.yaw_rate;
             (

@@ -284,7 +284,10 @@ impl Scenario {
         finite("reference.base.speed".into(), b.speed)?;
         finite("reference.base.yaw_rate".into(), b.yaw_rate)?;
         finite("reference.base.heading0".into(), b.heading0)?;
-        for (name, sig) in [("theta_1", &self.reference.theta_1), ("theta_2", &self.reference.theta_2)] {
+        for (name, sig) in [
+            ("theta_1", &self.reference.theta_1),
+            ("theta_2", &self.reference.theta_2),
+        ] {
             for (k, v) in sig.numbers() {
                 finite(format!("reference.{name}.{k}"), v)?;
             }
@@ -302,7 +305,11 @@ impl Scenario {
         pos("simulation.output_interval", sim.output_interval)?;
         pos("simulation.divergence_bound", sim.divergence_bound)?;
         if sim.step > sim.horizon {
-            return Err(bad("simulation.step", sim.step.to_string(), &format!("at most the horizon {}", sim.horizon)));
+            return Err(bad(
+                "simulation.step",
+                sim.step.to_string(),
+                &format!("at most the horizon {}", sim.horizon),
+            ));
         }
         if sim.horizon / sim.step > 1e9 {
             return Err(bad(
@@ -326,7 +333,11 @@ impl Scenario {
             ));
         }
         if !(sim.sample_period.is_finite() && sim.sample_period >= 0.0) {
-            return Err(bad("simulation.sample_period", sim.sample_period.to_string(), "0 (continuous) or a multiple of the step"));
+            return Err(bad(
+                "simulation.sample_period",
+                sim.sample_period.to_string(),
+                "0 (continuous) or a multiple of the step",
+            ));
         }
         if sim.sample_period > 0.0 {
             if sim.integrator != IntegratorName::Rk4 {
@@ -349,8 +360,16 @@ impl Scenario {
             pos("simulation.atol", sim.atol)?;
         }
         for (sec, start, chans) in [
-            ("disturbance", self.disturbance.start, self.disturbance.channels().to_vec()),
-            ("perturbation", self.perturbation.start, self.perturbation.channels().to_vec()),
+            (
+                "disturbance",
+                self.disturbance.start,
+                self.disturbance.channels().to_vec(),
+            ),
+            (
+                "perturbation",
+                self.perturbation.start,
+                self.perturbation.channels().to_vec(),
+            ),
         ] {
             if !(start.is_finite() && start >= 0.0) {
                 return Err(bad(&format!("{sec}.start"), start.to_string(), "a finite number >= 0"));
@@ -359,7 +378,10 @@ impl Scenario {
                 return Err(bad(
                     &format!("{sec}.start"),
                     start.to_string(),
-                    &format!("a multiple of the step {} s, so that a step ends where the input switches on", sim.step),
+                    &format!(
+                        "a multiple of the step {} s, so that a step ends where the input switches on",
+                        sim.step
+                    ),
                 ));
             }
             for (name, hs) in chans {
@@ -382,7 +404,11 @@ impl Scenario {
                 ));
             }
             if w.name.is_empty() || !names.insert(w.name.clone()) {
-                return Err(bad(&format!("metrics.windows[{i}].name"), format!("{:?}", w.name), "a non-empty name used once"));
+                return Err(bad(
+                    &format!("metrics.windows[{i}].name"),
+                    format!("{:?}", w.name),
+                    "a non-empty name used once",
+                ));
             }
         }
         if self.runs.is_empty() {
@@ -393,7 +419,9 @@ impl Scenario {
         for (i, r) in self.runs.iter().enumerate() {
             let ok_name = !r.name.is_empty()
                 && r.name.len() <= 64
-                && r.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
+                && r.name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
                 && !r.name.starts_with('.');
             if !ok_name {
                 return Err(bad(
@@ -403,13 +431,25 @@ impl Scenario {
                 ));
             }
             if !run_names.insert(r.name.clone()) {
-                return Err(bad(&format!("run[{i}].name"), format!("{:?}", r.name), "a name used by one run only"));
+                return Err(bad(
+                    &format!("run[{i}].name"),
+                    format!("{:?}", r.name),
+                    "a name used by one run only",
+                ));
             }
             if r.name == "summary" || r.name == "report" {
-                return Err(bad(&format!("run[{i}].name"), format!("{:?}", r.name), "a name other than summary and report"));
+                return Err(bad(
+                    &format!("run[{i}].name"),
+                    format!("{:?}", r.name),
+                    "a name other than summary and report",
+                ));
             }
             if let Err(e) = r.controller.validate(n_alpha) {
-                return Err(bad(&format!("run[{i}].controller.{}", e.key), e.value.to_string(), e.allowed));
+                return Err(bad(
+                    &format!("run[{i}].controller.{}", e.key),
+                    e.value.to_string(),
+                    e.allowed,
+                ));
             }
         }
         if let Some(rep) = &self.report {
@@ -423,36 +463,61 @@ impl Scenario {
                     return Err(bad(key, format!("{name:?}"), "the name of a run of this scenario"));
                 }
             }
-            for (key, name) in [("report.late_window", &rep.late_window), ("report.early_window", &rep.early_window)] {
+            for (key, name) in [
+                ("report.late_window", &rep.late_window),
+                ("report.early_window", &rep.early_window),
+            ] {
                 if !names.contains(name) {
                     return Err(bad(key, format!("{name:?}"), "the name of a window of [metrics]"));
                 }
             }
             if !(rep.counteraction_min.is_finite() && rep.counteraction_min > 0.0) {
-                return Err(bad("report.counteraction_min", rep.counteraction_min.to_string(), "a finite number > 0"));
+                return Err(bad(
+                    "report.counteraction_min",
+                    rep.counteraction_min.to_string(),
+                    "a finite number > 0",
+                ));
             }
             if !(rep.settle_tolerance.is_finite() && rep.settle_tolerance > 0.0) {
-                return Err(bad("report.settle_tolerance", rep.settle_tolerance.to_string(), "a finite number > 0"));
+                return Err(bad(
+                    "report.settle_tolerance",
+                    rep.settle_tolerance.to_string(),
+                    "a finite number > 0",
+                ));
             }
         }
         for (i, f) in self.figures.iter().enumerate() {
             let ok_file = f.file.ends_with(".png")
                 && f.file.len() > 4
-                && f.file.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.');
+                && f.file
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.');
             if !ok_file {
-                return Err(bad(&format!("figure[{i}].file"), format!("{:?}", f.file), "a plain file name ending in .png"));
+                return Err(bad(
+                    &format!("figure[{i}].file"),
+                    format!("{:?}", f.file),
+                    "a plain file name ending in .png",
+                ));
             }
             if f.runs.is_empty() {
                 return Err(bad(&format!("figure[{i}].runs"), "[]".into(), "at least one run name"));
             }
             for r in &f.runs {
                 if !run_names.contains(r) {
-                    return Err(bad(&format!("figure[{i}].runs"), format!("{r:?}"), "names of runs of this scenario"));
+                    return Err(bad(
+                        &format!("figure[{i}].runs"),
+                        format!("{r:?}"),
+                        "names of runs of this scenario",
+                    ));
                 }
             }
             if let Some([a, b]) = f.time {
                 if !(a.is_finite() && b.is_finite() && a < b) {
-                    return Err(bad(&format!("figure[{i}].time"), format!("[{a}, {b}]"), "[t0, t1] with t0 < t1"));
+                    return Err(bad(
+                        &format!("figure[{i}].time"),
+                        format!("[{a}, {b}]"),
+                        "[t0, t1] with t0 < t1",
+                    ));
                 }
             }
         }

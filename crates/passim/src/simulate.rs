@@ -246,7 +246,11 @@ impl<'a, C: Controller> Simulation<'a, C> {
     #[inline]
     fn input(&self, t: f64, x: &State, wheel_rates: [f64; 2]) -> ControlInput<'_> {
         let robot = &self.plant.robot;
-        let theta = robot.heading(self.initial.q[2], x[2] - self.initial.wheels[0], x[3] - self.initial.wheels[1]);
+        let theta = robot.heading(
+            self.initial.q[2],
+            x[2] - self.initial.wheels[0],
+            x[3] - self.initial.wheels[1],
+        );
         ControlInput {
             t,
             q: Vector5::new(x[0], x[1], theta, x[4], x[5]),
