@@ -5,12 +5,15 @@ use serde::{Deserialize, Serialize};
 
 use crate::{Alpha, Harmonic, Vector4};
 
-/// External torques added to the inputs `[τr, τl, τ1, τ2]` from `start` on.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// External torques added to the inputs `[τr, τl, τ1, τ2]` from `start` on:
+/// `τ_dist(t) = scale · Σ harmonics` per channel.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TorqueDisturbance {
     /// Time the disturbance switches on (s); zero before.
     pub start: f64,
+    /// Factor on every channel (1 = as written; swept in robustness studies).
+    pub scale: f64,
     /// Harmonics on the right wheel (N·m).
     pub tau_r: Vec<Harmonic>,
     /// Harmonics on the left wheel (N·m).
@@ -21,6 +24,19 @@ pub struct TorqueDisturbance {
     pub tau_2: Vec<Harmonic>,
 }
 
+impl Default for TorqueDisturbance {
+    fn default() -> Self {
+        Self {
+            start: 0.0,
+            scale: 1.0,
+            tau_r: Vec::new(),
+            tau_l: Vec::new(),
+            tau_1: Vec::new(),
+            tau_2: Vec::new(),
+        }
+    }
+}
+
 impl TorqueDisturbance {
     /// The disturbance torque at `t`.
     #[inline]
@@ -28,7 +44,7 @@ impl TorqueDisturbance {
         if t < self.start {
             return Vector4::zeros();
         }
-        let sum = |hs: &[Harmonic]| hs.iter().map(|h| h.value(t)).sum::<f64>();
+        let sum = |hs: &[Harmonic]| self.scale * hs.iter().map(|h| h.value(t)).sum::<f64>();
         Vector4::new(sum(&self.tau_r), sum(&self.tau_l), sum(&self.tau_1), sum(&self.tau_2))
     }
 

@@ -26,7 +26,7 @@ pub use model::{
 pub use params::{parameter_range, Alpha, Geometry, Parameters, ALPHA_NAMES, N_ALPHA, PARAMETER_NAMES};
 pub use reference::{BaseReference, Reference, ReferenceSample};
 pub use scenario::{
-    is_multiple, FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, ReportSection,
+    is_multiple, FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
     RunSpec, Scenario, ScenarioError, SimulationSection,
 };
 pub use signal::{Harmonic, Signal, Wave};

@@ -53,6 +53,52 @@ pub struct ModelSection {
     pub params: Parameters,
 }
 
+/// `[plant]`: how the true plant differs from the nominal model the controllers know.
+/// Each entry multiplies the nominal value of that entry of `α` (1 = exact knowledge).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlantSection {
+    /// Factor on `m_p`.
+    pub m_p: f64,
+    /// Factor on `m_1`.
+    pub m_1: f64,
+    /// Factor on `m_2`.
+    pub m_2: f64,
+    /// Factor on `I_p`.
+    #[serde(rename = "I_p")]
+    pub i_p: f64,
+    /// Factor on `I_1`.
+    #[serde(rename = "I_1")]
+    pub i_1: f64,
+    /// Factor on `I_2`.
+    #[serde(rename = "I_2")]
+    pub i_2: f64,
+    /// Factor on `I_2a`.
+    #[serde(rename = "I_2a")]
+    pub i_2a: f64,
+}
+
+impl Default for PlantSection {
+    fn default() -> Self {
+        Self {
+            m_p: 1.0,
+            m_1: 1.0,
+            m_2: 1.0,
+            i_p: 1.0,
+            i_1: 1.0,
+            i_2: 1.0,
+            i_2a: 1.0,
+        }
+    }
+}
+
+impl PlantSection {
+    /// The factors in the order of `α`.
+    pub fn factors(&self) -> crate::Alpha {
+        crate::Alpha::from([self.m_p, self.m_1, self.m_2, self.i_p, self.i_1, self.i_2, self.i_2a])
+    }
+}
+
 /// `[initial]`: the initial state.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -205,6 +251,9 @@ pub struct Scenario {
     pub description: String,
     /// Model and nominal parameters.
     pub model: ModelSection,
+    /// True plant against the nominal model (factors on `α`, default 1).
+    #[serde(default)]
+    pub plant: PlantSection,
     /// Initial state.
     pub initial: InitialSection,
     /// Reference.
@@ -270,6 +319,11 @@ impl Scenario {
         };
         if let Err(crate::ModelError::InvalidParameter { name, value, allowed }) = self.model.params.validate() {
             return Err(bad(&format!("model.params.{name}"), value.to_string(), allowed));
+        }
+        for (k, f) in self.plant.factors().iter().enumerate() {
+            if !(f.is_finite() && *f > 0.0) {
+                return Err(bad(&format!("plant.{}", crate::ALPHA_NAMES[k]), f.to_string(), "a finite factor > 0"));
+            }
         }
         for (i, v) in self.initial.q.iter().enumerate() {
             finite(format!("initial.q[{i}]"), *v)?;
@@ -391,6 +445,9 @@ impl Scenario {
                     finite(format!("{sec}.{name}[{i}].phase"), h.phase)?;
                 }
             }
+        }
+        if !(self.disturbance.scale.is_finite() && self.disturbance.scale >= 0.0) {
+            return Err(bad("disturbance.scale", self.disturbance.scale.to_string(), "a finite number >= 0"));
         }
         let mut names = BTreeSet::new();
         for (i, w) in self.metrics.windows.iter().enumerate() {
@@ -533,7 +590,7 @@ impl Scenario {
     pub fn plant(&self, run: &RunSpec) -> Plant {
         Plant {
             robot: self.robot(),
-            alpha: self.model.params.alpha(),
+            alpha: self.model.params.alpha().component_mul(&self.plant.factors()),
             disturbance: run.disturbance.then(|| self.disturbance.clone()),
             perturbation: run.perturbation.then(|| self.perturbation.clone()),
         }
