@@ -15,7 +15,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{Alpha, MobileManipulator, ReferenceSample, Vector4, Vector5, N_ALPHA};
+use crate::{Alpha, ArmTrig, MobileManipulator, ReferenceSample, Vector4, Vector5, N_ALPHA};
 
 /// Most internal states any controller here has (`α̂` and `τ̂_p`).
 pub const MAX_CONTROLLER_STATES: usize = N_ALPHA + 4;
@@ -31,6 +31,8 @@ pub struct ControlInput<'a> {
     pub eta: Vector4,
     /// Reduced rates `v`.
     pub v: Vector4,
+    /// Trigonometry of the arm angles (shared with the plant at the same state).
+    pub trig: ArmTrig,
     /// The reference at `t`.
     pub reference: ReferenceSample,
     /// The robot model the controller uses (its geometry is known).
@@ -172,7 +174,7 @@ fn sliding(u: &ControlInput<'_>, gamma: &[f64; 4]) -> Sliding {
 }
 
 fn lyapunov_base(u: &ControlInput<'_>, sl: &Sliding, gamma: &[f64; 4], kd1: &[f64; 4], alpha: &Alpha) -> f64 {
-    let red = u.robot.reduced(&u.q, &u.v, alpha);
+    let red = u.robot.reduced_trig(&u.trig, &u.v, alpha);
     let mut v = 0.5 * sl.s.dot(&(red.d * sl.s));
     for i in 0..4 {
         v += sl.e[i] * gamma[i] * kd1[i] * sl.e[i];
@@ -209,8 +211,8 @@ impl Controller for PassivityBased {
     #[inline]
     fn control(&self, u: &ControlInput<'_>, _: &[f64], _: &mut [f64]) -> Vector4 {
         let sl = sliding(u, &self.gamma);
-        let red = u.robot.reduced(&u.q, &u.v, u.nominal);
-        red.d * sl.vr_dot + red.f * sl.vr + red.n - Vector4::from(self.kd1).component_mul(&sl.s)
+        u.robot.inverse_dynamics(&u.trig, u.nominal, &u.v, &sl.vr, &sl.vr_dot)
+            - Vector4::from(self.kd1).component_mul(&sl.s)
     }
     fn diagnostics(&self, u: &ControlInput<'_>, _: &[f64]) -> Diagnostics {
         Diagnostics {
@@ -294,7 +296,7 @@ impl Controller for AdaptivePassivity {
     #[inline]
     fn control(&self, u: &ControlInput<'_>, z: &[f64], z_dot: &mut [f64]) -> Vector4 {
         let sl = sliding(u, &self.gamma);
-        let y = u.robot.regressor(&u.q, &u.v, &sl.vr, &sl.vr_dot);
+        let y = u.robot.regressor_trig(&u.trig, &u.v, &sl.vr, &sl.vr_dot);
         let alpha_hat = Alpha::from_column_slice(&z[..N_ALPHA]);
         let tau_hat = Vector4::from_column_slice(&z[N_ALPHA..N_ALPHA + 4]);
         if self.adapt_parameters {
@@ -375,9 +377,8 @@ impl Controller for ComputedTorque {
     fn control(&self, u: &ControlInput<'_>, _: &[f64], _: &mut [f64]) -> Vector4 {
         let e = u.eta - u.reference.eta;
         let ed = u.v - u.reference.v;
-        let red = u.robot.reduced(&u.q, &u.v, u.nominal);
         let a = u.reference.a - Vector4::from(self.kd).component_mul(&ed) - Vector4::from(self.kp).component_mul(&e);
-        red.d * a + red.f * u.v + red.n
+        u.robot.inverse_dynamics(&u.trig, u.nominal, &u.v, &u.v, &a)
     }
     fn diagnostics(&self, _: &ControlInput<'_>, _: &[f64]) -> Diagnostics {
         Diagnostics::default()

@@ -2,6 +2,7 @@
 
 mod controller;
 mod error;
+mod generated;
 mod inputs;
 pub mod integrate;
 mod metrics;
@@ -11,6 +12,7 @@ mod reference;
 mod scenario;
 mod signal;
 mod simulate;
+mod sweep;
 
 pub use controller::{
     AdaptivePassivity, AnyController, ComputedTorque, ControlInput, Controller, Diagnostics, GainError, PassivityBased,
@@ -20,20 +22,21 @@ pub use error::ModelError;
 pub use inputs::{ParameterPerturbation, TorqueDisturbance};
 pub use metrics::{MetricsObserver, Window, WindowStats};
 pub use model::{
-    solve_spd, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics, Regressor,
-    Vector4, Vector5, MIN_PIVOT_RATIO,
+    solve_spd, ArmTrig, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics,
+    Regressor, Vector4, Vector5, MIN_PIVOT_RATIO,
 };
 pub use params::{parameter_range, Alpha, Geometry, Parameters, ALPHA_NAMES, N_ALPHA, PARAMETER_NAMES};
 pub use reference::{BaseReference, Reference, ReferenceSample};
 pub use scenario::{
-    is_multiple, FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
-    RunSpec, Scenario, ScenarioError, SimulationSection,
+    is_multiple, FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection,
+    ReportSection, RunSpec, Scenario, ScenarioError, SimulationSection,
 };
 pub use signal::{Harmonic, Signal, Wave};
 pub use simulate::{
     DivergenceReason, InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings, State,
     Status, STATE_DIM,
 };
+pub use sweep::{get_path, set_path, Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 
 /// Re-export of the linear algebra crate used in every signature.
 pub use nalgebra;

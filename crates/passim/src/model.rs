@@ -10,9 +10,10 @@
 //! the equations it comes from. Linearity in `α` gives the regressor for free: its
 //! column `k` is the reduced dynamics of `M_k, G_k` alone.
 
-use nalgebra::{Cholesky, RowSVector, SMatrix, SVector};
+use nalgebra::{RowSVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
+use crate::generated;
 use crate::params::{Alpha, Geometry, N_ALPHA};
 use crate::ModelError;
 
@@ -32,6 +33,36 @@ pub type Regressor = SMatrix<f64, 4, N_ALPHA>;
 /// Below this ratio of smallest to largest squared Cholesky pivot, `D` is reported
 /// singular: the forward dynamics would amplify rounding by more than 1e12.
 pub const MIN_PIVOT_RATIO: f64 = 1e-12;
+
+/// Sines and cosines of the arm angles, computed once per state and shared by the plant
+/// and the controller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmTrig {
+    /// `sin θ1`.
+    pub s1: f64,
+    /// `cos θ1`.
+    pub c1: f64,
+    /// `sin θ2`.
+    pub s2: f64,
+    /// `cos θ2`.
+    pub c2: f64,
+}
+
+impl ArmTrig {
+    /// The trigonometry of `θ1, θ2`.
+    #[inline]
+    pub fn new(theta1: f64, theta2: f64) -> Self {
+        let (s1, c1) = theta1.sin_cos();
+        let (s2, c2) = theta2.sin_cos();
+        Self { s1, c1, s2, c2 }
+    }
+
+    /// The trigonometry of the arm angles of `q`.
+    #[inline]
+    pub fn of(q: &Vector5) -> Self {
+        Self::new(q[3], q[4])
+    }
+}
 
 /// Which model of the robot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -325,15 +356,83 @@ impl MobileManipulator {
     }
 
     /// Reduced dynamics `D, F, N` at `(q, v)`, with `q̇ = S(q) v`.
+    ///
+    /// Closed form (generated, see `references/codegen_reduced.py`); they depend on the
+    /// arm angles and `v` only, not on the base pose.
+    #[inline]
     pub fn reduced(&self, q: &Vector5, v: &Vector4, alpha: &Alpha) -> ReducedDynamics {
+        self.reduced_trig(&ArmTrig::of(q), v, alpha)
+    }
+
+    /// [`Self::reduced`] from precomputed arm trigonometry.
+    #[inline]
+    pub fn reduced_trig(&self, trig: &ArmTrig, v: &Vector4, alpha: &Alpha) -> ReducedDynamics {
+        let (d, f, n) = match self.kind {
+            ModelKind::Paper => generated::reduced_paper(trig, &self.geometry, alpha, v),
+            ModelKind::Rigid => generated::reduced_rigid(trig, &self.geometry, alpha, v),
+        };
+        ReducedDynamics { d, f, n }
+    }
+
+    /// `D` and the bias `h = F(v) v + N`: what the forward dynamics need.
+    #[inline]
+    pub fn mass_and_bias(&self, trig: &ArmTrig, v: &Vector4, alpha: &Alpha) -> (Matrix4, Vector4) {
+        match self.kind {
+            ModelKind::Paper => generated::mass_and_bias_paper(trig, &self.geometry, alpha, v),
+            ModelKind::Rigid => generated::mass_and_bias_rigid(trig, &self.geometry, alpha, v),
+        }
+    }
+
+    /// `D a + F(q, q̇) w + N` with `q̇ = S v`: the model-based part of the PBC and
+    /// computed-torque laws (`w = v_r, a = v̇_r`, or `w = v, a = v̇_d`).
+    #[inline]
+    pub fn inverse_dynamics(&self, trig: &ArmTrig, alpha: &Alpha, v: &Vector4, w: &Vector4, a: &Vector4) -> Vector4 {
+        match self.kind {
+            ModelKind::Paper => generated::inverse_dynamics_paper(trig, &self.geometry, alpha, v, w, a),
+            ModelKind::Rigid => generated::inverse_dynamics_rigid(trig, &self.geometry, alpha, v, w, a),
+        }
+    }
+
+    /// Regressor `Y(q, q̇, v_r, v̇_r)` with `Y α = D v̇_r + F v_r + N` (paper eq. 38).
+    #[inline]
+    pub fn regressor(&self, q: &Vector5, v: &Vector4, vr: &Vector4, vr_dot: &Vector4) -> Regressor {
+        self.regressor_trig(&ArmTrig::of(q), v, vr, vr_dot)
+    }
+
+    /// [`Self::regressor`] from precomputed arm trigonometry.
+    #[inline]
+    pub fn regressor_trig(&self, trig: &ArmTrig, v: &Vector4, vr: &Vector4, vr_dot: &Vector4) -> Regressor {
+        match self.kind {
+            ModelKind::Paper => generated::regressor_paper(trig, &self.geometry, v, vr, vr_dot),
+            ModelKind::Rigid => generated::regressor_rigid(trig, &self.geometry, v, vr, vr_dot),
+        }
+    }
+
+    /// Forward dynamics `v̇ = D⁻¹(τ − F v − N)`; `tau` includes any disturbance.
+    #[inline]
+    pub fn forward_dynamics(
+        &self,
+        q: &Vector5,
+        v: &Vector4,
+        alpha: &Alpha,
+        tau: &Vector4,
+    ) -> Result<Vector4, ModelError> {
+        let (d, h) = self.mass_and_bias(&ArmTrig::of(q), v, alpha);
+        solve_spd(&d, &(tau - h))
+    }
+
+    /// Reference implementation of [`Self::reduced`] from the full model's `M`, `C`,
+    /// `G` (row decomposition above): `D = SᵀMS`, `F = Sᵀ(MṠ + CS)`, `N = SᵀG`.
+    pub fn reduced_reference(&self, q: &Vector5, v: &Vector4, alpha: &Alpha) -> ReducedDynamics {
         let s = self.s_matrix(q);
         let sd = self.s_dot(q, v);
         let full = self.full(q, &(s * v), alpha);
         reduce(&full, &s, &sd)
     }
 
-    /// Regressor `Y(q, q̇, v_r, v̇_r)` with `Y α = D v̇_r + F v_r + N` (paper eq. 38).
-    pub fn regressor(&self, q: &Vector5, v: &Vector4, vr: &Vector4, vr_dot: &Vector4) -> Regressor {
+    /// Reference implementation of [`Self::regressor`]: column `k` is the reduced
+    /// dynamics of `M_k, G_k` alone (linearity in `α`).
+    pub fn regressor_reference(&self, q: &Vector5, v: &Vector4, vr: &Vector4, vr_dot: &Vector4) -> Regressor {
         let s = self.s_matrix(q);
         let sd = self.s_dot(q, v);
         let qdot = s * v;
@@ -355,18 +454,6 @@ impl MobileManipulator {
         y
     }
 
-    /// Forward dynamics `v̇ = D⁻¹(τ − F v − N)`; `tau` includes any disturbance.
-    pub fn forward_dynamics(
-        &self,
-        q: &Vector5,
-        v: &Vector4,
-        alpha: &Alpha,
-        tau: &Vector4,
-    ) -> Result<Vector4, ModelError> {
-        let red = self.reduced(q, v, alpha);
-        solve_spd(&red.d, &(tau - red.f * v - red.n))
-    }
-
     /// Kinetic energy `½ vᵀ D v`.
     pub fn kinetic(&self, q: &Vector5, v: &Vector4, alpha: &Alpha) -> f64 {
         let s = self.s_matrix(q);
@@ -376,15 +463,34 @@ impl MobileManipulator {
 }
 
 /// Solves `D x = rhs` for symmetric positive definite `D` by Cholesky, refusing a
-/// numerically singular `D` (see [`MIN_PIVOT_RATIO`]).
+/// numerically singular `D` (see [`MIN_PIVOT_RATIO`]). Written out for 4×4: the hot
+/// loop solves one such system per integrator stage.
+#[inline]
 pub fn solve_spd(d: &Matrix4, rhs: &Vector4) -> Result<Vector4, ModelError> {
-    let Some(chol) = Cholesky::new(*d) else {
-        return Err(ModelError::SingularInertia { rcond: 0.0 });
-    };
-    let l = chol.l_dirty();
+    let mut l = [[0.0_f64; 4]; 4];
+    let mut pivots = [0.0_f64; 4];
+    for j in 0..4 {
+        let mut p = d[(j, j)];
+        for k in 0..j {
+            p -= l[j][k] * l[j][k];
+        }
+        pivots[j] = p;
+        if !(p > 0.0) || !p.is_finite() {
+            return Err(ModelError::SingularInertia { rcond: 0.0 });
+        }
+        let ljj = p.sqrt();
+        l[j][j] = ljj;
+        let inv = 1.0 / ljj;
+        for i in j + 1..4 {
+            let mut s = d[(i, j)];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s * inv;
+        }
+    }
     let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
-    for i in 0..4 {
-        let p = l[(i, i)] * l[(i, i)];
+    for p in pivots {
         lo = lo.min(p);
         hi = hi.max(p);
     }
@@ -392,7 +498,23 @@ pub fn solve_spd(d: &Matrix4, rhs: &Vector4) -> Result<Vector4, ModelError> {
     if rcond.is_nan() || rcond < MIN_PIVOT_RATIO {
         return Err(ModelError::SingularInertia { rcond });
     }
-    Ok(chol.solve(rhs))
+    let mut y = [0.0_f64; 4];
+    for i in 0..4 {
+        let mut s = rhs[i];
+        for k in 0..i {
+            s -= l[i][k] * y[k];
+        }
+        y[i] = s / l[i][i];
+    }
+    let mut x = Vector4::zeros();
+    for i in (0..4).rev() {
+        let mut s = y[i];
+        for k in i + 1..4 {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s / l[i][i];
+    }
+    Ok(x)
 }
 
 fn combine<T>(parts: &[T; N_ALPHA], alpha: &Alpha) -> T

@@ -322,7 +322,11 @@ impl Scenario {
         }
         for (k, f) in self.plant.factors().iter().enumerate() {
             if !(f.is_finite() && *f > 0.0) {
-                return Err(bad(&format!("plant.{}", crate::ALPHA_NAMES[k]), f.to_string(), "a finite factor > 0"));
+                return Err(bad(
+                    &format!("plant.{}", crate::ALPHA_NAMES[k]),
+                    f.to_string(),
+                    "a finite factor > 0",
+                ));
             }
         }
         for (i, v) in self.initial.q.iter().enumerate() {
@@ -447,7 +451,11 @@ impl Scenario {
             }
         }
         if !(self.disturbance.scale.is_finite() && self.disturbance.scale >= 0.0) {
-            return Err(bad("disturbance.scale", self.disturbance.scale.to_string(), "a finite number >= 0"));
+            return Err(bad(
+                "disturbance.scale",
+                self.disturbance.scale.to_string(),
+                "a finite number >= 0",
+            ));
         }
         let mut names = BTreeSet::new();
         for (i, w) in self.metrics.windows.iter().enumerate() {

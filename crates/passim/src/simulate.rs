@@ -10,7 +10,9 @@ use nalgebra::SVector;
 
 use crate::controller::{ControlInput, Controller, Diagnostics, MAX_CONTROLLER_STATES};
 use crate::integrate::{dopri5, rk4_step, Dopri5Settings, Dopri5Stop};
-use crate::{Alpha, MobileManipulator, ParameterPerturbation, Reference, TorqueDisturbance, Vector4, Vector5};
+use crate::{
+    solve_spd, Alpha, ArmTrig, MobileManipulator, ParameterPerturbation, Reference, TorqueDisturbance, Vector4, Vector5,
+};
 
 const PLANT: usize = 10;
 const EFFORT: usize = 10;
@@ -256,6 +258,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
             q: Vector5::new(x[0], x[1], theta, x[4], x[5]),
             eta: Vector4::new(x[2], x[3], x[4], x[5]),
             v: Vector4::new(x[6], x[7], x[8], x[9]),
+            trig: ArmTrig::new(x[4], x[5]),
             reference: self.reference.sample(t, wheel_rates),
             robot,
             nominal: &self.nominal,
@@ -282,11 +285,8 @@ impl<'a, C: Controller> Simulation<'a, C> {
         };
         let dist = self.plant.disturbance_at(t);
         let alpha = self.plant.alpha_at(t);
-        let vdot = self
-            .plant
-            .robot
-            .forward_dynamics(&u.q, &u.v, &alpha, &(h.tau + dist))
-            .ok()?;
+        let (d, bias) = self.plant.robot.mass_and_bias(&u.trig, &u.v, &alpha);
+        let vdot = solve_spd(&d, &(h.tau + dist - bias)).ok()?;
         let r = self.plant.robot.geometry.r;
         let speed = 0.5 * r * (u.v[0] + u.v[1]);
         let (s, c) = u.q[2].sin_cos();

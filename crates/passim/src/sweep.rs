@@ -1,0 +1,908 @@
+//! Sweep files (TOML): Monte-Carlo and grid robustness studies over a base scenario.
+//!
+//! A sweep names a base [`Scenario`] file, a number of samples, a seed, a success
+//! criterion, and a list of `[[vary]]` entries. Each entry names a number of the
+//! scenario by its dotted path in the scenario's TOML (`"plant.m_p"`,
+//! `"disturbance.tau_r[0].frequency"`, `"run[2].controller.kd1[0]"`) and gives its
+//! distribution:
+//!
+//! ```toml
+//! scenario = "paper.toml"       # relative to the sweep file
+//! samples = 1000                # random draws (per grid point)
+//! seed = 1
+//! threshold = 0.02              # rad
+//! success_window = "15-30"      # a window of the scenario's [metrics]
+//!
+//! [[vary]]
+//! key = "plant.m_p"
+//! distribution = "uniform"      # or "normal", "log-uniform", "grid"
+//! min = 0.7
+//! max = 1.3
+//! ```
+//!
+//! Sample `k` of a sweep is fully determined by `(seed, k)`: its random values come from
+//! [`SplitMix64::for_stream`]`(seed, k, i)` for vary entry `i`, its grid values from the
+//! digits of `k / samples` (see [`Sweep::values`]). A sample's values therefore never
+//! depend on the order in which samples are run, on the number of threads, or on how the
+//! samples are split into shards.
+//!
+//! A sampled scenario is built by converting the base scenario to a [`toml::Value`],
+//! setting each varied number at its path ([`set_path`]), deserializing back and
+//! validating: a value that makes the scenario invalid (a negative mass factor from a
+//! normal draw, say) is an error naming the sweep file, the sample, the key and the value.
+
+use std::collections::BTreeSet;
+
+use serde::Deserialize;
+
+use crate::{Scenario, ScenarioError, Status, WindowStats};
+
+/// Largest number of samples a sweep may have (random draws × grid points).
+pub const MAX_SWEEP_SAMPLES: u64 = 100_000_000;
+
+/// Errors of sweep files and sampled scenarios.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SweepError {
+    /// Not valid TOML or not matching the schema (the parser's message carries line,
+    /// column and key).
+    #[error("{file}: {message}")]
+    Parse {
+        /// The sweep file.
+        file: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A value outside its allowed range.
+    #[error("{file}: `{key}` = {value} is not allowed: expected {allowed}")]
+    Invalid {
+        /// The sweep file.
+        file: String,
+        /// Dotted key path in the sweep file.
+        key: String,
+        /// The value, as text.
+        value: String,
+        /// The allowed range.
+        allowed: String,
+    },
+    /// A key that is missing, not used, or does not fit the base scenario.
+    #[error("{file}: `{key}`: {message}")]
+    Key {
+        /// The sweep file.
+        file: String,
+        /// Dotted key path in the sweep file.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A sample whose values make the scenario invalid.
+    #[error("{file}: sample {sample}: {message}")]
+    Sample {
+        /// The sweep file.
+        file: String,
+        /// The sample's index.
+        sample: u64,
+        /// Which key and value, and why the scenario is invalid.
+        message: String,
+    },
+}
+
+/// The distribution of one varied number.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Distribution {
+    /// `distribution = "uniform"`: uniform on `[min, max]`.
+    Uniform {
+        /// Lower bound.
+        min: f64,
+        /// Upper bound (`>= min`).
+        max: f64,
+    },
+    /// `distribution = "normal"`: Gaussian (Box–Muller), unbounded.
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation (`>= 0`).
+        std: f64,
+    },
+    /// `distribution = "log-uniform"`: `ln x` uniform on `[ln min, ln max]`.
+    LogUniform {
+        /// Lower bound (`> 0`).
+        min: f64,
+        /// Upper bound (`>= min`).
+        max: f64,
+    },
+    /// `distribution = "grid"`: every value in turn; grids combine as a Cartesian
+    /// product, and every grid point gets `samples` random draws of the other entries.
+    Grid {
+        /// The values (at least one).
+        values: Vec<f64>,
+    },
+}
+
+impl Distribution {
+    /// The name used in sweep files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Uniform { .. } => "uniform",
+            Self::Normal { .. } => "normal",
+            Self::LogUniform { .. } => "log-uniform",
+            Self::Grid { .. } => "grid",
+        }
+    }
+
+    /// One random draw; `None` for a grid, whose values are enumerated, not drawn.
+    ///
+    /// Uniform and log-uniform use one draw of `rng`, normal two (Box–Muller).
+    pub fn draw(&self, rng: &mut SplitMix64) -> Option<f64> {
+        match *self {
+            Self::Uniform { min, max } => {
+                if min == max {
+                    Some(min)
+                } else {
+                    Some((min + (max - min) * rng.next_f64()).clamp(min, max))
+                }
+            }
+            Self::Normal { mean, std } => {
+                // Box–Muller: u1 in (0, 1] keeps the logarithm finite.
+                let u1 = 1.0 - rng.next_f64();
+                let u2 = rng.next_f64();
+                let z = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+                Some(mean + std * z)
+            }
+            Self::LogUniform { min, max } => {
+                if min == max {
+                    Some(min)
+                } else {
+                    let (a, b) = (min.ln(), max.ln());
+                    Some((a + (b - a) * rng.next_f64()).exp().clamp(min, max))
+                }
+            }
+            Self::Grid { .. } => None,
+        }
+    }
+
+    /// A short description, e.g. `uniform [0.7, 1.3]`.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Uniform { min, max } => format!("uniform [{min}, {max}]"),
+            Self::Normal { mean, std } => format!("normal (mean {mean}, std {std})"),
+            Self::LogUniform { min, max } => format!("log-uniform [{min}, {max}]"),
+            Self::Grid { values } => {
+                let v: Vec<String> = values.iter().map(|x| x.to_string()).collect();
+                format!("grid [{}]", v.join(", "))
+            }
+        }
+    }
+}
+
+/// One `[[vary]]` entry: a number of the scenario and its distribution.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vary {
+    /// Dotted path into the scenario's TOML, e.g. `"plant.m_p"` or `"initial.q[3]"`.
+    pub key: String,
+    /// Its distribution.
+    pub distribution: Distribution,
+}
+
+/// A validated sweep file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sweep {
+    /// Name (the file's stem unless given).
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// The base scenario's path, relative to the sweep file.
+    pub scenario: String,
+    /// Random draws per grid point (the number of samples when there is no grid).
+    pub samples: u64,
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// A sample succeeds for a run when the run completed and every coordinate's RMS
+    /// error over `success_window` is below this (rad).
+    pub threshold: f64,
+    /// Name of the metric window of the success criterion.
+    pub success_window: String,
+    /// Names of the base scenario's runs to simulate; empty = all of them.
+    pub runs: Vec<String>,
+    /// The varied numbers.
+    pub vary: Vec<Vary>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweep {
+    #[serde(default)]
+    name: Option<String>,
+    #[serde(default)]
+    description: String,
+    scenario: String,
+    samples: u64,
+    seed: u64,
+    threshold: f64,
+    success_window: String,
+    #[serde(default)]
+    runs: Vec<String>,
+    #[serde(default)]
+    vary: Vec<RawVary>,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+enum DistName {
+    Uniform,
+    Normal,
+    LogUniform,
+    Grid,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawVary {
+    key: String,
+    distribution: DistName,
+    #[serde(default)]
+    min: Option<f64>,
+    #[serde(default)]
+    max: Option<f64>,
+    #[serde(default)]
+    mean: Option<f64>,
+    #[serde(default)]
+    std: Option<f64>,
+    #[serde(default)]
+    values: Option<Vec<f64>>,
+}
+
+/// Most values a grid may list.
+const MAX_GRID_VALUES: usize = 100_000;
+
+impl Sweep {
+    /// Parses and validates a sweep file; `file` names it in messages (and gives the
+    /// default name, its stem). The base scenario is checked by [`SweepPlan::new`].
+    pub fn from_toml(text: &str, file: &str) -> Result<Self, SweepError> {
+        let raw: RawSweep = toml::from_str(text).map_err(|e| SweepError::Parse {
+            file: file.to_string(),
+            message: e.to_string().trim_end().replace('\n', " | "),
+        })?;
+        let bad = |key: &str, value: String, allowed: &str| SweepError::Invalid {
+            file: file.to_string(),
+            key: key.to_string(),
+            value,
+            allowed: allowed.to_string(),
+        };
+        let keyerr = |key: String, message: String| SweepError::Key {
+            file: file.to_string(),
+            key,
+            message,
+        };
+        let name = match raw.name {
+            Some(n) => {
+                if n.is_empty() {
+                    return Err(bad("name", "\"\"".into(), "a non-empty name"));
+                }
+                n
+            }
+            None => std::path::Path::new(file)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .filter(|s| !s.is_empty())
+                .unwrap_or_else(|| "sweep".into()),
+        };
+        if raw.scenario.is_empty() {
+            return Err(bad("scenario", "\"\"".into(), "the path of the base scenario file"));
+        }
+        if raw.samples == 0 {
+            return Err(bad("samples", "0".into(), "a number of samples >= 1"));
+        }
+        if !(raw.threshold.is_finite() && raw.threshold > 0.0) {
+            return Err(bad("threshold", raw.threshold.to_string(), "a finite number > 0 (rad)"));
+        }
+        if raw.success_window.is_empty() {
+            return Err(bad(
+                "success_window",
+                "\"\"".into(),
+                "the name of a window of the scenario's [metrics]",
+            ));
+        }
+        let mut seen = BTreeSet::new();
+        for (i, r) in raw.runs.iter().enumerate() {
+            if r.is_empty() || !seen.insert(r.clone()) {
+                return Err(bad(&format!("runs[{i}]"), format!("{r:?}"), "a run name listed once"));
+            }
+        }
+        if raw.vary.is_empty() {
+            return Err(keyerr(
+                "vary".into(),
+                "at least one [[vary]] entry is needed (key and distribution)".into(),
+            ));
+        }
+        let mut keys = BTreeSet::new();
+        let mut vary = Vec::with_capacity(raw.vary.len());
+        for (i, v) in raw.vary.into_iter().enumerate() {
+            let at = |k: &str| format!("vary[{i}].{k}");
+            if let Err(m) = parse_path(&v.key) {
+                return Err(keyerr(at("key"), format!("{:?} is not a key path: {m}", v.key)));
+            }
+            if !keys.insert(v.key.clone()) {
+                return Err(keyerr(
+                    at("key"),
+                    format!("{:?} is varied by an earlier entry already", v.key),
+                ));
+            }
+            let (dist, used): (Distribution, &[&str]) = match v.distribution {
+                DistName::Uniform | DistName::LogUniform => {
+                    let log = v.distribution == DistName::LogUniform;
+                    let dname = if log { "log-uniform" } else { "uniform" };
+                    let min = v.min.ok_or_else(|| {
+                        keyerr(
+                            at("min"),
+                            format!("missing: distribution \"{dname}\" needs min and max"),
+                        )
+                    })?;
+                    let max = v.max.ok_or_else(|| {
+                        keyerr(
+                            at("max"),
+                            format!("missing: distribution \"{dname}\" needs min and max"),
+                        )
+                    })?;
+                    if log {
+                        if !(min.is_finite() && min > 0.0) {
+                            return Err(bad(&at("min"), min.to_string(), "a finite number > 0 (log-uniform)"));
+                        }
+                    } else if !min.is_finite() {
+                        return Err(bad(&at("min"), min.to_string(), "a finite number"));
+                    }
+                    if !(max.is_finite() && max >= min) {
+                        return Err(bad(
+                            &at("max"),
+                            max.to_string(),
+                            &format!("a finite number >= min = {min}"),
+                        ));
+                    }
+                    let d = if log {
+                        Distribution::LogUniform { min, max }
+                    } else {
+                        Distribution::Uniform { min, max }
+                    };
+                    (d, &["min", "max"])
+                }
+                DistName::Normal => {
+                    let mean = v.mean.ok_or_else(|| {
+                        keyerr(at("mean"), "missing: distribution \"normal\" needs mean and std".into())
+                    })?;
+                    let std = v.std.ok_or_else(|| {
+                        keyerr(at("std"), "missing: distribution \"normal\" needs mean and std".into())
+                    })?;
+                    if !mean.is_finite() {
+                        return Err(bad(&at("mean"), mean.to_string(), "a finite number"));
+                    }
+                    if !(std.is_finite() && std >= 0.0) {
+                        return Err(bad(&at("std"), std.to_string(), "a finite number >= 0"));
+                    }
+                    (Distribution::Normal { mean, std }, &["mean", "std"])
+                }
+                DistName::Grid => {
+                    let values = v.values.clone().ok_or_else(|| {
+                        keyerr(
+                            at("values"),
+                            "missing: distribution \"grid\" needs values = [...]".into(),
+                        )
+                    })?;
+                    if values.is_empty() || values.len() > MAX_GRID_VALUES {
+                        return Err(bad(
+                            &at("values"),
+                            format!("a list of {}", values.len()),
+                            &format!("1 to {MAX_GRID_VALUES} values"),
+                        ));
+                    }
+                    for (j, x) in values.iter().enumerate() {
+                        if !x.is_finite() {
+                            return Err(bad(&format!("vary[{i}].values[{j}]"), x.to_string(), "a finite number"));
+                        }
+                    }
+                    (Distribution::Grid { values }, &["values"])
+                }
+            };
+            for (k, present) in [
+                ("min", v.min.is_some()),
+                ("max", v.max.is_some()),
+                ("mean", v.mean.is_some()),
+                ("std", v.std.is_some()),
+                ("values", v.values.is_some()),
+            ] {
+                if present && !used.contains(&k) {
+                    return Err(keyerr(
+                        at(k),
+                        format!(
+                            "not used by distribution \"{}\", which takes {}",
+                            dist.name(),
+                            used.join(" and ")
+                        ),
+                    ));
+                }
+            }
+            vary.push(Vary {
+                key: v.key,
+                distribution: dist,
+            });
+        }
+        let sweep = Sweep {
+            name,
+            description: raw.description,
+            scenario: raw.scenario,
+            samples: raw.samples,
+            seed: raw.seed,
+            threshold: raw.threshold,
+            success_window: raw.success_window,
+            runs: raw.runs,
+            vary,
+        };
+        match sweep.checked_total() {
+            Some(n) if n <= MAX_SWEEP_SAMPLES => Ok(sweep),
+            _ => Err(bad(
+                "samples",
+                sweep.samples.to_string(),
+                &format!(
+                    "at most {MAX_SWEEP_SAMPLES} samples in all (samples × {} grid points)",
+                    sweep.grid_points()
+                ),
+            )),
+        }
+    }
+
+    fn checked_total(&self) -> Option<u64> {
+        self.vary.iter().try_fold(self.samples, |acc, v| match &v.distribution {
+            Distribution::Grid { values } => acc.checked_mul(values.len() as u64),
+            _ => Some(acc),
+        })
+    }
+
+    /// Number of grid points: the product of the grids' sizes (1 without a grid).
+    pub fn grid_points(&self) -> u64 {
+        self.vary
+            .iter()
+            .map(|v| match &v.distribution {
+                Distribution::Grid { values } => values.len() as u64,
+                _ => 1,
+            })
+            .fold(1u64, |a, b| a.saturating_mul(b))
+    }
+
+    /// Total number of samples: `samples × grid_points()`.
+    pub fn total_samples(&self) -> u64 {
+        self.checked_total().unwrap_or(u64::MAX)
+    }
+
+    /// The values of sample `k`, one per vary entry, in the file's order.
+    ///
+    /// Random entries: `distribution.draw(SplitMix64::for_stream(seed, k, i))` for entry
+    /// `i`. Grid entries: grid point `g = k / samples`, written in mixed radix over the
+    /// grids in file order with the last grid varying fastest (like nested loops).
+    pub fn values(&self, k: u64) -> Vec<f64> {
+        let mut g = k / self.samples;
+        let mut out = vec![0.0; self.vary.len()];
+        for (i, v) in self.vary.iter().enumerate().rev() {
+            if let Distribution::Grid { values } = &v.distribution {
+                let n = values.len() as u64;
+                out[i] = values[(g % n) as usize];
+                g /= n;
+            }
+        }
+        for (i, v) in self.vary.iter().enumerate() {
+            let mut rng = SplitMix64::for_stream(self.seed, k, i as u64);
+            if let Some(x) = v.distribution.draw(&mut rng) {
+                out[i] = x;
+            }
+        }
+        out
+    }
+}
+
+/// SplitMix64 (Steele, Lea & Flood 2014; Vigna's reference constants): a 64-bit state
+/// advanced by the golden-ratio increment and passed through a bijective mixing
+/// function. Small, fast, statistically good for simulation inputs (not cryptographic).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SplitMix64 {
+    state: u64,
+}
+
+const GOLDEN_GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// The SplitMix64 finalizer (a bijection of `u64`).
+fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl SplitMix64 {
+    /// A generator starting from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self { state: seed }
+    }
+
+    /// The generator of vary entry `vary` of sample `sample` in a sweep seeded `seed`:
+    /// its state is `h(h(h(seed + γ) + sample + γ) + vary + γ)` with `h` the SplitMix64
+    /// finalizer and `γ` the golden-ratio increment (wrapping arithmetic), so that every
+    /// `(seed, sample, vary)` gets its own, well-mixed stream.
+    pub fn for_stream(seed: u64, sample: u64, vary: u64) -> Self {
+        let mut h = mix64(seed.wrapping_add(GOLDEN_GAMMA));
+        for x in [sample, vary] {
+            h = mix64(h.wrapping_add(x).wrapping_add(GOLDEN_GAMMA));
+        }
+        Self::new(h)
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(GOLDEN_GAMMA);
+        mix64(self.state)
+    }
+
+    /// A uniform number in `[0, 1)` with 53 random bits.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+/// One step of a key path: a table key or an array index.
+#[derive(Clone, Debug, PartialEq, Eq)]
+enum Step {
+    Key(String),
+    Index(usize),
+}
+
+fn parse_path(path: &str) -> Result<Vec<Step>, String> {
+    if path.is_empty() {
+        return Err("empty".into());
+    }
+    let mut steps = Vec::new();
+    for part in path.split('.') {
+        let (name, mut rest) = match part.find('[') {
+            Some(p) => (&part[..p], &part[p..]),
+            None => (part, ""),
+        };
+        if name.is_empty() && (steps.is_empty() || rest.is_empty()) {
+            return Err(format!(
+                "empty key in {path:?} (write e.g. \"plant.m_p\" or \"run[2].controller.kd1[0]\")"
+            ));
+        }
+        if name.contains(']') || name.chars().any(char::is_whitespace) {
+            return Err(format!("bad key {name:?}"));
+        }
+        if !name.is_empty() {
+            steps.push(Step::Key(name.to_string()));
+        }
+        while !rest.is_empty() {
+            let close = rest.find(']').ok_or_else(|| format!("unclosed `[` in {part:?}"))?;
+            let idx = &rest[1..close];
+            if idx.is_empty() || !idx.bytes().all(|b| b.is_ascii_digit()) {
+                return Err(format!("bad index [{idx}] in {part:?}: expected a number, e.g. [0]"));
+            }
+            let i: usize = idx.parse().map_err(|_| format!("index [{idx}] is too large"))?;
+            steps.push(Step::Index(i));
+            rest = &rest[close + 1..];
+            if !rest.is_empty() && !rest.starts_with('[') {
+                return Err(format!("unexpected {rest:?} after an index in {part:?}"));
+            }
+        }
+    }
+    Ok(steps)
+}
+
+fn describe_steps(steps: &[Step]) -> String {
+    let mut s = String::new();
+    for st in steps {
+        match st {
+            Step::Key(k) => {
+                if !s.is_empty() {
+                    s.push('.');
+                }
+                s.push_str(k);
+            }
+            Step::Index(i) => s.push_str(&format!("[{i}]")),
+        }
+    }
+    if s.is_empty() {
+        "the top level".into()
+    } else {
+        format!("`{s}`")
+    }
+}
+
+fn walk<'a>(root: &'a mut toml::Value, steps: &[Step]) -> Result<&'a mut toml::Value, String> {
+    let mut cur = root;
+    for (n, st) in steps.iter().enumerate() {
+        let here = describe_steps(&steps[..n]);
+        cur = match st {
+            Step::Key(k) => match cur {
+                toml::Value::Table(t) => {
+                    if !t.contains_key(k) {
+                        let keys: Vec<&str> = t.keys().map(String::as_str).collect();
+                        return Err(format!("no key `{k}` in {here} (it has: {})", keys.join(", ")));
+                    }
+                    t.get_mut(k).expect("checked")
+                }
+                other => return Err(format!("{here} is {}, not a table", kind(other))),
+            },
+            Step::Index(i) => match cur {
+                toml::Value::Array(a) => {
+                    let len = a.len();
+                    a.get_mut(*i)
+                        .ok_or_else(|| format!("index [{i}] is out of range: {here} has {len} entries"))?
+                }
+                other => return Err(format!("{here} is {}, not an array", kind(other))),
+            },
+        };
+    }
+    Ok(cur)
+}
+
+fn kind(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::String(_) => "a string",
+        toml::Value::Integer(_) => "an integer",
+        toml::Value::Float(_) => "a number",
+        toml::Value::Boolean(_) => "a boolean",
+        toml::Value::Datetime(_) => "a date",
+        toml::Value::Array(_) => "an array",
+        toml::Value::Table(_) => "a table",
+    }
+}
+
+/// The value at a dotted path (`"a.b[2].c"`: table keys and `[i]` indices).
+pub fn get_path<'a>(root: &'a toml::Value, path: &str) -> Result<&'a toml::Value, String> {
+    let steps = parse_path(path)?;
+    let mut cur = root;
+    for (n, st) in steps.iter().enumerate() {
+        let here = describe_steps(&steps[..n]);
+        cur = match (st, cur) {
+            (Step::Key(k), toml::Value::Table(t)) => t.get(k).ok_or_else(|| {
+                let keys: Vec<&str> = t.keys().map(String::as_str).collect();
+                format!("no key `{k}` in {here} (it has: {})", keys.join(", "))
+            })?,
+            (Step::Index(i), toml::Value::Array(a)) => a
+                .get(*i)
+                .ok_or_else(|| format!("index [{i}] is out of range: {here} has {} entries", a.len()))?,
+            (Step::Key(_), other) => return Err(format!("{here} is {}, not a table", kind(other))),
+            (Step::Index(_), other) => return Err(format!("{here} is {}, not an array", kind(other))),
+        };
+    }
+    Ok(cur)
+}
+
+/// Replaces the value at a dotted path (table keys and `[i]` indices, e.g.
+/// `"run[2].controller.kd1[0]"`). The path must exist: nothing is created.
+pub fn set_path(root: &mut toml::Value, path: &str, value: toml::Value) -> Result<(), String> {
+    let steps = parse_path(path)?;
+    *walk(root, &steps)? = value;
+    Ok(())
+}
+
+/// A number as the TOML value replacing `old`: an integer where the scenario has an
+/// integer and `x` is integral, a float otherwise.
+fn number_like(old: &toml::Value, x: f64) -> toml::Value {
+    match old {
+        toml::Value::Integer(_) if x.fract() == 0.0 && x.abs() < 9.0e15 => toml::Value::Integer(x as i64),
+        _ => toml::Value::Float(x),
+    }
+}
+
+/// A sweep bound to its base scenario: ready to build any sample's scenario.
+#[derive(Clone, Debug)]
+pub struct SweepPlan {
+    /// The sweep.
+    pub sweep: Sweep,
+    /// The sweep file's name in messages.
+    pub file: String,
+    /// The base scenario.
+    pub base: Scenario,
+    /// The base scenario's name in messages.
+    pub base_file: String,
+    /// Indices of the simulated runs in the base scenario, in its order.
+    pub runs: Vec<usize>,
+    /// Index of the success window in the scenario's `[metrics]`.
+    pub window: usize,
+    base_value: toml::Value,
+}
+
+impl SweepPlan {
+    /// Checks `sweep` against `base`: every vary key is a number of the scenario, the
+    /// runs and the success window exist.
+    pub fn new(sweep: Sweep, file: &str, base: Scenario, base_file: &str) -> Result<Self, SweepError> {
+        let keyerr = |key: String, message: String| SweepError::Key {
+            file: file.to_string(),
+            key,
+            message,
+        };
+        let base_value = toml::Value::try_from(&base).map_err(|e| {
+            keyerr(
+                "scenario".into(),
+                format!("{base_file}: cannot convert the scenario to TOML: {e}"),
+            )
+        })?;
+        for (i, v) in sweep.vary.iter().enumerate() {
+            match get_path(&base_value, &v.key) {
+                Ok(toml::Value::Float(_) | toml::Value::Integer(_)) => {}
+                Ok(other) => {
+                    return Err(keyerr(
+                        format!("vary[{i}].key"),
+                        format!(
+                            "{:?} is {} in the base scenario {base_file}; only numbers can be varied",
+                            v.key,
+                            kind(other)
+                        ),
+                    ))
+                }
+                Err(m) => {
+                    return Err(keyerr(
+                        format!("vary[{i}].key"),
+                        format!("{:?} is not in the base scenario {base_file}: {m}", v.key),
+                    ))
+                }
+            }
+        }
+        let window = base
+            .metrics
+            .windows
+            .iter()
+            .position(|w| w.name == sweep.success_window)
+            .ok_or_else(|| {
+                let names: Vec<&str> = base.metrics.windows.iter().map(|w| w.name.as_str()).collect();
+                SweepError::Invalid {
+                    file: file.to_string(),
+                    key: "success_window".into(),
+                    value: format!("{:?}", sweep.success_window),
+                    allowed: if names.is_empty() {
+                        format!("a window of [metrics], but {base_file} has none")
+                    } else {
+                        format!("a window of {base_file}'s [metrics]: {}", names.join(", "))
+                    },
+                }
+            })?;
+        let runs = if sweep.runs.is_empty() {
+            (0..base.runs.len()).collect()
+        } else {
+            let mut idx = Vec::new();
+            for (i, name) in sweep.runs.iter().enumerate() {
+                match base.run_index(name) {
+                    Some(k) => idx.push(k),
+                    None => {
+                        let names: Vec<&str> = base.runs.iter().map(|r| r.name.as_str()).collect();
+                        return Err(SweepError::Invalid {
+                            file: file.to_string(),
+                            key: format!("runs[{i}]"),
+                            value: format!("{name:?}"),
+                            allowed: format!("a run of {base_file}: {}", names.join(", ")),
+                        });
+                    }
+                }
+            }
+            idx.sort_unstable();
+            idx
+        };
+        Ok(Self {
+            sweep,
+            file: file.to_string(),
+            base,
+            base_file: base_file.to_string(),
+            runs,
+            window,
+            base_value,
+        })
+    }
+
+    /// Total number of samples.
+    pub fn total_samples(&self) -> u64 {
+        self.sweep.total_samples()
+    }
+
+    /// The values of sample `k` (see [`Sweep::values`]).
+    pub fn values(&self, k: u64) -> Vec<f64> {
+        self.sweep.values(k)
+    }
+
+    /// The scenario of sample `k` and its values.
+    pub fn scenario(&self, k: u64) -> Result<(Vec<f64>, Scenario), SweepError> {
+        let values = self.values(k);
+        let sc = self.scenario_with(k, &values)?;
+        Ok((values, sc))
+    }
+
+    /// The base scenario with `values` (one per vary entry) set; `k` names the sample in
+    /// messages.
+    pub fn scenario_with(&self, k: u64, values: &[f64]) -> Result<Scenario, SweepError> {
+        let err = |message: String| SweepError::Sample {
+            file: self.file.clone(),
+            sample: k,
+            message,
+        };
+        let with = || {
+            let parts: Vec<String> = self
+                .sweep
+                .vary
+                .iter()
+                .zip(values)
+                .map(|(v, x)| format!("`{}` = {x}", v.key))
+                .collect();
+            parts.join(", ")
+        };
+        let mut value = self.base_value.clone();
+        for (v, x) in self.sweep.vary.iter().zip(values) {
+            let steps = parse_path(&v.key).map_err(err)?;
+            let slot = walk(&mut value, &steps).map_err(err)?;
+            *slot = number_like(slot, *x);
+        }
+        let sc: Scenario = value.try_into().map_err(|e: toml::de::Error| {
+            err(format!("{} makes the scenario invalid: {}", with(), e.message().trim()))
+        })?;
+        if let Err(e) = sc.validate(&self.base_file) {
+            let culprit = match &e {
+                ScenarioError::Invalid { key, .. } => self
+                    .sweep
+                    .vary
+                    .iter()
+                    .zip(values)
+                    .enumerate()
+                    .find(|(_, (v, _))| &v.key == key)
+                    .map(|(i, (v, x))| format!("`{}` = {x} (vary[{i}])", v.key)),
+                _ => None,
+            };
+            let inner = match &e {
+                ScenarioError::Invalid {
+                    key, value, allowed, ..
+                } => format!("`{key}` = {value} is not allowed: expected {allowed}"),
+                other => other.to_string(),
+            };
+            return Err(err(format!(
+                "{} makes the scenario invalid: {inner}",
+                culprit.unwrap_or_else(with)
+            )));
+        }
+        Ok(sc)
+    }
+
+    /// Whether a run succeeded: it completed, and every coordinate's RMS error over the
+    /// success window (which must hold at least one record) is below the threshold.
+    pub fn succeeded(&self, status: &Status, stats: &[WindowStats]) -> bool {
+        let Some(w) = stats.get(self.window) else {
+            return false;
+        };
+        *status == Status::Completed
+            && w.samples > 0
+            && w.rms.iter().all(|e| e.is_finite() && *e < self.sweep.threshold)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_parse() {
+        assert_eq!(
+            parse_path("run[2].controller.kd1[0]").unwrap(),
+            vec![
+                Step::Key("run".into()),
+                Step::Index(2),
+                Step::Key("controller".into()),
+                Step::Key("kd1".into()),
+                Step::Index(0)
+            ]
+        );
+        assert_eq!(
+            parse_path("a[1][2]").unwrap(),
+            vec![Step::Key("a".into()), Step::Index(1), Step::Index(2)]
+        );
+        for bad in ["", ".a", "a.", "a..b", "a[", "a[x]", "a[]", "a[1]b", "a b", "[0]"] {
+            assert!(parse_path(bad).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn splitmix64_reference_values() {
+        // First outputs of SplitMix64 seeded with 1234567 (Vigna's splitmix64.c).
+        let mut r = SplitMix64::new(1234567);
+        let got: Vec<u64> = (0..3).map(|_| r.next_u64()).collect();
+        assert_eq!(got, vec![6457827717110365317, 3203168211198807973, 9817491932198370423]);
+    }
+}
