@@ -99,7 +99,7 @@ pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
         row.push(num(r.effort));
         w.write_record(&row)?;
     }
-    Ok(w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))?)
+    w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))
 }
 
 fn finite_or_null(v: f64) -> Value {

@@ -173,6 +173,8 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
     s
 }
 
+// One row per coordinate, indexing several per-coordinate arrays at once.
+#[allow(clippy::needless_range_loop)]
 fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, runs: &[RunResult]) {
     let find = |n: &str| runs.iter().find(|r| r.name == n);
     let (Some(pn), Some(an), Some(pd), Some(ad)) = (

@@ -391,6 +391,7 @@ impl Controller for ComputedTorque {
 /// Any of the controllers above, chosen in a scenario file by `type`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case")]
+#[non_exhaustive]
 pub enum AnyController {
     /// `type = "pid"`.
     Pid(Pid),

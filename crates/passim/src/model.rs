@@ -470,22 +470,16 @@ pub fn solve_spd(d: &Matrix4, rhs: &Vector4) -> Result<Vector4, ModelError> {
     let mut l = [[0.0_f64; 4]; 4];
     let mut pivots = [0.0_f64; 4];
     for j in 0..4 {
-        let mut p = d[(j, j)];
-        for k in 0..j {
-            p -= l[j][k] * l[j][k];
-        }
+        let p = d[(j, j)] - l[j][..j].iter().map(|x| x * x).sum::<f64>();
         pivots[j] = p;
-        if !(p > 0.0) || !p.is_finite() {
+        if p.is_nan() || p <= 0.0 || p.is_infinite() {
             return Err(ModelError::SingularInertia { rcond: 0.0 });
         }
         let ljj = p.sqrt();
         l[j][j] = ljj;
         let inv = 1.0 / ljj;
         for i in j + 1..4 {
-            let mut s = d[(i, j)];
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
-            }
+            let s = d[(i, j)] - l[i][..j].iter().zip(&l[j][..j]).map(|(a, b)| a * b).sum::<f64>();
             l[i][j] = s * inv;
         }
     }
