@@ -32,11 +32,6 @@ pub fn tmp_path(path: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-fn num(v: f64) -> String {
-    // Shortest representation that round-trips: byte-identical across runs and machines.
-    format!("{v}")
-}
-
 /// The CSV header of a run.
 pub fn csv_header(run: &RunResult) -> Vec<String> {
     let mut h: Vec<String> = vec!["t".into()];
@@ -66,38 +61,45 @@ pub fn csv_header(run: &RunResult) -> Vec<String> {
     h
 }
 
-/// The CSV text of a run.
+/// The CSV text of a run. Numbers are written in their shortest round-trip form
+/// (`ryu`), so the same run gives the same bytes on every machine.
 pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::with_capacity(run.records.len() * 600));
     w.write_record(csv_header(run))?;
-    let mut row: Vec<String> = Vec::with_capacity(64);
+    let mut buf = ryu::Buffer::new();
+    let mut field = |w: &mut csv::Writer<Vec<u8>>, v: f64| -> csv::Result<()> {
+        if v.is_finite() {
+            w.write_field(buf.format_finite(v))
+        } else {
+            w.write_field(format!("{v}"))
+        }
+    };
     for r in &run.records {
-        row.clear();
-        row.push(num(r.t));
+        field(&mut w, r.t)?;
         let e = r.error();
         for v in r.eta.iter().chain(r.eta_d.iter()).chain(e.iter()).chain(r.tau.iter()) {
-            row.push(num(*v));
+            field(&mut w, *v)?;
         }
         for v in [r.q[0], r.q[1], r.q[2]] {
-            row.push(num(v));
+            field(&mut w, v)?;
         }
         for v in r.v.iter().chain(r.v_d.iter()).chain(r.tau_dist.iter()) {
-            row.push(num(*v));
+            field(&mut w, *v)?;
         }
-        if let Some(s) = r.diagnostics.s {
-            row.extend(s.iter().map(|v| num(*v)));
+        for v in r.diagnostics.s.iter().flat_map(|s| s.iter()) {
+            field(&mut w, *v)?;
         }
-        if let Some(a) = r.diagnostics.alpha_hat {
-            row.extend(a.iter().map(|v| num(*v)));
+        for v in r.diagnostics.alpha_hat.iter().flat_map(|a| a.iter()) {
+            field(&mut w, *v)?;
         }
-        if let Some(t) = r.diagnostics.tau_hat {
-            row.extend(t.iter().map(|v| num(*v)));
+        for v in r.diagnostics.tau_hat.iter().flat_map(|a| a.iter()) {
+            field(&mut w, *v)?;
         }
         if let Some(l) = r.lyapunov {
-            row.push(num(l));
+            field(&mut w, l)?;
         }
-        row.push(num(r.effort));
-        w.write_record(&row)?;
+        field(&mut w, r.effort)?;
+        w.write_record(None::<&[u8]>)?;
     }
     w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))
 }

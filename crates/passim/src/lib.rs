@@ -13,6 +13,7 @@ mod scenario;
 mod signal;
 mod simulate;
 mod sweep;
+mod time_inputs;
 
 pub use controller::{
     AdaptivePassivity, AnyController, ComputedTorque, ControlInput, Controller, Diagnostics, GainError, PassivityBased,
@@ -37,6 +38,8 @@ pub use simulate::{
     Status, STATE_DIM,
 };
 pub use sweep::{get_path, set_path, Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
+
+pub use time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};
 
 /// Re-export of the linear algebra crate used in every signature.
 pub use nalgebra;

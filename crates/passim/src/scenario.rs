@@ -476,6 +476,17 @@ impl Scenario {
                 ));
             }
         }
+        let harmonics = self.reference.theta_1.harmonics.len()
+            + self.reference.theta_2.harmonics.len()
+            + self.disturbance.channels().iter().map(|c| c.1.len()).sum::<usize>()
+            + self.perturbation.channels().iter().map(|c| c.1.len()).sum::<usize>();
+        if harmonics > crate::MAX_HARMONICS {
+            return Err(bad(
+                "reference, disturbance, perturbation",
+                format!("{harmonics} harmonics"),
+                &format!("at most {} harmonics in all", crate::MAX_HARMONICS),
+            ));
+        }
         if self.runs.is_empty() {
             return Err(bad("run", "[]".into(), "at least one [[run]]"));
         }
@@ -645,6 +656,16 @@ impl Scenario {
     /// # Panics
     /// If `index` is out of range.
     pub fn simulate<O: crate::Observer>(&self, index: usize, observer: &mut O) -> crate::Outcome {
+        self.try_simulate(index, observer)
+            .expect("validated scenarios have at most MAX_HARMONICS harmonics")
+    }
+
+    /// [`Self::simulate`] for a scenario that may not have been validated.
+    pub fn try_simulate<O: crate::Observer>(
+        &self,
+        index: usize,
+        observer: &mut O,
+    ) -> Result<crate::Outcome, crate::TooManyHarmonics> {
         let run = &self.runs[index];
         let plant = self.plant(run);
         let sim = crate::Simulation {

@@ -10,6 +10,7 @@ use nalgebra::SVector;
 
 use crate::controller::{ControlInput, Controller, Diagnostics, MAX_CONTROLLER_STATES};
 use crate::integrate::{dopri5, rk4_step, Dopri5Settings, Dopri5Stop};
+use crate::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics};
 use crate::{
     solve_spd, Alpha, ArmTrig, MobileManipulator, ParameterPerturbation, Reference, TorqueDisturbance, Vector4, Vector5,
 };
@@ -54,15 +55,12 @@ impl Plant {
         }
     }
 
-    fn breakpoints(&self) -> Vec<f64> {
-        let mut b = Vec::new();
-        if let Some(d) = &self.disturbance {
-            b.push(d.start);
-        }
-        if let Some(p) = &self.perturbation {
-            b.push(p.start);
-        }
-        b
+    /// Times where an input switches on (`NaN` where there is none).
+    fn breakpoints(&self) -> [f64; 2] {
+        [
+            self.disturbance.as_ref().map_or(f64::NAN, |d| d.start),
+            self.perturbation.as_ref().map_or(f64::NAN, |p| p.start),
+        ]
     }
 }
 
@@ -246,7 +244,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     }
 
     #[inline]
-    fn input(&self, t: f64, x: &State, wheel_rates: [f64; 2]) -> ControlInput<'_> {
+    fn input(&self, t: f64, x: &State, ts: &TimeSample) -> ControlInput<'_> {
         let robot = &self.plant.robot;
         let theta = robot.heading(
             self.initial.q[2],
@@ -259,7 +257,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
             eta: Vector4::new(x[2], x[3], x[4], x[5]),
             v: Vector4::new(x[6], x[7], x[8], x[9]),
             trig: ArmTrig::new(x[4], x[5]),
-            reference: self.reference.sample(t, wheel_rates),
+            reference: ts.reference,
             robot,
             nominal: &self.nominal,
         }
@@ -277,16 +275,14 @@ impl<'a, C: Controller> Simulation<'a, C> {
 
     /// The closed-loop right-hand side; `None` where `D` is singular.
     #[inline]
-    fn rhs(&self, t: f64, x: &State, held: Option<&Held>, wheel_rates: [f64; 2]) -> Option<State> {
-        let u = &self.input(t, x, wheel_rates);
+    fn rhs(&self, t: f64, x: &State, held: Option<&Held>, ts: &TimeSample) -> Option<State> {
+        let u = &self.input(t, x, ts);
         let h = match held {
             Some(h) => *h,
             None => self.control(u, x),
         };
-        let dist = self.plant.disturbance_at(t);
-        let alpha = self.plant.alpha_at(t);
-        let (d, bias) = self.plant.robot.mass_and_bias(&u.trig, &u.v, &alpha);
-        let vdot = solve_spd(&d, &(h.tau + dist - bias)).ok()?;
+        let (d, bias) = self.plant.robot.mass_and_bias(&u.trig, &u.v, &ts.alpha);
+        let vdot = solve_spd(&d, &(h.tau + ts.dist - bias)).ok()?;
         let r = self.plant.robot.geometry.r;
         let speed = 0.5 * r * (u.v[0] + u.v[1]);
         let (s, c) = u.q[2].sin_cos();
@@ -304,16 +300,22 @@ impl<'a, C: Controller> Simulation<'a, C> {
         Some(dx)
     }
 
-    fn record(&self, t: f64, x: &State, held: Option<&Held>, wheel_rates: [f64; 2]) -> Record {
-        let u = &self.input(t, x, wheel_rates);
+    /// The closed-loop right-hand side at `(t, x)` with continuous-time control, for
+    /// benchmarks of a single integrator step.
+    #[doc(hidden)]
+    pub fn rhs_for_benchmark(&self, inputs: &TimeInputs, t: f64, x: &State) -> Option<State> {
+        self.rhs(t, x, None, &inputs.at(t))
+    }
+
+    fn record(&self, t: f64, x: &State, held: Option<&Held>, ts: &TimeSample) -> Record {
+        let u = &self.input(t, x, ts);
         let tau = match held {
             Some(h) => h.tau,
             None => self.control(u, x).tau,
         };
         let n = self.controller.n_states();
         let z = &x.as_slice()[CTRL..CTRL + n];
-        let dist = self.plant.disturbance_at(t);
-        let alpha = self.plant.alpha_at(t);
+        let (dist, alpha) = (ts.dist, ts.alpha);
         Record {
             t,
             q: u.q,
@@ -341,41 +343,52 @@ impl<'a, C: Controller> Simulation<'a, C> {
         None
     }
 
-    /// Runs to the horizon (or the first fault), sending every output record to `observer`.
-    pub fn run<O: Observer>(&self, observer: &mut O) -> Outcome {
-        match self.settings.method {
-            Method::Rk4 => self.run_rk4(observer),
-            Method::Dopri5(s) => self.run_dopri5(&s, observer),
-        }
+    /// Runs to the horizon (or the first fault), sending every output record to
+    /// `observer`. Allocates nothing itself.
+    pub fn run<O: Observer>(&self, observer: &mut O) -> Result<Outcome, TooManyHarmonics> {
+        let inputs = TimeInputs::new(self.plant, self.reference)?;
+        Ok(match self.settings.method {
+            Method::Rk4 => self.run_rk4(&inputs, observer),
+            Method::Dopri5(s) => self.run_dopri5(&inputs, &s, observer),
+        })
     }
 
-    fn run_rk4<O: Observer>(&self, observer: &mut O) -> Outcome {
+    fn run_rk4<O: Observer>(&self, inputs: &TimeInputs, observer: &mut O) -> Outcome {
         let st = &self.settings;
         let h = st.step;
         let n_steps = (st.horizon / h).round() as usize;
         let out_every = ((st.output_interval / h).round() as usize).max(1);
         let hold_every = st.sample_period.map(|p| ((p / h).round() as usize).max(1));
-        let wheel_rates = self.reference.wheel_rates(&self.plant.robot.geometry);
-        let breaks: Vec<usize> = self
-            .plant
-            .breakpoints()
-            .iter()
-            .map(|b| (b / h).round() as usize)
-            .collect();
+        let breaks = self.plant.breakpoints().map(|b| {
+            if b.is_finite() {
+                (b / h).round() as usize
+            } else {
+                usize::MAX
+            }
+        });
+        // The time-dependent inputs at the last instant asked for: RK4's two midpoint
+        // stages share an instant, and so do the end of one step and the start of the next.
+        let mut cache = (f64::NAN, inputs.at(0.0));
+        let mut at = move |t: f64| {
+            if t.to_bits() != cache.0.to_bits() {
+                cache = (t, inputs.at(t));
+            }
+            cache.1
+        };
         let mut x = self.initial_state();
         let mut held: Option<Held> = None;
         for k in 0..n_steps {
             let t = k as f64 * h;
             if let Some(m) = hold_every {
                 if k % m == 0 {
-                    held = Some(self.control(&self.input(t, &x, wheel_rates), &x));
+                    held = Some(self.control(&self.input(t, &x, &at(t)), &x));
                 }
             }
             if k % out_every == 0 {
-                observer.observe(&self.record(t, &x, held.as_ref(), wheel_rates));
+                observer.observe(&self.record(t, &x, held.as_ref(), &at(t)));
             }
             let left_limit = breaks.contains(&(k + 1));
-            let mut f = |tt: f64, xx: &State| self.rhs(tt, xx, held.as_ref(), wheel_rates);
+            let mut f = |tt: f64, xx: &State| self.rhs(tt, xx, held.as_ref(), &at(tt));
             let t_next = (k + 1) as f64 * h;
             let Some(x_new) = rk4_step(&mut f, t, &x, h, left_limit) else {
                 return Outcome {
@@ -398,10 +411,10 @@ impl<'a, C: Controller> Simulation<'a, C> {
             let t = n_steps as f64 * h;
             if let Some(m) = hold_every {
                 if n_steps % m == 0 {
-                    held = Some(self.control(&self.input(t, &x, wheel_rates), &x));
+                    held = Some(self.control(&self.input(t, &x, &at(t)), &x));
                 }
             }
-            observer.observe(&self.record(t, &x, held.as_ref(), wheel_rates));
+            observer.observe(&self.record(t, &x, held.as_ref(), &at(t)));
         }
         Outcome {
             status: Status::Completed,
@@ -409,12 +422,11 @@ impl<'a, C: Controller> Simulation<'a, C> {
         }
     }
 
-    fn run_dopri5<O: Observer>(&self, settings: &Dopri5Settings, observer: &mut O) -> Outcome {
+    fn run_dopri5<O: Observer>(&self, inputs: &TimeInputs, settings: &Dopri5Settings, observer: &mut O) -> Outcome {
         let st = &self.settings;
-        let wheel_rates = self.reference.wheel_rates(&self.plant.robot.geometry);
         let singular = std::cell::Cell::new(false);
         let mut f = |t: f64, x: &State| {
-            let dx = self.rhs(t, x, None, wheel_rates);
+            let dx = self.rhs(t, x, None, &inputs.at(t));
             if dx.is_none() {
                 singular.set(true);
             }
@@ -426,7 +438,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
                 fault = Some((t, r));
                 return false;
             }
-            observer.observe(&self.record(t, x, None, wheel_rates));
+            observer.observe(&self.record(t, x, None, &inputs.at(t)));
             true
         };
         let res = dopri5(
@@ -435,7 +447,10 @@ impl<'a, C: Controller> Simulation<'a, C> {
             self.initial_state(),
             st.horizon,
             st.output_interval,
-            &self.plant.breakpoints(),
+            &self
+                .plant
+                .breakpoints()
+                .map(|b| if b.is_finite() { b } else { f64::INFINITY }),
             settings,
             &mut obs,
         );

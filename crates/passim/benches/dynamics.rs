@@ -1,0 +1,110 @@
+//! Benchmarks of the hot loop: dynamics, regressor, controller steps, one RK4 step and
+//! whole 30 s runs. Run with `cargo bench -p passim`.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use passim::integrate::rk4_step;
+use passim::{
+    ArmTrig, ControlInput, Controller, MobileManipulator, ModelKind, Parameters, Record, Scenario, State, Vector4,
+    Vector5,
+};
+
+fn scenario() -> Scenario {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper.toml");
+    Scenario::from_toml(&std::fs::read_to_string(path).unwrap(), path).unwrap()
+}
+
+fn dynamics(c: &mut Criterion) {
+    let p = Parameters::default();
+    let q = Vector5::new(0.1, 0.2, 5.0, 0.4, 0.3);
+    let v = Vector4::new(8.0, 2.0, 0.5, -0.3);
+    let (vr, a) = (Vector4::new(7.9, 2.1, 0.4, -0.2), Vector4::new(0.1, -0.1, 0.5, 0.3));
+    for kind in [ModelKind::Paper, ModelKind::Rigid] {
+        let robot = MobileManipulator::new(kind, p.geometry());
+        let name = kind.name();
+        let trig = ArmTrig::of(&q);
+        c.bench_function(&format!("{name}/reduced D,F,N"), |b| {
+            b.iter(|| robot.reduced(black_box(&q), black_box(&v), black_box(&p.alpha())))
+        });
+        c.bench_function(&format!("{name}/mass_and_bias D,h"), |b| {
+            b.iter(|| robot.mass_and_bias(black_box(&trig), black_box(&v), black_box(&p.alpha())))
+        });
+        c.bench_function(&format!("{name}/forward dynamics"), |b| {
+            b.iter(|| robot.forward_dynamics(black_box(&q), black_box(&v), &p.alpha(), black_box(&a)))
+        });
+        c.bench_function(&format!("{name}/regressor Y"), |b| {
+            b.iter(|| robot.regressor(black_box(&q), black_box(&v), black_box(&vr), black_box(&a)))
+        });
+        c.bench_function(&format!("{name}/reduced (reference implementation)"), |b| {
+            b.iter(|| robot.reduced_reference(black_box(&q), black_box(&v), black_box(&p.alpha())))
+        });
+        c.bench_function(&format!("{name}/regressor (reference implementation)"), |b| {
+            b.iter(|| robot.regressor_reference(black_box(&q), black_box(&v), black_box(&vr), black_box(&a)))
+        });
+    }
+}
+
+fn controllers(c: &mut Criterion) {
+    let sc = scenario();
+    let robot = sc.robot();
+    let nominal = sc.model.params.alpha();
+    let q = Vector5::new(0.1, 0.2, 5.0, 0.4, 0.3);
+    let input = ControlInput {
+        t: 3.0,
+        q,
+        eta: Vector4::new(24.0, 5.0, 0.4, 0.3),
+        v: Vector4::new(8.0, 2.0, 0.5, -0.3),
+        trig: ArmTrig::of(&q),
+        reference: sc.reference.sample(3.0, sc.reference.wheel_rates(&robot.geometry)),
+        robot: &robot,
+        nominal: &nominal,
+    };
+    for run in sc.runs.iter().filter(|r| !r.disturbance) {
+        let ctrl = &run.controller;
+        let mut z = [0.0; passim::MAX_CONTROLLER_STATES];
+        ctrl.initial_state(&nominal, &mut z);
+        let mut zd = [0.0; passim::MAX_CONTROLLER_STATES];
+        c.bench_function(&format!("controller/{}", ctrl.name()), |b| {
+            b.iter(|| ctrl.control(black_box(&input), black_box(&z), &mut zd))
+        });
+    }
+}
+
+fn steps_and_runs(c: &mut Criterion) {
+    let sc = scenario();
+    for (i, run) in sc.runs.iter().enumerate() {
+        let plant = sc.plant(run);
+        let sim = passim::Simulation {
+            plant: &plant,
+            nominal: sc.model.params.alpha(),
+            reference: &sc.reference,
+            controller: &run.controller,
+            initial: sc.initial_state(),
+            settings: sc.settings(),
+        };
+        let x0: State = sim.initial_state();
+        let inputs = passim::TimeInputs::new(&plant, &sc.reference).unwrap();
+        if !run.disturbance {
+            c.bench_function(&format!("rk4 step/{}", run.name), |b| {
+                b.iter(|| {
+                    let mut f = |t: f64, x: &State| sim.rhs_for_benchmark(&inputs, t, x);
+                    rk4_step(&mut f, black_box(3.0), black_box(&x0), 1e-3, false)
+                })
+            });
+        }
+        let mut group = c.benchmark_group("30 s run");
+        group.sample_size(10);
+        group.bench_function(&run.name, |b| {
+            b.iter(|| {
+                let mut n = 0usize;
+                sc.simulate(i, &mut |_: &Record| n += 1);
+                n
+            })
+        });
+        group.finish();
+    }
+}
+
+criterion_group!(benches, dynamics, controllers, steps_and_runs);
+criterion_main!(benches);

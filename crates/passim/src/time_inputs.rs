@@ -1,0 +1,202 @@
+//! Every time-dependent input of a run — the reference, the external torques and the
+//! plant's parameter variation — compiled into one bank of unique oscillators
+//! `sin/cos(ω t + φ)`, so that each oscillator costs one `sin_cos` per distinct instant
+//! however many signals share it (the paper's six perturbed parameters share one).
+//! Fixed-size: building and evaluating it allocates nothing.
+
+use crate::{Alpha, Harmonic, Plant, Reference, ReferenceSample, Vector4, Wave, N_ALPHA};
+
+/// Most harmonics a run may have in all (reference, disturbance and perturbation).
+pub const MAX_HARMONICS: usize = 64;
+
+/// Targets: 0–1 reference θ1, θ2; 2–5 disturbance τr…τ2; 6–12 entries of `α`.
+const REF: u8 = 0;
+const DIST: u8 = 2;
+const ALPHA: u8 = 6;
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Term {
+    osc: u8,
+    target: u8,
+    amplitude: f64,
+    cos: bool,
+}
+
+/// The time-dependent inputs of one run.
+#[derive(Clone, Copy, Debug)]
+pub struct TimeInputs {
+    osc: [(f64, f64); MAX_HARMONICS],
+    n_osc: usize,
+    /// Terms are sorted by oscillator; oscillator `i` owns `terms[ends[i-1]..ends[i]]`.
+    ends: [u8; MAX_HARMONICS],
+    terms: [Term; MAX_HARMONICS],
+    n_terms: usize,
+    offsets: [f64; 2],
+    rates: [f64; 2],
+    wheel_rates: [f64; 2],
+    dist_start: f64,
+    dist_scale: f64,
+    has_dist: bool,
+    pert_start: f64,
+    has_pert: bool,
+    alpha: Alpha,
+}
+
+/// The inputs at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeSample {
+    /// The reference.
+    pub reference: ReferenceSample,
+    /// The external torque.
+    pub dist: Vector4,
+    /// The plant's `α`.
+    pub alpha: Alpha,
+}
+
+/// Too many harmonics for the fixed-size bank.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "a run has {count} harmonics in its reference, disturbance and perturbation; at most {MAX_HARMONICS} are supported"
+)]
+pub struct TooManyHarmonics {
+    /// How many the run has.
+    pub count: usize,
+}
+
+impl TimeInputs {
+    /// Compiles the inputs of `plant` following `reference`.
+    pub fn new(plant: &Plant, reference: &Reference) -> Result<Self, TooManyHarmonics> {
+        let mut s = Self {
+            osc: [(0.0, 0.0); MAX_HARMONICS],
+            n_osc: 0,
+            ends: [0; MAX_HARMONICS],
+            terms: [Term::default(); MAX_HARMONICS],
+            n_terms: 0,
+            offsets: [reference.theta_1.offset, reference.theta_2.offset],
+            rates: [reference.theta_1.rate, reference.theta_2.rate],
+            wheel_rates: reference.wheel_rates(&plant.robot.geometry),
+            dist_start: 0.0,
+            dist_scale: 1.0,
+            has_dist: false,
+            pert_start: 0.0,
+            has_pert: false,
+            alpha: plant.alpha,
+        };
+        let mut count = reference.theta_1.harmonics.len() + reference.theta_2.harmonics.len();
+        if let Some(d) = &plant.disturbance {
+            count += d.channels().iter().map(|c| c.1.len()).sum::<usize>();
+        }
+        if let Some(p) = &plant.perturbation {
+            count += p.channels().iter().map(|c| c.1.len()).sum::<usize>();
+        }
+        if count > MAX_HARMONICS {
+            return Err(TooManyHarmonics { count });
+        }
+        for (i, sig) in [&reference.theta_1, &reference.theta_2].iter().enumerate() {
+            for h in &sig.harmonics {
+                s.push(REF + i as u8, h);
+            }
+        }
+        if let Some(d) = &plant.disturbance {
+            s.has_dist = true;
+            s.dist_start = d.start;
+            s.dist_scale = d.scale;
+            for (i, (_, hs)) in d.channels().iter().enumerate() {
+                for h in hs.iter() {
+                    s.push(DIST + i as u8, h);
+                }
+            }
+        }
+        if let Some(p) = &plant.perturbation {
+            s.has_pert = true;
+            s.pert_start = p.start;
+            for (i, (_, hs)) in p.channels().iter().enumerate() {
+                for h in hs.iter() {
+                    s.push(ALPHA + i as u8, h);
+                }
+            }
+        }
+        s.terms[..s.n_terms].sort_by_key(|t| t.osc);
+        for i in 0..s.n_osc {
+            s.ends[i] = s.terms[..s.n_terms].iter().filter(|t| (t.osc as usize) <= i).count() as u8;
+        }
+        Ok(s)
+    }
+
+    fn push(&mut self, target: u8, h: &Harmonic) {
+        let key = (h.frequency, h.phase);
+        let osc = match self.osc[..self.n_osc]
+            .iter()
+            .position(|o| o.0.to_bits() == key.0.to_bits() && o.1.to_bits() == key.1.to_bits())
+        {
+            Some(i) => i,
+            None => {
+                self.osc[self.n_osc] = key;
+                self.n_osc += 1;
+                self.n_osc - 1
+            }
+        };
+        self.terms[self.n_terms] = Term {
+            osc: osc as u8,
+            target,
+            amplitude: h.amplitude,
+            cos: h.wave == Wave::Cos,
+        };
+        self.n_terms += 1;
+    }
+
+    /// The inputs at `t`.
+    #[inline]
+    pub fn at(&self, t: f64) -> TimeSample {
+        let dist_on = self.has_dist && t >= self.dist_start;
+        let pert_on = self.has_pert && t >= self.pert_start;
+        let mut pos = [self.offsets[0] + self.rates[0] * t, self.offsets[1] + self.rates[1] * t];
+        let mut vel = self.rates;
+        let mut acc = [0.0; 2];
+        let mut dist = Vector4::zeros();
+        let mut alpha = self.alpha;
+        let mut start = 0usize;
+        for (i, &(w, phi)) in self.osc[..self.n_osc].iter().enumerate() {
+            let end = self.ends[i] as usize;
+            let (s, c) = (w * t + phi).sin_cos();
+            for term in &self.terms[start..end] {
+                let a = term.amplitude;
+                let (val, der) = if term.cos {
+                    (a * c, -a * w * s)
+                } else {
+                    (a * s, a * w * c)
+                };
+                match term.target {
+                    REF..DIST => {
+                        let k = (term.target - REF) as usize;
+                        pos[k] += val;
+                        vel[k] += der;
+                        acc[k] -= w * w * val;
+                    }
+                    DIST..ALPHA => {
+                        if dist_on {
+                            dist[(term.target - DIST) as usize] += self.dist_scale * val;
+                        }
+                    }
+                    _ => {
+                        let k = (term.target - ALPHA) as usize;
+                        if pert_on && k < N_ALPHA {
+                            alpha[k] += val;
+                        }
+                    }
+                }
+            }
+            start = end;
+        }
+        let [wr, wl] = self.wheel_rates;
+        TimeSample {
+            reference: ReferenceSample {
+                eta: Vector4::new(wr * t, wl * t, pos[0], pos[1]),
+                v: Vector4::new(wr, wl, vel[0], vel[1]),
+                a: Vector4::new(0.0, 0.0, acc[0], acc[1]),
+            },
+            dist,
+            alpha,
+        }
+    }
+}
