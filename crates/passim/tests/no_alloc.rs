@@ -1,0 +1,94 @@
+//! The hot loop allocates nothing: a counting global allocator over whole runs of every
+//! controller of the paper study (output writing excluded: the observer here only
+//! accumulates metrics).
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use passim::{IntegratorName, MetricsObserver, Scenario, Simulation, Status};
+
+struct Counting;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards every call to the system allocator unchanged; only counts calls made
+// on a thread that switched counting on.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(Cell::get) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.with(Cell::get) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn allocations_during<R>(f: impl FnOnce() -> R) -> (usize, R) {
+    COUNT.with(|c| c.set(0));
+    COUNTING.with(|c| c.set(true));
+    let r = f();
+    COUNTING.with(|c| c.set(false));
+    (COUNT.with(Cell::get), r)
+}
+
+fn check(file: &str, integrator: IntegratorName, sample_period: f64) {
+    let path = format!("{}/../../scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
+    let mut sc = Scenario::from_toml(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
+    sc.simulation.integrator = integrator;
+    sc.simulation.sample_period = sample_period;
+    sc.simulation.horizon = 12.0; // past the disturbance onset at 10 s
+    sc.validate("test").unwrap();
+    for run in &sc.runs {
+        let plant = sc.plant(run);
+        let sim = Simulation {
+            plant: &plant,
+            nominal: sc.model.params.alpha(),
+            reference: &sc.reference,
+            controller: &run.controller,
+            initial: sc.initial_state(),
+            settings: sc.settings(),
+        };
+        let mut metrics = MetricsObserver::new(&sc.metrics.windows);
+        let (n, outcome) = allocations_during(|| sim.run(&mut metrics));
+        assert_eq!(outcome.unwrap().status, Status::Completed, "{}", run.name);
+        assert!(metrics.last_time() > 11.9);
+        assert_eq!(n, 0, "{file} {:?} {}: {n} allocations in the run", integrator, run.name);
+    }
+}
+
+#[test]
+fn counting_allocator_sees_allocations() {
+    let (n, v) = allocations_during(|| vec![1.0_f64; 16]);
+    assert!(n >= 1 && v.len() == 16);
+}
+
+#[test]
+fn rk4_runs_allocate_nothing() {
+    check("paper.toml", IntegratorName::Rk4, 0.0);
+    check("paper-rigid.toml", IntegratorName::Rk4, 0.0);
+}
+
+#[test]
+fn sampled_data_runs_allocate_nothing() {
+    check("paper.toml", IntegratorName::Rk4, 0.005);
+}
+
+#[test]
+fn dopri5_runs_allocate_nothing() {
+    check("paper.toml", IntegratorName::Dopri5, 0.0);
+}
