@@ -1,0 +1,252 @@
+#!/usr/bin/env python3
+"""Builds passim, runs passim and both Python peers on the paper study, one core each,
+checks that the trajectories agree, and prints the speed table.
+
+  python bench/peers/run_all.py [--repeat 5] [--numpy-horizon 30] [--work DIR] [--no-build]
+
+Method (wall-clock and CPU time on this machine, best of --repeat where repeated; the
+CPU time, user + system of the process, is less sensitive to other load on the machine):
+  passim  one process per run: `passim run <one-run scenario> --no-plots --threads 1`,
+          timed from spawn to exit. Process start-up, scenario parsing, metrics and
+          writing the CSV, summary.json and report.md are all INCLUDED. The one-run
+          scenario files are scenarios/paper.toml with a single [[run]] (figures and
+          report dropped), generated into the work directory. Also shown: the whole
+          study in one process, `passim paper --no-plots --threads 1`.
+  numba   the compiled simulation call only (JIT warm-up on 10 ms first, not timed;
+          interpreter start-up and CSV writing excluded).
+  numpy   the Python simulation loop only (interpreter start-up and CSV writing
+          excluded); one repetition. With --numpy-horizon < 30 it simulates that horizon
+          and the rate is computed from it (the table says so).
+Every process runs under `taskset -c 0` when taskset exists. The Python peers run with
+OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE removed from their environment (for those
+commands only) and OPENBLAS_NUM_THREADS = OMP_NUM_THREADS = MKL_NUM_THREADS =
+NUMBA_NUM_THREADS = 1; the BLAS that threadpoolctl reports under that environment is printed.
+"""
+
+import argparse
+import datetime
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+SCENARIO = os.path.join(REPO, "scenarios", "paper.toml")
+RUNS = ["pid-nominal", "pbc-nominal", "apbc-nominal", "pid-disturbed", "pbc-disturbed", "apbc-disturbed"]
+
+
+def pin():
+    return ["taskset", "-c", "0"] if shutil.which("taskset") else []
+
+
+def py_env():
+    env = dict(os.environ)
+    env.pop("OPENBLAS_CORETYPE", None)
+    env.pop("OPENBLAS_L2_SIZE", None)
+    for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        env[k] = "1"
+    return env
+
+
+def sh(cmd, **kw):
+    return subprocess.run(cmd, check=True, text=True, capture_output=True, **kw)
+
+
+def single_run_scenarios(dst):
+    """scenarios/paper.toml cut into one file per [[run]] (no figures, no report)."""
+    text = open(SCENARIO).read()
+    lines = text.splitlines(keepends=True)
+    starts = [i for i, ln in enumerate(lines) if ln.strip() == "[[run]]"]
+    header = "".join(lines[:starts[0]])
+    full = tomllib.loads(text)
+    paths = {}
+    for n, s in enumerate(starts):
+        end = starts[n + 1] if n + 1 < len(starts) else len(lines)
+        block = []
+        for ln in lines[s:end]:
+            st = ln.strip()
+            if st.startswith("[") and st != "[[run]]":
+                break
+            if st.startswith("# ----"):
+                break
+            block.append(ln)
+        doc = header + "".join(block)
+        parsed = tomllib.loads(doc)
+        assert len(parsed["run"]) == 1 and parsed["run"][0] == full["run"][n]
+        for k in full:
+            if k not in ("run", "figure", "report"):
+                assert parsed[k] == full[k], k
+        name = parsed["run"][0]["name"]
+        p = os.path.join(dst, name + ".toml")
+        with open(p, "w") as f:
+            f.write(doc)
+        paths[name] = p
+    return paths
+
+
+def timed(cmd):
+    """Runs cmd; returns (wall s, CPU s of the child: user + system, its output text)."""
+    with tempfile.TemporaryFile("w+") as out:
+        t0 = time.perf_counter()
+        p = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, text=True)
+        _, status, ru = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t0
+        p.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        text = out.read()
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}):\n{text}")
+    return wall, ru.ru_utime + ru.ru_stime, text
+
+
+def results(stdout):
+    out = {}
+    for ln in stdout.splitlines():
+        if ln.startswith("RESULT "):
+            _, name, sim, wall, cpu = ln.split()
+            out[name] = (float(sim), float(wall), float(cpu))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=5, help="best of N for passim and numba")
+    ap.add_argument("--numpy-horizon", type=float, default=30.0)
+    ap.add_argument("--work", default=None, help="work directory (default: a new temp dir)")
+    ap.add_argument("--no-build", action="store_true")
+    args = ap.parse_args()
+    work = args.work or tempfile.mkdtemp(prefix="passim-peers-")
+    os.makedirs(work, exist_ok=True)
+    horizon = tomllib.load(open(SCENARIO, "rb"))["simulation"]["horizon"]
+
+    # --- build passim, and copy the binary so a concurrent rebuild cannot change it mid-run
+    if not args.no_build:
+        print("building passim (cargo build --release) ...", flush=True)
+        subprocess.run(["cargo", "build", "--release", "-p", "passim-cli"], cwd=REPO, check=True)
+    os.makedirs(os.path.join(work, "bin"), exist_ok=True)
+    exe = os.path.join(work, "bin", "passim")
+    shutil.copy2(os.path.join(REPO, "target", "release", "passim"), exe)
+    rev = sh(["git", "rev-parse", "--short", "HEAD"], cwd=REPO).stdout.strip()
+    dirty = sh(["git", "status", "--porcelain", "--", "crates", "Cargo.toml", "Cargo.lock"], cwd=REPO).stdout.strip()
+
+    info = {
+        "date": datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z"),
+        "cpu": next((ln.split(":", 1)[1].strip() for ln in sh(["lscpu"]).stdout.splitlines()
+                     if ln.startswith("Model name")), "?"),
+        "cores": os.cpu_count(),
+        "load_before": os.getloadavg(),
+    }
+    blas = sh([sys.executable, "-c", "import json, numpy, threadpoolctl; print(json.dumps("
+               "threadpoolctl.threadpool_info()))"], env=py_env()).stdout
+    blas = [{k: b.get(k) for k in ("internal_api", "version", "architecture", "num_threads")} for b in json.loads(blas)]
+    versions = sh([sys.executable, "-c", "import numpy, numba, sympy, platform; print(platform.python_version(), "
+                   "numpy.__version__, numba.__version__, sympy.__version__)"]).stdout.split()
+
+    # --- passim: reference CSVs and the whole study in one process
+    ref = os.path.join(work, "passim")
+    best_study, best_study_cpu, study_self = float("inf"), float("inf"), None
+    for i in range(args.repeat):
+        d = os.path.join(work, f"passim-study-{i}")
+        wall, cpu, text = timed(pin() + [exe, "paper", "--out", d, "--no-plots", "--threads", "1"])
+        best_study_cpu = min(best_study_cpu, cpu)
+        if wall < best_study:
+            best_study = wall
+            m = re.search(r"simulated in ([0-9.]+) s", text)
+            study_self = float(m.group(1)) if m else None
+        if i == 0:
+            shutil.copytree(d, ref)
+        shutil.rmtree(d)
+    startup = min(timed(pin() + [exe, "--version"])[0] for _ in range(args.repeat))
+
+    # --- passim: one process per run
+    scen_dir = os.path.join(work, "scenarios")
+    os.makedirs(scen_dir, exist_ok=True)
+    scen = single_run_scenarios(scen_dir)
+    passim_res = {}
+    for name in RUNS:
+        best, best_cpu = float("inf"), float("inf")
+        for i in range(args.repeat):
+            d = os.path.join(work, f"passim-run-{name}-{i}")
+            wall, cpu, _ = timed(pin() + [exe, "run", scen[name], "--out", d, "--no-plots", "--threads", "1"])
+            best, best_cpu = min(best, wall), min(best_cpu, cpu)
+            shutil.rmtree(d)
+        passim_res[name] = (horizon, best, best_cpu)
+        print(f"  passim {name}: {best:.3f} s wall, {best_cpu:.3f} s CPU", flush=True)
+
+    # --- numba peer
+    print("numba peer ...", flush=True)
+    r = sh(pin() + [sys.executable, os.path.join(HERE, "numba_peer.py"), "--out", os.path.join(work, "numba"),
+                    "--repeat", str(args.repeat)], env=py_env())
+    numba = results(r.stdout)
+    jit = re.search(r"JIT ([0-9.]+) s", r.stderr)
+
+    # --- numpy peer
+    print(f"numpy peer (horizon {args.numpy_horizon:g} s, several minutes) ...", flush=True)
+    r = sh(pin() + [sys.executable, os.path.join(HERE, "numpy_peer.py"), "--out", os.path.join(work, "numpy"),
+                    "--horizon", repr(args.numpy_horizon)], env=py_env())
+    numpy_res = results(r.stdout)
+    info["load_after"] = os.getloadavg()
+
+    # --- agreement
+    cmp = subprocess.run([sys.executable, os.path.join(HERE, "compare.py"), "--passim", ref,
+                          "--peer", "numba=" + os.path.join(work, "numba"),
+                          "--peer", "numpy=" + os.path.join(work, "numpy")], text=True, capture_output=True)
+
+    # --- report
+    print()
+    print(f"date {info['date']}; CPU {info['cpu']}; {info['cores']} cores; one core each"
+          f" ({'taskset -c 0' if pin() else 'no taskset'}); load average before "
+          f"{info['load_before'][0]:.2f}, after {info['load_after'][0]:.2f}")
+    print(f"passim {rev}{' (uncommitted changes in crates/)' if dirty else ''}; Python {versions[0]}, "
+          f"numpy {versions[1]}, numba {versions[2]}, sympy {versions[3]}")
+    print("BLAS seen by the numpy peer (threadpoolctl): " +
+          "; ".join(f"{b['internal_api']} {b['version']} kernel {b['architecture']}, {b['num_threads']} thread(s)"
+                    for b in blas))
+    if jit:
+        print(f"numba JIT compile (not timed): {float(jit.group(1)):.1f} s")
+    print()
+    print("Agreement with passim (every 10 ms row of the CSVs):")
+    print(cmp.stdout.rstrip())
+    print()
+    np_note = "" if args.numpy_horizon == horizon else f" (numpy: {args.numpy_horizon:g} s horizon)"
+    res = {"passim": passim_res, "numba": numba, "numpy": numpy_res}
+    for label, col in (("wall-clock", 1), ("CPU time (user + system, robust to other load)", 2)):
+        print(f"Speed, {label}: simulated seconds per second, horizon {horizon:g} s{np_note}")
+        print(f"{'run':16} {'passim':>9} {'numba':>9} {'numpy':>9} {'passim/numba':>13} {'passim/numpy':>13}")
+        tot = {k: [0.0, 0.0] for k in res}
+        for name in RUNS:
+            rate = {}
+            for k in res:
+                sim, t = res[k][name][0], res[k][name][col]
+                rate[k] = sim / t
+                tot[k][0] += sim
+                tot[k][1] += t
+            print(f"{name:16} {rate['passim']:9.1f} {rate['numba']:9.1f} {rate['numpy']:9.2f} "
+                  f"{rate['passim'] / rate['numba']:13.2f} {rate['passim'] / rate['numpy']:13.0f}")
+        R = {k: s_ / t_ for k, (s_, t_) in tot.items()}
+        print(f"{'whole study':16} {R['passim']:9.1f} {R['numba']:9.1f} {R['numpy']:9.2f} "
+              f"{R['passim'] / R['numba']:13.2f} {R['passim'] / R['numpy']:13.0f}")
+        print()
+    print(f"passim, whole study in one process (`passim paper --no-plots --threads 1`): {best_study:.3f} s wall, "
+          f"{6 * horizon / best_study:.1f} simulated s per wall s ({6 * horizon / best_study_cpu:.1f} per CPU s)"
+          + (f"; its own 'simulated in' figure {study_self:.2f} s = {6 * horizon / study_self:.0f} sim s/s"
+             if study_self else ""))
+    print(f"passim process start-up (`passim --version`): {startup * 1000:.1f} ms, included in every passim figure")
+    with open(os.path.join(work, "results.json"), "w") as f:
+        json.dump({"info": info, "blas": blas, "versions": versions, "passim_rev": rev, "passim_dirty": bool(dirty),
+                   "horizon": horizon, "numpy_horizon": args.numpy_horizon, "repeat": args.repeat,
+                   "passim": passim_res, "numba": numba, "numpy": numpy_res,
+                   "passim_study": {"wall": best_study, "cpu": best_study_cpu, "self_reported": study_self},
+                   "passim_startup": startup, "compare": cmp.stdout}, f, indent=1)
+    print(f"work directory: {work} (results.json there)")
+    sys.exit(cmp.returncode)
+
+
+if __name__ == "__main__":
+    main()
