@@ -5,6 +5,7 @@ mod output;
 mod plots;
 mod report;
 mod study;
+mod sweep;
 
 use std::fs;
 use std::io::Write;
@@ -93,6 +94,10 @@ enum Command {
         #[arg(long, conflicts_with_all = ["out"])]
         print_scenario: bool,
     },
+    /// Monte-Carlo robustness study: every sample of a sweep file with every run (docs/sweeps.md).
+    Sweep(sweep::SweepArgs),
+    /// Merge the output directories of the shards of one sweep.
+    Merge(sweep::MergeArgs),
 }
 
 fn main() -> ExitCode {
@@ -151,6 +156,8 @@ fn dispatch(cli: Cli) -> Result<()> {
                 .map_err(|e| UsageError(e.to_string()))?;
             run_study(&sc, &args)
         }
+        Command::Sweep(args) => sweep::run_sweep(&args),
+        Command::Merge(args) => sweep::run_merge(&args),
     }
 }
 

@@ -1,0 +1,511 @@
+//! Figures of a sweep (PNG, plotters, the embedded font): the distribution of the
+//! success-window error per run, and that error against each varied number.
+//!
+//! The error shown is the "worst RMS": the largest of the four coordinates' RMS errors
+//! over the success window. Its axis is logarithmic when the values span more than two
+//! decades. Diverged samples are drawn as crosses in a band above the axis' range.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use anyhow::{anyhow, Context, Result};
+use passim::{Distribution, SweepPlan};
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{register_font, FontStyle};
+
+/// The embedded font, registered under [`FAMILY`] (as the study's figures do).
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+const FAMILY: &str = "sans-serif";
+
+const TITLE_SIZE: u32 = 30;
+const LABEL_SIZE: u32 = 20;
+const TICK_SIZE: u32 = 16;
+const NOTE_SIZE: u32 = 18;
+
+/// One colour per run (tab10), in the sweep's run order.
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+const THRESHOLD: RGBColor = RGBColor(200, 30, 30);
+const GREY: RGBColor = RGBColor(110, 110, 110);
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// One (sample, run) of the figures.
+pub struct Point<'a> {
+    /// Position of the run in the sweep's runs.
+    pub run: usize,
+    /// The varied values.
+    pub values: &'a [f64],
+    /// Worst-coordinate RMS error; `None` when the run diverged.
+    pub worst_rms: Option<f64>,
+}
+
+/// A value axis: linear or log10, in plot space.
+#[derive(Clone, Copy, Debug)]
+struct Axis {
+    log: bool,
+    /// Smallest value drawn on a log axis (zeros and smaller values sit there).
+    floor: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl Axis {
+    /// An axis covering `values` (finite ones), plus `extra`.
+    fn new(values: impl Iterator<Item = f64> + Clone, extra: Option<f64>, allow_log: bool) -> Axis {
+        let finite = values.filter(|v| v.is_finite()).chain(extra);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut min_pos = f64::INFINITY;
+        for v in finite {
+            lo = lo.min(v);
+            hi = hi.max(v);
+            if v > 0.0 {
+                min_pos = min_pos.min(v);
+            }
+        }
+        if !lo.is_finite() {
+            return Axis {
+                log: false,
+                floor: 0.0,
+                lo: 0.0,
+                hi: 1.0,
+            };
+        }
+        let log = allow_log && lo >= 0.0 && min_pos.is_finite() && hi / min_pos > 100.0;
+        if log {
+            let (a, b) = (min_pos.log10(), hi.log10());
+            let pad = 0.05 * (b - a);
+            Axis {
+                log,
+                floor: min_pos,
+                lo: a - pad,
+                hi: b + pad,
+            }
+        } else {
+            let span = hi - lo;
+            let pad = if span > 0.0 {
+                0.05 * span
+            } else {
+                0.5 * lo.abs().max(1e-3)
+            };
+            let lo2 = if lo >= 0.0 { (lo - pad).max(0.0) } else { lo - pad };
+            Axis {
+                log,
+                floor: 0.0,
+                lo: lo2,
+                hi: hi + pad,
+            }
+        }
+    }
+
+    fn map(&self, v: f64) -> f64 {
+        if self.log {
+            v.max(self.floor).log10()
+        } else {
+            v
+        }
+    }
+
+    fn label(&self, t: f64) -> String {
+        if self.log {
+            if (t - t.round()).abs() > 1e-6 {
+                return String::new();
+            }
+            let k = t.round() as i32;
+            if (-3..=3).contains(&k) {
+                format!("{}", 10f64.powi(k))
+            } else {
+                format!("1e{k}")
+            }
+        } else {
+            let step = (self.hi - self.lo) / 8.0;
+            let d = if step > 0.0 {
+                (-step.log10().floor()).max(0.0) as usize
+            } else {
+                2
+            };
+            let s = format!("{t:.d$}");
+            if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+                s[1..].to_string()
+            } else {
+                s
+            }
+        }
+    }
+}
+
+/// What both figures show.
+pub struct FigureData<'a> {
+    sweep: String,
+    window: String,
+    threshold: f64,
+    runs: Vec<String>,
+    keys: Vec<String>,
+    log_keys: Vec<bool>,
+    points: Vec<Point<'a>>,
+    y: Axis,
+    /// Plot-space height of the diverged band's crosses, and the axis top.
+    y_div: f64,
+    y_top: f64,
+    samples: usize,
+    /// Marker radius (px): larger for few samples.
+    radius: i32,
+}
+
+impl<'a> FigureData<'a> {
+    /// The data of `plan`'s figures.
+    pub fn new(plan: &SweepPlan, points: impl Iterator<Item = Point<'a>>) -> Self {
+        let points: Vec<Point<'a>> = points.collect();
+        let threshold = plan.sweep.threshold;
+        let y = Axis::new(points.iter().filter_map(|p| p.worst_rms), Some(threshold), true);
+        let span = y.hi - y.lo;
+        let any_div = points.iter().any(|p| p.worst_rms.is_none());
+        let (y_div, y_top) = if any_div {
+            (y.hi + 0.06 * span, y.hi + 0.1 * span)
+        } else {
+            (y.hi, y.hi)
+        };
+        let samples = points.len() / plan.runs.len().max(1);
+        FigureData {
+            sweep: plan.sweep.name.clone(),
+            window: plan.sweep.success_window.clone(),
+            threshold,
+            runs: plan.runs.iter().map(|&k| plan.base.runs[k].name.clone()).collect(),
+            keys: plan.sweep.vary.iter().map(|v| v.key.clone()).collect(),
+            log_keys: plan
+                .sweep
+                .vary
+                .iter()
+                .map(|v| matches!(v.distribution, Distribution::LogUniform { .. }))
+                .collect(),
+            samples,
+            radius: if samples <= 200 { 4 } else { 2 },
+            points,
+            y,
+            y_div,
+            y_top,
+        }
+    }
+}
+
+fn ensure_font() -> Result<()> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
+    if ok {
+        Ok(())
+    } else {
+        Err(anyhow!("the embedded font DejaVuSans.ttf is not a valid font"))
+    }
+}
+
+fn font(size: u32) -> TextStyle<'static> {
+    TextStyle::from((FAMILY, size).into_font()).color(&BLACK)
+}
+
+fn de<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("drawing failed: {e}")
+}
+
+fn color(k: usize) -> RGBColor {
+    PALETTE[k % PALETTE.len()]
+}
+
+/// Draws into `path` through a temporary name that keeps the `.png` extension.
+fn draw_png(path: &Path, size: (u32, u32), f: impl FnOnce(&Area) -> Result<()>) -> Result<()> {
+    ensure_font()?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp: PathBuf = path.with_file_name(format!(".{stem}.tmp.png"));
+    let drawn = (|| -> Result<()> {
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        root.fill(&WHITE).map_err(de)?;
+        f(&root)?;
+        root.present()
+            .map_err(|e| anyhow!("cannot write {}: {e}", tmp.display()))?;
+        Ok(())
+    })();
+    if let Err(e) = drawn {
+        let _ = fs::remove_file(&tmp);
+        return Err(e);
+    }
+    fs::rename(&tmp, path).with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))
+}
+
+fn title(root: &Area, text: &str) -> Result<()> {
+    let (w, _) = root.dim_in_pixel();
+    root.draw(&Text::new(
+        text.to_string(),
+        ((w / 2) as i32, 26),
+        font(TITLE_SIZE).pos(Pos::new(HPos::Center, VPos::Center)),
+    ))
+    .map_err(de)
+}
+
+/// A deterministic jitter in `[-0.5, 0.5)` from the sample index.
+fn jitter(k: usize) -> f64 {
+    ((k as f64) * 0.618_033_988_749_894_9).fract() - 0.5
+}
+
+fn sorted_finite(v: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+fn q(sorted: &[f64], p: f64) -> f64 {
+    let h = (sorted.len() - 1) as f64 * p;
+    let lo = h.floor() as usize;
+    let hi = (lo + 1).min(sorted.len() - 1);
+    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+fn y_desc(d: &FigureData) -> String {
+    format!(
+        "worst RMS error over {} [rad]{}",
+        d.window,
+        if d.y.log { " (log)" } else { "" }
+    )
+}
+
+/// The success-window error per run: every sample (jittered strip), a box of the
+/// quartiles with whiskers from 5 % to 95 %, the threshold, and the success rate.
+pub fn draw_distribution(d: &FigureData, path: &Path) -> Result<()> {
+    let n = d.runs.len().max(1);
+    let width = (420 + 260 * n as u32).clamp(900, 2400);
+    draw_png(path, (width, 900), |root| {
+        title(
+            root,
+            &format!(
+                "Sweep {}: worst-coordinate RMS error over {} ({} samples)",
+                d.sweep, d.window, d.samples
+            ),
+        )?;
+        let body = root.margin(60, 10, 10, 30);
+        let ylab = |t: &f64| d.y.label(*t);
+        let mut chart = ChartBuilder::on(&body)
+            .margin(10)
+            .x_label_area_size(90)
+            .y_label_area_size(100)
+            .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), d.y.lo..d.y_top)
+            .map_err(de)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(0)
+            .y_labels(10)
+            .y_label_formatter(&ylab)
+            .y_desc(y_desc(d))
+            .label_style(font(TICK_SIZE))
+            .axis_desc_style(font(LABEL_SIZE))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(de)?;
+        let ty = d.y.map(d.threshold);
+        chart
+            .draw_series(std::iter::once(DashedPathElement::new(
+                vec![(-0.5, ty), (n as f64 - 0.5, ty)],
+                10,
+                6,
+                THRESHOLD.stroke_width(2),
+            )))
+            .map_err(de)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("threshold {} rad", d.threshold),
+                (-0.45, ty),
+                font(NOTE_SIZE)
+                    .color(&THRESHOLD)
+                    .pos(Pos::new(HPos::Left, VPos::Bottom)),
+            )))
+            .map_err(de)?;
+        if d.y_top > d.y.hi {
+            let yb = d.y.hi + 0.03 * (d.y.hi - d.y.lo);
+            chart
+                .draw_series(std::iter::once(DashedPathElement::new(
+                    vec![(-0.5, yb), (n as f64 - 0.5, yb)],
+                    4,
+                    4,
+                    GREY.stroke_width(1),
+                )))
+                .map_err(de)?;
+        }
+        for (r, name) in d.runs.iter().enumerate() {
+            let c = color(r);
+            let mine: Vec<&Point> = d.points.iter().filter(|p| p.run == r).collect();
+            let ok: Vec<f64> = mine.iter().filter_map(|p| p.worst_rms).collect();
+            let n_div = mine.len() - ok.len();
+            let n_succ = ok.iter().filter(|v| v.is_finite() && **v < d.threshold).count();
+            // Strip of every sample.
+            chart
+                .draw_series(mine.iter().enumerate().map(|(i, p)| {
+                    let x = r as f64 + 0.55 * jitter(i);
+                    match p.worst_rms {
+                        Some(v) => Circle::new((x, d.y.map(v)), d.radius, c.mix(0.35).filled()).into_dyn(),
+                        None => Cross::new((x, d.y_div), 4, c.mix(0.6).stroke_width(1)).into_dyn(),
+                    }
+                }))
+                .map_err(de)?;
+            let s = sorted_finite(ok.iter().copied());
+            if !s.is_empty() {
+                let m = |p: f64| d.y.map(q(&s, p));
+                let (x0, x1) = (r as f64 - 0.32, r as f64 + 0.32);
+                let style = BLACK.stroke_width(2);
+                chart
+                    .draw_series(std::iter::once(Rectangle::new([(x0, m(0.25)), (x1, m(0.75))], style)))
+                    .map_err(de)?;
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(x0, m(0.5)), (x1, m(0.5))],
+                        BLACK.stroke_width(4),
+                    )))
+                    .map_err(de)?;
+                for (a, b) in [(0.05, 0.25), (0.75, 0.95)] {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(r as f64, m(a)), (r as f64, m(b))],
+                            style,
+                        )))
+                        .map_err(de)?;
+                    let e = if a < 0.5 { a } else { b };
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(r as f64 - 0.12, m(e)), (r as f64 + 0.12, m(e))],
+                            style,
+                        )))
+                        .map_err(de)?;
+                }
+            }
+            // Run name and success rate under the axis.
+            let (px, py) = chart.backend_coord(&(r as f64, d.y.lo));
+            let rate = if mine.is_empty() {
+                "–".to_string()
+            } else {
+                format!("{:.1} %", 100.0 * n_succ as f64 / mine.len() as f64)
+            };
+            root.draw(&Text::new(
+                name.clone(),
+                (px, py + 22),
+                font(LABEL_SIZE).color(&c).pos(Pos::new(HPos::Center, VPos::Center)),
+            ))
+            .map_err(de)?;
+            let note = if n_div > 0 {
+                format!("success {rate}, {n_div} diverged (×)")
+            } else {
+                format!("success {rate}")
+            };
+            root.draw(&Text::new(
+                note,
+                (px, py + 50),
+                font(NOTE_SIZE).color(&GREY).pos(Pos::new(HPos::Center, VPos::Center)),
+            ))
+            .map_err(de)?;
+        }
+        let (w, h) = root.dim_in_pixel();
+        root.draw(&Text::new(
+            "box: quartiles and median, whiskers: 5 % to 95 %",
+            ((w - 20) as i32, (h - 14) as i32),
+            font(TICK_SIZE).color(&GREY).pos(Pos::new(HPos::Right, VPos::Center)),
+        ))
+        .map_err(de)?;
+        Ok(())
+    })
+}
+
+/// The success-window error against each varied number: one panel per key, one colour
+/// per run.
+pub fn draw_variables(d: &FigureData, path: &Path) -> Result<()> {
+    let nk = d.keys.len().max(1);
+    let cols = (nk as f64).sqrt().ceil() as usize;
+    let rows = nk.div_ceil(cols);
+    let (pw, ph) = (640u32, 460u32);
+    let size = (pw * cols as u32, 110 + ph * rows as u32);
+    draw_png(path, size, |root| {
+        title(
+            root,
+            &format!(
+                "Sweep {}: worst-coordinate RMS error over {} against the varied numbers",
+                d.sweep, d.window
+            ),
+        )?;
+        // Legend: one entry per run.
+        let (w, _) = root.dim_in_pixel();
+        let entry_w = 260i32;
+        let x0 = (w as i32 - entry_w * d.runs.len() as i32) / 2;
+        for (r, name) in d.runs.iter().enumerate() {
+            let x = x0 + entry_w * r as i32;
+            root.draw(&Circle::new((x + 10, 72), 6, color(r).filled()))
+                .map_err(de)?;
+            root.draw(&Text::new(
+                name.clone(),
+                (x + 24, 72),
+                font(LABEL_SIZE).pos(Pos::new(HPos::Left, VPos::Center)),
+            ))
+            .map_err(de)?;
+        }
+        let body = root.margin(100, 0, 0, 0);
+        let panels = body.split_evenly((rows, cols));
+        let ylab = |t: &f64| d.y.label(*t);
+        for (i, key) in d.keys.iter().enumerate() {
+            let panel = &panels[i];
+            let xa = Axis::new(d.points.iter().map(|p| p.values[i]), None, d.log_keys[i]);
+            let xlab = |t: &f64| xa.label(*t);
+            let mut chart = ChartBuilder::on(panel)
+                .margin(14)
+                .caption(key, font(LABEL_SIZE))
+                .x_label_area_size(40)
+                .y_label_area_size(80)
+                .build_cartesian_2d(xa.lo..xa.hi, d.y.lo..d.y_top)
+                .map_err(de)?;
+            chart
+                .configure_mesh()
+                .x_labels(7)
+                .y_labels(8)
+                .x_label_formatter(&xlab)
+                .y_label_formatter(&ylab)
+                .y_desc(if i % cols == 0 { y_desc(d) } else { String::new() })
+                .label_style(font(TICK_SIZE))
+                .axis_desc_style(font(TICK_SIZE))
+                .light_line_style(WHITE)
+                .draw()
+                .map_err(de)?;
+            for r in 0..d.runs.len() {
+                let c = color(r);
+                chart
+                    .draw_series(d.points.iter().filter(|p| p.run == r).map(|p| {
+                        let x = xa.map(p.values[i]);
+                        match p.worst_rms {
+                            Some(v) => Circle::new((x, d.y.map(v)), d.radius, c.mix(0.45).filled()).into_dyn(),
+                            None => Cross::new((x, d.y_div), 4, c.mix(0.7).stroke_width(1)).into_dyn(),
+                        }
+                    }))
+                    .map_err(de)?;
+            }
+            let ty = d.y.map(d.threshold);
+            chart
+                .draw_series(std::iter::once(DashedPathElement::new(
+                    vec![(xa.lo, ty), (xa.hi, ty)],
+                    8,
+                    5,
+                    THRESHOLD.stroke_width(2),
+                )))
+                .map_err(de)?;
+        }
+        Ok(())
+    })
+}

@@ -1,0 +1,346 @@
+//! `passim sweep` and `passim merge` on a small sweep (6 samples of a 2-s variant of the
+//! paper's scenario): thread-count invariance, shards + merge identity, bad input.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use passim::{Scenario, Window};
+
+const BIN: &str = env!("CARGO_BIN_EXE_passim");
+
+/// A fresh, empty directory under the system's temporary directory.
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("passim-sweep-cli-{}-{name}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The paper's scenario shortened to 2 s, disturbed from 1 s, without figures.
+fn short_scenario() -> String {
+    let path = format!("{}/../../scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let mut sc = Scenario::from_toml(&fs::read_to_string(path).unwrap(), "paper.toml").unwrap();
+    sc.simulation.horizon = 2.0;
+    sc.disturbance.start = 1.0;
+    sc.perturbation.start = 1.0;
+    sc.metrics.windows = vec![
+        Window {
+            name: "0-1".into(),
+            start: 0.0,
+            end: 1.0,
+            closed: false,
+        },
+        Window {
+            name: "1-2".into(),
+            start: 1.0,
+            end: 2.0,
+            closed: true,
+        },
+    ];
+    sc.figures.clear();
+    sc.report = None;
+    let text = sc.to_toml();
+    Scenario::from_toml(&text, "short.toml").expect("the short scenario is valid");
+    text
+}
+
+const SWEEP: &str = r#"
+name = "small"
+scenario = "short.toml"
+runs = ["pid-disturbed", "apbc-disturbed"]
+samples = 3
+seed = 11
+threshold = 0.05
+success_window = "1-2"
+
+[[vary]]
+key = "plant.m_p"
+distribution = "uniform"
+min = 0.7
+max = 1.3
+
+[[vary]]
+key = "disturbance.scale"
+distribution = "grid"
+values = [0.5, 2.0]
+
+[[vary]]
+key = "run[5].controller.gamma_d[0]"
+distribution = "log-uniform"
+min = 10.0
+max = 100.0
+"#;
+
+/// A directory with `short.toml` and `small.toml` (the sweep, with `edit` applied).
+fn setup(name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+    let dir = temp_dir(name);
+    fs::write(dir.join("short.toml"), short_scenario()).unwrap();
+    fs::write(dir.join("small.toml"), edit(SWEEP)).unwrap();
+    dir
+}
+
+fn passim(dir: &Path, args: &[&str]) -> Output {
+    Command::new(BIN).current_dir(dir).args(args).output().unwrap()
+}
+
+fn ok(dir: &Path, args: &[&str]) -> Output {
+    let out = passim(dir, args);
+    assert!(
+        out.status.success(),
+        "passim {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Runs and expects exit code 2 with `needle` in the one-line error.
+fn fails(dir: &Path, args: &[&str], needle: &str) {
+    let out = passim(dir, args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "passim {args:?}: {err}");
+    assert!(err.contains(needle), "passim {args:?}: expected {needle:?} in:\n{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+}
+
+fn read(p: PathBuf) -> Vec<u8> {
+    fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn thread_count_and_shards_do_not_change_the_output() {
+    let dir = setup("identity", |s| s.to_string());
+    ok(&dir, &["sweep", "small.toml", "--out", "t1", "--threads", "1"]);
+    ok(
+        &dir,
+        &["sweep", "small.toml", "--out", "t2", "--threads", "2", "--no-plots"],
+    );
+    for k in 1..=3 {
+        let shard = format!("{k}/3");
+        let out = format!("shard{k}");
+        ok(
+            &dir,
+            &["sweep", "small.toml", "--out", &out, "--shard", &shard, "--no-plots"],
+        );
+    }
+    // Merge in a scrambled order: the result is sorted anyway.
+    ok(&dir, &["merge", "shard3", "shard1", "shard2", "--out", "merged"]);
+
+    let csv = read(dir.join("t1/samples.csv"));
+    assert_eq!(csv, read(dir.join("t2/samples.csv")), "threads 1 vs 2");
+    assert_eq!(csv, read(dir.join("merged/samples.csv")), "single run vs merged shards");
+    for f in [
+        "summary.json",
+        "summary.md",
+        "rms-distribution.png",
+        "rms-vs-variables.png",
+    ] {
+        assert_eq!(read(dir.join("t1").join(f)), read(dir.join("merged").join(f)), "{f}");
+    }
+
+    // 3 random draws × 2 grid points = 6 samples, × 2 runs.
+    let text = String::from_utf8(csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1 + 12);
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(
+        &header[..10],
+        &[
+            "sample",
+            "run",
+            "controller",
+            "plant.m_p",
+            "disturbance.scale",
+            "run[5].controller.gamma_d[0]",
+            "status",
+            "diverged_at",
+            "reason",
+            "success"
+        ]
+    );
+    assert_eq!(header.len(), 10 + 2 * 8 + 1);
+    assert_eq!(*header.last().unwrap(), "effort");
+    for (i, line) in lines[1..].iter().enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[0], (i / 2).to_string());
+        assert_eq!(f[1], ["pid-disturbed", "apbc-disturbed"][i % 2]);
+        assert_eq!(f[2], ["pid", "apbc"][i % 2]);
+        assert_eq!(f[4], if i / 2 < 3 { "0.5" } else { "2" }, "grid-major order");
+        assert_eq!(f[6], "completed");
+    }
+
+    // Each shard holds only its samples, and says so.
+    for k in 1..=3u64 {
+        let text = String::from_utf8(read(dir.join(format!("shard{k}/samples.csv")))).unwrap();
+        let samples: Vec<u64> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(samples.len(), 4);
+        assert!(samples.iter().all(|s| s % 3 == k - 1), "{samples:?}");
+        let meta: serde_json::Value = serde_json::from_slice(&read(dir.join(format!("shard{k}/sweep.json")))).unwrap();
+        assert_eq!(meta["shard"]["k"], k);
+        assert_eq!(meta["shard"]["n"], 3);
+        assert_eq!(meta["samples"], 6);
+    }
+
+    let summary: serde_json::Value = serde_json::from_slice(&read(dir.join("t1/summary.json"))).unwrap();
+    assert_eq!(summary["samples"], 6);
+    let runs = summary["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    for r in runs {
+        assert_eq!(r["samples"], 6);
+        let q = &r["worst_rms"];
+        let (p5, p50, p95, max) = (
+            q["p5"].as_f64().unwrap(),
+            q["p50"].as_f64().unwrap(),
+            q["p95"].as_f64().unwrap(),
+            q["max"].as_f64().unwrap(),
+        );
+        assert!(0.0 < p5 && p5 <= p50 && p50 <= p95 && p95 <= max, "{q}");
+        assert!(r["metrics"]["rms_1-2_theta_1"]["p50"].is_number());
+    }
+    // The adaptive controller tracks better than PID on every sample here.
+    assert!(runs[1]["worst_rms"]["max"].as_f64() < runs[0]["worst_rms"]["p5"].as_f64());
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn merge_refuses_missing_overlapping_and_foreign_shards() {
+    let dir = setup("merge", |s| s.to_string());
+    for k in 1..=2 {
+        let (shard, out) = (format!("{k}/2"), format!("half{k}"));
+        ok(
+            &dir,
+            &["sweep", "small.toml", "--out", &out, "--shard", &shard, "--no-plots"],
+        );
+    }
+    ok(
+        &dir,
+        &["sweep", "small.toml", "--out", "third", "--shard", "1/3", "--no-plots"],
+    );
+    fails(
+        &dir,
+        &["merge", "half1", "--out", "m"],
+        "3 of the sweep's 6 samples are missing (e.g. 1, 3, 5)",
+    );
+    fails(
+        &dir,
+        &["merge", "half1", "half2", "third", "--out", "m"],
+        "the shards overlap",
+    );
+    fails(&dir, &["merge", "half1", "half1", "--out", "m"], "given twice");
+    fails(
+        &dir,
+        &["merge", "half1", "nowhere", "--out", "m"],
+        "nowhere: not a directory",
+    );
+
+    // A shard of another sweep (another seed).
+    fs::write(dir.join("other.toml"), SWEEP.replace("seed = 11", "seed = 12")).unwrap();
+    ok(
+        &dir,
+        &[
+            "sweep",
+            "other.toml",
+            "--out",
+            "foreign",
+            "--shard",
+            "2/2",
+            "--no-plots",
+        ],
+    );
+    fails(
+        &dir,
+        &["merge", "half1", "foreign", "--out", "m"],
+        "come from different sweeps (sweep.toml differs)",
+    );
+
+    // An edited copy is noticed.
+    fs::write(
+        dir.join("half2/base-scenario.toml"),
+        short_scenario().replace("horizon = 2.0", "horizon = 3.0"),
+    )
+    .unwrap();
+    fails(
+        &dir,
+        &["merge", "half1", "half2", "--out", "m"],
+        "was changed after the sweep",
+    );
+    assert!(!dir.join("m").exists());
+    let _ = fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_input_exits_with_code_2_and_one_line() {
+    let dir = setup("bad", |s| s.to_string());
+    fails(
+        &dir,
+        &["sweep", "small.toml", "--out", "o", "--shard", "0/3"],
+        "--shard 0/3: expected K/N",
+    );
+    fails(
+        &dir,
+        &["sweep", "small.toml", "--out", "o", "--shard", "two"],
+        "--shard two",
+    );
+    fails(
+        &dir,
+        &["sweep", "small.toml", "--out", "o", "--threads", "0"],
+        "--threads",
+    );
+    fails(
+        &dir,
+        &["sweep", "missing.toml", "--out", "o"],
+        "missing.toml: cannot read",
+    );
+    let cases: [(&str, &str, &str); 6] = [
+        ("seed = 11", "seed = 11\ncolour = 1", "unknown field `colour`"),
+        (
+            "key = \"plant.m_p\"",
+            "key = \"plant.m_q\"",
+            "`vary[0].key`: \"plant.m_q\" is not in the base scenario",
+        ),
+        ("min = 0.7", "min = 1.7", "`vary[0].max` = 1.3 is not allowed"),
+        (
+            "scenario = \"short.toml\"",
+            "scenario = \"absent.toml\"",
+            "`scenario` = \"absent.toml\": cannot read",
+        ),
+        (
+            "success_window = \"1-2\"",
+            "success_window = \"15-30\"",
+            "`success_window` = \"15-30\" is not allowed",
+        ),
+        // A sample that makes the scenario invalid: a negative mass factor.
+        (
+            "min = 0.7\nmax = 1.3",
+            "min = -1.3\nmax = -0.7",
+            "sample 0: `plant.m_p` = -",
+        ),
+    ];
+    for (i, (from, to, needle)) in cases.iter().enumerate() {
+        let name = format!("bad{i}.toml");
+        fs::write(dir.join(&name), SWEEP.replacen(from, to, 1)).unwrap();
+        fails(&dir, &["sweep", &name, "--out", "o"], needle);
+        let err = String::from_utf8_lossy(&passim(&dir, &["sweep", &name, "--out", "o"]).stderr).into_owned();
+        assert!(
+            err.starts_with(&format!("error: {name}: ")) || err.contains(&name),
+            "{err}"
+        );
+    }
+    assert!(!dir.join("o").exists(), "no output directory on bad input");
+    // An existing output directory needs --force.
+    ok(
+        &dir,
+        &["sweep", "small.toml", "--out", "o", "--no-plots", "--shard", "3/3"],
+    );
+    fails(
+        &dir,
+        &["sweep", "small.toml", "--out", "o", "--no-plots"],
+        "pass --force",
+    );
+    ok(&dir, &["sweep", "small.toml", "--out", "o", "--no-plots", "--force"]);
+    let _ = fs::remove_dir_all(&dir);
+}

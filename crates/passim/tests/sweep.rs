@@ -1,0 +1,407 @@
+//! Sweep files: key paths, distributions, grids, sampled scenarios and bad sweep files.
+
+use passim::{get_path, set_path, Distribution, Scenario, SplitMix64, Sweep, SweepError, SweepPlan};
+
+fn paper() -> (String, Scenario) {
+    let path = format!("{}/../../scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let sc = Scenario::from_toml(&text, "paper.toml").unwrap();
+    (text, sc)
+}
+
+const HEAD: &str = r#"
+scenario = "paper.toml"
+samples = 10
+seed = 7
+threshold = 0.02
+success_window = "15-30"
+"#;
+
+fn sweep(body: &str) -> Result<Sweep, SweepError> {
+    Sweep::from_toml(&format!("{HEAD}{body}"), "test-sweep.toml")
+}
+
+fn plan(body: &str) -> Result<SweepPlan, SweepError> {
+    let (_, sc) = paper();
+    SweepPlan::new(sweep(body)?, "test-sweep.toml", sc, "paper.toml")
+}
+
+fn err(body: &str) -> String {
+    match plan(body) {
+        Ok(_) => panic!("accepted:\n{body}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn scenario_survives_the_toml_value_round_trip() {
+    let (_, sc) = paper();
+    let v = toml::Value::try_from(&sc).unwrap();
+    let back: Scenario = v.try_into().unwrap();
+    assert_eq!(back, sc);
+}
+
+#[test]
+fn set_path_reaches_tables_and_indices() {
+    let (_, sc) = paper();
+    let mut v = toml::Value::try_from(&sc).unwrap();
+    for (path, x) in [
+        ("plant.m_p", 1.25),
+        ("plant.I_2", 0.5),
+        ("disturbance.scale", 1.5),
+        ("disturbance.tau_r[0].frequency", 2.5),
+        ("initial.q[3]", 0.125),
+        ("run[2].controller.kd1[0]", 33.0),
+        ("simulation.sample_period", 0.002),
+        ("metrics.windows[2].start", 14.0),
+    ] {
+        set_path(&mut v, path, toml::Value::Float(x)).unwrap();
+        assert_eq!(get_path(&v, path).unwrap().as_float(), Some(x), "{path}");
+    }
+    let back: Scenario = v.try_into().unwrap();
+    assert_eq!(back.plant.m_p, 1.25);
+    assert_eq!(back.plant.i_2, 0.5);
+    assert_eq!(back.disturbance.scale, 1.5);
+    assert_eq!(back.disturbance.tau_r[0].frequency, 2.5);
+    assert_eq!(back.initial.q[3], 0.125);
+    match &back.runs[2].controller {
+        passim::AnyController::Apbc(c) => assert_eq!(c.kd1[0], 33.0),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(back.simulation.sample_period, 0.002);
+    assert_eq!(back.metrics.windows[2].start, 14.0);
+}
+
+#[test]
+fn set_path_refuses_what_does_not_exist() {
+    let (_, sc) = paper();
+    let mut v = toml::Value::try_from(&sc).unwrap();
+    let before = v.clone();
+    for (path, needle) in [
+        ("plant.m_q", "no key `m_q` in `plant`"),
+        ("run[9].name", "index [9] is out of range: `run` has 6 entries"),
+        ("plant[0]", "`plant` is a table, not an array"),
+        ("plant.m_p.x", "`plant.m_p` is a number, not a table"),
+        ("initial.q[5]", "out of range"),
+        ("nothing", "no key `nothing`"),
+        ("plant..m_p", "empty key"),
+        ("initial.q[x]", "bad index"),
+    ] {
+        let e = set_path(&mut v, path, toml::Value::Float(1.0)).unwrap_err();
+        assert!(e.contains(needle), "{path}: {e}");
+    }
+    assert_eq!(v, before);
+}
+
+#[test]
+fn uniform_and_log_uniform_stay_in_range_with_the_right_moments() {
+    let n = 20_000;
+    let u = Distribution::Uniform { min: 0.7, max: 1.3 };
+    let mut rng = SplitMix64::new(42);
+    let xs: Vec<f64> = (0..n).map(|_| u.draw(&mut rng).unwrap()).collect();
+    assert!(xs.iter().all(|x| (0.7..=1.3).contains(x)));
+    let mean = xs.iter().sum::<f64>() / n as f64;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+    assert!((mean - 1.0).abs() < 0.005, "{mean}");
+    assert!((var - 0.36 / 12.0).abs() < 0.001, "{var}");
+
+    let l = Distribution::LogUniform { min: 1e-3, max: 1e1 };
+    let ys: Vec<f64> = (0..n).map(|_| l.draw(&mut rng).unwrap()).collect();
+    assert!(ys.iter().all(|y| (1e-3..=1e1).contains(y)));
+    // log10 is uniform on [-3, 1]: mean -1, a quarter of the draws per decade.
+    let m = ys.iter().map(|y| y.log10()).sum::<f64>() / n as f64;
+    assert!((m + 1.0).abs() < 0.03, "{m}");
+    let below = ys.iter().filter(|y| **y < 1e-2).count() as f64 / n as f64;
+    assert!((below - 0.25).abs() < 0.015, "{below}");
+}
+
+#[test]
+fn normal_has_the_right_moments() {
+    let n = 40_000;
+    let d = Distribution::Normal { mean: 2.0, std: 0.5 };
+    let mut rng = SplitMix64::new(3);
+    let xs: Vec<f64> = (0..n).map(|_| d.draw(&mut rng).unwrap()).collect();
+    let mean = xs.iter().sum::<f64>() / n as f64;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+    let within1 = xs.iter().filter(|x| (**x - 2.0).abs() < 0.5).count() as f64 / n as f64;
+    assert!((mean - 2.0).abs() < 0.01, "{mean}");
+    assert!((var.sqrt() - 0.5).abs() < 0.01, "{}", var.sqrt());
+    assert!((within1 - 0.6827).abs() < 0.01, "{within1}");
+    assert!(Distribution::Grid { values: vec![1.0] }.draw(&mut rng).is_none());
+}
+
+#[test]
+fn draws_depend_only_on_seed_sample_and_entry() {
+    let s = sweep(
+        r#"
+[[vary]]
+key = "plant.m_p"
+distribution = "uniform"
+min = 0.7
+max = 1.3
+[[vary]]
+key = "disturbance.scale"
+distribution = "normal"
+mean = 1.0
+std = 0.1
+"#,
+    )
+    .unwrap();
+    let forward: Vec<Vec<f64>> = (0..10).map(|k| s.values(k)).collect();
+    let backward: Vec<Vec<f64>> = (0..10).rev().map(|k| s.values(k)).rev().collect();
+    assert_eq!(forward, backward);
+    // Different samples and entries get different values.
+    assert_ne!(forward[0], forward[1]);
+    assert_ne!(forward[0][0], forward[0][1]);
+    let mut other = s.clone();
+    other.seed = 8;
+    assert_ne!(other.values(0), s.values(0));
+    // The value of entry 0 does not change when another entry is added.
+    let mut more = s.clone();
+    more.vary.push(passim::Vary {
+        key: "plant.m_1".into(),
+        distribution: Distribution::Uniform { min: 0.0, max: 1.0 },
+    });
+    assert_eq!(more.values(3)[..2], s.values(3)[..]);
+}
+
+#[test]
+fn grids_combine_as_a_cartesian_product() {
+    let s = sweep(
+        r#"
+[[vary]]
+key = "plant.m_p"
+distribution = "grid"
+values = [0.8, 1.2]
+[[vary]]
+key = "disturbance.scale"
+distribution = "uniform"
+min = 0.0
+max = 2.0
+[[vary]]
+key = "plant.m_1"
+distribution = "grid"
+values = [0.5, 1.0, 1.5]
+"#,
+    )
+    .unwrap();
+    assert_eq!(s.grid_points(), 6);
+    assert_eq!(s.total_samples(), 60);
+    let mut seen = std::collections::BTreeMap::new();
+    for k in 0..60 {
+        let v = s.values(k);
+        // Grid-major order: sample k is grid point k / samples, last grid fastest.
+        let g = k / 10;
+        assert_eq!(v[0], [0.8, 1.2][(g / 3) as usize], "{k}");
+        assert_eq!(v[2], [0.5, 1.0, 1.5][(g % 3) as usize], "{k}");
+        assert!((0.0..=2.0).contains(&v[1]));
+        *seen.entry((v[0].to_bits(), v[2].to_bits())).or_insert(0) += 1;
+    }
+    assert_eq!(seen.len(), 6);
+    assert!(seen.values().all(|&c| c == 10));
+}
+
+#[test]
+fn sampled_scenarios_carry_the_values() {
+    let p = plan(
+        r#"
+runs = ["pid-disturbed", "apbc-disturbed"]
+[[vary]]
+key = "plant.I_p"
+distribution = "uniform"
+min = 0.7
+max = 1.3
+[[vary]]
+key = "run[5].controller.gamma_d[1]"
+distribution = "log-uniform"
+min = 10.0
+max = 100.0
+"#,
+    )
+    .unwrap();
+    assert_eq!(p.runs, vec![3, 5]);
+    assert_eq!(p.window, 2);
+    for k in 0..10 {
+        let (v, sc) = p.scenario(k).unwrap();
+        assert_eq!(sc.plant.i_p, v[0]);
+        match &sc.runs[5].controller {
+            passim::AnyController::Apbc(c) => assert_eq!(c.gamma_d[1], v[1]),
+            other => panic!("{other:?}"),
+        }
+        // Everything else is the base scenario.
+        let mut back = sc.clone();
+        back.plant.i_p = 1.0;
+        if let passim::AnyController::Apbc(c) = &mut back.runs[5].controller {
+            c.gamma_d[1] = 50.0;
+        }
+        assert_eq!(back, paper().1);
+    }
+}
+
+#[test]
+fn an_invalid_sample_names_the_file_the_key_and_the_value() {
+    let p = plan(
+        r#"
+[[vary]]
+key = "plant.m_p"
+distribution = "normal"
+mean = 0.0
+std = 1.0
+"#,
+    )
+    .unwrap();
+    let bad = (0..10)
+        .find_map(|k| p.scenario(k).err())
+        .expect("some draw is negative");
+    let msg = bad.to_string();
+    assert!(msg.starts_with("test-sweep.toml: sample "), "{msg}");
+    assert!(msg.contains("`plant.m_p` = -"), "{msg}");
+    assert!(msg.contains("(vary[0])"), "{msg}");
+    assert!(msg.contains("a finite factor > 0"), "{msg}");
+}
+
+#[test]
+fn success_needs_completion_and_every_rms_below_the_threshold() {
+    let p = plan("[[vary]]\nkey = \"disturbance.scale\"\ndistribution = \"grid\"\nvalues = [1.0]\n").unwrap();
+    let w = |rms: [f64; 4], samples| passim::WindowStats {
+        window: "15-30".into(),
+        rms,
+        max_abs: rms,
+        samples,
+    };
+    let stats = |last| vec![w([0.0; 4], 5), w([0.0; 4], 5), last];
+    let ok = passim::Status::Completed;
+    assert!(p.succeeded(&ok, &stats(w([0.01, 0.0, 0.019, 0.0], 10))));
+    assert!(!p.succeeded(&ok, &stats(w([0.01, 0.0, 0.02, 0.0], 10))));
+    assert!(!p.succeeded(&ok, &stats(w([f64::NAN; 4], 0))));
+    let div = passim::Status::Diverged {
+        t: 3.0,
+        reason: passim::DivergenceReason::NonFinite,
+    };
+    assert!(!p.succeeded(&div, &stats(w([0.0; 4], 10))));
+}
+
+#[test]
+fn bad_sweep_files_name_the_key() {
+    let u = "[[vary]]\nkey = \"plant.m_p\"\ndistribution = \"uniform\"\nmin = 0.7\nmax = 1.3\n";
+    let cases: Vec<(String, &str)> = vec![
+        // schema errors from the parser: key and line
+        (format!("{u}colour = 3\n"), "unknown field `colour`"),
+        (
+            format!("{u}[[vary]]\nkey = \"plant.m_1\"\ndistribution = \"uniform\"\nmin = 0.7\nmax = 1.3\nstep = 1\n"),
+            "unknown field `step`",
+        ),
+        (
+            "[[vary]]\nkey = \"plant.m_p\"\ndistribution = \"beta\"\n".into(),
+            "unknown variant `beta`",
+        ),
+        (format!("samples = 3\n{u}"), "duplicate key"),
+        // ranges
+        (
+            "[[vary]]\nkey = \"plant.m_p\"\ndistribution = \"uniform\"\nmin = 1.3\nmax = 0.7\n".into(),
+            "`vary[0].max` = 0.7 is not allowed",
+        ),
+        (
+            "[[vary]]\nkey = \"plant.m_p\"\ndistribution = \"log-uniform\"\nmin = 0.0\nmax = 0.7\n".into(),
+            "`vary[0].min` = 0 is not allowed: expected a finite number > 0",
+        ),
+        (
+            "[[vary]]\nkey = \"plant.m_p\"\ndistribution = \"normal\"\nmean = 1.0\nstd = -1.0\n".into(),
+            "`vary[0].std` = -1",
+        ),
+        (
+            "[[vary]]\nkey = \"plant.m_p\"\ndistribution = \"uniform\"\nmin = 0.7\n".into(),
+            "`vary[0].max`: missing",
+        ),
+        (
+            "[[vary]]\nkey = \"plant.m_p\"\ndistribution = \"normal\"\nmean = 1.0\nstd = 0.1\nmin = 0.0\n".into(),
+            "`vary[0].min`: not used by distribution \"normal\"",
+        ),
+        (
+            "[[vary]]\nkey = \"plant.m_p\"\ndistribution = \"grid\"\nvalues = []\n".into(),
+            "`vary[0].values`",
+        ),
+        (
+            "[[vary]]\nkey = \"plant.m_p\"\ndistribution = \"grid\"\nvalues = [1.0, nan]\n".into(),
+            "`vary[0].values[1]` = NaN",
+        ),
+        (
+            format!("{u}{u}"),
+            "`vary[1].key`: \"plant.m_p\" is varied by an earlier entry",
+        ),
+        ("".into(), "`vary`: at least one [[vary]]"),
+        // the base scenario
+        (
+            "[[vary]]\nkey = \"plant.m_q\"\ndistribution = \"uniform\"\nmin = 0.7\nmax = 1.3\n".into(),
+            "`vary[0].key`: \"plant.m_q\" is not in the base scenario paper.toml: no key `m_q` in `plant`",
+        ),
+        (
+            "[[vary]]\nkey = \"run[0].name\"\ndistribution = \"uniform\"\nmin = 0.7\nmax = 1.3\n".into(),
+            "is a string in the base scenario",
+        ),
+        (
+            "[[vary]]\nkey = \"run[0]..name\"\ndistribution = \"uniform\"\nmin = 0.7\nmax = 1.3\n".into(),
+            "`vary[0].key`: \"run[0]..name\" is not a key path",
+        ),
+        (
+            format!("runs = [\"pid\"]\n{u}"),
+            "`runs[0]` = \"pid\" is not allowed: expected a run of paper.toml",
+        ),
+        (format!("runs = [\"pid-nominal\", \"pid-nominal\"]\n{u}"), "`runs[1]`"),
+    ];
+    for (body, needle) in cases {
+        let e = err(&body);
+        assert!(e.starts_with("test-sweep.toml: "), "{e}");
+        assert!(e.contains(needle), "expected {needle:?} in:\n{e}\nfor:\n{body}");
+    }
+    // Header keys.
+    let with_head = |head: &str| {
+        let text = format!("{head}\n{u}");
+        match Sweep::from_toml(&text, "h.toml") {
+            Err(e) => e.to_string(),
+            Ok(s) => {
+                let (_, sc) = paper();
+                SweepPlan::new(s, "h.toml", sc, "paper.toml").unwrap_err().to_string()
+            }
+        }
+    };
+    let head = |samples: &str, threshold: &str, window: &str| {
+        format!("scenario = \"paper.toml\"\nsamples = {samples}\nseed = 1\nthreshold = {threshold}\nsuccess_window = {window}")
+    };
+    for (h, needle) in [
+        (head("0", "0.02", "\"15-30\""), "`samples` = 0 is not allowed"),
+        (head("-3", "0.02", "\"15-30\""), "samples"),
+        (head("10", "0", "\"15-30\""), "`threshold` = 0 is not allowed"),
+        (head("10", "0.02", "\"10-20\""), "`success_window` = \"10-20\" is not allowed: expected a window of paper.toml's [metrics]: 0-10, 5-10, 15-30"),
+        (head("10", "\"a\"", "\"15-30\""), "threshold"),
+        (head("200000000", "0.02", "\"15-30\""), "`samples` = 200000000 is not allowed"),
+        ("samples = 3\nseed = 1\nthreshold = 0.1\nsuccess_window = \"15-30\"".into(), "missing field `scenario`"),
+    ] {
+        let e = with_head(&h);
+        assert!(e.starts_with("h.toml: "), "{e}");
+        assert!(e.contains(needle), "expected {needle:?} in:\n{e}");
+    }
+    // Parser errors carry the line.
+    let e = with_head(&format!("{}\nbogus = 1", head("10", "0.02", "\"15-30\"")));
+    assert!(e.contains("line 6"), "{e}");
+}
+
+#[test]
+fn the_shipped_robustness_sweep_is_valid() {
+    let dir = format!("{}/../../scenarios", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(format!("{dir}/robustness.toml")).unwrap();
+    let s = Sweep::from_toml(&text, "robustness.toml").unwrap();
+    assert_eq!(s.total_samples(), 1000);
+    let base_text = std::fs::read_to_string(format!("{dir}/{}", s.scenario)).unwrap();
+    let base = Scenario::from_toml(&base_text, &s.scenario).unwrap();
+    let p = SweepPlan::new(s, "robustness.toml", base, "paper.toml").unwrap();
+    let names: Vec<&str> = p.runs.iter().map(|&k| p.base.runs[k].name.as_str()).collect();
+    assert_eq!(names, ["pid-disturbed", "pbc-disturbed", "apbc-disturbed"]);
+    for k in [0, 1, 500, 999] {
+        let (v, sc) = p.scenario(k).unwrap();
+        assert_eq!(v.len(), 7);
+        assert!(v[..6].iter().all(|f| (0.7..=1.3).contains(f)), "{v:?}");
+        assert!((0.0..=2.0).contains(&v[6]));
+        assert_eq!(sc.disturbance.scale, v[6]);
+    }
+}
