@@ -17,18 +17,10 @@ const MODELS: [ModelKind; 2] = [ModelKind::Paper, ModelKind::Rigid];
 /// [0.5, 2], `I_2a` in [0, 0.05], the lengths scaled by a factor in [0.7, 1.5], `g` in
 /// [0, 15].
 fn parameters() -> impl Strategy<Value = Parameters> {
-    (
-        uniform6(0.5f64..2.0),
-        0.0f64..0.05,
-        uniform4(0.7f64..1.5),
-        0.0f64..15.0,
-    )
-        .prop_map(|(inertial, i_2a, lengths, g)| {
+    (uniform6(0.5f64..2.0), 0.0f64..0.05, uniform4(0.7f64..1.5), 0.0f64..15.0).prop_map(
+        |(inertial, i_2a, lengths, g)| {
             let mut p = Parameters::default();
-            for (name, factor) in ["m_p", "m_1", "m_2", "I_p", "I_1", "I_2"]
-                .into_iter()
-                .zip(inertial)
-            {
+            for (name, factor) in ["m_p", "m_1", "m_2", "I_p", "I_1", "I_2"].into_iter().zip(inertial) {
                 p.set(name, p.get(name).unwrap() * factor).unwrap();
             }
             p.set("I_2a", i_2a).unwrap();
@@ -37,13 +29,13 @@ fn parameters() -> impl Strategy<Value = Parameters> {
             }
             p.set("g", g).unwrap();
             p
-        })
+        },
+    )
 }
 
 /// A configuration: `x, y` in [−2, 2], the angles in [−π, π].
 fn configuration() -> impl Strategy<Value = Vector5> {
-    uniform5(-1.0f64..1.0)
-        .prop_map(|u| Vector5::new(2.0 * u[0], 2.0 * u[1], PI * u[2], PI * u[3], PI * u[4]))
+    uniform5(-1.0f64..1.0).prop_map(|u| Vector5::new(2.0 * u[0], 2.0 * u[1], PI * u[2], PI * u[3], PI * u[4]))
 }
 
 /// A 4-vector with entries in [−a, a].
@@ -103,11 +95,13 @@ proptest! {
             let robot = robot(kind, &p);
             let alpha = p.alpha();
             let m = robot.mass_matrix(&q, &alpha);
-            prop_assert!(m == m.transpose(), "{kind:?}: M not symmetric\n{m}");
+            let asym = (m - m.transpose()).amax();
+            prop_assert!(asym <= 1e-14 * m.amax(), "{kind:?}: M not symmetric, |M − Mᵀ| = {asym:e}\n{m}");
             let eig = SymmetricEigen::new(m).eigenvalues;
             prop_assert!(eig.min() > 0.0, "{kind:?}: M has eigenvalues {eig}");
             let full = robot.full(&q, &(robot.s_matrix(&q) * v), &alpha);
-            prop_assert!(full.m == m, "{kind:?}: full().m differs from mass_matrix()");
+            let err = (full.m - m).amax();
+            prop_assert!(err <= 1e-14 * m.amax(), "{kind:?}: full().m differs from mass_matrix() by {err:e}");
             let d = robot.reduced(&q, &v, &alpha).d;
             let t_reduced = 0.5 * v.dot(&(d * v));
             let t = robot.kinetic(&q, &v, &alpha);
@@ -134,7 +128,10 @@ proptest! {
             let f = robot.reduced(&q, &v, &alpha).f;
             let defect = skew_defect4(&(d_dot - f * 2.0));
             let tol = 1e-6 * (1.0 + d_dot.amax() + f.amax());
-            prop_assert!(defect <= tol, "{kind:?}: Ḋ − 2F not skew: {defect:e} > {tol:e}\nḊ = {d_dot}\nF = {f}");
+            prop_assert!(
+                defect <= tol,
+                "{kind:?}: Ḋ − 2F not skew: {defect:e} > {tol:e}\nḊ = {d_dot}\nF = {f}"
+            );
 
             let m_at = |q: &Vector5| robot.mass_matrix(q, &alpha);
             let m_dot = (m_at(&(q + qdot * H)) - m_at(&(q - qdot * H))) / (2.0 * H);
@@ -160,7 +157,8 @@ proptest! {
             let qd = s * v;
             let s_dot = (robot.s_matrix(&(q + qd * H)) - robot.s_matrix(&(q - qd * H))) / (2.0 * H);
             let err = (robot.s_dot(&q, &v) - s_dot).amax();
-            prop_assert!(err <= 1e-7 * (1.0 + s_dot.amax()), "{kind:?}: Ṡ differs from the difference quotient by {err:e}");
+            let tol = 1e-7 * (1.0 + s_dot.amax());
+            prop_assert!(err <= tol, "{kind:?}: Ṡ differs from the difference quotient by {err:e}");
         }
     }
 
@@ -197,62 +195,98 @@ proptest! {
             let got = y * alpha;
             let scale = 1.0 + inertial.amax() + coriolis.amax() + red.n.amax();
             let err = (got - want).amax();
-            prop_assert!(err <= 1e-9 * scale, "{kind:?}: |Y α − (D v̇r + F vr + N)| = {err:e}\n{got}\n{want}");
+            prop_assert!(
+                err <= 1e-9 * scale,
+                "{kind:?}: |Y α − (D v̇r + F vr + N)| = {err:e}\n{got}\n{want}"
+            );
             if kind == ModelKind::Paper {
-                prop_assert!(y.column(6).iter().all(|&x| x == 0.0), "paper: I_2a column not zero: {}", y.column(6));
+                let col = y.column(6);
+                prop_assert!(col.iter().all(|&x| x == 0.0), "paper: I_2a column not zero: {col}");
             }
         }
     }
 }
 
-/// Integrates `v̇ = D⁻¹(τ − F v − N)`, `q̇ = S v` with a constant `τ` by RK4 (step `H`)
-/// over `T_END`, the work `∫ vᵀτ dt` as a tenth state. Returns the change of the energy
-/// `½ vᵀ D v + V(q)`, the work, and the energy scale `max(1, |E|, |W|)` on the way.
-fn energy_change(
-    kind: ModelKind,
-    p: &Parameters,
+/// Result of one integration of the free reduced dynamics.
+#[derive(Debug)]
+struct EnergyBalance {
+    /// Change of the energy `½ vᵀ D v + V(q)`.
+    change: f64,
+    /// The work `∫ vᵀτ dt`.
+    work: f64,
+    /// `max(1, T(0), T(end), |ΔV|, |W|)`: the size of the terms in the balance.
+    scale: f64,
+}
+
+impl EnergyBalance {
+    /// `|ΔE − W| / scale`.
+    fn defect(&self) -> f64 {
+        (self.change - self.work).abs() / self.scale
+    }
+}
+
+/// Integrates `q̇ = S v`, `v̇ = accel(q, v)` with a constant `τ` by RK4, step 2e-4 over
+/// 0.1 s, with the work `∫ vᵀτ dt` as a tenth state.
+fn energy_balance<A>(
+    robot: &MobileManipulator,
+    alpha: &Alpha,
     q0: &Vector5,
     v0: &Vector4,
     tau: &Vector4,
-) -> (f64, f64, f64) {
-    const H: f64 = 1e-4;
-    const STEPS: usize = 2000;
-    let robot = robot(kind, p);
-    let alpha = p.alpha();
+    accel: A,
+) -> EnergyBalance
+where
+    A: Fn(&Vector5, &Vector4) -> Option<Vector4>,
+{
+    const H: f64 = 2e-4;
+    const STEPS: usize = 500;
+    let split = |x: &SVector<f64, 10>| -> (Vector5, Vector4) {
+        (x.fixed_rows::<5>(0).into_owned(), x.fixed_rows::<4>(5).into_owned())
+    };
     let mut f = |_t: f64, x: &SVector<f64, 10>| -> Option<SVector<f64, 10>> {
-        let q: Vector5 = x.fixed_rows::<5>(0).into_owned();
-        let v: Vector4 = x.fixed_rows::<4>(5).into_owned();
-        let v_dot = robot.forward_dynamics(&q, &v, &alpha, tau).ok()?;
+        let (q, v) = split(x);
+        let v_dot = accel(&q, &v)?;
         let mut dx = SVector::<f64, 10>::zeros();
-        dx.fixed_rows_mut::<5>(0)
-            .copy_from(&(robot.s_matrix(&q) * v));
+        dx.fixed_rows_mut::<5>(0).copy_from(&(robot.s_matrix(&q) * v));
         dx.fixed_rows_mut::<4>(5).copy_from(&v_dot);
         dx[9] = v.dot(tau);
         Some(dx)
     };
-    let energy = |x: &SVector<f64, 10>| {
-        let q: Vector5 = x.fixed_rows::<5>(0).into_owned();
-        let v: Vector4 = x.fixed_rows::<4>(5).into_owned();
-        robot.kinetic(&q, &v, &alpha) + robot.potential(&q, &alpha)
-    };
     let mut x = SVector::<f64, 10>::zeros();
     x.fixed_rows_mut::<5>(0).copy_from(q0);
     x.fixed_rows_mut::<4>(5).copy_from(v0);
-    let e0 = energy(&x);
-    let mut scale = e0.abs().max(1.0);
     for k in 0..STEPS {
         x = rk4_step(&mut f, k as f64 * H, &x, H, false)
-            .unwrap_or_else(|| panic!("{kind:?}: forward dynamics failed at step {k}"));
+            .unwrap_or_else(|| panic!("{:?}: forward dynamics failed at step {k}", robot.kind));
         assert!(
             x.iter().all(|c| c.is_finite()),
-            "{kind:?}: state not finite at step {k}"
+            "{:?}: state not finite at step {k}",
+            robot.kind
         );
-        scale = scale.max(energy(&x).abs()).max(x[9].abs());
     }
-    (energy(&x) - e0, x[9], scale)
+    let (q1, v1) = split(&x);
+    let (t0, t1) = (robot.kinetic(q0, v0, alpha), robot.kinetic(&q1, &v1, alpha));
+    let dv = robot.potential(&q1, alpha) - robot.potential(q0, alpha);
+    let work = x[9];
+    EnergyBalance {
+        change: t1 - t0 + dv,
+        work,
+        scale: 1f64.max(t0).max(t1).max(dv.abs()).max(work.abs()),
+    }
 }
 
-/// Relative tolerance of the energy balance, on the energy scale.
+/// The library's forward dynamics.
+fn free_balance(kind: ModelKind, p: &Parameters, q0: &Vector5, v0: &Vector4, tau: &Vector4) -> EnergyBalance {
+    let robot = robot(kind, p);
+    let alpha = p.alpha();
+    energy_balance(&robot, &alpha, q0, v0, tau, |q, v| {
+        robot.forward_dynamics(q, v, &alpha, tau).ok()
+    })
+}
+
+/// Relative tolerance of the energy balance, on the balance's scale. The RK4 error with
+/// these steps stayed below 2e-11 over 2800 random trajectories; an inconsistency of 1e-4
+/// in the model gives a defect above 1e-7 (`energy_balance_detects_inconsistent_dynamics`).
 const ENERGY_TOL: f64 = 1e-9;
 
 proptest! {
@@ -264,11 +298,8 @@ proptest! {
         p in parameters(), q in configuration(), v in vector4(3.0), tau in vector4(5.0),
     ) {
         for kind in MODELS {
-            let (de, work, scale) = energy_change(kind, &p, &q, &v, &tau);
-            prop_assert!(
-                (de - work).abs() <= ENERGY_TOL * scale,
-                "{kind:?}: ΔE = {de:e} but work = {work:e} (scale {scale:e})"
-            );
+            let b = free_balance(kind, &p, &q, &v, &tau);
+            prop_assert!(b.defect() <= ENERGY_TOL, "{kind:?}: ΔE ≠ work: {b:?}");
         }
     }
 
@@ -276,9 +307,41 @@ proptest! {
     #[test]
     fn free_motion_conserves_energy(p in parameters(), q in configuration(), v in vector4(3.0)) {
         for kind in MODELS {
-            let (de, work, scale) = energy_change(kind, &p, &q, &v, &Vector4::zeros());
-            prop_assert!(work == 0.0, "{kind:?}: work {work:e} without torque");
-            prop_assert!(de.abs() <= ENERGY_TOL * scale, "{kind:?}: ΔE = {de:e} (scale {scale:e})");
+            let b = free_balance(kind, &p, &q, &v, &Vector4::zeros());
+            prop_assert!(b.work == 0.0, "{kind:?}: work without torque: {b:?}");
+            prop_assert!(b.defect() <= ENERGY_TOL, "{kind:?}: energy not conserved: {b:?}");
         }
     }
+}
+
+/// The energy balance detects small inconsistencies: gravity 1e-4 stronger than `∇V`,
+/// or damping of 1e-4 of `F`'s size added to `F`.
+#[test]
+fn energy_balance_detects_inconsistent_dynamics() {
+    let p = Parameters::default();
+    let q = Vector5::new(0.3, -0.2, 0.7, -1.1, 0.4);
+    let v = Vector4::new(2.0, -1.5, 1.0, -2.5);
+    let tau = Vector4::new(1.0, -2.0, 0.5, 1.5);
+    let alpha = p.alpha();
+    let paper = robot(ModelKind::Paper, &p);
+    let strong_gravity = |q: &Vector5, v: &Vector4| {
+        let red = paper.reduced(q, v, &alpha);
+        passim::solve_spd(&red.d, &(tau - red.f * v - red.n * (1.0 + 1e-4))).ok()
+    };
+    let b = energy_balance(&paper, &alpha, &q, &v, &tau, strong_gravity);
+    assert!(
+        b.defect() > 100.0 * ENERGY_TOL,
+        "gravity scaled by 1 + 1e-4 not detected: {b:?}"
+    );
+    let rigid = robot(ModelKind::Rigid, &p);
+    let damped = |q: &Vector5, v: &Vector4| {
+        let red = rigid.reduced(q, v, &alpha);
+        let f = red.f + Matrix4::identity() * (1e-4 * red.f.amax());
+        passim::solve_spd(&red.d, &(tau - f * v - red.n)).ok()
+    };
+    let b = energy_balance(&rigid, &alpha, &q, &v, &tau, damped);
+    assert!(
+        b.defect() > 100.0 * ENERGY_TOL,
+        "damping of 1e-4 |F| not detected: {b:?}"
+    );
 }

@@ -21,13 +21,9 @@ const PARAM_NAMES: [&str; 12] = [
 ];
 
 fn load(file: &str) -> Value {
-    let path: PathBuf = [env!("CARGO_MANIFEST_DIR"), "tests", "data", file]
-        .iter()
-        .collect();
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-    serde_json::from_str(&text)
-        .unwrap_or_else(|e| panic!("{} is not valid JSON: {e}", path.display()))
+    let path: PathBuf = [env!("CARGO_MANIFEST_DIR"), "tests", "data", file].iter().collect();
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{} is not valid JSON: {e}", path.display()))
 }
 
 fn number(v: &Value, what: &str) -> f64 {
@@ -36,16 +32,10 @@ fn number(v: &Value, what: &str) -> f64 {
 }
 
 /// A vector (`[..]`, R entries) or a matrix (list of R rows of C entries).
-fn matrix<const R: usize, const C: usize>(
-    case: &Value,
-    key: &str,
-    ctx: &str,
-) -> SMatrix<f64, R, C> {
+fn matrix<const R: usize, const C: usize>(case: &Value, key: &str, ctx: &str) -> SMatrix<f64, R, C> {
     let what = format!("{ctx}, \"{key}\"");
     let v = case.get(key).unwrap_or_else(|| panic!("{what}: missing"));
-    let rows = v
-        .as_array()
-        .unwrap_or_else(|| panic!("{what}: expected an array"));
+    let rows = v.as_array().unwrap_or_else(|| panic!("{what}: expected an array"));
     assert_eq!(rows.len(), R, "{what}: expected {R} rows");
     let mut m = SMatrix::<f64, R, C>::zeros();
     for (i, row) in rows.iter().enumerate() {
@@ -102,19 +92,25 @@ impl Report {
                 self.compared += 1;
                 let err = (got[(i, j)] - want[(i, j)]).abs() / want[(i, j)].abs().max(1.0);
                 self.max_error = self.max_error.max(err);
-                // `!(err <= TOL)` also catches NaN.
-                if !(err <= TOL) && worst.is_none_or(|(_, _, e)| err > e) {
+                if (err > TOL || err.is_nan()) && worst.is_none_or(|(_, _, e)| err > e) {
                     worst = Some((i, j, err));
                 }
             }
         }
         if let Some((i, j, err)) = worst {
-            self.fail(index, format!(
-                "{ctx}: {quantity}{} = {:.17e}, reference {:.17e} (scaled error {err:.2e} > {TOL:e})",
-                if C == 1 { format!("[{i}]") } else { format!("[{i}][{j}]") },
-                got[(i, j)],
-                want[(i, j)]
-            ));
+            self.fail(
+                index,
+                format!(
+                    "{ctx}: {quantity}{} = {:.17e}, reference {:.17e} (scaled error {err:.2e} > {TOL:e})",
+                    if C == 1 {
+                        format!("[{i}]")
+                    } else {
+                        format!("[{i}][{j}]")
+                    },
+                    got[(i, j)],
+                    want[(i, j)]
+                ),
+            );
         }
     }
 
@@ -154,12 +150,7 @@ fn compare(file: &str, kind: ModelKind, sympy: bool, perturb: &dyn Fn(&mut Param
         let tau: Vector4 = matrix(case, "tau", &ctx);
         report.check(at, "C", &full.c, &matrix(case, "C", &ctx));
         report.check(at, "S", &robot.s_matrix(&q), &matrix(case, "S", &ctx));
-        report.check(
-            at,
-            "Sdot",
-            &robot.s_dot(&q, &v),
-            &matrix(case, "Sdot", &ctx),
-        );
+        report.check(at, "Sdot", &robot.s_dot(&q, &v), &matrix(case, "Sdot", &ctx));
         report.check(at, "S v (= qdot)", &(robot.s_matrix(&q) * v), &qdot);
         let red = robot.reduced(&q, &v, &alpha);
         report.check(at, "D", &red.d, &matrix(case, "D", &ctx));
