@@ -14,6 +14,7 @@ mod signal;
 mod simulate;
 mod sweep;
 mod time_inputs;
+mod trig;
 
 pub use controller::{
     AdaptivePassivity, AnyController, ComputedTorque, ControlInput, Controller, Diagnostics, GainError, PassivityBased,
@@ -40,6 +41,7 @@ pub use simulate::{
 pub use sweep::{get_path, set_path, Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 
 pub use time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};
+pub use trig::sin_cos;
 
 /// Re-export of the linear algebra crate used in every signature.
 pub use nalgebra;

@@ -52,8 +52,8 @@ impl ArmTrig {
     /// The trigonometry of `θ1, θ2`.
     #[inline]
     pub fn new(theta1: f64, theta2: f64) -> Self {
-        let (s1, c1) = theta1.sin_cos();
-        let (s2, c2) = theta2.sin_cos();
+        let (s1, c1) = crate::sin_cos(theta1);
+        let (s2, c2) = crate::sin_cos(theta2);
         Self { s1, c1, s2, c2 }
     }
 

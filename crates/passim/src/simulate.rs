@@ -285,7 +285,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
         let vdot = solve_spd(&d, &(h.tau + ts.dist - bias)).ok()?;
         let r = self.plant.robot.geometry.r;
         let speed = 0.5 * r * (u.v[0] + u.v[1]);
-        let (s, c) = u.q[2].sin_cos();
+        let (s, c) = crate::sin_cos(u.q[2]);
         let mut dx = State::zeros();
         dx[0] = speed * c;
         dx[1] = speed * s;

@@ -158,7 +158,7 @@ impl TimeInputs {
         let mut start = 0usize;
         for (i, &(w, phi)) in self.osc[..self.n_osc].iter().enumerate() {
             let end = self.ends[i] as usize;
-            let (s, c) = (w * t + phi).sin_cos();
+            let (s, c) = crate::sin_cos(w * t + phi);
             for term in &self.terms[start..end] {
                 let a = term.amplitude;
                 let (val, der) = if term.cos {

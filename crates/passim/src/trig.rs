@@ -1,0 +1,65 @@
+//! `sin` and `cos` of one angle together, for the hot loop.
+//!
+//! The simulator evaluates about five `sin_cos` per integrator stage (the heading, both
+//! arm angles, the reference and input oscillators); the platform's `libm` spends ~130
+//! instructions on each. This is the classic fdlibm construction — Cody–Waite reduction
+//! by π/2 and the minimax kernels `__kernel_sin` / `__kernel_cos` (coefficients from
+//! fdlibm 5.3) — in about 50, with an error of at most a couple of ulps for |x| < 2²⁰·π/2
+//! (tested against `f64::sin_cos` in `tests/trig.rs`). Larger or non-finite arguments
+//! fall back to the standard library. Pure IEEE arithmetic (no fused multiply–add), so
+//! it gives the same bits on every platform, unlike `libm`.
+
+// The constants are fdlibm's, as published (more digits than an f64 holds).
+#![allow(clippy::excessive_precision)]
+
+const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0; // first 33 bits of π/2
+const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // π/2 − PIO2_1
+const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1; // 2/π
+const LIMIT: f64 = 1_647_099.0; // 2²⁰ · π/2: n stays exact in the reduction
+
+const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+
+const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+
+#[inline(always)]
+fn kernel_sin(x: f64) -> f64 {
+    let z = x * x;
+    let r = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+    x + x * z * (S1 + z * r)
+}
+
+#[inline(always)]
+fn kernel_cos(x: f64) -> f64 {
+    let z = x * x;
+    let r = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    w + (((1.0 - w) - hz) + z * r)
+}
+
+/// `(sin x, cos x)`.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if !(x.abs() < LIMIT) {
+        return x.sin_cos();
+    }
+    let n = (x * INV_PIO2).round();
+    let y = (x - n * PIO2_1) - n * PIO2_1T;
+    let (s, c) = (kernel_sin(y), kernel_cos(y));
+    match (n as i64) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
