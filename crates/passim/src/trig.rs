@@ -14,7 +14,7 @@
 
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0; // first 33 bits of π/2
 const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // π/2 − PIO2_1
-const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1; // 2/π
+const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
 const LIMIT: f64 = 1_647_099.0; // 2²⁰ · π/2: n stays exact in the reduction
 
 const S1: f64 = -1.666_666_666_666_663_243_48e-1;
