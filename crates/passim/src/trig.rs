@@ -50,7 +50,7 @@ fn kernel_cos(x: f64) -> f64 {
 /// `(sin x, cos x)`.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() < LIMIT) {
+    if x.is_nan() || x.abs() >= LIMIT {
         return x.sin_cos();
     }
     let n = (x * INV_PIO2).round();
