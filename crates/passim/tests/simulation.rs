@@ -304,3 +304,24 @@ fn observers_see_every_output_time_once() {
     assert_eq!(c.0, 3001);
     assert!((c.1 - 30.0).abs() < 1e-9);
 }
+
+#[test]
+fn computed_torque_tracks_exactly_on_the_nominal_plant_and_leaves_an_error_under_disturbance() {
+    let mut sc = load("paper-rigid.toml");
+    let ct: AnyController = toml::from_str::<toml::Table>(
+        "type = \"computed-torque\"\nkp = [100.0, 100.0, 100.0, 100.0]\nkd = [20.0, 20.0, 20.0, 20.0]",
+    )
+    .unwrap()
+    .try_into()
+    .unwrap();
+    for run in sc.runs.iter_mut().filter(|r| r.name.starts_with("pbc")) {
+        run.controller = ct.clone();
+    }
+    sc.validate("computed torque").unwrap();
+    // Nominal: the error obeys ë + kd ė + kp e = 0, so it decays like e^{-10 t}.
+    let nominal = rms(&sc, "pbc-nominal", "15-30");
+    assert!(nominal.iter().all(|e| *e < 1e-9), "{nominal:?}");
+    // Disturbed: no integral action and no estimate, so a bounded error remains.
+    let disturbed = rms(&sc, "pbc-disturbed", "15-30");
+    assert!(disturbed.iter().all(|e| *e > 1e-3 && *e < 1.0), "{disturbed:?}");
+}
