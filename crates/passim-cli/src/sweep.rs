@@ -481,10 +481,10 @@ fn summary_json(plan: &SweepPlan, rows: &[Row], runs: &[RunSummary]) -> Value {
 fn sig(v: Option<f64>) -> String {
     match v {
         None => "–".into(),
-        Some(x) if x == 0.0 => "0".into(),
+        Some(0.0) => "0".into(),
         Some(x) if x.is_finite() => {
             let e = x.abs().log10().floor();
-            if (-3.0..4.0).contains(&e) {
+            if (-3.0..6.0).contains(&e) {
                 let decimals = (2.0 - e).max(0.0) as usize;
                 format!("{x:.decimals$}")
             } else {

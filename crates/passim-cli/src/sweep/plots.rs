@@ -2,8 +2,8 @@
 //! success-window error per run, and that error against each varied number.
 //!
 //! The error shown is the "worst RMS": the largest of the four coordinates' RMS errors
-//! over the success window. Its axis is logarithmic when the values span more than two
-//! decades. Diverged samples are drawn as crosses in a band above the axis' range.
+//! over the success window. Its axis is logarithmic when the values span more than a
+//! factor of 30. Diverged samples are drawn as crosses in a band above the axis' range.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -11,6 +11,8 @@ use std::sync::OnceLock;
 
 use anyhow::{anyhow, Context, Result};
 use passim::{Distribution, SweepPlan};
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -41,6 +43,10 @@ const PALETTE: [RGBColor; 10] = [
 ];
 const THRESHOLD: RGBColor = RGBColor(200, 30, 30);
 const GREY: RGBColor = RGBColor(110, 110, 110);
+
+/// A value axis is logarithmic when its largest value exceeds its smallest positive one
+/// by more than this factor.
+const LOG_RATIO: f64 = 30.0;
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
@@ -85,7 +91,7 @@ impl Axis {
                 hi: 1.0,
             };
         }
-        let log = allow_log && lo >= 0.0 && min_pos.is_finite() && hi / min_pos > 100.0;
+        let log = allow_log && lo >= 0.0 && min_pos.is_finite() && hi / min_pos > LOG_RATIO;
         if log {
             let (a, b) = (min_pos.log10(), hi.log10());
             let pad = 0.05 * (b - a);
@@ -120,24 +126,75 @@ impl Axis {
         }
     }
 
+    /// Tick positions in plot space: 1-2-5 per decade on a log axis (fewer when it spans
+    /// many decades), round steps on a linear one.
+    fn ticks(&self) -> Vec<f64> {
+        let (lo, hi) = (self.lo, self.hi);
+        if self.log {
+            let decades = hi - lo;
+            let mantissas: &[f64] = if decades > 6.0 {
+                &[1.0]
+            } else if decades > 2.5 {
+                &[1.0, 3.0]
+            } else if decades > 0.8 {
+                &[1.0, 2.0, 5.0]
+            } else {
+                &[1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
+            };
+            let step = if decades > 12.0 {
+                (decades / 6.0).ceil() as i32
+            } else {
+                1
+            };
+            let mut out = Vec::new();
+            // Decades at multiples of the step.
+            let mut k = (lo.floor() as i32).div_euclid(step) * step;
+            while f64::from(k) <= hi.ceil() {
+                for m in mantissas {
+                    let t = f64::from(k) + m.log10();
+                    if t >= lo && t <= hi {
+                        out.push(t);
+                    }
+                }
+                k += step;
+            }
+            out
+        } else {
+            let step = self.step();
+            let first = (lo / step).ceil() as i64;
+            let last = (hi / step).floor() as i64;
+            (first..=last).map(|i| i as f64 * step).collect()
+        }
+    }
+
+    /// The step of a linear axis: 1, 2 or 5 times a power of ten, 4 to 8 per range.
+    fn step(&self) -> f64 {
+        let raw = (self.hi - self.lo) / 8.0;
+        if !(raw.is_finite() && raw > 0.0) {
+            return 1.0;
+        }
+        let mag = 10f64.powf(raw.log10().floor());
+        [1.0, 2.0, 5.0, 10.0]
+            .iter()
+            .map(|m| m * mag)
+            .find(|s| *s >= raw * 0.999)
+            .unwrap_or(10.0 * mag)
+    }
+
     fn label(&self, t: f64) -> String {
         if self.log {
-            if (t - t.round()).abs() > 1e-6 {
-                return String::new();
-            }
-            let k = t.round() as i32;
-            if (-3..=3).contains(&k) {
-                format!("{}", 10f64.powi(k))
+            let v = 10f64.powf(t);
+            let k = v.log10().floor() as i32;
+            let m = (v / 10f64.powi(k) * 10.0).round() / 10.0;
+            if (-4..=4).contains(&k) {
+                let d = (-k + i32::from(m.fract() != 0.0)).max(0) as usize;
+                format!("{v:.d$}")
             } else {
-                format!("1e{k}")
+                format!("{m}e{k}")
             }
         } else {
-            let step = (self.hi - self.lo) / 8.0;
-            let d = if step > 0.0 {
-                (-step.log10().floor()).max(0.0) as usize
-            } else {
-                2
-            };
+            let step = self.step();
+            let d = (-step.log10().floor()).max(0.0) as usize;
             let s = format!("{t:.d$}");
             if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
                 s[1..].to_string()
@@ -145,6 +202,43 @@ impl Axis {
                 s
             }
         }
+    }
+}
+
+/// A linear coordinate with the tick positions given (plotters' own choice of ticks
+/// knows nothing of the log transform).
+struct Ticked {
+    inner: RangedCoordf64,
+    ticks: Vec<f64>,
+}
+
+impl Ticked {
+    fn new(lo: f64, hi: f64, ticks: Vec<f64>) -> Self {
+        Ticked {
+            inner: (lo..hi).into(),
+            ticks,
+        }
+    }
+}
+
+impl Ranged for Ticked {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(value, limit)
+    }
+
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            Vec::new()
+        } else {
+            self.ticks.clone()
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.inner.range()
     }
 }
 
@@ -302,13 +396,12 @@ pub fn draw_distribution(d: &FigureData, path: &Path) -> Result<()> {
             .margin(10)
             .x_label_area_size(90)
             .y_label_area_size(100)
-            .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), d.y.lo..d.y_top)
+            .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), Ticked::new(d.y.lo, d.y_top, d.y.ticks()))
             .map_err(de)?;
         chart
             .configure_mesh()
             .disable_x_mesh()
             .x_labels(0)
-            .y_labels(10)
             .y_label_formatter(&ylab)
             .y_desc(y_desc(d))
             .label_style(font(TICK_SIZE))
@@ -470,12 +563,13 @@ pub fn draw_variables(d: &FigureData, path: &Path) -> Result<()> {
                 .caption(key, font(LABEL_SIZE))
                 .x_label_area_size(40)
                 .y_label_area_size(80)
-                .build_cartesian_2d(xa.lo..xa.hi, d.y.lo..d.y_top)
+                .build_cartesian_2d(
+                    Ticked::new(xa.lo, xa.hi, xa.ticks()),
+                    Ticked::new(d.y.lo, d.y_top, d.y.ticks()),
+                )
                 .map_err(de)?;
             chart
                 .configure_mesh()
-                .x_labels(7)
-                .y_labels(8)
                 .x_label_formatter(&xlab)
                 .y_label_formatter(&ylab)
                 .y_desc(if i % cols == 0 { y_desc(d) } else { String::new() })
@@ -508,4 +602,33 @@ pub fn draw_variables(d: &FigureData, path: &Path) -> Result<()> {
         }
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_axes_tick_at_1_2_5() {
+        let a = Axis::new([0.008, 0.6].into_iter(), None, true);
+        assert!(a.log);
+        let labels: Vec<String> = a.ticks().iter().map(|t| a.label(*t)).collect();
+        assert_eq!(labels, ["0.01", "0.02", "0.05", "0.1", "0.2", "0.5"]);
+        let b = Axis::new([1e-9, 1e3].into_iter(), None, true);
+        let labels: Vec<String> = b.ticks().iter().map(|t| b.label(*t)).collect();
+        assert_eq!(labels, ["1e-9", "1e-6", "0.001", "1", "1000"]);
+    }
+
+    #[test]
+    fn linear_axes_tick_at_round_steps() {
+        let a = Axis::new([0.7, 1.3].into_iter(), None, false);
+        assert!(!a.log);
+        let labels: Vec<String> = a.ticks().iter().map(|t| a.label(*t)).collect();
+        assert_eq!(labels, ["0.7", "0.8", "0.9", "1.0", "1.1", "1.2", "1.3"]);
+        // A narrow range on a log-allowed axis stays linear.
+        assert!(!Axis::new([1.0, 20.0].into_iter(), None, true).log);
+        // No data: a unit axis.
+        let e = Axis::new(std::iter::empty(), None, true);
+        assert_eq!((e.lo, e.hi), (0.0, 1.0));
+    }
 }
