@@ -8,7 +8,9 @@ Method (wall-clock and CPU time on this machine, best of --repeat where repeated
 CPU time, user + system of the process, is less sensitive to other load on the machine):
   passim  one process per run: `passim run <one-run scenario> --no-plots --threads 1`,
           timed from spawn to exit. Process start-up, scenario parsing, metrics and
-          writing the CSV, summary.json and report.md are all INCLUDED. The one-run
+          writing the CSV, summary.json and report.md (passim fsyncs each file) are all
+          INCLUDED. The output goes under the work directory; where /dev/shm exists the
+          runs are also timed with their output on tmpfs, to show the cost of the fsyncs. The one-run
           scenario files are scenarios/paper.toml with a single [[run]] (figures and
           report dropped), generated into the work directory. Also shown: the whole
           study in one process, `passim paper --no-plots --threads 1`.
@@ -116,10 +118,11 @@ def results(stdout):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--repeat", type=int, default=5, help="best of N for passim and numba")
+    ap.add_argument("--repeat", type=int, default=10, help="best of N for passim and numba")
     ap.add_argument("--numpy-horizon", type=float, default=30.0)
     ap.add_argument("--work", default=None, help="work directory (default: a new temp dir)")
     ap.add_argument("--no-build", action="store_true")
+    ap.add_argument("--work-on-tmpfs", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     work = args.work or tempfile.mkdtemp(prefix="passim-peers-")
     os.makedirs(work, exist_ok=True)
@@ -148,6 +151,11 @@ def main():
     versions = sh([sys.executable, "-c", "import numpy, numba, sympy, platform; print(platform.python_version(), "
                    "numpy.__version__, numba.__version__, sympy.__version__)"]).stdout.split()
 
+    models = subprocess.run([sys.executable, os.path.join(HERE, "check_models.py")], text=True, capture_output=True)
+    if models.returncode != 0:
+        print(models.stdout + models.stderr)
+        sys.exit("the peers' dynamics do not match the sympy reference data")
+
     # --- passim: reference CSVs and the whole study in one process
     ref = os.path.join(work, "passim")
     best_study, best_study_cpu, study_self = float("inf"), float("inf"), None
@@ -168,16 +176,24 @@ def main():
     scen_dir = os.path.join(work, "scenarios")
     os.makedirs(scen_dir, exist_ok=True)
     scen = single_run_scenarios(scen_dir)
-    passim_res = {}
+    # Output under the work directory (on disk: passim fsyncs every file it writes), and,
+    # where /dev/shm exists, also on tmpfs, to show what the fsyncs cost.
+    out_roots = {"disk": work}
+    if os.path.isdir("/dev/shm") and not args.work_on_tmpfs:
+        out_roots["tmpfs"] = tempfile.mkdtemp(prefix="passim-peers-", dir="/dev/shm")
+    passim_res, passim_tmpfs = {}, {}
     for name in RUNS:
-        best, best_cpu = float("inf"), float("inf")
-        for i in range(args.repeat):
-            d = os.path.join(work, f"passim-run-{name}-{i}")
-            wall, cpu, _ = timed(pin() + [exe, "run", scen[name], "--out", d, "--no-plots", "--threads", "1"])
-            best, best_cpu = min(best, wall), min(best_cpu, cpu)
-            shutil.rmtree(d)
-        passim_res[name] = (horizon, best, best_cpu)
-        print(f"  passim {name}: {best:.3f} s wall, {best_cpu:.3f} s CPU", flush=True)
+        for where, root in out_roots.items():
+            best, best_cpu = float("inf"), float("inf")
+            for i in range(args.repeat):
+                d = os.path.join(root, f"passim-run-{name}-{i}")
+                wall, cpu, _ = timed(pin() + [exe, "run", scen[name], "--out", d, "--no-plots", "--threads", "1"])
+                best, best_cpu = min(best, wall), min(best_cpu, cpu)
+                shutil.rmtree(d)
+            (passim_res if where == "disk" else passim_tmpfs)[name] = (horizon, best, best_cpu)
+            print(f"  passim {name} (output on {where}): {best:.3f} s wall, {best_cpu:.3f} s CPU", flush=True)
+    if "tmpfs" in out_roots:
+        shutil.rmtree(out_roots["tmpfs"])
 
     # --- numba peer
     print("numba peer ...", flush=True)
@@ -211,11 +227,13 @@ def main():
     if jit:
         print(f"numba JIT compile (not timed): {float(jit.group(1)):.1f} s")
     print()
+    print("Dynamics against passim's sympy reference data (check_models.py): "
+          + models.stdout.strip().splitlines()[-1])
     print("Agreement with passim (every 10 ms row of the CSVs):")
     print(cmp.stdout.rstrip())
     print()
     np_note = "" if args.numpy_horizon == horizon else f" (numpy: {args.numpy_horizon:g} s horizon)"
-    res = {"passim": passim_res, "numba": numba, "numpy": numpy_res}
+    res = {"passim": passim_res, "passim_tmpfs": passim_tmpfs, "numba": numba, "numpy": numpy_res}
     for label, col in (("wall-clock", 1), ("CPU time (user + system, robust to other load)", 2)):
         print(f"Speed, {label}: simulated seconds per second, horizon {horizon:g} s{np_note}")
         print(f"{'run':16} {'passim':>9} {'numba':>9} {'numpy':>9} {'passim/numba':>13} {'passim/numpy':>13}")
@@ -232,6 +250,9 @@ def main():
         R = {k: s_ / t_ for k, (s_, t_) in tot.items()}
         print(f"{'whole study':16} {R['passim']:9.1f} {R['numba']:9.1f} {R['numpy']:9.2f} "
               f"{R['passim'] / R['numba']:13.2f} {R['passim'] / R['numpy']:13.0f}")
+        if passim_tmpfs:
+            pt = sum(v[0] for v in passim_tmpfs.values()) / sum(v[col] for v in passim_tmpfs.values())
+            print(f"{'  passim output on tmpfs (no disk fsync)':41} {pt:9.1f}   passim/numba {pt / R['numba']:.2f}")
         print()
     print(f"passim, whole study in one process (`passim paper --no-plots --threads 1`): {best_study:.3f} s wall, "
           f"{6 * horizon / best_study:.1f} simulated s per wall s ({6 * horizon / best_study_cpu:.1f} per CPU s)"
@@ -241,7 +262,7 @@ def main():
     with open(os.path.join(work, "results.json"), "w") as f:
         json.dump({"info": info, "blas": blas, "versions": versions, "passim_rev": rev, "passim_dirty": bool(dirty),
                    "horizon": horizon, "numpy_horizon": args.numpy_horizon, "repeat": args.repeat,
-                   "passim": passim_res, "numba": numba, "numpy": numpy_res,
+                   "passim": passim_res, "passim_tmpfs": passim_tmpfs, "numba": numba, "numpy": numpy_res,
                    "passim_study": {"wall": best_study, "cpu": best_study_cpu, "self_reported": study_self},
                    "passim_startup": startup, "compare": cmp.stdout}, f, indent=1)
     print(f"work directory: {work} (results.json there)")
