@@ -12,8 +12,8 @@ machine code. Conventions are passim's (see numpy_peer.py and docs/model.md): st
 controller states integrated with the plant, and the left limit at the switch-on step.
 
 The helpers (controller, right-hand side, reference, solve) are inlined into the loop at
-numba's IR level (`inline="always"`): about 15 % faster than plain calls, since passing
-a dozen arrays per call costs reference-count updates; it doubles compile time. JIT
+numba's IR level (`inline="always"`): 10–20 % faster than plain calls, since passing
+a dozen arrays per call costs reference-count updates; it triples compile time. JIT
 compilation is done first, on a 10 ms horizon, and is not timed.
 
 Usage:
