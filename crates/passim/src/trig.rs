@@ -53,7 +53,10 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() >= LIMIT {
         return x.sin_cos();
     }
-    let n = (x * INV_PIO2).round();
+    // Round to nearest by the 1.5·2⁵² trick: `f64::round` is a library call on baseline
+    // x86-64, this is two additions (exact for |x·2/π| < 2⁵¹).
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let n = (x * INV_PIO2 + SHIFT) - SHIFT;
     let y = (x - n * PIO2_1) - n * PIO2_1T;
     let (s, c) = (kernel_sin(y), kernel_cos(y));
     match (n as i64) & 3 {
