@@ -755,12 +755,19 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
     let sim_time = start.elapsed().as_secs_f64();
     let figures = pool.install(|| write_outputs(&loaded, &rows, &args.out, shard, args.no_plots))?;
     let diverged = rows.iter().filter(|r| r.diverged.is_some()).count();
+    let each = if rows.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " ({:.3} s each on {} threads)",
+            sim_time * pool.current_num_threads() as f64 / rows.len() as f64,
+            pool.current_num_threads()
+        )
+    };
     eprintln!(
-        "passim: {} simulations in {sim_time:.1} s ({:.3} s each on {} threads), {diverged} diverged; \
+        "passim: {} simulations in {sim_time:.1} s{each}, {diverged} diverged; \
          wrote samples.csv, summary.json, summary.md and {} figures to {}",
         rows.len(),
-        sim_time * pool.current_num_threads() as f64 / rows.len().max(1) as f64,
-        pool.current_num_threads(),
         figures.len(),
         args.out.display()
     );
