@@ -375,10 +375,20 @@ impl<'a, C: Controller> Simulation<'a, C> {
             }
             cache.1
         };
+        // Step k starts at t = k·h. When 1/h is an integer (h = 1 ms: 1000), k / (1/h) is
+        // the correctly rounded time, so outputs read 0.35, not 0.35000000000000003.
+        let per_second = (1.0 / h).round();
+        let time = |k: usize| {
+            if per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12 {
+                k as f64 / per_second
+            } else {
+                k as f64 * h
+            }
+        };
         let mut x = self.initial_state();
         let mut held: Option<Held> = None;
         for k in 0..n_steps {
-            let t = k as f64 * h;
+            let t = time(k);
             if let Some(m) = hold_every {
                 if k % m == 0 {
                     held = Some(self.control(&self.input(t, &x, &at(t)), &x));
@@ -389,7 +399,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
             }
             let left_limit = breaks.contains(&(k + 1));
             let mut f = |tt: f64, xx: &State| self.rhs(tt, xx, held.as_ref(), &at(tt));
-            let t_next = (k + 1) as f64 * h;
+            let t_next = time(k + 1);
             let Some(x_new) = rk4_step(&mut f, t, &x, h, left_limit) else {
                 return Outcome {
                     status: Status::Diverged {
@@ -408,7 +418,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
             x = x_new;
         }
         if n_steps % out_every == 0 {
-            let t = n_steps as f64 * h;
+            let t = time(n_steps);
             if let Some(m) = hold_every {
                 if n_steps % m == 0 {
                     held = Some(self.control(&self.input(t, &x, &at(t)), &x));
