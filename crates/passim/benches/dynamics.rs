@@ -106,5 +106,18 @@ fn steps_and_runs(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, dynamics, controllers, steps_and_runs);
+fn test_models(c: &mut Criterion) {
+    use passim::nalgebra::SVector;
+    use passim::test_models::HarmonicOscillator;
+    let m = HarmonicOscillator { omega: 2.0 };
+    let x0 = SVector::<f64, 2>::new(1.0, 0.0);
+    c.bench_function("rk4 step/harmonic oscillator (integrator overhead)", |b| {
+        b.iter(|| {
+            let mut f = |t: f64, x: &SVector<f64, 2>| Some(m.rhs(t, x));
+            rk4_step(&mut f, black_box(0.0), black_box(&x0), 1e-3, false)
+        })
+    });
+}
+
+criterion_group!(benches, dynamics, controllers, steps_and_runs, test_models);
 criterion_main!(benches);

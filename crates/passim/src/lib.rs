@@ -11,6 +11,7 @@ mod params;
 mod reference;
 mod scenario;
 mod signal;
+pub mod test_models;
 mod simulate;
 mod sweep;
 mod time_inputs;

@@ -3,25 +3,27 @@
 use approx::assert_abs_diff_eq;
 use passim::integrate::{dopri5, rk4_step, Dopri5Settings};
 use passim::nalgebra::SVector;
+use passim::test_models::{HarmonicOscillator, Pendulum, Unicycle};
 
 type V2 = SVector<f64, 2>;
 
 /// Harmonic oscillator ẍ = −ω²x, x(0) = 1, ẋ(0) = 0: x = cos ωt.
 fn oscillator(omega: f64) -> impl FnMut(f64, &V2) -> Option<V2> {
-    move |_t, x| Some(V2::new(x[1], -omega * omega * x[0]))
+    let m = HarmonicOscillator { omega };
+    move |t, x| Some(m.rhs(t, x))
 }
 
 fn rk4_error(h: f64) -> f64 {
-    let omega = 2.0;
+    let m = HarmonicOscillator { omega: 2.0 };
     let t_end = 3.0;
     let n = (t_end / h).round() as usize;
-    let mut f = oscillator(omega);
-    let mut x = V2::new(1.0, 0.0);
+    let mut f = |t: f64, x: &V2| Some(m.rhs(t, x));
+    let x0 = V2::new(1.0, 0.5);
+    let mut x = x0;
     for k in 0..n {
         x = rk4_step(&mut f, k as f64 * h, &x, h, false).unwrap();
     }
-    let exact = V2::new((omega * t_end).cos(), -omega * (omega * t_end).sin());
-    (x - exact).norm()
+    (x - m.exact(&x0, t_end)).norm()
 }
 
 #[test]
@@ -120,4 +122,32 @@ fn dopri5_stops_exactly_at_breakpoints() {
     .unwrap();
     assert_abs_diff_eq!(last.0, 2.0, epsilon = 1e-12);
     assert_abs_diff_eq!(last.1, 0.7, epsilon = 1e-12);
+}
+
+#[test]
+fn rk4_keeps_the_pendulum_energy_and_the_unicycle_on_its_circle() {
+    let p = Pendulum { g_over_l: 9.81 };
+    let mut f = |t: f64, x: &V2| Some(p.rhs(t, x));
+    let mut x = V2::new(2.5, 0.0); // a large swing, far from the linear regime
+    let e0 = p.energy(&x);
+    for k in 0..10_000 {
+        x = rk4_step(&mut f, k as f64 * 1e-3, &x, 1e-3, false).unwrap();
+    }
+    assert!((p.energy(&x) - e0).abs() < 1e-8 * e0.abs(), "{} vs {e0}", p.energy(&x));
+
+    let u = Unicycle {
+        speed: 0.5,
+        yaw_rate: 1.2566370614359172,
+    };
+    let x0 = SVector::<f64, 3>::new(0.0, 0.0, 5.0);
+    let mut g = |t: f64, x: &SVector<f64, 3>| Some(u.rhs(t, x));
+    let mut y = x0;
+    for k in 0..30_000 {
+        y = rk4_step(&mut g, k as f64 * 1e-3, &y, 1e-3, false).unwrap();
+    }
+    assert!(
+        (y - u.exact(&x0, 30.0)).norm() < 1e-11,
+        "{}",
+        (y - u.exact(&x0, 30.0)).norm()
+    );
 }
