@@ -27,7 +27,7 @@ use crate::study::RunResult;
 /// The font every text uses, registered under [`FAMILY`].
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 /// The font family name used everywhere.
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Size of the time-plot figures (px).
 const SIZE_TIME: (u32, u32) = (1600, 1000);
@@ -56,7 +56,7 @@ const REFERENCE: RGBColor = RGBColor(214, 39, 40);
 const EVENT: RGBColor = RGBColor(110, 110, 110);
 const NOTE: RGBColor = RGBColor(180, 20, 20);
 /// One colour per run (the tab10 palette), in the figure's run order.
-const PALETTE: [RGBColor; 10] = [
+pub(crate) const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -109,8 +109,8 @@ fn figure_size(kind: FigureKind) -> (u32, u32) {
     }
 }
 
-/// Registers the embedded font once per process.
-fn ensure_font() -> Result<()> {
+/// Registers the embedded font once per process (for every figure of the tool).
+pub(crate) fn ensure_font() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
     if ok {

@@ -7,7 +7,6 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use anyhow::{anyhow, Context, Result};
 use passim::{Distribution, SweepPlan};
@@ -17,30 +16,14 @@ use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use plotters::style::{register_font, FontStyle};
 
-/// The embedded font, registered under [`FAMILY`] (as the study's figures do).
-static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
-const FAMILY: &str = "sans-serif";
+use crate::plots::{ensure_font, FAMILY, PALETTE};
 
 const TITLE_SIZE: u32 = 30;
 const LABEL_SIZE: u32 = 20;
 const TICK_SIZE: u32 = 16;
 const NOTE_SIZE: u32 = 18;
 
-/// One colour per run (tab10), in the sweep's run order.
-const PALETTE: [RGBColor; 10] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
-];
 const THRESHOLD: RGBColor = RGBColor(200, 30, 30);
 const GREY: RGBColor = RGBColor(110, 110, 110);
 
@@ -293,16 +276,6 @@ impl<'a> FigureData<'a> {
             y_div,
             y_top,
         }
-    }
-}
-
-fn ensure_font() -> Result<()> {
-    static REGISTERED: OnceLock<bool> = OnceLock::new();
-    let ok = *REGISTERED.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
-    if ok {
-        Ok(())
-    } else {
-        Err(anyhow!("the embedded font DejaVuSans.ttf is not a valid font"))
     }
 }
 
