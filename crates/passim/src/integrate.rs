@@ -25,10 +25,36 @@ pub fn rk4_step<const N: usize, F>(
 where
     F: FnMut(f64, &SVector<f64, N>) -> Option<SVector<f64, N>>,
 {
-    let t_end = if left_limit { (t + h).next_down() } else { t + h };
-    let k1 = f(t, x)?;
-    let k2 = f(t + 0.5 * h, &(x + k1 * (0.5 * h)))?;
-    let k3 = f(t + 0.5 * h, &(x + k2 * (0.5 * h)))?;
+    let t1 = t + h;
+    stages(f, t, h, if left_limit { t1.next_down() } else { t1 }, x)
+}
+
+/// [`rk4_step`] from `t0` to `t1`: the last stage is evaluated at exactly `t1`, so a
+/// caller whose step times are computed independently (`k / steps_per_second`) sees the
+/// same instant at the end of one step and the start of the next.
+#[inline]
+pub fn rk4_step_between<const N: usize, F>(
+    f: &mut F,
+    t0: f64,
+    t1: f64,
+    x: &SVector<f64, N>,
+    left_limit: bool,
+) -> Option<SVector<f64, N>>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> Option<SVector<f64, N>>,
+{
+    stages(f, t0, t1 - t0, if left_limit { t1.next_down() } else { t1 }, x)
+}
+
+#[inline(always)]
+fn stages<const N: usize, F>(f: &mut F, t0: f64, h: f64, t_end: f64, x: &SVector<f64, N>) -> Option<SVector<f64, N>>
+where
+    F: FnMut(f64, &SVector<f64, N>) -> Option<SVector<f64, N>>,
+{
+    let t_mid = t0 + 0.5 * h;
+    let k1 = f(t0, x)?;
+    let k2 = f(t_mid, &(x + k1 * (0.5 * h)))?;
+    let k3 = f(t_mid, &(x + k2 * (0.5 * h)))?;
     let k4 = f(t_end, &(x + k3 * h))?;
     Some(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0))
 }

@@ -9,7 +9,7 @@
 use nalgebra::SVector;
 
 use crate::controller::{ControlInput, Controller, Diagnostics, MAX_CONTROLLER_STATES};
-use crate::integrate::{dopri5, rk4_step, Dopri5Settings, Dopri5Stop};
+use crate::integrate::{dopri5, rk4_step_between, Dopri5Settings, Dopri5Stop};
 use crate::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics};
 use crate::{
     solve_spd, Alpha, ArmTrig, MobileManipulator, ParameterPerturbation, Reference, TorqueDisturbance, Vector4, Vector5,
@@ -400,7 +400,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
             let left_limit = breaks.contains(&(k + 1));
             let mut f = |tt: f64, xx: &State| self.rhs(tt, xx, held.as_ref(), &at(tt));
             let t_next = time(k + 1);
-            let Some(x_new) = rk4_step(&mut f, t, &x, h, left_limit) else {
+            let Some(x_new) = rk4_step_between(&mut f, t, t_next, &x, left_limit) else {
                 return Outcome {
                     status: Status::Diverged {
                         t,
