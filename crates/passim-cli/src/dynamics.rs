@@ -24,7 +24,9 @@ pub fn parse_vector(arg: &str, text: &str, n: usize) -> Result<Vec<f64>, UsageEr
             if v.is_finite() {
                 Ok(v)
             } else {
-                Err(UsageError(format!("{arg}: entry {i} is {v}, expected a finite number")))
+                Err(UsageError(format!(
+                    "{arg}: entry {i} ({p:?}) is {v}: expected a finite number"
+                )))
             }
         })
         .collect()
@@ -76,7 +78,27 @@ pub fn dynamics_json(model: &str, q: &str, v: &str, tau: Option<&str>, params: &
     let red = robot.reduced(&q, &v, &alpha);
     let vdot = robot
         .forward_dynamics(&q, &v, &alpha, &tau)
-        .map_err(|e| UsageError(format!("at this state and these parameters: {e}")))?;
+        .map_err(|e| UsageError(format!("--q, --param: at this state and these parameters: {e}")))?;
+    // serde_json writes a non-finite number as `null`: refuse instead of printing a
+    // matrix with holes (finite but huge inputs can overflow).
+    let results: [(&str, &[f64]); 8] = [
+        ("M", full.m.as_slice()),
+        ("C", full.c.as_slice()),
+        ("G", full.g.as_slice()),
+        ("S", s.as_slice()),
+        ("D", red.d.as_slice()),
+        ("F", red.f.as_slice()),
+        ("N", red.n.as_slice()),
+        ("vdot", vdot.as_slice()),
+    ];
+    for (name, values) in results {
+        if values.iter().any(|x| !x.is_finite()) {
+            return Err(UsageError(format!(
+                "--q, --v, --tau, --param: `{name}` is not finite at this state and these parameters \
+                 (expected inputs small enough that every result is a finite number)"
+            )));
+        }
+    }
     Ok(json!({
         "model": kind.name(),
         "M": rows(&full.m),

@@ -280,10 +280,186 @@ pub struct Scenario {
     pub report: Option<ReportSection>,
 }
 
+/// A number for messages: plain, or in exponent form when it is very large or small.
+fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e15).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
 /// True when `a` is an integer multiple of `b` (to rounding).
 pub fn is_multiple(a: f64, b: f64) -> bool {
     let k = (a / b).round();
     k >= 1.0 && ((a - k * b).abs() <= 1e-9 * a.abs().max(b))
+}
+
+/// Most output rows per run: every row of every run is kept in memory until the
+/// study is written.
+const MAX_OUTPUT_ROWS: f64 = 1e6;
+
+/// One line for a TOML or schema error: position, the dotted key where the parser
+/// stopped (when the document is syntactically valid), and the parser's message.
+fn parse_message(text: &str, e: &toml::de::Error) -> String {
+    let message = e
+        .message()
+        .trim()
+        .replace('\n', " ")
+        .replace("expected f64", "expected a number")
+        .replace("expected u64", "expected a non-negative integer")
+        .replace("expected usize", "expected a non-negative integer");
+    let Some(span) = e.span() else {
+        return message;
+    };
+    let start = span.start.min(text.len());
+    let before = text.get(..start).unwrap_or("");
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    let mut key = spanned_key(text, &span, &message);
+    // "missing field `x`" points at the table that lacks it.
+    if let Some(field) = message
+        .strip_prefix("missing field `")
+        .and_then(|m| m.split('`').next())
+    {
+        key = Some(match key {
+            Some(k) if !k.is_empty() => format!("{k}.{field}"),
+            _ => field.to_string(),
+        });
+    }
+    match key.filter(|k| !k.is_empty()) {
+        // A key missing at the top level: the parser points at the start of the file.
+        Some(key) if span.is_empty() && span.start == 0 => format!("`{key}`: {message}"),
+        Some(key) => format!("line {line}, column {column}: `{key}`: {message}"),
+        None => {
+            let src = text.lines().nth(line - 1).unwrap_or("").trim();
+            let src: String = src.chars().take(60).collect();
+            if src.is_empty() {
+                format!("line {line}, column {column}: {message}")
+            } else {
+                format!("line {line}, column {column}: {message} (at `{src}`)")
+            }
+        }
+    }
+}
+
+/// The dotted key path (`run[2].controller.kp`) of the narrowest key or value whose
+/// span holds `span`, if `text` is syntactically valid TOML; within it, the one leaf
+/// `message` names, when there is exactly one.
+fn spanned_key(text: &str, span: &std::ops::Range<usize>, message: &str) -> Option<String> {
+    use toml::de::{DeTable, DeValue};
+    fn visit(
+        v: &DeValue<'_>,
+        path: &str,
+        span: &std::ops::Range<usize>,
+        best: &mut Option<(usize, String)>,
+        depth: usize,
+    ) {
+        if depth > 64 {
+            return;
+        }
+        fn consider(
+            s: std::ops::Range<usize>,
+            p: &str,
+            span: &std::ops::Range<usize>,
+            best: &mut Option<(usize, String)>,
+        ) {
+            if s.start <= span.start && span.end <= s.end && best.as_ref().is_none_or(|(len, _)| s.len() <= *len) {
+                *best = Some((s.len(), p.to_string()));
+            }
+        }
+        match v {
+            DeValue::Table(t) => {
+                for (k, val) in t.iter() {
+                    let p = if path.is_empty() {
+                        k.get_ref().to_string()
+                    } else {
+                        format!("{path}.{}", k.get_ref())
+                    };
+                    consider(k.span(), &p, span, best);
+                    consider(val.span(), &p, span, best);
+                    visit(val.get_ref(), &p, span, best, depth + 1);
+                }
+            }
+            DeValue::Array(a) => {
+                for (i, e) in a.iter().enumerate() {
+                    let p = format!("{path}[{i}]");
+                    consider(e.span(), &p, span, best);
+                    visit(e.get_ref(), &p, span, best, depth + 1);
+                }
+            }
+            _ => {}
+        }
+    }
+    /// The unique leaf under `v` that `message` is about (a serde message about an
+    /// internally tagged enum, such as a controller, only points at the whole table).
+    fn refine(v: &DeValue<'_>, path: &str, message: &str, found: &mut Vec<String>, depth: usize) {
+        if depth > 64 {
+            return;
+        }
+        let length = message
+            .strip_prefix("invalid length ")
+            .and_then(|m| m.split(|c: char| !c.is_ascii_digit()).next())
+            .and_then(|n| n.parse::<usize>().ok());
+        let unknown = message
+            .strip_prefix("unknown field `")
+            .or_else(|| message.strip_prefix("unknown variant `"))
+            .and_then(|m| m.split('`').next());
+        let children: Vec<(String, &DeValue<'_>)> = match v {
+            DeValue::Table(t) => t
+                .iter()
+                .map(|(k, val)| (format!("{path}.{}", k.get_ref()), val.get_ref()))
+                .collect(),
+            DeValue::Array(a) => a
+                .iter()
+                .enumerate()
+                .map(|(i, e)| (format!("{path}[{i}]"), e.get_ref()))
+                .collect(),
+            _ => Vec::new(),
+        };
+        for (p, c) in children {
+            let hit = match c {
+                DeValue::Array(a) => length == Some(a.len()),
+                DeValue::String(s) => {
+                    message.starts_with(&format!("invalid type: string {:?}", s.as_ref()))
+                        || unknown == Some(s.as_ref())
+                }
+                DeValue::Integer(i) => message.starts_with(&format!("invalid type: integer `{}`", i.as_str())),
+                DeValue::Boolean(b) => message.starts_with(&format!("invalid type: boolean `{b}`")),
+                _ => false,
+            } || (unknown.is_some() && p.rsplit('.').next() == unknown);
+            if hit {
+                found.push(p.clone());
+            }
+            refine(c, &p, message, found, depth + 1);
+        }
+    }
+    fn lookup<'a, 'i>(v: &'a DeValue<'i>, path: &str) -> Option<&'a DeValue<'i>> {
+        let mut cur = v;
+        for part in path.split('.') {
+            let (name, rest) = part.split_once('[').unwrap_or((part, ""));
+            if !name.is_empty() {
+                cur = cur.as_table()?.get(name)?.get_ref();
+            }
+            for idx in rest.split('[').filter(|s| !s.is_empty()) {
+                let i: usize = idx.trim_end_matches(']').parse().ok()?;
+                cur = cur.as_array()?.get(i)?.get_ref();
+            }
+        }
+        Some(cur)
+    }
+    let doc = DeValue::Table(DeTable::parse(text).ok()?.into_inner());
+    let mut best = None;
+    visit(&doc, "", span, &mut best, 0);
+    let (_, path) = best?;
+    let mut found = Vec::new();
+    if let Some(node) = lookup(&doc, &path) {
+        refine(node, &path, message, &mut found, 0);
+    }
+    Some(match found.as_slice() {
+        [one] => one.clone(),
+        _ => path,
+    })
 }
 
 impl Scenario {
@@ -291,7 +467,7 @@ impl Scenario {
     pub fn from_toml(text: &str, file: &str) -> Result<Self, ScenarioError> {
         let sc: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
             file: file.to_string(),
-            message: e.to_string().trim_end().replace('\n', " | "),
+            message: parse_message(text, &e),
         })?;
         sc.validate(file)?;
         Ok(sc)
@@ -314,17 +490,17 @@ impl Scenario {
             if v.is_finite() {
                 Ok(())
             } else {
-                Err(bad(&key, v.to_string(), "a finite number"))
+                Err(bad(&key, num(v), "a finite number"))
             }
         };
         if let Err(crate::ModelError::InvalidParameter { name, value, allowed }) = self.model.params.validate() {
-            return Err(bad(&format!("model.params.{name}"), value.to_string(), allowed));
+            return Err(bad(&format!("model.params.{name}"), num(value), allowed));
         }
         for (k, f) in self.plant.factors().iter().enumerate() {
             if !(f.is_finite() && *f > 0.0) {
                 return Err(bad(
                     &format!("plant.{}", crate::ALPHA_NAMES[k]),
-                    f.to_string(),
+                    num(*f),
                     "a finite factor > 0",
                 ));
             }
@@ -355,7 +531,7 @@ impl Scenario {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(bad(key, v.to_string(), "a finite number > 0"))
+                Err(bad(key, num(v), "a finite number > 0"))
             }
         };
         pos("simulation.horizon", sim.horizon)?;
@@ -365,35 +541,45 @@ impl Scenario {
         if sim.step > sim.horizon {
             return Err(bad(
                 "simulation.step",
-                sim.step.to_string(),
+                num(sim.step),
                 &format!("at most the horizon {}", sim.horizon),
             ));
         }
         if sim.horizon / sim.step > 1e9 {
             return Err(bad(
                 "simulation.step",
-                sim.step.to_string(),
+                num(sim.step),
                 &format!("at least horizon / 1e9 = {:e} s", sim.horizon / 1e9),
+            ));
+        }
+        if sim.horizon / sim.output_interval > MAX_OUTPUT_ROWS {
+            return Err(bad(
+                "simulation.output_interval",
+                num(sim.output_interval),
+                &format!(
+                    "at least horizon / {MAX_OUTPUT_ROWS:e} = {:e} s (at most {MAX_OUTPUT_ROWS:e} output rows per run)",
+                    sim.horizon / MAX_OUTPUT_ROWS
+                ),
             ));
         }
         if sim.output_interval < sim.step * (1.0 - 1e-9) {
             return Err(bad(
                 "simulation.output_interval",
-                sim.output_interval.to_string(),
+                num(sim.output_interval),
                 &format!("at least the step {} s", sim.step),
             ));
         }
         if sim.integrator == IntegratorName::Rk4 && !is_multiple(sim.output_interval, sim.step) {
             return Err(bad(
                 "simulation.output_interval",
-                sim.output_interval.to_string(),
+                num(sim.output_interval),
                 &format!("an integer multiple of the step {} s", sim.step),
             ));
         }
         if !(sim.sample_period.is_finite() && sim.sample_period >= 0.0) {
             return Err(bad(
                 "simulation.sample_period",
-                sim.sample_period.to_string(),
+                num(sim.sample_period),
                 "0 (continuous) or a multiple of the step",
             ));
         }
@@ -401,14 +587,14 @@ impl Scenario {
             if sim.integrator != IntegratorName::Rk4 {
                 return Err(bad(
                     "simulation.sample_period",
-                    sim.sample_period.to_string(),
+                    num(sim.sample_period),
                     "0 with integrator = \"dopri5\" (sampled-data control needs rk4)",
                 ));
             }
             if !is_multiple(sim.sample_period, sim.step) {
                 return Err(bad(
                     "simulation.sample_period",
-                    sim.sample_period.to_string(),
+                    num(sim.sample_period),
                     &format!("an integer multiple of the step {} s", sim.step),
                 ));
             }
@@ -430,12 +616,12 @@ impl Scenario {
             ),
         ] {
             if !(start.is_finite() && start >= 0.0) {
-                return Err(bad(&format!("{sec}.start"), start.to_string(), "a finite number >= 0"));
+                return Err(bad(&format!("{sec}.start"), num(start), "a finite number >= 0"));
             }
             if sim.integrator == IntegratorName::Rk4 && start > 0.0 && !is_multiple(start, sim.step) {
                 return Err(bad(
                     &format!("{sec}.start"),
-                    start.to_string(),
+                    num(start),
                     &format!(
                         "a multiple of the step {} s, so that a step ends where the input switches on",
                         sim.step
@@ -453,9 +639,59 @@ impl Scenario {
         if !(self.disturbance.scale.is_finite() && self.disturbance.scale >= 0.0) {
             return Err(bad(
                 "disturbance.scale",
-                self.disturbance.scale.to_string(),
+                num(self.disturbance.scale),
                 "a finite number >= 0",
             ));
+        }
+        // The integrated plant states (all but the heading) must start inside the
+        // divergence bound, or every run "diverges" in its first step.
+        let bound = sim.divergence_bound;
+        let within = |key: String, v: f64| {
+            if v.abs() <= bound {
+                Ok(())
+            } else {
+                Err(bad(
+                    &key,
+                    num(v),
+                    &format!("|value| <= simulation.divergence_bound = {bound:e}"),
+                ))
+            }
+        };
+        for i in [0, 1, 3, 4] {
+            within(format!("initial.q[{i}]"), self.initial.q[i])?;
+        }
+        for (i, v) in self.initial.wheels.iter().enumerate() {
+            within(format!("initial.wheels[{i}]"), *v)?;
+        }
+        for (i, v) in self.initial.v.iter().enumerate() {
+            within(format!("initial.v[{i}]"), *v)?;
+        }
+        // Both the model the controllers know and the true plant need a positive
+        // definite, well-conditioned reduced inertia matrix at the initial state.
+        let robot = self.robot();
+        let q0 = crate::Vector5::from(self.initial.q);
+        let v0 = crate::Vector4::from(self.initial.v);
+        let nominal = self.model.params.alpha();
+        for (key, alpha) in [
+            ("model.params", nominal),
+            ("plant", nominal.component_mul(&self.plant.factors())),
+        ] {
+            let (d, _) = robot.mass_and_bias(&crate::ArmTrig::of(&q0), &v0, &alpha);
+            if let Err(e) = crate::solve_spd(&d, &crate::Vector4::zeros()) {
+                let rcond = match e {
+                    crate::ModelError::SingularInertia { rcond } => rcond,
+                    _ => f64::NAN,
+                };
+                return Err(bad(
+                    key,
+                    format!("D(initial.q) with reciprocal condition {rcond:e}"),
+                    &format!(
+                        "parameters for which the reduced inertia matrix D at initial.q is positive definite, \
+                         reciprocal condition >= {:e}",
+                        crate::MIN_PIVOT_RATIO
+                    ),
+                ));
+            }
         }
         let mut names = BTreeSet::new();
         for (i, w) in self.metrics.windows.iter().enumerate() {
@@ -464,7 +700,7 @@ impl Scenario {
             if w.end <= w.start {
                 return Err(bad(
                     &format!("metrics.windows[{i}].end"),
-                    w.end.to_string(),
+                    num(w.end),
                     &format!("greater than its start {}", w.start),
                 ));
             }
@@ -521,11 +757,7 @@ impl Scenario {
                 ));
             }
             if let Err(e) = r.controller.validate(n_alpha) {
-                return Err(bad(
-                    &format!("run[{i}].controller.{}", e.key),
-                    e.value.to_string(),
-                    e.allowed,
-                ));
+                return Err(bad(&format!("run[{i}].controller.{}", e.key), num(e.value), e.allowed));
             }
         }
         if let Some(rep) = &self.report {
@@ -550,19 +782,27 @@ impl Scenario {
             if !(rep.counteraction_min.is_finite() && rep.counteraction_min > 0.0) {
                 return Err(bad(
                     "report.counteraction_min",
-                    rep.counteraction_min.to_string(),
+                    num(rep.counteraction_min),
                     "a finite number > 0",
                 ));
             }
             if !(rep.settle_tolerance.is_finite() && rep.settle_tolerance > 0.0) {
                 return Err(bad(
                     "report.settle_tolerance",
-                    rep.settle_tolerance.to_string(),
+                    num(rep.settle_tolerance),
                     "a finite number > 0",
                 ));
             }
         }
+        let mut files = BTreeSet::new();
         for (i, f) in self.figures.iter().enumerate() {
+            if !files.insert(f.file.clone()) {
+                return Err(bad(
+                    &format!("figure[{i}].file"),
+                    format!("{:?}", f.file),
+                    "a file name used by one figure only",
+                ));
+            }
             let ok_file = f.file.ends_with(".png")
                 && f.file.len() > 4
                 && f.file
@@ -651,10 +891,13 @@ impl Scenario {
 }
 
 impl Scenario {
-    /// Simulates run `index`, sending its records to `observer`.
+    /// Simulates run `index` of a validated scenario (every [`Scenario::from_toml`] is),
+    /// sending its records to `observer`.
     ///
     /// # Panics
-    /// If `index` is out of range.
+    /// If `index` is out of range, or if the scenario was changed after validation to
+    /// hold more than [`crate::MAX_HARMONICS`] harmonics; [`Self::try_simulate`] returns
+    /// that as an error instead.
     pub fn simulate<O: crate::Observer>(&self, index: usize, observer: &mut O) -> crate::Outcome {
         self.try_simulate(index, observer)
             .expect("validated scenarios have at most MAX_HARMONICS harmonics")
