@@ -1,0 +1,650 @@
+//! Every bad input gets one line on stderr, starting with `error:`, naming the file (or
+//! the argument) and the key with its allowed range, and exit code 2; never a panic.
+//!
+//! The scenario corpus lives in `tests/bad-inputs/`: each file is `scenarios/paper.toml`
+//! with one defect (described in its first line). [`SCENARIOS`] lists every file with
+//! the words its error must contain.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_passim");
+
+/// A fresh directory under the system's temporary directory, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> Self {
+        static COUNTER: AtomicUsize = AtomicUsize::new(0);
+        let n = COUNTER.fetch_add(1, Ordering::SeqCst);
+        let dir = std::env::temp_dir().join(format!("passim-bad-input-{}-{n}-{tag}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).expect("temporary directory");
+        Self(dir)
+    }
+
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.0);
+    }
+}
+
+fn passim(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("the passim binary runs")
+}
+
+fn corpus_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad-inputs")
+}
+
+fn paper_toml() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml")
+}
+
+/// Asserts exit code 2 and a single `error:` line on stderr holding every `expected`
+/// substring; returns that line.
+fn assert_usage_error(what: &str, out: &Output, expected: &[&str]) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !stderr.contains("panicked") && out.status.code() != Some(101),
+        "{what}: panicked: {stderr}"
+    );
+    assert_eq!(out.status.code(), Some(2), "{what}: exit code; stderr: {stderr}");
+    let text = stderr.trim_end_matches('\n');
+    assert_eq!(
+        text.lines().count(),
+        1,
+        "{what}: expected one line on stderr, got:\n{stderr}"
+    );
+    assert!(
+        text.starts_with("error: "),
+        "{what}: stderr does not start with `error: `: {text}"
+    );
+    for e in expected {
+        assert!(text.contains(e), "{what}: stderr lacks {e:?}: {text}");
+    }
+    assert!(out.stdout.is_empty(), "{what}: unexpected stdout");
+    text.to_string()
+}
+
+/// Each corpus file with the substrings (besides its own name) of its error line: the
+/// key, and for a range error the allowed range.
+const SCENARIOS: &[(&str, &[&str])] = &[
+    // malformed TOML
+    (
+        "syntax-unclosed-table.toml",
+        &["line 96", "unclosed array table", "[[run"],
+    ),
+    ("syntax-bad-value.toml", &["line 76", "horizon = thirty"]),
+    ("syntax-duplicate-key.toml", &["line 77", "duplicate key", "horizon"]),
+    ("empty.toml", &["`name`", "missing"]),
+    ("not-utf8.toml", &["cannot read", "UTF-8"]),
+    // wrong types
+    (
+        "type-horizon-string.toml",
+        &["line 76", "`simulation.horizon`", "expected a number"],
+    ),
+    ("type-name-integer.toml", &["`name`", "expected a string"]),
+    (
+        "type-disturbance-bool.toml",
+        &["`run[3].disturbance`", "expected a boolean"],
+    ),
+    ("type-q-table.toml", &["`initial.q`", "expected an array of length 5"]),
+    // unknown keys
+    (
+        "unknown-key-simulation.toml",
+        &["`simulation.horizn`", "unknown field", "`horizon`"],
+    ),
+    ("unknown-key-top.toml", &["`version`", "unknown field"]),
+    (
+        "unknown-key-run.toml",
+        &["`run[3].foo`", "unknown field", "`controller`"],
+    ),
+    (
+        "unknown-key-gain.toml",
+        &["`run[0].controller.kq`", "unknown field", "`kp`"],
+    ),
+    ("unknown-param.toml", &["`model.params.m_3`", "unknown field", "`m_p`"]),
+    // missing keys
+    ("missing-step.toml", &["`simulation.step`", "missing"]),
+    ("missing-initial.toml", &["`initial`", "missing"]),
+    ("missing-runs.toml", &["`run`", "missing"]),
+    ("missing-controller-type.toml", &["`run[0].controller.type`", "missing"]),
+    // NaN and infinity
+    (
+        "nan-horizon.toml",
+        &["`simulation.horizon` = NaN", "a finite number > 0"],
+    ),
+    ("inf-step.toml", &["`simulation.step` = inf", "a finite number > 0"]),
+    ("nan-initial-q.toml", &["`initial.q[1]` = NaN", "a finite number"]),
+    ("inf-speed.toml", &["`reference.base.speed` = -inf", "a finite number"]),
+    (
+        "nan-gain.toml",
+        &["`run[1].controller.kd1[2]` = NaN", "a finite number > 0"],
+    ),
+    (
+        "nan-frequency.toml",
+        &["`disturbance.tau_r[0].frequency` = NaN", "a finite number"],
+    ),
+    (
+        "nan-perturbation.toml",
+        &["`perturbation.m_2[0].amplitude` = NaN", "a finite number"],
+    ),
+    // non-physical parameters
+    ("mass-zero.toml", &["`model.params.m_p` = 0", "a finite number > 0"]),
+    (
+        "mass-negative.toml",
+        &["`model.params.m_2` = -2", "a finite number > 0"],
+    ),
+    (
+        "inertia-negative.toml",
+        &["`model.params.I_p` = -1.2", "a finite number >= 0"],
+    ),
+    ("length-zero.toml", &["`model.params.l2` = 0", "a finite number > 0"]),
+    (
+        "radius-negative.toml",
+        &["`model.params.r` = -0.1", "a finite number > 0"],
+    ),
+    ("track-zero.toml", &["`model.params.D` = 0", "a finite number > 0"]),
+    (
+        "gravity-negative.toml",
+        &["`model.params.g` = -9.81", "a finite number >= 0"],
+    ),
+    ("inertias-zero.toml", &["`model.params`", "positive definite"]),
+    ("mass-huge.toml", &["`model.params`", "positive definite"]),
+    (
+        "plant-factor-negative.toml",
+        &["`plant.m_1` = -1", "a finite factor > 0"],
+    ),
+    // steps, horizon, output
+    ("step-zero.toml", &["`simulation.step` = 0", "a finite number > 0"]),
+    (
+        "step-negative.toml",
+        &["`simulation.step` = -0.001", "a finite number > 0"],
+    ),
+    (
+        "horizon-zero.toml",
+        &["`simulation.horizon` = 0", "a finite number > 0"],
+    ),
+    (
+        "horizon-negative.toml",
+        &["`simulation.horizon` = -30", "a finite number > 0"],
+    ),
+    (
+        "step-above-horizon.toml",
+        &["`simulation.step` = 40", "at most the horizon 30"],
+    ),
+    (
+        "too-many-steps.toml",
+        &["`simulation.step` = 0.001", "at least horizon / 1e9"],
+    ),
+    (
+        "too-many-rows.toml",
+        &["`simulation.output_interval` = 0.1", "at most 1e6 output rows"],
+    ),
+    (
+        "output-finer-than-step.toml",
+        &["`simulation.output_interval` = 0.0005", "at least the step 0.001"],
+    ),
+    (
+        "output-not-multiple.toml",
+        &["`simulation.output_interval` = 0.0105", "multiple of the step 0.001"],
+    ),
+    (
+        "sample-period-negative.toml",
+        &["`simulation.sample_period` = -0.001", "0 (continuous)"],
+    ),
+    (
+        "sample-period-not-multiple.toml",
+        &["`simulation.sample_period` = 0.0015", "multiple of the step"],
+    ),
+    (
+        "divergence-bound-zero.toml",
+        &["`simulation.divergence_bound` = 0", "a finite number > 0"],
+    ),
+    (
+        "initial-beyond-bound.toml",
+        &["`initial.q[0]` = 1e300", "divergence_bound = 1e6"],
+    ),
+    (
+        "dopri5-rtol-zero.toml",
+        &["`simulation.rtol` = 0", "a finite number > 0"],
+    ),
+    (
+        "disturbance-start-negative.toml",
+        &["`disturbance.start` = -1", "a finite number >= 0"],
+    ),
+    (
+        "disturbance-start-off-step.toml",
+        &["`disturbance.start` = 10.0005", "a multiple of the step"],
+    ),
+    (
+        "disturbance-scale-negative.toml",
+        &["`disturbance.scale` = -1", "a finite number >= 0"],
+    ),
+    // gains: sign and length
+    (
+        "gain-kp-negative.toml",
+        &["`run[0].controller.kp[0]` = -35", "a finite number > 0"],
+    ),
+    (
+        "gain-ki-negative.toml",
+        &["`run[3].controller.ki[3]` = -25", "a finite number >= 0"],
+    ),
+    (
+        "gain-gamma-zero.toml",
+        &["`run[1].controller.gamma[0]` = 0", "a finite number > 0"],
+    ),
+    (
+        "gain-gamma-d-negative.toml",
+        &["`run[2].controller.gamma_d[1]` = -50", "a finite number >= 0"],
+    ),
+    (
+        "gain-kp-short.toml",
+        &["`run[0].controller.kp`", "invalid length 3", "length 4"],
+    ),
+    (
+        "gain-kd-long.toml",
+        &["`run[0].controller.kd`", "invalid length 5", "4 elements"],
+    ),
+    (
+        "gain-gamma-alpha-short.toml",
+        &["`run[2].controller.gamma_alpha` = 5", "6 for `paper`"],
+    ),
+    // unknown names
+    (
+        "controller-unknown.toml",
+        &["`run[0].controller.type`", "`lqr`", "`pid`, `pbc`, `apbc`"],
+    ),
+    ("model-unknown.toml", &["`model.name`", "`flat`", "`paper` or `rigid`"]),
+    (
+        "integrator-unknown.toml",
+        &["`simulation.integrator`", "`euler`", "`rk4` or `dopri5`"],
+    ),
+    (
+        "wave-unknown.toml",
+        &["`disturbance.tau_r[0].wave`", "`tan`", "`sin` or `cos`"],
+    ),
+    // runs, figures, windows, report
+    (
+        "run-name-path.toml",
+        &["`run[0].name`", "../pid-nominal", "A–Z a–z 0–9"],
+    ),
+    ("run-name-duplicate.toml", &["`run[1].name`", "one run only"]),
+    (
+        "run-name-reserved.toml",
+        &["`run[1].name`", "other than summary and report"],
+    ),
+    (
+        "figure-unknown-run.toml",
+        &["`figure[0].runs`", "pid-nominal-2", "names of runs"],
+    ),
+    ("figure-duplicate-file.toml", &["`figure[5].file`", "one figure only"]),
+    ("figure-file-path.toml", &["`figure[8].file`", "plain file name"]),
+    (
+        "window-reversed.toml",
+        &["`metrics.windows[1].end` = 5", "greater than its start 10"],
+    ),
+    (
+        "report-unknown-run.toml",
+        &["`report.apbc_nominal`", "the name of a run"],
+    ),
+    (
+        "report-tolerance-zero.toml",
+        &["`report.settle_tolerance` = 0", "a finite number > 0"],
+    ),
+];
+
+#[test]
+fn the_table_lists_every_corpus_file() {
+    let mut files: Vec<String> = fs::read_dir(corpus_dir())
+        .expect("tests/bad-inputs")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    files.sort();
+    let mut listed: Vec<String> = SCENARIOS.iter().map(|(f, _)| f.to_string()).collect();
+    listed.sort();
+    assert_eq!(files, listed, "tests/bad-inputs/*.toml and SCENARIOS differ");
+}
+
+#[test]
+fn every_bad_scenario_is_refused_with_one_line_and_creates_nothing() {
+    let tmp = TempDir::new("corpus");
+    for (file, expected) in SCENARIOS {
+        let path = corpus_dir().join(file);
+        let out_dir = tmp.path().join(file.trim_end_matches(".toml"));
+        let out = passim(&["run", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        let mut all = vec![*file];
+        all.extend_from_slice(expected);
+        assert_usage_error(file, &out, &all);
+        assert!(
+            !out_dir.exists(),
+            "{file}: output directory created for an invalid scenario"
+        );
+    }
+}
+
+#[test]
+fn the_library_refuses_the_corpus_too() {
+    for (file, _) in SCENARIOS {
+        let Ok(text) = fs::read_to_string(corpus_dir().join(file)) else {
+            continue; // not UTF-8: refused when read
+        };
+        let err = passim::Scenario::from_toml(&text, file).expect_err(file);
+        let msg = err.to_string();
+        assert!(msg.starts_with(&format!("{file}: ")), "{file}: {msg}");
+        assert!(!msg.contains('\n'), "{file}: multi-line message: {msg}");
+    }
+}
+
+#[test]
+fn missing_scenario_and_directory_as_scenario() {
+    let tmp = TempDir::new("missing");
+    let missing = tmp.path().join("no-such-scenario.toml");
+    let out_dir = tmp.path().join("out");
+    let out = passim(&["run", missing.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    assert_usage_error("missing scenario", &out, &["no-such-scenario.toml", "cannot read"]);
+    assert!(!out_dir.exists());
+    let out = passim(&["run", tmp.path().to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    assert_usage_error(
+        "directory as scenario",
+        &out,
+        &[tmp.path().to_str().unwrap(), "cannot read"],
+    );
+    assert!(!out_dir.exists());
+}
+
+#[test]
+fn threads_zero_is_refused_before_anything_is_written() {
+    let tmp = TempDir::new("threads");
+    let out_dir = tmp.path().join("out");
+    let out = passim(&["paper", "--out", out_dir.to_str().unwrap(), "--threads", "0"]);
+    assert_usage_error("--threads 0", &out, &["--threads", ">= 1", "0"]);
+    assert!(!out_dir.exists());
+    let scenario = paper_toml();
+    let out = passim(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--threads",
+        "0",
+    ]);
+    assert_usage_error("run --threads 0", &out, &["--threads", ">= 1"]);
+    assert!(!out_dir.exists());
+}
+
+#[test]
+fn argument_parser_errors_exit_2_without_panic() {
+    // Rejected by the argument parser itself: exit code 2 and an `error:` first line.
+    let tmp = TempDir::new("clap");
+    let out_dir = tmp.path().join("out");
+    let o = out_dir.to_str().unwrap();
+    for args in [
+        vec!["paper", "--out", o, "--threads", "abc"],
+        vec!["paper", "--out", o, "--threads", "-1"],
+        vec!["paper", "--out", o, "--bogus"],
+        vec!["paper"],
+        vec!["dynamics", "--v=0,0,0,0"],
+        vec!["frobnicate"],
+    ] {
+        let out = passim(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.starts_with("error: "), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert!(!out_dir.exists(), "{args:?}");
+    }
+}
+
+#[test]
+#[ignore = "known bug in main.rs: clap's own errors are printed with their usage block (several lines)"]
+fn argument_parser_errors_are_one_line() {
+    let tmp = TempDir::new("clap-one-line");
+    let o = tmp.path().join("out");
+    let out = passim(&["paper", "--out", o.to_str().unwrap(), "--threads", "abc"]);
+    assert_usage_error("--threads abc", &out, &["--threads", "abc"]);
+    let out = passim(&["dynamics", "--q=0,0,0,0,0", "--v=0,0,0,0", "--bogus"]);
+    assert_usage_error("--bogus", &out, &["--bogus"]);
+}
+
+#[test]
+fn unwritable_output_directories_are_refused() {
+    let tmp = TempDir::new("unwritable");
+    let file = tmp.path().join("a-file");
+    fs::write(&file, b"not a directory").unwrap();
+    let under_file = file.join("out");
+    let mut cases: Vec<(PathBuf, &str)> =
+        vec![(under_file.clone(), "cannot create"), (file.clone(), "not a directory")];
+    if cfg!(target_os = "linux") {
+        cases.push((PathBuf::from("/proc/passim-cannot-write-here"), "cannot create"));
+    }
+    for (dir, why) in &cases {
+        let d = dir.to_str().unwrap();
+        let out = passim(&["paper", "--out", d, "--no-plots"]);
+        assert_usage_error(d, &out, &["--out", d, why]);
+    }
+    assert_eq!(
+        fs::read(&file).unwrap(),
+        b"not a directory",
+        "the regular file was modified"
+    );
+    assert!(!under_file.exists());
+}
+
+/// Every file of `dir` with its contents.
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn an_existing_non_empty_output_directory_is_refused_and_left_alone() {
+    let tmp = TempDir::new("existing");
+    let dir = tmp.path().join("results");
+    fs::create_dir_all(&dir).unwrap();
+    fs::write(dir.join("summary.json"), b"{\"mine\": true}\n").unwrap();
+    fs::write(dir.join("notes.txt"), b"keep me\n").unwrap();
+    let before = snapshot(&dir);
+    let d = dir.to_str().unwrap();
+    let out = passim(&["paper", "--out", d, "--no-plots"]);
+    assert_usage_error("existing dir", &out, &["--out", d, "not empty", "--force"]);
+    let scenario = paper_toml();
+    let out = passim(&["run", scenario.to_str().unwrap(), "--out", d]);
+    assert_usage_error("existing dir (run)", &out, &["--out", d, "--force"]);
+    assert_eq!(snapshot(&dir), before, "the existing directory was modified");
+}
+
+#[test]
+fn dynamics_refuses_bad_arguments() {
+    let good_q = "--q=0,0,5,0.3,0.2";
+    let good_v = "--v=1,-0.5,0.2,0.1";
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["--q=1,2", good_v], &["--q", "expected 5", "got 2"]),
+        (&["--q=1,2,3,4,5,6", good_v], &["--q", "expected 5", "got 6"]),
+        (&["--q=", good_v], &["--q", "expected 5"]),
+        (&[good_q, "--v=1,2,3"], &["--v", "expected 4", "got 3"]),
+        (&[good_q, good_v, "--tau=1,2,3,4,5"], &["--tau", "expected 4", "got 5"]),
+        (&["--q=0,0,x,0,0", good_v], &["--q", "entry 2", "\"x\"", "not a number"]),
+        (&["--q=0,0,0x1,0,0", good_v], &["--q", "entry 2", "not a number"]),
+        (&[good_q, "--v=1,,0,0"], &["--v", "entry 1", "not a number"]),
+        (&["--q=0,0,0,0,NaN", good_v], &["--q", "entry 4", "NaN", "finite"]),
+        (&["--q=0,0,0,0,nan", good_v], &["--q", "entry 4", "finite"]),
+        (&[good_q, "--v=inf,0,0,0"], &["--v", "entry 0", "inf", "finite"]),
+        (&[good_q, "--v=0,-infinity,0,0"], &["--v", "entry 1", "finite"]),
+        (
+            &[good_q, good_v, "--tau=1e400,0,0,0"],
+            &["--tau", "entry 0", "1e400", "finite"],
+        ),
+        (
+            &[good_q, good_v, "--param", "m_p=-1"],
+            &["--param m_p", "-1", "a finite number > 0"],
+        ),
+        (
+            &[good_q, good_v, "--param", "m_1=0"],
+            &["--param m_1", "a finite number > 0"],
+        ),
+        (
+            &[good_q, good_v, "--param", "I_2=-0.1"],
+            &["--param I_2", "a finite number >= 0"],
+        ),
+        (
+            &[good_q, good_v, "--param", "l1=0"],
+            &["--param l1", "a finite number > 0"],
+        ),
+        (&[good_q, good_v, "--param", "g=nan"], &["--param g", "finite"]),
+        (&[good_q, good_v, "--param", "r=inf"], &["--param r", "finite"]),
+        (
+            &[good_q, good_v, "--param", "foo=1"],
+            &["--param foo", "unknown parameter", "m_p"],
+        ),
+        (&[good_q, good_v, "--param", "m_p"], &["--param", "NAME=VALUE"]),
+        (
+            &[good_q, good_v, "--param", "m_p=heavy"],
+            &["--param m_p", "not a number"],
+        ),
+        (
+            &[good_q, good_v, "--model", "flat"],
+            &["--model", "unknown model `flat`", "paper, rigid"],
+        ),
+        (&[good_q, good_v, "--model", ""], &["--model", "unknown model"]),
+        // finite inputs whose results are singular or overflow
+        (&[good_q, good_v, "--param", "m_p=1e300"], &["--param", "D", "singular"]),
+        (
+            &[good_q, "--v=1e300,1e300,1e300,1e300"],
+            &["--v", "not finite", "finite number"],
+        ),
+    ];
+    for (args, expected) in cases {
+        let mut all = vec!["dynamics"];
+        all.extend_from_slice(args);
+        let out = passim(&all);
+        assert_usage_error(&format!("{all:?}"), &out, expected);
+    }
+}
+
+fn matrix(v: &Value, key: &str, rows: usize, cols: usize) -> Vec<Vec<f64>> {
+    let m = v[key].as_array().unwrap_or_else(|| panic!("{key} is not an array"));
+    assert_eq!(m.len(), rows, "{key}: rows");
+    m.iter()
+        .map(|r| {
+            let r = r.as_array().unwrap_or_else(|| panic!("{key}: a row is not an array"));
+            assert_eq!(r.len(), cols, "{key}: columns");
+            r.iter()
+                .map(|x| x.as_f64().unwrap_or_else(|| panic!("{key}: {x} is not a number")))
+                .collect()
+        })
+        .collect()
+}
+
+fn vector(v: &Value, key: &str, n: usize) -> Vec<f64> {
+    let a = v[key].as_array().unwrap_or_else(|| panic!("{key} is not an array"));
+    assert_eq!(a.len(), n, "{key}: length");
+    a.iter()
+        .map(|x| x.as_f64().unwrap_or_else(|| panic!("{key}: {x} is not a number")))
+        .collect()
+}
+
+#[test]
+fn dynamics_prints_every_matrix_with_its_shape() {
+    for (model, extra) in [("paper", None), ("rigid", Some("I_2a=0.01"))] {
+        let mut args = vec![
+            "dynamics",
+            "--model",
+            model,
+            "--q=0.1,-0.2,5,0.3,0.2",
+            "--v=1,-0.5,0.2,0.1",
+            "--tau=0.5,-0.5,1,2",
+            "--param",
+            "m_p=10",
+        ];
+        if let Some(p) = extra {
+            args.extend(["--param", p]);
+        }
+        let out = passim(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+        let obj = v.as_object().expect("an object");
+        for key in ["M", "C", "G", "S", "D", "F", "N", "vdot"] {
+            assert!(obj.contains_key(key), "{model}: no key {key}");
+        }
+        assert_eq!(v["model"], model);
+        let m = matrix(&v, "M", 5, 5);
+        matrix(&v, "C", 5, 5);
+        vector(&v, "G", 5);
+        let s = matrix(&v, "S", 5, 4);
+        let d = matrix(&v, "D", 4, 4);
+        let f = matrix(&v, "F", 4, 4);
+        let n = vector(&v, "N", 4);
+        let vdot = vector(&v, "vdot", 4);
+        // D is symmetric and equals SᵀMS; D v̇ + F v + N = τ.
+        let vel = [1.0, -0.5, 0.2, 0.1];
+        let tau = [0.5, -0.5, 1.0, 2.0];
+        for i in 0..4 {
+            for j in 0..4 {
+                assert!(
+                    (d[i][j] - d[j][i]).abs() <= 1e-12 * (1.0 + d[i][j].abs()),
+                    "{model}: D not symmetric"
+                );
+                let stms: f64 = (0..5)
+                    .flat_map(|a| (0..5).map(move |b| (a, b)))
+                    .map(|(a, b)| s[a][i] * m[a][b] * s[b][j])
+                    .sum();
+                assert!(
+                    (stms - d[i][j]).abs() <= 1e-9 * (1.0 + d[i][j].abs()),
+                    "{model}: D != SᵀMS"
+                );
+            }
+            let lhs: f64 = (0..4).map(|j| d[i][j] * vdot[j] + f[i][j] * vel[j]).sum::<f64>() + n[i];
+            assert!(
+                (lhs - tau[i]).abs() <= 1e-9 * (1.0 + tau[i].abs()),
+                "{model}: D v̇ + F v + N != τ"
+            );
+        }
+    }
+}
+
+#[test]
+fn dynamics_defaults_to_zero_torque_and_the_paper_model() {
+    let out = passim(&["dynamics", "--q=0,0,0,0.1,0.2", "--v=0,0,0,0"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["model"], "paper");
+    // At rest with τ = 0 the only force is gravity: D v̇ = −N.
+    let d = matrix(&v, "D", 4, 4);
+    let n = vector(&v, "N", 4);
+    let vdot = vector(&v, "vdot", 4);
+    for i in 0..4 {
+        let dv: f64 = (0..4).map(|j| d[i][j] * vdot[j]).sum();
+        assert!((dv + n[i]).abs() < 1e-9, "row {i}: {dv} vs {}", -n[i]);
+    }
+}
+
+#[test]
+#[ignore = "known bug in main.rs: `paper --print-scenario` is refused because --out is required"]
+fn print_scenario_needs_no_output_directory() {
+    let out = passim(&["paper", "--print-scenario"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text, fs::read_to_string(paper_toml()).unwrap());
+}

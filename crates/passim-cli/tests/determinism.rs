@@ -1,0 +1,91 @@
+//! Runs are reproducible: the same scenario gives byte-identical files on every run,
+//! whatever the number of worker threads.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+const BIN: &str = env!("CARGO_BIN_EXE_passim");
+
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> Self {
+        static COUNTER: AtomicUsize = AtomicUsize::new(0);
+        let n = COUNTER.fetch_add(1, Ordering::SeqCst);
+        let dir = std::env::temp_dir().join(format!("passim-determinism-{}-{n}-{tag}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).expect("temporary directory");
+        Self(dir)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Runs `passim <args> --out dir` and returns every file of `dir` with its bytes.
+fn study(args: &[&str], dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut all = args.to_vec();
+    all.extend(["--out", dir.to_str().unwrap()]);
+    let out = Command::new(BIN).args(&all).output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{all:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut files: Vec<(String, Vec<u8>)> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+fn assert_identical(what: &str, a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]) {
+    let names = |v: &[(String, Vec<u8>)]| v.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
+    assert_eq!(names(a), names(b), "{what}: different files");
+    for ((name, x), (_, y)) in a.iter().zip(b) {
+        assert!(x == y, "{what}: {name} differs");
+    }
+}
+
+#[test]
+fn csv_summary_and_report_are_identical_across_runs_and_thread_counts() {
+    let tmp = TempDir::new("no-plots");
+    let first = study(&["paper", "--no-plots", "--threads", "1"], &tmp.0.join("a"));
+    let again = study(&["paper", "--no-plots", "--threads", "1"], &tmp.0.join("b"));
+    let two = study(&["paper", "--no-plots", "--threads", "2"], &tmp.0.join("c"));
+    let default = study(&["paper", "--no-plots"], &tmp.0.join("d"));
+    assert_eq!(first.len(), 8, "6 CSV, summary.json and report.md");
+    assert!(first.iter().any(|(n, _)| n == "summary.json"));
+    assert_identical("repeated, 1 thread", &first, &again);
+    assert_identical("1 vs 2 threads", &first, &two);
+    assert_identical("1 thread vs the default", &first, &default);
+    // The shipped file and the built-in copy are the same study.
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
+    let from_file = study(
+        &["run", file.to_str().unwrap(), "--no-plots", "--threads", "2"],
+        &tmp.0.join("e"),
+    );
+    assert_identical("paper vs run scenarios/paper.toml", &first, &from_file);
+}
+
+#[test]
+fn figures_are_identical_across_thread_counts() {
+    let tmp = TempDir::new("plots");
+    let one = study(&["paper", "--threads", "1"], &tmp.0.join("a"));
+    let two = study(&["paper", "--threads", "2"], &tmp.0.join("b"));
+    assert_eq!(one.iter().filter(|(n, _)| n.ends_with(".png")).count(), 9);
+    assert_identical("figures, 1 vs 2 threads", &one, &two);
+}

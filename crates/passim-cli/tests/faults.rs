@@ -1,0 +1,205 @@
+//! Numerical faults are outcomes, not errors: in a study with several runs, a run that
+//! diverges is reported as `diverged at t = … s` on stderr and in `summary.json`, its
+//! CSV holds the (finite) rows up to the fault, and the other runs complete.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use passim::{AnyController, FigureKind, FigureSpec, Pid, RunSpec, Scenario, Window};
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_passim");
+
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> Self {
+        static COUNTER: AtomicUsize = AtomicUsize::new(0);
+        let n = COUNTER.fetch_add(1, Ordering::SeqCst);
+        let dir = std::env::temp_dir().join(format!("passim-faults-{}-{n}-{tag}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).expect("temporary directory");
+        Self(dir)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.0);
+    }
+}
+
+/// The paper's scenario over 3 s, inputs from 1 s, with four runs:
+/// - `pid` and `apbc` (disturbed), which complete;
+/// - `pid-unstable`: integral gain 5000, which grows past the divergence bound near 0.9 s;
+/// - `apbc-negative-mass`: a perturbation of −100 sin(2πt/5) kg on `m_p` makes the
+///   plant's base mass negative from 1 s, and its inertia matrix `D` indefinite.
+fn faulty_scenario() -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
+    let mut sc = Scenario::from_toml(&fs::read_to_string(path).unwrap(), "paper.toml").unwrap();
+    sc.name = "faults".into();
+    sc.simulation.horizon = 3.0;
+    sc.disturbance.start = 1.0;
+    sc.perturbation.start = 1.0;
+    sc.perturbation.m_p[0].amplitude = -100.0;
+    sc.metrics.windows = vec![
+        Window {
+            name: "0-1".into(),
+            start: 0.0,
+            end: 1.0,
+            closed: false,
+        },
+        Window {
+            name: "1-3".into(),
+            start: 1.0,
+            end: 3.0,
+            closed: true,
+        },
+    ];
+    sc.report = None;
+    let pid = sc.runs[sc.run_index("pid-nominal").unwrap()].controller.clone();
+    let apbc = sc.runs[sc.run_index("apbc-nominal").unwrap()].controller.clone();
+    let AnyController::Pid(p) = pid.clone() else {
+        panic!("pid-nominal is a PID run")
+    };
+    let unstable = AnyController::Pid(Pid { ki: [5000.0; 4], ..p });
+    let run = |name: &str, disturbance: bool, perturbation: bool, controller: &AnyController| RunSpec {
+        name: name.into(),
+        disturbance,
+        perturbation,
+        controller: controller.clone(),
+    };
+    sc.runs = vec![
+        run("pid", false, false, &pid),
+        run("pid-unstable", false, false, &unstable),
+        run("apbc-negative-mass", false, true, &apbc),
+        run("apbc", true, false, &apbc),
+    ];
+    sc.figures = vec![FigureSpec {
+        file: "errors.png".into(),
+        kind: FigureKind::Errors,
+        runs: sc.runs.iter().map(|r| r.name.clone()).collect(),
+        title: "errors, with two faults".into(),
+        time: None,
+    }];
+    sc
+}
+
+/// The rows of a CSV file: header and numbers (asserting every field is a finite number).
+fn csv_rows(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| {
+            let row: Vec<f64> = l
+                .split(',')
+                .map(|x| {
+                    let v: f64 = x
+                        .parse()
+                        .unwrap_or_else(|_| panic!("{}: {x:?} is not a number", path.display()));
+                    assert!(v.is_finite(), "{}: non-finite field in {l}", path.display());
+                    v
+                })
+                .collect();
+            assert_eq!(row.len(), header.len(), "{}: ragged row", path.display());
+            row
+        })
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn a_diverging_run_is_reported_and_the_others_complete() {
+    let sc = faulty_scenario();
+    let tmp = TempDir::new("diverge");
+    let file = tmp.0.join("faults.toml");
+    fs::write(&file, sc.to_toml()).unwrap();
+    let out_dir = tmp.0.join("out");
+    let out = Command::new(BIN)
+        .args(["run", file.to_str().unwrap(), "--out", out_dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "a diverged run is not an error: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+
+    let summary: Value = serde_json::from_str(&fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
+    let runs = summary["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4);
+    let by_name = |name: &str| runs.iter().find(|r| r["name"] == name).unwrap().clone();
+    for name in ["pid", "apbc"] {
+        let r = by_name(name);
+        assert_eq!(r["status"], "completed", "{name}: {r}");
+        assert!(r["diverged_at"].is_null());
+        let (_, rows) = csv_rows(&out_dir.join(format!("{name}.csv")));
+        assert_eq!(rows.len(), 301, "{name}: one row every 10 ms over 3 s");
+        assert!((rows.last().unwrap()[0] - 3.0).abs() < 1e-9);
+    }
+    let step = sc.simulation.step;
+    let every = sc.simulation.output_interval;
+    for (name, reason, window) in [
+        ("pid-unstable", "divergence bound", (0.3, 2.5)),
+        ("apbc-negative-mass", "singular", (1.0 - 1e-9, 1.0 + 1e-9)),
+    ] {
+        let r = by_name(name);
+        assert_eq!(r["status"], "diverged", "{name}: {r}");
+        let t = r["diverged_at"]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{name}: diverged_at: {r}"));
+        assert!(t >= window.0 && t <= window.1, "{name}: diverged at {t}");
+        assert!(r["reason"].as_str().unwrap().contains(reason), "{name}: {r}");
+        // stderr: "  [k/4] name: diverged at t = … s: reason"
+        let line = stderr
+            .lines()
+            .find(|l| l.contains(&format!("] {name}: ")))
+            .unwrap_or_else(|| panic!("no progress line for {name}: {stderr}"));
+        assert!(line.contains(&format!("diverged at t = {t} s")), "{line}");
+        assert!(line.contains(reason), "{line}");
+        // The CSV: finite rows, in order, up to the fault.
+        let (header, rows) = csv_rows(&out_dir.join(format!("{name}.csv")));
+        assert_eq!(header[0], "t");
+        assert!(!rows.is_empty(), "{name}: no rows");
+        let last = rows.last().unwrap()[0];
+        assert!(last <= t + 1e-12, "{name}: a row at {last} after the fault at {t}");
+        assert!(
+            last >= t - every - step - 1e-9,
+            "{name}: rows stop at {last}, the fault is at {t}"
+        );
+        assert_eq!(
+            rows.len(),
+            (last / every).round() as usize + 1,
+            "{name}: a row is missing"
+        );
+        for w in rows.windows(2) {
+            assert!(w[1][0] > w[0][0], "{name}: times out of order");
+        }
+    }
+    // The report and the figure still cover every run.
+    let report = fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("pid-unstable") && report.contains("diverged"),
+        "{report}"
+    );
+    assert!(out_dir.join("errors.png").is_file());
+}
+
+#[test]
+fn the_library_reports_a_negative_mass_as_a_singular_inertia_matrix() {
+    let sc = faulty_scenario();
+    let i = sc.run_index("apbc-negative-mass").unwrap();
+    let mut records = Vec::new();
+    let outcome = sc.simulate(i, &mut |r: &passim::Record| records.push(*r));
+    match outcome.status {
+        passim::Status::Diverged { t, reason } => {
+            assert_eq!(reason, passim::DivergenceReason::SingularInertia);
+            assert!((t - 1.0).abs() < 1e-9, "{t}");
+        }
+        other => panic!("expected a singular D, got {other:?}"),
+    }
+    // The plant's base mass at the fault is negative.
+    let last = records.last().unwrap();
+    assert!(last.alpha[0] < 0.0, "m_p = {}", last.alpha[0]);
+}
