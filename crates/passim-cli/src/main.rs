@@ -45,9 +45,9 @@ struct Cli {
 
 #[derive(clap::Args)]
 struct StudyArgs {
-    /// Output directory (created; must be empty or absent unless --force).
+    /// Output directory (required; created; must be empty or absent unless --force).
     #[arg(long, value_name = "DIR")]
-    out: PathBuf,
+    out: Option<PathBuf>,
     /// Overwrite the files of an existing output directory.
     #[arg(long)]
     force: bool,
@@ -104,9 +104,16 @@ fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return ExitCode::from(code);
+            if !e.use_stderr() {
+                // --help, --version: the full text on stdout.
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            // One line, like every other error of the tool; the usage is one --help away.
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("error: invalid arguments");
+            eprintln!("{first} (see --help)");
+            return ExitCode::from(2);
         }
     };
     match dispatch(cli) {
@@ -190,7 +197,10 @@ fn run_study(sc: &Scenario, args: &StudyArgs) -> Result<()> {
     if args.threads == Some(0) {
         return Err(UsageError("--threads: expected a number >= 1, got 0".into()).into());
     }
-    prepare_dir(&args.out, args.force)?;
+    let Some(out) = args.out.as_deref() else {
+        return Err(UsageError("--out DIR is required: the directory to write the study's files to".into()).into());
+    };
+    prepare_dir(out, args.force)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
@@ -211,12 +221,12 @@ fn run_study(sc: &Scenario, args: &StudyArgs) -> Result<()> {
     });
     let sim_time = start.elapsed();
     for r in &results {
-        output::write_atomic(&args.out.join(format!("{}.csv", r.name)), &output::csv_bytes(r)?)?;
+        output::write_atomic(&out.join(format!("{}.csv", r.name)), &output::csv_bytes(r)?)?;
     }
     let summary = output::summary_json(sc, &results);
     let mut text = serde_json::to_string_pretty(&summary)?;
     text.push('\n');
-    output::write_atomic(&args.out.join("summary.json"), text.as_bytes())?;
+    output::write_atomic(&out.join("summary.json"), text.as_bytes())?;
     let mut figures = Vec::new();
     if !args.no_plots {
         let fig_results: Vec<Result<String>> = pool.install(|| {
@@ -229,7 +239,7 @@ fn run_study(sc: &Scenario, args: &StudyArgs) -> Result<()> {
                         .iter()
                         .filter_map(|name| results.iter().find(|r| &r.name == name))
                         .collect();
-                    let path = args.out.join(&f.file);
+                    let path = out.join(&f.file);
                     plots::draw_figure(sc, f, &runs, &path).with_context(|| format!("figure {}", f.file))?;
                     Ok(f.file.clone())
                 })
@@ -240,14 +250,14 @@ fn run_study(sc: &Scenario, args: &StudyArgs) -> Result<()> {
         }
     }
     let report = report::report_markdown(sc, &results, &figures);
-    output::write_atomic(&args.out.join("report.md"), report.as_bytes())?;
+    output::write_atomic(&out.join("report.md"), report.as_bytes())?;
     eprintln!(
         "passim: simulated in {:.2} s, total {:.2} s; wrote {} CSV, summary.json, report.md and {} figures to {}",
         sim_time.as_secs_f64(),
         start.elapsed().as_secs_f64(),
         results.len(),
         figures.len(),
-        args.out.display()
+        out.display()
     );
     let mut out = std::io::stdout().lock();
     out.write_all(report::summary_table(sc, &results).as_bytes())?;

@@ -408,7 +408,6 @@ fn argument_parser_errors_exit_2_without_panic() {
 }
 
 #[test]
-#[ignore = "known bug in main.rs: clap's own errors are printed with their usage block (several lines)"]
 fn argument_parser_errors_are_one_line() {
     let tmp = TempDir::new("clap-one-line");
     let o = tmp.path().join("out");
@@ -641,7 +640,6 @@ fn dynamics_defaults_to_zero_torque_and_the_paper_model() {
 }
 
 #[test]
-#[ignore = "known bug in main.rs: `paper --print-scenario` is refused because --out is required"]
 fn print_scenario_needs_no_output_directory() {
     let out = passim(&["paper", "--print-scenario"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));

@@ -173,6 +173,22 @@ pub struct Record {
 }
 
 impl Record {
+    /// Whether every number of the record is finite.
+    pub fn is_finite(&self) -> bool {
+        let d = &self.diagnostics;
+        self.t.is_finite()
+            && self.effort.is_finite()
+            && self.lyapunov.is_none_or(f64::is_finite)
+            && [&self.eta, &self.eta_d, &self.v, &self.v_d, &self.tau, &self.tau_dist]
+                .iter()
+                .all(|v| v.iter().all(|x| x.is_finite()))
+            && self.q.iter().all(|x| x.is_finite())
+            && self.alpha.iter().all(|x| x.is_finite())
+            && d.s.is_none_or(|v| v.iter().all(|x| x.is_finite()))
+            && d.alpha_hat.is_none_or(|v| v.iter().all(|x| x.is_finite()))
+            && d.tau_hat.is_none_or(|v| v.iter().all(|x| x.is_finite()))
+    }
+
     /// Tracking error `e = η − η_d`.
     pub fn error(&self) -> Vector4 {
         self.eta - self.eta_d
@@ -332,6 +348,24 @@ impl<'a, C: Controller> Simulation<'a, C> {
         }
     }
 
+    /// The closed-loop right-hand side, refusing a non-finite state: a blow-up inside a
+    /// step is reported as such, not as the singular `D` it would cause next.
+    #[inline]
+    fn rhs_checked(
+        &self,
+        t: f64,
+        x: &State,
+        held: Option<&Held>,
+        ts: &TimeSample,
+        nonfinite: &std::cell::Cell<bool>,
+    ) -> Option<State> {
+        if x.iter().any(|v| !v.is_finite()) {
+            nonfinite.set(true);
+            return None;
+        }
+        self.rhs(t, x, held, ts)
+    }
+
     fn fault(&self, x: &State) -> Option<DivergenceReason> {
         if x.iter().any(|v| !v.is_finite()) {
             return Some(DivergenceReason::NonFinite);
@@ -395,17 +429,30 @@ impl<'a, C: Controller> Simulation<'a, C> {
                 }
             }
             if k % out_every == 0 {
-                observer.observe(&self.record(t, &x, held.as_ref(), &at(t)));
+                let record = self.record(t, &x, held.as_ref(), &at(t));
+                if !record.is_finite() {
+                    return Outcome {
+                        status: Status::Diverged {
+                            t,
+                            reason: DivergenceReason::NonFinite,
+                        },
+                        steps: k,
+                    };
+                }
+                observer.observe(&record);
             }
             let left_limit = breaks.contains(&(k + 1));
-            let mut f = |tt: f64, xx: &State| self.rhs(tt, xx, held.as_ref(), &at(tt));
+            let nonfinite = std::cell::Cell::new(false);
+            let mut f = |tt: f64, xx: &State| self.rhs_checked(tt, xx, held.as_ref(), &at(tt), &nonfinite);
             let t_next = time(k + 1);
             let Some(x_new) = rk4_step_between(&mut f, t, t_next, &x, left_limit) else {
+                let reason = if nonfinite.get() {
+                    DivergenceReason::NonFinite
+                } else {
+                    DivergenceReason::SingularInertia
+                };
                 return Outcome {
-                    status: Status::Diverged {
-                        t,
-                        reason: DivergenceReason::SingularInertia,
-                    },
+                    status: Status::Diverged { t, reason },
                     steps: k,
                 };
             };
@@ -424,7 +471,17 @@ impl<'a, C: Controller> Simulation<'a, C> {
                     held = Some(self.control(&self.input(t, &x, &at(t)), &x));
                 }
             }
-            observer.observe(&self.record(t, &x, held.as_ref(), &at(t)));
+            let record = self.record(t, &x, held.as_ref(), &at(t));
+            if !record.is_finite() {
+                return Outcome {
+                    status: Status::Diverged {
+                        t,
+                        reason: DivergenceReason::NonFinite,
+                    },
+                    steps: n_steps,
+                };
+            }
+            observer.observe(&record);
         }
         Outcome {
             status: Status::Completed,
@@ -435,9 +492,10 @@ impl<'a, C: Controller> Simulation<'a, C> {
     fn run_dopri5<O: Observer>(&self, inputs: &TimeInputs, settings: &Dopri5Settings, observer: &mut O) -> Outcome {
         let st = &self.settings;
         let singular = std::cell::Cell::new(false);
+        let nonfinite = std::cell::Cell::new(false);
         let mut f = |t: f64, x: &State| {
-            let dx = self.rhs(t, x, None, &inputs.at(t));
-            if dx.is_none() {
+            let dx = self.rhs_checked(t, x, None, &inputs.at(t), &nonfinite);
+            if dx.is_none() && !nonfinite.get() {
                 singular.set(true);
             }
             dx
@@ -448,7 +506,12 @@ impl<'a, C: Controller> Simulation<'a, C> {
                 fault = Some((t, r));
                 return false;
             }
-            observer.observe(&self.record(t, x, None, &inputs.at(t)));
+            let record = self.record(t, x, None, &inputs.at(t));
+            if !record.is_finite() {
+                fault = Some((t, DivergenceReason::NonFinite));
+                return false;
+            }
+            observer.observe(&record);
             true
         };
         let res = dopri5(

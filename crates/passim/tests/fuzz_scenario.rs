@@ -410,7 +410,6 @@ proptest! {
 
     /// The same, and every number of a completed run's records finite.
     #[test]
-    #[ignore = "known bug in simulate.rs: a non-finite record (torque, Lyapunov function) does not count as a fault"]
     fn numeric_mutations_give_finite_records_or_a_divergence(
         changes in prop::collection::vec((any::<Index>(), float_change()), 1..5)
     ) {
@@ -449,7 +448,6 @@ fn the_shortened_paper_scenario_is_valid_and_simulates() {
 /// run is still reported as completed (`Simulation::run` checks the state, not the
 /// record, for faults).
 #[test]
-#[ignore = "known bug in simulate.rs: a non-finite record does not count as a fault"]
 fn a_completed_run_has_finite_records_even_when_a_huge_disturbance_starts_at_the_horizon() {
     let mut doc = short_paper();
     doc["disturbance"]["start"] = Value::Float(0.05);
@@ -472,7 +470,6 @@ fn huge_adaptation_gain() -> Scenario {
 }
 
 #[test]
-#[ignore = "known bug in simulate.rs: a non-finite record does not count as a fault"]
 fn a_huge_adaptation_gain_gives_finite_records_or_a_divergence() {
     simulate_short(&huge_adaptation_gain(), true);
 }
