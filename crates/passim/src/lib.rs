@@ -11,9 +11,9 @@ mod params;
 mod reference;
 mod scenario;
 mod signal;
-pub mod test_models;
 mod simulate;
 mod sweep;
+pub mod test_models;
 mod time_inputs;
 mod trig;
 
