@@ -8,36 +8,13 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde_json::Value;
 
-const BIN: &str = env!("CARGO_BIN_EXE_passim");
+mod common;
+use common::{TempDir, BIN};
 
 /// A fresh directory under the system's temporary directory, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        static COUNTER: AtomicUsize = AtomicUsize::new(0);
-        let n = COUNTER.fetch_add(1, Ordering::SeqCst);
-        let dir = std::env::temp_dir().join(format!("passim-bad-input-{}-{n}-{tag}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).expect("temporary directory");
-        Self(dir)
-    }
-
-    fn path(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
-
 fn passim(args: &[&str]) -> Output {
     Command::new(BIN).args(args).output().expect("the passim binary runs")
 }
@@ -319,7 +296,7 @@ fn the_table_lists_every_corpus_file() {
 
 #[test]
 fn every_bad_scenario_is_refused_with_one_line_and_creates_nothing() {
-    let tmp = TempDir::new("corpus");
+    let tmp = TempDir::new("bad-input", "corpus");
     for (file, expected) in SCENARIOS {
         let path = corpus_dir().join(file);
         let out_dir = tmp.path().join(file.trim_end_matches(".toml"));
@@ -349,7 +326,7 @@ fn the_library_refuses_the_corpus_too() {
 
 #[test]
 fn missing_scenario_and_directory_as_scenario() {
-    let tmp = TempDir::new("missing");
+    let tmp = TempDir::new("bad-input", "missing");
     let missing = tmp.path().join("no-such-scenario.toml");
     let out_dir = tmp.path().join("out");
     let out = passim(&["run", missing.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
@@ -366,7 +343,7 @@ fn missing_scenario_and_directory_as_scenario() {
 
 #[test]
 fn threads_zero_is_refused_before_anything_is_written() {
-    let tmp = TempDir::new("threads");
+    let tmp = TempDir::new("bad-input", "threads");
     let out_dir = tmp.path().join("out");
     let out = passim(&["paper", "--out", out_dir.to_str().unwrap(), "--threads", "0"]);
     assert_usage_error("--threads 0", &out, &["--threads", ">= 1", "0"]);
@@ -387,7 +364,7 @@ fn threads_zero_is_refused_before_anything_is_written() {
 #[test]
 fn argument_parser_errors_exit_2_without_panic() {
     // Rejected by the argument parser itself: exit code 2 and an `error:` first line.
-    let tmp = TempDir::new("clap");
+    let tmp = TempDir::new("bad-input", "clap");
     let out_dir = tmp.path().join("out");
     let o = out_dir.to_str().unwrap();
     for args in [
@@ -409,7 +386,7 @@ fn argument_parser_errors_exit_2_without_panic() {
 
 #[test]
 fn argument_parser_errors_are_one_line() {
-    let tmp = TempDir::new("clap-one-line");
+    let tmp = TempDir::new("bad-input", "clap-one-line");
     let o = tmp.path().join("out");
     let out = passim(&["paper", "--out", o.to_str().unwrap(), "--threads", "abc"]);
     assert_usage_error("--threads abc", &out, &["--threads", "abc"]);
@@ -419,7 +396,7 @@ fn argument_parser_errors_are_one_line() {
 
 #[test]
 fn unwritable_output_directories_are_refused() {
-    let tmp = TempDir::new("unwritable");
+    let tmp = TempDir::new("bad-input", "unwritable");
     let file = tmp.path().join("a-file");
     fs::write(&file, b"not a directory").unwrap();
     let under_file = file.join("out");
@@ -459,7 +436,7 @@ fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
 
 #[test]
 fn an_existing_non_empty_output_directory_is_refused_and_left_alone() {
-    let tmp = TempDir::new("existing");
+    let tmp = TempDir::new("bad-input", "existing");
     let dir = tmp.path().join("results");
     fs::create_dir_all(&dir).unwrap();
     fs::write(dir.join("summary.json"), b"{\"mine\": true}\n").unwrap();

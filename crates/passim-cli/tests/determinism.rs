@@ -2,30 +2,11 @@
 //! whatever the number of worker threads.
 
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-const BIN: &str = env!("CARGO_BIN_EXE_passim");
-
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        static COUNTER: AtomicUsize = AtomicUsize::new(0);
-        let n = COUNTER.fetch_add(1, Ordering::SeqCst);
-        let dir = std::env::temp_dir().join(format!("passim-determinism-{}-{n}-{tag}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).expect("temporary directory");
-        Self(dir)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
+mod common;
+use common::{TempDir, BIN};
 
 /// Runs `passim <args> --out dir` and returns every file of `dir` with its bytes.
 fn study(args: &[&str], dir: &Path) -> Vec<(String, Vec<u8>)> {
@@ -62,7 +43,7 @@ fn assert_identical(what: &str, a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]
 
 #[test]
 fn csv_summary_and_report_are_identical_across_runs_and_thread_counts() {
-    let tmp = TempDir::new("no-plots");
+    let tmp = TempDir::new("determinism", "no-plots");
     let first = study(&["paper", "--no-plots", "--threads", "1"], &tmp.0.join("a"));
     let again = study(&["paper", "--no-plots", "--threads", "1"], &tmp.0.join("b"));
     let two = study(&["paper", "--no-plots", "--threads", "2"], &tmp.0.join("c"));
@@ -83,7 +64,7 @@ fn csv_summary_and_report_are_identical_across_runs_and_thread_counts() {
 
 #[test]
 fn figures_are_identical_across_thread_counts() {
-    let tmp = TempDir::new("plots");
+    let tmp = TempDir::new("determinism", "plots");
     let one = study(&["paper", "--threads", "1"], &tmp.0.join("a"));
     let two = study(&["paper", "--threads", "2"], &tmp.0.join("b"));
     assert_eq!(one.iter().filter(|(n, _)| n.ends_with(".png")).count(), 9);

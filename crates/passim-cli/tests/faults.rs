@@ -3,33 +3,14 @@
 //! CSV holds the (finite) rows up to the fault, and the other runs complete.
 
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use passim::{AnyController, FigureKind, FigureSpec, Pid, RunSpec, Scenario, Window};
 use serde_json::Value;
 
-const BIN: &str = env!("CARGO_BIN_EXE_passim");
-
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        static COUNTER: AtomicUsize = AtomicUsize::new(0);
-        let n = COUNTER.fetch_add(1, Ordering::SeqCst);
-        let dir = std::env::temp_dir().join(format!("passim-faults-{}-{n}-{tag}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).expect("temporary directory");
-        Self(dir)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
+mod common;
+use common::{TempDir, BIN};
 
 /// The paper's scenario over 3 s, inputs from 1 s, with four runs:
 /// - `pid` and `apbc` (disturbed), which complete;
@@ -114,7 +95,7 @@ fn csv_rows(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 #[test]
 fn a_diverging_run_is_reported_and_the_others_complete() {
     let sc = faulty_scenario();
-    let tmp = TempDir::new("diverge");
+    let tmp = TempDir::new("faults", "diverge");
     let file = tmp.0.join("faults.toml");
     fs::write(&file, sc.to_toml()).unwrap();
     let out_dir = tmp.0.join("out");

@@ -3,14 +3,14 @@
 //! perhaps temporaries); an existing output directory is only overwritten with --force.
 
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use serde_json::Value;
 
-const BIN: &str = env!("CARGO_BIN_EXE_passim");
+mod common;
+use common::{TempDir, BIN};
 
 /// Rows of each CSV of the paper's study: the header and one row every 10 ms over 30 s.
 const CSV_LINES: usize = 3002;
@@ -33,25 +33,6 @@ const FIGURES: [&str; 9] = [
     "errors-disturbed.png",
     "path.png",
 ];
-
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        static COUNTER: AtomicUsize = AtomicUsize::new(0);
-        let n = COUNTER.fetch_add(1, Ordering::SeqCst);
-        let dir = std::env::temp_dir().join(format!("passim-nothing-lost-{}-{n}-{tag}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).expect("temporary directory");
-        Self(dir)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
 
 fn is_temporary(name: &str) -> bool {
     name.ends_with(".tmp") || name.contains(".tmp.") || name == ".passim-write-test"
@@ -98,7 +79,7 @@ fn assert_complete(dir: &Path) -> usize {
 
 #[test]
 fn a_complete_study_leaves_every_file_and_no_temporary() {
-    let tmp = TempDir::new("complete");
+    let tmp = TempDir::new("nothing-lost", "complete");
     let out_dir = tmp.0.join("out");
     let out = Command::new(BIN)
         .args(["paper", "--out", out_dir.to_str().unwrap()])
@@ -119,7 +100,7 @@ fn a_complete_study_leaves_every_file_and_no_temporary() {
 /// whatever is there is complete.
 #[test]
 fn a_study_killed_at_any_moment_leaves_only_complete_files() {
-    let tmp = TempDir::new("killed");
+    let tmp = TempDir::new("nothing-lost", "killed");
     let spawn = |dir: &Path| {
         Command::new(BIN)
             .args(["paper", "--out", dir.to_str().unwrap()])
@@ -150,7 +131,7 @@ fn a_study_killed_at_any_moment_leaves_only_complete_files() {
 
 #[test]
 fn an_existing_study_is_overwritten_only_with_force() {
-    let tmp = TempDir::new("force");
+    let tmp = TempDir::new("nothing-lost", "force");
     let out_dir = tmp.0.join("out");
     let d = out_dir.to_str().unwrap();
     let run = |extra: &[&str]| {
