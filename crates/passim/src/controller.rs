@@ -1,6 +1,6 @@
 //! Tracking controllers in the reduced coordinates, behind one interface.
 //!
-//! Errors (spec `paper-scenario.md`): `e = η − η_d`, `ė = v − v_d`,
+//! Errors (`docs/paper-study.md`): `e = η − η_d`, `ė = v − v_d`,
 //! `v_r = v_d − γ e`, `v̇_r = v̇_d − γ ė`, `s = v − v_r = ė + γ e` (paper eq. 21).
 //!
 //! | controller | law |

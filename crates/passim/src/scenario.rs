@@ -201,7 +201,7 @@ pub struct FigureSpec {
 }
 
 /// `[report]`: which runs and windows the report's claims compare (the paper's three
-/// claims, spec `paper-scenario.md`). Optional; without it the report only tables.
+/// claims, `docs/paper-study.md`). Optional; without it the report only tables.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReportSection {
