@@ -70,7 +70,7 @@ impl ArmTrig {
 pub enum ModelKind {
     /// The paper's energies, eqs. (10)–(11), as written (inconsistencies kept).
     Paper,
-    /// The same robot as consistent rigid bodies (spec `model.md`).
+    /// The same robot as consistent rigid bodies (`docs/model.md` §3).
     Rigid,
 }
 
@@ -287,7 +287,7 @@ impl MobileManipulator {
         b
     }
 
-    /// Spec `model.md`, model `rigid`: link-2 centre `(x, y, l1) + (l2/2) u` with
+    /// Model `rigid` (`docs/model.md` §3): link-2 centre `(x, y, l1) + (l2/2) u` with
     /// `u = (cosθ2 cosψ, cosθ2 sinψ, sinθ2)`; angular velocity of link 2 has components
     /// `ψ̇ sinθ2` along `u`, `θ̇2` and `ψ̇ cosθ2` about its transverse axes.
     fn rigid_basis(&self, q: &Vector5) -> Basis {

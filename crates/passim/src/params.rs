@@ -16,12 +16,12 @@ pub type Alpha = SVector<f64, N_ALPHA>;
 /// Names of the entries of `α`, in order.
 pub const ALPHA_NAMES: [&str; N_ALPHA] = ["m_p", "m_1", "m_2", "I_p", "I_1", "I_2", "I_2a"];
 
-/// Every parameter name accepted by [`Parameters::set`], in the spec's order.
+/// Every parameter name accepted by [`Parameters::set`], in the order of `docs/model.md`.
 pub const PARAMETER_NAMES: [&str; 12] = [
     "m_p", "m_1", "m_2", "I_p", "I_1", "I_2", "I_2a", "r", "D", "l1", "l2", "g",
 ];
 
-/// All physical parameters of the robot (SI units). Defaults are the spec's table.
+/// All physical parameters of the robot (SI units). Defaults are the table of `docs/model.md`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Parameters {
