@@ -121,30 +121,12 @@ impl Parameters {
 
     /// Value of the parameter called `name` (a name of [`PARAMETER_NAMES`]).
     pub fn get(&self, name: &str) -> Option<f64> {
-        self.slot(name).copied()
+        let mut copy = *self;
+        copy.slot(name).map(|v| *v)
     }
 
-    fn slot(&self, name: &str) -> Option<&f64> {
+    fn slot(&mut self, name: &str) -> Option<&mut f64> {
         Some(match name {
-            "m_p" => &self.m_p,
-            "m_1" => &self.m_1,
-            "m_2" => &self.m_2,
-            "I_p" => &self.i_p,
-            "I_1" => &self.i_1,
-            "I_2" => &self.i_2,
-            "I_2a" => &self.i_2a,
-            "r" => &self.r,
-            "D" => &self.d,
-            "l1" => &self.l1,
-            "l2" => &self.l2,
-            "g" => &self.g,
-            _ => return None,
-        })
-    }
-
-    /// Sets the parameter called `name`; the result is validated.
-    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
-        let slot = match name {
             "m_p" => &mut self.m_p,
             "m_1" => &mut self.m_1,
             "m_2" => &mut self.m_2,
@@ -157,7 +139,14 @@ impl Parameters {
             "l1" => &mut self.l1,
             "l2" => &mut self.l2,
             "g" => &mut self.g,
-            _ => return Err(ModelError::UnknownParameter { name: name.to_string() }),
+            _ => return None,
+        })
+    }
+
+    /// Sets the parameter called `name`; the result is validated.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
+        let Some(slot) = self.slot(name) else {
+            return Err(ModelError::UnknownParameter { name: name.to_string() });
         };
         *slot = value;
         check_one(name, value)

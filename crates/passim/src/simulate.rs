@@ -412,8 +412,9 @@ impl<'a, C: Controller> Simulation<'a, C> {
         // Step k starts at t = k·h. When 1/h is an integer (h = 1 ms: 1000), k / (1/h) is
         // the correctly rounded time, so outputs read 0.35, not 0.35000000000000003.
         let per_second = (1.0 / h).round();
+        let integer_rate = per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12;
         let time = |k: usize| {
-            if per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12 {
+            if integer_rate {
                 k as f64 / per_second
             } else {
                 k as f64 * h
@@ -421,7 +422,8 @@ impl<'a, C: Controller> Simulation<'a, C> {
         };
         let mut x = self.initial_state();
         let mut held: Option<Held> = None;
-        for k in 0..n_steps {
+        // k = n_steps only samples the final instant; every other k also takes a step.
+        for k in 0..=n_steps {
             let t = time(k);
             if let Some(m) = hold_every {
                 if k % m == 0 {
@@ -440,6 +442,9 @@ impl<'a, C: Controller> Simulation<'a, C> {
                     };
                 }
                 observer.observe(&record);
+            }
+            if k == n_steps {
+                break;
             }
             let left_limit = breaks.contains(&(k + 1));
             let nonfinite = std::cell::Cell::new(false);
@@ -463,25 +468,6 @@ impl<'a, C: Controller> Simulation<'a, C> {
                 };
             }
             x = x_new;
-        }
-        if n_steps % out_every == 0 {
-            let t = time(n_steps);
-            if let Some(m) = hold_every {
-                if n_steps % m == 0 {
-                    held = Some(self.control(&self.input(t, &x, &at(t)), &x));
-                }
-            }
-            let record = self.record(t, &x, held.as_ref(), &at(t));
-            if !record.is_finite() {
-                return Outcome {
-                    status: Status::Diverged {
-                        t,
-                        reason: DivergenceReason::NonFinite,
-                    },
-                    steps: n_steps,
-                };
-            }
-            observer.observe(&record);
         }
         Outcome {
             status: Status::Completed,
