@@ -462,29 +462,38 @@ impl MobileManipulator {
     }
 }
 
-/// Solves `D x = rhs` for symmetric positive definite `D` by Cholesky, refusing a
-/// numerically singular `D` (see [`MIN_PIVOT_RATIO`]). Written out for 4×4: the hot
-/// loop solves one such system per integrator stage.
+/// Solves `D x = rhs` for symmetric positive definite `D` by `LDLᵀ`, refusing a
+/// numerically singular `D` (see [`MIN_PIVOT_RATIO`]). Written out for 4×4 (the hot loop
+/// solves one such system per integrator stage) and without square roots: the pivots
+/// `d_j` are those of Cholesky (`L_jj²`), and the substitutions multiply by their four
+/// reciprocals, so only four divisions sit on each stage's critical path instead of
+/// Cholesky's four square roots and twelve divisions.
 #[inline]
 pub fn solve_spd(d: &Matrix4, rhs: &Vector4) -> Result<Vector4, ModelError> {
-    let mut l = [[0.0_f64; 4]; 4];
-    let mut pivots = [0.0_f64; 4];
-    for j in 0..4 {
-        let p = d[(j, j)] - l[j][..j].iter().map(|x| x * x).sum::<f64>();
-        pivots[j] = p;
+    // Lower triangle of D.
+    let (d00, d10, d20, d30) = (d[(0, 0)], d[(1, 0)], d[(2, 0)], d[(3, 0)]);
+    let (d11, d21, d31) = (d[(1, 1)], d[(2, 1)], d[(3, 1)]);
+    let (d22, d32, d33) = (d[(2, 2)], d[(3, 2)], d[(3, 3)]);
+    // D = L diag(p) Lᵀ; e_ij = L_ij p_j.
+    let p0 = d00;
+    let i0 = 1.0 / p0;
+    let (l10, l20, l30) = (d10 * i0, d20 * i0, d30 * i0);
+    let p1 = d11 - l10 * d10;
+    let i1 = 1.0 / p1;
+    let e21 = d21 - l20 * d10;
+    let e31 = d31 - l30 * d10;
+    let (l21, l31) = (e21 * i1, e31 * i1);
+    let p2 = d22 - l20 * d20 - l21 * e21;
+    let i2 = 1.0 / p2;
+    let e32 = d32 - l30 * d20 - l31 * e21;
+    let l32 = e32 * i2;
+    let p3 = d33 - l30 * d30 - l31 * e31 - l32 * e32;
+    let pivots = [p0, p1, p2, p3];
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
+    for p in pivots {
         if p.is_nan() || p <= 0.0 || p.is_infinite() {
             return Err(ModelError::SingularInertia { rcond: 0.0 });
         }
-        let ljj = p.sqrt();
-        l[j][j] = ljj;
-        let inv = 1.0 / ljj;
-        for i in j + 1..4 {
-            let s = d[(i, j)] - l[i][..j].iter().zip(&l[j][..j]).map(|(a, b)| a * b).sum::<f64>();
-            l[i][j] = s * inv;
-        }
-    }
-    let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
-    for p in pivots {
         lo = lo.min(p);
         hi = hi.max(p);
     }
@@ -492,23 +501,15 @@ pub fn solve_spd(d: &Matrix4, rhs: &Vector4) -> Result<Vector4, ModelError> {
     if rcond.is_nan() || rcond < MIN_PIVOT_RATIO {
         return Err(ModelError::SingularInertia { rcond });
     }
-    let mut y = [0.0_f64; 4];
-    for i in 0..4 {
-        let mut s = rhs[i];
-        for k in 0..i {
-            s -= l[i][k] * y[k];
-        }
-        y[i] = s / l[i][i];
-    }
-    let mut x = Vector4::zeros();
-    for i in (0..4).rev() {
-        let mut s = y[i];
-        for k in i + 1..4 {
-            s -= l[k][i] * x[k];
-        }
-        x[i] = s / l[i][i];
-    }
-    Ok(x)
+    let i3 = 1.0 / p3;
+    let y1 = rhs[1] - l10 * rhs[0];
+    let y2 = rhs[2] - l20 * rhs[0] - l21 * y1;
+    let y3 = rhs[3] - l30 * rhs[0] - l31 * y1 - l32 * y2;
+    let x3 = y3 * i3;
+    let x2 = y2 * i2 - l32 * x3;
+    let x1 = y1 * i1 - l21 * x2 - l31 * x3;
+    let x0 = rhs[0] * i0 - l10 * x1 - l20 * x2 - l30 * x3;
+    Ok(Vector4::new(x0, x1, x2, x3))
 }
 
 fn combine<T>(parts: &[T; N_ALPHA], alpha: &Alpha) -> T

@@ -345,3 +345,39 @@ fn energy_balance_detects_inconsistent_dynamics() {
         "damping of 1e-4 |F| not detected: {b:?}"
     );
 }
+
+/// A random symmetric positive definite 4×4 matrix `A Aᵀ + c I` with condition number
+/// up to about 1e6.
+fn spd() -> impl Strategy<Value = Matrix4> {
+    (proptest::collection::vec(-1.0f64..1.0, 16), 1e-6f64..1.0).prop_map(|(a, c)| {
+        let a = Matrix4::from_vec(a);
+        a * a.transpose() + Matrix4::identity() * c
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(512))]
+
+    /// The hand-written LDLᵀ solve of the hot loop against nalgebra's Cholesky.
+    #[test]
+    fn spd_solve_matches_cholesky(d in spd(), b in vector4(10.0)) {
+        let x = passim::solve_spd(&d, &b).unwrap();
+        let reference = Cholesky::new(d).unwrap().solve(&b);
+        let scale = reference.norm().max(1.0);
+        prop_assert!((x - reference).norm() <= 1e-9 * scale, "{x} vs {reference}");
+        prop_assert!((d * x - b).norm() <= 1e-12 * d.norm() * scale);
+    }
+
+    /// Indefinite, singular and non-finite matrices are refused, never solved.
+    #[test]
+    fn spd_solve_refuses_what_is_not_positive_definite(d in spd(), j in 0usize..4, bad in prop_oneof![
+        Just(f64::NAN), Just(f64::INFINITY), Just(0.0), -10.0f64..-1e-3
+    ]) {
+        // Replacing an eigenvalue by `bad` (≤ 0 or non-finite) keeps D symmetric.
+        let eig = SymmetricEigen::new(d);
+        let mut values = eig.eigenvalues;
+        values[j] = bad;
+        let m = eig.eigenvectors * Matrix4::from_diagonal(&values) * eig.eigenvectors.transpose();
+        prop_assert!(passim::solve_spd(&m, &Vector4::new(1.0, 2.0, 3.0, 4.0)).is_err(), "{m}");
+    }
+}
