@@ -9,17 +9,60 @@ use crate::{Alpha, Harmonic, Plant, Reference, ReferenceSample, Vector4, Wave, N
 /// Most harmonics a run may have in all (reference, disturbance and perturbation).
 pub const MAX_HARMONICS: usize = 64;
 
-/// Targets: 0–1 reference θ1, θ2; 2–5 disturbance τr…τ2; 6–12 entries of `α`.
-const REF: u8 = 0;
-const DIST: u8 = 2;
-const ALPHA: u8 = 6;
+/// Where a harmonic goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Target {
+    /// θ1_d or θ2_d (index 0–1).
+    Reference,
+    /// τr, τl, τ1, τ2 (index 0–3).
+    Disturbance,
+    /// An entry of `α` (index 0–6).
+    Alpha,
+}
 
 #[derive(Clone, Copy, Debug, Default)]
 struct Term {
     osc: u8,
-    target: u8,
+    index: u8,
     amplitude: f64,
     cos: bool,
+}
+
+/// The terms going to one kind of target, sorted by oscillator (stably, so that each
+/// target adds its harmonics in the order of the scenario file); oscillator `i` owns
+/// `terms[ends[i - 1]..ends[i]]`.
+#[derive(Clone, Copy, Debug)]
+struct Terms {
+    terms: [Term; MAX_HARMONICS],
+    len: usize,
+    ends: [u8; MAX_HARMONICS],
+}
+
+impl Terms {
+    const EMPTY: Self = Self {
+        terms: [Term {
+            osc: 0,
+            index: 0,
+            amplitude: 0.0,
+            cos: false,
+        }; MAX_HARMONICS],
+        len: 0,
+        ends: [0; MAX_HARMONICS],
+    };
+
+    fn sort(&mut self, n_osc: usize) {
+        self.terms[..self.len].sort_by_key(|t| t.osc);
+        for i in 0..n_osc {
+            self.ends[i] = self.terms[..self.len].iter().filter(|t| (t.osc as usize) <= i).count() as u8;
+        }
+    }
+
+    /// The terms of oscillator `i`.
+    #[inline]
+    fn of(&self, i: usize) -> &[Term] {
+        let start = if i == 0 { 0 } else { self.ends[i - 1] as usize };
+        &self.terms[start..self.ends[i] as usize]
+    }
 }
 
 /// The time-dependent inputs of one run.
@@ -27,10 +70,12 @@ struct Term {
 pub struct TimeInputs {
     osc: [(f64, f64); MAX_HARMONICS],
     n_osc: usize,
-    /// Terms are sorted by oscillator; oscillator `i` owns `terms[ends[i-1]..ends[i]]`.
-    ends: [u8; MAX_HARMONICS],
-    terms: [Term; MAX_HARMONICS],
-    n_terms: usize,
+    /// Whether oscillator `i` feeds the reference, the disturbance, the perturbation: an
+    /// oscillator whose signals are all off is not evaluated.
+    feeds: [[bool; 3]; MAX_HARMONICS],
+    reference_terms: Terms,
+    disturbance_terms: Terms,
+    alpha_terms: Terms,
     offsets: [f64; 2],
     rates: [f64; 2],
     wheel_rates: [f64; 2],
@@ -69,9 +114,10 @@ impl TimeInputs {
         let mut s = Self {
             osc: [(0.0, 0.0); MAX_HARMONICS],
             n_osc: 0,
-            ends: [0; MAX_HARMONICS],
-            terms: [Term::default(); MAX_HARMONICS],
-            n_terms: 0,
+            feeds: [[false; 3]; MAX_HARMONICS],
+            reference_terms: Terms::EMPTY,
+            disturbance_terms: Terms::EMPTY,
+            alpha_terms: Terms::EMPTY,
             offsets: [reference.theta_1.offset, reference.theta_2.offset],
             rates: [reference.theta_1.rate, reference.theta_2.rate],
             wheel_rates: reference.wheel_rates(&plant.robot.geometry),
@@ -94,7 +140,7 @@ impl TimeInputs {
         }
         for (i, sig) in [&reference.theta_1, &reference.theta_2].iter().enumerate() {
             for h in &sig.harmonics {
-                s.push(REF + i as u8, h);
+                s.push(Target::Reference, i, h);
             }
         }
         if let Some(d) = &plant.disturbance {
@@ -103,7 +149,7 @@ impl TimeInputs {
             s.dist_scale = d.scale;
             for (i, (_, hs)) in d.channels().iter().enumerate() {
                 for h in hs.iter() {
-                    s.push(DIST + i as u8, h);
+                    s.push(Target::Disturbance, i, h);
                 }
             }
         }
@@ -112,18 +158,17 @@ impl TimeInputs {
             s.pert_start = p.start;
             for (i, (_, hs)) in p.channels().iter().enumerate() {
                 for h in hs.iter() {
-                    s.push(ALPHA + i as u8, h);
+                    s.push(Target::Alpha, i, h);
                 }
             }
         }
-        s.terms[..s.n_terms].sort_by_key(|t| t.osc);
-        for i in 0..s.n_osc {
-            s.ends[i] = s.terms[..s.n_terms].iter().filter(|t| (t.osc as usize) <= i).count() as u8;
+        for terms in [&mut s.reference_terms, &mut s.disturbance_terms, &mut s.alpha_terms] {
+            terms.sort(s.n_osc);
         }
         Ok(s)
     }
 
-    fn push(&mut self, target: u8, h: &Harmonic) {
+    fn push(&mut self, target: Target, index: usize, h: &Harmonic) {
         let key = (h.frequency, h.phase);
         let osc = match self.osc[..self.n_osc]
             .iter()
@@ -136,13 +181,19 @@ impl TimeInputs {
                 self.n_osc - 1
             }
         };
-        self.terms[self.n_terms] = Term {
+        let (terms, feed) = match target {
+            Target::Reference => (&mut self.reference_terms, 0),
+            Target::Disturbance => (&mut self.disturbance_terms, 1),
+            Target::Alpha => (&mut self.alpha_terms, 2),
+        };
+        self.feeds[osc][feed] = true;
+        terms.terms[terms.len] = Term {
             osc: osc as u8,
-            target,
+            index: index as u8,
             amplitude: h.amplitude,
             cos: h.wave == Wave::Cos,
         };
-        self.n_terms += 1;
+        terms.len += 1;
     }
 
     /// The inputs at `t`.
@@ -155,38 +206,38 @@ impl TimeInputs {
         let mut acc = [0.0; 2];
         let mut dist = Vector4::zeros();
         let mut alpha = self.alpha;
-        let mut start = 0usize;
-        for (i, &(w, phi)) in self.osc[..self.n_osc].iter().enumerate() {
-            let end = self.ends[i] as usize;
+        for i in 0..self.n_osc {
+            let [r, d, p] = self.feeds[i];
+            let (d, p) = (d && dist_on, p && pert_on);
+            if !(r || d || p) {
+                continue;
+            }
+            let (w, phi) = self.osc[i];
             let (s, c) = crate::sin_cos(w * t + phi);
-            for term in &self.terms[start..end] {
+            for term in self.reference_terms.of(i) {
                 let a = term.amplitude;
                 let (val, der) = if term.cos {
                     (a * c, -a * w * s)
                 } else {
                     (a * s, a * w * c)
                 };
-                match term.target {
-                    REF..DIST => {
-                        let k = (term.target - REF) as usize;
-                        pos[k] += val;
-                        vel[k] += der;
-                        acc[k] -= w * w * val;
-                    }
-                    DIST..ALPHA => {
-                        if dist_on {
-                            dist[(term.target - DIST) as usize] += self.dist_scale * val;
-                        }
-                    }
-                    _ => {
-                        let k = (term.target - ALPHA) as usize;
-                        if pert_on && k < N_ALPHA {
-                            alpha[k] += val;
-                        }
+                let k = term.index as usize;
+                pos[k] += val;
+                vel[k] += der;
+                acc[k] -= w * w * val;
+            }
+            if d {
+                for term in self.disturbance_terms.of(i) {
+                    dist[term.index as usize] += self.dist_scale * (term.amplitude * if term.cos { c } else { s });
+                }
+            }
+            if p {
+                for term in self.alpha_terms.of(i) {
+                    if (term.index as usize) < N_ALPHA {
+                        alpha[term.index as usize] += term.amplitude * if term.cos { c } else { s };
                     }
                 }
             }
-            start = end;
         }
         let [wr, wl] = self.wheel_rates;
         TimeSample {
