@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Builds passim, runs passim and both Python peers on the paper study, one core each,
+"""Builds passim, runs passim and the three Python peers on the paper study, one core each,
 checks that the trajectories agree, and prints the speed table.
 
   python bench/peers/run_all.py [--repeat 5] [--numpy-horizon 30] [--work DIR] [--no-build]
@@ -14,6 +14,10 @@ CPU time, user + system of the process, is less sensitive to other load on the m
           scenario files are scenarios/paper.toml with a single [[run]] (figures and
           report dropped), generated into the work directory. Also shown: the whole
           study in one process, `passim paper --no-plots --threads 1`.
+  passim-loop  the simulation loop alone, as the peers are timed: the `run_one` example
+          (crates/passim/examples/run_one.rs) runs one run with a metrics observer, best of
+          --repeat, parsing and output excluded; CPU time of the thread from Linux's schedstat.
+  numba-fast  numba_fast_peer.py, the compiled simulation call only (same as numba below).
   numba   the compiled simulation call only (JIT warm-up on 10 ms first, not timed;
           interpreter start-up and CSV writing excluded).
   numpy   the Python simulation loop only (interpreter start-up and CSV writing
@@ -132,9 +136,12 @@ def main():
     if not args.no_build:
         print("building passim (cargo build --release) ...", flush=True)
         subprocess.run(["cargo", "build", "--release", "-p", "passim-cli"], cwd=REPO, check=True)
+        subprocess.run(["cargo", "build", "--release", "-p", "passim", "--example", "run_one"], cwd=REPO, check=True)
     os.makedirs(os.path.join(work, "bin"), exist_ok=True)
     exe = os.path.join(work, "bin", "passim")
     shutil.copy2(os.path.join(REPO, "target", "release", "passim"), exe)
+    loop_exe = os.path.join(work, "bin", "run_one")
+    shutil.copy2(os.path.join(REPO, "target", "release", "examples", "run_one"), loop_exe)
     rev = sh(["git", "rev-parse", "--short", "HEAD"], cwd=REPO).stdout.strip()
     dirty = sh(["git", "status", "--porcelain", "--", "crates", "Cargo.toml", "Cargo.lock"], cwd=REPO).stdout.strip()
 
@@ -195,7 +202,19 @@ def main():
     if "tmpfs" in out_roots:
         shutil.rmtree(out_roots["tmpfs"])
 
-    # --- numba peer
+    # --- passim: the simulation loop alone
+    passim_loop = {}
+    for name in RUNS:
+        r = sh(pin() + [loop_exe, SCENARIO, name, repr(float(horizon)), str(args.repeat)])
+        passim_loop.update(results(r.stdout))
+        print(f"  passim loop {name}: {passim_loop[name][1]:.4f} s wall, {passim_loop[name][2]:.4f} s CPU", flush=True)
+
+    # --- numba peers
+    print("numba-fast peer ...", flush=True)
+    r = sh(pin() + [sys.executable, os.path.join(HERE, "numba_fast_peer.py"), "--out", os.path.join(work, "numba-fast"),
+                    "--repeat", str(args.repeat)], env=py_env())
+    numba_fast = results(r.stdout)
+    jit_fast = re.search(r"JIT ([0-9.]+) s", r.stderr)
     print("numba peer ...", flush=True)
     r = sh(pin() + [sys.executable, os.path.join(HERE, "numba_peer.py"), "--out", os.path.join(work, "numba"),
                     "--repeat", str(args.repeat)], env=py_env())
@@ -211,6 +230,7 @@ def main():
 
     # --- agreement
     cmp = subprocess.run([sys.executable, os.path.join(HERE, "compare.py"), "--passim", ref,
+                          "--peer", "numba-fast=" + os.path.join(work, "numba-fast"),
                           "--peer", "numba=" + os.path.join(work, "numba"),
                           "--peer", "numpy=" + os.path.join(work, "numpy")], text=True, capture_output=True)
 
@@ -226,6 +246,8 @@ def main():
                     for b in blas))
     if jit:
         print(f"numba JIT compile (not timed): {float(jit.group(1)):.1f} s")
+    if jit_fast:
+        print(f"numba-fast JIT compile (not timed): {float(jit_fast.group(1)):.1f} s")
     print()
     print("Dynamics against passim's sympy reference data (check_models.py): "
           + models.stdout.strip().splitlines()[-1])
@@ -233,11 +255,20 @@ def main():
     print(cmp.stdout.rstrip())
     print()
     np_note = "" if args.numpy_horizon == horizon else f" (numpy: {args.numpy_horizon:g} s horizon)"
-    res = {"passim": passim_res, "passim_tmpfs": passim_tmpfs, "numba": numba, "numpy": numpy_res}
+    res = {"passim-loop": passim_loop, "passim": passim_res, "numba-fast": numba_fast, "numba": numba,
+           "numpy": numpy_res}
     for label, col in (("wall-clock", 1), ("CPU time (user + system, robust to other load)", 2)):
         print(f"Speed, {label}: simulated seconds per second, horizon {horizon:g} s{np_note}")
-        print(f"{'run':16} {'passim':>9} {'numba':>9} {'numpy':>9} {'passim/numba':>13} {'passim/numpy':>13}")
+        print("  passim-loop: the simulation loop alone (as the peers are timed); passim: the whole process per run")
+        print(f"{'run':16} {'passim-loop':>11} {'passim':>9} {'numba-fast':>10} {'numba':>9} {'numpy':>9} "
+              f"{'loop/fast':>10} {'loop/numba':>11} {'passim/numpy':>13}")
         tot = {k: [0.0, 0.0] for k in res}
+
+        def row(name, rate):
+            print(f"{name:16} {rate['passim-loop']:11.1f} {rate['passim']:9.1f} {rate['numba-fast']:10.1f} "
+                  f"{rate['numba']:9.1f} {rate['numpy']:9.2f} {rate['passim-loop'] / rate['numba-fast']:10.2f} "
+                  f"{rate['passim-loop'] / rate['numba']:11.2f} {rate['passim'] / rate['numpy']:13.0f}")
+
         for name in RUNS:
             rate = {}
             for k in res:
@@ -245,14 +276,11 @@ def main():
                 rate[k] = sim / t
                 tot[k][0] += sim
                 tot[k][1] += t
-            print(f"{name:16} {rate['passim']:9.1f} {rate['numba']:9.1f} {rate['numpy']:9.2f} "
-                  f"{rate['passim'] / rate['numba']:13.2f} {rate['passim'] / rate['numpy']:13.0f}")
-        R = {k: s_ / t_ for k, (s_, t_) in tot.items()}
-        print(f"{'whole study':16} {R['passim']:9.1f} {R['numba']:9.1f} {R['numpy']:9.2f} "
-              f"{R['passim'] / R['numba']:13.2f} {R['passim'] / R['numpy']:13.0f}")
+            row(name, rate)
+        row("whole study", {k: s_ / t_ for k, (s_, t_) in tot.items()})
         if passim_tmpfs:
             pt = sum(v[0] for v in passim_tmpfs.values()) / sum(v[col] for v in passim_tmpfs.values())
-            print(f"{'  passim output on tmpfs (no disk fsync)':41} {pt:9.1f}   passim/numba {pt / R['numba']:.2f}")
+            print(f"  passim process with its output on tmpfs (no disk fsync): {pt:.1f}")
         print()
     print(f"passim, whole study in one process (`passim paper --no-plots --threads 1`): {best_study:.3f} s wall, "
           f"{6 * horizon / best_study:.1f} simulated s per wall s ({6 * horizon / best_study_cpu:.1f} per CPU s)"
@@ -262,7 +290,8 @@ def main():
     with open(os.path.join(work, "results.json"), "w") as f:
         json.dump({"info": info, "blas": blas, "versions": versions, "passim_rev": rev, "passim_dirty": bool(dirty),
                    "horizon": horizon, "numpy_horizon": args.numpy_horizon, "repeat": args.repeat,
-                   "passim": passim_res, "passim_tmpfs": passim_tmpfs, "numba": numba, "numpy": numpy_res,
+                   "passim": passim_res, "passim_tmpfs": passim_tmpfs, "passim_loop": passim_loop,
+                   "numba_fast": numba_fast, "numba": numba, "numpy": numpy_res,
                    "passim_study": {"wall": best_study, "cpu": best_study_cpu, "self_reported": study_self},
                    "passim_startup": startup, "compare": cmp.stdout}, f, indent=1)
     print(f"work directory: {work} (results.json there)")
