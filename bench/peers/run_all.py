@@ -16,7 +16,7 @@ CPU time, user + system of the process, is less sensitive to other load on the m
           study in one process, `passim paper --no-plots --threads 1`.
   passim-loop  the simulation loop alone, as the peers are timed: the `run_one` example
           (crates/passim/examples/run_one.rs) runs one run with a metrics observer, best of
-          --repeat, parsing and output excluded; CPU time of the thread from Linux's schedstat.
+          --repeat, parsing and output excluded; wall-clock time only (in the CPU table too).
   numba-fast  numba_fast_peer.py, the compiled simulation call only (same as numba below).
   numba   the compiled simulation call only (JIT warm-up on 10 ms first, not timed;
           interpreter start-up and CSV writing excluded).
@@ -207,7 +207,7 @@ def main():
     for name in RUNS:
         r = sh(pin() + [loop_exe, SCENARIO, name, repr(float(horizon)), str(args.repeat)])
         passim_loop.update(results(r.stdout))
-        print(f"  passim loop {name}: {passim_loop[name][1]:.4f} s wall, {passim_loop[name][2]:.4f} s CPU", flush=True)
+        print(f"  passim loop {name}: {passim_loop[name][1]:.4f} s wall", flush=True)
 
     # --- numba peers
     print("numba-fast peer ...", flush=True)
@@ -259,7 +259,8 @@ def main():
            "numpy": numpy_res}
     for label, col in (("wall-clock", 1), ("CPU time (user + system, robust to other load)", 2)):
         print(f"Speed, {label}: simulated seconds per second, horizon {horizon:g} s{np_note}")
-        print("  passim-loop: the simulation loop alone (as the peers are timed); passim: the whole process per run")
+        print("  passim-loop: the simulation loop alone (as the peers are timed; wall-clock in both tables);"
+              " passim: the whole process per run")
         print(f"{'run':16} {'passim-loop':>11} {'passim':>9} {'numba-fast':>10} {'numba':>9} {'numpy':>9} "
               f"{'loop/fast':>10} {'loop/numba':>11} {'passim/numpy':>13}")
         tot = {k: [0.0, 0.0] for k in res}

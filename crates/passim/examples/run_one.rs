@@ -1,19 +1,14 @@
 //! Runs one run of a scenario with only a metrics observer, for profiling and for timing
 //! the simulation loop alone: `cargo run --release --example run_one -- SCENARIO RUN
 //! [HORIZON] [REPEAT]`. With REPEAT, it also prints `RESULT <run> <simulated s> <wall s>
-//! <CPU s>`, the best of REPEAT runs of the loop (parsing excluded; CPU time from
-//! `/proc/thread-self/schedstat` where Linux provides it, else the wall time).
+//! <wall s>`, the best of REPEAT runs of the loop, parsing excluded. The last field is where
+//! the peers print their CPU time; it repeats the wall time, because the thread CPU time that
+//! Linux reports without a system call (`/proc/thread-self/schedstat`) is only updated at
+//! scheduler ticks, too coarse for a 15 ms run. Time it pinned to one core.
 
 use std::time::Instant;
 
 use passim::{MetricsObserver, Scenario};
-
-/// CPU time of this thread (s), where Linux tells it.
-fn thread_cpu_time() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -37,18 +32,12 @@ fn main() {
         eprintln!("no run {}", args[2]);
         std::process::exit(2)
     };
-    let (mut best_wall, mut best_cpu) = (f64::INFINITY, f64::INFINITY);
+    let mut best = f64::INFINITY;
     for _ in 0..repeat.unwrap_or(1).max(1) {
         let mut m = MetricsObserver::new(&sc.metrics.windows);
-        let (w0, c0) = (Instant::now(), thread_cpu_time());
+        let start = Instant::now();
         let outcome = sc.try_simulate(i, &mut m);
-        let wall = w0.elapsed().as_secs_f64();
-        let cpu = match (c0, thread_cpu_time()) {
-            (Some(a), Some(b)) => b - a,
-            _ => wall,
-        };
-        best_wall = best_wall.min(wall);
-        best_cpu = best_cpu.min(cpu);
+        best = best.min(start.elapsed().as_secs_f64());
         match outcome {
             Ok(o) => println!("{:?} steps={} effort={}", o.status, o.steps, m.effort()),
             Err(e) => {
@@ -58,6 +47,6 @@ fn main() {
         }
     }
     if repeat.is_some() {
-        println!("RESULT {} {:?} {:?} {:?}", args[2], sc.simulation.horizon, best_wall, best_cpu);
+        println!("RESULT {} {:?} {best:?} {best:?}", args[2], sc.simulation.horizon);
     }
 }
