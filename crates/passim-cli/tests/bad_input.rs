@@ -12,7 +12,7 @@ use std::process::{Command, Output};
 use serde_json::Value;
 
 mod common;
-use common::{TempDir, BIN};
+use common::{paper_toml, snapshot, TempDir, BIN};
 
 /// A fresh directory under the system's temporary directory, removed on drop.
 fn passim(args: &[&str]) -> Output {
@@ -21,10 +21,6 @@ fn passim(args: &[&str]) -> Output {
 
 fn corpus_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad-inputs")
-}
-
-fn paper_toml() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml")
 }
 
 /// Asserts exit code 2 and a single `error:` line on stderr holding every `expected`
@@ -416,22 +412,6 @@ fn unwritable_output_directories_are_refused() {
         "the regular file was modified"
     );
     assert!(!under_file.exists());
-}
-
-/// Every file of `dir` with its contents.
-fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let e = e.unwrap();
-            (
-                e.file_name().to_string_lossy().into_owned(),
-                fs::read(e.path()).unwrap(),
-            )
-        })
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]

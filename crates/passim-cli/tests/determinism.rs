@@ -1,12 +1,11 @@
 //! Runs are reproducible: the same scenario gives byte-identical files on every run,
 //! whatever the number of worker threads.
 
-use std::fs;
 use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::{TempDir, BIN};
+use common::{paper_toml, snapshot, TempDir, BIN};
 
 /// Runs `passim <args> --out dir` and returns every file of `dir` with its bytes.
 fn study(args: &[&str], dir: &Path) -> Vec<(String, Vec<u8>)> {
@@ -19,18 +18,7 @@ fn study(args: &[&str], dir: &Path) -> Vec<(String, Vec<u8>)> {
         "{all:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let mut files: Vec<(String, Vec<u8>)> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let e = e.unwrap();
-            (
-                e.file_name().to_string_lossy().into_owned(),
-                fs::read(e.path()).unwrap(),
-            )
-        })
-        .collect();
-    files.sort();
-    files
+    snapshot(dir)
 }
 
 fn assert_identical(what: &str, a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]) {
@@ -54,7 +42,7 @@ fn csv_summary_and_report_are_identical_across_runs_and_thread_counts() {
     assert_identical("1 vs 2 threads", &first, &two);
     assert_identical("1 thread vs the default", &first, &default);
     // The shipped file and the built-in copy are the same study.
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
+    let file = paper_toml();
     let from_file = study(
         &["run", file.to_str().unwrap(), "--no-plots", "--threads", "2"],
         &tmp.0.join("e"),

@@ -6,11 +6,11 @@ use std::fs;
 use std::path::Path;
 use std::process::Command;
 
-use passim::{AnyController, FigureKind, FigureSpec, Pid, RunSpec, Scenario, Window};
+use passim::{AnyController, FigureKind, FigureSpec, Pid, RunSpec, Scenario};
 use serde_json::Value;
 
 mod common;
-use common::{TempDir, BIN};
+use common::{short_paper_scenario, TempDir, BIN};
 
 /// The paper's scenario over 3 s, inputs from 1 s, with four runs:
 /// - `pid` and `apbc` (disturbed), which complete;
@@ -18,27 +18,9 @@ use common::{TempDir, BIN};
 /// - `apbc-negative-mass`: a perturbation of −100 sin(2πt/5) kg on `m_p` makes the
 ///   plant's base mass negative from 1 s, and its inertia matrix `D` indefinite.
 fn faulty_scenario() -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
-    let mut sc = Scenario::from_toml(&fs::read_to_string(path).unwrap(), "paper.toml").unwrap();
+    let mut sc = short_paper_scenario(3.0, 1.0);
     sc.name = "faults".into();
-    sc.simulation.horizon = 3.0;
-    sc.disturbance.start = 1.0;
-    sc.perturbation.start = 1.0;
     sc.perturbation.m_p[0].amplitude = -100.0;
-    sc.metrics.windows = vec![
-        Window {
-            name: "0-1".into(),
-            start: 0.0,
-            end: 1.0,
-            closed: false,
-        },
-        Window {
-            name: "1-3".into(),
-            start: 1.0,
-            end: 3.0,
-            closed: true,
-        },
-    ];
     sc.report = None;
     let pid = sc.runs[sc.run_index("pid-nominal").unwrap()].controller.clone();
     let apbc = sc.runs[sc.run_index("apbc-nominal").unwrap()].controller.clone();

@@ -5,39 +5,14 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use passim::{Scenario, Window};
+use passim::Scenario;
 
-const BIN: &str = env!("CARGO_BIN_EXE_passim");
-
-/// A fresh, empty directory under the system's temporary directory.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("passim-sweep-cli-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::{short_paper_scenario, TempDir, BIN};
 
 /// The paper's scenario shortened to 2 s, disturbed from 1 s, without figures.
 fn short_scenario() -> String {
-    let path = format!("{}/../../scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
-    let mut sc = Scenario::from_toml(&fs::read_to_string(path).unwrap(), "paper.toml").unwrap();
-    sc.simulation.horizon = 2.0;
-    sc.disturbance.start = 1.0;
-    sc.perturbation.start = 1.0;
-    sc.metrics.windows = vec![
-        Window {
-            name: "0-1".into(),
-            start: 0.0,
-            end: 1.0,
-            closed: false,
-        },
-        Window {
-            name: "1-2".into(),
-            start: 1.0,
-            end: 2.0,
-            closed: true,
-        },
-    ];
+    let mut sc = short_paper_scenario(2.0, 1.0);
     sc.figures.clear();
     sc.report = None;
     let text = sc.to_toml();
@@ -73,10 +48,10 @@ max = 100.0
 "#;
 
 /// A directory with `short.toml` and `small.toml` (the sweep, with `edit` applied).
-fn setup(name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
-    let dir = temp_dir(name);
-    fs::write(dir.join("short.toml"), short_scenario()).unwrap();
-    fs::write(dir.join("small.toml"), edit(SWEEP)).unwrap();
+fn setup(name: &str, edit: impl Fn(&str) -> String) -> TempDir {
+    let dir = TempDir::new("sweep-cli", name);
+    fs::write(dir.path().join("short.toml"), short_scenario()).unwrap();
+    fs::write(dir.path().join("small.toml"), edit(SWEEP)).unwrap();
     dir
 }
 
@@ -109,22 +84,23 @@ fn read(p: PathBuf) -> Vec<u8> {
 
 #[test]
 fn thread_count_and_shards_do_not_change_the_output() {
-    let dir = setup("identity", |s| s.to_string());
-    ok(&dir, &["sweep", "small.toml", "--out", "t1", "--threads", "1"]);
+    let tmp = setup("identity", |s| s.to_string());
+    let dir = tmp.path();
+    ok(dir, &["sweep", "small.toml", "--out", "t1", "--threads", "1"]);
     ok(
-        &dir,
+        dir,
         &["sweep", "small.toml", "--out", "t2", "--threads", "2", "--no-plots"],
     );
     for k in 1..=3 {
         let shard = format!("{k}/3");
         let out = format!("shard{k}");
         ok(
-            &dir,
+            dir,
             &["sweep", "small.toml", "--out", &out, "--shard", &shard, "--no-plots"],
         );
     }
     // Merge in a scrambled order: the result is sorted anyway.
-    ok(&dir, &["merge", "shard3", "shard1", "shard2", "--out", "merged"]);
+    ok(dir, &["merge", "shard3", "shard1", "shard2", "--out", "merged"]);
 
     let csv = read(dir.join("t1/samples.csv"));
     assert_eq!(csv, read(dir.join("t2/samples.csv")), "threads 1 vs 2");
@@ -203,36 +179,36 @@ fn thread_count_and_shards_do_not_change_the_output() {
     }
     // The adaptive controller tracks better than PID on every sample here.
     assert!(runs[1]["worst_rms"]["max"].as_f64() < runs[0]["worst_rms"]["p5"].as_f64());
-    let _ = fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn merge_refuses_missing_overlapping_and_foreign_shards() {
-    let dir = setup("merge", |s| s.to_string());
+    let tmp = setup("merge", |s| s.to_string());
+    let dir = tmp.path();
     for k in 1..=2 {
         let (shard, out) = (format!("{k}/2"), format!("half{k}"));
         ok(
-            &dir,
+            dir,
             &["sweep", "small.toml", "--out", &out, "--shard", &shard, "--no-plots"],
         );
     }
     ok(
-        &dir,
+        dir,
         &["sweep", "small.toml", "--out", "third", "--shard", "1/3", "--no-plots"],
     );
     fails(
-        &dir,
+        dir,
         &["merge", "half1", "--out", "m"],
         "3 of the sweep's 6 samples are missing (e.g. 1, 3, 5)",
     );
     fails(
-        &dir,
+        dir,
         &["merge", "half1", "half2", "third", "--out", "m"],
         "the shards overlap",
     );
-    fails(&dir, &["merge", "half1", "half1", "--out", "m"], "given twice");
+    fails(dir, &["merge", "half1", "half1", "--out", "m"], "given twice");
     fails(
-        &dir,
+        dir,
         &["merge", "half1", "nowhere", "--out", "m"],
         "nowhere: not a directory",
     );
@@ -240,7 +216,7 @@ fn merge_refuses_missing_overlapping_and_foreign_shards() {
     // A shard of another sweep (another seed).
     fs::write(dir.join("other.toml"), SWEEP.replace("seed = 11", "seed = 12")).unwrap();
     ok(
-        &dir,
+        dir,
         &[
             "sweep",
             "other.toml",
@@ -252,7 +228,7 @@ fn merge_refuses_missing_overlapping_and_foreign_shards() {
         ],
     );
     fails(
-        &dir,
+        dir,
         &["merge", "half1", "foreign", "--out", "m"],
         "come from different sweeps (sweep.toml differs)",
     );
@@ -264,34 +240,34 @@ fn merge_refuses_missing_overlapping_and_foreign_shards() {
     )
     .unwrap();
     fails(
-        &dir,
+        dir,
         &["merge", "half1", "half2", "--out", "m"],
         "was changed after the sweep",
     );
     assert!(!dir.join("m").exists());
-    let _ = fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn bad_input_exits_with_code_2_and_one_line() {
-    let dir = setup("bad", |s| s.to_string());
+    let tmp = setup("bad", |s| s.to_string());
+    let dir = tmp.path();
     fails(
-        &dir,
+        dir,
         &["sweep", "small.toml", "--out", "o", "--shard", "0/3"],
         "--shard 0/3: expected K/N",
     );
     fails(
-        &dir,
+        dir,
         &["sweep", "small.toml", "--out", "o", "--shard", "two"],
         "--shard two",
     );
     fails(
-        &dir,
+        dir,
         &["sweep", "small.toml", "--out", "o", "--threads", "0"],
         "--threads",
     );
     fails(
-        &dir,
+        dir,
         &["sweep", "missing.toml", "--out", "o"],
         "missing.toml: cannot read",
     );
@@ -323,8 +299,8 @@ fn bad_input_exits_with_code_2_and_one_line() {
     for (i, (from, to, needle)) in cases.iter().enumerate() {
         let name = format!("bad{i}.toml");
         fs::write(dir.join(&name), SWEEP.replacen(from, to, 1)).unwrap();
-        fails(&dir, &["sweep", &name, "--out", "o"], needle);
-        let err = String::from_utf8_lossy(&passim(&dir, &["sweep", &name, "--out", "o"]).stderr).into_owned();
+        fails(dir, &["sweep", &name, "--out", "o"], needle);
+        let err = String::from_utf8_lossy(&passim(dir, &["sweep", &name, "--out", "o"]).stderr).into_owned();
         assert!(
             err.starts_with(&format!("error: {name}: ")) || err.contains(&name),
             "{err}"
@@ -333,14 +309,13 @@ fn bad_input_exits_with_code_2_and_one_line() {
     assert!(!dir.join("o").exists(), "no output directory on bad input");
     // An existing output directory needs --force.
     ok(
-        &dir,
+        dir,
         &["sweep", "small.toml", "--out", "o", "--no-plots", "--shard", "3/3"],
     );
     fails(
-        &dir,
+        dir,
         &["sweep", "small.toml", "--out", "o", "--no-plots"],
         "pass --force",
     );
-    ok(&dir, &["sweep", "small.toml", "--out", "o", "--no-plots", "--force"]);
-    let _ = fs::remove_dir_all(&dir);
+    ok(dir, &["sweep", "small.toml", "--out", "o", "--no-plots", "--force"]);
 }

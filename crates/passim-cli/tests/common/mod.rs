@@ -6,6 +6,8 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use passim::{Scenario, Window};
+
 /// The `passim` binary under test.
 pub const BIN: &str = env!("CARGO_BIN_EXE_passim");
 
@@ -35,4 +37,50 @@ impl Drop for TempDir {
     fn drop(&mut self) {
         let _ = fs::remove_dir_all(&self.0);
     }
+}
+
+/// The shipped paper scenario file.
+pub fn paper_toml() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml")
+}
+
+/// The paper's scenario over `horizon` s with the disturbance and the perturbation from
+/// `switch_on` s, and the metric windows `0-<switch_on>` (open) and
+/// `<switch_on>-<horizon>` (closed).
+pub fn short_paper_scenario(horizon: f64, switch_on: f64) -> Scenario {
+    let mut sc = Scenario::from_toml(&fs::read_to_string(paper_toml()).unwrap(), "paper.toml").unwrap();
+    sc.simulation.horizon = horizon;
+    sc.disturbance.start = switch_on;
+    sc.perturbation.start = switch_on;
+    sc.metrics.windows = vec![
+        Window {
+            name: format!("0-{switch_on}"),
+            start: 0.0,
+            end: switch_on,
+            closed: false,
+        },
+        Window {
+            name: format!("{switch_on}-{horizon}"),
+            start: switch_on,
+            end: horizon,
+            closed: true,
+        },
+    ];
+    sc
+}
+
+/// Every file of `dir` with its contents, sorted by name.
+pub fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
 }
