@@ -20,12 +20,20 @@ enum Target {
     Alpha,
 }
 
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 struct Term {
     osc: u8,
     index: u8,
     amplitude: f64,
     cos: bool,
+}
+
+impl Term {
+    /// The term's value given its oscillator's `(sin, cos)`.
+    #[inline]
+    fn value(&self, s: f64, c: f64) -> f64 {
+        self.amplitude * if self.cos { c } else { s }
+    }
 }
 
 /// The terms going to one kind of target, sorted by oscillator (stably, so that each
@@ -70,7 +78,8 @@ impl Terms {
 pub struct TimeInputs {
     osc: [(f64, f64); MAX_HARMONICS],
     n_osc: usize,
-    /// Whether oscillator `i` feeds the reference, the disturbance, the perturbation: an
+    /// Whether oscillator `i` feeds the reference, the disturbance, the perturbation (a
+    /// cache of which term lists hold it, so that the hot loop tests three booleans): an
     /// oscillator whose signals are all off is not evaluated.
     feeds: [[bool; 3]; MAX_HARMONICS],
     reference_terms: Terms,
@@ -228,13 +237,13 @@ impl TimeInputs {
             }
             if d {
                 for term in self.disturbance_terms.of(i) {
-                    dist[term.index as usize] += self.dist_scale * (term.amplitude * if term.cos { c } else { s });
+                    dist[term.index as usize] += self.dist_scale * term.value(s, c);
                 }
             }
             if p {
                 for term in self.alpha_terms.of(i) {
                     if (term.index as usize) < N_ALPHA {
-                        alpha[term.index as usize] += term.amplitude * if term.cos { c } else { s };
+                        alpha[term.index as usize] += term.value(s, c);
                     }
                 }
             }
