@@ -38,7 +38,6 @@ Prints one line per run: `RESULT <run> <simulated s> <wall s> <CPU s>` (the best
 calls of the compiled loop; JIT and CSV writing excluded).
 """
 
-import argparse
 import math
 import os
 import sys
@@ -49,10 +48,12 @@ from numba import njit
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import generated_paper_scalar as gen  # noqa: E402
+import harness  # noqa: E402
 import scenario as scn  # noqa: E402
 
 PID, PBC, APBC = 0, 1, 2
 KINDS = {"pid": PID, "pbc": PBC, "apbc": APBC}
+N_STATES = {KINDS[name]: n for name, n in scn.CONTROLLER_STATES.items()}
 N_SIGNAL_CHANNELS = 2 + 4 + 7  # θ1_d, θ2_d; disturbance τr, τl, τ1, τ2; perturbation α (7)
 
 
@@ -63,8 +64,7 @@ def build(kind, inline="always", error_model="python", fastmath=False, per_insta
     inl = dict(jit, inline=inline)
     reduced = njit(**inl)(gen.reduced_s)
     regressor = njit(**inl)(gen.regressor_s)
-    nz = {PID: 4, PBC: 0, APBC: 11}[kind]
-    nx = 11 + nz
+    nx = 11 + N_STATES[kind]
 
     @njit(**inl)
     def hsum(Hc, nc, su, cu, ch):
@@ -87,7 +87,8 @@ def build(kind, inline="always", error_model="python", fastmath=False, per_insta
                 arg = U[j, 0] * t + U[j, 1]
                 su[j] = math.sin(arg)
                 cu[j] = math.cos(arg)
-        # reference θ1_d, θ2_d: offset + rate·t + Σ harmonics (value, first, second derivative)
+        # reference θ1_d, θ2_d: offset + rate·t + Σ harmonics (value, first, second derivative),
+        # written out per channel: one inlined helper for both measured 3–5 % slower
         p1 = off1 + rate1 * t
         v1 = rate1
         a1 = 0.0
@@ -429,31 +430,19 @@ def arguments(sc, run):
     f4 = lambda v: tuple(float(e) for e in v)  # noqa: E731
     if kind == PID:
         G = (f4(c["kp"]), f4(c["ki"]), f4(c["kd"]))
-        nz = 4
     elif kind == PBC:
         G = (f4(c["gamma"]), f4(c["kd1"]))
-        nz = 0
     else:
         ga = list(c["gamma_alpha"]) + [0.0] * (7 - len(c["gamma_alpha"]))
         G = (f4(c["gamma"]), f4(c["kd1"]), tuple(float(e) for e in ga), f4(c["gamma_d"]))
-        nz = 11
     ini = sc["initial"]
-    x0 = np.zeros(11 + nz)
-    x0[0], x0[1] = ini["q"][0], ini["q"][1]
-    x0[2], x0[3] = ini["wheels"]
-    x0[4], x0[5] = ini["q"][3], ini["q"][4]
-    x0[6:10] = ini["v"]
-    if kind == APBC:
-        x0[11:18] = sc["alpha_nominal"]
+    x0 = scn.initial_state(sc, c["type"])
     wr, wl = scn.wheel_rates(sc)
     ref = (float(wr), float(wl), float(ini["q"][2]), float(ini["wheels"][0]), float(ini["wheels"][1]))
     sigp = (sc["theta_1"]["offset"], sc["theta_1"]["rate"], sc["theta_2"]["offset"], sc["theta_2"]["rate"])
     U, Hc, nc = signal_tables(sc)
     n_steps, out_every = scn.step_counts(sc)
-    breaks = scn.break_steps(sc, run)
-    if len(set(breaks)) > 1:
-        raise ValueError("the numba peer supports one switch-on step")
-    break_step = breaks[0] if breaks else -1
+    break_step = scn.single_break_step(sc, run)
     geom = (p["r"], p["D"], p["l1"], p["l2"], p["g"])
     an = tuple(float(v) for v in sc["alpha_nominal"][:6])
     ap = tuple(float(v) for v in sc["alpha_plant"][:6])
@@ -488,12 +477,7 @@ def warm_up(sc, **opts):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--scenario", default=scn.DEFAULT_SCENARIO)
-    ap.add_argument("--runs", default="", help="comma-separated run names (default: all)")
-    ap.add_argument("--horizon", type=float, default=None, help="override the horizon (s)")
-    ap.add_argument("--out", default=None, help="write <run>.csv here")
-    ap.add_argument("--repeat", type=int, default=1, help="time the best of N calls")
+    ap = harness.argument_parser(__doc__)
     ab = ap.add_argument_group("ablation (defaults: the fast version)")
     ab.add_argument("--inline", choices=["always", "never"], default="always",
                     help="numba IR-level inlining of the helpers (never: LLVM decides)")
@@ -513,24 +497,10 @@ def main():
                 per_instant=args.signals == "per-instant",
                 solve=["cholesky", "cholesky-recip", "ldl"].index(args.solve))
     sc = scn.load(args.scenario, args.horizon)
-    wanted = [r for r in args.runs.split(",") if r]
     t0 = time.perf_counter()
     warm_up(sc, **opts)
     print(f"JIT {time.perf_counter() - t0:.2f} s (not timed); options {opts}", file=sys.stderr, flush=True)
-    if args.out:
-        os.makedirs(args.out, exist_ok=True)
-    for run in sc["runs"]:
-        if wanted and run["name"] not in wanted:
-            continue
-        best, best_cpu = math.inf, math.inf
-        for _ in range(max(1, args.repeat)):
-            t0, c0 = time.perf_counter(), time.process_time()
-            out = run_one(sc, run, **opts)
-            best = min(best, time.perf_counter() - t0)
-            best_cpu = min(best_cpu, time.process_time() - c0)
-        print(f"RESULT {run['name']} {sc['horizon']!r} {best!r} {best_cpu!r}", flush=True)
-        if args.out:
-            scn.write_csv(os.path.join(args.out, run["name"] + ".csv"), out)
+    harness.run_selected(sc, args, lambda run: run_one(sc, run, **opts))
 
 
 if __name__ == "__main__":

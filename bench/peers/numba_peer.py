@@ -22,7 +22,6 @@ Prints one line per run: `RESULT <run> <simulated s> <wall s> <CPU s>` (the best
 calls of the compiled loop; CSV writing excluded).
 """
 
-import argparse
 import math
 import os
 import sys
@@ -33,6 +32,7 @@ from numba import njit
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import generated_paper as gen  # noqa: E402
+import harness  # noqa: E402
 import scenario as scn  # noqa: E402
 
 reduced = njit(gen.reduced)
@@ -285,22 +285,14 @@ def arguments(sc, run):
     gains = np.zeros((4, 7))
     if kind == PID:
         gains[0, :4], gains[1, :4], gains[2, :4] = c["kp"], c["ki"], c["kd"]
-        nz = 4
     else:
         gains[0, :4], gains[1, :4] = c["gamma"], c["kd1"]
-        nz = 0
         if kind == APBC:
             gains[2, :len(c["gamma_alpha"])] = c["gamma_alpha"]
             gains[3, :4] = c["gamma_d"]
-            nz = 11
+    nz = scn.CONTROLLER_STATES[c["type"]]
     ini = sc["initial"]
-    x0 = np.zeros(11 + nz)
-    x0[0], x0[1] = ini["q"][0], ini["q"][1]
-    x0[2], x0[3] = ini["wheels"]
-    x0[4], x0[5] = ini["q"][3], ini["q"][4]
-    x0[6:10] = ini["v"]
-    if kind == APBC:
-        x0[11:18] = sc["alpha_nominal"]
+    x0 = scn.initial_state(sc, c["type"])
     wr, wl = scn.wheel_rates(sc)
     ref = np.array([wr, wl, ini["q"][2], ini["wheels"][0], ini["wheels"][1]])
     sig = np.array([[sc[k]["offset"], sc[k]["rate"]] for k in ("theta_1", "theta_2")])
@@ -308,10 +300,7 @@ def arguments(sc, run):
     Hd, nd = harmonics_array(sc["disturbance"]["channels"])
     Hp, np_ = harmonics_array(sc["perturbation"]["channels"])
     n_steps, out_every = scn.step_counts(sc)
-    breaks = scn.break_steps(sc, run)
-    if len(set(breaks)) > 1:
-        raise ValueError("the numba peer supports one switch-on step")
-    break_step = breaks[0] if breaks else -1
+    break_step = scn.single_break_step(sc, run)
     geom = np.array([p["r"], p["D"], p["l1"], p["l2"], p["g"]])
     return (x0, n_steps, sc["step"], out_every, break_step, kind, gains, nz, np.array(sc["alpha_nominal"]),
             np.array(sc["alpha_plant"]), geom, ref, sig, Hs, ns, run["disturbance"],
@@ -334,32 +323,13 @@ def warm_up(sc):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--scenario", default=scn.DEFAULT_SCENARIO)
-    ap.add_argument("--runs", default="", help="comma-separated run names (default: all)")
-    ap.add_argument("--horizon", type=float, default=None, help="override the horizon (s)")
-    ap.add_argument("--out", default=None, help="write <run>.csv here")
-    ap.add_argument("--repeat", type=int, default=1, help="time the best of N calls")
+    ap = harness.argument_parser(__doc__)
     args = ap.parse_args()
     sc = scn.load(args.scenario, args.horizon)
-    wanted = [r for r in args.runs.split(",") if r]
     t0 = time.perf_counter()
     warm_up(sc)
     print(f"JIT {time.perf_counter() - t0:.2f} s (not timed)", file=sys.stderr, flush=True)
-    if args.out:
-        os.makedirs(args.out, exist_ok=True)
-    for run in sc["runs"]:
-        if wanted and run["name"] not in wanted:
-            continue
-        best, best_cpu = math.inf, math.inf
-        for _ in range(max(1, args.repeat)):
-            t0, c0 = time.perf_counter(), time.process_time()
-            out = run_one(sc, run)
-            best = min(best, time.perf_counter() - t0)
-            best_cpu = min(best_cpu, time.process_time() - c0)
-        print(f"RESULT {run['name']} {sc['horizon']!r} {best!r} {best_cpu!r}", flush=True)
-        if args.out:
-            scn.write_csv(os.path.join(args.out, run["name"] + ".csv"), out)
+    harness.run_selected(sc, args, lambda run: run_one(sc, run))
 
 
 if __name__ == "__main__":

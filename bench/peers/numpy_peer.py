@@ -18,14 +18,13 @@ Prints one line per run: `RESULT <run> <simulated s> <wall s> <CPU s>` (wall = t
 simulation loop only, interpreter start-up and CSV writing excluded).
 """
 
-import argparse
 import os
 import sys
-import time
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import harness  # noqa: E402
 import scenario as scn  # noqa: E402
 
 
@@ -168,27 +167,16 @@ class Study:
         self.kind = c["type"]
         if self.kind == "pid":
             self.kp, self.ki, self.kd = (np.array(c[k], dtype=float) for k in ("kp", "ki", "kd"))
-            self.nz = 4
         elif self.kind == "pbc":
             self.gamma, self.kd1 = np.array(c["gamma"], dtype=float), np.array(c["kd1"], dtype=float)
-            self.nz = 0
         else:
             self.gamma, self.kd1 = np.array(c["gamma"], dtype=float), np.array(c["kd1"], dtype=float)
             self.gamma_alpha = np.zeros(7)
             self.gamma_alpha[:len(c["gamma_alpha"])] = c["gamma_alpha"]
             self.gamma_d = np.array(c["gamma_d"], dtype=float)
-            self.nz = 11
 
     def initial_state(self):
-        ini = self.sc["initial"]
-        x = np.zeros(11 + self.nz)
-        x[0], x[1] = ini["q"][0], ini["q"][1]
-        x[2], x[3] = ini["wheels"]
-        x[4], x[5] = ini["q"][3], ini["q"][4]
-        x[6:10] = ini["v"]
-        if self.kind == "apbc":
-            x[11:18] = self.nominal
-        return x
+        return scn.initial_state(self.sc, self.kind)
 
     def reference(self, t):
         p1, v1, a1 = signal(self.sc["theta_1"], t)
@@ -274,26 +262,9 @@ class Study:
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--scenario", default=scn.DEFAULT_SCENARIO)
-    ap.add_argument("--runs", default="", help="comma-separated run names (default: all)")
-    ap.add_argument("--horizon", type=float, default=None, help="override the horizon (s)")
-    ap.add_argument("--out", default=None, help="write <run>.csv here")
-    args = ap.parse_args()
+    args = harness.argument_parser(__doc__, repeat=False).parse_args()
     sc = scn.load(args.scenario, args.horizon)
-    wanted = [r for r in args.runs.split(",") if r]
-    if args.out:
-        os.makedirs(args.out, exist_ok=True)
-    for run in sc["runs"]:
-        if wanted and run["name"] not in wanted:
-            continue
-        study = Study(sc, run)
-        t0, c0 = time.perf_counter(), time.process_time()
-        rows = study.simulate()
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        print(f"RESULT {run['name']} {sc['horizon']!r} {wall!r} {cpu!r}", flush=True)
-        if args.out:
-            scn.write_csv(os.path.join(args.out, run["name"] + ".csv"), rows)
+    harness.run_selected(sc, args, lambda run: Study(sc, run).simulate())
 
 
 if __name__ == "__main__":

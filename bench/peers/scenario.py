@@ -10,6 +10,8 @@ import math
 import os
 import tomllib
 
+import numpy as np
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 DEFAULT_SCENARIO = os.path.join(REPO, "scenarios", "paper.toml")
@@ -20,6 +22,8 @@ DEFAULT_PARAMS = {
     "r": 0.1, "D": 0.25, "l1": 0.5, "l2": 0.5, "g": 9.81,
 }
 WAVE_SIN, WAVE_COS = 0, 1
+# Internal states of each controller: the PID integral; none; α̂ (7) and τ̂_p (4).
+CONTROLLER_STATES = {"pid": 4, "pbc": 0, "apbc": 11}
 
 
 def _harmonics(items):
@@ -135,3 +139,26 @@ def break_steps(sc, run):
 
 def left_limit(t):
     return math.nextafter(t, -math.inf)
+
+
+def initial_state(sc, controller):
+    """The closed-loop state at t = 0, [x, y, θr, θl, θ1, θ2, ωr, ωl, ω1, ω2, ∫‖τ‖²dt, z], as
+    passim builds it: z is zero but for apbc's α̂, which starts at the nominal α."""
+    ini = sc["initial"]
+    x = np.zeros(11 + CONTROLLER_STATES[controller])
+    x[0], x[1] = ini["q"][0], ini["q"][1]
+    x[2], x[3] = ini["wheels"]
+    x[4], x[5] = ini["q"][3], ini["q"][4]
+    x[6:10] = ini["v"]
+    if controller == "apbc":
+        x[11:18] = sc["alpha_nominal"]
+    return x
+
+
+def single_break_step(sc, run):
+    """The one step whose last stage sees the left limit, or -1 (the numba peers support
+    one switch-on time per run)."""
+    breaks = break_steps(sc, run)
+    if len(set(breaks)) > 1:
+        raise ValueError("the numba peers support one switch-on step")
+    return breaks[0] if breaks else -1
