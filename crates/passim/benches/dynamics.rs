@@ -75,14 +75,7 @@ fn steps_and_runs(c: &mut Criterion) {
     let sc = scenario();
     for (i, run) in sc.runs.iter().enumerate() {
         let plant = sc.plant(run);
-        let sim = passim::Simulation {
-            plant: &plant,
-            nominal: sc.model.params.alpha(),
-            reference: &sc.reference,
-            controller: &run.controller,
-            initial: sc.initial_state(),
-            settings: sc.settings(),
-        };
+        let sim = sc.simulation(i, &plant);
         let x0: State = sim.initial_state();
         let inputs = passim::TimeInputs::new(&plant, &sc.reference).unwrap();
         if !run.disturbance {

@@ -909,16 +909,23 @@ impl Scenario {
         index: usize,
         observer: &mut O,
     ) -> Result<crate::Outcome, crate::TooManyHarmonics> {
-        let run = &self.runs[index];
-        let plant = self.plant(run);
-        let sim = crate::Simulation {
-            plant: &plant,
+        let plant = self.plant(&self.runs[index]);
+        self.simulation(index, &plant).run(observer)
+    }
+
+    /// The closed loop of run `index` on `plant`, the run's plant from [`Self::plant`]
+    /// (built by the caller, so that it outlives the simulation).
+    ///
+    /// # Panics
+    /// If `index` is out of range.
+    pub fn simulation<'a>(&'a self, index: usize, plant: &'a Plant) -> crate::Simulation<'a, AnyController> {
+        crate::Simulation {
+            plant,
             nominal: self.model.params.alpha(),
             reference: &self.reference,
-            controller: &run.controller,
+            controller: &self.runs[index].controller,
             initial: self.initial_state(),
             settings: self.settings(),
-        };
-        sim.run(observer)
+        }
     }
 }

@@ -6,7 +6,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use passim::{IntegratorName, MetricsObserver, Scenario, Simulation, Status};
+use passim::{IntegratorName, MetricsObserver, Scenario, Status};
 
 struct Counting;
 
@@ -53,16 +53,9 @@ fn check(file: &str, integrator: IntegratorName, sample_period: f64) {
     sc.simulation.sample_period = sample_period;
     sc.simulation.horizon = 12.0; // past the disturbance onset at 10 s
     sc.validate("test").unwrap();
-    for run in &sc.runs {
+    for (i, run) in sc.runs.iter().enumerate() {
         let plant = sc.plant(run);
-        let sim = Simulation {
-            plant: &plant,
-            nominal: sc.model.params.alpha(),
-            reference: &sc.reference,
-            controller: &run.controller,
-            initial: sc.initial_state(),
-            settings: sc.settings(),
-        };
+        let sim = sc.simulation(i, &plant);
         let mut metrics = MetricsObserver::new(&sc.metrics.windows);
         let (n, outcome) = allocations_during(|| sim.run(&mut metrics));
         assert_eq!(outcome.unwrap().status, Status::Completed, "{}", run.name);
