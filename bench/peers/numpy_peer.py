@@ -15,7 +15,7 @@ stage at the left limit (the largest double below it).
 Usage:
   python numpy_peer.py [--scenario FILE] [--runs a,b] [--horizon T] [--out DIR]
 Prints one line per run: `RESULT <run> <simulated s> <wall s> <CPU s>` (wall = the
-simulation loop only, interpreter start-up and CSV writing excluded).
+simulation loop and its few array set-ups only, interpreter start-up and CSV writing excluded).
 """
 
 import os

@@ -20,7 +20,7 @@ CPU time, user + system of the process, is less sensitive to other load on the m
   numba-fast  numba_fast_peer.py, the compiled simulation call only (same as numba below).
   numba   the compiled simulation call only (JIT warm-up on 10 ms first, not timed;
           interpreter start-up and CSV writing excluded).
-  numpy   the Python simulation loop only (interpreter start-up and CSV writing
+  numpy   the run's set-up and Python simulation loop (interpreter start-up and CSV writing
           excluded); one repetition. With --numpy-horizon < 30 it simulates that horizon
           and the rate is computed from it (the table says so).
 Every process runs under `taskset -c 0` when taskset exists. The Python peers run with
