@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Generates crates/passim/src/generated.rs: closed-form reduced dynamics of both models.
+"""Generates crates/passim/src/model/generated.rs: closed-form reduced dynamics of both models.
 
 Derivation (sympy), per entry k of alpha = [m_p, m_1, m_2, I_p, I_1, I_2, I_2a]:
   T_k, V_k          kinetic / potential energy coefficients of alpha_k (spec model.md)
@@ -248,7 +248,7 @@ use crate::{Alpha, Geometry};
         body += model_code(m)
     text = header + "\n" + "\n\n".join(body) + "\n"
     text = text.replace("alpha[", "alpha[")
-    with open("crates/passim/src/generated.rs", "w") as f:
+    with open("crates/passim/src/model/generated.rs", "w") as f:
         f.write(text)
 
 

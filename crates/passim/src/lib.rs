@@ -38,6 +38,17 @@
 //! RMS and maximum errors over time windows from the steps. A [`Scenario`] (a TOML file)
 //! holds every number of a study; a [`Sweep`] varies them for Monte-Carlo studies.
 //!
+//! # Where things are
+//!
+//! The source folders are the layers, each in one place:
+//!
+//! - `model/`: the robots. The paper's closed-form models (`model.rs`, `generated.rs`,
+//!   `params.rs`), URDF robots (`urdf.rs`, `tree.rs`, `spatial.rs`, `multibody.rs`,
+//!   `reduced.rs`), and the one interface over both ([`dynamics::RobotModel`]);
+//! - `control/`: the control laws written once ([`laws`]) and the controllers;
+//! - `sim/`: the closed loop, its integrators ([`integrate`]) and its time inputs;
+//! - `study/`: scenarios, sweeps, metrics and the CSV table ([`table`]).
+//!
 //! # Example
 //!
 //! ```
@@ -65,35 +76,24 @@
 //! The repository's `README.md` shows the command-line tool built on this crate, and
 //! `docs/model.md` writes both models out equation by equation.
 
-mod controller;
-mod error;
-mod generated;
-mod inputs;
-pub mod integrate;
-pub mod laws;
-mod metrics;
+mod control;
 mod model;
-mod params;
-mod reference;
-mod scenario;
-mod settling;
-mod signal;
-mod simulate;
-mod skeleton;
-mod sweep;
-pub mod table;
-mod time_inputs;
-mod trig;
+mod sim;
+mod study;
 
-pub use controller::{
+pub use control::laws;
+pub use sim::integrate;
+pub use study::table;
+
+pub use control::controller::{
     AdaptivePassivity, AnyController, ComputedTorque, ControlInput, Controller, Diagnostics, GainError, PassivityBased,
     Pid, MAX_CONTROLLER_STATES,
 };
-pub use error::ModelError;
-pub use inputs::{ParameterPerturbation, TorqueDisturbance};
-pub use metrics::{MetricsObserver, Window, WindowStats};
 pub use model::dynamics::{RobotModel, UrdfModelWorkspace};
+pub use model::error::ModelError;
+pub use model::params::{parameter_range, Alpha, Geometry, Parameters, ALPHA_NAMES, N_ALPHA, PARAMETER_NAMES};
 pub use model::reduced::{JointLimits, Reduced, UrdfRobot, UrdfWorkspace, WheelGeometry};
+pub use model::skeleton::{BodyKind, Polyline, Skeleton, StickFigure};
 pub(crate) use model::solve_spd;
 pub use model::urdf::{UrdfError, UrdfOptions};
 pub use model::{dynamics, multibody, reduced, spatial, tree, urdf};
@@ -101,23 +101,23 @@ pub use model::{
     ArmTrig, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics, Regressor,
     Vector4, Vector5, MIN_PIVOT_RATIO,
 };
-pub use params::{parameter_range, Alpha, Geometry, Parameters, ALPHA_NAMES, N_ALPHA, PARAMETER_NAMES};
-pub use reference::{BaseReference, Reference, ReferenceSample};
-pub use scenario::{
-    FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
-    RunSpec, Scenario, ScenarioError, SimulationSection, FIGURE_EXTENSIONS,
-};
-pub use settling::{Settling, SettlingObserver};
-pub use signal::{Harmonic, Signal, Wave};
-pub use simulate::{
+pub use sim::inputs::{ParameterPerturbation, TorqueDisturbance};
+pub use sim::reference::{BaseReference, Reference, ReferenceSample};
+pub use sim::signal::{Harmonic, Signal, Wave};
+pub use sim::simulate::{
     Bounded, DivergenceReason, InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings,
     State, Status, StepPoint, STATE_DIM,
 };
-pub use skeleton::{BodyKind, Polyline, Skeleton, StickFigure};
-pub use sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
+pub use study::metrics::{MetricsObserver, Window, WindowStats};
+pub use study::scenario::{
+    FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
+    RunSpec, Scenario, ScenarioError, SimulationSection, FIGURE_EXTENSIONS,
+};
+pub use study::settling::{Settling, SettlingObserver};
+pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 
-pub use time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};
-pub(crate) use trig::sin_cos;
+pub(crate) use model::trig::sin_cos;
+pub use sim::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};
 
 /// Re-export of the linear algebra crate used in every signature.
 pub use nalgebra;

@@ -11,17 +11,21 @@
 //! column `k` is the reduced dynamics of `M_k, G_k` alone.
 
 pub mod dynamics;
+pub(crate) mod error;
+pub(crate) mod generated;
 pub mod multibody;
+pub(crate) mod params;
 pub mod reduced;
+pub(crate) mod skeleton;
 pub mod spatial;
 pub mod tree;
+pub(crate) mod trig;
 pub mod urdf;
 
 use nalgebra::{RowSVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
-use crate::generated;
-use crate::params::{Alpha, Geometry, N_ALPHA};
+use crate::model::params::{Alpha, Geometry, N_ALPHA};
 use crate::ModelError;
 
 /// A 5-vector in generalized coordinates `q = [x, y, θ, θ1, θ2]`.

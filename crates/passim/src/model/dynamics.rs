@@ -15,7 +15,7 @@ use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVe
 
 use super::reduced::{UrdfRobot, UrdfWorkspace};
 use super::{ArmTrig, MobileManipulator, Vector4};
-use crate::params::N_ALPHA;
+use crate::model::params::N_ALPHA;
 use crate::{solve_spd, ModelError};
 
 /// A robot's reduced dynamics `D(q, α) v̇ + F(q, v, α) v + N(q, α) = τ` and its regressor,

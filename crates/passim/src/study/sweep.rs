@@ -262,7 +262,7 @@ impl Sweep {
         // Formatted like a scenario's errors: position, dotted key, allowed values.
         let raw: RawSweep = toml::from_str(text).map_err(|e| SweepError::Parse {
             file: file.to_string(),
-            message: crate::scenario::parse_message(text, &e),
+            message: crate::study::scenario::parse_message(text, &e),
         })?;
         let bad = |key: &str, value: String, allowed: &str| SweepError::Invalid {
             file: file.to_string(),
@@ -881,7 +881,7 @@ mod tests {
     use super::*;
 
     fn paper() -> ((), Scenario) {
-        let text = include_str!("../../../scenarios/paper.toml");
+        let text = include_str!("../../../../scenarios/paper.toml");
         ((), Scenario::from_toml(text, "paper.toml").unwrap())
     }
 

@@ -11,7 +11,7 @@ use std::collections::BTreeSet;
 
 use serde::{Deserialize, Serialize};
 
-use crate::integrate::Dopri5Settings;
+use crate::sim::integrate::Dopri5Settings;
 use crate::{
     AnyController, Controller, InitialState, Method, MobileManipulator, ModelKind, ParameterPerturbation, Parameters,
     Plant, Reference, SimulationSettings, TorqueDisturbance, Window,

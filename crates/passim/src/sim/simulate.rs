@@ -8,9 +8,9 @@
 
 use nalgebra::SVector;
 
-use crate::controller::{ControlInput, Controller, Diagnostics, MAX_CONTROLLER_STATES};
-use crate::integrate::{dopri5_with_steps, rk4_step_between, Dopri5Settings, Dopri5Stop};
-use crate::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics};
+use crate::control::controller::{ControlInput, Controller, Diagnostics, MAX_CONTROLLER_STATES};
+use crate::sim::integrate::{dopri5_with_steps, rk4_step_between, Dopri5Settings, Dopri5Stop};
+use crate::sim::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics};
 use crate::{
     solve_spd, Alpha, ArmTrig, MobileManipulator, ParameterPerturbation, Reference, TorqueDisturbance, Vector4, Vector5,
 };
@@ -673,7 +673,7 @@ mod tests {
 
     #[test]
     fn only_rates_and_tracking_errors_are_bounded() {
-        let mut sc = crate::Scenario::from_toml(include_str!("../../../scenarios/paper.toml"), "paper.toml").unwrap();
+        let mut sc = crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
         sc.simulation.divergence_bound = 10.0;
         let plant = sc.plant(&sc.runs[0]);
         let sim = sc.simulation(0, &plant);

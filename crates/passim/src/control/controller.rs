@@ -15,7 +15,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::laws::{self, Adaptation, LawBuffers, Tracking};
+use crate::control::laws::{self, Adaptation, LawBuffers, Tracking};
 use crate::{Alpha, ArmTrig, MobileManipulator, ReferenceSample, Vector4, Vector5, N_ALPHA};
 
 /// Most internal states any controller here has (`α̂` and `τ̂_p`).

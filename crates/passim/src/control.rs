@@ -1,0 +1,5 @@
+//! Controllers: the four control laws written once over [`crate::RobotModel`]
+//! ([`laws`]) and the paper's controllers built on them ([`controller`]).
+
+pub(crate) mod controller;
+pub mod laws;

@@ -1,0 +1,8 @@
+//! Studies: scenario files, sweeps, and the observers that turn a run into numbers
+//! (metrics, settling times, the CSV table).
+
+pub(crate) mod metrics;
+pub(crate) mod scenario;
+pub(crate) mod settling;
+pub(crate) mod sweep;
+pub mod table;
