@@ -8,6 +8,7 @@ mod output;
 mod plots;
 mod render;
 mod report;
+mod staging;
 mod study;
 mod sweep;
 
@@ -297,23 +298,25 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions) -> Re
         output::plural(n, "run"),
         sc.model.name.name()
     );
+    // The scenario as given, so that the directory describes itself (`passim animate` reads it).
+    dir.write(SCENARIO_COPY, source.as_bytes())?;
     let done = std::sync::atomic::AtomicUsize::new(0);
+    // Each run's CSV is formatted by the worker that simulated it and written by the
+    // directory's writer thread while the next runs are simulated.
+    let csv_files = dir.files();
     let results = pool.install(|| {
         study::run_all(sc, &|r| {
             let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
             eprintln!("  [{k}/{n}] {}: {}", r.name, output::status_text(&r.outcome.status));
+            csv_files.send(&format!("{}.csv", r.name), output::csv_bytes(r));
         })
     });
+    drop(csv_files);
     let sim_time = start.elapsed();
-    for r in &results {
-        dir.write(&format!("{}.csv", r.name), &output::csv_bytes(r)?)?;
-    }
     let summary = output::summary_json(sc, &results);
     let mut text = serde_json::to_string_pretty(&summary)?;
     text.push('\n');
     dir.write("summary.json", text.as_bytes())?;
-    // The scenario as given, so that the directory describes itself (`passim animate` reads it).
-    dir.write(SCENARIO_COPY, source.as_bytes())?;
     let mut figures = Vec::new();
     if !args.no_plots {
         let specs = sc.figures_to_draw();

@@ -1,7 +1,9 @@
 //! The manifest of an output directory: `manifest.json` lists the files passim wrote
 //! there, so that `--force` over an earlier output can remove that output's files the
 //! new one does not write — and only those. Files passim did not write are never
-//! deleted; they are named on stderr.
+//! deleted; they are named on stderr. The files go through the write pipeline of
+//! [`crate::staging`]: written in the background under temporary names, and renamed into
+//! place together with the manifest, last, by [`OutputDir::finish`].
 
 use std::collections::BTreeSet;
 use std::fs;
@@ -10,18 +12,35 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use serde_json::{json, Value};
 
-use crate::output::write_atomic;
+use crate::staging::{FileSender, Staging};
 
 /// File name of the manifest inside an output directory.
 pub const MANIFEST: &str = "manifest.json";
 
-/// An output directory being written: what the previous output (if any) listed, and what
-/// this one has written so far.
+/// An output directory being written: what the previous output (if any) listed, what this
+/// one has written so far, and the files still under temporary names.
 #[derive(Debug)]
 pub struct OutputDir {
     path: PathBuf,
     previous: BTreeSet<String>,
     written: BTreeSet<String>,
+    /// Taken by [`finish`](Self::finish).
+    staging: Option<Staging>,
+}
+
+/// Sends files of an [`OutputDir`] to its writer thread, from any thread.
+#[derive(Clone, Debug)]
+pub struct DirSender {
+    dir: PathBuf,
+    sender: FileSender,
+}
+
+impl DirSender {
+    /// Queues file `name` (or the error that prevented producing it); it is listed in the
+    /// manifest and appears with the others at [`OutputDir::finish`].
+    pub fn send(&self, name: &str, bytes: Result<Vec<u8>>) {
+        self.sender.send(self.dir.join(name), bytes);
+    }
 }
 
 /// A name the manifest may list: a plain file name inside the directory, never a path,
@@ -68,6 +87,7 @@ impl OutputDir {
             path: dir.to_path_buf(),
             previous: read_manifest(dir),
             written: BTreeSet::new(),
+            staging: Some(Staging::start()?),
         })
     }
 
@@ -76,11 +96,25 @@ impl OutputDir {
         self.path.join(name)
     }
 
-    /// Writes file `name` atomically ([`write_atomic`]) and lists it.
+    /// Queues file `name` for the writer thread and lists it. It appears under its name,
+    /// complete, at [`finish`](Self::finish); an error writing it is reported there.
     pub fn write(&mut self, name: &str, bytes: &[u8]) -> Result<()> {
-        write_atomic(&self.join(name), bytes)?;
+        self.staging().send(self.join(name), bytes.to_vec());
         self.record(name);
         Ok(())
+    }
+
+    /// A sender of files to this directory's writer thread, for workers: `send(name, bytes)`.
+    /// Every clone must be gone before [`finish`](Self::finish).
+    pub fn files(&self) -> DirSender {
+        DirSender {
+            dir: self.path.clone(),
+            sender: self.staging().sender(),
+        }
+    }
+
+    fn staging(&self) -> &Staging {
+        self.staging.as_ref().expect("finish takes the staging, and self")
     }
 
     /// Lists `name`, a file written by other code (a figure).
@@ -88,9 +122,18 @@ impl OutputDir {
         self.written.insert(name.to_string());
     }
 
-    /// Writes the manifest, removes the files of the previous output that this one did
-    /// not write, and names on stderr the files in the directory passim did not write.
-    pub fn finish(self) -> Result<()> {
+    /// Writes the manifest, makes every file of this output visible under its name (the
+    /// manifest last, see [`Staging::commit`]), removes the files of the previous output
+    /// that this one did not write, and names on stderr the files in the directory passim
+    /// did not write.
+    pub fn finish(mut self) -> Result<()> {
+        let pending = self.staging.take().expect("finish runs once").written()?;
+        // The files workers sent: until now only the writer thread knew them.
+        for path in pending.paths() {
+            if let Some(name) = path.file_name() {
+                self.written.insert(name.to_string_lossy().into_owned());
+            }
+        }
         let files: Vec<&String> = self.written.iter().collect();
         let mut text = serde_json::to_string_pretty(&json!({
             "written_by": "passim",
@@ -98,7 +141,7 @@ impl OutputDir {
             "files": files,
         }))?;
         text.push('\n');
-        write_atomic(&self.join(MANIFEST), text.as_bytes())?;
+        pending.commit(&self.path, Some((self.join(MANIFEST), text.into_bytes())))?;
         let mut removed = Vec::new();
         for stale in self.previous.difference(&self.written) {
             let path = self.join(stale);

@@ -53,7 +53,49 @@ pub fn csv_header(run: &RunResult) -> Vec<String> {
 
 /// The CSV text of a run, the values of [`passim::table`]. Numbers are written in their
 /// shortest round-trip form (`ryu`), so the same run gives the same bytes on every machine.
+/// The header goes through the `csv` crate; the rows, numbers that never need quoting, are
+/// written directly (the same bytes as the `csv` crate writes, at about half the cost).
 pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
+    let columns = csv_header(run);
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
+    w.write_record(&columns)?;
+    let header = w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))?;
+    // About 20 bytes per number.
+    let mut out = Vec::with_capacity(header.len() + run.records.len() * columns.len() * 20);
+    out.extend_from_slice(&header);
+    let mut buf = ryu::Buffer::new();
+    for (line, r) in run.records.iter().enumerate() {
+        let mut fields = 0;
+        let _ = passim::table::try_values::<std::convert::Infallible>(r, |v| {
+            if fields > 0 {
+                out.push(b',');
+            }
+            fields += 1;
+            if v.is_finite() {
+                out.extend_from_slice(buf.format_finite(v).as_bytes());
+            } else {
+                // `NaN`, `inf`, `-inf`: as `Display` writes them.
+                out.extend_from_slice(v.to_string().as_bytes());
+            }
+            Ok(())
+        });
+        out.push(b'\n');
+        if fields != columns.len() {
+            anyhow::bail!(
+                "{}.csv: record {} has {fields} fields, the header {}",
+                run.name,
+                line + 1,
+                columns.len()
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// [`csv_bytes`] as it was written before, every field through the `csv` crate: the
+/// reference the tests compare it with.
+#[cfg(test)]
+fn csv_bytes_through_csv_crate(run: &RunResult) -> Result<Vec<u8>> {
     let mut w = csv::WriterBuilder::new().from_writer(Vec::with_capacity(run.records.len() * 600));
     w.write_record(csv_header(run))?;
     let mut buf = ryu::Buffer::new();
