@@ -307,7 +307,9 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions) -> Re
     let results = pool.install(|| {
         study::run_all(sc, &|r| {
             let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
-            eprintln!("  [{k}/{n}] {}: {}", r.name, output::status_text(&r.outcome.status));
+            // One write: stderr is unbuffered, and `eprintln!` writes each piece.
+            let line = format!("  [{k}/{n}] {}: {}\n", r.name, output::status_text(&r.outcome.status));
+            let _ = std::io::stderr().write_all(line.as_bytes());
             csv_files.send(&format!("{}.csv", r.name), output::csv_bytes(r));
         })
     });

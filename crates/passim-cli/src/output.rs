@@ -52,9 +52,11 @@ pub fn csv_header(run: &RunResult) -> Vec<String> {
 }
 
 /// The CSV text of a run, the values of [`passim::table`]. Numbers are written in their
-/// shortest round-trip form (`ryu`), so the same run gives the same bytes on every machine.
-/// The header goes through the `csv` crate; the rows, numbers that never need quoting, are
-/// written directly (the same bytes as the `csv` crate writes, at about half the cost).
+/// shortest round-trip form, so the same run gives the same bytes on every machine: the text
+/// of `ryu` (which earlier versions used), produced with `zmij`, which finds the same shortest
+/// digits in about half the time and differs only in writing `e+` for a positive exponent
+/// (`1e+16` where `ryu` writes `1e16`), undone here. The header goes through the `csv`
+/// crate; the rows, numbers that never need quoting, are written directly.
 pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
     let columns = csv_header(run);
     let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
@@ -63,7 +65,7 @@ pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
     // About 20 bytes per number.
     let mut out = Vec::with_capacity(header.len() + run.records.len() * columns.len() * 20);
     out.extend_from_slice(&header);
-    let mut buf = ryu::Buffer::new();
+    let mut buf = zmij::Buffer::new();
     for (line, r) in run.records.iter().enumerate() {
         let mut fields = 0;
         let _ = passim::table::try_values::<std::convert::Infallible>(r, |v| {
@@ -72,7 +74,7 @@ pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
             }
             fields += 1;
             if v.is_finite() {
-                out.extend_from_slice(buf.format_finite(v).as_bytes());
+                push_shortest(&mut out, buf.format_finite(v));
             } else {
                 // `NaN`, `inf`, `-inf`: as `Display` writes them.
                 out.extend_from_slice(v.to_string().as_bytes());
@@ -90,6 +92,21 @@ pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
         }
     }
     Ok(out)
+}
+
+/// Appends `zmij`'s text of a number as `ryu` writes it: without the `+` of a positive
+/// exponent, the only difference between the two (`zmij`'s own tests compare them).
+fn push_shortest(out: &mut Vec<u8>, text: &str) {
+    let b = text.as_bytes();
+    // The `+` can only be in the exponent, `e+1` … `e+308`: among the last 5 bytes.
+    let tail = b.len().saturating_sub(5);
+    match b[tail..].iter().position(|&c| c == b'+') {
+        Some(p) => {
+            out.extend_from_slice(&b[..tail + p]);
+            out.extend_from_slice(&b[tail + p + 1..]);
+        }
+        None => out.extend_from_slice(b),
+    }
 }
 
 /// [`csv_bytes`] as it was written before, every field through the `csv` crate: the
@@ -172,4 +189,114 @@ pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
         "units": {"error": "rad", "effort": "N^2 m^2 s"},
         "runs": runs_json,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Every run of the paper's scenario over 0.1 s: all four kinds of controller, so every
+    /// set of columns (with and without `s`, `α̂`, `τ̂`, `V`).
+    fn short_runs() -> Vec<RunResult> {
+        let mut sc = Scenario::from_toml(crate::PAPER_SCENARIO, "paper.toml").unwrap();
+        sc.simulation.horizon = 0.1;
+        (0..sc.runs.len()).map(|i| crate::study::run_one(&sc, i)).collect()
+    }
+
+    /// Sets numbers of every record of `run` from `values`, in turn.
+    fn overwrite(run: &mut RunResult, values: &[f64]) {
+        let mut k = 0;
+        let mut next = || {
+            k += 1;
+            values[k % values.len()]
+        };
+        for r in &mut run.records {
+            r.t = next();
+            r.effort = next();
+            for i in 0..4 {
+                r.tau[i] = next();
+                r.eta[i] = next();
+            }
+            if let Some(l) = r.lyapunov.as_mut() {
+                *l = next();
+            }
+        }
+    }
+
+    #[test]
+    fn the_rows_are_the_bytes_the_csv_crate_writes_for_the_runs() {
+        for run in short_runs() {
+            assert_eq!(
+                csv_bytes(&run).unwrap(),
+                csv_bytes_through_csv_crate(&run).unwrap(),
+                "{}",
+                run.name
+            );
+        }
+    }
+
+    #[test]
+    fn numbers_at_the_edges_are_written_as_ryu_writes_them() {
+        let edges = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.5,
+            0.1,
+            1e-5,
+            1e-7,
+            1.5e-300,
+            5e-324,
+            f64::MIN_POSITIVE,
+            1e15,
+            1e16,
+            1.2345e17,
+            1e22,
+            1e100,
+            -1.7e308,
+            f64::MAX,
+            123456789012345680.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut runs = short_runs();
+        for run in &mut runs {
+            overwrite(run, &edges);
+            assert_eq!(
+                csv_bytes(run).unwrap(),
+                csv_bytes_through_csv_crate(run).unwrap(),
+                "{}",
+                run.name
+            );
+        }
+        let text = String::from_utf8(csv_bytes(&runs[0]).unwrap()).unwrap();
+        for needle in [
+            ",1e16,",
+            ",1e22,",
+            ",-1.7e308,",
+            ",5e-324,",
+            ",NaN,",
+            ",-inf,",
+            ",1.2345e17,",
+        ] {
+            assert!(text.contains(needle), "{needle} in the CSV");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// Any numbers at all (every bit pattern: subnormals, NaN, infinities).
+        #[test]
+        fn any_numbers_are_written_as_ryu_writes_them(
+            bits in prop::collection::vec(any::<u64>(), 1..64),
+            run_index in 0usize..6,
+        ) {
+            let values: Vec<f64> = bits.iter().map(|&b| f64::from_bits(b)).collect();
+            let mut run = short_runs().swap_remove(run_index);
+            overwrite(&mut run, &values);
+            prop_assert_eq!(csv_bytes(&run).unwrap(), csv_bytes_through_csv_crate(&run).unwrap());
+        }
+    }
 }
