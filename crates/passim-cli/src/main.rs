@@ -322,6 +322,8 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions) -> Re
     let mut figures = Vec::new();
     if !args.no_plots {
         let specs = sc.figures_to_draw();
+        // Drawn in parallel, written by the writer thread like the CSVs.
+        let figure_files = dir.files();
         let fig_results: Vec<Result<String>> = pool.install(|| {
             use rayon::prelude::*;
             specs
@@ -333,15 +335,17 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions) -> Re
                         .filter_map(|name| results.iter().find(|r| &r.name == name))
                         .collect();
                     let path = out.join(&f.file);
-                    plots::draw_figure(sc, f, &runs, &path).with_context(|| format!("figure {}", f.file))?;
+                    let bytes =
+                        plots::figure_bytes(sc, f, &runs, &path).with_context(|| format!("figure {}", f.file))?;
+                    figure_files.send(&f.file, Ok(bytes));
                     Ok(f.file.clone())
                 })
                 .collect()
         });
+        drop(figure_files);
+        // The first error in the scenario's order of figures, whatever the threads.
         for f in fig_results {
-            let f = f?;
-            dir.record(&f);
-            figures.push(f);
+            figures.push(f?);
         }
     }
     let report = report::report_markdown(sc, &results, &figures);

@@ -21,7 +21,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::render::{de, write_figure, Area, FAMILY};
+use crate::render::{de, Area, FAMILY};
 use crate::study::RunResult;
 
 /// Size of the time-plot figures (px).
@@ -109,8 +109,17 @@ const ERRORS: [&str; 4] = ["e_R", "e_L", "e_1", "e_2"];
 const TORQUES: [&str; 4] = ["τ_R", "τ_L", "τ1", "τ2"];
 
 /// Draws `spec` from `runs` into `path` (`.svg` or `.png`).
+#[cfg(test)]
 pub fn draw_figure(scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResult], path: &Path) -> Result<()> {
-    write_figure(path, figure_size(scenario, spec.kind), |root| {
+    crate::render::write_figure(path, figure_size(scenario, spec.kind), |root| {
+        draw_on(root, scenario, spec, runs)
+    })
+}
+
+/// The bytes of `spec` drawn from `runs`, in the format of `path`'s extension (`.svg` or
+/// `.png`), for the output directory's writer thread.
+pub fn figure_bytes(scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResult], path: &Path) -> Result<Vec<u8>> {
+    crate::render::figure_bytes(path, figure_size(scenario, spec.kind), |root| {
         draw_on(root, scenario, spec, runs)
     })
 }

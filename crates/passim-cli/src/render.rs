@@ -136,13 +136,18 @@ fn encode_rgb_png(pixmap: &tiny_skia::Pixmap) -> Result<Vec<u8>> {
 
 /// Draws a figure of `size` with `f` and writes it to `path` (SVG or PNG by extension).
 pub(crate) fn write_figure(path: &Path, size: (u32, u32), f: impl FnOnce(&Area) -> Result<()>) -> Result<()> {
+    write_atomic(path, &figure_bytes(path, size, f)?)
+}
+
+/// The bytes of the figure of `size` drawn by `f`, in the format `path`'s extension names
+/// (SVG or PNG).
+pub(crate) fn figure_bytes(path: &Path, size: (u32, u32), f: impl FnOnce(&Area) -> Result<()>) -> Result<Vec<u8>> {
     let format = format_of(path)?;
     let svg = draw_svg(size, f)?;
-    let bytes = match format {
+    Ok(match format {
         Format::Svg => svg.into_bytes(),
         Format::Png => rasterise(&svg)?,
-    };
-    write_atomic(path, &bytes)
+    })
 }
 
 #[cfg(test)]
