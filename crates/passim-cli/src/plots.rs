@@ -1199,6 +1199,7 @@ mod tests {
             v: Vector4::new(8.0 + scale * t.cos(), 2.0, t.cos(), 2.0 * t.sin()),
             v_d: Vector4::new(8.0, 2.0, t.cos(), 2.0 * t.sin()),
             tau: Vector4::new(100.0 * (-20.0 * t).exp() + t.sin(), t.cos(), 10.0, -t),
+            tau_cmd: None,
             tau_dist: if t >= 10.0 {
                 Vector4::new(5.0 * t.cos(), 5.0 * t.sin(), 2.0, 2.0)
             } else {

@@ -221,6 +221,7 @@ impl PyAdaptivePassivity {
             gamma_d: gains("gamma_d", gamma_d)?,
             adapt_parameters,
             adapt_disturbance,
+            robust: None,
         });
         Ok(PyClassInitializer::from(PyController::on(law, robot)?).add_subclass(Self))
     }

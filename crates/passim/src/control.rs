@@ -3,3 +3,4 @@
 
 pub(crate) mod controller;
 pub mod laws;
+pub(crate) mod robust;

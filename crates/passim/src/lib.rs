@@ -89,6 +89,7 @@ pub use control::controller::{
     AdaptivePassivity, AnyController, ComputedTorque, ControlInput, Controller, Diagnostics, GainError, PassivityBased,
     Pid, MAX_CONTROLLER_STATES,
 };
+pub use control::robust::{Robust, RobustError};
 pub use model::dynamics::{RobotModel, UrdfModelWorkspace};
 pub use model::error::ModelError;
 pub use model::params::{parameter_range, Alpha, Geometry, Parameters, ALPHA_NAMES, N_ALPHA, PARAMETER_NAMES};
@@ -101,14 +102,18 @@ pub use model::{
     ArmTrig, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics, Regressor,
     Vector4, Vector5, MIN_PIVOT_RATIO,
 };
+pub use sim::actuators::{Actuators, SaturationObserver};
+pub use sim::friction::Friction;
 pub use sim::inputs::{ParameterPerturbation, TorqueDisturbance};
 pub use sim::reference::{BaseReference, Reference, ReferenceSample};
+pub use sim::sensors::{quantize, standard_normal, SensorState, Sensors};
 pub use sim::signal::{Harmonic, Signal, Wave};
 pub use sim::simulate::{
     Bounded, DivergenceReason, InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings,
     State, Status, StepPoint, STATE_DIM,
 };
 pub use study::metrics::{MetricsObserver, Window, WindowStats};
+pub use study::realism::{ActuatorSection, EffortLimits, FrictionSection, LimitSource, SensorSection};
 pub use study::scenario::{
     FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
     RunSpec, Scenario, ScenarioError, SimulationSection, FIGURE_EXTENSIONS,

@@ -1,9 +1,12 @@
 //! Simulation: the closed loop ([`simulate`]), its integrators ([`integrate`]) and the
 //! time-dependent inputs it is driven by (references, disturbances, perturbations).
 
+pub(crate) mod actuators;
+pub(crate) mod friction;
 pub(crate) mod inputs;
 pub mod integrate;
 pub(crate) mod reference;
+pub(crate) mod sensors;
 pub(crate) mod signal;
 pub(crate) mod simulate;
 pub(crate) mod time_inputs;

@@ -2,6 +2,7 @@
 //! (metrics, settling times, the CSV table).
 
 pub(crate) mod metrics;
+pub(crate) mod realism;
 pub(crate) mod scenario;
 pub(crate) mod settling;
 pub(crate) mod sweep;

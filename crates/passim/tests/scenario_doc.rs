@@ -97,6 +97,23 @@ I_1 = [{ amplitude = 0.02, frequency = 1.25, phase = 0.0, wave = "sin" }]
 I_2 = [{ amplitude = 0.02, frequency = 1.25, phase = 0.0, wave = "sin" }]
 I_2a = [{ amplitude = 0.0, frequency = 1.25, phase = 0.0, wave = "sin" }]
 
+[actuators]
+limit = [60.0, 60.0, 400.0, 200.0]
+rate_limit = [2000.0, 2000.0, 20000.0, 20000.0]
+
+[friction]
+viscous = [0.05, 0.05, 0.5, 0.2]
+coulomb = [0.1, 0.1, 0.5, 0.2]
+smoothing = 0.01
+
+[sensors]
+seed = 1
+noise_eta = [1e-4, 1e-4, 1e-4, 1e-4]
+noise_v = [0.01, 0.01, 0.01, 0.01]
+counts_per_rev = [4096.0, 4096.0, 4096.0, 4096.0]
+delay_samples = 1
+velocity_filter = 0.002
+
 [simulation]
 horizon = 2.0
 step = 0.001
@@ -127,7 +144,22 @@ controller = { type = "pbc", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20
 name = "apbc"
 disturbance = true
 perturbation = true
-controller = { type = "apbc", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], adapt_parameters = true, adapt_disturbance = false }
+actuators = true
+friction = true
+sensors = true
+controller = { type = "apbc", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], adapt_parameters = true, adapt_disturbance = false, robust = { kind = "e-mod", sigma = 0.01 } }
+
+[[run]]
+name = "apbc-sigma"
+controller = { type = "apbc", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], robust = { kind = "sigma", sigma = 0.05 } }
+
+[[run]]
+name = "apbc-dead-zone"
+controller = { type = "apbc", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], robust = { kind = "dead-zone", width = 0.01 } }
+
+[[run]]
+name = "apbc-projection"
+controller = { type = "apbc", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], robust = { kind = "projection", lower = [6.0, 6.0, 1.0, 0.6, 0.06, 0.06], upper = [24.0, 24.0, 4.0, 2.4, 0.24, 0.24] } }
 
 [[run]]
 name = "ct"
@@ -237,6 +269,13 @@ fn dopri5_variant() -> String {
     let sim = v["simulation"].as_table_mut().unwrap();
     sim.insert("integrator".into(), Value::String("dopri5".into()));
     sim.insert("sample_period".into(), Value::Float(0.0));
+    // Continuous-time control has no rate limit and no sensors.
+    v["actuators"].as_table_mut().unwrap().remove("rate_limit");
+    for run in v["run"].as_array_mut().unwrap() {
+        run.as_table_mut()
+            .unwrap()
+            .insert("sensors".into(), Value::Boolean(false));
+    }
     toml::to_string(&v).unwrap()
 }
 

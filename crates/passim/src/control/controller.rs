@@ -269,6 +269,9 @@ pub struct AdaptivePassivity {
     /// Adapt `τ̂_p` (eq. 30).
     #[serde(default = "yes")]
     pub adapt_disturbance: bool,
+    /// Robust modification of the adaptive law (none: the paper's pure integrators).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<crate::Robust>,
 }
 
 fn yes() -> bool {
@@ -317,6 +320,7 @@ impl Controller for AdaptivePassivity {
     fn control(&self, u: &ControlInput<'_>, z: &[f64], z_dot: &mut [f64]) -> Vector4 {
         let mut tau = Vector4::zeros();
         let adapt = self.adaptation();
+        let mut b = u.buffers();
         laws::apbc(
             u.robot,
             &self.gamma,
@@ -325,9 +329,13 @@ impl Controller for AdaptivePassivity {
             &u.tracking(),
             z,
             z_dot,
-            &mut u.buffers(),
+            &mut b,
             &mut tau,
         );
+        // Robust adaptation (issue: actuator/sensor realism): modifies the rates only.
+        if let Some(r) = &self.robust {
+            laws::robust_rates(r, &adapt, u.nominal.as_slice(), b.s.as_slice(), z, z_dot);
+        }
         tau
     }
     fn diagnostics(&self, u: &ControlInput<'_>, z: &[f64]) -> Diagnostics {

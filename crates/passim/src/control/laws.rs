@@ -224,6 +224,50 @@ pub fn apbc<M: RobotModel>(
     }
 }
 
+/// The robust modification `robust` of the adaptive rates `z_dot = [α̂̇, τ̂̇_p]` that
+/// [`apbc`] wrote (see [`crate::Robust`]): `alpha0` is the nominal `α` (length `p`), `s`
+/// the sliding variable (length `n`), `z = [α̂, τ̂_p]`. Only the adapted parts change.
+pub fn robust_rates(
+    robust: &crate::Robust,
+    adapt: &Adaptation<'_>,
+    alpha0: &[f64],
+    s: &[f64],
+    z: &[f64],
+    z_dot: &mut [f64],
+) {
+    let (p, n) = (alpha0.len(), s.len());
+    let s_norm = s.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let leak = |sigma: f64, z_dot: &mut [f64]| {
+        if adapt.parameters {
+            for k in 0..p {
+                let g = adapt.gamma_alpha.get(k).copied().unwrap_or(0.0);
+                z_dot[k] -= g * sigma * (z[k] - alpha0[k]);
+            }
+        }
+        if adapt.disturbance {
+            for i in 0..n {
+                z_dot[p + i] -= adapt.gamma_d[i] * sigma * z[p + i];
+            }
+        }
+    };
+    match robust {
+        crate::Robust::Sigma { sigma } => leak(*sigma, z_dot),
+        crate::Robust::EMod { sigma } => leak(*sigma * s_norm, z_dot),
+        crate::Robust::DeadZone { width } => {
+            if s_norm <= *width {
+                z_dot[..p + n].fill(0.0);
+            }
+        }
+        crate::Robust::Projection { lower, upper } => {
+            for k in 0..p.min(lower.len()).min(upper.len()) {
+                if (z[k] >= upper[k] && z_dot[k] > 0.0) || (z[k] <= lower[k] && z_dot[k] < 0.0) {
+                    z_dot[k] = 0.0;
+                }
+            }
+        }
+    }
+}
+
 /// Computed torque: `τ = D̂(v̇_d − kd ė − kp e) + F̂ v + N̂` with the nominal `α`.
 #[inline]
 #[allow(clippy::too_many_arguments)]

@@ -33,6 +33,13 @@ pub struct Plant {
     pub disturbance: Option<TorqueDisturbance>,
     /// Time-varying parameters, if applied.
     pub perturbation: Option<ParameterPerturbation>,
+    /// Torque and rate limits of the actuators, if applied (see [`crate::Actuators`]).
+    pub actuators: Option<crate::Actuators>,
+    /// Friction in the plant, unknown to the controller, if applied.
+    pub friction: Option<crate::Friction>,
+    /// What the controller measures, if not the true state (sampled-data control only;
+    /// see [`crate::Sensors`]).
+    pub sensors: Option<crate::Sensors>,
 }
 
 impl Plant {
@@ -231,8 +238,12 @@ pub struct Record {
     pub v: Vector4,
     /// `v_d`.
     pub v_d: Vector4,
-    /// Controller output `τ` (without the disturbance).
+    /// The torque the plant receives `τ` (without the disturbance): the controller's
+    /// command after the actuator limits, where there are any.
     pub tau: Vector4,
+    /// The controller's command, when actuators are limited (`None` otherwise: then the
+    /// plant receives the command, `tau`).
+    pub tau_cmd: Option<Vector4>,
     /// External disturbance torque.
     pub tau_dist: Vector4,
     /// The plant's true `α` at `t`.
@@ -255,6 +266,7 @@ impl Record {
             && [&self.eta, &self.eta_d, &self.v, &self.v_d, &self.tau, &self.tau_dist]
                 .iter()
                 .all(|v| v.iter().all(|x| x.is_finite()))
+            && self.tau_cmd.is_none_or(|v| v.iter().all(|x| x.is_finite()))
             && self.q.iter().all(|x| x.is_finite())
             && self.alpha.iter().all(|x| x.is_finite())
             && d.s.is_none_or(|v| v.iter().all(|x| x.is_finite()))
@@ -310,7 +322,10 @@ pub struct Outcome {
 
 #[derive(Clone, Copy)]
 struct Held {
+    /// The torque the plant receives (the command after the actuator stage).
     tau: Vector4,
+    /// The controller's command.
+    cmd: Vector4,
     z_dot: [f64; MAX_CONTROLLER_STATES],
 }
 
@@ -378,7 +393,27 @@ impl<'a, C: Controller> Simulation<'a, C> {
         let tau = self
             .controller
             .control(input, &x.as_slice()[CTRL..CTRL + n], &mut z_dot[..n]);
-        Held { tau, z_dot }
+        Held { tau, cmd: tau, z_dot }
+    }
+
+    /// Actuator stage, continuous-time control: the plant receives the saturated command.
+    #[inline]
+    fn saturated(&self, mut h: Held) -> Held {
+        if let Some(a) = &self.plant.actuators {
+            a.saturate(h.cmd.as_slice(), h.tau.as_mut_slice());
+        }
+        h
+    }
+
+    /// Actuator stage, sampled-data control: saturation and rate limit over one sample
+    /// from the torque applied over the previous sample (0 before the first).
+    #[inline]
+    fn actuated(&self, mut h: Held, previous: Option<&Held>, period: f64) -> Held {
+        if let Some(a) = &self.plant.actuators {
+            let prev = previous.map_or(Vector4::zeros(), |p| p.tau);
+            a.sample(h.cmd.as_slice(), prev.as_slice(), period, h.tau.as_mut_slice());
+        }
+        h
     }
 
     /// The closed-loop right-hand side; `None` where `D` is singular.
@@ -387,10 +422,17 @@ impl<'a, C: Controller> Simulation<'a, C> {
         let u = &self.input(t, x, ts);
         let h = match held {
             Some(h) => *h,
-            None => self.control(u, x),
+            None => self.saturated(self.control(u, x)),
         };
         let (d, bias) = self.plant.robot.mass_and_bias(&u.trig, &u.v, &ts.alpha);
-        let vdot = solve_spd(&d, &(h.tau + ts.dist - bias)).ok()?;
+        let mut force = h.tau + ts.dist - bias;
+        // Friction stage: the plant's friction, unknown to the controller.
+        if let Some(f) = &self.plant.friction {
+            for k in 0..4 {
+                force[k] -= f.torque(k, u.v[k]);
+            }
+        }
+        let vdot = solve_spd(&d, &force).ok()?;
         let r = self.plant.robot.geometry.r;
         let speed = 0.5 * r * (u.v[0] + u.v[1]);
         let (s, c) = crate::sin_cos(u.q[2]);
@@ -417,9 +459,9 @@ impl<'a, C: Controller> Simulation<'a, C> {
 
     fn record(&self, t: f64, x: &State, held: Option<&Held>, ts: &TimeSample) -> Record {
         let u = &self.input(t, x, ts);
-        let tau = match held {
-            Some(h) => h.tau,
-            None => self.control(u, x).tau,
+        let h = match held {
+            Some(h) => *h,
+            None => self.saturated(self.control(u, x)),
         };
         let n = self.controller.n_states();
         let z = &x.as_slice()[CTRL..CTRL + n];
@@ -431,7 +473,8 @@ impl<'a, C: Controller> Simulation<'a, C> {
             eta_d: u.reference.eta,
             v: u.v,
             v_d: u.reference.v,
-            tau,
+            tau: h.tau,
+            tau_cmd: self.plant.actuators.as_ref().map(|_| h.cmd),
             tau_dist: dist,
             alpha,
             diagnostics: self.controller.diagnostics(u, z),
@@ -529,12 +572,27 @@ impl<'a, C: Controller> Simulation<'a, C> {
         };
         let mut x = self.initial_state();
         let mut held: Option<Held> = None;
+        // Sensor stage: its noise stream and delay line, made once per run.
+        let mut sensors = self
+            .plant
+            .sensors
+            .as_ref()
+            .zip(st.sample_period)
+            .map(|(s, p)| crate::SensorState::new(s, 4, p));
         // k = n_steps only samples the final instant; every other k also takes a step.
         for k in 0..=n_steps {
             let t = time(k);
             if let Some(m) = hold_every {
                 if k % m == 0 {
-                    held = Some(self.control(&self.input(t, &x, &at(t)), &x));
+                    // The controller sees the measured η, v (its own state z is exact).
+                    let mut xm = x;
+                    if let Some(s) = sensors.as_mut() {
+                        let (eta, v) = xm.as_mut_slice()[2..10].split_at_mut(4);
+                        s.measure(&x.as_slice()[2..6], &x.as_slice()[6..10], eta, v);
+                    }
+                    let command = self.control(&self.input(t, &xm, &at(t)), &x);
+                    let period = st.sample_period.unwrap_or(h);
+                    held = Some(self.actuated(command, held.as_ref(), period));
                 }
             }
             observer.observe_step(&self.step_point(t, &x, &at(t)));
@@ -673,7 +731,8 @@ mod tests {
 
     #[test]
     fn only_rates_and_tracking_errors_are_bounded() {
-        let mut sc = crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
+        let mut sc =
+            crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
         sc.simulation.divergence_bound = 10.0;
         let plant = sc.plant(&sc.runs[0]);
         let sim = sc.simulation(0, &plant);

@@ -12,6 +12,7 @@ use std::collections::BTreeSet;
 use serde::{Deserialize, Serialize};
 
 use crate::sim::integrate::Dopri5Settings;
+use crate::study::realism::{ActuatorSection, FrictionSection, RealismCheck, SensorSection};
 use crate::{
     AnyController, Controller, InitialState, Method, MobileManipulator, ModelKind, ParameterPerturbation, Parameters,
     Plant, Reference, SimulationSettings, TorqueDisturbance, Window,
@@ -298,6 +299,15 @@ pub struct RunSpec {
     /// Apply `[perturbation]`.
     #[serde(default)]
     pub perturbation: bool,
+    /// Apply `[actuators]` (limits on the torque the plant receives).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub actuators: bool,
+    /// Apply `[friction]` (in the plant, unknown to the controller).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub friction: bool,
+    /// Apply `[sensors]` (the controller sees the measured state).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub sensors: bool,
     /// The controller and its gains (`type = "pid" | "pbc" | "apbc" | "computed-torque"`).
     pub controller: AnyController,
 }
@@ -326,6 +336,15 @@ pub struct Scenario {
     /// Parameter variation (applied in runs with `perturbation = true`).
     #[serde(default)]
     pub perturbation: ParameterPerturbation,
+    /// Actuator limits (applied in runs with `actuators = true`).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub actuators: ActuatorSection,
+    /// Friction (applied in runs with `friction = true`).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub friction: FrictionSection,
+    /// Sensors (applied in runs with `sensors = true`).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub sensors: SensorSection,
     /// Integration and output.
     pub simulation: SimulationSection,
     /// Metric windows.
@@ -340,6 +359,14 @@ pub struct Scenario {
     /// The claims the report checks.
     #[serde(default)]
     pub report: Option<ReportSection>,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_default<T: Default + PartialEq>(v: &T) -> bool {
+    *v == T::default()
 }
 
 /// A number for messages: plain, or in exponent form when it is very large or small.
@@ -921,6 +948,54 @@ impl Scenario {
                 }
             }
         }
+        // Robust adaptation and the realism sections.
+        for (i, r) in self.runs.iter().enumerate() {
+            let AnyController::Apbc(c) = &r.controller else {
+                continue;
+            };
+            let Some(robust) = &c.robust else { continue };
+            let alpha0 = self.model.params.alpha();
+            let key = |k: &str| format!("run[{i}].controller.robust.{k}");
+            match robust.validate(&alpha0.as_slice()[..n_alpha], sim.divergence_bound) {
+                Ok(()) => {}
+                Err(crate::RobustError::OutOfRange { key: k, value, allowed }) => {
+                    return Err(bad(&key(&k), num(value), &allowed));
+                }
+                Err(crate::RobustError::Length {
+                    key: k,
+                    entries,
+                    needed,
+                }) => {
+                    return Err(ScenarioError::Length {
+                        file: file.to_string(),
+                        key: key(&k),
+                        entries,
+                        needed,
+                        needed_by: format!("model `{}`", self.model.name.name()),
+                        per: format!(
+                            "parameter: {}",
+                            crate::ALPHA_NAMES[..needed.min(crate::N_ALPHA)].join(", ")
+                        ),
+                    });
+                }
+            }
+        }
+        RealismCheck {
+            file,
+            actuators: &self.actuators,
+            friction: &self.friction,
+            sensors: &self.sensors,
+            used: [
+                self.runs.iter().any(|r| r.actuators),
+                self.runs.iter().any(|r| r.friction),
+                self.runs.iter().any(|r| r.sensors),
+            ],
+            n: 4,
+            model: self.model.name.name(),
+            sample_period: sim.sample_period,
+            horizon: sim.horizon,
+        }
+        .validate()?;
         if let Some(rep) = &self.report {
             for (key, name) in [
                 ("report.pid_nominal", &rep.pid_nominal),
@@ -1111,6 +1186,13 @@ impl Scenario {
             alpha: self.model.params.alpha().component_mul(&self.plant.factors()),
             disturbance: run.disturbance.then(|| self.disturbance.clone()),
             perturbation: run.perturbation.then(|| self.perturbation.clone()),
+            actuators: if run.actuators {
+                self.actuators.actuators()
+            } else {
+                None
+            },
+            friction: run.friction.then(|| self.friction.friction()),
+            sensors: run.sensors.then(|| self.sensors.sensors(4)),
         }
     }
 

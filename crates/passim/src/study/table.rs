@@ -3,7 +3,8 @@
 //! Python bindings) agree column for column.
 //!
 //! The columns are `t`, `η`, `η_d`, `e = η − η_d`, `τ`, the base pose `x, y, θ`, `v`,
-//! `v_d`, `τ_dist`, then what the controller exposes (`s`, `α̂`, `τ̂_p`, the Lyapunov
+//! `v_d`, `τ_dist`, the command `τ_cmd` when the actuators are limited (`τ` is then the
+//! torque the plant receives), then what the controller exposes (`s`, `α̂`, `τ̂_p`, the Lyapunov
 //! function) and the accumulated effort.
 
 use crate::{Record, ALPHA_NAMES};
@@ -27,6 +28,9 @@ pub fn columns(first: Option<&Record>) -> Vec<String> {
     h.extend(JOINTS.iter().map(|j| format!("omega_{j}")));
     h.extend(JOINTS.iter().map(|j| format!("omega_{j}_d")));
     h.extend(JOINTS.iter().map(|j| format!("tau_dist_{j}")));
+    if first.is_some_and(|r| r.tau_cmd.is_some()) {
+        h.extend(JOINTS.iter().map(|j| format!("tau_cmd_{j}")));
+    }
     if first.is_some_and(|r| r.diagnostics.s.is_some()) {
         h.extend(JOINTS.iter().map(|j| format!("s_{j}")));
     }
@@ -55,6 +59,9 @@ pub fn try_values<E>(r: &Record, mut field: impl FnMut(f64) -> Result<(), E>) ->
         field(v)?;
     }
     for v in r.v.iter().chain(r.v_d.iter()).chain(r.tau_dist.iter()) {
+        field(*v)?;
+    }
+    for v in r.tau_cmd.iter().flat_map(|c| c.iter()) {
         field(*v)?;
     }
     for v in r.diagnostics.s.iter().flat_map(|s| s.iter()) {
@@ -88,7 +95,8 @@ mod tests {
 
     #[test]
     fn every_controller_has_one_value_per_column() {
-        let mut sc = crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
+        let mut sc =
+            crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
         sc.simulation.horizon = 0.05;
         for i in 0..sc.runs.len() {
             let mut records = Vec::new();
@@ -107,7 +115,8 @@ mod tests {
 
     #[test]
     fn adaptive_runs_carry_their_estimates() {
-        let mut sc = crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
+        let mut sc =
+            crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
         sc.simulation.horizon = 0.02;
         let i = sc.run_index("apbc-nominal").unwrap();
         let mut records = Vec::new();
