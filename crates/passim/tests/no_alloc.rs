@@ -91,3 +91,42 @@ fn sampled_data_runs_allocate_nothing() {
 fn dopri5_runs_allocate_nothing() {
     check("paper.toml", IntegratorName::Dopri5, 0.0);
 }
+
+/// With actuators, friction and sensors, the sensors' delay line and filter are made once
+/// per run: the count does not grow with the horizon (nothing per step).
+#[test]
+fn realistic_runs_allocate_once_per_run_not_per_step() {
+    let path = format!("{}/../../scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    text = text.replace("sample_period = 0.0 ", "sample_period = 0.001 ");
+    text.push_str(
+        "\n[actuators]\nlimit = [6.0, 6.0, 40.0, 20.0]\nrate_limit = [200.0, 200.0, 2000.0, 2000.0]\n\
+         [friction]\nviscous = [0.05, 0.05, 0.5, 0.2]\ncoulomb = [0.1, 0.1, 0.5, 0.2]\n\
+         [sensors]\nseed = 3\nnoise_eta = [1e-4, 1e-4, 1e-4, 1e-4]\nnoise_v = [0.01, 0.01, 0.01, 0.01]\n\
+         counts_per_rev = [4096.0, 4096.0, 4096.0, 4096.0]\ndelay_samples = 2\nvelocity_filter = 0.002\n",
+    );
+    let mut sc = Scenario::from_toml(&text, &path).unwrap();
+    assert_eq!(sc.simulation.sample_period, 0.001);
+    for r in &mut sc.runs {
+        r.actuators = true;
+        r.friction = true;
+        r.sensors = true;
+    }
+    let mut counts = Vec::new();
+    for horizon in [1.0, 3.0] {
+        sc.simulation.horizon = horizon;
+        for w in &mut sc.metrics.windows {
+            w.start = w.start.min(0.5);
+            w.end = w.end.min(horizon);
+        }
+        let i = sc.run_index("apbc-nominal").unwrap();
+        let plant = sc.plant(&sc.runs[i]);
+        let sim = sc.simulation(i, &plant);
+        let mut metrics = MetricsObserver::new(&sc.metrics.windows);
+        let (n, outcome) = allocations_during(|| sim.run(&mut metrics));
+        assert_eq!(outcome.unwrap().status, Status::Completed);
+        counts.push(n);
+    }
+    assert_eq!(counts[0], counts[1], "allocations grow with the horizon: {counts:?}");
+    assert!(counts[0] <= 3, "{counts:?}");
+}
