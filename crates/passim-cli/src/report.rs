@@ -204,6 +204,7 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
             }
         }
     }
+    realism(&mut s, scenario, runs);
     if let Some(rep) = &scenario.report {
         claims(&mut s, scenario, rep, runs);
     }
@@ -220,6 +221,97 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
         }
     }
     s
+}
+
+/// The sections of a study on the robot as it really is: time spent at the actuator limits
+/// (runs with limited actuators), and the drift of the adaptive estimates (`apbc` runs, in
+/// a scenario where some run has limits, friction or sensors, or a robust adaptation).
+fn realism(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
+    use passim::{AnyController, DriftObserver, Observer, SaturationObserver};
+    let limited: Vec<&RunResult> = runs
+        .iter()
+        .filter(|r| r.records.first().is_some_and(|x| x.tau_cmd.is_some()))
+        .collect();
+    if !limited.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n## Actuator limits\n\nTime each coordinate's applied torque differed from the command \
+             (saturated or rate limited), counted at the output records, and its share of the run.\n\n\
+             | run | θ_R | θ_L | θ1 | θ2 |\n|---|---|---|---|---|"
+        );
+        for r in limited {
+            let mut sat = SaturationObserver::new();
+            for x in &r.records {
+                sat.observe(x);
+            }
+            let total = sat.time_observed();
+            let cells: Vec<String> = sat
+                .time_limited()
+                .iter()
+                .map(|t| {
+                    format!(
+                        "{} s ({} %)",
+                        fixed(*t, 2),
+                        fixed(100.0 * t / total.max(f64::MIN_POSITIVE), 1)
+                    )
+                })
+                .collect();
+            let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
+        }
+    }
+    let realistic = scenario.runs.iter().any(|r| {
+        r.actuators || r.friction || r.sensors || matches!(&r.controller, AnyController::Apbc(c) if c.robust.is_some())
+    });
+    let adaptive: Vec<&RunResult> = runs
+        .iter()
+        .filter(|r| r.records.first().is_some_and(|x| x.diagnostics.alpha_hat.is_some()))
+        .collect();
+    let windows = &scenario.metrics.windows;
+    let (Some(first), Some(last)) = (windows.first(), windows.last()) else {
+        return;
+    };
+    if !realistic || adaptive.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\n## Adaptive estimates\n\n‖α̂‖ at t = 0 and at the end of each window; its drift rate, the \
+         least-squares slope of ‖α̂(t)‖ over the last window ({}); the largest ‖τ̂_p‖; and the largest \
+         tracking error ‖e‖ after the first window ({}), with its time: a burst shows as a late, large ‖e‖.\n",
+        last.name, first.name
+    );
+    let mut head = String::from("| run | ‖α̂(0)‖ |");
+    let mut rule = String::from("|---|---|");
+    for w in windows {
+        let _ = write!(head, " ‖α̂({})‖ |", fixed(w.end, 0));
+        rule.push_str("---|");
+    }
+    head.push_str(" drift [1/s] | max ‖τ̂_p‖ [N·m] | max ‖e‖ [rad] | at t [s] |");
+    rule.push_str("---|---|---|---|");
+    let _ = writeln!(s, "{head}\n{rule}");
+    for r in adaptive {
+        let norm_at = |t: f64| {
+            r.records
+                .iter()
+                .take_while(|x| x.t <= t + 1e-9)
+                .last()
+                .and_then(|x| x.diagnostics.alpha_hat)
+                .map_or(f64::NAN, |a| a.norm())
+        };
+        let mut cells = vec![e3(norm_at(0.0))];
+        cells.extend(windows.iter().map(|w| e3(norm_at(w.end))));
+        let mut drift = DriftObserver::new(last.start);
+        for x in &r.records {
+            drift.observe(x);
+        }
+        let mut burst = DriftObserver::new(first.end);
+        for x in &r.records {
+            burst.observe(x);
+        }
+        let (e, at) = burst.largest_error();
+        cells.extend([e3(drift.alpha_hat_drift()), e3(drift.maxima().1), e3(e), fixed(at, 2)]);
+        let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
+    }
 }
 
 // One row per coordinate, indexing several per-coordinate arrays at once.

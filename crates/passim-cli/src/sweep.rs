@@ -167,6 +167,17 @@ fn run_controller(plan: &SweepPlan, pos: usize) -> &'static str {
     plan.base.runs[plan.runs[pos]].controller.name()
 }
 
+/// Whether the sweep records the drift of the adaptive estimates: when a run of the base
+/// scenario has `sensors = true` (a study of the robot as it really is).
+fn has_drift(plan: &SweepPlan) -> bool {
+    plan.base.runs.iter().any(|r| r.sensors)
+}
+
+/// The drift columns, after the windows' (see [`passim::DriftObserver`]): the slope of
+/// `‖α̂(t)‖` over the last metric window, the largest `‖α̂‖` and `‖τ̂_p‖` (empty for runs
+/// without estimates).
+const DRIFT_COLUMNS: [&str; 3] = ["alpha_hat_drift", "alpha_hat_max", "tau_hat_max"];
+
 /// The metric columns (after the fixed ones), in row order.
 fn metric_columns(plan: &SweepPlan) -> Vec<String> {
     let mut cols = Vec::new();
@@ -177,7 +188,27 @@ fn metric_columns(plan: &SweepPlan) -> Vec<String> {
             }
         }
     }
+    if has_drift(plan) {
+        cols.extend(DRIFT_COLUMNS.map(String::from));
+    }
     cols
+}
+
+/// The metrics and the drift of the estimates, from one run.
+struct SampleObserver {
+    metrics: MetricsObserver,
+    drift: Option<passim::DriftObserver>,
+}
+
+impl passim::Observer for SampleObserver {
+    fn observe(&mut self, r: &passim::Record) {
+        if let Some(d) = &mut self.drift {
+            d.observe(r);
+        }
+    }
+    fn observe_step(&mut self, p: &passim::StepPoint) {
+        self.metrics.observe_step(p);
+    }
 }
 
 fn header(plan: &SweepPlan) -> Vec<String> {
@@ -579,6 +610,24 @@ fn summary_md(plan: &SweepPlan, rows: &[Row], runs: &[RunSummary], figures: &[St
             sig(effort[1])
         ));
     }
+    if has_drift(plan) {
+        let k = metric_columns(plan).len() - DRIFT_COLUMNS.len();
+        s.push_str(&format!(
+            "\n## Drift of the adaptive estimates: p5 / median / p95 / max\n\nThe drift is the \
+             least-squares slope of ‖α̂(t)‖ over the last metric window (`{}`), per second.\n\n\
+             | run | drift of ‖α̂‖ [1/s] | max ‖α̂‖ | max ‖τ̂_p‖ [N·m] |\n|---|---:|---:|---:|\n",
+            plan.base.metrics.windows.last().map_or("", |w| w.name.as_str())
+        ));
+        for r in runs {
+            let cells: Vec<String> = (0..3)
+                .map(|c| {
+                    let q = &r.metrics[k + c].1;
+                    format!("{} / {} / {} / {}", sig(q[0]), sig(q[1]), sig(q[2]), sig(q[3]))
+                })
+                .collect();
+            s.push_str(&format!("| {} | {} |\n", r.name, cells.join(" | ")));
+        }
+    }
     if !figures.is_empty() {
         s.push_str("\n## Figures\n\n");
         for f in figures {
@@ -736,14 +785,23 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
             .par_iter()
             .map(|&(i, pos)| {
                 let (values, sc) = &built[i];
-                let mut m = MetricsObserver::new(&sc.metrics.windows);
-                let outcome = sc.simulate(plan.runs[pos], &mut m);
+                let from = sc.metrics.windows.last().map_or(0.0, |w| w.start);
+                let mut obs = SampleObserver {
+                    metrics: MetricsObserver::new(&sc.metrics.windows),
+                    drift: has_drift(plan).then(|| passim::DriftObserver::new(from)),
+                };
+                let outcome = sc.simulate(plan.runs[pos], &mut obs);
+                let m = obs.metrics;
                 let stats = m.stats();
                 let success = plan.succeeded(&outcome.status, &stats);
-                let mut metrics = Vec::with_capacity(stats.len() * 8);
+                let mut metrics = Vec::with_capacity(stats.len() * 8 + 3);
                 for w in &stats {
                     metrics.extend(w.rms);
                     metrics.extend(w.max_abs);
+                }
+                if let Some(d) = obs.drift {
+                    let (a, t) = d.maxima();
+                    metrics.extend([d.alpha_hat_drift(), a, t]);
                 }
                 Row {
                     sample: samples[i],

@@ -112,6 +112,7 @@ pub use sim::simulate::{
     Bounded, DivergenceReason, InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings,
     State, Status, StepPoint, STATE_DIM,
 };
+pub use study::drift::DriftObserver;
 pub use study::metrics::{MetricsObserver, Window, WindowStats};
 pub use study::realism::{ActuatorSection, EffortLimits, FrictionSection, LimitSource, SensorSection};
 pub use study::scenario::{

@@ -1,6 +1,7 @@
 //! Studies: scenario files, sweeps, and the observers that turn a run into numbers
 //! (metrics, settling times, the CSV table).
 
+pub(crate) mod drift;
 pub(crate) mod metrics;
 pub(crate) mod realism;
 pub(crate) mod scenario;

@@ -108,6 +108,7 @@ smoothing = 0.01
 
 [sensors]
 seed = 1
+noise_scale = 1.0
 noise_eta = [1e-4, 1e-4, 1e-4, 1e-4]
 noise_v = [0.01, 0.01, 0.01, 0.01]
 counts_per_rev = [4096.0, 4096.0, 4096.0, 4096.0]

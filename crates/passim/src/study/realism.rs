@@ -61,11 +61,13 @@ impl Default for FrictionSection {
 }
 
 /// `[sensors]`: what the controllers measure.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SensorSection {
     /// Seed of the noise.
     pub seed: u64,
+    /// Factor on every standard deviation (1 = as written; swept in noise studies).
+    pub noise_scale: f64,
     /// Position noise standard deviation per coordinate (rad, ≥ 0); empty = none.
     pub noise_eta: Vec<f64>,
     /// Rate noise standard deviation per coordinate (rad/s, ≥ 0); empty = none.
@@ -198,6 +200,9 @@ impl RealismCheck<'_> {
                     "a sample period > 0 for runs with sensors = true (noise is drawn once per control sample)",
                 ));
             }
+            if !(s.noise_scale.is_finite() && s.noise_scale >= 0.0) {
+                return Err(self.bad("sensors.noise_scale", s.noise_scale.to_string(), "a finite number >= 0"));
+            }
             if !s.noise_eta.is_empty() {
                 self.list("sensors.noise_eta", &s.noise_eta, false, "rad, a standard deviation")?;
             }
@@ -263,10 +268,30 @@ impl FrictionSection {
     }
 }
 
+impl Default for SensorSection {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            noise_scale: 1.0,
+            noise_eta: Vec::new(),
+            noise_v: Vec::new(),
+            counts_per_rev: None,
+            delay_samples: 0,
+            velocity_filter: None,
+        }
+    }
+}
+
 impl SensorSection {
     /// The simulation's sensors for `n` coordinates (empty noise lists are zeros).
     pub fn sensors(&self, n: usize) -> crate::Sensors {
-        let or_zeros = |v: &Vec<f64>| if v.is_empty() { vec![0.0; n] } else { v.clone() };
+        let or_zeros = |v: &Vec<f64>| {
+            if v.is_empty() {
+                vec![0.0; n]
+            } else {
+                v.iter().map(|x| x * self.noise_scale).collect()
+            }
+        };
         crate::Sensors {
             seed: self.seed,
             noise_eta: or_zeros(&self.noise_eta),

@@ -1,0 +1,139 @@
+//! How the adaptive estimates move over a run: the drift of `‖α̂‖` and `‖τ̂_p‖` (the
+//! textbook failure of pure adaptive integrators under noise and bounded disturbances,
+//! Ioannou & Sun ch. 8) and the bursts of tracking error that come with it.
+
+use crate::{Observer, Record};
+
+/// Least-squares line through `(t, y)` points, accumulated without storing them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Line {
+    n: f64,
+    st: f64,
+    sy: f64,
+    stt: f64,
+    sty: f64,
+}
+
+impl Line {
+    fn add(&mut self, t: f64, y: f64) {
+        self.n += 1.0;
+        self.st += t;
+        self.sy += y;
+        self.stt += t * t;
+        self.sty += t * y;
+    }
+
+    /// The slope; NaN with fewer than two distinct times.
+    fn slope(&self) -> f64 {
+        let d = self.n * self.stt - self.st * self.st;
+        if self.n < 2.0 || d <= 0.0 {
+            f64::NAN
+        } else {
+            (self.n * self.sty - self.st * self.sy) / d
+        }
+    }
+}
+
+/// Observes the records of a run from `from` (s) on: the drift rate of `‖α̂‖` and of
+/// `‖τ̂_p‖` (least-squares slopes over the records at `t ≥ from`, 1/s times their units),
+/// their largest values, and the largest tracking error `‖e‖` with its time. A run without
+/// estimates (not `apbc`) reports NaN for them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriftObserver {
+    from: f64,
+    alpha: Line,
+    tau: Line,
+    alpha_first: f64,
+    alpha_last: f64,
+    alpha_max: f64,
+    tau_max: f64,
+    error_max: (f64, f64),
+}
+
+impl DriftObserver {
+    /// An observer that fits the drift over `t ≥ from`.
+    pub fn new(from: f64) -> Self {
+        Self {
+            from,
+            alpha: Line::default(),
+            tau: Line::default(),
+            alpha_first: f64::NAN,
+            alpha_last: f64::NAN,
+            alpha_max: f64::NAN,
+            tau_max: f64::NAN,
+            error_max: (0.0, f64::NAN),
+        }
+    }
+
+    /// Slope of `‖α̂(t)‖` over `t ≥ from` (units of `α̂` per second).
+    pub fn alpha_hat_drift(&self) -> f64 {
+        self.alpha.slope()
+    }
+
+    /// Slope of `‖τ̂_p(t)‖` over `t ≥ from` (N·m/s).
+    pub fn tau_hat_drift(&self) -> f64 {
+        self.tau.slope()
+    }
+
+    /// `‖α̂‖` at the first and the last record at `t ≥ from`.
+    pub fn alpha_hat_span(&self) -> (f64, f64) {
+        (self.alpha_first, self.alpha_last)
+    }
+
+    /// Largest `‖α̂‖` and `‖τ̂_p‖` over the whole run.
+    pub fn maxima(&self) -> (f64, f64) {
+        (self.alpha_max, self.tau_max)
+    }
+
+    /// Largest `‖e‖` over `t ≥ from` and its time.
+    pub fn largest_error(&self) -> (f64, f64) {
+        self.error_max
+    }
+}
+
+impl Observer for DriftObserver {
+    fn observe(&mut self, r: &Record) {
+        let d = &r.diagnostics;
+        let fmax = |m: f64, x: f64| if m.is_nan() || x > m { x } else { m };
+        if let Some(a) = d.alpha_hat {
+            let n = a.norm();
+            self.alpha_max = fmax(self.alpha_max, n);
+            if r.t >= self.from {
+                self.alpha.add(r.t, n);
+                if self.alpha_first.is_nan() {
+                    self.alpha_first = n;
+                }
+                self.alpha_last = n;
+            }
+        }
+        if let Some(tau) = d.tau_hat {
+            let n = tau.norm();
+            self.tau_max = fmax(self.tau_max, n);
+            if r.t >= self.from {
+                self.tau.add(r.t, n);
+            }
+        }
+        if r.t >= self.from {
+            let e = r.error().norm();
+            if self.error_max.1.is_nan() || e > self.error_max.0 {
+                self.error_max = (e, r.t);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slope_of_a_line_is_exact() {
+        let mut l = Line::default();
+        for k in 0..100 {
+            let t = k as f64 * 0.1;
+            l.add(t, 3.0 - 0.25 * t);
+        }
+        assert!((l.slope() + 0.25).abs() < 1e-12);
+        assert!(Line::default().slope().is_nan());
+    }
+}
