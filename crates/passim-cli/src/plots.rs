@@ -92,6 +92,37 @@ pub(crate) fn run_style(r: &RunResult) -> LineStyle {
     }
 }
 
+/// The lines of the runs of one figure: each run's [`run_style`], except that a run whose
+/// style an earlier run of the figure already has (several runs of one controller, such as
+/// the variants of a robust-adaptation study) gets a shade of its colour (darker, lighter,
+/// …) and its own dash pattern, so that every run of a figure can be told apart.
+pub(crate) fn figure_run_styles(runs: &[&RunResult]) -> Vec<LineStyle> {
+    const SHADES: [f64; 4] = [-0.45, 0.45, -0.7, 0.7];
+    const DASHES: [Option<(f64, f64)>; 4] = [Some((14.0, 4.0)), Some((5.0, 4.0)), None, Some((30.0, 10.0))];
+    let mut seen: Vec<LineStyle> = Vec::new();
+    runs.iter()
+        .map(|r| {
+            let base = run_style(r);
+            let repeat = seen.iter().filter(|s| **s == base).count();
+            seen.push(base);
+            if repeat == 0 {
+                return base;
+            }
+            let k = (repeat - 1) % SHADES.len();
+            let f = SHADES[k];
+            let shade = |c: u8| {
+                let c = c as f64;
+                (if f < 0.0 { c * (1.0 + f) } else { c + (255.0 - c) * f }).round() as u8
+            };
+            let RGBColor(r8, g8, b8) = base.color;
+            LineStyle {
+                color: RGBColor(shade(r8), shade(g8), shade(b8)),
+                dash: DASHES[k],
+            }
+        })
+        .collect()
+}
+
 const REFERENCE_STYLE: LineStyle = LineStyle {
     color: REFERENCE,
     dash: Some(REFERENCE_DASH),
@@ -154,13 +185,14 @@ fn draw_on(root: &Area, scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResu
     draw_legend(&strip, &legend, &rows, &notes)?;
     let events = events(scenario, runs, (t0, t1));
     let win = (t0, t1);
+    let styles = figure_run_styles(runs);
     let per_run = |f: &dyn Fn(&Record) -> f64| -> Vec<Series> {
         runs.iter()
             .enumerate()
             .map(|(k, r)| {
                 // Earlier runs wider, so that overlapping lines stay visible.
                 let width = 2 + (runs.len() - 1 - k).min(1) as u32;
-                Series::new(run_style(r), time_segments(&r.records, win, f)).width(width)
+                Series::new(styles[k], time_segments(&r.records, win, f)).width(width)
             })
             .collect()
     };
@@ -955,9 +987,9 @@ fn path_panel(area: &Area, scenario: &Scenario, runs: &[&RunResult], (t0, t1): (
         .light_line_style(RGBColor(242, 242, 242))
         .draw()
         .map_err(de)?;
-    for (r, segs) in runs.iter().zip(&paths) {
+    for (style, segs) in figure_run_styles(runs).into_iter().zip(&paths) {
         for seg in segs {
-            draw_line(area, &to_pixels(&chart, area, seg), run_style(r), 2)?;
+            draw_line(area, &to_pixels(&chart, area, seg), style, 2)?;
         }
     }
     // The reference over the runs, so it stays visible where it is tracked closely.
@@ -1049,7 +1081,11 @@ fn legend_entries(scenario: &Scenario, kind: FigureKind, runs: &[&RunResult], (t
         swatch,
         label: label.to_string(),
     };
-    let mut v: Vec<Entry> = runs.iter().map(|r| e(Swatch::Line(run_style(r)), &r.name)).collect();
+    let mut v: Vec<Entry> = runs
+        .iter()
+        .zip(figure_run_styles(runs))
+        .map(|(r, style)| e(Swatch::Line(style), &r.name))
+        .collect();
     let truth = |color| {
         Swatch::Line(LineStyle {
             color,
@@ -1361,6 +1397,14 @@ mod tests {
         let pid = run_of("p", "pid", false, series(0.1, 500), Status::Completed);
         let apbc = run_of("a", "apbc", true, series(0.1, 500), Status::Completed);
         assert_eq!(run_style(&apbc).color, controller_color("apbc"));
+        // Several runs of one controller in one figure: each its own line.
+        let styles = figure_run_styles(&[&apbc, &pid, &apbc, &apbc]);
+        assert_eq!(styles[0], run_style(&apbc));
+        assert_eq!(styles[1], run_style(&pid));
+        assert_ne!(styles[2], styles[0]);
+        assert_ne!(styles[3], styles[2]);
+        assert_ne!(styles[3], styles[0]);
+        assert!(styles.iter().all(|s| s.dash != Some(REFERENCE_DASH)));
         assert_eq!(run_style(&pid).color, controller_color("pid"));
         assert_eq!(run_style(&pid).dash, None);
         assert!(run_style(&apbc).dash.is_some());
