@@ -235,26 +235,24 @@ fn realism(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
     if !limited.is_empty() {
         let _ = writeln!(
             s,
-            "\n## Actuator limits\n\nTime each coordinate's applied torque differed from the command \
-             (saturated or rate limited), counted at the output records, and its share of the run.\n\n\
-             | run | θ_R | θ_L | θ1 | θ2 |\n|---|---|---|---|---|"
+            "\n## Actuator limits\n\nPer coordinate: the time the applied torque sat at its saturation \
+             limit, and the time it differed from the command at all (saturated or rate limited), counted \
+             at the output records, with their shares of the run.\n\n\
+             | run | θ_R saturated / limited | θ_L | θ1 | θ2 |\n|---|---|---|---|---|"
         );
         for r in limited {
-            let mut sat = SaturationObserver::new();
+            let limit = match &scenario.actuators.limit {
+                Some(passim::EffortLimits::PerCoordinate(v)) => v.clone(),
+                _ => Vec::new(),
+            };
+            let mut sat = SaturationObserver::new(&limit);
             for x in &r.records {
                 sat.observe(x);
             }
-            let total = sat.time_observed();
-            let cells: Vec<String> = sat
-                .time_limited()
-                .iter()
-                .map(|t| {
-                    format!(
-                        "{} s ({} %)",
-                        fixed(*t, 2),
-                        fixed(100.0 * t / total.max(f64::MIN_POSITIVE), 1)
-                    )
-                })
+            let total = sat.time_observed().max(f64::MIN_POSITIVE);
+            let cell = |t: f64| format!("{} s ({} %)", fixed(t, 1), fixed(100.0 * t / total, 1));
+            let cells: Vec<String> = (0..4)
+                .map(|i| format!("{} / {}", cell(sat.time_saturated()[i]), cell(sat.time_limited()[i])))
                 .collect();
             let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
         }

@@ -80,9 +80,11 @@ fn the_applied_torque_never_exceeds_its_limit() {
                 }
             }
             assert!(limited > 0, "{run}: the limits never act, the test would prove nothing");
-            let mut sat = SaturationObserver::new();
+            let mut sat = SaturationObserver::new(&LIMITS);
             sc.simulate(sc.run_index(run).unwrap(), &mut sat);
             assert!(sat.time_limited().iter().any(|t| *t > 0.0));
+            // Without a rate limit every limited instant is a saturated one.
+            assert_eq!(sat.time_saturated(), sat.time_limited());
             assert!(sat.time_limited().iter().all(|t| *t <= sat.time_observed()));
         }
     }
@@ -114,6 +116,11 @@ fn the_rate_limit_bounds_the_change_per_sample() {
         prev = r.tau;
     }
     assert!(limited);
+    // Rate limited, far from saturation: limited time, no saturated time.
+    let mut sat = SaturationObserver::new(&[60.0, 60.0, 400.0, 200.0]);
+    sc.simulate(sc.run_index("apbc-nominal").unwrap(), &mut sat);
+    assert!(sat.time_limited().iter().any(|t| *t > 0.0));
+    assert_eq!(sat.time_saturated(), [0.0; 4]);
 }
 
 #[test]

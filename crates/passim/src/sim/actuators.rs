@@ -52,25 +52,42 @@ impl Actuators {
 }
 
 /// Time each coordinate's applied torque differed from the command (saturated or rate
-/// limited), counted over the output records: a record whose applied torque `tau` differs
-/// from its command `tau_cmd` counts for the time to the next record. Runs without limited
-/// actuators count nothing.
+/// limited), and of that the time it sat at its saturation limit, counted over the output
+/// records: a record counts for the time to the next record. Runs without limited actuators
+/// count nothing.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SaturationObserver {
-    last: Option<(f64, [bool; 4])>,
+    limit: [f64; 4],
+    last: Option<(f64, [bool; 4], [bool; 4])>,
     time: [f64; 4],
+    saturated: [f64; 4],
     total: f64,
 }
 
 impl SaturationObserver {
-    /// A new observer.
-    pub fn new() -> Self {
-        Self::default()
+    /// An observer of the saturation limits `limit` (per coordinate; missing entries are
+    /// never reached).
+    pub fn new(limit: &[f64]) -> Self {
+        let mut l = [f64::INFINITY; 4];
+        for (a, b) in l.iter_mut().zip(limit) {
+            *a = *b;
+        }
+        Self {
+            limit: l,
+            ..Self::default()
+        }
     }
 
-    /// Time limited per coordinate `θr, θl, θ1, θ2` (s).
+    /// Time the applied torque differed from the command, per coordinate `θr, θl, θ1, θ2`
+    /// (s): saturated or rate limited.
     pub fn time_limited(&self) -> [f64; 4] {
         self.time
+    }
+
+    /// Time the applied torque sat at its saturation limit while the command was beyond it,
+    /// per coordinate (s); the rest of [`Self::time_limited`] is the rate limit's.
+    pub fn time_saturated(&self) -> [f64; 4] {
+        self.saturated
     }
 
     /// The time observed, first to last record (s).
@@ -81,22 +98,27 @@ impl SaturationObserver {
 
 impl crate::Observer for SaturationObserver {
     fn observe(&mut self, r: &Record) {
-        if let Some((t0, limited)) = self.last {
+        if let Some((t0, limited, saturated)) = self.last {
             let dt = r.t - t0;
             self.total += dt;
             for i in 0..4 {
                 if limited[i] {
                     self.time[i] += dt;
                 }
+                if saturated[i] {
+                    self.saturated[i] += dt;
+                }
             }
         }
         let mut limited = [false; 4];
+        let mut saturated = [false; 4];
         if let Some(cmd) = r.tau_cmd {
             for i in 0..4 {
                 limited[i] = cmd[i] != r.tau[i];
+                saturated[i] = limited[i] && r.tau[i].abs() >= self.limit[i] && cmd[i].abs() > self.limit[i];
             }
         }
-        self.last = Some((r.t, limited));
+        self.last = Some((r.t, limited, saturated));
     }
 }
 
