@@ -548,6 +548,40 @@ mod tests {
         }
     }
 
+    /// The drift study's report has the sections on the actuator limits and the estimates;
+    /// the paper's has neither.
+    #[test]
+    fn realism_sections_appear_only_where_they_apply() {
+        let mut sc = Scenario::from_toml(include_str!("../../../scenarios/drift.toml"), "drift.toml").unwrap();
+        sc.simulation.horizon = 2.0;
+        sc.disturbance.start = 1.0;
+        sc.figures.clear();
+        sc.metrics.windows.truncate(2);
+        sc.metrics.windows[0].end = 1.0;
+        sc.metrics.windows[1].start = 1.0;
+        sc.metrics.windows[1].end = 2.0;
+        sc.validate("drift.toml").unwrap();
+        let runs = run_all(&sc, &|_| {});
+        let report = report_markdown(&sc, &runs, &[]);
+        assert!(report.contains("## Actuator limits"), "{report}");
+        assert!(report.contains("| apbc-sigma |"));
+        assert!(report.contains("## Adaptive estimates"));
+        assert!(
+            report.contains("| run | ‖α̂(0)‖ | ‖α̂(1)‖ | ‖α̂(2)‖ | drift [1/s] |"),
+            "{report}"
+        );
+        assert_no_nan_or_inf(&report);
+        let mut paper = paper();
+        paper.simulation.horizon = 0.1;
+        for w in &mut paper.metrics.windows {
+            w.start = 0.0;
+            w.end = 0.1;
+        }
+        let runs = run_all(&paper, &|_| {});
+        let report = report_markdown(&paper, &runs, &[]);
+        assert!(!report.contains("## Actuator limits") && !report.contains("## Adaptive estimates"));
+    }
+
     /// A horizon of 12 s leaves the 15-30 window without data: the report and the table
     /// say so in words. (Set after validation, which may refuse such a window.)
     #[test]

@@ -32,6 +32,9 @@ fn faulty_scenario() -> Scenario {
         name: name.into(),
         disturbance,
         perturbation,
+        actuators: false,
+        friction: false,
+        sensors: false,
         controller: controller.clone(),
     };
     sc.runs = vec![
