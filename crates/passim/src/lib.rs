@@ -45,9 +45,12 @@
 //! - `model/`: the robots. The paper's closed-form models (`model.rs`, `generated.rs`,
 //!   `params.rs`), URDF robots (`urdf.rs`, `tree.rs`, `spatial.rs`, `multibody.rs`,
 //!   `reduced.rs`), and the one interface over both ([`dynamics::RobotModel`]);
-//! - `control/`: the control laws written once ([`laws`]) and the controllers;
-//! - `sim/`: the closed loop, its integrators ([`integrate`]) and its time inputs;
-//! - `study/`: scenarios, sweeps, metrics and the CSV table ([`table`]).
+//! - `control/`: the control laws written once ([`laws`]), the controllers and the robust
+//!   modifications of the adaptive law ([`Robust`]);
+//! - `sim/`: the closed loop, its integrators ([`integrate`]), its time inputs, and the robot
+//!   as it really is: [`Actuators`], [`Friction`], [`Sensors`];
+//! - `study/`: scenarios, sweeps, metrics, the drift of adaptive estimates ([`DriftObserver`])
+//!   and the CSV table ([`table`]).
 //!
 //! # Example
 //!
