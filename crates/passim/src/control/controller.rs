@@ -332,7 +332,7 @@ impl Controller for AdaptivePassivity {
             &mut b,
             &mut tau,
         );
-        // Robust adaptation (issue: actuator/sensor realism): modifies the rates only.
+        // Robust adaptation changes the rates of the estimates only, never the torque.
         if let Some(r) = &self.robust {
             laws::robust_rates(r, &adapt, u.nominal.as_slice(), b.s.as_slice(), z, z_dot);
         }
