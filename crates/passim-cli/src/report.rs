@@ -204,6 +204,7 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
             }
         }
     }
+    realism(&mut s, scenario, runs);
     if let Some(rep) = &scenario.report {
         claims(&mut s, scenario, rep, runs);
     }
@@ -220,6 +221,95 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
         }
     }
     s
+}
+
+/// The sections of a study on the robot as it really is: time spent at the actuator limits
+/// (runs with limited actuators), and the drift of the adaptive estimates (`apbc` runs, in
+/// a scenario where some run has limits, friction or sensors, or a robust adaptation).
+fn realism(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
+    use passim::{AnyController, DriftObserver, Observer, SaturationObserver};
+    let limited: Vec<&RunResult> = runs
+        .iter()
+        .filter(|r| r.records.first().is_some_and(|x| x.tau_cmd.is_some()))
+        .collect();
+    if !limited.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n## Actuator limits\n\nPer coordinate: the time the applied torque sat at its saturation \
+             limit, and the time it differed from the command at all (saturated or rate limited), counted \
+             at the output records, with their shares of the run.\n\n\
+             | run | θ_R saturated / limited | θ_L | θ1 | θ2 |\n|---|---|---|---|---|"
+        );
+        for r in limited {
+            let limit = match &scenario.actuators.limit {
+                Some(passim::EffortLimits::PerCoordinate(v)) => v.clone(),
+                _ => Vec::new(),
+            };
+            let mut sat = SaturationObserver::new(&limit);
+            for x in &r.records {
+                sat.observe(x);
+            }
+            let total = sat.time_observed().max(f64::MIN_POSITIVE);
+            let cell = |t: f64| format!("{} s ({} %)", fixed(t, 1), fixed(100.0 * t / total, 1));
+            let cells: Vec<String> = (0..4)
+                .map(|i| format!("{} / {}", cell(sat.time_saturated()[i]), cell(sat.time_limited()[i])))
+                .collect();
+            let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
+        }
+    }
+    let realistic = scenario.runs.iter().any(|r| {
+        r.actuators || r.friction || r.sensors || matches!(&r.controller, AnyController::Apbc(c) if c.robust.is_some())
+    });
+    let adaptive: Vec<&RunResult> = runs
+        .iter()
+        .filter(|r| r.records.first().is_some_and(|x| x.diagnostics.alpha_hat.is_some()))
+        .collect();
+    let windows = &scenario.metrics.windows;
+    let (Some(first), Some(last)) = (windows.first(), windows.last()) else {
+        return;
+    };
+    if !realistic || adaptive.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\n## Adaptive estimates\n\n‖α̂‖ at t = 0 and at the end of each window; its drift rate, the \
+         least-squares slope of ‖α̂(t)‖ over the last window ({}); the largest ‖τ̂_p‖; and the largest \
+         tracking error ‖e‖ after the first window ({}), with its time: a burst shows as a late, large ‖e‖.\n",
+        last.name, first.name
+    );
+    let mut head = String::from("| run | ‖α̂(0)‖ |");
+    let mut rule = String::from("|---|---|");
+    for w in windows {
+        let _ = write!(head, " ‖α̂({})‖ |", fixed(w.end, 0));
+        rule.push_str("---|");
+    }
+    head.push_str(" drift [1/s] | max ‖τ̂_p‖ [N·m] | max ‖e‖ [rad] | at t [s] |");
+    rule.push_str("---|---|---|---|");
+    let _ = writeln!(s, "{head}\n{rule}");
+    for r in adaptive {
+        let norm_at = |t: f64| {
+            r.records
+                .iter()
+                .take_while(|x| x.t <= t + 1e-9)
+                .last()
+                .and_then(|x| x.diagnostics.alpha_hat)
+                .map_or(f64::NAN, |a| a.norm())
+        };
+        let mut cells = vec![e3(norm_at(0.0))];
+        cells.extend(windows.iter().map(|w| e3(norm_at(w.end))));
+        let mut drift = DriftObserver::new(last.start);
+        for x in &r.records {
+            drift.observe(x);
+        }
+        let mut burst = DriftObserver::new(first.end);
+        for x in &r.records {
+            burst.observe(x);
+        }
+        let (e, at) = burst.largest_error();
+        cells.extend([e3(drift.alpha_hat_drift()), e3(drift.maxima().1), e3(e), fixed(at, 2)]);
+        let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
+    }
 }
 
 // One row per coordinate, indexing several per-coordinate arrays at once.
@@ -456,6 +546,40 @@ mod tests {
         for bad in ["NaN", "nan", "inf", "×0.00"] {
             assert!(!text.contains(bad), "{bad:?} in:\n{text}");
         }
+    }
+
+    /// The drift study's report has the sections on the actuator limits and the estimates;
+    /// the paper's has neither.
+    #[test]
+    fn realism_sections_appear_only_where_they_apply() {
+        let mut sc = Scenario::from_toml(include_str!("../../../scenarios/drift.toml"), "drift.toml").unwrap();
+        sc.simulation.horizon = 2.0;
+        sc.disturbance.start = 1.0;
+        sc.figures.clear();
+        sc.metrics.windows.truncate(2);
+        sc.metrics.windows[0].end = 1.0;
+        sc.metrics.windows[1].start = 1.0;
+        sc.metrics.windows[1].end = 2.0;
+        sc.validate("drift.toml").unwrap();
+        let runs = run_all(&sc, &|_| {});
+        let report = report_markdown(&sc, &runs, &[]);
+        assert!(report.contains("## Actuator limits"), "{report}");
+        assert!(report.contains("| apbc-sigma |"));
+        assert!(report.contains("## Adaptive estimates"));
+        assert!(
+            report.contains("| run | ‖α̂(0)‖ | ‖α̂(1)‖ | ‖α̂(2)‖ | drift [1/s] |"),
+            "{report}"
+        );
+        assert_no_nan_or_inf(&report);
+        let mut paper = paper();
+        paper.simulation.horizon = 0.1;
+        for w in &mut paper.metrics.windows {
+            w.start = 0.0;
+            w.end = 0.1;
+        }
+        let runs = run_all(&paper, &|_| {});
+        let report = report_markdown(&paper, &runs, &[]);
+        assert!(!report.contains("## Actuator limits") && !report.contains("## Adaptive estimates"));
     }
 
     /// A horizon of 12 s leaves the 15-30 window without data: the report and the table

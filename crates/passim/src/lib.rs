@@ -45,9 +45,12 @@
 //! - `model/`: the robots. The paper's closed-form models (`model.rs`, `generated.rs`,
 //!   `params.rs`), URDF robots (`urdf.rs`, `tree.rs`, `spatial.rs`, `multibody.rs`,
 //!   `reduced.rs`), and the one interface over both ([`dynamics::RobotModel`]);
-//! - `control/`: the control laws written once ([`laws`]) and the controllers;
-//! - `sim/`: the closed loop, its integrators ([`integrate`]) and its time inputs;
-//! - `study/`: scenarios, sweeps, metrics and the CSV table ([`table`]).
+//! - `control/`: the control laws written once ([`laws`]), the controllers and the robust
+//!   modifications of the adaptive law ([`Robust`]);
+//! - `sim/`: the closed loop, its integrators ([`integrate`]), its time inputs, and the robot
+//!   as it really is: [`Actuators`], [`Friction`], [`Sensors`];
+//! - `study/`: scenarios, sweeps, metrics, the drift of adaptive estimates ([`DriftObserver`])
+//!   and the CSV table ([`table`]).
 //!
 //! # Example
 //!
@@ -89,6 +92,7 @@ pub use control::controller::{
     AdaptivePassivity, AnyController, ComputedTorque, ControlInput, Controller, Diagnostics, GainError, PassivityBased,
     Pid, MAX_CONTROLLER_STATES,
 };
+pub use control::robust::{Robust, RobustError};
 pub use model::dynamics::{RobotModel, UrdfModelWorkspace};
 pub use model::error::ModelError;
 pub use model::params::{parameter_range, Alpha, Geometry, Parameters, ALPHA_NAMES, N_ALPHA, PARAMETER_NAMES};
@@ -101,14 +105,19 @@ pub use model::{
     ArmTrig, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics, Regressor,
     Vector4, Vector5, MIN_PIVOT_RATIO,
 };
+pub use sim::actuators::{Actuators, SaturationObserver};
+pub use sim::friction::Friction;
 pub use sim::inputs::{ParameterPerturbation, TorqueDisturbance};
 pub use sim::reference::{BaseReference, Reference, ReferenceSample};
+pub use sim::sensors::{quantize, standard_normal, SensorState, Sensors};
 pub use sim::signal::{Harmonic, Signal, Wave};
 pub use sim::simulate::{
     Bounded, DivergenceReason, InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings,
     State, Status, StepPoint, STATE_DIM,
 };
+pub use study::drift::DriftObserver;
 pub use study::metrics::{MetricsObserver, Window, WindowStats};
+pub use study::realism::{ActuatorSection, EffortLimits, FrictionSection, LimitSource, SensorSection};
 pub use study::scenario::{
     FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
     RunSpec, Scenario, ScenarioError, SimulationSection, FIGURE_EXTENSIONS,
