@@ -101,6 +101,10 @@ pub use model::{
     ArmTrig, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics, Regressor,
     Vector4, Vector5, MIN_PIVOT_RATIO,
 };
+pub use sim::general::{
+    AlphaPerturbation, DynController, DynInitial, DynObserver, DynPlant, DynRecord, DynReference, DynSimulation,
+    DynStepPoint, JointDisturbance, LoopError, ParameterStep,
+};
 pub use sim::inputs::{ParameterPerturbation, TorqueDisturbance};
 pub use sim::reference::{BaseReference, Reference, ReferenceSample};
 pub use sim::signal::{Harmonic, Signal, Wave};

@@ -1,6 +1,8 @@
-//! Simulation: the closed loop ([`simulate`]), its integrators ([`integrate`]) and the
+//! Simulation: the closed loop (`simulate.rs` for the paper's models, fixed-size;
+//! `general.rs` for any robot behind the model interface), its integrators ([`integrate`]) and the
 //! time-dependent inputs it is driven by (references, disturbances, perturbations).
 
+pub(crate) mod general;
 pub(crate) mod inputs;
 pub mod integrate;
 pub(crate) mod reference;

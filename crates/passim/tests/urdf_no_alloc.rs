@@ -1,6 +1,7 @@
 //! The URDF path's evaluations allocate nothing once the workspace exists: a counting
 //! global allocator around `dynamics`, `forward_dynamics`, `inverse_dynamics` and
-//! `regressor` on TIAGo.
+//! `regressor` on TIAGo, around the control laws, and around whole runs of the general
+//! closed loop (which allocates its buffers once, so a longer run allocates no more).
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -9,7 +10,11 @@ use std::path::PathBuf;
 
 use passim::laws::{self, Adaptation, LawBuffers, Tracking};
 use passim::nalgebra::DVector;
-use passim::{urdf, RobotModel, UrdfOptions, UrdfRobot};
+use passim::{
+    urdf, BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynRecord, DynReference, DynSimulation,
+    DynStepPoint, Harmonic, JointDisturbance, Method, ParameterStep, RobotModel, Signal, SimulationSettings, Status,
+    UrdfOptions, UrdfRobot, Wave,
+};
 
 struct Counting;
 
@@ -120,4 +125,142 @@ fn control_laws_on_a_urdf_robot_do_not_allocate() {
     COUNTING.with(|c| c.set(false));
     assert!(acc.is_finite());
     assert_eq!(COUNT.with(Cell::get), 0, "allocations in the control laws");
+}
+
+/// Allocations of a whole general-loop run of `controller` on TIAGo with `steps` RK4
+/// steps (an output record and a step point at every step, a payload switching on inside
+/// the run, external torques, sampled control when `sample_period` is set).
+fn run_allocations(robot: &UrdfRobot, controller: &DynController, steps: usize, sample_period: Option<f64>) -> usize {
+    let n = robot.n();
+    let p = robot.n_params();
+    let mut delta = vec![0.0; p];
+    delta[p - 10] = 1.5;
+    let plant = DynPlant {
+        robot: robot.clone(),
+        alpha: robot.parameters(),
+        disturbance: Some(JointDisturbance {
+            start: 0.0,
+            scale: 1.0,
+            channels: (0..n)
+                .map(|_| {
+                    vec![Harmonic {
+                        amplitude: 0.001,
+                        frequency: 2.0,
+                        phase: 0.0,
+                        wave: Wave::Sin,
+                    }]
+                })
+                .collect(),
+        }),
+        perturbation: None,
+        steps: vec![ParameterStep { start: 0.002, delta }],
+    };
+    let reference = DynReference {
+        base: BaseReference {
+            speed: 0.2,
+            yaw_rate: 0.3,
+            heading0: 0.0,
+        },
+        joints: (2..n)
+            .map(|i| Signal {
+                offset: 0.1,
+                rate: 0.0,
+                harmonics: vec![Harmonic {
+                    amplitude: 0.2,
+                    frequency: 1.0 + 0.1 * i as f64,
+                    phase: 0.0,
+                    wave: Wave::Sin,
+                }],
+            })
+            .collect(),
+    };
+    let sim = DynSimulation {
+        plant: &plant,
+        nominal: robot.parameters(),
+        reference: &reference,
+        controller,
+        initial: DynInitial {
+            base: [0.0; 3],
+            eta: vec![0.1; n],
+            v: vec![0.0; n],
+        },
+        settings: SimulationSettings {
+            horizon: steps as f64 * 0.001,
+            step: 0.001,
+            method: Method::Rk4,
+            output_interval: 0.001,
+            sample_period,
+            divergence_bound: 1e6,
+        },
+    };
+    struct Sum(f64);
+    impl DynObserver for Sum {
+        fn observe(&mut self, r: &DynRecord) {
+            self.0 += r.tau[0] + r.lyapunov.unwrap_or(0.0);
+        }
+        fn observe_step(&mut self, p: &DynStepPoint<'_>) {
+            self.0 += p.error[2];
+        }
+    }
+    let mut sum = Sum(0.0);
+    COUNT.with(|c| c.set(0));
+    COUNTING.with(|c| c.set(true));
+    let outcome = sim.run(&mut sum);
+    COUNTING.with(|c| c.set(false));
+    assert_eq!(outcome.unwrap().status, Status::Completed, "{}", controller.name());
+    assert!(sum.0.is_finite());
+    COUNT.with(Cell::get)
+}
+
+#[test]
+fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/tiago/tiago.urdf");
+    let robot = urdf::load(&path, &UrdfOptions::default()).unwrap();
+    let (n, p) = (robot.n(), robot.n_params());
+    // Gains scaled by each joint's inertia (TIAGo's wrist is 1e4 times lighter than its
+    // torso: one gain for all would make the loop too stiff for a 1-ms step).
+    let mut ws = robot.workspace();
+    let mut q = vec![0.0; robot.nq()];
+    q[3..].fill(0.1);
+    let inertia: Vec<f64> = (0..n)
+        .map(|i| robot.dynamics(&mut ws, &q, &vec![0.0; n]).d[(i, i)])
+        .collect();
+    let g = |v: f64| inertia.iter().map(|i| i * v).collect::<Vec<_>>();
+    let controllers = [
+        DynController::Pid {
+            kp: g(50.0),
+            ki: g(5.0),
+            kd: g(10.0),
+        },
+        DynController::Pbc {
+            gamma: vec![5.0; n],
+            kd1: g(10.0),
+        },
+        DynController::Apbc {
+            gamma: vec![5.0; n],
+            kd1: g(10.0),
+            // The last body's parameters adapt (as for a payload); the others keep theirs.
+            gamma_alpha: (0..p).map(|k| if k >= p - 10 { 1e-3 } else { 0.0 }).collect(),
+            gamma_d: vec![1.0; n],
+            adapt_parameters: true,
+            adapt_disturbance: true,
+        },
+        DynController::ComputedTorque {
+            kp: vec![25.0; n],
+            kd: vec![10.0; n],
+        },
+    ];
+    for c in &controllers {
+        for period in [None, Some(0.002)] {
+            let short = run_allocations(&robot, c, 4, period);
+            let long = run_allocations(&robot, c, 40, period);
+            assert!(short > 0, "the run's buffers are counted");
+            assert_eq!(
+                long,
+                short,
+                "{} (sample period {period:?}): allocations grow with the steps",
+                c.name()
+            );
+        }
+    }
 }

@@ -41,6 +41,18 @@ where
     fn p(&self) -> Self::P;
     /// The names of `η`'s coordinates, in order.
     fn coordinate_names(&self) -> Vec<String>;
+    /// The names of `α`'s entries, in order.
+    fn parameter_names(&self) -> Vec<String>;
+    /// The heading `θ` after the right and left wheels turned by `d_right`, `d_left` from
+    /// heading `theta0` (the heading is a function of the wheel angles: rolling without
+    /// slipping).
+    fn heading(&self, theta0: f64, d_right: f64, d_left: f64) -> f64;
+    /// The world velocity `(ẋ, ẏ)` of the root frame's origin at heading `theta` and wheel
+    /// rates `v_right`, `v_left`.
+    fn base_velocity(&self, theta: f64, v_right: f64, v_left: f64) -> [f64; 2];
+    /// The wheel rates `[ω_right, ω_left]` that move the root frame forward at `speed` (m/s)
+    /// while it turns at `yaw_rate` (rad/s).
+    fn wheel_rates(&self, speed: f64, yaw_rate: f64) -> [f64; 2];
     /// Fresh buffers for this model.
     fn workspace(&self) -> Self::Workspace;
     /// A pose with every entry zero, to be overwritten by [`Self::set_pose`].
@@ -111,6 +123,24 @@ impl RobotModel for MobileManipulator {
     }
     fn coordinate_names(&self) -> Vec<String> {
         ["θr", "θl", "θ1", "θ2"].map(String::from).to_vec()
+    }
+    fn parameter_names(&self) -> Vec<String> {
+        crate::ALPHA_NAMES.map(String::from).to_vec()
+    }
+    #[inline]
+    fn heading(&self, theta0: f64, d_right: f64, d_left: f64) -> f64 {
+        MobileManipulator::heading(self, theta0, d_right, d_left)
+    }
+    #[inline]
+    fn base_velocity(&self, theta: f64, v_right: f64, v_left: f64) -> [f64; 2] {
+        // As in the paper's closed loop: the axle midpoint moves at (r/2)(ωr + ωl).
+        let speed = 0.5 * self.geometry.r * (v_right + v_left);
+        let (s, c) = crate::sin_cos(theta);
+        [speed * c, speed * s]
+    }
+    fn wheel_rates(&self, speed: f64, yaw_rate: f64) -> [f64; 2] {
+        let g = &self.geometry;
+        [(speed + g.d * yaw_rate) / g.r, (speed - g.d * yaw_rate) / g.r]
     }
     fn workspace(&self) {}
     fn empty_pose(&self) -> ArmTrig {
@@ -208,6 +238,31 @@ impl RobotModel for UrdfRobot {
     }
     fn coordinate_names(&self) -> Vec<String> {
         self.coordinates().to_vec()
+    }
+    fn parameter_names(&self) -> Vec<String> {
+        UrdfRobot::parameter_names(self)
+    }
+    #[inline]
+    fn heading(&self, theta0: f64, d_right: f64, d_left: f64) -> f64 {
+        let [r, l] = self.wheels.base_columns;
+        theta0 + r[2] * d_right + l[2] * d_left
+    }
+    #[inline]
+    fn base_velocity(&self, theta: f64, v_right: f64, v_left: f64) -> [f64; 2] {
+        let [r, l] = self.wheels.base_columns;
+        let (vx, vy) = (r[0] * v_right + l[0] * v_left, r[1] * v_right + l[1] * v_left);
+        let (s, c) = theta.sin_cos();
+        [c * vx - s * vy, s * vx + c * vy]
+    }
+    fn wheel_rates(&self, speed: f64, yaw_rate: f64) -> [f64; 2] {
+        // [v_x; ω] = [[r_x, l_x]; [r_ω, l_ω]] [ω_right; ω_left], solved by Cramer's rule
+        // (the determinant is nonzero for two wheels on a common horizontal axis).
+        let [r, l] = self.wheels.base_columns;
+        let det = r[0] * l[2] - l[0] * r[2];
+        [
+            (speed * l[2] - l[0] * yaw_rate) / det,
+            (r[0] * yaw_rate - r[2] * speed) / det,
+        ]
     }
     fn workspace(&self) -> UrdfModelWorkspace {
         UrdfModelWorkspace {

@@ -673,7 +673,8 @@ mod tests {
 
     #[test]
     fn only_rates_and_tracking_errors_are_bounded() {
-        let mut sc = crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
+        let mut sc =
+            crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
         sc.simulation.divergence_bound = 10.0;
         let plant = sc.plant(&sc.runs[0]);
         let sim = sc.simulation(0, &plant);

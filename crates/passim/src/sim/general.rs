@@ -1,0 +1,979 @@
+//! The closed loop for any robot behind [`RobotModel`]: the paper's models (`n = 4`) and
+//! URDF robots (`n` known at run time) through one interface, with the records in
+//! [`DVector`]s so that a reader of the records (the CLI, the Python bindings, a user's own
+//! loop) does not care which robot it is.
+//!
+//! The paper's study keeps its fixed-size loop ([`crate::Simulation`]); this one runs the
+//! same stages in the same order — controller sample, torque (plus the external torque),
+//! plant derivative — and reproduces it on the paper's models (`tests/general_loop.rs`).
+//!
+//! State layout: `[x, y, η (n), v (n), ∫‖τ‖²dt, z…]`, `z` the controller's state. The
+//! heading is not a state: it follows from the wheel angles ([`RobotModel::heading`]).
+//! Every buffer is made once per run ([`DynSimulation::run`]); a step allocates nothing.
+
+// The loops index several vectors in step, coordinate by coordinate.
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DVector, DefaultAllocator, Dim, OVector};
+
+use crate::control::laws::{self, Adaptation, LawBuffers, Tracking, VectorN, VectorP};
+use crate::sim::simulate::{Bounded, DivergenceReason, Method, Outcome, SimulationSettings, Status};
+use crate::{AnyController, BaseReference, Harmonic, InitialState, Plant, Reference, RobotModel, Signal};
+
+/// A closed loop whose parts do not fit together: a list of the wrong length.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LoopError {
+    /// A list with one entry per coordinate or parameter has the wrong length.
+    #[error("`{what}` has {entries} entries; the robot needs {needed}")]
+    Length {
+        /// Which list.
+        what: &'static str,
+        /// How many entries it has.
+        entries: usize,
+        /// How many the robot needs.
+        needed: usize,
+    },
+    /// The adaptive integrator is not available in this loop.
+    #[error("the general closed loop integrates with RK4 only (integrator = \"rk4\")")]
+    Dopri5Unsupported,
+}
+
+fn length(what: &'static str, entries: usize, needed: usize) -> Result<(), LoopError> {
+    if entries == needed {
+        Ok(())
+    } else {
+        Err(LoopError::Length { what, entries, needed })
+    }
+}
+
+/// A controller's gains for any number of coordinates `n` (one entry per coordinate,
+/// `Γ_α` one per parameter); the laws are those of [`crate::laws`], the equations those of
+/// [`crate::Controller`]'s implementations.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum DynController {
+    /// PID (paper eq. 14); internal state: the integral of `η_d − η`.
+    Pid {
+        /// Proportional gains.
+        kp: Vec<f64>,
+        /// Integral gains.
+        ki: Vec<f64>,
+        /// Derivative gains.
+        kd: Vec<f64>,
+    },
+    /// Slotine–Li passivity-based control with the nominal model.
+    Pbc {
+        /// `γ` of `s = ė + γ e`.
+        gamma: Vec<f64>,
+        /// Damping `kd1`.
+        kd1: Vec<f64>,
+    },
+    /// Adaptive passivity-based control; internal state `[α̂, τ̂_p]`.
+    Apbc {
+        /// `γ` of `s = ė + γ e`.
+        gamma: Vec<f64>,
+        /// Damping `kd1`.
+        kd1: Vec<f64>,
+        /// `Γ_α`, one per parameter (zero: that parameter is not adapted).
+        gamma_alpha: Vec<f64>,
+        /// `Γ_d`, one per coordinate.
+        gamma_d: Vec<f64>,
+        /// Adapt `α̂`.
+        adapt_parameters: bool,
+        /// Adapt `τ̂_p`.
+        adapt_disturbance: bool,
+    },
+    /// Computed torque with the nominal model.
+    ComputedTorque {
+        /// Proportional gains.
+        kp: Vec<f64>,
+        /// Derivative gains.
+        kd: Vec<f64>,
+    },
+}
+
+impl DynController {
+    /// The paper's controller `c` with the same gains.
+    pub fn from_paper(c: &AnyController) -> Self {
+        match c {
+            AnyController::Pid(c) => Self::Pid {
+                kp: c.kp.to_vec(),
+                ki: c.ki.to_vec(),
+                kd: c.kd.to_vec(),
+            },
+            AnyController::Pbc(c) => Self::Pbc {
+                gamma: c.gamma.to_vec(),
+                kd1: c.kd1.to_vec(),
+            },
+            AnyController::Apbc(c) => Self::Apbc {
+                gamma: c.gamma.to_vec(),
+                kd1: c.kd1.to_vec(),
+                // The paper model has 6 parameters, the `rigid` one 7; entries beyond
+                // `gamma_alpha` are not adapted (gain zero).
+                gamma_alpha: (0..crate::N_ALPHA)
+                    .map(|k| c.gamma_alpha.get(k).copied().unwrap_or(0.0))
+                    .collect(),
+                gamma_d: c.gamma_d.to_vec(),
+                adapt_parameters: c.adapt_parameters,
+                adapt_disturbance: c.adapt_disturbance,
+            },
+            AnyController::ComputedTorque(c) => Self::ComputedTorque {
+                kp: c.kp.to_vec(),
+                kd: c.kd.to_vec(),
+            },
+        }
+    }
+
+    /// Short name (`pid`, `pbc`, `apbc`, `computed-torque`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Pid { .. } => "pid",
+            Self::Pbc { .. } => "pbc",
+            Self::Apbc { .. } => "apbc",
+            Self::ComputedTorque { .. } => "computed-torque",
+        }
+    }
+
+    /// Number of internal states for `n` coordinates and `p` parameters.
+    pub fn n_states(&self, n: usize, p: usize) -> usize {
+        match self {
+            Self::Pid { .. } => n,
+            Self::Apbc { .. } => p + n,
+            Self::Pbc { .. } | Self::ComputedTorque { .. } => 0,
+        }
+    }
+
+    /// Checks that every gain list has one entry per coordinate (`Γ_α`: per parameter).
+    ///
+    /// # Errors
+    /// [`LoopError::Length`] naming the list.
+    pub fn check_lengths(&self, n: usize, p: usize) -> Result<(), LoopError> {
+        match self {
+            Self::Pid { kp, ki, kd } => {
+                length("kp", kp.len(), n)?;
+                length("ki", ki.len(), n)?;
+                length("kd", kd.len(), n)
+            }
+            Self::Pbc { gamma, kd1 } => {
+                length("gamma", gamma.len(), n)?;
+                length("kd1", kd1.len(), n)
+            }
+            Self::Apbc {
+                gamma,
+                kd1,
+                gamma_alpha,
+                gamma_d,
+                ..
+            } => {
+                length("gamma", gamma.len(), n)?;
+                length("kd1", kd1.len(), n)?;
+                length("gamma_alpha", gamma_alpha.len(), p)?;
+                length("gamma_d", gamma_d.len(), n)
+            }
+            Self::ComputedTorque { kp, kd } => {
+                length("kp", kp.len(), n)?;
+                length("kd", kd.len(), n)
+            }
+        }
+    }
+
+    /// Whether the controller exposes the sliding variable `s`.
+    pub fn has_sliding(&self) -> bool {
+        matches!(self, Self::Pbc { .. } | Self::Apbc { .. })
+    }
+
+    fn initial_state(&self, nominal: &[f64], z: &mut [f64]) {
+        z.fill(0.0);
+        if let Self::Apbc { .. } = self {
+            z[..nominal.len()].copy_from_slice(nominal);
+        }
+    }
+
+    fn adaptation(&self) -> Option<Adaptation<'_>> {
+        match self {
+            Self::Apbc {
+                gamma_alpha,
+                gamma_d,
+                adapt_parameters,
+                adapt_disturbance,
+                ..
+            } => Some(Adaptation {
+                gamma_alpha,
+                gamma_d,
+                parameters: *adapt_parameters,
+                disturbance: *adapt_disturbance,
+            }),
+            _ => None,
+        }
+    }
+
+    /// `τ` into `tau` and the internal state's derivative into `z_dot`.
+    #[allow(clippy::too_many_arguments)]
+    fn control<M: RobotModel>(
+        &self,
+        model: &M,
+        nominal: &VectorP<M>,
+        u: &Tracking<'_, M>,
+        z: &[f64],
+        z_dot: &mut [f64],
+        b: &mut LawBuffers<M>,
+        tau: &mut VectorN<M>,
+    ) where
+        DefaultAllocator:
+            Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+    {
+        match self {
+            Self::Pid { kp, ki, kd } => laws::pid(kp, ki, kd, u, z, z_dot, tau),
+            Self::Pbc { gamma, kd1 } => laws::pbc(model, gamma, kd1, nominal, u, b, tau),
+            Self::Apbc { gamma, kd1, .. } => {
+                let adapt = self.adaptation().expect("apbc adapts");
+                laws::apbc(model, gamma, kd1, &adapt, u, z, z_dot, b, tau)
+            }
+            Self::ComputedTorque { kp, kd } => laws::computed_torque(model, kp, kd, nominal, u, b, tau),
+        }
+    }
+
+    /// The Lyapunov function at the plant's true `alpha` and external torque `dist`; the
+    /// sliding quantities are left in `b`.
+    fn lyapunov<M: RobotModel>(
+        &self,
+        model: &M,
+        u: &Tracking<'_, M>,
+        z: &[f64],
+        alpha: &VectorP<M>,
+        dist: &VectorN<M>,
+        b: &mut LawBuffers<M>,
+    ) -> Option<f64>
+    where
+        DefaultAllocator:
+            Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+    {
+        let (gamma, kd1) = match self {
+            Self::Pbc { gamma, kd1 } | Self::Apbc { gamma, kd1, .. } => (gamma, kd1),
+            _ => return None,
+        };
+        laws::sliding(gamma, u, b);
+        let base = laws::lyapunov_base(model, gamma, kd1, alpha, u, b);
+        Some(match self.adaptation() {
+            Some(adapt) => laws::lyapunov_adaptive(base, &adapt, z, alpha.as_slice(), dist.as_slice()),
+            None => base,
+        })
+    }
+}
+
+/// The reference of every coordinate: the base drives the path of [`BaseReference`]
+/// (through the wheels, [`RobotModel::wheel_rates`]), every other coordinate follows its
+/// [`Signal`] (`joints[i]` is coordinate `i + 2`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DynReference {
+    /// The base's path.
+    pub base: BaseReference,
+    /// One signal per coordinate after the wheels.
+    pub joints: Vec<Signal>,
+}
+
+impl DynReference {
+    /// The paper's reference.
+    pub fn from_paper(r: &Reference) -> Self {
+        Self {
+            base: r.base,
+            joints: vec![r.theta_1.clone(), r.theta_2.clone()],
+        }
+    }
+}
+
+/// External torques on the coordinates from `start` on: `scale · Σ channels[i]` on
+/// coordinate `i`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointDisturbance {
+    /// Switch-on time (s).
+    pub start: f64,
+    /// Factor on every channel.
+    pub scale: f64,
+    /// One list of harmonics per coordinate (N·m or N).
+    pub channels: Vec<Vec<Harmonic>>,
+}
+
+/// Time-varying plant parameters from `start` on: entry `k` of `α` plus `Σ channels[k]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AlphaPerturbation {
+    /// Switch-on time (s).
+    pub start: f64,
+    /// One list of harmonics per parameter.
+    pub channels: Vec<Vec<Harmonic>>,
+}
+
+/// A step change of the plant's parameters at `start` (a payload attached, say):
+/// `α += delta` from then on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParameterStep {
+    /// Time of the change (s).
+    pub start: f64,
+    /// The change, one entry per parameter.
+    pub delta: Vec<f64>,
+}
+
+/// The simulated robot of the general loop: model, true parameters, what disturbs it.
+#[derive(Clone, Debug)]
+pub struct DynPlant<M: RobotModel>
+where
+    DefaultAllocator:
+        Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+{
+    /// Model and geometry.
+    pub robot: M,
+    /// True `α` before any perturbation.
+    pub alpha: VectorP<M>,
+    /// External torques.
+    pub disturbance: Option<JointDisturbance>,
+    /// Parameters varying in time.
+    pub perturbation: Option<AlphaPerturbation>,
+    /// Step changes of the parameters (payloads).
+    pub steps: Vec<ParameterStep>,
+}
+
+impl DynPlant<crate::MobileManipulator> {
+    /// The paper's plant.
+    pub fn from_paper(p: &Plant) -> Self {
+        Self {
+            robot: p.robot,
+            alpha: p.alpha,
+            disturbance: p.disturbance.as_ref().map(|d| JointDisturbance {
+                start: d.start,
+                scale: d.scale,
+                channels: d.channels().iter().map(|c| c.1.to_vec()).collect(),
+            }),
+            perturbation: p.perturbation.as_ref().map(|q| AlphaPerturbation {
+                start: q.start,
+                channels: q.channels().iter().map(|c| c.1.to_vec()).collect(),
+            }),
+            steps: Vec::new(),
+        }
+    }
+}
+
+/// The initial state of the general loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DynInitial {
+    /// `[x, y, θ]` of the root frame.
+    pub base: [f64; 3],
+    /// `η(0)`.
+    pub eta: Vec<f64>,
+    /// `v(0)`.
+    pub v: Vec<f64>,
+}
+
+impl DynInitial {
+    /// The paper's initial state.
+    pub fn from_paper(i: &InitialState) -> Self {
+        Self {
+            base: [i.q[0], i.q[1], i.q[2]],
+            eta: vec![i.wheels[0], i.wheels[1], i.q[3], i.q[4]],
+            v: i.v.to_vec(),
+        }
+    }
+}
+
+/// One output sample of the general loop (every vector in `η`'s order, see
+/// [`RobotModel::coordinate_names`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DynRecord {
+    /// Time (s).
+    pub t: f64,
+    /// `q = [x, y, θ, η…]`.
+    pub q: DVector<f64>,
+    /// `η`.
+    pub eta: DVector<f64>,
+    /// `η_d`.
+    pub eta_d: DVector<f64>,
+    /// `v`.
+    pub v: DVector<f64>,
+    /// `v_d`.
+    pub v_d: DVector<f64>,
+    /// Controller output `τ` (without the external torque).
+    pub tau: DVector<f64>,
+    /// External torque.
+    pub tau_dist: DVector<f64>,
+    /// The plant's true `α` at `t`.
+    pub alpha: DVector<f64>,
+    /// The sliding variable `s` (passivity-based controllers).
+    pub s: Option<DVector<f64>>,
+    /// `α̂` (adaptive controller).
+    pub alpha_hat: Option<DVector<f64>>,
+    /// `τ̂_p` (adaptive controller).
+    pub tau_hat: Option<DVector<f64>>,
+    /// The Lyapunov function (passivity-based controllers).
+    pub lyapunov: Option<f64>,
+    /// `∫₀ᵗ ‖τ‖² dt`.
+    pub effort: f64,
+}
+
+impl DynRecord {
+    fn new(n: usize, p: usize, c: &DynController) -> Self {
+        let z = |k| DVector::zeros(k);
+        let adaptive = matches!(c, DynController::Apbc { .. });
+        Self {
+            t: 0.0,
+            q: z(n + 3),
+            eta: z(n),
+            eta_d: z(n),
+            v: z(n),
+            v_d: z(n),
+            tau: z(n),
+            tau_dist: z(n),
+            alpha: z(p),
+            s: c.has_sliding().then(|| z(n)),
+            alpha_hat: adaptive.then(|| z(p)),
+            tau_hat: adaptive.then(|| z(n)),
+            lyapunov: c.has_sliding().then_some(0.0),
+            effort: 0.0,
+        }
+    }
+
+    /// Whether every number of the record is finite.
+    pub fn is_finite(&self) -> bool {
+        let fin = |v: &DVector<f64>| v.iter().all(|x| x.is_finite());
+        let opt = |v: &Option<DVector<f64>>| v.as_ref().is_none_or(fin);
+        self.t.is_finite()
+            && self.effort.is_finite()
+            && self.lyapunov.is_none_or(f64::is_finite)
+            && [
+                &self.q,
+                &self.eta,
+                &self.eta_d,
+                &self.v,
+                &self.v_d,
+                &self.tau,
+                &self.tau_dist,
+                &self.alpha,
+            ]
+            .iter()
+            .all(|v| fin(v))
+            && opt(&self.s)
+            && opt(&self.alpha_hat)
+            && opt(&self.tau_hat)
+    }
+
+    /// Tracking error `e_i = η_i − η_d,i` of coordinate `i`.
+    pub fn error(&self, i: usize) -> f64 {
+        self.eta[i] - self.eta_d[i]
+    }
+}
+
+/// The general loop at one integrator step point (`t = 0` and the end of every step).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DynStepPoint<'a> {
+    /// Time (s).
+    pub t: f64,
+    /// Tracking error `e = η − η_d`, one entry per coordinate.
+    pub error: &'a [f64],
+    /// `∫₀ᵗ ‖τ‖² dt`.
+    pub effort: f64,
+}
+
+/// Receives the records of a general-loop run, in time order.
+pub trait DynObserver {
+    /// Called at every output time.
+    fn observe(&mut self, record: &DynRecord);
+    /// Called at `t = 0` and at the end of every integrator step (after the output
+    /// records inside that step). Does nothing unless overridden.
+    #[inline]
+    fn observe_step(&mut self, _point: &DynStepPoint<'_>) {}
+}
+
+impl<F: FnMut(&DynRecord)> DynObserver for F {
+    fn observe(&mut self, record: &DynRecord) {
+        self(record)
+    }
+}
+
+/// The inputs at one instant, in the model's dimensions.
+struct Sample<M: RobotModel>
+where
+    DefaultAllocator:
+        Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+{
+    eta_d: VectorN<M>,
+    v_d: VectorN<M>,
+    a_d: VectorN<M>,
+    dist: VectorN<M>,
+    alpha: VectorP<M>,
+}
+
+/// Every buffer of one run, made once.
+struct Work<M: RobotModel>
+where
+    DefaultAllocator:
+        Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+{
+    pose: M::Pose,
+    plant: M::Workspace,
+    law: LawBuffers<M>,
+    eta: VectorN<M>,
+    v: VectorN<M>,
+    tau: VectorN<M>,
+    total: VectorN<M>,
+    vdot: VectorN<M>,
+    sample: Sample<M>,
+    z_dot: Vec<f64>,
+    held_tau: VectorN<M>,
+    held_z_dot: Vec<f64>,
+    error: Vec<f64>,
+    record: DynRecord,
+}
+
+/// The RK4 stages of one run, made once.
+struct Stages {
+    k: [DVector<f64>; 4],
+    xt: DVector<f64>,
+}
+
+/// Why a right-hand side could not be evaluated.
+#[derive(Clone, Copy)]
+enum RhsFault {
+    NonFinite,
+    Singular,
+}
+
+/// A closed-loop simulation of one controller on one plant, for any [`RobotModel`].
+#[derive(Clone, Debug)]
+pub struct DynSimulation<'a, M: RobotModel>
+where
+    DefaultAllocator:
+        Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+{
+    /// The plant.
+    pub plant: &'a DynPlant<M>,
+    /// The nominal parameters the controller knows.
+    pub nominal: VectorP<M>,
+    /// The reference.
+    pub reference: &'a DynReference,
+    /// The controller.
+    pub controller: &'a DynController,
+    /// The initial state.
+    pub initial: DynInitial,
+    /// Integration and output settings ([`Method::Rk4`] only).
+    pub settings: SimulationSettings,
+}
+
+impl<M: RobotModel> DynSimulation<'_, M>
+where
+    DefaultAllocator:
+        Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+{
+    fn n(&self) -> usize {
+        self.plant.robot.n().value()
+    }
+
+    fn p(&self) -> usize {
+        self.plant.robot.p().value()
+    }
+
+    fn nz(&self) -> usize {
+        self.controller.n_states(self.n(), self.p())
+    }
+
+    /// Length of the closed-loop state.
+    pub fn state_dim(&self) -> usize {
+        2 + 2 * self.n() + 1 + self.nz()
+    }
+
+    /// Checks that every list has one entry per coordinate or parameter.
+    ///
+    /// # Errors
+    /// [`LoopError::Length`] naming the list.
+    pub fn check(&self) -> Result<(), LoopError> {
+        let (n, p) = (self.n(), self.p());
+        self.controller.check_lengths(n, p)?;
+        length("reference.joints", self.reference.joints.len() + 2, n)?;
+        length("initial.eta", self.initial.eta.len(), n)?;
+        length("initial.v", self.initial.v.len(), n)?;
+        length("nominal", self.nominal.len(), p)?;
+        if let Some(d) = &self.plant.disturbance {
+            length("disturbance", d.channels.len(), n)?;
+        }
+        if let Some(q) = &self.plant.perturbation {
+            length("perturbation", q.channels.len(), p)?;
+        }
+        for s in &self.plant.steps {
+            length("parameter step", s.delta.len(), p)?;
+        }
+        if matches!(self.settings.method, Method::Dopri5(_)) {
+            return Err(LoopError::Dopri5Unsupported);
+        }
+        Ok(())
+    }
+
+    fn work(&self) -> Work<M> {
+        let robot = &self.plant.robot;
+        let (nd, pd) = (robot.n(), robot.p());
+        let vn = || OVector::<f64, M::N>::zeros_generic(nd, Const::<1>);
+        Work {
+            pose: robot.empty_pose(),
+            plant: robot.workspace(),
+            law: LawBuffers::new(robot),
+            eta: vn(),
+            v: vn(),
+            tau: vn(),
+            total: vn(),
+            vdot: vn(),
+            sample: Sample {
+                eta_d: vn(),
+                v_d: vn(),
+                a_d: vn(),
+                dist: vn(),
+                alpha: OVector::zeros_generic(pd, Const::<1>),
+            },
+            z_dot: vec![0.0; self.nz()],
+            held_tau: vn(),
+            held_z_dot: vec![0.0; self.nz()],
+            error: vec![0.0; self.n()],
+            record: DynRecord::new(self.n(), self.p(), self.controller),
+        }
+    }
+
+    /// The initial closed-loop state.
+    pub fn initial_state(&self) -> DVector<f64> {
+        let n = self.n();
+        let mut x = DVector::zeros(self.state_dim());
+        x[0] = self.initial.base[0];
+        x[1] = self.initial.base[1];
+        for k in 0..n {
+            x[2 + k] = self.initial.eta[k];
+            x[2 + n + k] = self.initial.v[k];
+        }
+        let ctrl = 3 + 2 * n;
+        self.controller
+            .initial_state(self.nominal.as_slice(), &mut x.as_mut_slice()[ctrl..]);
+        x
+    }
+
+    /// The time-dependent inputs at `t` into `s`.
+    fn inputs(&self, t: f64, wheel_rates: [f64; 2], s: &mut Sample<M>) {
+        let [wr, wl] = wheel_rates;
+        s.eta_d[0] = wr * t;
+        s.eta_d[1] = wl * t;
+        s.v_d[0] = wr;
+        s.v_d[1] = wl;
+        s.a_d[0] = 0.0;
+        s.a_d[1] = 0.0;
+        for (i, sig) in self.reference.joints.iter().enumerate() {
+            let (p, v, a) = sig.eval(t);
+            s.eta_d[2 + i] = p;
+            s.v_d[2 + i] = v;
+            s.a_d[2 + i] = a;
+        }
+        s.dist.fill(0.0);
+        if let Some(d) = self.plant.disturbance.as_ref().filter(|d| t >= d.start) {
+            for (i, hs) in d.channels.iter().enumerate() {
+                s.dist[i] = d.scale * hs.iter().map(|h| h.value(t)).sum::<f64>();
+            }
+        }
+        s.alpha.copy_from(&self.plant.alpha);
+        if let Some(q) = self.plant.perturbation.as_ref().filter(|q| t >= q.start) {
+            for (k, hs) in q.channels.iter().enumerate() {
+                for h in hs {
+                    s.alpha[k] += h.value(t);
+                }
+            }
+        }
+        for step in self.plant.steps.iter().filter(|s| t >= s.start) {
+            for (k, d) in step.delta.iter().enumerate() {
+                s.alpha[k] += d;
+            }
+        }
+    }
+
+    /// Unpacks the state `x` into the pose, `η` and `v` of `w`; returns the heading.
+    fn unpack(&self, x: &[f64], w: &mut Work<M>) -> f64 {
+        let n = self.n();
+        let robot = &self.plant.robot;
+        let theta = robot.heading(
+            self.initial.base[2],
+            x[2] - self.initial.eta[0],
+            x[3] - self.initial.eta[1],
+        );
+        for k in 0..n {
+            w.eta[k] = x[2 + k];
+            w.v[k] = x[2 + n + k];
+        }
+        robot.set_pose(&[x[0], x[1], theta], &w.eta, &mut w.pose);
+        theta
+    }
+
+    /// The controller's torque into `w.tau` and its state derivative into `w.z_dot`, at
+    /// the state unpacked in `w`.
+    fn control(&self, x: &[f64], w: &mut Work<M>) {
+        let ctrl = 3 + 2 * self.n();
+        let s = &w.sample;
+        let u = Tracking {
+            pose: &w.pose,
+            eta: &w.eta,
+            v: &w.v,
+            eta_d: &s.eta_d,
+            v_d: &s.v_d,
+            a_d: &s.a_d,
+        };
+        self.controller.control(
+            &self.plant.robot,
+            &self.nominal,
+            &u,
+            &x[ctrl..],
+            &mut w.z_dot,
+            &mut w.law,
+            &mut w.tau,
+        );
+    }
+
+    /// The closed-loop right-hand side at `(t, x)` into `dx`; `held` = use the held
+    /// (zero-order-hold) controller output.
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64], held: bool, w: &mut Work<M>) -> Result<(), RhsFault> {
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(RhsFault::NonFinite);
+        }
+        let n = self.n();
+        let robot = &self.plant.robot;
+        let wheel_rates = robot.wheel_rates(self.reference.base.speed, self.reference.base.yaw_rate);
+        self.inputs(t, wheel_rates, &mut w.sample);
+        let theta = self.unpack(x, w);
+        // Stage 1: the controller's sample (or the held one).
+        if held {
+            w.tau.copy_from(&w.held_tau);
+            w.z_dot.copy_from_slice(&w.held_z_dot);
+        } else {
+            self.control(x, w);
+        }
+        // Stage 2: the torque the plant receives.
+        w.total.copy_from(&w.tau);
+        w.total += &w.sample.dist;
+        // Stage 3: the plant's derivative.
+        robot
+            .forward_dynamics(&mut w.plant, &w.pose, &w.sample.alpha, &w.v, &w.total, &mut w.vdot)
+            .map_err(|_| RhsFault::Singular)?;
+        let [xd, yd] = robot.base_velocity(theta, w.v[0], w.v[1]);
+        dx[0] = xd;
+        dx[1] = yd;
+        for k in 0..n {
+            dx[2 + k] = w.v[k];
+            dx[2 + n + k] = w.vdot[k];
+        }
+        dx[2 + 2 * n] = w.tau.norm_squared();
+        dx[3 + 2 * n..].copy_from_slice(&w.z_dot);
+        Ok(())
+    }
+
+    /// The output record at `(t, x)` into `w.record`.
+    fn fill_record(&self, t: f64, x: &[f64], held: bool, w: &mut Work<M>) {
+        let n = self.n();
+        let robot = &self.plant.robot;
+        let wheel_rates = robot.wheel_rates(self.reference.base.speed, self.reference.base.yaw_rate);
+        self.inputs(t, wheel_rates, &mut w.sample);
+        let theta = self.unpack(x, w);
+        if held {
+            w.tau.copy_from(&w.held_tau);
+        } else {
+            self.control(x, w);
+        }
+        let ctrl = 3 + 2 * n;
+        let z = &x[ctrl..];
+        let lyapunov = {
+            let s = &w.sample;
+            let u = Tracking {
+                pose: &w.pose,
+                eta: &w.eta,
+                v: &w.v,
+                eta_d: &s.eta_d,
+                v_d: &s.v_d,
+                a_d: &s.a_d,
+            };
+            self.controller.lyapunov(robot, &u, z, &s.alpha, &s.dist, &mut w.law)
+        };
+        let r = &mut w.record;
+        r.t = t;
+        r.q[0] = x[0];
+        r.q[1] = x[1];
+        r.q[2] = theta;
+        for k in 0..n {
+            r.q[3 + k] = w.eta[k];
+            r.eta[k] = w.eta[k];
+            r.eta_d[k] = w.sample.eta_d[k];
+            r.v[k] = w.v[k];
+            r.v_d[k] = w.sample.v_d[k];
+            r.tau[k] = w.tau[k];
+            r.tau_dist[k] = w.sample.dist[k];
+        }
+        r.alpha.copy_from_slice(w.sample.alpha.as_slice());
+        if let Some(s) = r.s.as_mut() {
+            // `lyapunov` left the sliding quantities in the law buffers.
+            s.copy_from_slice(w.law.s.as_slice());
+        }
+        let p = self.p();
+        if let Some(a) = r.alpha_hat.as_mut() {
+            a.copy_from_slice(&z[..p]);
+        }
+        if let Some(a) = r.tau_hat.as_mut() {
+            a.copy_from_slice(&z[p..p + n]);
+        }
+        r.lyapunov = lyapunov;
+        r.effort = x[2 + 2 * n];
+    }
+
+    /// The tracking error at the state `x` and the reference in `w.sample` into `w.error`.
+    fn step_error(&self, x: &[f64], w: &mut Work<M>) {
+        for k in 0..self.n() {
+            w.error[k] = x[2 + k] - w.sample.eta_d[k];
+        }
+    }
+
+    /// The first fault of `x` given the reference in `w.sample` (see [`Bounded`]).
+    fn fault(&self, x: &[f64], w: &Work<M>) -> Option<DivergenceReason> {
+        if x.iter().any(|v| !v.is_finite()) {
+            return Some(DivergenceReason::NonFinite);
+        }
+        let n = self.n();
+        let bound = self.settings.divergence_bound;
+        let beyond = |quantity: Bounded, value: f64| {
+            (value.abs() > bound).then_some(DivergenceReason::Bound { quantity, value, bound })
+        };
+        (0..n)
+            .find_map(|k| beyond(Bounded::Rate(k), x[2 + n + k]))
+            .or_else(|| (0..n).find_map(|k| beyond(Bounded::TrackingError(k), x[2 + k] - w.sample.eta_d[k])))
+    }
+
+    /// Times where an input switches on.
+    fn breakpoints(&self) -> impl Iterator<Item = f64> + '_ {
+        let p = self.plant;
+        p.disturbance
+            .as_ref()
+            .map(|d| d.start)
+            .into_iter()
+            .chain(p.perturbation.as_ref().map(|q| q.start))
+            .chain(p.steps.iter().map(|s| s.start))
+    }
+
+    /// Runs to the horizon (or the first fault), sending every output record and every
+    /// step point to `observer`. Allocates only the run's buffers, before the first step.
+    ///
+    /// # Errors
+    /// [`LoopError`] where the parts do not fit (see [`Self::check`]).
+    pub fn run<O: DynObserver>(&self, observer: &mut O) -> Result<Outcome, LoopError> {
+        self.check()?;
+        let mut w = self.work();
+        let dim = self.state_dim();
+        let mut stages = Stages {
+            k: std::array::from_fn(|_| DVector::zeros(dim)),
+            xt: DVector::zeros(dim),
+        };
+        let st = &self.settings;
+        let h = st.step;
+        let n_steps = (st.horizon / h).round() as usize;
+        let out_every = ((st.output_interval / h).round() as usize).max(1);
+        let hold_every = st.sample_period.map(|p| ((p / h).round() as usize).max(1));
+        let breaks: Vec<usize> = self.breakpoints().map(|b| (b / h).round() as usize).collect();
+        // Step times as in the paper's loop: k / (1/h) where 1/h is an integer.
+        let per_second = (1.0 / h).round();
+        let integer_rate = per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12;
+        let time = |k: usize| {
+            if integer_rate {
+                k as f64 / per_second
+            } else {
+                k as f64 * h
+            }
+        };
+        let wheel_rates = self
+            .plant
+            .robot
+            .wheel_rates(self.reference.base.speed, self.reference.base.yaw_rate);
+        let mut x = self.initial_state();
+        let held = hold_every.is_some();
+        let diverged = |t, reason, steps| Outcome {
+            status: Status::Diverged { t, reason },
+            steps,
+        };
+        for k in 0..=n_steps {
+            let t = time(k);
+            if let Some(m) = hold_every {
+                if k % m == 0 {
+                    self.inputs(t, wheel_rates, &mut w.sample);
+                    self.unpack(x.as_slice(), &mut w);
+                    self.control(x.as_slice(), &mut w);
+                    w.held_tau.copy_from(&w.tau);
+                    w.held_z_dot.copy_from_slice(&w.z_dot);
+                }
+            }
+            self.inputs(t, wheel_rates, &mut w.sample);
+            self.step_error(x.as_slice(), &mut w);
+            observer.observe_step(&DynStepPoint {
+                t,
+                error: &w.error,
+                effort: x[2 + 2 * self.n()],
+            });
+            if k % out_every == 0 {
+                self.fill_record(t, x.as_slice(), held, &mut w);
+                if !w.record.is_finite() {
+                    return Ok(diverged(t, DivergenceReason::NonFinite, k));
+                }
+                observer.observe(&w.record);
+            }
+            if k == n_steps {
+                break;
+            }
+            let t_next = time(k + 1);
+            let t_end = if breaks.contains(&(k + 1)) {
+                t_next.next_down()
+            } else {
+                t_next
+            };
+            if let Err(f) = self.rk4(&mut x, (t, t_next, t_end), held, &mut stages, &mut w) {
+                let reason = match f {
+                    RhsFault::NonFinite => DivergenceReason::NonFinite,
+                    RhsFault::Singular => DivergenceReason::SingularInertia,
+                };
+                return Ok(diverged(t, reason, k));
+            }
+            self.inputs(t_next, wheel_rates, &mut w.sample);
+            if let Some(reason) = self.fault(x.as_slice(), &w) {
+                return Ok(diverged(t_next, reason, k + 1));
+            }
+        }
+        Ok(Outcome {
+            status: Status::Completed,
+            steps: n_steps,
+        })
+    }
+
+    /// One classical RK4 step of `x` from `t0` to `t1` in place (the last stage at `t_end`:
+    /// `t1`, or just before it where an input switches on at `t1`); the same arithmetic as
+    /// [`crate::integrate::rk4_step_between`].
+    fn rk4(
+        &self,
+        x: &mut DVector<f64>,
+        (t0, t1, t_end): (f64, f64, f64),
+        held: bool,
+        st: &mut Stages,
+        w: &mut Work<M>,
+    ) -> Result<(), RhsFault> {
+        let h = t1 - t0;
+        let t_mid = t0 + 0.5 * h;
+        let Stages { k, xt } = st;
+        self.rhs(t0, x.as_slice(), k[0].as_mut_slice(), held, w)?;
+        for i in 0..x.len() {
+            xt[i] = x[i] + k[0][i] * (0.5 * h);
+        }
+        self.rhs(t_mid, xt.as_slice(), k[1].as_mut_slice(), held, w)?;
+        for i in 0..x.len() {
+            xt[i] = x[i] + k[1][i] * (0.5 * h);
+        }
+        self.rhs(t_mid, xt.as_slice(), k[2].as_mut_slice(), held, w)?;
+        for i in 0..x.len() {
+            xt[i] = x[i] + k[2][i] * h;
+        }
+        self.rhs(t_end, xt.as_slice(), k[3].as_mut_slice(), held, w)?;
+        for i in 0..x.len() {
+            x[i] += (k[0][i] + (k[1][i] + k[2][i]) * 2.0 + k[3][i]) * (h / 6.0);
+        }
+        Ok(())
+    }
+}
