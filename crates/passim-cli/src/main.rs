@@ -10,6 +10,8 @@ mod render;
 mod report;
 mod study;
 mod sweep;
+mod urdf_plots;
+mod urdf_study;
 
 use std::fs;
 use std::io::Write;
@@ -105,7 +107,7 @@ enum Command {
         #[arg(long, value_name = "R", requires = "urdf", allow_hyphen_values = true)]
         wheel_radius: Option<f64>,
     },
-    /// Run the study of a scenario file.
+    /// Run the study of a scenario file (the paper's robot, or a URDF robot with `[model] urdf = "…"`).
     #[command(after_help = EXIT_CODES)]
     Run {
         /// The scenario (TOML).
@@ -221,6 +223,12 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Run { scenario, out, options } => {
             let text = fs::read_to_string(&scenario)
                 .map_err(|e| UsageError(format!("{}: cannot read: {e}", scenario.display())))?;
+            if passim::UrdfScenario::is_urdf_scenario(&text) {
+                let dir = scenario.parent().unwrap_or(Path::new("."));
+                let sc = passim::UrdfScenario::from_toml(&text, &scenario.display().to_string(), dir)
+                    .map_err(|e| UsageError(e.to_string()))?;
+                return urdf_study::run_study(&sc, &text, &out, &options);
+            }
             let sc = Scenario::from_toml(&text, &scenario.display().to_string()).map_err(|e| {
                 UsageError(
                     filekind::wrong_kind(&scenario, &text, filekind::FileKind::Scenario)

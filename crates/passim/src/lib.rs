@@ -112,13 +112,18 @@ pub use sim::simulate::{
     Bounded, DivergenceReason, InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings,
     State, Status, StepPoint, STATE_DIM,
 };
-pub use study::metrics::{MetricsObserver, Window, WindowStats};
+pub use study::metrics::{DynMetricsObserver, DynWindowStats, MetricsObserver, Window, WindowStats};
 pub use study::scenario::{
     FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
     RunSpec, Scenario, ScenarioError, SimulationSection, FIGURE_EXTENSIONS,
 };
 pub use study::settling::{Settling, SettlingObserver};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
+pub use study::urdf_scenario::{
+    Payload, PerName, UrdfApbc, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection, UrdfInitialSection,
+    UrdfModelSection, UrdfPbc, UrdfPid, UrdfPlantSection, UrdfReferenceSection, UrdfReportSection, UrdfRunSpec,
+    UrdfScenario, UrdfScenarioFile,
+};
 
 pub(crate) use model::trig::sin_cos;
 pub use sim::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};

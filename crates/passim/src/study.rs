@@ -6,3 +6,4 @@ pub(crate) mod scenario;
 pub(crate) mod settling;
 pub(crate) mod sweep;
 pub mod table;
+pub(crate) mod urdf_scenario;

@@ -184,3 +184,141 @@ impl Observer for MetricsObserver {
         self.last_t = t1;
     }
 }
+
+/// [`WindowStats`] for any number of coordinates (one entry per coordinate, in the
+/// robot's order), from the general loop's step points.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DynWindowStats {
+    /// The window's name.
+    pub window: String,
+    /// Root mean square of each `e_i` over the covered part of the window (`NaN`: none).
+    pub rms: Vec<f64>,
+    /// Largest `|e_i|` at a step point in the window (`NaN`: none).
+    pub max_abs: Vec<f64>,
+    /// Step points in the window.
+    pub steps: usize,
+    /// Length of the part of the window the run covered (s).
+    pub covered: f64,
+}
+
+/// [`MetricsObserver`] for the general loop ([`crate::DynObserver`]): the same trapezoid
+/// quadrature of `e²` between step points and maxima at the step points, for `n`
+/// coordinates. Its buffers are made in [`Self::new`]; observing allocates nothing.
+#[derive(Clone, Debug)]
+pub struct DynMetricsObserver {
+    windows: Vec<Window>,
+    integral_sq: Vec<Vec<f64>>,
+    max_abs: Vec<Vec<f64>>,
+    steps: Vec<usize>,
+    previous_sq: Vec<f64>,
+    sq: Vec<f64>,
+    previous_t: Option<f64>,
+    first_t: f64,
+    last_t: f64,
+    effort: f64,
+}
+
+impl DynMetricsObserver {
+    /// An observer for `windows` and `n` coordinates.
+    pub fn new(windows: &[Window], n: usize) -> Self {
+        Self {
+            windows: windows.to_vec(),
+            integral_sq: vec![vec![0.0; n]; windows.len()],
+            max_abs: vec![vec![0.0; n]; windows.len()],
+            steps: vec![0; windows.len()],
+            previous_sq: vec![0.0; n],
+            sq: vec![0.0; n],
+            previous_t: None,
+            first_t: f64::NAN,
+            last_t: 0.0,
+            effort: 0.0,
+        }
+    }
+
+    /// The statistics gathered so far.
+    pub fn stats(&self) -> Vec<DynWindowStats> {
+        let n = self.sq.len();
+        self.windows
+            .iter()
+            .enumerate()
+            .map(|(k, w)| {
+                let covered = if self.previous_t.is_some() {
+                    (self.last_t.min(w.end) - self.first_t.max(w.start)).max(0.0)
+                } else {
+                    0.0
+                };
+                DynWindowStats {
+                    window: w.name.clone(),
+                    rms: if covered > 0.0 {
+                        self.integral_sq[k].iter().map(|s| (s / covered).sqrt()).collect()
+                    } else {
+                        vec![f64::NAN; n]
+                    },
+                    max_abs: if self.steps[k] > 0 {
+                        self.max_abs[k].clone()
+                    } else {
+                        vec![f64::NAN; n]
+                    },
+                    steps: self.steps[k],
+                    covered,
+                }
+            })
+            .collect()
+    }
+
+    /// `∫‖τ‖² dt` up to the last step point.
+    pub fn effort(&self) -> f64 {
+        self.effort
+    }
+}
+
+impl crate::DynObserver for DynMetricsObserver {
+    /// Records are not used: every metric comes from the step points.
+    fn observe(&mut self, _record: &crate::DynRecord) {}
+
+    fn observe_step(&mut self, p: &crate::DynStepPoint<'_>) {
+        let t1 = p.t;
+        for (s, e) in self.sq.iter_mut().zip(p.error) {
+            *s = e * e;
+        }
+        match self.previous_t {
+            None => self.first_t = t1,
+            Some(t0) => {
+                for (k, w) in self.windows.iter().enumerate() {
+                    if t1 <= w.start || t0 >= w.end {
+                        continue;
+                    }
+                    let (lo, hi) = (t0.max(w.start), t1.min(w.end));
+                    let span = t1 - t0;
+                    for j in 0..self.sq.len() {
+                        let (a, b) = (self.previous_sq[j], self.sq[j]);
+                        let at = |t: f64| {
+                            if t == t0 {
+                                a
+                            } else if t == t1 {
+                                b
+                            } else {
+                                a + (b - a) * ((t - t0) / span)
+                            }
+                        };
+                        self.integral_sq[k][j] += 0.5 * (hi - lo) * (at(lo) + at(hi));
+                    }
+                }
+            }
+        }
+        for (k, w) in self.windows.iter().enumerate() {
+            if w.contains(t1) {
+                self.steps[k] += 1;
+                for (max, e) in self.max_abs[k].iter_mut().zip(p.error) {
+                    if e.abs() > *max {
+                        *max = e.abs();
+                    }
+                }
+            }
+        }
+        self.previous_sq.copy_from_slice(&self.sq);
+        self.previous_t = Some(t1);
+        self.effort = p.effort;
+        self.last_t = t1;
+    }
+}

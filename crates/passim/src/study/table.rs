@@ -4,7 +4,8 @@
 //!
 //! The columns are `t`, `η`, `η_d`, `e = η − η_d`, `τ`, the base pose `x, y, θ`, `v`,
 //! `v_d`, `τ_dist`, then what the controller exposes (`s`, `α̂`, `τ̂_p`, the Lyapunov
-//! function) and the accumulated effort.
+//! function) and the accumulated effort. [`dyn_columns`] and [`dyn_try_values`] are the
+//! same table for a run of any robot ([`crate::DynRecord`]), named by its joints.
 
 use crate::{Record, ALPHA_NAMES};
 
@@ -80,6 +81,71 @@ pub fn values(r: &Record) -> Vec<f64> {
         Ok(())
     });
     out
+}
+
+/// The column names of a general-loop run ([`crate::DynSimulation`]) of a robot whose
+/// coordinates are `coordinates` (joint names) and parameters `parameters`, whose first
+/// record is `first`: the same columns as [`columns`] in the same order, with the joint
+/// names as suffixes (`e_arm_1_joint`, `tau_torso_lift_joint`, `alpha_hat_arm_7_link.m`).
+pub fn dyn_columns(coordinates: &[String], parameters: &[String], first: Option<&crate::DynRecord>) -> Vec<String> {
+    let each = |prefix: &str, suffix: &str| -> Vec<String> {
+        coordinates.iter().map(|c| format!("{prefix}{c}{suffix}")).collect()
+    };
+    let mut h: Vec<String> = vec!["t".into()];
+    h.extend(each("", ""));
+    h.extend(each("", "_d"));
+    h.extend(each("e_", ""));
+    h.extend(each("tau_", ""));
+    h.extend(["x", "y", "theta"].map(String::from));
+    h.extend(each("omega_", ""));
+    h.extend(each("omega_", "_d"));
+    h.extend(each("tau_dist_", ""));
+    if first.is_some_and(|r| r.s.is_some()) {
+        h.extend(each("s_", ""));
+    }
+    if first.is_some_and(|r| r.alpha_hat.is_some()) {
+        h.extend(parameters.iter().map(|n| format!("alpha_hat_{n}")));
+    }
+    if first.is_some_and(|r| r.tau_hat.is_some()) {
+        h.extend(each("tau_hat_", ""));
+    }
+    if first.is_some_and(|r| r.lyapunov.is_some()) {
+        h.push("lyapunov".into());
+    }
+    h.push("effort".into());
+    h
+}
+
+/// Sends the values of `r`, in the order of [`dyn_columns`], to `field`; stops at the
+/// first error `field` returns.
+pub fn dyn_try_values<E>(r: &crate::DynRecord, mut field: impl FnMut(f64) -> Result<(), E>) -> Result<(), E> {
+    field(r.t)?;
+    for v in r.eta.iter().chain(r.eta_d.iter()) {
+        field(*v)?;
+    }
+    for i in 0..r.eta.len() {
+        field(r.error(i))?;
+    }
+    for v in r.tau.iter() {
+        field(*v)?;
+    }
+    for v in [r.q[0], r.q[1], r.q[2]] {
+        field(v)?;
+    }
+    for v in r.v.iter().chain(r.v_d.iter()).chain(r.tau_dist.iter()) {
+        field(*v)?;
+    }
+    for v in [&r.s, &r.alpha_hat, &r.tau_hat]
+        .into_iter()
+        .flatten()
+        .flat_map(|s| s.iter())
+    {
+        field(*v)?;
+    }
+    if let Some(l) = r.lyapunov {
+        field(l)?;
+    }
+    field(r.effort)
 }
 
 #[cfg(test)]

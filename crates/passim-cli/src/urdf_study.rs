@@ -1,0 +1,448 @@
+//! `passim run` on a URDF scenario (`[model] urdf = "…"`): the runs in parallel, one CSV
+//! per run (columns of [`passim::table::dyn_columns`], named by joint), `summary.json`,
+//! `report.md` and the figures of [`crate::urdf_plots`].
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use passim::{DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, DynWindowStats, Outcome, Status, UrdfScenario};
+use rayon::prelude::*;
+use serde_json::{json, Map, Value};
+
+use crate::{manifest, output, urdf_plots, StudyOptions, UsageError, EXIT_DIVERGED, SCENARIO_COPY};
+
+/// Everything one run of a URDF scenario produced.
+#[derive(Clone, Debug)]
+pub struct UrdfRunResult {
+    /// The run's name.
+    pub name: String,
+    /// The controller's short name.
+    pub controller: &'static str,
+    /// Whether the external torques applied.
+    pub disturbance: bool,
+    /// Whether the payloads were attached.
+    pub payload: bool,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Every output record.
+    pub records: Vec<DynRecord>,
+    /// Error statistics per metric window.
+    pub windows: Vec<DynWindowStats>,
+    /// `∫‖τ‖² dt`.
+    pub effort: f64,
+}
+
+struct Collect<'a> {
+    records: Vec<DynRecord>,
+    metrics: &'a mut DynMetricsObserver,
+}
+
+impl DynObserver for Collect<'_> {
+    fn observe(&mut self, r: &DynRecord) {
+        self.records.push(r.clone());
+    }
+    fn observe_step(&mut self, p: &DynStepPoint<'_>) {
+        self.metrics.observe_step(p);
+    }
+}
+
+/// Simulates run `index` of `sc`.
+pub fn run_one(sc: &UrdfScenario, index: usize) -> Result<UrdfRunResult> {
+    let spec = &sc.file.runs[index];
+    let mut metrics = DynMetricsObserver::new(&sc.file.metrics.windows, sc.robot.n());
+    let sim = &sc.file.simulation;
+    let mut obs = Collect {
+        records: Vec::with_capacity((sim.horizon / sim.output_interval) as usize + 1),
+        metrics: &mut metrics,
+    };
+    let outcome = sc
+        .simulate(index, &mut obs)
+        .with_context(|| format!("run {}", spec.name))?;
+    Ok(UrdfRunResult {
+        name: spec.name.clone(),
+        controller: sc.controllers[index].name(),
+        disturbance: spec.disturbance,
+        payload: spec.payload,
+        outcome,
+        records: obs.records,
+        windows: metrics.stats(),
+        effort: metrics.effort(),
+    })
+}
+
+/// The CSV text of a run.
+pub fn csv_bytes(sc: &UrdfScenario, run: &UrdfRunResult) -> Result<Vec<u8>> {
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
+    w.write_record(passim::table::dyn_columns(
+        sc.robot.coordinates(),
+        &sc.robot.parameter_names(),
+        run.records.first(),
+    ))?;
+    let mut buf = ryu::Buffer::new();
+    for r in &run.records {
+        passim::table::dyn_try_values(r, |v| {
+            if v.is_finite() {
+                w.write_field(buf.format_finite(v))
+            } else {
+                w.write_field(format!("{v}"))
+            }
+        })?;
+        w.write_record(None::<&[u8]>)?;
+    }
+    w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))
+}
+
+fn finite_or_null(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+/// A divergence reason with the robot's joint names.
+pub fn status_text(sc: &UrdfScenario, status: &Status) -> String {
+    match status {
+        Status::Completed => "completed".into(),
+        Status::Diverged { t, reason } => format!("diverged at t = {t} s: {}", reason_text(sc, reason)),
+    }
+}
+
+fn reason_text(sc: &UrdfScenario, reason: &passim::DivergenceReason) -> String {
+    let names = sc.robot.coordinates();
+    match reason {
+        passim::DivergenceReason::Bound { quantity, value, bound } => {
+            let what = match quantity {
+                passim::Bounded::Rate(i) => format!("rate of {}", names.get(*i).map_or("?", String::as_str)),
+                passim::Bounded::TrackingError(i) => {
+                    format!("tracking error of {}", names.get(*i).map_or("?", String::as_str))
+                }
+                _ => quantity.to_string(),
+            };
+            format!("{what} = {value:.4e} exceeded the divergence bound {bound}")
+        }
+        other => other.to_string(),
+    }
+}
+
+/// Largest `|τ_i|` of a run per joint.
+pub fn peak_torques(run: &UrdfRunResult, n: usize) -> Vec<f64> {
+    let mut peak = vec![0.0f64; n];
+    for r in &run.records {
+        for (p, t) in peak.iter_mut().zip(r.tau.iter()) {
+            *p = p.max(t.abs());
+        }
+    }
+    peak
+}
+
+/// The `summary.json` value.
+pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
+    let names = sc.robot.coordinates();
+    let per = |vals: &[f64]| {
+        let mut m = Map::new();
+        for (c, v) in names.iter().zip(vals) {
+            m.insert(c.clone(), finite_or_null(*v));
+        }
+        Value::Object(m)
+    };
+    let runs_json: Vec<Value> = runs
+        .iter()
+        .map(|r| {
+            let mut windows = Map::new();
+            for w in &r.windows {
+                windows.insert(
+                    w.window.clone(),
+                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered}),
+                );
+            }
+            let (status, t_div, reason) = match r.outcome.status {
+                Status::Completed => ("completed", Value::Null, Value::Null),
+                Status::Diverged { t, reason } => ("diverged", json!(t), json!(reason_text(sc, &reason))),
+            };
+            json!({
+                "name": r.name,
+                "controller": r.controller,
+                "disturbance": r.disturbance,
+                "payload": r.payload,
+                "status": status,
+                "diverged_at": t_div,
+                "reason": reason,
+                "steps": r.outcome.steps,
+                "effort": finite_or_null(r.effort),
+                "peak_torque": per(&peak_torques(r, names.len())),
+                "windows": Value::Object(windows),
+            })
+        })
+        .collect();
+    let limits: Vec<f64> = sc.robot.limits().iter().map(|l| l.effort).collect();
+    json!({
+        "scenario": sc.file.name,
+        "model": sc.file.model.urdf,
+        "coordinates": names,
+        "effort_limit": per(&limits),
+        "units": {"error": "rad or m (prismatic joints)", "torque": "N m or N", "effort": "(N m)^2 s"},
+        "runs": runs_json,
+    })
+}
+
+fn e3(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3e}")
+    } else {
+        "—".into()
+    }
+}
+
+fn worst(w: Option<&DynWindowStats>, names: &[String]) -> (f64, String) {
+    let Some(w) = w else {
+        return (f64::NAN, "—".into());
+    };
+    w.rms
+        .iter()
+        .zip(names)
+        .fold((f64::NAN, "—".to_string()), |(best, bn), (v, n)| {
+            if !(v <= &best) {
+                (*v, n.clone())
+            } else {
+                (best, bn)
+            }
+        })
+}
+
+fn window<'a>(r: &'a UrdfRunResult, name: &str) -> Option<&'a DynWindowStats> {
+    r.windows.iter().find(|w| w.window == name)
+}
+
+/// The `report.md` text.
+pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[String]) -> String {
+    let names = sc.robot.coordinates();
+    let mut s = String::new();
+    let _ = writeln!(s, "# {}\n\n{}\n", sc.file.name, sc.file.description);
+    let _ = writeln!(
+        s,
+        "Robot `{}`: {} coordinates ({}). RK4, step {} s, horizon {} s{}.\n",
+        sc.file.model.urdf,
+        names.len(),
+        names.join(", "),
+        sc.file.simulation.step,
+        sc.file.simulation.horizon,
+        if sc.file.simulation.sample_period > 0.0 {
+            format!(", controllers sampled every {} s", sc.file.simulation.sample_period)
+        } else {
+            String::new()
+        }
+    );
+    for p in &sc.file.payloads {
+        let _ = writeln!(
+            s,
+            "Payload: {} kg at ({}, {}, {}) m in `{}` from t = {} s, unknown to the controllers.\n",
+            p.mass, p.point[0], p.point[1], p.point[2], p.link, p.start
+        );
+    }
+    let _ = writeln!(s, "## Runs\n");
+    let wnames: Vec<&str> = sc.file.metrics.windows.iter().map(|w| w.name.as_str()).collect();
+    let _ = write!(s, "| run | controller | payload | status |");
+    for w in &wnames {
+        let _ = write!(s, " worst RMS e [{w}] |");
+    }
+    let _ = writeln!(s, " effort |");
+    let _ = writeln!(s, "|---|---|---|---|{}---:|", "---|".repeat(wnames.len()));
+    for r in runs {
+        let _ = write!(
+            s,
+            "| {} | {} | {} | {} |",
+            r.name,
+            r.controller,
+            if r.payload { "yes" } else { "no" },
+            status_text(sc, &r.outcome.status)
+        );
+        for w in &wnames {
+            let (v, n) = worst(window(r, w), names);
+            let _ = write!(s, " {} ({n}) |", e3(v));
+        }
+        let _ = writeln!(s, " {} |", e3(r.effort));
+    }
+    if let Some(rep) = &sc.file.report {
+        let _ = writeln!(s, "\n## Does adaptation keep the error small after the payload?\n");
+        let find = |n: &str| runs.iter().find(|r| r.name == n);
+        let (nom, pay) = (find(&rep.apbc_nominal), find(&rep.apbc_payload));
+        let after = |r: Option<&UrdfRunResult>| worst(r.and_then(|r| window(r, &rep.after_window)), names);
+        let before = |r: Option<&UrdfRunResult>| worst(r.and_then(|r| window(r, &rep.before_window)), names);
+        let (pa, pan) = after(pay);
+        let (na, _) = after(nom);
+        let (pb, _) = before(pay);
+        let completed = pay.is_some_and(|r| r.outcome.status == Status::Completed);
+        let ok = completed && pa < rep.small_error;
+        let _ = writeln!(
+            s,
+            "`{}`: the largest RMS tracking error over the joints is {} before the payload (window {}) and {} \
+             after it (window {}, at `{pan}`); without the payload (`{}`) it is {} there. Threshold: {}. \
+             **{}**: {}.\n",
+            rep.apbc_payload,
+            e3(pb),
+            rep.before_window,
+            e3(pa),
+            rep.after_window,
+            rep.apbc_nominal,
+            e3(na),
+            rep.small_error,
+            if ok { "yes" } else { "no" },
+            if ok {
+                "the adaptive controller keeps every joint's error below the threshold after the payload"
+            } else if !completed {
+                "the adaptive run with the payload did not complete"
+            } else {
+                "after the payload the error of at least one joint exceeds the threshold"
+            }
+        );
+        let _ = writeln!(s, "Every run with the payload, same window ({}):\n", rep.after_window);
+        for r in runs.iter().filter(|r| r.payload) {
+            let (v, n) = worst(window(r, &rep.after_window), names);
+            let _ = writeln!(s, "- `{}` ({}): {} at `{n}`", r.name, r.controller, e3(v));
+        }
+    }
+    let _ = writeln!(s, "\n## Torques against the URDF effort limits\n");
+    let _ = writeln!(
+        s,
+        "Largest |τ| of each run as a fraction of the joint's `<limit effort>` (N·m, N for prismatic joints); \
+         above 1: the actuator could not deliver it.\n"
+    );
+    let limits: Vec<f64> = sc.robot.limits().iter().map(|l| l.effort).collect();
+    let _ = write!(s, "| joint | limit |");
+    for r in runs {
+        let _ = write!(s, " {} |", r.name);
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "|---|---:|{}", "---:|".repeat(runs.len()));
+    let peaks: Vec<Vec<f64>> = runs.iter().map(|r| peak_torques(r, names.len())).collect();
+    for (j, n) in names.iter().enumerate() {
+        let _ = write!(s, "| {n} | {} |", limits[j]);
+        for p in &peaks {
+            if limits[j] > 0.0 {
+                let f = p[j] / limits[j];
+                let _ = write!(s, " {f:.2}{} |", if f > 1.0 { " ⚠" } else { "" });
+            } else {
+                let _ = write!(s, " — |");
+            }
+        }
+        let _ = writeln!(s);
+    }
+    for (r, p) in runs.iter().zip(&peaks) {
+        let over: Vec<&str> = names
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| limits[*j] > 0.0 && p[*j] > limits[*j])
+            .map(|(_, n)| n.as_str())
+            .collect();
+        let _ = writeln!(
+            s,
+            "\n`{}`: {}",
+            r.name,
+            if over.is_empty() {
+                "every torque within its limit".to_string()
+            } else {
+                format!("above the limit at {}", over.join(", "))
+            }
+        );
+    }
+    if !figures.is_empty() {
+        let _ = writeln!(s, "\n## Figures\n");
+        for f in figures {
+            let _ = writeln!(s, "![{f}]({f})");
+        }
+    }
+    s
+}
+
+/// Runs the URDF study `sc` (file text `source`) into `out`.
+pub fn run_study(sc: &UrdfScenario, source: &str, out: &Path, args: &StudyOptions) -> Result<ExitCode> {
+    if args.threads == Some(0) {
+        return Err(UsageError("--threads: expected a number >= 1, got 0".into()).into());
+    }
+    let mut dir = manifest::OutputDir::prepare(out, args.force)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .context("cannot start worker threads")?;
+    let start = Instant::now();
+    let n = sc.file.runs.len();
+    eprintln!(
+        "passim: scenario `{}`: {}, robot {} ({} coordinates)",
+        sc.file.name,
+        output::plural(n, "run"),
+        sc.file.model.urdf,
+        sc.robot.n()
+    );
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<UrdfRunResult> = pool.install(|| {
+        (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let r = run_one(sc, i)?;
+                let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+                eprintln!("  [{k}/{n}] {}: {}", r.name, status_text(sc, &r.outcome.status));
+                Ok(r)
+            })
+            .collect::<Result<_>>()
+    })?;
+    for r in &results {
+        dir.write(&format!("{}.csv", r.name), &csv_bytes(sc, r)?)?;
+    }
+    let mut text = serde_json::to_string_pretty(&summary_json(sc, &results))?;
+    text.push('\n');
+    dir.write("summary.json", text.as_bytes())?;
+    dir.write(SCENARIO_COPY, source.as_bytes())?;
+    let mut figures = Vec::new();
+    if !args.no_plots {
+        let specs = urdf_plots::default_figures(sc, &results);
+        let drawn: Vec<Result<String>> = pool.install(|| {
+            specs
+                .par_iter()
+                .map(|f| {
+                    urdf_plots::draw(sc, f, &results, &out.join(&f.file))
+                        .with_context(|| format!("figure {}", f.file))?;
+                    Ok(f.file.clone())
+                })
+                .collect()
+        });
+        for f in drawn {
+            let f = f?;
+            dir.record(&f);
+            figures.push(f);
+        }
+    }
+    dir.write("report.md", report_markdown(sc, &results, &figures).as_bytes())?;
+    dir.finish()?;
+    eprintln!(
+        "passim: total {:.2} s; wrote {} CSV, summary.json, scenario.toml, report.md and {} to {}",
+        start.elapsed().as_secs_f64(),
+        results.len(),
+        output::plural(figures.len(), "figure"),
+        out.display()
+    );
+    let mut stdout = std::io::stdout().lock();
+    for r in &results {
+        writeln!(stdout, "{}: {}", r.name, status_text(sc, &r.outcome.status))?;
+    }
+    stdout.flush()?;
+    let diverged: Vec<&str> = results
+        .iter()
+        .filter(|r| r.outcome.status != Status::Completed)
+        .map(|r| r.name.as_str())
+        .collect();
+    if diverged.is_empty() {
+        return Ok(ExitCode::SUCCESS);
+    }
+    eprintln!(
+        "passim: {} of {} runs diverged ({}); exit code {EXIT_DIVERGED}",
+        diverged.len(),
+        results.len(),
+        diverged.join(", ")
+    );
+    Ok(ExitCode::from(EXIT_DIVERGED))
+}

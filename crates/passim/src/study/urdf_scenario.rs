@@ -1,0 +1,864 @@
+//! Scenario files for a robot read from a URDF file: `[model] urdf = "…"`.
+//!
+//! The same study layout as the paper's scenarios ([`crate::Scenario`]), with every
+//! per-coordinate number given **by joint name** and the adaptive controller's parameters
+//! chosen **by body**. A per-joint value ([`PerName`]) is written in one of three ways:
+//!
+//! - a number: the same value for every joint (`kd = 2.0`);
+//! - an array in the order of the robot's coordinates (`wheel_right_joint`,
+//!   `wheel_left_joint`, then the other movable joints in tree order, as `passim dynamics
+//!   --urdf` prints them);
+//! - a table keyed by joint name, with `"*"` for every joint not named
+//!   (`kp = { "*" = 10.0, torso_lift_joint = 2000.0 }`).
+//!
+//! Every key is documented in `docs/scenario.md`, section "URDF scenarios";
+//! `scenarios/tiago.toml` is a complete, commented example.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
+
+use crate::model::spatial::{Inertia, Mat3, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
+use crate::study::scenario::{is_multiple, parse_message, IntegratorName, MetricsSection, SimulationSection};
+use crate::{
+    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation, Harmonic,
+    JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal, SimulationSettings,
+    UrdfOptions, UrdfRobot,
+};
+
+/// A value per name (joint, or parameter of a body): one number for all, an array in
+/// order, or a table by name with `"*"` for the rest (see the module docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PerName {
+    /// One value for every name.
+    All(f64),
+    /// One value per name, in order.
+    List(Vec<f64>),
+    /// Values by name; `"*"` for every name not given.
+    Named(BTreeMap<String, f64>),
+}
+
+impl PerName {
+    /// The values for `names`, in order; `default` for names neither given nor covered by
+    /// `"*"` (`None`: every name must be covered).
+    ///
+    /// # Errors
+    /// A list of the wrong length, an unknown name, or a name not covered, each naming
+    /// `file`, `key` and the allowed names.
+    pub fn resolve(
+        &self,
+        names: &[String],
+        file: &str,
+        key: &str,
+        default: Option<f64>,
+    ) -> Result<Vec<f64>, ScenarioError> {
+        match self {
+            Self::All(v) => Ok(vec![*v; names.len()]),
+            Self::List(v) => {
+                if v.len() == names.len() {
+                    Ok(v.clone())
+                } else {
+                    Err(ScenarioError::Length {
+                        file: file.to_string(),
+                        key: key.to_string(),
+                        entries: v.len(),
+                        needed: names.len(),
+                        needed_by: "the robot".to_string(),
+                        per: format!("name, in order: {}", names.join(", ")),
+                    })
+                }
+            }
+            Self::Named(map) => {
+                if let Some(unknown) = map.keys().find(|k| *k != "*" && !names.contains(k)) {
+                    return Err(unknown_name(file, &format!("{key}.{unknown}"), unknown, names));
+                }
+                let rest = map.get("*").copied().or(default);
+                names
+                    .iter()
+                    .map(|n| {
+                        map.get(n).copied().or(rest).ok_or_else(|| ScenarioError::Invalid {
+                            file: file.to_string(),
+                            key: format!("{key}.{n}"),
+                            value: "missing".to_string(),
+                            allowed: format!("a number for every name (or \"*\" for the rest): {}", names.join(", ")),
+                        })
+                    })
+                    .collect()
+            }
+        }
+    }
+}
+
+fn unknown_name(file: &str, key: &str, name: &str, names: &[String]) -> ScenarioError {
+    ScenarioError::Invalid {
+        file: file.to_string(),
+        key: key.to_string(),
+        value: format!("`{name}`"),
+        allowed: format!("one of {}", names.join(", ")),
+    }
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// `[model]` of a URDF scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfModelSection {
+    /// The URDF file, relative to the scenario file.
+    pub urdf: String,
+    /// The wheel joints `[right, left]` (default: found, see `docs/model.md`).
+    #[serde(default)]
+    pub wheels: Option<[String; 2]>,
+    /// Wheel radius (m; default: the wheel centre's height above the root frame).
+    #[serde(default)]
+    pub wheel_radius: Option<f64>,
+    /// Gravitational acceleration (m/s², default 9.81).
+    #[serde(default)]
+    pub gravity: Option<f64>,
+}
+
+/// `[plant]`: the true plant against the nominal model the controllers know, as factors
+/// on each named body's 10 parameters (bodies not named: 1).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UrdfPlantSection {
+    /// Factor per body (link name) on its mass, first moment and rotational inertia.
+    pub factors: BTreeMap<String, f64>,
+}
+
+/// `[initial]`: the initial state.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UrdfInitialSection {
+    /// `[x, y, θ]` of the root frame (m, m, rad).
+    pub base: [f64; 3],
+    /// `η(0)` by joint (default 0).
+    pub eta: Option<PerName>,
+    /// `v(0)` by joint (default 0).
+    pub v: Option<PerName>,
+}
+
+/// `[reference]`: the base's path and one signal per joint (by name).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfReferenceSection {
+    /// The base's path (through the wheels).
+    pub base: BaseReference,
+    /// Signals by joint name; a joint not named holds its initial position.
+    #[serde(default)]
+    pub joints: BTreeMap<String, Signal>,
+}
+
+/// `[disturbance]`: external torques by joint from `start` on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UrdfDisturbanceSection {
+    /// Switch-on time (s).
+    pub start: f64,
+    /// Factor on every channel.
+    pub scale: f64,
+    /// Harmonics by joint name (N·m or N).
+    pub joints: BTreeMap<String, Vec<Harmonic>>,
+}
+
+impl Default for UrdfDisturbanceSection {
+    fn default() -> Self {
+        Self {
+            start: 0.0,
+            scale: 1.0,
+            joints: BTreeMap::new(),
+        }
+    }
+}
+
+/// `[[payload]]`: a point mass attached to a body at `start`, unknown to the controllers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Payload {
+    /// The body's link name (one of the robot's bodies: a link merged into another by
+    /// fixed joints is not one; give the point in the body's frame).
+    pub link: String,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Where, in the body's frame (m).
+    #[serde(default)]
+    pub point: [f64; 3],
+    /// Time it is attached (s).
+    pub start: f64,
+}
+
+/// `controller = { type = "pid", … }`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfPid {
+    /// Proportional gains by joint.
+    pub kp: PerName,
+    /// Integral gains by joint.
+    pub ki: PerName,
+    /// Derivative gains by joint.
+    pub kd: PerName,
+}
+
+/// `controller = { type = "pbc", … }`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfPbc {
+    /// `γ` by joint.
+    pub gamma: PerName,
+    /// `kd1` by joint.
+    pub kd1: PerName,
+}
+
+/// `controller = { type = "apbc", … }`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfApbc {
+    /// `γ` by joint.
+    pub gamma: PerName,
+    /// `kd1` by joint.
+    pub kd1: PerName,
+    /// `Γ_α` for each adapted body's 10 parameters: a number, or by parameter name (`m`,
+    /// `mcx`, `mcy`, `mcz`, `Ixx`, `Ixy`, `Iyy`, `Ixz`, `Iyz`, `Izz`, `"*"`).
+    pub gamma_alpha: PerName,
+    /// The bodies (link names) whose parameters adapt; default: every body.
+    #[serde(default)]
+    pub adapt_bodies: Option<Vec<String>>,
+    /// `Γ_d` by joint.
+    pub gamma_d: PerName,
+    /// Adapt `α̂`.
+    #[serde(default = "yes")]
+    pub adapt_parameters: bool,
+    /// Adapt `τ̂_p`.
+    #[serde(default = "yes")]
+    pub adapt_disturbance: bool,
+}
+
+/// `controller = { type = "computed-torque", … }`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfComputedTorque {
+    /// Proportional gains by joint.
+    pub kp: PerName,
+    /// Derivative gains by joint.
+    pub kd: PerName,
+}
+
+/// A run's controller, by `type`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum UrdfControllerSpec {
+    /// `type = "pid"`.
+    Pid(UrdfPid),
+    /// `type = "pbc"`.
+    Pbc(UrdfPbc),
+    /// `type = "apbc"`.
+    Apbc(UrdfApbc),
+    /// `type = "computed-torque"`.
+    ComputedTorque(UrdfComputedTorque),
+}
+
+/// `[[run]]` of a URDF scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfRunSpec {
+    /// Unique name (file names of the outputs).
+    pub name: String,
+    /// Apply `[disturbance]`.
+    #[serde(default)]
+    pub disturbance: bool,
+    /// Attach every `[[payload]]`.
+    #[serde(default)]
+    pub payload: bool,
+    /// The controller.
+    pub controller: UrdfControllerSpec,
+}
+
+/// `[report]` of a URDF scenario: which runs and windows the report compares.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfReportSection {
+    /// The adaptive run without the payload.
+    pub apbc_nominal: String,
+    /// The adaptive run with the payload.
+    pub apbc_payload: String,
+    /// A window before the payload.
+    pub before_window: String,
+    /// A window after the payload.
+    pub after_window: String,
+    /// The error that counts as small (rad or m): the largest RMS over the joints in
+    /// `after_window` must stay below it.
+    pub small_error: f64,
+}
+
+/// The file as written (see [`UrdfScenario`] for the loaded study).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfScenarioFile {
+    /// Short name.
+    pub name: String,
+    /// One line.
+    #[serde(default)]
+    pub description: String,
+    /// The robot.
+    pub model: UrdfModelSection,
+    /// Plant errors.
+    #[serde(default)]
+    pub plant: UrdfPlantSection,
+    /// Initial state.
+    #[serde(default)]
+    pub initial: UrdfInitialSection,
+    /// Reference.
+    pub reference: UrdfReferenceSection,
+    /// External torques.
+    #[serde(default)]
+    pub disturbance: UrdfDisturbanceSection,
+    /// Payloads (TOML `[[payload]]`).
+    #[serde(default, rename = "payload")]
+    pub payloads: Vec<Payload>,
+    /// Integration and output.
+    pub simulation: SimulationSection,
+    /// Metric windows.
+    #[serde(default)]
+    pub metrics: MetricsSection,
+    /// The runs (TOML `[[run]]`).
+    #[serde(rename = "run")]
+    pub runs: Vec<UrdfRunSpec>,
+    /// What the report compares.
+    #[serde(default)]
+    pub report: Option<UrdfReportSection>,
+}
+
+/// A loaded and validated URDF scenario: the file, the robot, and every per-joint value
+/// resolved in the robot's coordinate order.
+#[derive(Clone, Debug)]
+pub struct UrdfScenario {
+    /// The file as written.
+    pub file: UrdfScenarioFile,
+    /// The file's name, for messages.
+    pub source: String,
+    /// The robot (nominal parameters: the URDF's).
+    pub robot: UrdfRobot,
+    /// The true plant's parameters (after `[plant]`).
+    pub plant_alpha: DVector<f64>,
+    /// The reference in coordinate order.
+    pub reference: DynReference,
+    /// The initial state.
+    pub initial: DynInitial,
+    /// The disturbance in coordinate order.
+    pub disturbance: JointDisturbance,
+    /// The payloads as parameter steps.
+    pub payload_steps: Vec<ParameterStep>,
+    /// Each run's controller.
+    pub controllers: Vec<DynController>,
+}
+
+impl UrdfScenario {
+    /// Whether `text` (TOML) is a URDF scenario: it has `[model] urdf = "…"`.
+    pub fn is_urdf_scenario(text: &str) -> bool {
+        toml::from_str::<toml::Table>(text)
+            .ok()
+            .and_then(|t| t.get("model")?.get("urdf").map(|_| ()))
+            .is_some()
+    }
+
+    /// Reads, parses, loads the robot and validates the scenario at `path`.
+    ///
+    /// # Errors
+    /// A file that cannot be read, does not parse, names an unknown joint or body, or
+    /// holds a value out of range: one [`ScenarioError`] naming file and key.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let source = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Parse {
+            file: source.clone(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::from_toml(&text, &source, path.parent().unwrap_or(Path::new(".")))
+    }
+
+    /// Parses `text` (named `source` in messages); the URDF path is relative to `dir`.
+    ///
+    /// # Errors
+    /// As [`Self::load`].
+    pub fn from_toml(text: &str, source: &str, dir: &Path) -> Result<Self, ScenarioError> {
+        let file: UrdfScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            file: source.to_string(),
+            message: parse_message(text, &e),
+        })?;
+        Self::resolve(file, source, dir)
+    }
+
+    /// The URDF file's path.
+    pub fn urdf_path(file: &UrdfScenarioFile, dir: &Path) -> PathBuf {
+        dir.join(&file.model.urdf)
+    }
+
+    fn resolve(file: UrdfScenarioFile, source: &str, dir: &Path) -> Result<Self, ScenarioError> {
+        let bad = |key: &str, value: String, allowed: &str| ScenarioError::Invalid {
+            file: source.to_string(),
+            key: key.to_string(),
+            value,
+            allowed: allowed.to_string(),
+        };
+        let m = &file.model;
+        if let Some(r) = m.wheel_radius.filter(|r| !(r.is_finite() && *r > 0.0)) {
+            return Err(bad("model.wheel_radius", r.to_string(), "a finite radius > 0 (m)"));
+        }
+        if let Some(g) = m.gravity.filter(|g| !(g.is_finite() && *g >= 0.0)) {
+            return Err(bad("model.gravity", g.to_string(), "a finite number >= 0 (m/s²)"));
+        }
+        let options = UrdfOptions {
+            wheels: m.wheels.clone(),
+            wheel_radius: m.wheel_radius,
+            gravity: m.gravity.unwrap_or(UrdfOptions::default().gravity),
+        };
+        let path = Self::urdf_path(&file, dir);
+        let robot = crate::urdf::load(&path, &options).map_err(|e| ScenarioError::Invalid {
+            file: source.to_string(),
+            key: "model.urdf".to_string(),
+            value: format!("\"{}\"", m.urdf),
+            allowed: format!("a readable differential-drive URDF ({e})"),
+        })?;
+        let names: Vec<String> = robot.coordinates().to_vec();
+        let n = names.len();
+        let bodies: Vec<String> = robot.bodies().map(String::from).collect();
+        let body_index = |key: &str, link: &str| {
+            bodies
+                .iter()
+                .position(|b| b == link)
+                .ok_or_else(|| unknown_name(source, key, link, &bodies))
+        };
+        let finite = |key: String, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(bad(&key, v.to_string(), "a finite number"))
+            }
+        };
+
+        // Plant errors.
+        let mut plant_alpha = robot.parameters();
+        for (link, f) in &file.plant.factors {
+            let key = format!("plant.factors.{link}");
+            let b = body_index(&key, link)?;
+            if !(f.is_finite() && *f > 0.0) {
+                return Err(bad(&key, f.to_string(), "a finite factor > 0"));
+            }
+            for k in 0..N_BODY_PARAMS {
+                plant_alpha[b * N_BODY_PARAMS + k] *= f;
+            }
+        }
+
+        // Initial state.
+        for (i, v) in file.initial.base.iter().enumerate() {
+            finite(format!("initial.base[{i}]"), *v)?;
+        }
+        let per_joint = |v: &Option<PerName>, key: &str| match v {
+            Some(p) => p.resolve(&names, source, key, Some(0.0)),
+            None => Ok(vec![0.0; n]),
+        };
+        let eta0 = per_joint(&file.initial.eta, "initial.eta")?;
+        let v0 = per_joint(&file.initial.v, "initial.v")?;
+        for (i, (e, v)) in eta0.iter().zip(&v0).enumerate() {
+            finite(format!("initial.eta.{}", names[i]), *e)?;
+            finite(format!("initial.v.{}", names[i]), *v)?;
+        }
+        let initial = DynInitial {
+            base: file.initial.base,
+            eta: eta0.clone(),
+            v: v0,
+        };
+
+        // Reference.
+        let b = &file.reference.base;
+        finite("reference.base.speed".into(), b.speed)?;
+        finite("reference.base.yaw_rate".into(), b.yaw_rate)?;
+        finite("reference.base.heading0".into(), b.heading0)?;
+        for (joint, sig) in &file.reference.joints {
+            let key = format!("reference.joints.{joint}");
+            match names.iter().position(|c| c == joint) {
+                Some(0 | 1) => {
+                    return Err(bad(
+                        &key,
+                        format!("`{joint}`"),
+                        &format!(
+                            "a joint other than the wheels (their reference is reference.base): {}",
+                            names[2..].join(", ")
+                        ),
+                    ))
+                }
+                Some(_) => {}
+                None => return Err(unknown_name(source, &key, joint, &names[2..])),
+            }
+            for (k, v) in sig.numbers() {
+                finite(format!("{key}.{k}"), v)?;
+            }
+        }
+        let reference = DynReference {
+            base: *b,
+            joints: (2..n)
+                .map(|i| {
+                    file.reference.joints.get(&names[i]).cloned().unwrap_or(Signal {
+                        offset: eta0[i],
+                        rate: 0.0,
+                        harmonics: Vec::new(),
+                    })
+                })
+                .collect(),
+        };
+
+        // Simulation and metrics.
+        let sim = &file.simulation;
+        validate_simulation(sim, &file.metrics, source)?;
+        let step_time = |key: &str, start: f64, applied: bool| -> Result<(), ScenarioError> {
+            if !(start.is_finite() && start >= 0.0) {
+                return Err(bad(key, start.to_string(), "a finite time >= 0 (s)"));
+            }
+            if applied && start >= sim.horizon {
+                return Err(bad(
+                    key,
+                    start.to_string(),
+                    &format!("a time before simulation.horizon = {} s", sim.horizon),
+                ));
+            }
+            if start > 0.0 && !is_multiple(start, sim.step) {
+                return Err(bad(
+                    key,
+                    start.to_string(),
+                    &format!(
+                        "a multiple of the step {} s, so that a step ends where it switches on",
+                        sim.step
+                    ),
+                ));
+            }
+            Ok(())
+        };
+
+        // Disturbance.
+        let d = &file.disturbance;
+        step_time("disturbance.start", d.start, file.runs.iter().any(|r| r.disturbance))?;
+        finite("disturbance.scale".into(), d.scale)?;
+        let mut channels = vec![Vec::new(); n];
+        for (joint, hs) in &d.joints {
+            let key = format!("disturbance.joints.{joint}");
+            let i = names
+                .iter()
+                .position(|c| c == joint)
+                .ok_or_else(|| unknown_name(source, &key, joint, &names))?;
+            for (k, h) in hs.iter().enumerate() {
+                finite(format!("{key}[{k}].amplitude"), h.amplitude)?;
+                finite(format!("{key}[{k}].frequency"), h.frequency)?;
+                finite(format!("{key}[{k}].phase"), h.phase)?;
+            }
+            channels[i] = hs.clone();
+        }
+        let disturbance = JointDisturbance {
+            start: d.start,
+            scale: d.scale,
+            channels,
+        };
+
+        // Payloads.
+        let with_payload = file.runs.iter().any(|r| r.payload);
+        if with_payload && file.payloads.is_empty() {
+            return Err(bad(
+                "run.payload",
+                "true".into(),
+                "false, or at least one [[payload]] to attach",
+            ));
+        }
+        let mut payload_steps = Vec::new();
+        for (i, p) in file.payloads.iter().enumerate() {
+            let key = |k: &str| format!("payload[{i}].{k}");
+            let b = body_index(&key("link"), &p.link)?;
+            if !(p.mass.is_finite() && p.mass > 0.0) {
+                return Err(bad(&key("mass"), p.mass.to_string(), "a finite mass > 0 (kg)"));
+            }
+            for (k, c) in p.point.iter().enumerate() {
+                finite(key(&format!("point[{k}]")), *c)?;
+            }
+            step_time(&key("start"), p.start, with_payload)?;
+            let mut delta = vec![0.0; robot.n_params()];
+            let point = Vec3::new(p.point[0], p.point[1], p.point[2]);
+            let params = Inertia::from_com(p.mass, &point, &Mat3::zeros()).to_params();
+            delta[b * N_BODY_PARAMS..(b + 1) * N_BODY_PARAMS].copy_from_slice(&params);
+            payload_steps.push(ParameterStep { start: p.start, delta });
+        }
+
+        // Runs.
+        if file.runs.is_empty() {
+            return Err(bad("run", "none".into(), "at least one [[run]]"));
+        }
+        let mut controllers = Vec::new();
+        for (r, run) in file.runs.iter().enumerate() {
+            if file.runs[..r].iter().any(|o| o.name == run.name) {
+                return Err(bad(
+                    &format!("run[{r}].name"),
+                    format!("\"{}\"", run.name),
+                    "a name no other run has",
+                ));
+            }
+            if run.name.is_empty() || !run.name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) {
+                return Err(bad(
+                    &format!("run[{r}].name"),
+                    format!("\"{}\"", run.name),
+                    "a non-empty name of letters, digits, '-', '_' and '.' (it names output files)",
+                ));
+            }
+            let c = resolve_controller(&run.controller, &robot, &names, &bodies, source, r)?;
+            controllers.push(c);
+        }
+        if let Some(rep) = &file.report {
+            for (k, run) in [("apbc_nominal", &rep.apbc_nominal), ("apbc_payload", &rep.apbc_payload)] {
+                if !file.runs.iter().any(|r| &r.name == run) {
+                    let runs: Vec<String> = file.runs.iter().map(|r| r.name.clone()).collect();
+                    return Err(unknown_name(source, &format!("report.{k}"), run, &runs));
+                }
+            }
+            for (k, w) in [
+                ("before_window", &rep.before_window),
+                ("after_window", &rep.after_window),
+            ] {
+                if !file.metrics.windows.iter().any(|x| &x.name == w) {
+                    let ws: Vec<String> = file.metrics.windows.iter().map(|x| x.name.clone()).collect();
+                    return Err(unknown_name(source, &format!("report.{k}"), w, &ws));
+                }
+            }
+            if !(rep.small_error.is_finite() && rep.small_error > 0.0) {
+                return Err(bad(
+                    "report.small_error",
+                    rep.small_error.to_string(),
+                    "a finite number > 0",
+                ));
+            }
+        }
+        Ok(Self {
+            file,
+            source: source.to_string(),
+            robot,
+            plant_alpha,
+            reference,
+            initial,
+            disturbance,
+            payload_steps,
+            controllers,
+        })
+    }
+
+    /// The plant of run `index`.
+    pub fn plant(&self, index: usize) -> DynPlant<UrdfRobot> {
+        let run = &self.file.runs[index];
+        DynPlant {
+            robot: self.robot.clone(),
+            alpha: self.plant_alpha.clone(),
+            disturbance: run.disturbance.then(|| self.disturbance.clone()),
+            perturbation: None,
+            steps: if run.payload {
+                self.payload_steps.clone()
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    /// Integration settings.
+    pub fn settings(&self) -> SimulationSettings {
+        let s = &self.file.simulation;
+        SimulationSettings {
+            horizon: s.horizon,
+            step: s.step,
+            method: Method::Rk4,
+            output_interval: s.output_interval,
+            sample_period: (s.sample_period > 0.0).then_some(s.sample_period),
+            divergence_bound: s.divergence_bound,
+        }
+    }
+
+    /// Simulates run `index`, sending its records to `observer`.
+    ///
+    /// # Errors
+    /// [`LoopError`] only for a scenario changed after loading so that its parts no
+    /// longer fit.
+    ///
+    /// # Panics
+    /// If `index` is out of range.
+    pub fn simulate<O: DynObserver>(&self, index: usize, observer: &mut O) -> Result<Outcome, LoopError> {
+        let plant = self.plant(index);
+        DynSimulation {
+            plant: &plant,
+            nominal: self.robot.parameters(),
+            reference: &self.reference,
+            controller: &self.controllers[index],
+            initial: self.initial.clone(),
+            settings: self.settings(),
+        }
+        .run(observer)
+    }
+
+    /// Index of the run called `name`.
+    pub fn run_index(&self, name: &str) -> Option<usize> {
+        self.file.runs.iter().position(|r| r.name == name)
+    }
+}
+
+/// Resolves the gains of run `r`'s controller by joint and body.
+fn resolve_controller(
+    spec: &UrdfControllerSpec,
+    robot: &UrdfRobot,
+    names: &[String],
+    bodies: &[String],
+    source: &str,
+    r: usize,
+) -> Result<DynController, ScenarioError> {
+    let key = |k: &str| format!("run[{r}].controller.{k}");
+    let gains = |p: &PerName, k: &str, strict: bool| -> Result<Vec<f64>, ScenarioError> {
+        let v = p.resolve(names, source, &key(k), None)?;
+        check_gains(&v, names, source, &key(k), strict)?;
+        Ok(v)
+    };
+    Ok(match spec {
+        UrdfControllerSpec::Pid(c) => DynController::Pid {
+            kp: gains(&c.kp, "kp", true)?,
+            ki: gains(&c.ki, "ki", false)?,
+            kd: gains(&c.kd, "kd", true)?,
+        },
+        UrdfControllerSpec::Pbc(c) => DynController::Pbc {
+            gamma: gains(&c.gamma, "gamma", true)?,
+            kd1: gains(&c.kd1, "kd1", true)?,
+        },
+        UrdfControllerSpec::ComputedTorque(c) => DynController::ComputedTorque {
+            kp: gains(&c.kp, "kp", true)?,
+            kd: gains(&c.kd, "kd", true)?,
+        },
+        UrdfControllerSpec::Apbc(c) => {
+            let param_names: Vec<String> = BODY_PARAM_NAMES.iter().map(|s| s.to_string()).collect();
+            let per_param = c.gamma_alpha.resolve(&param_names, source, &key("gamma_alpha"), None)?;
+            check_gains(&per_param, &param_names, source, &key("gamma_alpha"), false)?;
+            let adapted: Vec<usize> = match &c.adapt_bodies {
+                None => (0..bodies.len()).collect(),
+                Some(list) => {
+                    list.iter()
+                        .enumerate()
+                        .map(|(i, b)| {
+                            bodies.iter().position(|x| x == b).ok_or_else(|| {
+                                unknown_name(source, &format!("{}[{i}]", key("adapt_bodies")), b, bodies)
+                            })
+                        })
+                        .collect::<Result<_, _>>()?
+                }
+            };
+            let mut gamma_alpha = vec![0.0; robot.n_params()];
+            for b in adapted {
+                gamma_alpha[b * N_BODY_PARAMS..(b + 1) * N_BODY_PARAMS].copy_from_slice(&per_param);
+            }
+            DynController::Apbc {
+                gamma: gains(&c.gamma, "gamma", true)?,
+                kd1: gains(&c.kd1, "kd1", true)?,
+                gamma_alpha,
+                gamma_d: gains(&c.gamma_d, "gamma_d", false)?,
+                adapt_parameters: c.adapt_parameters,
+                adapt_disturbance: c.adapt_disturbance,
+            }
+        }
+    })
+}
+
+fn check_gains(v: &[f64], names: &[String], source: &str, key: &str, strict: bool) -> Result<(), ScenarioError> {
+    for (g, name) in v.iter().zip(names) {
+        let ok = g.is_finite() && if strict { *g > 0.0 } else { *g >= 0.0 };
+        if !ok {
+            return Err(ScenarioError::Invalid {
+                file: source.to_string(),
+                key: format!("{key}.{name}"),
+                value: g.to_string(),
+                allowed: if strict {
+                    "a finite number > 0".into()
+                } else {
+                    "a finite number >= 0".into()
+                },
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks `[simulation]` and `[metrics]` of a URDF scenario (RK4 only).
+fn validate_simulation(sim: &SimulationSection, metrics: &MetricsSection, source: &str) -> Result<(), ScenarioError> {
+    let bad = |key: &str, value: f64, allowed: String| ScenarioError::Invalid {
+        file: source.to_string(),
+        key: key.to_string(),
+        value: value.to_string(),
+        allowed,
+    };
+    for (key, v) in [
+        ("simulation.horizon", sim.horizon),
+        ("simulation.step", sim.step),
+        ("simulation.output_interval", sim.output_interval),
+        ("simulation.divergence_bound", sim.divergence_bound),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(bad(key, v, "a finite number > 0".into()));
+        }
+    }
+    if sim.integrator != IntegratorName::Rk4 {
+        return Err(ScenarioError::Invalid {
+            file: source.to_string(),
+            key: "simulation.integrator".into(),
+            value: "\"dopri5\"".into(),
+            allowed: "\"rk4\" (URDF scenarios integrate with RK4)".into(),
+        });
+    }
+    if sim.step > sim.horizon || sim.horizon / sim.step > 1e9 {
+        return Err(bad(
+            "simulation.step",
+            sim.step,
+            format!("between horizon / 1e9 and the horizon {} s", sim.horizon),
+        ));
+    }
+    if sim.horizon / sim.output_interval > 1e6 {
+        return Err(bad(
+            "simulation.output_interval",
+            sim.output_interval,
+            format!("at least horizon / 1e6 = {:e} s", sim.horizon / 1e6),
+        ));
+    }
+    if sim.output_interval < sim.step * (1.0 - 1e-9) || !is_multiple(sim.output_interval, sim.step) {
+        return Err(bad(
+            "simulation.output_interval",
+            sim.output_interval,
+            format!("an integer multiple of the step {} s", sim.step),
+        ));
+    }
+    if !(sim.sample_period.is_finite() && sim.sample_period >= 0.0)
+        || (sim.sample_period > 0.0 && !is_multiple(sim.sample_period, sim.step))
+    {
+        return Err(bad(
+            "simulation.sample_period",
+            sim.sample_period,
+            format!("0 (continuous) or an integer multiple of the step {} s", sim.step),
+        ));
+    }
+    for (i, w) in metrics.windows.iter().enumerate() {
+        if !(w.start.is_finite() && w.start >= 0.0 && w.start < w.end && w.end <= sim.horizon) {
+            return Err(bad(
+                &format!("metrics.windows[{i}]"),
+                w.start,
+                format!("start >= 0 before end, end <= the horizon {} s", sim.horizon),
+            ));
+        }
+        if metrics.windows[..i].iter().any(|o| o.name == w.name) {
+            return Err(ScenarioError::Invalid {
+                file: source.to_string(),
+                key: format!("metrics.windows[{i}].name"),
+                value: format!("\"{}\"", w.name),
+                allowed: "a name no other window has".into(),
+            });
+        }
+    }
+    Ok(())
+}
