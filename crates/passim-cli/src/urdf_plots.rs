@@ -123,7 +123,13 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
                 }
             }
             let (lo, hi) = range(all.into_iter());
-            let unit = match (f.kind, names[j].contains("torso")) {
+            let prismatic = sc
+                .robot
+                .multibody
+                .bodies
+                .iter()
+                .any(|b| b.joint == names[j] && b.kind == passim::tree::JointKind::Prismatic);
+            let unit = match (f.kind, prismatic) {
                 (Kind::Errors, true) => "m",
                 (Kind::Errors, false) => "rad",
                 (Kind::Torques, true) => "N",
@@ -141,7 +147,14 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
                 .x_labels(6)
                 .y_labels(5)
                 .label_style((FAMILY, 14))
-                .y_label_formatter(&|v| format!("{v:.2e}"))
+                .y_label_formatter(&|v| {
+                    // A tick at zero computed as a rounding residue (-5.6e-17) reads as 0.
+                    if v.abs() < 1e-9 * (hi - lo) {
+                        "0".to_string()
+                    } else {
+                        format!("{v:.2e}")
+                    }
+                })
                 .draw()
                 .map_err(de)?;
             if f.kind == Kind::Torques && limit > 0.0 && limit <= hi {

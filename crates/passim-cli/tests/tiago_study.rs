@@ -1,0 +1,210 @@
+//! `passim run` on a URDF scenario: `scenarios/tiago.toml`, shortened (the payload attached
+//! inside the run), end to end — every file, columns named by joint, the report's payload
+//! verdict and effort table — and bad URDF-scenario input (unknown joint, wrong count,
+//! unknown body) refused with one line naming file, key and the allowed names.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+mod common;
+use common::{TempDir, BIN};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// `scenarios/tiago.toml` with horizon `horizon`, the payload at `payload_at`, windows
+/// before and after it, and the URDF path made absolute; `edit` changes it further.
+fn short_tiago(horizon: f64, payload_at: f64, edit: impl FnOnce(&mut toml::Table)) -> String {
+    let text = fs::read_to_string(repo().join("scenarios/tiago.toml")).unwrap();
+    let mut t: toml::Table = toml::from_str(&text).unwrap();
+    let urdf = repo().join("robots/tiago/tiago.urdf");
+    t["model"]["urdf"] = toml::Value::String(urdf.display().to_string());
+    t["simulation"]["horizon"] = horizon.into();
+    t["simulation"]["output_interval"] = 0.01.into();
+    t["payload"][0]["start"] = payload_at.into();
+    let windows: toml::Value = toml::from_str::<toml::Table>(&format!(
+        "w = [{{ name = \"5-10\", start = 0.0, end = {payload_at} }}, {{ name = \"20-30\", start = {payload_at}, end = {horizon}, closed = true }}]"
+    ))
+    .unwrap()["w"]
+        .clone();
+    t["metrics"]["windows"] = windows;
+    edit(&mut t);
+    toml::to_string(&t).unwrap()
+}
+
+fn run(dir: &TempDir, text: &str) -> (Output, PathBuf) {
+    let file = dir.path().join("tiago-short.toml");
+    fs::write(&file, text).unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(BIN)
+        .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .output()
+        .expect("the passim binary runs");
+    (o, out)
+}
+
+#[test]
+fn a_shortened_tiago_study_runs_end_to_end() {
+    let dir = TempDir::new("tiago", "short");
+    let (o, out) = run(&dir, &short_tiago(0.4, 0.2, |_| {}));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "stderr: {stderr}");
+    let names: Vec<String> = ["pid", "pbc", "apbc", "computed-torque"]
+        .iter()
+        .flat_map(|c| [format!("{c}-nominal"), format!("{c}-payload")])
+        .collect();
+    for n in &names {
+        let csv = fs::read_to_string(out.join(format!("{n}.csv"))).unwrap();
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(header[0], "t");
+        assert_eq!(header[1], "wheel_right_joint");
+        for col in [
+            "e_arm_7_joint",
+            "tau_torso_lift_joint",
+            "omega_head_2_joint_d",
+            "x",
+            "theta",
+            "effort",
+        ] {
+            assert!(header.contains(&col), "{n}: column {col} in {header:?}");
+        }
+        if n.starts_with("apbc") {
+            assert!(header.contains(&"alpha_hat_arm_7_link.m"), "{n}: α̂ columns");
+        }
+        // 0, 0.01, …, 0.4: 41 rows, each with one value per column.
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), 41, "{n}");
+        assert!(rows.iter().all(|r| r.split(',').count() == header.len()), "{n}");
+    }
+    let summary: Value = serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let runs = summary["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 8);
+    assert_eq!(summary["coordinates"].as_array().unwrap().len(), 12);
+    assert_eq!(summary["effort_limit"]["torso_lift_joint"].as_f64(), Some(2000.0));
+    for r in runs {
+        assert_eq!(r["status"], "completed", "{r}");
+        assert!(r["windows"]["20-30"]["rms"]["arm_7_joint"]
+            .as_f64()
+            .unwrap()
+            .is_finite());
+    }
+    // The payload changes the plant: after it, the non-adaptive PBC tracks worse than
+    // without it (both start on the reference, so before it both are at rounding level).
+    let rms = |name: &str, w: &str, j: &str| {
+        runs.iter().find(|r| r["name"] == name).unwrap()["windows"][w]["rms"][j]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(rms("pbc-payload", "20-30", "arm_3_joint") > 100.0 * rms("pbc-nominal", "20-30", "arm_3_joint"));
+    let report = fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("## Does adaptation keep the error small after the payload?"),
+        "{report}"
+    );
+    assert!(report.contains("## Torques against the URDF effort limits"), "{report}");
+    assert!(report.contains("| arm_7_joint | 6.6 |"), "{report}");
+    for fig in [
+        "errors-nominal.png",
+        "errors-payload.png",
+        "torques-nominal.png",
+        "torques-payload.png",
+    ] {
+        let bytes = fs::read(out.join(fig)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG"), "{fig}");
+        assert!(report.contains(&format!("]({fig})")), "{fig} in report.md");
+    }
+    assert!(out.join("scenario.toml").exists());
+}
+
+fn assert_one_error_line(what: &str, o: &Output, expected: &[&str]) {
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+    assert_eq!(o.status.code(), Some(2), "{what}: {stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{what}: {stderr}");
+    for e in expected {
+        assert!(stderr.contains(e), "{what}: expected {e:?} in {stderr}");
+    }
+}
+
+fn controller(t: &mut toml::Table, run: usize) -> &mut toml::Table {
+    t["run"][run]["controller"].as_table_mut().unwrap()
+}
+
+#[test]
+fn bad_urdf_scenarios_get_one_line_naming_file_key_and_allowed_names() {
+    let dir = TempDir::new("tiago", "bad");
+    let cases: Vec<(&str, Box<dyn FnOnce(&mut toml::Table)>, Vec<&str>)> = vec![
+        (
+            "unknown joint in a gain table",
+            Box::new(|t| {
+                controller(t, 0)["kp"]
+                    .as_table_mut()
+                    .unwrap()
+                    .insert("arm_8_joint".into(), 1.0.into());
+            }),
+            vec![
+                "tiago-short.toml",
+                "run[0].controller.kp.arm_8_joint",
+                "one of wheel_right_joint",
+                "arm_7_joint",
+            ],
+        ),
+        (
+            "gain array of the wrong length",
+            Box::new(|t| {
+                controller(t, 1)["gamma"] = toml::Value::Array(vec![1.0.into(); 3]);
+            }),
+            vec!["run[1].controller.gamma", "3 entries", "12", "torso_lift_joint"],
+        ),
+        (
+            "a joint missing from a gain table without \"*\"",
+            Box::new(|t| {
+                controller(t, 0)["kd"].as_table_mut().unwrap().remove("arm_5_joint");
+            }),
+            vec!["run[0].controller.kd.arm_5_joint", "missing"],
+        ),
+        (
+            "unknown body to adapt",
+            Box::new(|t| {
+                controller(t, 2)["adapt_bodies"] = toml::Value::Array(vec!["arm_tool_link".into()]);
+            }),
+            vec!["run[2].controller.adapt_bodies[0]", "`arm_tool_link`", "arm_7_link"],
+        ),
+        (
+            "payload on a link that is no body",
+            Box::new(|t| {
+                t["payload"][0]["link"] = "gripper".into();
+            }),
+            vec!["payload[0].link", "`gripper`", "one of base_footprint"],
+        ),
+        (
+            "reference of an unknown joint",
+            Box::new(|t| {
+                let j = t["reference"]["joints"].as_table_mut().unwrap();
+                let s = j.remove("arm_1_joint").unwrap();
+                j.insert("arm_one_joint".into(), s);
+            }),
+            vec!["reference.joints.arm_one_joint", "one of torso_lift_joint"],
+        ),
+        (
+            "initial value of an unknown joint",
+            Box::new(|t| {
+                t["initial"]["eta"]
+                    .as_table_mut()
+                    .unwrap()
+                    .insert("elbow".into(), 0.1.into());
+            }),
+            vec!["initial.eta.elbow", "one of wheel_right_joint"],
+        ),
+    ];
+    for (what, edit, expected) in cases {
+        let (o, out) = run(&dir, &short_tiago(0.4, 0.2, edit));
+        assert_one_error_line(what, &o, &expected);
+        assert!(!out.exists(), "{what}: nothing written");
+    }
+}
