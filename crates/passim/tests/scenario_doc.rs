@@ -7,7 +7,10 @@
 //! - the doc names no key the schema does not have;
 //! - every section has a TOML example; complete scenarios parse and validate, fragments
 //!   parse and validate once merged into `scenarios/paper.toml`;
-//! - every key of the sweep-file schema appears in `docs/sweeps.md`.
+//! - every key of the sweep-file schema appears in `docs/sweeps.md`;
+//! - the section "URDF scenarios" documents every key of the URDF schema (probed the same
+//!   way, table by table) and nothing else, and its examples load: complete ones on their
+//!   own, fragments merged into `scenarios/tiago.toml`.
 //!
 //! The set of keys comes from serde itself, not from a hand-written list: every table of a
 //! maximal scenario gets an unknown key, and the `deny_unknown_fields` error ("unknown field
@@ -21,7 +24,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use passim::{Scenario, Sweep};
+use passim::{Scenario, Sweep, UrdfScenario, UrdfScenarioFile};
 use toml::Value;
 
 const PROBE_KEY: &str = "zz_probe_key";
@@ -221,7 +224,12 @@ fn shipped_scenarios() -> Vec<(String, String)> {
         if path.extension().is_some_and(|e| e == "toml") {
             let text = std::fs::read_to_string(&path).unwrap();
             // Sweep files live next to the scenarios; they have a `scenario` key.
-            if text.parse::<toml::Table>().unwrap().contains_key("scenario") {
+            let table = text.parse::<toml::Table>().unwrap();
+            if table.contains_key("scenario") {
+                continue;
+            }
+            // URDF scenarios have their own schema and section (tested below).
+            if table.get("model").and_then(|m| m.get("urdf")).is_some() {
                 continue;
             }
             out.push((path.display().to_string(), text));
@@ -521,7 +529,7 @@ fn find_row<'a>(secs: &'a [Section], table: &TableId, key: &str) -> Option<&'a s
 #[test]
 fn every_key_of_the_schema_is_documented_in_scenario_md() {
     let schema = scenario_schema();
-    let md = repo_file("docs/scenario.md");
+    let md = doc_parts().0;
     let secs = sections(&md);
     let mut problems = Vec::new();
 
@@ -647,7 +655,7 @@ fn merge(base: &mut toml::Table, fragment: &toml::Table, top: bool) {
     for (k, v) in fragment {
         match (base.get_mut(k), v) {
             (Some(Value::Table(b)), Value::Table(f)) => merge(b, f, false),
-            (Some(Value::Array(b)), Value::Array(f)) if top && (k == "run" || k == "figure") => {
+            (Some(Value::Array(b)), Value::Array(f)) if top && (k == "run" || k == "figure" || k == "payload") => {
                 b.extend(f.iter().cloned())
             }
             _ => {
@@ -659,7 +667,7 @@ fn merge(base: &mut toml::Table, fragment: &toml::Table, top: bool) {
 
 #[test]
 fn the_examples_of_scenario_md_are_real() {
-    let md = repo_file("docs/scenario.md");
+    let md = doc_parts().0;
     let blocks = toml_blocks(&md);
     let paper: toml::Table = repo_file("scenarios/paper.toml").parse().unwrap();
     let mut complete = 0;
@@ -784,4 +792,205 @@ fn the_readme_links_the_reference() {
         docs.contains("(docs/scenario.md)"),
         "README's Documentation list does not link docs/scenario.md"
     );
+}
+
+/// `docs/scenario.md` split into the paper's schema (every section but "URDF scenarios")
+/// and the section "URDF scenarios" with its subsections.
+fn doc_parts() -> (String, String) {
+    let md = repo_file("docs/scenario.md");
+    let start = md
+        .find("\n## URDF scenarios\n")
+        .expect("docs/scenario.md has a section `## URDF scenarios`")
+        + 1;
+    let end = md[start + 3..].find("\n## ").map_or(md.len(), |e| start + 3 + e + 1);
+    (format!("{}{}", &md[..start], &md[end..]), md[start..end].to_string())
+}
+
+fn parse_urdf_file(text: &str) -> Result<(), String> {
+    toml::from_str::<UrdfScenarioFile>(text)
+        .map(|_| ())
+        .map_err(|e| e.message().to_string())
+}
+
+/// `scenarios/tiago.toml` with every optional key of the URDF schema set.
+fn maximal_urdf() -> Value {
+    let mut t: toml::Table = repo_file("scenarios/tiago.toml").parse().unwrap();
+    let extra: toml::Table = r#"
+description = "every key"
+[model]
+wheel_radius = 0.0985
+gravity = 9.81
+[plant]
+factors = { arm_7_link = 1.1 }
+[initial]
+base = [0.0, 0.0, 0.0]
+[reference.joints.arm_1_joint]
+rate = 0.0
+[disturbance]
+start = 10.0
+scale = 1.0
+joints = { arm_2_joint = [{ amplitude = 2.0, frequency = 3.0, phase = 0.0, wave = "sin" }] }
+"#
+    .parse()
+    .unwrap();
+    merge(&mut t, &extra, true);
+    let runs = t["run"].as_array_mut().unwrap();
+    runs[0]
+        .as_table_mut()
+        .unwrap()
+        .insert("disturbance".into(), Value::Boolean(true));
+    runs[0]
+        .as_table_mut()
+        .unwrap()
+        .insert("payload".into(), Value::Boolean(true));
+    let apbc = runs[2]["controller"].as_table_mut().unwrap();
+    apbc.insert("adapt_parameters".into(), Value::Boolean(true));
+    apbc.insert("adapt_disturbance".into(), Value::Boolean(true));
+    Value::Table(t)
+}
+
+#[test]
+fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
+    let root = maximal_urdf();
+    parse_urdf_file(&toml::to_string(&root).unwrap()).unwrap();
+    let secs = sections(&doc_parts().1);
+    // The tables of the URDF schema (the others are maps by joint or body name, or the
+    // paper's own tables, documented in their sections).
+    let k = |s: &str| Seg::Key(s.into());
+    let tables: Vec<(Vec<Seg>, &str, Option<&str>)> = vec![
+        (vec![], "", None),
+        (vec![k("model")], "model", None),
+        (vec![k("plant")], "plant", None),
+        (vec![k("initial")], "initial", None),
+        (vec![k("reference")], "reference", None),
+        (vec![k("disturbance")], "disturbance", None),
+        (vec![k("payload"), Seg::Index(0)], "payload[]", None),
+        (vec![k("run"), Seg::Index(0)], "run[]", None),
+        (
+            vec![k("run"), Seg::Index(0), k("controller")],
+            "run[].controller",
+            Some("pid"),
+        ),
+        (
+            vec![k("run"), Seg::Index(1), k("controller")],
+            "run[].controller",
+            Some("pbc"),
+        ),
+        (
+            vec![k("run"), Seg::Index(2), k("controller")],
+            "run[].controller",
+            Some("apbc"),
+        ),
+        (
+            vec![k("run"), Seg::Index(3), k("controller")],
+            "run[].controller",
+            Some("computed-torque"),
+        ),
+        (vec![k("report")], "report", None),
+    ];
+    let mut problems = Vec::new();
+    let mut documented: BTreeMap<TableId, BTreeSet<String>> = BTreeMap::new();
+    for (path, id, tag) in &tables {
+        let id = TableId {
+            path: id.to_string(),
+            tag: tag.map(String::from),
+        };
+        let mut probe = root.clone();
+        let table = node_mut(&mut probe, path).as_table_mut().unwrap();
+        let present: Vec<String> = table.keys().cloned().collect();
+        table.insert(PROBE_KEY.into(), Value::Integer(0));
+        let message = parse_urdf_file(&toml::to_string(&probe).unwrap()).expect_err("an unknown key is refused");
+        let mut fields = expected_list(&message, &format!("unknown field `{PROBE_KEY}`"))
+            .unwrap_or_else(|| panic!("probing {id}: no list of fields in: {message}"));
+        if tag.is_some() {
+            // The tag is written in the pid table's rows.
+            fields.remove("type");
+        }
+        for f in fields.iter().filter(|f| !present.contains(f)) {
+            problems.push(format!("maximal_urdf does not set {f:?} of table {id}"));
+        }
+        for f in &fields {
+            let Some(row) = find_row(&secs, &id, f) else {
+                problems.push(format!("URDF scenarios: table {id} has no row for `{f}`"));
+                continue;
+            };
+            let mut without = root.clone();
+            node_mut(&mut without, path).as_table_mut().unwrap().remove(f);
+            let required = parse_urdf_file(&toml::to_string(&without).unwrap())
+                .is_err_and(|m| m.contains(&format!("missing field `{f}`")));
+            if required != row.contains("required") {
+                problems.push(format!(
+                    "URDF scenarios: the row of `{f}` in table {id} must {}say \"required\"",
+                    if required { "" } else { "not " }
+                ));
+            }
+        }
+        documented.entry(id).or_default().extend(fields);
+    }
+    documented
+        .entry(TableId {
+            path: "run[].controller".into(),
+            tag: Some("pid".into()),
+        })
+        .or_default()
+        .insert("type".into());
+    for sec in &secs {
+        if sec.tables.is_empty() {
+            continue;
+        }
+        for id in &sec.tables {
+            let Some(keys) = documented.get(id) else {
+                problems.push(format!(
+                    "URDF scenarios `{}`: table {id} is not in the schema",
+                    sec.heading
+                ));
+                continue;
+            };
+            for line in &sec.lines {
+                for key in row_keys(line) {
+                    if !keys.contains(&key) {
+                        problems.push(format!(
+                            "URDF scenarios `{}`: `{key}` is not a key of {id}",
+                            sec.heading
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        documented.values().map(BTreeSet::len).sum::<usize>() > 40,
+        "the probe found the schema"
+    );
+    assert!(
+        problems.is_empty(),
+        "{} problems:\n{}",
+        problems.len(),
+        problems.join("\n")
+    );
+}
+
+#[test]
+fn the_examples_of_the_urdf_section_are_real() {
+    let blocks = toml_blocks(&doc_parts().1);
+    let dir = std::path::PathBuf::from(format!("{}/../../scenarios", env!("CARGO_MANIFEST_DIR")));
+    let tiago: toml::Table = repo_file("scenarios/tiago.toml").parse().unwrap();
+    let mut complete = 0;
+    for (i, block) in blocks.iter().enumerate() {
+        let label = format!("docs/scenario.md, URDF scenarios, TOML block {}", i + 1);
+        let text = if block.lines().next() == Some("# complete urdf scenario") {
+            complete += 1;
+            block.clone()
+        } else {
+            let fragment: toml::Table = block.parse().unwrap_or_else(|e| panic!("{label}: {e}\n{block}"));
+            let mut merged = tiago.clone();
+            merge(&mut merged, &fragment, true);
+            toml::to_string(&merged).unwrap()
+        };
+        if let Err(e) = UrdfScenario::from_toml(&text, &label, &dir) {
+            panic!("{e}\n{block}");
+        }
+    }
+    assert_eq!(complete, 1);
+    assert!(blocks.len() >= 10, "only {} TOML blocks", blocks.len());
 }
