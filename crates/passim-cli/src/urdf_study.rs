@@ -206,7 +206,8 @@ fn worst(w: Option<&DynWindowStats>, names: &[String]) -> (f64, String) {
         .iter()
         .zip(names)
         .fold((f64::NAN, "—".to_string()), |(best, bn), (v, n)| {
-            if !(v <= &best) {
+            // The largest value; a NaN (no data) only where every value is one.
+            if best.is_nan() || *v > best {
                 (*v, n.clone())
             } else {
                 (best, bn)

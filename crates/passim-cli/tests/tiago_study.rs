@@ -135,10 +135,13 @@ fn controller(t: &mut toml::Table, run: usize) -> &mut toml::Table {
     t["run"][run]["controller"].as_table_mut().unwrap()
 }
 
+/// A change to the scenario's TOML.
+type Edit = Box<dyn FnOnce(&mut toml::Table)>;
+
 #[test]
 fn bad_urdf_scenarios_get_one_line_naming_file_key_and_allowed_names() {
     let dir = TempDir::new("tiago", "bad");
-    let cases: Vec<(&str, Box<dyn FnOnce(&mut toml::Table)>, Vec<&str>)> = vec![
+    let cases: Vec<(&str, Edit, Vec<&str>)> = vec![
         (
             "unknown joint in a gain table",
             Box::new(|t| {

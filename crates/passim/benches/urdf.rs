@@ -3,13 +3,14 @@
 //! model term), the regressor `Y` (12 × 130), and the PBC and APBC torques of
 //! [`passim::laws`] (APBC: regressor, `Y α̂`, `Yᵀ s`). Run with `cargo bench -p passim --bench urdf`;
 //! Pinocchio's crba + rnea on the same model: `python references/pinocchio_timing.py`.
+//! Also the closed loop of `scenarios/tiago.toml`: one RK4 step and a 30 s run.
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use passim::laws::{self, Adaptation, LawBuffers, Tracking};
 use passim::nalgebra::DVector;
-use passim::{urdf, RobotModel, UrdfOptions, UrdfRobot};
+use passim::{urdf, DynMetricsObserver, RobotModel, UrdfOptions, UrdfRobot, UrdfScenario};
 
 fn tiago(c: &mut Criterion) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/tiago/tiago.urdf");
@@ -109,5 +110,38 @@ fn paper_rigid(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, tiago, paper_rigid);
+/// The closed loop on TIAGo through the general loop: the runs of `scenarios/tiago.toml`
+/// with the payload (APBC and PID), one RK4 step (a run of one step: the run's buffers
+/// are made once, then the step; the setup is a few µs) and the whole 30 s run.
+fn tiago_loop(c: &mut Criterion) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/tiago.toml");
+    let mut sc = UrdfScenario::load(std::path::Path::new(path)).unwrap();
+    let n = sc.robot.n();
+    let windows = sc.file.metrics.windows.clone();
+    for name in ["apbc-payload", "pid-payload"] {
+        let i = sc.run_index(name).unwrap();
+        let step = sc.file.simulation.step;
+        let horizon = sc.file.simulation.horizon;
+        sc.file.simulation.horizon = step;
+        let no_windows: Vec<passim::Window> = Vec::new();
+        c.bench_function(&format!("tiago/{name} one RK4 step (run of 1 step)"), |b| {
+            b.iter(|| {
+                let mut m = DynMetricsObserver::new(&no_windows, n);
+                sc.simulate(black_box(i), &mut m).unwrap().steps
+            })
+        });
+        sc.file.simulation.horizon = horizon;
+        let mut g = c.benchmark_group("tiago-run");
+        g.sample_size(10);
+        g.bench_function(format!("{name} 30 s run"), |b| {
+            b.iter(|| {
+                let mut m = DynMetricsObserver::new(&windows, n);
+                sc.simulate(black_box(i), &mut m).unwrap().steps
+            })
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(benches, tiago, paper_rigid, tiago_loop);
 criterion_main!(benches);

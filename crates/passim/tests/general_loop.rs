@@ -34,7 +34,7 @@ fn fast_records(sc: &Scenario, i: usize) -> Vec<Record> {
     out
 }
 
-fn general_records<M: RobotModel>(
+fn general_records<M>(
     sc: &Scenario,
     i: usize,
     plant: &DynPlant<M>,
@@ -42,7 +42,7 @@ fn general_records<M: RobotModel>(
     controller: &DynController,
 ) -> Vec<DynRecord>
 where
-    M: Clone + std::fmt::Debug,
+    M: RobotModel + Clone + std::fmt::Debug,
     passim::nalgebra::DefaultAllocator: passim::nalgebra::allocator::Allocator<M::N>
         + passim::nalgebra::allocator::Allocator<M::P>
         + passim::nalgebra::allocator::Allocator<M::N, M::N>
