@@ -211,3 +211,32 @@ fn bad_urdf_scenarios_get_one_line_naming_file_key_and_allowed_names() {
         assert!(!out.exists(), "{what}: nothing written");
     }
 }
+
+#[test]
+fn a_diverged_urdf_run_is_a_status_named_by_joint_and_exit_code_3() {
+    let dir = TempDir::new("tiago", "diverged");
+    // A bound the PID runs cross at once (their errors are not at rounding level).
+    let (o, out) = run(
+        &dir,
+        &short_tiago(0.2, 0.1, |t| {
+            t["simulation"]["divergence_bound"] = 1e-4.into();
+        }),
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "stderr: {stderr}");
+    let summary: Value = serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let pid = summary["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["name"] == "pid-nominal")
+        .unwrap();
+    assert_eq!(pid["status"], "diverged");
+    let reason = pid["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("_joint = ") && reason.contains("exceeded the divergence bound 0.0001"),
+        "{reason}"
+    );
+    assert!(out.join("pid-nominal.csv").exists(), "all files written");
+    assert!(out.join("report.md").exists());
+}
