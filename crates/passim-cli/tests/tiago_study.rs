@@ -165,6 +165,17 @@ fn bad_urdf_scenarios_get_one_line_naming_file_key_and_allowed_names() {
             vec!["run[1].controller.gamma", "3 entries", "12", "torso_lift_joint"],
         ),
         (
+            "a gain that is no number, array or table",
+            Box::new(|t| {
+                controller(t, 3)["kp"] = "x".into();
+            }),
+            vec![
+                "run[3].controller.kp",
+                "expected a number, an array of numbers",
+                "a table of numbers by name",
+            ],
+        ),
+        (
             "a joint missing from a gain table without \"*\"",
             Box::new(|t| {
                 controller(t, 0)["kd"].as_table_mut().unwrap().remove("arm_5_joint");

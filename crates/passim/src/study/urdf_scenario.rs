@@ -30,7 +30,7 @@ use crate::{
 
 /// A value per name (joint, or parameter of a body): one number for all, an array in
 /// order, or a table by name with `"*"` for the rest (see the module docs).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum PerName {
     /// One value for every name.
@@ -39,6 +39,42 @@ pub enum PerName {
     List(Vec<f64>),
     /// Values by name; `"*"` for every name not given.
     Named(BTreeMap<String, f64>),
+}
+
+impl<'de> Deserialize<'de> for PerName {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = PerName;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number, an array of numbers (one per name, in order) or a table of numbers by name")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<PerName, E> {
+                Ok(PerName::All(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<PerName, E> {
+                Ok(PerName::All(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<PerName, E> {
+                Ok(PerName::All(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<PerName, A::Error> {
+                let mut out = Vec::new();
+                while let Some(v) = seq.next_element::<f64>()? {
+                    out.push(v);
+                }
+                Ok(PerName::List(out))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<PerName, A::Error> {
+                let mut out = BTreeMap::new();
+                while let Some((k, v)) = map.next_entry::<String, f64>()? {
+                    out.insert(k, v);
+                }
+                Ok(PerName::Named(out))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 
 impl PerName {
