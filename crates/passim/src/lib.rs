@@ -107,6 +107,10 @@ pub use model::{
 };
 pub use sim::actuators::{Actuators, SaturationObserver};
 pub use sim::friction::Friction;
+pub use sim::general::{
+    AlphaPerturbation, DynController, DynInitial, DynObserver, DynPlant, DynRecord, DynReference, DynSimulation,
+    DynStepPoint, JointDisturbance, LoopError, ParameterStep,
+};
 pub use sim::inputs::{ParameterPerturbation, TorqueDisturbance};
 pub use sim::reference::{BaseReference, Reference, ReferenceSample};
 pub use sim::sensors::{quantize, standard_normal, SensorState, Sensors};
@@ -116,7 +120,7 @@ pub use sim::simulate::{
     State, Status, StepPoint, STATE_DIM,
 };
 pub use study::drift::DriftObserver;
-pub use study::metrics::{MetricsObserver, Window, WindowStats};
+pub use study::metrics::{DynMetricsObserver, DynWindowStats, MetricsObserver, Window, WindowStats};
 pub use study::realism::{ActuatorSection, EffortLimits, FrictionSection, LimitSource, SensorSection};
 pub use study::scenario::{
     FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
@@ -124,6 +128,11 @@ pub use study::scenario::{
 };
 pub use study::settling::{Settling, SettlingObserver};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
+pub use study::urdf_scenario::{
+    Payload, PerName, UrdfApbc, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection, UrdfInitialSection,
+    UrdfModelSection, UrdfPbc, UrdfPid, UrdfPlantSection, UrdfReferenceSection, UrdfReportSection, UrdfRunSpec,
+    UrdfScenario, UrdfScenarioFile,
+};
 
 pub(crate) use model::trig::sin_cos;
 pub use sim::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};
