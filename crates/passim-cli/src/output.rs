@@ -96,7 +96,7 @@ pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
 
 /// Appends `zmij`'s text of a number as `ryu` writes it: without the `+` of a positive
 /// exponent, the only difference between the two (`zmij`'s own tests compare them).
-fn push_shortest(out: &mut Vec<u8>, text: &str) {
+pub fn push_shortest(out: &mut Vec<u8>, text: &str) {
     let b = text.as_bytes();
     // The `+` can only be in the exponent, `e+1` … `e+308`: among the last 5 bytes.
     let tail = b.len().saturating_sub(5);

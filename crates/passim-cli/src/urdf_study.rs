@@ -82,11 +82,15 @@ pub fn csv_bytes(sc: &UrdfScenario, run: &UrdfRunResult) -> Result<Vec<u8>> {
         &sc.robot.parameter_names(),
         run.records.first(),
     ))?;
-    let mut buf = ryu::Buffer::new();
+    // Numbers as in the paper study's CSV (`output::csv_bytes`): shortest round-trip text.
+    let mut buf = zmij::Buffer::new();
+    let mut text = Vec::with_capacity(32);
     for r in &run.records {
         passim::table::dyn_try_values(r, |v| {
             if v.is_finite() {
-                w.write_field(buf.format_finite(v))
+                text.clear();
+                crate::output::push_shortest(&mut text, buf.format_finite(v));
+                w.write_field(&text)
             } else {
                 w.write_field(format!("{v}"))
             }
