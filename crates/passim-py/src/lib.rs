@@ -9,6 +9,7 @@ mod arrays;
 mod controller;
 mod robot;
 mod study;
+mod urdf_study;
 
 use pyo3::prelude::*;
 
@@ -28,6 +29,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<study::PyScenario>()?;
     m.add_class::<study::PyRunResult>()?;
+    m.add_class::<urdf_study::PyUrdfScenario>()?;
     m.add_class::<controller::PyController>()?;
     m.add_class::<controller::PyPid>()?;
     m.add_class::<controller::PyPassivityBased>()?;

@@ -21,7 +21,7 @@ type Reference<'py> = (
     Bound<'py, PyArray1<f64>>,
 );
 
-fn scenario_error(e: impl std::fmt::Display) -> PyErr {
+pub(crate) fn scenario_error(e: impl std::fmt::Display) -> PyErr {
     ScenarioError::new_err(e.to_string())
 }
 
@@ -29,7 +29,7 @@ fn read(path: &Path) -> PyResult<String> {
     std::fs::read_to_string(path).map_err(|e| ScenarioError::new_err(format!("{}: cannot read: {e}", path.display())))
 }
 
-fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
+pub(crate) fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
     if threads == Some(0) {
         return Err(PyValueError::new_err(
             "`threads` = 0 is not allowed: expected a number >= 1",
@@ -42,18 +42,25 @@ fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
 }
 
 /// Reads and validates the scenario file at `path`; `ScenarioError` names the file, the
-/// key and the allowed range.
+/// key and the allowed range. A file with `[model] urdf = "…"` gives a `UrdfScenario`.
 #[pyfunction]
-pub fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<PyScenario> {
+pub fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyAny>> {
     let text = read(&path)?;
+    if passim::UrdfScenario::is_urdf_scenario(&text) {
+        return Ok(Py::new(py, crate::urdf_study::load(py, &path, &text)?)?.into_any());
+    }
     let file = path.display().to_string();
     let scenario = py
         .detach(|| Scenario::from_toml(&text, &file))
         .map_err(scenario_error)?;
-    Ok(PyScenario {
-        inner: Arc::new(scenario),
-        file,
-    })
+    Ok(Py::new(
+        py,
+        PyScenario {
+            inner: Arc::new(scenario),
+            file,
+        },
+    )?
+    .into_any())
 }
 
 /// A scenario: the robot, reference, disturbance, integration settings and runs of a
@@ -233,6 +240,29 @@ pub struct PyRunResult {
     /// The output table: column name → 1-D array, the columns of the run's CSV.
     #[pyo3(get)]
     data: Py<PyDict>,
+}
+
+impl PyRunResult {
+    /// A result from its parts.
+    pub(crate) fn new(
+        name: String,
+        controller: String,
+        status: String,
+        diverged_at: Option<f64>,
+        reason: Option<String>,
+        steps: usize,
+        data: Py<PyDict>,
+    ) -> Self {
+        Self {
+            name,
+            controller,
+            status,
+            diverged_at,
+            reason,
+            steps,
+            data,
+        }
+    }
 }
 
 #[pymethods]

@@ -152,8 +152,34 @@ class Scenario:
     def controller(self, name: str) -> Controller:
         """The run's controller on the scenario's nominal model, at its initial state."""
 
-def load_scenario(path: _Path) -> Scenario:
-    """Reads and validates a scenario file (``ScenarioError`` when invalid)."""
+class UrdfScenario:
+    """The runs of a study on a robot read from a URDF file (``[model] urdf = "…"``).
+
+    Simulated by the library's general closed loop; ``simulate(name).data`` has the
+    columns and values of ``passim run``'s CSV for the same file, named by joint.
+    Controllers with ``step`` are not yet available for URDF robots."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def runs(self) -> List[str]:
+        """Run names, in the file's order."""
+    @property
+    def coordinates(self) -> List[str]:
+        """Names of η: the right and left wheel joints, then every other movable joint."""
+    @property
+    def robot(self) -> Robot:
+        """The scenario's robot with its nominal (URDF) parameters."""
+    def simulate(self, name: str) -> Result:
+        """Simulates one run (GIL released)."""
+    def simulate_all(self, threads: Optional[int] = None) -> List[Result]:
+        """Simulates every run in parallel; results in the file's order."""
+    def controller(self, name: str) -> Controller:
+        """Raises ``ValueError``: controllers with ``step`` run on the built-in models only."""
+
+def load_scenario(path: _Path) -> Union[Scenario, UrdfScenario]:
+    """Reads and validates a scenario file (``ScenarioError`` when invalid); a file with
+    ``[model] urdf = "…"`` gives a ``UrdfScenario``."""
 
 def sweep(
     path: _Path,
