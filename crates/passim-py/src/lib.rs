@@ -30,6 +30,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<study::PyScenario>()?;
     m.add_class::<study::PyRunResult>()?;
     m.add_class::<urdf_study::PyUrdfScenario>()?;
+    m.add_class::<urdf_study::PyUrdfController>()?;
     m.add_class::<controller::PyController>()?;
     m.add_class::<controller::PyPid>()?;
     m.add_class::<controller::PyPassivityBased>()?;

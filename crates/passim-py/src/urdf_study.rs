@@ -8,10 +8,12 @@ use std::path::Path;
 use std::sync::Arc;
 
 use numpy::PyArray1;
-use passim::{DynRecord, Outcome, Status, UrdfScenario};
+use passim::{DynController, DynRecord, Outcome, SampledController, Status, UrdfRobot, UrdfScenario};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+
+use crate::arrays::{arg, out1, scalar, Arg};
 use rayon::prelude::*;
 
 use crate::study::{pool, scenario_error, PyRunResult};
@@ -163,17 +165,96 @@ impl PyUrdfScenario {
             .collect()
     }
 
-    /// Controllers in a user's own loop are not yet available for URDF robots.
-    fn controller(&self, name: &str) -> PyResult<Py<PyAny>> {
-        self.index(name)?;
-        Err(PyValueError::new_err(format!(
-            "{}: run `{name}`: controllers with `step` run on the built-in models only; \
-             simulate URDF runs with `simulate` (the library's closed loop)",
-            self.file
-        )))
+    /// The controller of the run called `name`, on the scenario's robot with its nominal
+    /// (URDF) parameters, at its initial state, for a user's own loop.
+    fn controller(&self, name: &str) -> PyResult<PyUrdfController> {
+        let index = self.index(name)?;
+        let robot = self.inner.robot.clone();
+        let inner = SampledController::new(&robot, self.inner.controllers[index].clone(), robot.parameters())
+            .map_err(|e| PyValueError::new_err(format!("{}: run `{name}`: {e}", self.file)))?;
+        Ok(PyUrdfController {
+            inner,
+            robot: Box::new(robot),
+        })
     }
 
     fn __repr__(&self) -> String {
         format!("UrdfScenario({:?}, runs={:?})", self.inner.file.name, self.runs())
+    }
+}
+
+/// A run's controller on a URDF robot, as a sampled-data controller for a user's own loop
+/// (`UrdfScenario.controller(name)`): `step(t, q, v, eta_d, v_d, a_d, dt)` computes the
+/// torque from the state and reference at `t`, advances the internal state over `dt` with
+/// its rate at `t` held, and returns the torque, to be held over `dt` by the caller.
+/// Arrays have one entry per coordinate (`UrdfScenario.coordinates`).
+#[pyclass(name = "UrdfController", module = "passim")]
+pub struct PyUrdfController {
+    inner: SampledController<UrdfRobot>,
+    robot: Box<UrdfRobot>,
+}
+
+#[pymethods]
+impl PyUrdfController {
+    /// The controller's short name: `pid`, `pbc`, `apbc` or `computed-torque`.
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.inner.controller().name()
+    }
+
+    /// Back to the initial internal state (zero integral, `α̂` = the nominal parameters,
+    /// `τ̂_p` = 0).
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// The internal state: `integral` (PID), `alpha_hat` and `tau_hat` (adaptive
+    /// passivity-based); empty for the laws without state.
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        let z = self.inner.state();
+        let p = self.robot.parameter_names().len();
+        match self.inner.controller() {
+            DynController::Pid { .. } => d.set_item("integral", out1(py, z.to_vec()))?,
+            DynController::Apbc { .. } => {
+                d.set_item("alpha_hat", out1(py, z[..p].to_vec()))?;
+                d.set_item("tau_hat", out1(py, z[p..].to_vec()))?;
+            }
+            _ => {}
+        }
+        Ok(d)
+    }
+
+    /// One sample at time `t` (s): `q` = η and `v` its rates (measured), the reference
+    /// `eta_d`, `v_d`, `a_d`; the internal state then advances over `dt` (s).
+    #[allow(clippy::too_many_arguments)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: f64,
+        q: Arg<'py>,
+        v: Arg<'py>,
+        eta_d: Arg<'py>,
+        v_d: Arg<'py>,
+        a_d: Arg<'py>,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        scalar("t", t)?;
+        let dt = scalar("dt", dt)?;
+        if dt < 0.0 {
+            return Err(PyValueError::new_err(format!(
+                "`dt` = {dt} is not allowed: expected a finite number >= 0"
+            )));
+        }
+        let n = self.robot.n();
+        let (q, v) = (arg("q", &q, n)?, arg("v", &v, n)?);
+        let (eta_d, v_d, a_d) = (arg("eta_d", &eta_d, n)?, arg("v_d", &v_d, n)?, arg("a_d", &a_d, n)?);
+        let tau = self.inner.step(&self.robot, &q, &v, &eta_d, &v_d, &a_d, dt);
+        Ok(out1(py, tau.to_vec()))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("UrdfController({:?})", self.inner.controller())
     }
 }

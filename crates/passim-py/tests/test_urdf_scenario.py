@@ -17,15 +17,18 @@ TIAGO = ROOT / "scenarios" / "tiago.toml"
 
 def short_tiago(tmp_path, horizon=0.3, payload_at=0.15):
     """scenarios/tiago.toml cut to `horizon` s with the payload attached inside the run,
-    the URDF path made absolute, one metric window and no figures."""
+    the URDF path made absolute, windows before and after the payload, no figures."""
     text = TIAGO.read_text()
     urdf = (ROOT / "robots" / "tiago" / "tiago.urdf").as_posix()
     text = re.sub(r'(?m)^urdf = ".*?"', f'urdf = "{urdf}"', text, count=1)
     text = re.sub(r"(?m)^horizon = .*$", f"horizon = {horizon}", text, count=1)
     text = re.sub(r"(?m)^output_interval = .*$", "output_interval = 0.01", text, count=1)
-    text = re.sub(r"(?m)^(\[\[payload\]\][^\[]*?)^start = .*$", rf"\1start = {payload_at}", text, count=1, flags=re.S)
-    text = re.sub(r"windows = \[.*?\n\]", f'windows = [{{ name = "all", start = 0.0, end = {horizon}, closed = true }}]',
-                  text, flags=re.S)
+    text, count = re.subn(r"(?m)^start = 10\.0\s*$", f"start = {payload_at}", text, count=1)
+    assert count == 1, "the payload's start in scenarios/tiago.toml"
+    # The report compares the windows named "5-10" (before the payload) and "20-30" (after).
+    windows = (f'windows = [{{ name = "5-10", start = 0.0, end = {payload_at} }}, '
+               f'{{ name = "20-30", start = {payload_at}, end = {horizon}, closed = true }}]')
+    text = re.sub(r"windows = \[.*?\n\]", windows, text, flags=re.S)
     text = re.sub(r"(?m)^\[\[figure\]\][\s\S]*?(?=^\[(?!\[figure)|\Z)", "", text)
     path = tmp_path / "tiago-short.toml"
     path.write_text(text)
@@ -71,8 +74,8 @@ def test_urdf_scenario_simulate_all_and_errors(tmp_path):
     assert any(not np.array_equal(nominal[k], payload[k]) for k in nominal if k.startswith("alpha_"))
     with pytest.raises(ValueError, match="no run `nope`"):
         sc.simulate("nope")
-    with pytest.raises(ValueError, match="built-in models only"):
-        sc.controller("apbc-payload")
+    with pytest.raises(ValueError, match="no run `nope`"):
+        sc.controller("nope")
     assert sc.robot.coordinates == sc.coordinates
 
 
@@ -82,3 +85,88 @@ def test_urdf_scenario_with_an_unknown_joint_is_refused(tmp_path):
     path.write_text(text)
     with pytest.raises(passim.ScenarioError, match="arm_9_joint"):
         passim.load_scenario(path)
+
+
+RIGID_URDF_SCENARIO = """
+name = "paper-rigid-urdf"
+[model]
+urdf = "{urdf}"
+[initial]
+base = [0.0, 0.0, 0.0]
+[reference.base]
+speed = 0.3
+yaw_rate = 0.3
+heading0 = 0.0
+[reference.joints.theta1]
+offset = 0.0
+[reference.joints.theta2]
+offset = 0.0
+[simulation]
+horizon = 1.0
+step = 0.001
+integrator = "rk4"
+output_interval = 0.01
+sample_period = 0.0
+divergence_bound = 1.0e3
+[metrics]
+windows = [{{ name = "all", start = 0.0, end = 1.0, closed = true }}]
+[[run]]
+name = "pid"
+controller = {{ type = "pid", kp = [35.0, 35.0, 35.0, 35.0], ki = [25.0, 25.0, 25.0, 25.0], kd = [5.0, 5.0, 5.0, 5.0] }}
+[[run]]
+name = "pbc"
+controller = {{ type = "pbc", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0] }}
+[[run]]
+name = "apbc"
+controller = {{ type = "apbc", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = 0.5, gamma_d = [50.0, 50.0, 50.0, 50.0] }}
+"""
+
+
+def test_urdf_controllers_equal_the_built_in_ones_on_the_papers_robot(tmp_path):
+    """robots/paper-rigid.urdf is the `rigid` model (to 1e-12): its URDF controllers (the
+    general multibody path) give the torques of the built-in controllers (closed forms) of
+    paper-rigid.toml, at random states; APBC at α̂ = the nominal parameters and τ̂_p = 0
+    gives PBC's torque."""
+    path = tmp_path / "rigid-urdf.toml"
+    path.write_text(RIGID_URDF_SCENARIO.format(urdf=(ROOT / "robots" / "paper-rigid.urdf").as_posix()))
+    urdf = passim.load_scenario(path)
+    builtin = passim.load_scenario(ROOT / "scenarios" / "paper-rigid.toml")
+    rng = np.random.default_rng(7)
+    pairs = [("pid", "pid-nominal"), ("pbc", "pbc-nominal")]
+    for mine, theirs in pairs:
+        a, b = urdf.controller(mine), builtin.controller(theirs)
+        assert a.name == b.name
+        for _ in range(20):
+            eta, v, eta_d, v_d, a_d = (rng.uniform(-1.5, 1.5, 4) for _ in range(5))
+            ta = a.step(0.0, eta, v, eta_d, v_d, a_d, 0.001)
+            tb = b.step(0.0, eta, v, eta_d, v_d, a_d, 0.001)
+            np.testing.assert_allclose(ta, tb, rtol=1e-9, atol=1e-9 * np.abs(tb).max())
+        if mine == "pid":
+            np.testing.assert_allclose(a.state["integral"], b.state["integral"], rtol=1e-12, atol=1e-15)
+    apbc, pbc = urdf.controller("apbc"), urdf.controller("pbc")
+    eta, v, eta_d, v_d, a_d = (rng.uniform(-1.0, 1.0, 4) for _ in range(5))
+    np.testing.assert_allclose(apbc.step(0.0, eta, v, eta_d, v_d, a_d, 0.0), pbc.step(0.0, eta, v, eta_d, v_d, a_d, 0.0),
+                               rtol=1e-12, atol=1e-12)
+
+
+def test_urdf_apbc_adapts_only_the_bodies_named_and_resets(tmp_path):
+    sc = passim.load_scenario(short_tiago(tmp_path))
+    ctrl = sc.controller("apbc-payload")
+    assert ctrl.name == "apbc"
+    n, p = len(sc.coordinates), len(sc.robot.parameters)
+    start = ctrl.state["alpha_hat"].copy()
+    assert start.shape == (p,) and ctrl.state["tau_hat"].shape == (n,)
+    rng = np.random.default_rng(3)
+    eta, v, eta_d, v_d, a_d = (rng.uniform(-0.5, 0.5, n) for _ in range(5))
+    tau = ctrl.step(0.0, eta, v, eta_d, v_d, a_d, 0.01)
+    assert tau.shape == (n,) and np.all(np.isfinite(tau))
+    changed = np.flatnonzero(ctrl.state["alpha_hat"] != start)
+    # adapt_bodies = ["arm_7_link"]: the last body's 10 parameters, and no other.
+    assert 0 < len(changed) <= 10 and changed.min() >= p - 10, changed
+    assert np.any(ctrl.state["tau_hat"] != 0.0)
+    ctrl.reset()
+    np.testing.assert_array_equal(ctrl.state["alpha_hat"], start)
+    with pytest.raises(ValueError, match="`q`"):
+        ctrl.step(0.0, eta[:3], v, eta_d, v_d, a_d, 0.01)
+    with pytest.raises(ValueError, match=r"`v\[0\]`"):
+        ctrl.step(0.0, eta, np.r_[np.nan, v[1:]], eta_d, v_d, a_d, 0.01)

@@ -4,3 +4,4 @@
 pub(crate) mod controller;
 pub mod laws;
 pub(crate) mod robust;
+pub(crate) mod sampled;

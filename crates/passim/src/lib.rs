@@ -85,6 +85,7 @@ mod sim;
 mod study;
 
 pub use control::laws;
+pub use control::sampled::SampledController;
 pub use sim::integrate;
 pub use study::table;
 

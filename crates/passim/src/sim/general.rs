@@ -40,7 +40,7 @@ pub enum LoopError {
     Dopri5Unsupported,
 }
 
-fn length(what: &'static str, entries: usize, needed: usize) -> Result<(), LoopError> {
+pub(crate) fn length(what: &'static str, entries: usize, needed: usize) -> Result<(), LoopError> {
     if entries == needed {
         Ok(())
     } else {
@@ -184,7 +184,7 @@ impl DynController {
         matches!(self, Self::Pbc { .. } | Self::Apbc { .. })
     }
 
-    fn initial_state(&self, nominal: &[f64], z: &mut [f64]) {
+    pub(crate) fn initial_state(&self, nominal: &[f64], z: &mut [f64]) {
         z.fill(0.0);
         if let Self::Apbc { .. } = self {
             z[..nominal.len()].copy_from_slice(nominal);
@@ -211,7 +211,7 @@ impl DynController {
 
     /// `τ` into `tau` and the internal state's derivative into `z_dot`.
     #[allow(clippy::too_many_arguments)]
-    fn control<M: RobotModel>(
+    pub(crate) fn control<M: RobotModel>(
         &self,
         model: &M,
         nominal: &VectorP<M>,
