@@ -284,6 +284,23 @@ fn dataframe<'py>(py: Python<'py>, data: &Bound<'py, PyDict>) -> PyResult<Bound<
     py.import("pandas")?.call_method1("DataFrame", (data,))
 }
 
+/// The window metrics and the drift of the estimates, from one run of a sweep.
+struct SampleObserver {
+    metrics: MetricsObserver,
+    drift: Option<passim::DriftObserver>,
+}
+
+impl passim::Observer for SampleObserver {
+    fn observe(&mut self, r: &Record) {
+        if let Some(d) = &mut self.drift {
+            passim::Observer::observe(d, r);
+        }
+    }
+    fn observe_step(&mut self, p: &passim::StepPoint) {
+        self.metrics.observe_step(p);
+    }
+}
+
 /// One (sample, run) row of the samples table.
 struct SweepRow {
     sample: u64,
@@ -334,6 +351,8 @@ pub fn sweep<'py>(
         None => (0..total).collect(),
         Some((k, n)) => (k - 1..total).step_by(n as usize).collect(),
     };
+    // As `passim sweep`: the drift of the estimates when a run of the base scenario has sensors.
+    let drift = plan.base.runs.iter().any(|r| r.sensors);
     let rows = py.detach(|| -> Result<Vec<SweepRow>, passim::SweepError> {
         pool.install(|| {
             let built = samples
@@ -346,13 +365,22 @@ pub fn sweep<'py>(
                 .par_iter()
                 .map(|&(i, pos)| {
                     let (values, sc) = &built[i];
-                    let mut m = MetricsObserver::new(&sc.metrics.windows);
-                    let outcome = sc.simulate(plan.runs[pos], &mut m);
+                    let from = sc.metrics.windows.last().map_or(0.0, |w| w.start);
+                    let mut obs = SampleObserver {
+                        metrics: MetricsObserver::new(&sc.metrics.windows),
+                        drift: drift.then(|| passim::DriftObserver::new(from)),
+                    };
+                    let outcome = sc.simulate(plan.runs[pos], &mut obs);
+                    let m = obs.metrics;
                     let stats = m.stats();
-                    let mut metrics = Vec::with_capacity(stats.len() * 8);
+                    let mut metrics = Vec::with_capacity(stats.len() * 8 + 3);
                     for w in &stats {
                         metrics.extend(w.rms);
                         metrics.extend(w.max_abs);
+                    }
+                    if let Some(d) = obs.drift {
+                        let (a, t) = d.maxima();
+                        metrics.extend([d.alpha_hat_drift(), a, t]);
                     }
                     SweepRow {
                         sample: samples[i],
@@ -421,6 +449,12 @@ pub fn sweep<'py>(
                 )?;
                 j += 1;
             }
+        }
+    }
+    if drift {
+        for name in ["alpha_hat_drift", "alpha_hat_max", "tau_hat_max"] {
+            table.set_item(name, floats(rows.iter().map(|r| r.metrics[j]).collect()))?;
+            j += 1;
         }
     }
     table.set_item("effort", floats(rows.iter().map(|r| r.effort).collect()))?;

@@ -66,3 +66,41 @@ def test_sweep_errors(sweep_file, tmp_path):
     bad.write_text(SWEEP.replace('key = "plant.m_p"', 'key = "plant.nothing"'))
     with pytest.raises(passim.ScenarioError, match="bad.toml"):
         passim.sweep(bad)
+
+
+def test_a_sweep_with_sensors_has_the_drift_columns_of_the_cli(tmp_path):
+    """With sensors in a run of the base scenario, `passim sweep` adds the drift of the
+    adaptive estimates (alpha_hat_drift, alpha_hat_max, tau_hat_max); passim.sweep gives
+    the same columns and values."""
+    import csv
+    import math
+    import subprocess
+
+    from conftest import passim_binary
+
+    text = short_paper(horizon=2.0, sample_period=0.001)
+    text = text.replace('name = "apbc-disturbed"\n', 'name = "apbc-disturbed"\nsensors = true\n', 1)
+    text += "\n[sensors]\nseed = 5\nnoise_eta = [1e-3, 1e-3, 1e-3, 1e-3]\nnoise_v = [0.1, 0.1, 0.1, 0.1]\n"
+    (tmp_path / "short.toml").write_text(text)
+    path = tmp_path / "tiny.toml"
+    path.write_text(SWEEP)
+    table = passim.sweep(path, threads=1)
+    assert list(table)[-4:] == ["alpha_hat_drift", "alpha_hat_max", "tau_hat_max", "effort"]
+    out = tmp_path / "out"
+    run = subprocess.run([str(passim_binary()), "sweep", str(path), "--out", str(out), "--no-plots", "--threads", "1"],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    with open(out / "samples.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    assert list(table) == header
+    for j, column in enumerate(header):
+        for k, row in enumerate(body):
+            mine, cli = table[column][k], row[j]
+            if isinstance(mine, (float, np.floating)):
+                same = (math.isnan(mine) and cli == "") or (cli != "" and float(cli) == mine)
+            else:
+                same = str(mine).lower() == cli.lower() or str(mine) == cli
+            assert same, f"{column}[{k}]: {mine!r} vs {cli!r}"
+    apbc = [k for k in range(len(body)) if table["run"][k] == "apbc-disturbed"]
+    assert all(np.isfinite(table["alpha_hat_max"][k]) for k in apbc)
