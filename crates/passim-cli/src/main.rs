@@ -370,19 +370,26 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions) -> Re
     let mut out = std::io::stdout().lock();
     out.write_all(report::summary_table(sc, &results).as_bytes())?;
     out.flush()?;
-    let diverged: Vec<&str> = results
-        .iter()
-        .filter(|r| r.outcome.status != passim::Status::Completed)
-        .map(|r| r.name.as_str())
+    Ok(study_exit_code(
+        results.iter().map(|r| (r.name.as_str(), &r.outcome.status)),
+    ))
+}
+
+/// The exit code of a study from each run's name and status: success when every run
+/// completed, else [`EXIT_DIVERGED`], with the diverged runs named on stderr.
+pub fn study_exit_code<'a>(runs: impl ExactSizeIterator<Item = (&'a str, &'a passim::Status)>) -> ExitCode {
+    let total = runs.len();
+    let diverged: Vec<&str> = runs
+        .filter(|(_, status)| **status != passim::Status::Completed)
+        .map(|(name, _)| name)
         .collect();
     if diverged.is_empty() {
-        return Ok(ExitCode::SUCCESS);
+        return ExitCode::SUCCESS;
     }
     eprintln!(
-        "passim: {} of {} runs diverged ({}); exit code {EXIT_DIVERGED}",
+        "passim: {} of {total} runs diverged ({}); exit code {EXIT_DIVERGED}",
         diverged.len(),
-        results.len(),
         diverged.join(", ")
     );
-    Ok(ExitCode::from(EXIT_DIVERGED))
+    ExitCode::from(EXIT_DIVERGED)
 }

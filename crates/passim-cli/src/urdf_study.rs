@@ -13,7 +13,7 @@ use passim::{DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, DynWindow
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
-use crate::{manifest, output, urdf_plots, StudyOptions, UsageError, EXIT_DIVERGED, SCENARIO_COPY};
+use crate::{manifest, output, urdf_plots, StudyOptions, UsageError, SCENARIO_COPY};
 
 /// Everything one run of a URDF scenario produced.
 #[derive(Clone, Debug)]
@@ -435,19 +435,7 @@ pub fn run_study(sc: &UrdfScenario, source: &str, out: &Path, args: &StudyOption
         writeln!(stdout, "{}: {}", r.name, status_text(sc, &r.outcome.status))?;
     }
     stdout.flush()?;
-    let diverged: Vec<&str> = results
-        .iter()
-        .filter(|r| r.outcome.status != Status::Completed)
-        .map(|r| r.name.as_str())
-        .collect();
-    if diverged.is_empty() {
-        return Ok(ExitCode::SUCCESS);
-    }
-    eprintln!(
-        "passim: {} of {} runs diverged ({}); exit code {EXIT_DIVERGED}",
-        diverged.len(),
-        results.len(),
-        diverged.join(", ")
-    );
-    Ok(ExitCode::from(EXIT_DIVERGED))
+    Ok(crate::study_exit_code(
+        results.iter().map(|r| (r.name.as_str(), &r.outcome.status)),
+    ))
 }
