@@ -5,6 +5,7 @@ use numpy::ndarray::Array2;
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 /// A 1-D argument (anything NumPy turns into floats).
 pub type Arg<'py> = PyArrayLike1<'py, f64, AllowTypeChange>;
@@ -48,6 +49,44 @@ pub fn scalar(name: &str, value: f64) -> PyResult<f64> {
             "`{name}` = {value} is not allowed: expected a finite number"
         )))
     }
+}
+
+/// The time `t` and sample interval `dt` of a controller step: both finite, `dt >= 0`.
+pub fn sample_times(t: f64, dt: f64) -> PyResult<(f64, f64)> {
+    let t = scalar("t", t)?;
+    let dt = scalar("dt", dt)?;
+    if dt < 0.0 {
+        return Err(PyValueError::new_err(format!(
+            "`dt` = {dt} is not allowed: expected a finite number >= 0"
+        )));
+    }
+    Ok((t, dt))
+}
+
+/// The internal state of a controller as a dict: `integral` for PID, `alpha_hat` (the
+/// first `n_alpha` entries of `z`) and `tau_hat` (the rest) for the adaptive law, empty
+/// for the laws without state.
+pub fn state_dict<'py>(py: Python<'py>, kind: StateKind, z: &[f64], n_alpha: usize) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    match kind {
+        StateKind::Integral => d.set_item("integral", out1(py, z.to_vec()))?,
+        StateKind::Adaptive => {
+            d.set_item("alpha_hat", out1(py, z[..n_alpha].to_vec()))?;
+            d.set_item("tau_hat", out1(py, z[n_alpha..].to_vec()))?;
+        }
+        StateKind::None => {}
+    }
+    Ok(d)
+}
+
+/// Which internal state a control law has (see [`state_dict`]).
+pub enum StateKind {
+    /// PID: the integral of the tracking error.
+    Integral,
+    /// Adaptive passivity-based: `α̂` then `τ̂_p`.
+    Adaptive,
+    /// No internal state.
+    None,
 }
 
 /// A 1-D NumPy array of `values`.

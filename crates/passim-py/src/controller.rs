@@ -11,7 +11,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::{arg, out1, scalar, vector, Arg};
+use crate::arrays::{arg, out1, sample_times, state_dict, vector, Arg, StateKind};
 use crate::robot::PyRobot;
 
 /// A tracking controller of the reduced coordinates `η` (base class of the four laws).
@@ -89,16 +89,12 @@ impl PyController {
     /// (adaptive passivity-based); empty for the laws without state.
     #[getter]
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        match &self.law {
-            AnyController::Pid(_) => d.set_item("integral", out1(py, self.z[..4].to_vec()))?,
-            AnyController::Apbc(_) => {
-                d.set_item("alpha_hat", out1(py, self.z[..N_ALPHA].to_vec()))?;
-                d.set_item("tau_hat", out1(py, self.z[N_ALPHA..N_ALPHA + 4].to_vec()))?;
-            }
-            _ => {}
-        }
-        Ok(d)
+        let (kind, len) = match &self.law {
+            AnyController::Pid(_) => (StateKind::Integral, 4),
+            AnyController::Apbc(_) => (StateKind::Adaptive, N_ALPHA + 4),
+            _ => (StateKind::None, 0),
+        };
+        state_dict(py, kind, &self.z[..len], N_ALPHA)
     }
 
     /// One sample: the torque at time `t` for reduced coordinates `q` (= η, the names of
@@ -116,13 +112,7 @@ impl PyController {
         a_d: Arg<'py>,
         dt: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let t = scalar("t", t)?;
-        let dt = scalar("dt", dt)?;
-        if dt < 0.0 {
-            return Err(PyValueError::new_err(format!(
-                "`dt` = {dt} is not allowed: expected a finite number >= 0"
-            )));
-        }
+        let (t, dt) = sample_times(t, dt)?;
         let v4 = |name: &str, a: &Arg<'py>| arg(name, a, 4).map(|x| Vector4::from_column_slice(&x));
         let eta = v4("q", &q)?;
         let input = ControlInput {

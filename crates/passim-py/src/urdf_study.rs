@@ -13,7 +13,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::{arg, out1, scalar, Arg};
+use crate::arrays::{arg, out1, sample_times, state_dict, Arg, StateKind};
 use rayon::prelude::*;
 
 use crate::study::{pool, scenario_error, PyRunResult};
@@ -212,18 +212,12 @@ impl PyUrdfController {
     /// passivity-based); empty for the laws without state.
     #[getter]
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        let z = self.inner.state();
-        let p = self.robot.parameter_names().len();
-        match self.inner.controller() {
-            DynController::Pid { .. } => d.set_item("integral", out1(py, z.to_vec()))?,
-            DynController::Apbc { .. } => {
-                d.set_item("alpha_hat", out1(py, z[..p].to_vec()))?;
-                d.set_item("tau_hat", out1(py, z[p..].to_vec()))?;
-            }
-            _ => {}
-        }
-        Ok(d)
+        let kind = match self.inner.controller() {
+            DynController::Pid { .. } => StateKind::Integral,
+            DynController::Apbc { .. } => StateKind::Adaptive,
+            _ => StateKind::None,
+        };
+        state_dict(py, kind, self.inner.state(), self.robot.parameter_names().len())
     }
 
     /// One sample at time `t` (s): `q` = η and `v` its rates (measured), the reference
@@ -240,13 +234,7 @@ impl PyUrdfController {
         a_d: Arg<'py>,
         dt: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        scalar("t", t)?;
-        let dt = scalar("dt", dt)?;
-        if dt < 0.0 {
-            return Err(PyValueError::new_err(format!(
-                "`dt` = {dt} is not allowed: expected a finite number >= 0"
-            )));
-        }
+        let (_, dt) = sample_times(t, dt)?;
         let n = self.robot.n();
         let (q, v) = (arg("q", &q, n)?, arg("v", &v, n)?);
         let (eta_d, v_d, a_d) = (arg("eta_d", &eta_d, n)?, arg("v_d", &v_d, n)?, arg("a_d", &a_d, n)?);
