@@ -13,6 +13,7 @@ mod study;
 mod sweep;
 mod urdf_plots;
 mod urdf_study;
+mod urdf_sweep;
 
 use std::fs;
 use std::io::Write;

@@ -17,7 +17,7 @@
 //! whatever the thread count, and `passim merge` of the shards of a sweep writes exactly
 //! the `samples.csv` of the whole sweep.
 
-mod plots;
+pub(crate) mod plots;
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -40,9 +40,9 @@ const COORDS: [&str; 4] = ["theta_r", "theta_l", "theta_1", "theta_2"];
 /// The coordinates as text for readers: the wheels as R and L (θl reads as θ1).
 const COORD_LABELS: [&str; 4] = ["θ_R", "θ_L", "θ1", "θ2"];
 /// The quantiles of the aggregates, and their names.
-const QUANTILES: [(&str, f64); 4] = [("p5", 0.05), ("p50", 0.5), ("p95", 0.95), ("max", 1.0)];
+pub(crate) const QUANTILES: [(&str, f64); 4] = [("p5", 0.05), ("p50", 0.5), ("p95", 0.95), ("max", 1.0)];
 /// Identifies the layout of a sweep output directory.
-const FORMAT: &str = "passim-sweep-1";
+pub(crate) const FORMAT: &str = "passim-sweep-1";
 
 /// Arguments of `passim sweep`.
 #[derive(clap::Args)]
@@ -89,7 +89,7 @@ fn usage(msg: String) -> anyhow::Error {
 }
 
 /// `K/N` of `--shard`.
-fn parse_shard(s: &str) -> Result<(u64, u64)> {
+pub(crate) fn parse_shard(s: &str) -> Result<(u64, u64)> {
     let bad = || {
         usage(format!(
             "--shard {s}: expected K/N with 1 <= K <= N (run the samples with index % N == K - 1), e.g. --shard 2/8"
@@ -105,7 +105,7 @@ fn parse_shard(s: &str) -> Result<(u64, u64)> {
 }
 
 /// FNV-1a (64 bit) of the inputs, to recognise shards of the same sweep.
-fn inputs_hash(sweep_text: &str, base_text: &str) -> String {
+pub(crate) fn inputs_hash(sweep_text: &str, base_text: &str) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in sweep_text.bytes().chain([0u8]).chain(base_text.bytes()) {
         h ^= u64::from(b);
@@ -221,7 +221,7 @@ fn header(plan: &SweepPlan) -> Vec<String> {
 }
 
 /// Shortest round-trip text; empty for NaN (a window the run never reached).
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     if v.is_nan() {
         String::new()
     } else {
@@ -229,7 +229,7 @@ fn num(v: f64) -> String {
     }
 }
 
-fn parse_num(s: &str) -> Option<f64> {
+pub(crate) fn parse_num(s: &str) -> Option<f64> {
     if s.is_empty() {
         Some(f64::NAN)
     } else {
@@ -360,14 +360,14 @@ fn quantile(sorted: &[f64], p: f64) -> Option<f64> {
     Some(sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo]))
 }
 
-fn quantiles(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
+pub(crate) fn quantiles(values: impl Iterator<Item = f64>) -> Vec<Option<f64>> {
     let mut v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
     v.sort_by(f64::total_cmp);
     QUANTILES.iter().map(|(_, p)| quantile(&v, *p)).collect()
 }
 
 /// Wilson score interval (95 %) of `k` successes out of `n`.
-fn wilson(k: usize, n: usize) -> (f64, f64) {
+pub(crate) fn wilson(k: usize, n: usize) -> (f64, f64) {
     if n == 0 {
         return (0.0, 1.0);
     }
@@ -444,7 +444,7 @@ fn summarize(plan: &SweepPlan, rows: &[Row]) -> Vec<RunSummary> {
         .collect()
 }
 
-fn qjson(q: &[Option<f64>]) -> Value {
+pub(crate) fn qjson(q: &[Option<f64>]) -> Value {
     let mut m = Map::new();
     for ((name, _), v) in QUANTILES.iter().zip(q) {
         m.insert(name.to_string(), v.map_or(Value::Null, |x| json!(x)));
@@ -512,7 +512,7 @@ fn summary_json(plan: &SweepPlan, rows: &[Row], runs: &[RunSummary]) -> Value {
 }
 
 /// Three significant digits, for tables.
-fn sig(v: Option<f64>) -> String {
+pub(crate) fn sig(v: Option<f64>) -> String {
     match v {
         None => "–".into(),
         Some(0.0) => "0".into(),
@@ -529,7 +529,7 @@ fn sig(v: Option<f64>) -> String {
     }
 }
 
-fn pct(x: f64) -> String {
+pub(crate) fn pct(x: f64) -> String {
     if x.is_finite() {
         format!("{:.1} %", 100.0 * x)
     } else {
@@ -704,7 +704,7 @@ fn write_outputs(
     Ok(figures)
 }
 
-fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+pub(crate) fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     if threads == Some(0) {
         return Err(usage("--threads: expected a number >= 1, got 0".into()));
     }
@@ -739,6 +739,16 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
             sweep.scenario
         ))
     })?;
+    if passim::UrdfScenario::is_urdf_scenario(&base_text) {
+        let inputs = crate::urdf_sweep::Inputs {
+            sweep,
+            sweep_name,
+            sweep_text,
+            base_path,
+            base_text,
+        };
+        return crate::urdf_sweep::run_sweep(inputs, &args.out, shard, &pool, args.force, args.no_plots);
+    }
     let loaded = load(sweep_text, &sweep_name, base_text, &base_name)?;
     let plan = &loaded.plan;
     let total = plan.total_samples();
@@ -907,6 +917,9 @@ fn read_shard(dir: &Path) -> Result<Shard> {
 
 /// `passim merge`.
 pub fn run_merge(args: &MergeArgs) -> Result<()> {
+    if crate::urdf_sweep::is_urdf_sweep_dir(&args.dirs[0]) {
+        return crate::urdf_sweep::run_merge(&args.dirs, &args.out, args.force, args.no_plots);
+    }
     let start = Instant::now();
     let mut shards = Vec::with_capacity(args.dirs.len());
     let mut dirs = std::collections::BTreeSet::new();

@@ -116,7 +116,7 @@ pub fn status_text(sc: &UrdfScenario, status: &Status) -> String {
     }
 }
 
-fn reason_text(sc: &UrdfScenario, reason: &passim::DivergenceReason) -> String {
+pub(crate) fn reason_text(sc: &UrdfScenario, reason: &passim::DivergenceReason) -> String {
     let names = sc.robot.coordinates();
     match reason {
         passim::DivergenceReason::Bound { quantity, value, bound } => {

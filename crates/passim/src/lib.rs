@@ -134,6 +134,7 @@ pub use study::urdf_scenario::{
     UrdfModelSection, UrdfPbc, UrdfPid, UrdfPlantSection, UrdfReferenceSection, UrdfReportSection, UrdfRunSpec,
     UrdfScenario, UrdfScenarioFile,
 };
+pub use study::urdf_sweep::{UrdfSweepLayout, UrdfSweepPlan};
 
 pub(crate) use model::trig::sin_cos;
 pub use sim::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};

@@ -9,3 +9,4 @@ pub(crate) mod settling;
 pub(crate) mod sweep;
 pub mod table;
 pub(crate) mod urdf_scenario;
+pub(crate) mod urdf_sweep;

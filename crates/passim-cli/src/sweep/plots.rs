@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use anyhow::Result;
-use passim::{Controller, Distribution, SweepPlan};
+use passim::{Controller, Distribution, Sweep, SweepPlan};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -208,8 +208,27 @@ pub struct FigureData<'a> {
 impl<'a> FigureData<'a> {
     /// The data of `plan`'s figures.
     pub fn new(plan: &SweepPlan, points: impl Iterator<Item = Point<'a>>) -> Self {
+        let runs = plan.runs.iter().map(|&k| &plan.base.runs[k]);
+        Self::from_parts(
+            &plan.sweep,
+            runs.clone().map(|r| r.name.clone()).collect(),
+            runs.clone().map(|r| r.controller.name()).collect(),
+            runs.map(|r| r.disturbance || r.perturbation).collect(),
+            points,
+        )
+    }
+
+    /// The data of the figures of `sweep` over runs named `runs`, with controllers
+    /// `controllers` (their colours), disturbed or perturbed where `disturbed`.
+    pub fn from_parts(
+        sweep: &Sweep,
+        runs: Vec<String>,
+        controllers: Vec<&str>,
+        disturbed: Vec<bool>,
+        points: impl Iterator<Item = Point<'a>>,
+    ) -> Self {
         let points: Vec<Point<'a>> = points.collect();
-        let threshold = plan.sweep.threshold;
+        let threshold = sweep.threshold;
         let y = Axis::new(points.iter().filter_map(|p| p.worst_rms), Some(threshold), true);
         let span = y.hi - y.lo;
         let any_div = points.iter().any(|p| p.worst_rms.is_none());
@@ -218,25 +237,16 @@ impl<'a> FigureData<'a> {
         } else {
             (y.hi, y.hi)
         };
-        let samples = points.len() / plan.runs.len().max(1);
+        let samples = points.len() / runs.len().max(1);
         FigureData {
-            sweep: plan.sweep.name.clone(),
-            window: plan.sweep.success_window.clone(),
+            sweep: sweep.name.clone(),
+            window: sweep.success_window.clone(),
             threshold,
-            runs: plan.runs.iter().map(|&k| plan.base.runs[k].name.clone()).collect(),
-            colors: plan
-                .runs
-                .iter()
-                .map(|&k| controller_color(plan.base.runs[k].controller.name()))
-                .collect(),
-            disturbed: plan
-                .runs
-                .iter()
-                .map(|&k| plan.base.runs[k].disturbance || plan.base.runs[k].perturbation)
-                .collect(),
-            keys: plan.sweep.vary.iter().map(|v| v.key.clone()).collect(),
-            log_keys: plan
-                .sweep
+            runs,
+            colors: controllers.into_iter().map(controller_color).collect(),
+            disturbed,
+            keys: sweep.vary.iter().map(|v| v.key.clone()).collect(),
+            log_keys: sweep
                 .vary
                 .iter()
                 .map(|v| matches!(v.distribution, Distribution::LogUniform { .. }))

@@ -547,12 +547,12 @@ impl SplitMix64 {
 
 /// One step of a key path: a table key or an array index.
 #[derive(Clone, Debug, PartialEq, Eq)]
-enum Step {
+pub(crate) enum Step {
     Key(String),
     Index(usize),
 }
 
-fn parse_path(path: &str) -> Result<Vec<Step>, String> {
+pub(crate) fn parse_path(path: &str) -> Result<Vec<Step>, String> {
     if path.is_empty() {
         return Err("empty".into());
     }
@@ -610,7 +610,7 @@ fn describe_steps(steps: &[Step]) -> String {
     }
 }
 
-fn walk<'a>(root: &'a mut toml::Value, steps: &[Step]) -> Result<&'a mut toml::Value, String> {
+pub(crate) fn walk<'a>(root: &'a mut toml::Value, steps: &[Step]) -> Result<&'a mut toml::Value, String> {
     let mut cur = root;
     for (n, st) in steps.iter().enumerate() {
         let here = describe_steps(&steps[..n]);
@@ -638,7 +638,7 @@ fn walk<'a>(root: &'a mut toml::Value, steps: &[Step]) -> Result<&'a mut toml::V
     Ok(cur)
 }
 
-fn kind(v: &toml::Value) -> &'static str {
+pub(crate) fn kind(v: &toml::Value) -> &'static str {
     match v {
         toml::Value::String(_) => "a string",
         toml::Value::Integer(_) => "an integer",
@@ -651,7 +651,7 @@ fn kind(v: &toml::Value) -> &'static str {
 }
 
 /// The value at a dotted path (`"a.b[2].c"`: table keys and `[i]` indices).
-fn get_path<'a>(root: &'a toml::Value, path: &str) -> Result<&'a toml::Value, String> {
+pub(crate) fn get_path<'a>(root: &'a toml::Value, path: &str) -> Result<&'a toml::Value, String> {
     let steps = parse_path(path)?;
     let mut cur = root;
     for (n, st) in steps.iter().enumerate() {
@@ -683,7 +683,7 @@ fn set_path(root: &mut toml::Value, path: &str, value: toml::Value) -> Result<()
 
 /// A number as the TOML value replacing `old`: an integer where the scenario has an
 /// integer and `x` is integral, a float otherwise.
-fn number_like(old: &toml::Value, x: f64) -> toml::Value {
+pub(crate) fn number_like(old: &toml::Value, x: f64) -> toml::Value {
     match old {
         toml::Value::Integer(_) if x.fract() == 0.0 && x.abs() < 9.0e15 => toml::Value::Integer(x as i64),
         _ => toml::Value::Float(x),

@@ -434,7 +434,7 @@ impl UrdfScenario {
         dir.join(&file.model.urdf)
     }
 
-    fn resolve(file: UrdfScenarioFile, source: &str, dir: &Path) -> Result<Self, ScenarioError> {
+    pub(crate) fn resolve(file: UrdfScenarioFile, source: &str, dir: &Path) -> Result<Self, ScenarioError> {
         let bad = |key: &str, value: String, allowed: &str| ScenarioError::Invalid {
             file: source.to_string(),
             key: key.to_string(),
@@ -460,6 +460,22 @@ impl UrdfScenario {
             value: format!("\"{}\"", m.urdf),
             allowed: format!("a readable differential-drive URDF ({e})"),
         })?;
+        Self::resolve_with_robot(file, source, robot)
+    }
+
+    /// Resolves `file` on `robot`, already loaded from `file.model` (a sweep's samples
+    /// that leave `[model]` as it is share the base scenario's robot).
+    pub(crate) fn resolve_with_robot(
+        file: UrdfScenarioFile,
+        source: &str,
+        robot: UrdfRobot,
+    ) -> Result<Self, ScenarioError> {
+        let bad = |key: &str, value: String, allowed: &str| ScenarioError::Invalid {
+            file: source.to_string(),
+            key: key.to_string(),
+            value,
+            allowed: allowed.to_string(),
+        };
         let names: Vec<String> = robot.coordinates().to_vec();
         let n = names.len();
         let bodies: Vec<String> = robot.bodies().map(String::from).collect();
@@ -739,6 +755,73 @@ impl UrdfScenario {
     /// Index of the run called `name`.
     pub fn run_index(&self, name: &str) -> Option<usize> {
         self.file.runs.iter().position(|r| r.name == name)
+    }
+
+    /// The file with every per-joint value written out as a table of every joint by name
+    /// (`Γ_α` by parameter name) and a `[plant] factors` entry for every body (1 where the
+    /// file has none): the same scenario, in the form in which a sweep's key path
+    /// `run[2].controller.kd1.arm_7_joint` or `plant.factors.arm_7_link` names one number
+    /// however the file wrote it (and `model.gravity` is written out too).
+    pub fn expanded_file(&self) -> UrdfScenarioFile {
+        let names = self.robot.coordinates();
+        let by_name = |names: &[String], values: Vec<f64>| {
+            PerName::Named(names.iter().cloned().zip(values).collect::<BTreeMap<_, _>>())
+        };
+        let joints = |values: &[f64]| by_name(names, values.to_vec());
+        let mut f = self.file.clone();
+        f.model.gravity = Some(f.model.gravity.unwrap_or(UrdfOptions::default().gravity));
+        for body in self.robot.bodies() {
+            f.plant.factors.entry(body.to_string()).or_insert(1.0);
+        }
+        f.initial.eta = Some(joints(&self.initial.eta));
+        f.initial.v = Some(joints(&self.initial.v));
+        for (run, c) in f.runs.iter_mut().zip(&self.controllers) {
+            match (&mut run.controller, c) {
+                (UrdfControllerSpec::Pid(s), DynController::Pid { kp, ki, kd }) => {
+                    s.kp = joints(kp);
+                    s.ki = joints(ki);
+                    s.kd = joints(kd);
+                }
+                (UrdfControllerSpec::Pbc(s), DynController::Pbc { gamma, kd1 }) => {
+                    s.gamma = joints(gamma);
+                    s.kd1 = joints(kd1);
+                }
+                (UrdfControllerSpec::ComputedTorque(s), DynController::ComputedTorque { kp, kd }) => {
+                    s.kp = joints(kp);
+                    s.kd = joints(kd);
+                }
+                (
+                    UrdfControllerSpec::Apbc(s),
+                    DynController::Apbc {
+                        gamma, kd1, gamma_d, ..
+                    },
+                ) => {
+                    s.gamma = joints(gamma);
+                    s.kd1 = joints(kd1);
+                    s.gamma_d = joints(gamma_d);
+                    let params: Vec<String> = BODY_PARAM_NAMES.iter().map(|p| p.to_string()).collect();
+                    let per_param = s
+                        .gamma_alpha
+                        .resolve(&params, &self.source, "gamma_alpha", None)
+                        .expect("validated when loaded");
+                    s.gamma_alpha = by_name(&params, per_param);
+                }
+                _ => unreachable!("each controller is resolved from its own spec"),
+            }
+        }
+        f
+    }
+}
+
+impl UrdfControllerSpec {
+    /// Short name (`pid`, `pbc`, `apbc`, `computed-torque`), as in the file's `type`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Pid(_) => "pid",
+            Self::Pbc(_) => "pbc",
+            Self::Apbc(_) => "apbc",
+            Self::ComputedTorque(_) => "computed-torque",
+        }
     }
 }
 

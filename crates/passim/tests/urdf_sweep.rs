@@ -1,0 +1,198 @@
+//! Sweeps over a URDF scenario ([`UrdfSweepPlan`]): key paths by joint name reach the gain
+//! of that joint however the file wrote it (a table with `"*"`, one number, an array),
+//! body factors and payload masses; the expanded base is the same scenario; keys that do
+//! not exist and values that make the scenario invalid are refused with the sweep file,
+//! the key and what is allowed.
+
+use std::path::PathBuf;
+
+use passim::{DynController, Sweep, SweepError, UrdfScenario, UrdfSweepPlan};
+
+fn scenarios() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+fn tiago() -> UrdfScenario {
+    UrdfScenario::load(&scenarios().join("tiago.toml")).unwrap()
+}
+
+fn sweep(vary: &str) -> Sweep {
+    let text = format!(
+        "scenario = \"tiago.toml\"\nsamples = 1\nseed = 1\nthreshold = 0.05\nsuccess_window = \"20-30\"\n{vary}"
+    );
+    Sweep::from_toml(&text, "s.toml").unwrap()
+}
+
+fn grid(key: &str, value: f64) -> String {
+    format!("[[vary]]\nkey = \"{key}\"\ndistribution = \"grid\"\nvalues = [{value:?}]\n")
+}
+
+fn plan(vary: &str) -> Result<UrdfSweepPlan, SweepError> {
+    UrdfSweepPlan::new(sweep(vary), "s.toml", tiago(), "tiago.toml", &scenarios())
+}
+
+fn joint(sc: &UrdfScenario, name: &str) -> usize {
+    sc.robot.coordinates().iter().position(|n| n == name).unwrap()
+}
+
+#[test]
+fn the_expanded_base_is_the_same_scenario() {
+    let sc = tiago();
+    let text = toml::to_string(&sc.expanded_file()).unwrap();
+    let back = UrdfScenario::from_toml(&text, "expanded.toml", &scenarios()).unwrap();
+    assert_eq!(back.controllers, sc.controllers);
+    assert_eq!(back.plant_alpha, sc.plant_alpha);
+    assert_eq!(back.initial, sc.initial);
+    assert_eq!(back.reference, sc.reference);
+    assert_eq!(back.payload_steps, sc.payload_steps);
+    // A sample with no change at all is the base too.
+    let p = plan(&grid("payload[0].mass", 1.5)).unwrap();
+    let (_, s) = p.scenario(0).unwrap();
+    assert_eq!(s.controllers, sc.controllers);
+    assert_eq!(s.payload_steps, sc.payload_steps);
+}
+
+#[test]
+fn a_key_by_joint_name_sets_that_joints_value_only() {
+    let base = tiago();
+    let arm_7 = joint(&base, "arm_7_joint");
+    let torso = joint(&base, "torso_lift_joint");
+    // run[6] is apbc-payload (kd1 a table of every joint), run[3] computed torque
+    // (kp = 25.0 for all joints, one number in the file), initial.eta has no wheel entry.
+    let vary = [
+        grid("run[6].controller.kd1.arm_7_joint", 0.5),
+        grid("run[3].controller.kp.torso_lift_joint", 40.0),
+        grid("run[6].controller.gamma_alpha.m", 3.0),
+        grid("initial.eta.wheel_left_joint", 0.25),
+        grid("plant.factors.arm_7_link", 2.0),
+        grid("payload[0].mass", 3.0),
+    ]
+    .concat();
+    let p = plan(&vary).unwrap();
+    let (values, sc) = p.scenario(0).unwrap();
+    assert_eq!(values, vec![0.5, 40.0, 3.0, 0.25, 2.0, 3.0]);
+    let (
+        DynController::Apbc { kd1, gamma_alpha, .. },
+        DynController::Apbc {
+            kd1: kd1_0,
+            gamma_alpha: ga_0,
+            ..
+        },
+    ) = (&sc.controllers[6], &base.controllers[6])
+    else {
+        panic!("run 6 is APBC")
+    };
+    for i in 0..kd1.len() {
+        assert_eq!(kd1[i], if i == arm_7 { 0.5 } else { kd1_0[i] }, "kd1[{i}]");
+    }
+    let DynController::ComputedTorque { kp, .. } = &sc.controllers[3] else {
+        panic!("run 3 is computed torque")
+    };
+    for (i, k) in kp.iter().enumerate() {
+        assert_eq!(*k, if i == torso { 40.0 } else { 25.0 }, "kp[{i}]");
+    }
+    // The mass gain of the adapted body (arm_7_link, the last of 10 parameters' blocks).
+    let b = base.robot.bodies().position(|b| b == "arm_7_link").unwrap();
+    for (k, (g, g0)) in gamma_alpha.iter().zip(ga_0).enumerate() {
+        let want = if k == b * 10 { 3.0 } else { *g0 };
+        assert_eq!(*g, want, "gamma_alpha[{k}]");
+    }
+    assert_eq!(sc.initial.eta[1], 0.25);
+    assert_eq!(sc.initial.eta[torso], base.initial.eta[torso]);
+    for k in 0..sc.plant_alpha.len() {
+        let f = if k / 10 == b { 2.0 } else { 1.0 };
+        assert_eq!(sc.plant_alpha[k], f * base.plant_alpha[k], "alpha[{k}]");
+    }
+    // The payload's mass is the first of its body's parameters.
+    assert_eq!(sc.payload_steps[0].delta[b * 10], 3.0);
+    // Every other run's controller is untouched.
+    for r in [0, 1, 2, 4, 5, 7] {
+        assert_eq!(sc.controllers[r], base.controllers[r], "run {r}");
+    }
+}
+
+#[test]
+fn keys_that_do_not_exist_are_refused_with_what_is_there() {
+    for (key, needles) in [
+        (
+            "run[0].controller.kp.arm_9_joint",
+            &[
+                "vary[0].key",
+                "no key `arm_9_joint` in `run[0].controller.kp`",
+                "arm_7_joint",
+            ][..],
+        ),
+        (
+            "plant.factors.gripper_link",
+            &["no key `gripper_link`", "arm_7_link"][..],
+        ),
+        (
+            "payload[1].mass",
+            &["index [1] is out of range: `payload` has 1 entries"][..],
+        ),
+        ("run[0].name", &["is a string", "only numbers can be varied"][..]),
+        ("plant.m_p", &["no key `m_p` in `plant` (it has: factors)"][..]),
+    ] {
+        let e = plan(&grid(key, 1.0)).unwrap_err().to_string();
+        assert!(e.starts_with("s.toml: "), "{key}: {e}");
+        for n in needles {
+            assert!(e.contains(n), "{key}: expected {n:?} in {e}");
+        }
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+    let e = UrdfSweepPlan::new(
+        Sweep::from_toml(
+            "scenario = \"t\"\nsamples = 1\nseed = 1\nthreshold = 1\nsuccess_window = \"15-30\"\nruns = [\"pid\"]\n[[vary]]\nkey = \"payload[0].mass\"\ndistribution = \"grid\"\nvalues = [1.0]\n",
+            "s.toml",
+        )
+        .unwrap(),
+        "s.toml",
+        tiago(),
+        "tiago.toml",
+        &scenarios(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("success_window") && e.contains("0-10, 5-10, 20-30"), "{e}");
+}
+
+#[test]
+fn a_value_that_makes_the_scenario_invalid_names_the_sample_and_key() {
+    let p = plan(&grid("payload[0].mass", -1.0)).unwrap();
+    let e = p.scenario(0).unwrap_err().to_string();
+    assert!(
+        e.contains("s.toml: sample 0: `payload[0].mass` = -1 (vary[0])") && e.contains("a finite mass > 0"),
+        "{e}"
+    );
+    let p = plan(&grid("run[0].controller.kp.arm_7_joint", 0.0)).unwrap();
+    let e = p.scenario(0).unwrap_err().to_string();
+    assert!(
+        e.contains("`run[0].controller.kp.arm_7_joint` = 0 (vary[0])") && e.contains("> 0"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_sample_changing_the_model_section_reloads_the_robot() {
+    let base = tiago();
+    let p = plan(&grid("model.gravity", 0.0)).unwrap();
+    let (_, sc) = p.scenario(0).unwrap();
+    assert_eq!(sc.file.model.gravity, Some(0.0));
+    assert_eq!(base.file.model.gravity, None);
+    // The robot of a sample that keeps [model] is the base's.
+    let (_, same) = plan(&grid("model.gravity", 9.81)).unwrap().scenario(0).unwrap();
+    assert_eq!(same.controllers, base.controllers);
+    // Without gravity the torso needs no force to hold still: `N` of the prismatic joint
+    // is zero, and with gravity it is not.
+    let n_of = |sc: &UrdfScenario| {
+        let r = &sc.robot;
+        let q: Vec<f64> = [0.0, 0.0, 0.0]
+            .into_iter()
+            .chain(sc.initial.eta.iter().copied())
+            .collect();
+        let mut ws = r.workspace();
+        r.dynamics(&mut ws, &q, &vec![0.0; r.n()]).n[joint(sc, "torso_lift_joint")]
+    };
+    assert!(n_of(&base).abs() > 1.0, "{}", n_of(&base));
+    assert!(n_of(&sc).abs() < 1e-9, "{}", n_of(&sc));
+}
