@@ -5,33 +5,48 @@
 use std::path::Path;
 
 use anyhow::Result;
-use passim::UrdfScenario;
+use passim::{FigureKind, UrdfScenario};
 use plotters::prelude::*;
 
 use crate::plots::controller_color;
 use crate::render::{de, write_figure, FAMILY};
 use crate::urdf_study::UrdfRunResult;
 
-/// What a figure shows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    /// Tracking errors `e_i = η_i − η_d,i`.
-    Errors,
-    /// Torques `τ_i` with the effort limits.
-    Torques,
-}
-
-/// One figure: file, title, what, and which runs (indices).
+/// One figure: file, title, what, which runs (indices) and the time range shown.
 #[derive(Clone, Debug)]
 pub struct Figure {
     /// File name (`.png` or `.svg`).
     pub file: String,
     /// Title.
     pub title: String,
-    /// What it shows.
-    pub kind: Kind,
+    /// What it shows (one of [`passim::URDF_FIGURE_KINDS`]).
+    pub kind: FigureKind,
     /// The runs drawn.
     pub runs: Vec<usize>,
+    /// `[t0, t1]` shown; `None`: the whole horizon.
+    pub time: Option<[f64; 2]>,
+}
+
+/// The figures of the study: its `[[figure]]` entries, or the default ones without any.
+pub fn figures(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Vec<Figure> {
+    if sc.file.figures.is_empty() {
+        return default_figures(sc, runs);
+    }
+    sc.file
+        .figures
+        .iter()
+        .map(|f| Figure {
+            file: f.file.clone(),
+            title: f.title.clone(),
+            kind: f.kind,
+            runs: f
+                .runs
+                .iter()
+                .map(|name| runs.iter().position(|r| &r.name == name).expect("validated run name"))
+                .collect(),
+            time: f.time,
+        })
+        .collect()
 }
 
 /// Errors and torques of the runs without and with the payload (a group without runs
@@ -54,8 +69,9 @@ pub fn default_figures(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Vec<Figure>
         out.push(Figure {
             file: format!("errors-{label}.png"),
             title: format!("{}: tracking errors e = η − η_d, {what}", sc.file.name),
-            kind: Kind::Errors,
+            kind: FigureKind::Errors,
             runs: idx.clone(),
+            time: None,
         });
         out.push(Figure {
             file: format!("torques-{label}.png"),
@@ -63,8 +79,9 @@ pub fn default_figures(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Vec<Figure>
                 "{}: torques against the URDF effort limits (dashed), {what}",
                 sc.file.name
             ),
-            kind: Kind::Torques,
+            kind: FigureKind::Torques,
             runs: idx,
+            time: None,
         });
     }
     out
@@ -83,14 +100,49 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// The value a figure shows of coordinate `j` in record `r` (`lyapunov`: `j` ignored);
+/// log kinds as log10. `None`: the record has no such value.
+fn value(kind: FigureKind, r: &passim::DynRecord, j: usize) -> Option<f64> {
+    // |e| and V on a log axis: exact zeros sit at the axis' floor.
+    let log = |v: f64| v.abs().max(1e-16).log10();
+    match kind {
+        FigureKind::Errors => Some(r.error(j)),
+        FigureKind::LogErrors => Some(log(r.error(j))),
+        FigureKind::Torques => Some(r.tau[j]),
+        FigureKind::Tracking if j < 2 => Some(r.v[j]),
+        FigureKind::Tracking => Some(r.eta[j]),
+        FigureKind::DisturbanceEstimate => r.tau_hat.as_ref().map(|t| t[j]),
+        FigureKind::Lyapunov => r.lyapunov.map(log),
+        _ => None,
+    }
+}
+
+/// The reference drawn dashed beside [`value`]: `η_d` (the wheels' rates `v_d`), the
+/// applied external torque against its estimate.
+fn reference(kind: FigureKind, r: &passim::DynRecord, j: usize) -> Option<f64> {
+    match kind {
+        FigureKind::Tracking if j < 2 => Some(r.v_d[j]),
+        FigureKind::Tracking => Some(r.eta_d[j]),
+        FigureKind::DisturbanceEstimate => Some(r.tau_dist[j]),
+        _ => None,
+    }
+}
+
 /// Draws figure `f` into `path`.
 pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) -> Result<()> {
     let names = sc.robot.coordinates();
-    let n = names.len();
-    let cols = 4;
+    let single = f.kind == FigureKind::Lyapunov;
+    let n = if single { 1 } else { names.len() };
+    let cols = if single { 1 } else { 4 };
     let rows = n.div_ceil(cols);
-    let size = (1900, 140 + 330 * rows as u32);
-    let horizon = sc.file.simulation.horizon;
+    let size = if single {
+        (1400, 760)
+    } else {
+        (1900, 140 + 330 * rows as u32)
+    };
+    let (t0, t1) = f.time.map_or((0.0, sc.file.simulation.horizon), |[a, b]| (a, b));
+    let log = matches!(f.kind, FigureKind::LogErrors | FigureKind::Lyapunov);
+    let dashed = matches!(f.kind, FigureKind::Tracking | FigureKind::DisturbanceEstimate);
     write_figure(path, size, |root| {
         let (title, rest) = root.split_vertically(60);
         title.titled(&f.title, (FAMILY, 30)).map_err(de)?;
@@ -107,15 +159,26 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
                 .map_err(de)?;
             x += 70 + 11 * r.name.chars().count() as i32;
         }
+        if dashed {
+            let what = if f.kind == FigureKind::Tracking {
+                "dashed: reference"
+            } else {
+                "dashed: applied external torque; solid: its estimate"
+            };
+            legend.draw(&Text::new(what, (x + 20, 12), (FAMILY, 20))).map_err(de)?;
+        }
         let areas = panels.split_evenly((rows, cols));
         for (j, area) in areas.iter().enumerate().take(n) {
-            let value = |r: &passim::DynRecord| match f.kind {
-                Kind::Errors => r.error(j),
-                Kind::Torques => r.tau[j],
-            };
+            let shown = |r: &&passim::DynRecord| r.t >= t0 && r.t <= t1;
             let limit = sc.robot.limits()[j].effort;
-            let mut all: Vec<f64> = f.runs.iter().flat_map(|&i| runs[i].records.iter().map(value)).collect();
-            if f.kind == Kind::Torques && limit > 0.0 {
+            let mut all: Vec<f64> = f
+                .runs
+                .iter()
+                .flat_map(|&i| runs[i].records.iter().filter(shown))
+                .flat_map(|r| [value(f.kind, r, j), reference(f.kind, r, j)])
+                .flatten()
+                .collect();
+            if f.kind == FigureKind::Torques && limit > 0.0 {
                 // Show the limit when the torques come near it, not a flat line far away.
                 let peak = all.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 if peak > 0.5 * limit {
@@ -129,18 +192,20 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
                 .bodies
                 .iter()
                 .any(|b| b.joint == names[j] && b.kind == passim::tree::JointKind::Prismatic);
-            let unit = match (f.kind, prismatic) {
-                (Kind::Errors, true) => "m",
-                (Kind::Errors, false) => "rad",
-                (Kind::Torques, true) => "N",
-                (Kind::Torques, false) => "N·m",
+            let (pos, force) = if prismatic { ("m", "N") } else { ("rad", "N·m") };
+            let caption = match f.kind {
+                FigureKind::Lyapunov => "V (log scale)".to_string(),
+                FigureKind::LogErrors => format!("|e| of {} [{pos}] (log scale)", names[j]),
+                FigureKind::Tracking if j < 2 => format!("{} rate [rad/s]", names[j]),
+                FigureKind::Tracking | FigureKind::Errors => format!("{} [{pos}]", names[j]),
+                _ => format!("{} [{force}]", names[j]),
             };
             let mut chart = ChartBuilder::on(area)
-                .caption(format!("{} [{unit}]", names[j]), (FAMILY, 20))
+                .caption(caption, (FAMILY, 20))
                 .margin(8)
                 .x_label_area_size(30)
                 .y_label_area_size(70)
-                .build_cartesian_2d(0.0..horizon, lo..hi)
+                .build_cartesian_2d(t0..t1, lo..hi)
                 .map_err(de)?;
             chart
                 .configure_mesh()
@@ -148,8 +213,10 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
                 .y_labels(5)
                 .label_style((FAMILY, 14))
                 .y_label_formatter(&|v| {
-                    // A tick at zero computed as a rounding residue (-5.6e-17) reads as 0.
-                    if v.abs() < 1e-9 * (hi - lo) {
+                    if log {
+                        format!("{:.0e}", 10f64.powf(*v))
+                    } else if v.abs() < 1e-9 * (hi - lo) {
+                        // A tick at zero computed as a rounding residue (-5.6e-17) reads as 0.
                         "0".to_string()
                     } else {
                         format!("{v:.2e}")
@@ -157,11 +224,11 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
                 })
                 .draw()
                 .map_err(de)?;
-            if f.kind == Kind::Torques && limit > 0.0 && limit <= hi {
+            if f.kind == FigureKind::Torques && limit > 0.0 && limit <= hi {
                 for l in [limit, -limit] {
                     chart
                         .draw_series(DashedLineSeries::new(
-                            vec![(0.0, l), (horizon, l)],
+                            vec![(t0, l), (t1, l)],
                             8,
                             6,
                             BLACK.stroke_width(1),
@@ -172,14 +239,21 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
             for &i in &f.runs {
                 let r = &runs[i];
                 let c = controller_color(r.controller);
+                let points = |g: fn(FigureKind, &passim::DynRecord, usize) -> Option<f64>| {
+                    r.records
+                        .iter()
+                        .filter(shown)
+                        .filter_map(move |rec| g(f.kind, rec, j).map(|v| (rec.t, v)))
+                        .filter(|p| p.1.is_finite())
+                        .collect::<Vec<_>>()
+                };
+                if dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(points(reference), 10, 6, c.stroke_width(1)))
+                        .map_err(de)?;
+                }
                 chart
-                    .draw_series(LineSeries::new(
-                        r.records
-                            .iter()
-                            .map(|rec| (rec.t, value(rec)))
-                            .filter(|p| p.1.is_finite()),
-                        c.stroke_width(2),
-                    ))
+                    .draw_series(LineSeries::new(points(value), c.stroke_width(2)))
                     .map_err(de)?;
             }
         }

@@ -404,7 +404,7 @@ pub fn run_study(sc: &UrdfScenario, source: &str, out: &Path, args: &StudyOption
     dir.write(SCENARIO_COPY, source.as_bytes())?;
     let mut figures = Vec::new();
     if !args.no_plots {
-        let specs = urdf_plots::default_figures(sc, &results);
+        let specs = urdf_plots::figures(sc, &results);
         let drawn: Vec<Result<String>> = pool.install(|| {
             specs
                 .par_iter()

@@ -251,3 +251,125 @@ fn a_diverged_urdf_run_is_a_status_named_by_joint_and_exit_code_3() {
     assert!(out.join("pid-nominal.csv").exists(), "all files written");
     assert!(out.join("report.md").exists());
 }
+
+/// `[[figure]]` entries parsed from TOML text into the scenario's `figure` array.
+fn set_figures(t: &mut toml::Table, figures: &str) {
+    let f: toml::Table = toml::from_str(figures).unwrap();
+    t.insert("figure".into(), f["figure"].clone());
+}
+
+#[test]
+fn figure_tables_of_a_urdf_scenario_draw_every_kind_and_replace_the_defaults() {
+    let dir = TempDir::new("tiago", "figures");
+    let figures = r#"
+[[figure]]
+file = "track.svg"
+kind = "tracking"
+runs = ["pid-payload", "apbc-payload"]
+title = "Tracking"
+[[figure]]
+file = "err.png"
+kind = "errors"
+runs = ["pbc-nominal"]
+title = "Errors"
+time = [0.05, 0.15]
+[[figure]]
+file = "logerr.svg"
+kind = "log-errors"
+runs = ["computed-torque-payload"]
+title = "Log errors"
+[[figure]]
+file = "tau.svg"
+kind = "torques"
+runs = ["pid-nominal"]
+title = "Torques"
+[[figure]]
+file = "dist.svg"
+kind = "disturbance-estimate"
+runs = ["apbc-payload"]
+title = "Disturbance estimate"
+[[figure]]
+file = "v.svg"
+kind = "lyapunov"
+runs = ["pbc-payload", "apbc-payload"]
+title = "Lyapunov"
+"#;
+    let (o, out) = run(&dir, &short_tiago(0.2, 0.1, |t| set_figures(t, figures)));
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["track.svg", "logerr.svg", "tau.svg", "dist.svg", "v.svg"] {
+        let svg = fs::read_to_string(out.join(f)).unwrap();
+        assert!(svg.starts_with("<svg") || svg.contains("<svg"), "{f}");
+    }
+    // Panels are titled by joint; the tracking figure shows the wheels' rates.
+    let track = fs::read_to_string(out.join("track.svg")).unwrap();
+    for t in [
+        "wheel_right_joint rate [rad/s]",
+        "torso_lift_joint [m]",
+        "arm_7_joint [rad]",
+        "dashed: reference",
+    ] {
+        assert!(track.contains(t), "track.svg has no {t:?}");
+    }
+    let logerr = fs::read_to_string(out.join("logerr.svg")).unwrap();
+    assert!(logerr.contains("|e| of arm_3_joint [rad] (log scale)"), "logerr.svg");
+    let v = fs::read_to_string(out.join("v.svg")).unwrap();
+    assert!(v.contains("V (log scale)") && !v.contains("arm_1_joint"), "v.svg");
+    assert!(fs::read(out.join("err.png")).unwrap().starts_with(b"\x89PNG"));
+    // The figures replace the default ones, and report.md links them.
+    assert!(!out.join("errors-nominal.png").exists());
+    let report = fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("(dist.svg)") && report.contains("(err.png)"),
+        "{report}"
+    );
+}
+
+#[test]
+fn bad_figure_tables_of_a_urdf_scenario_get_one_line() {
+    let dir = TempDir::new("tiago", "bad-figures");
+    let fig = |kind: &str, runs: &str, extra: &str| {
+        format!("[[figure]]\nfile = \"f.png\"\nkind = \"{kind}\"\nruns = [{runs}]\ntitle = \"t\"\n{extra}")
+    };
+    let cases = [
+        (
+            fig("path", "\"pid-nominal\"", ""),
+            vec![
+                "figure[0].kind",
+                "\"path\"",
+                "\"tracking\", \"errors\"",
+                "\"lyapunov\"",
+                "URDF",
+            ],
+        ),
+        (
+            fig("alpha", "\"apbc-nominal\"", ""),
+            vec!["figure[0].kind", "\"alpha\"", "kinds of a URDF scenario"],
+        ),
+        (
+            fig("errors", "\"pid\"", ""),
+            vec!["figure[0].runs", "\"pid\"", "names of runs"],
+        ),
+        (
+            fig("lyapunov", "\"pid-nominal\"", ""),
+            vec!["figure[0].runs", "type = \"pid\"", "\"pbc\" or \"apbc\""],
+        ),
+        (
+            fig("disturbance-estimate", "\"pbc-nominal\"", ""),
+            vec!["figure[0].runs", "type = \"apbc\""],
+        ),
+        (
+            fig("errors", "\"pid-nominal\"", "time = [0.1, 0.5]"),
+            vec!["figure[0].time", "[0.1, 0.5]", "within [0, simulation.horizon = 0.2]"],
+        ),
+        (
+            fig("errors", "\"pid-nominal\"", "").replace("f.png", "f.pdf"),
+            vec!["figure[0].file", "\"f.pdf\"", ".png or .svg"],
+        ),
+        (fig("energy", "\"pid-nominal\"", ""), vec!["figure[0].kind", "energy"]),
+    ];
+    for (text, expected) in cases {
+        let (o, out) = run(&dir, &short_tiago(0.2, 0.1, |t| set_figures(t, &text)));
+        assert_one_error_line(&text, &o, &expected);
+        assert!(!out.exists(), "{text}: nothing written");
+    }
+}

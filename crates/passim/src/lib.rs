@@ -132,7 +132,7 @@ pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, V
 pub use study::urdf_scenario::{
     Payload, PerName, UrdfApbc, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection, UrdfInitialSection,
     UrdfModelSection, UrdfPbc, UrdfPid, UrdfPlantSection, UrdfReferenceSection, UrdfReportSection, UrdfRunSpec,
-    UrdfScenario, UrdfScenarioFile,
+    UrdfScenario, UrdfScenarioFile, URDF_FIGURE_KINDS,
 };
 pub use study::urdf_sweep::{UrdfSweepLayout, UrdfSweepPlan};
 

@@ -870,6 +870,12 @@ rate = 0.0
 start = 10.0
 scale = 1.0
 joints = { arm_2_joint = [{ amplitude = 2.0, frequency = 3.0, phase = 0.0, wave = "sin" }] }
+[[figure]]
+file = "f.png"
+kind = "errors"
+runs = ["pid-nominal"]
+title = "t"
+time = [0.0, 1.0]
 "#
     .parse()
     .unwrap();
@@ -926,6 +932,7 @@ fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
             "run[].controller",
             Some("computed-torque"),
         ),
+        (vec![k("figure"), Seg::Index(0)], "figure[]", None),
         (vec![k("report")], "report", None),
     ];
     let mut problems = Vec::new();

@@ -378,8 +378,91 @@ fn num(v: f64) -> String {
     }
 }
 
+/// Checks `[[figure]]` entries against the scenario's runs (`(name, controller type)`) and
+/// horizon: unique plain file names ending in `.png` or `.svg`, runs that exist and whose
+/// controller the kind can show, a time range within the horizon. Shared by the paper's
+/// and the URDF scenarios.
+pub(crate) fn check_figures(
+    figures: &[FigureSpec],
+    runs: &[(&str, &'static str)],
+    horizon: f64,
+    bad: &dyn Fn(&str, String, &str) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    let mut files = BTreeSet::new();
+    for (i, f) in figures.iter().enumerate() {
+        if !files.insert(f.file.clone()) {
+            return Err(bad(
+                &format!("figure[{i}].file"),
+                format!("{:?}", f.file),
+                "a file name used by one figure only",
+            ));
+        }
+        let plain = f
+            .file
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.');
+        let known = FIGURE_EXTENSIONS
+            .iter()
+            .any(|e| f.file.len() > e.len() && f.file.to_ascii_lowercase().ends_with(e));
+        if !(plain && known) {
+            return Err(bad(
+                &format!("figure[{i}].file"),
+                format!("{:?}", f.file),
+                "a plain file name ending in .png or .svg (PDF is not written: convert the .svg)",
+            ));
+        }
+        if f.runs.is_empty() {
+            return Err(bad(&format!("figure[{i}].runs"), "[]".into(), "at least one run name"));
+        }
+        for r in &f.runs {
+            if !runs.iter().any(|(n, _)| n == r) {
+                return Err(bad(
+                    &format!("figure[{i}].runs"),
+                    format!("{r:?}"),
+                    "names of runs of this scenario",
+                ));
+            }
+            let (Some(allowed), Some(&(_, ty))) = (f.kind.controllers(), runs.iter().find(|(n, _)| n == r)) else {
+                continue;
+            };
+            if !allowed.contains(&ty) {
+                return Err(bad(
+                    &format!("figure[{i}].runs"),
+                    format!("{r:?} (type = {ty:?})"),
+                    &format!(
+                        "runs whose controller has type = {} (kind = {:?} shows their internal state)",
+                        allowed
+                            .iter()
+                            .map(|a| format!("{a:?}"))
+                            .collect::<Vec<_>>()
+                            .join(" or "),
+                        kind_name(f.kind),
+                    ),
+                ));
+            }
+        }
+        if let Some([a, b]) = f.time {
+            if !(a.is_finite() && b.is_finite() && a < b) {
+                return Err(bad(
+                    &format!("figure[{i}].time"),
+                    format!("[{a}, {b}]"),
+                    "[t0, t1] with t0 < t1",
+                ));
+            }
+            if a < 0.0 || b > horizon {
+                return Err(bad(
+                    &format!("figure[{i}].time"),
+                    format!("[{a}, {b}]"),
+                    &format!("[t0, t1] within [0, simulation.horizon = {}] s", num(horizon)),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The TOML spelling of a figure kind (`kind = "…"`).
-fn kind_name(kind: FigureKind) -> &'static str {
+pub(crate) fn kind_name(kind: FigureKind) -> &'static str {
     match kind {
         FigureKind::Tracking => "tracking",
         FigureKind::Errors => "errors",
@@ -1039,77 +1122,12 @@ impl Scenario {
                 ));
             }
         }
-        let mut files = BTreeSet::new();
-        for (i, f) in self.figures.iter().enumerate() {
-            if !files.insert(f.file.clone()) {
-                return Err(bad(
-                    &format!("figure[{i}].file"),
-                    format!("{:?}", f.file),
-                    "a file name used by one figure only",
-                ));
-            }
-            let plain = f
-                .file
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.');
-            let known = FIGURE_EXTENSIONS
-                .iter()
-                .any(|e| f.file.len() > e.len() && f.file.to_ascii_lowercase().ends_with(e));
-            if !(plain && known) {
-                return Err(bad(
-                    &format!("figure[{i}].file"),
-                    format!("{:?}", f.file),
-                    "a plain file name ending in .png or .svg (PDF is not written: convert the .svg)",
-                ));
-            }
-            if f.runs.is_empty() {
-                return Err(bad(&format!("figure[{i}].runs"), "[]".into(), "at least one run name"));
-            }
-            for r in &f.runs {
-                if !run_names.contains(r) {
-                    return Err(bad(
-                        &format!("figure[{i}].runs"),
-                        format!("{r:?}"),
-                        "names of runs of this scenario",
-                    ));
-                }
-                let (Some(allowed), Some(run)) = (f.kind.controllers(), self.runs.iter().find(|x| &x.name == r)) else {
-                    continue;
-                };
-                let ty = run.controller.name();
-                if !allowed.contains(&ty) {
-                    return Err(bad(
-                        &format!("figure[{i}].runs"),
-                        format!("{r:?} (type = {ty:?})"),
-                        &format!(
-                            "runs whose controller has type = {} (kind = {:?} shows their internal state)",
-                            allowed
-                                .iter()
-                                .map(|a| format!("{a:?}"))
-                                .collect::<Vec<_>>()
-                                .join(" or "),
-                            kind_name(f.kind),
-                        ),
-                    ));
-                }
-            }
-            if let Some([a, b]) = f.time {
-                if !(a.is_finite() && b.is_finite() && a < b) {
-                    return Err(bad(
-                        &format!("figure[{i}].time"),
-                        format!("[{a}, {b}]"),
-                        "[t0, t1] with t0 < t1",
-                    ));
-                }
-                if a < 0.0 || b > sim.horizon {
-                    return Err(bad(
-                        &format!("figure[{i}].time"),
-                        format!("[{a}, {b}]"),
-                        &format!("[t0, t1] within [0, simulation.horizon = {}] s", num(sim.horizon)),
-                    ));
-                }
-            }
-        }
+        let runs: Vec<(&str, &'static str)> = self
+            .runs
+            .iter()
+            .map(|r| (r.name.as_str(), r.controller.name()))
+            .collect();
+        check_figures(&self.figures, &runs, sim.horizon, &bad)?;
         Ok(())
     }
 

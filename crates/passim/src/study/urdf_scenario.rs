@@ -21,11 +21,13 @@ use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
 use crate::model::spatial::{Inertia, Mat3, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
-use crate::study::scenario::{is_multiple, parse_message, IntegratorName, MetricsSection, SimulationSection};
+use crate::study::scenario::{
+    check_figures, is_multiple, kind_name, parse_message, IntegratorName, MetricsSection, SimulationSection,
+};
 use crate::{
-    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation, Harmonic,
-    JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal, SimulationSettings,
-    UrdfOptions, UrdfRobot,
+    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation, FigureKind,
+    FigureSpec, Harmonic, JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal,
+    SimulationSettings, UrdfOptions, UrdfRobot,
 };
 
 /// A value per name (joint, or parameter of a body): one number for all, an array in
@@ -365,6 +367,10 @@ pub struct UrdfScenarioFile {
     /// The runs (TOML `[[run]]`).
     #[serde(rename = "run")]
     pub runs: Vec<UrdfRunSpec>,
+    /// Figures (TOML `[[figure]]`); none: the default figures. Kinds: those of
+    /// [`URDF_FIGURE_KINDS`].
+    #[serde(default, rename = "figure", skip_serializing_if = "Vec::is_empty")]
+    pub figures: Vec<FigureSpec>,
     /// What the report compares.
     #[serde(default)]
     pub report: Option<UrdfReportSection>,
@@ -665,6 +671,7 @@ impl UrdfScenario {
             let c = resolve_controller(&run.controller, &robot, &names, &bodies, source, r)?;
             controllers.push(c);
         }
+        check_urdf_figures(&file, source)?;
         if let Some(rep) = &file.report {
             for (k, run) in [("apbc_nominal", &rep.apbc_nominal), ("apbc_payload", &rep.apbc_payload)] {
                 if !file.runs.iter().any(|r| &r.name == run) {
@@ -904,6 +911,46 @@ fn check_gains(v: &[f64], names: &[String], source: &str, key: &str, strict: boo
         }
     }
     Ok(())
+}
+
+/// The figure kinds a URDF scenario draws, one panel per joint (`lyapunov`: one panel).
+/// `path` and `alpha` are the paper scenarios' only.
+pub const URDF_FIGURE_KINDS: [FigureKind; 6] = [
+    FigureKind::Tracking,
+    FigureKind::Errors,
+    FigureKind::LogErrors,
+    FigureKind::Torques,
+    FigureKind::DisturbanceEstimate,
+    FigureKind::Lyapunov,
+];
+
+/// Checks `[[figure]]` of a URDF scenario: the kinds it draws, then as the paper's.
+fn check_urdf_figures(file: &UrdfScenarioFile, source: &str) -> Result<(), ScenarioError> {
+    let bad = |key: &str, value: String, allowed: &str| ScenarioError::Invalid {
+        file: source.to_string(),
+        key: key.to_string(),
+        value,
+        allowed: allowed.to_string(),
+    };
+    for (i, f) in file.figures.iter().enumerate() {
+        if !URDF_FIGURE_KINDS.contains(&f.kind) {
+            let kinds: Vec<String> = URDF_FIGURE_KINDS
+                .iter()
+                .map(|k| format!("{:?}", kind_name(*k)))
+                .collect();
+            return Err(bad(
+                &format!("figure[{i}].kind"),
+                format!("{:?}", kind_name(f.kind)),
+                &format!("one of {} (the kinds of a URDF scenario)", kinds.join(", ")),
+            ));
+        }
+    }
+    let runs: Vec<(&str, &'static str)> = file
+        .runs
+        .iter()
+        .map(|r| (r.name.as_str(), r.controller.name()))
+        .collect();
+    check_figures(&file.figures, &runs, file.simulation.horizon, &bad)
 }
 
 /// Checks `[simulation]` and `[metrics]` of a URDF scenario (RK4 only).
