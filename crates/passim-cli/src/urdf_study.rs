@@ -228,13 +228,17 @@ pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[Str
     let names = sc.robot.coordinates();
     let mut s = String::new();
     let _ = writeln!(s, "# {}\n\n{}\n", sc.file.name, sc.file.description);
+    let sim = &sc.file.simulation;
+    let integrator = match sim.integrator {
+        passim::IntegratorName::Dopri5 => format!("Dormand–Prince 5(4), rtol {}, atol {}", sim.rtol, sim.atol),
+        _ => format!("RK4, step {} s", sim.step),
+    };
     let _ = writeln!(
         s,
-        "Robot `{}`: {} coordinates ({}). RK4, step {} s, horizon {} s{}.\n",
+        "Robot `{}`: {} coordinates ({}). {integrator}, horizon {} s{}.\n",
         sc.file.model.urdf,
         names.len(),
         names.join(", "),
-        sc.file.simulation.step,
         sc.file.simulation.horizon,
         if sc.file.simulation.sample_period > 0.0 {
             format!(", controllers sampled every {} s", sc.file.simulation.sample_period)

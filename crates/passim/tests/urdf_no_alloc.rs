@@ -131,6 +131,17 @@ fn control_laws_on_a_urdf_robot_do_not_allocate() {
 /// steps (an output record and a step point at every step, a payload switching on inside
 /// the run, external torques, sampled control when `sample_period` is set).
 fn run_allocations(robot: &UrdfRobot, controller: &DynController, steps: usize, sample_period: Option<f64>) -> usize {
+    run_allocations_with(robot, controller, steps, sample_period, Method::Rk4)
+}
+
+/// [`run_allocations`] with integration method `method`.
+fn run_allocations_with(
+    robot: &UrdfRobot,
+    controller: &DynController,
+    steps: usize,
+    sample_period: Option<f64>,
+    method: Method,
+) -> usize {
     let n = robot.n();
     let p = robot.n_params();
     let mut delta = vec![0.0; p];
@@ -187,7 +198,7 @@ fn run_allocations(robot: &UrdfRobot, controller: &DynController, steps: usize, 
         settings: SimulationSettings {
             horizon: steps as f64 * 0.001,
             step: 0.001,
-            method: Method::Rk4,
+            method,
             output_interval: 0.001,
             sample_period,
             divergence_bound: 1e6,
@@ -263,4 +274,28 @@ fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
             );
         }
     }
+}
+
+#[test]
+fn the_general_loop_with_dopri5_allocates_only_its_buffers() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/tiago/tiago.urdf");
+    let robot = urdf::load(&path, &UrdfOptions::default()).unwrap();
+    let (n, p) = (robot.n(), robot.n_params());
+    let c = DynController::Apbc {
+        gamma: vec![5.0; n],
+        kd1: vec![0.01; n],
+        gamma_alpha: (0..p).map(|k| if k >= p - 10 { 1e-3 } else { 0.0 }).collect(),
+        gamma_d: vec![1.0; n],
+        adapt_parameters: true,
+        adapt_disturbance: true,
+    };
+    let method = Method::Dopri5(passim::integrate::Dopri5Settings {
+        rtol: 1e-6,
+        atol: 1e-9,
+        ..Default::default()
+    });
+    let short = run_allocations_with(&robot, &c, 4, None, method);
+    let long = run_allocations_with(&robot, &c, 40, None, method);
+    assert!(short > 0, "the run's buffers are counted");
+    assert_eq!(long, short, "dopri5: allocations grow with the horizon");
 }

@@ -14,6 +14,8 @@
 // The loops index several vectors in step, coordinate by coordinate.
 #![allow(clippy::needless_range_loop)]
 
+mod adaptive;
+
 use nalgebra::allocator::Allocator;
 use nalgebra::{Const, DVector, DefaultAllocator, Dim, OVector};
 
@@ -35,9 +37,10 @@ pub enum LoopError {
         /// How many the robot needs.
         needed: usize,
     },
-    /// The adaptive integrator is not available in this loop.
-    #[error("the general closed loop integrates with RK4 only (integrator = \"rk4\")")]
-    Dopri5Unsupported,
+    /// Sampled-data control with the adaptive integrator: the controller's output is held
+    /// between samples on the RK4 step grid only.
+    #[error("a sample period (sampled-data control) needs RK4; the adaptive integrator (dopri5) runs continuous-time controllers only")]
+    SampledDopri5,
 }
 
 pub(crate) fn length(what: &'static str, entries: usize, needed: usize) -> Result<(), LoopError> {
@@ -554,7 +557,7 @@ where
     pub controller: &'a DynController,
     /// The initial state.
     pub initial: DynInitial,
-    /// Integration and output settings ([`Method::Rk4`] only).
+    /// Integration and output settings ([`Method::Dopri5`] without a sample period).
     pub settings: SimulationSettings,
 }
 
@@ -600,8 +603,8 @@ where
         for s in &self.plant.steps {
             length("parameter step", s.delta.len(), p)?;
         }
-        if matches!(self.settings.method, Method::Dopri5(_)) {
-            return Err(LoopError::Dopri5Unsupported);
+        if matches!(self.settings.method, Method::Dopri5(_)) && self.settings.sample_period.is_some() {
+            return Err(LoopError::SampledDopri5);
         }
         Ok(())
     }
@@ -860,6 +863,9 @@ where
     /// [`LoopError`] where the parts do not fit (see [`Self::check`]).
     pub fn run<O: DynObserver>(&self, observer: &mut O) -> Result<Outcome, LoopError> {
         self.check()?;
+        if let Method::Dopri5(settings) = self.settings.method {
+            return Ok(self.run_dopri5(&settings, observer));
+        }
         let mut w = self.work();
         let dim = self.state_dim();
         let mut stages = Stages {

@@ -150,6 +150,38 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// The first step from the scaled norms `d0` of the state and `d1` of its derivative
+/// (Hairer II.4), at most `h_max` and the span.
+#[inline]
+fn initial_step(d0: f64, d1: f64, settings: &Dopri5Settings, span: f64) -> f64 {
+    let h = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+    h.min(settings.h_max).min(span)
+}
+
+/// Where the step from `t` must stop: the first breakpoint after `t`, else `t_end`.
+#[inline]
+fn next_stop(t: f64, t_end: f64, breakpoints: &[f64]) -> f64 {
+    let mut stop_at = t_end;
+    for &b in breakpoints {
+        if b > t + 1e-12 && b < stop_at {
+            stop_at = b;
+        }
+    }
+    stop_at
+}
+
+/// Whether a step of `h` from `t` reaches `stop_at` (then it is shortened to land there).
+#[inline]
+fn lands(t: f64, h: f64, stop_at: f64) -> bool {
+    t + h >= stop_at - 1e-12 * stop_at.abs().max(1.0)
+}
+
+/// The factor on the step after an error estimate `err` (scaled, 1 = the tolerance).
+#[inline]
+fn step_factor(err: f64) -> f64 {
+    (0.9 * err.powf(-0.2)).clamp(0.2, 10.0)
+}
+
 /// Integrates `ẋ = f(t, x)` from `t0` to `t_end` with Dormand–Prince 5(4), calling
 /// `observe(t, x)` at `t0 + k·dt_out` (k = 0, 1, …, up to `t_end`) from the dense output.
 /// Steps never cross a time in `breakpoints` (where the right-hand side jumps).
@@ -210,22 +242,15 @@ where
     let scale = |x: &SVector<f64, N>| x.map(|v| settings.atol + settings.rtol * v.abs());
     let d0 = x.component_div(&scale(&x)).norm() / (N as f64).sqrt();
     let d1 = k1.component_div(&scale(&x)).norm() / (N as f64).sqrt();
-    let mut h = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
-    h = h.min(settings.h_max).min(t_end - t0);
+    let mut h = initial_step(d0, d1, settings, t_end - t0);
     while t < t_end {
         if stats.accepted + stats.rejected >= settings.max_steps {
             return Err((Dopri5Stop::TooManySteps { t }, stats));
         }
-        let mut stop_at = t_end;
-        for &b in breakpoints {
-            if b > t + 1e-12 && b < stop_at {
-                stop_at = b;
-            }
-        }
-        let mut landing = false;
-        if t + h >= stop_at - 1e-12 * stop_at.abs().max(1.0) {
+        let stop_at = next_stop(t, t_end, breakpoints);
+        let landing = lands(t, h, stop_at);
+        if landing {
             h = stop_at - t;
-            landing = true;
         }
         let k2 = f(t + C2 * h, &(x + k1 * (A21 * h)));
         let Some(k2) = k2 else { return fail(t, stats) };
@@ -263,7 +288,7 @@ where
             stats.rejected += 1;
             continue;
         }
-        let factor = (0.9 * err.powf(-0.2)).clamp(0.2, 10.0);
+        let factor = step_factor(err);
         if err <= 1.0 {
             stats.accepted += 1;
             let t_new = if landing { stop_at } else { t + h };
@@ -295,6 +320,188 @@ where
             } else {
                 k7
             };
+            h = (h * factor).min(settings.h_max);
+        } else {
+            stats.rejected += 1;
+            h *= factor.min(1.0);
+        }
+        if h < 1e-14 * t.abs().max(1.0) {
+            return fail(t, stats);
+        }
+    }
+    Ok(stats)
+}
+
+/// A system integrated by [`dopri5_slices`]: the right-hand side, and the two callbacks of
+/// [`dopri5_with_steps`], on states as slices (of a length known at run time).
+pub(crate) trait Dopri5System {
+    /// `ẋ` at `(t, x)` into `dx`; `false` when it cannot be evaluated.
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> bool;
+    /// The dense output at an output time; `false` stops.
+    fn output(&mut self, t: f64, x: &[f64]) -> bool;
+    /// The state at `t0` and at the end of every accepted step; `false` stops.
+    fn step(&mut self, t: f64, x: &[f64]) -> bool;
+}
+
+/// The buffers of [`dopri5_slices`] for states of one length, made once per run.
+#[derive(Clone, Debug)]
+pub(crate) struct Dopri5Buffers {
+    k: [Vec<f64>; 7],
+    x: Vec<f64>,
+    x_new: Vec<f64>,
+    xt: Vec<f64>,
+    xo: Vec<f64>,
+}
+
+impl Dopri5Buffers {
+    /// Buffers for states of length `n`.
+    pub(crate) fn new(n: usize) -> Self {
+        let z = || vec![0.0; n];
+        Self {
+            k: std::array::from_fn(|_| z()),
+            x: z(),
+            x_new: z(),
+            xt: z(),
+            xo: z(),
+        }
+    }
+}
+
+/// [`dopri5_with_steps`] on slices: the same tableau, error norm, step control, breakpoints
+/// and dense output, written coordinate by coordinate in the same order of operations, with
+/// every buffer in `b` (nothing is allocated). For the general closed loop, whose state
+/// length is known at run time only.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn dopri5_slices<S: Dopri5System>(
+    sys: &mut S,
+    t0: f64,
+    x0: &[f64],
+    t_end: f64,
+    dt_out: f64,
+    breakpoints: &[f64],
+    settings: &Dopri5Settings,
+    b: &mut Dopri5Buffers,
+) -> Result<Dopri5Stats, (Dopri5Stop, Dopri5Stats)> {
+    let n = x0.len();
+    let mut stats = Dopri5Stats::default();
+    let n_out = ((t_end - t0) / dt_out + 1e-9).floor() as usize;
+    let mut next_out = 0usize;
+    let out_time = |k: usize| t0 + k as f64 * dt_out;
+    let mut t = t0;
+    let fail = |t: f64, stats| Err((Dopri5Stop::Failed { t }, stats));
+    let Dopri5Buffers { k, x, x_new, xt, xo } = b;
+    let [k1, k2, k3, k4, k5, k6, k7] = k;
+    x.copy_from_slice(x0);
+    if !sys.rhs(t, x, k1) {
+        return fail(t, stats);
+    }
+    if !sys.output(t, x) || !sys.step(t, x) {
+        return Err((Dopri5Stop::Stopped { t }, stats));
+    }
+    next_out += 1;
+    let scale = |v: f64| settings.atol + settings.rtol * v.abs();
+    let norm = |v: &[f64], x: &[f64]| {
+        let sum: f64 = v.iter().zip(x.iter()).map(|(v, x)| (v / scale(*x)).powi(2)).sum();
+        sum.sqrt() / (n as f64).sqrt()
+    };
+    let d0 = norm(x, x);
+    let d1 = norm(k1, x);
+    let mut h = initial_step(d0, d1, settings, t_end - t0);
+    while t < t_end {
+        if stats.accepted + stats.rejected >= settings.max_steps {
+            return Err((Dopri5Stop::TooManySteps { t }, stats));
+        }
+        let stop_at = next_stop(t, t_end, breakpoints);
+        let landing = lands(t, h, stop_at);
+        if landing {
+            h = stop_at - t;
+        }
+        for i in 0..n {
+            xt[i] = x[i] + k1[i] * (A21 * h);
+        }
+        if !sys.rhs(t + C2 * h, xt, k2) {
+            return fail(t, stats);
+        }
+        for i in 0..n {
+            xt[i] = x[i] + (k1[i] * A31 + k2[i] * A32) * h;
+        }
+        if !sys.rhs(t + C3 * h, xt, k3) {
+            return fail(t, stats);
+        }
+        for i in 0..n {
+            xt[i] = x[i] + (k1[i] * A41 + k2[i] * A42 + k3[i] * A43) * h;
+        }
+        if !sys.rhs(t + C4 * h, xt, k4) {
+            return fail(t, stats);
+        }
+        for i in 0..n {
+            xt[i] = x[i] + (k1[i] * A51 + k2[i] * A52 + k3[i] * A53 + k4[i] * A54) * h;
+        }
+        if !sys.rhs(t + C5 * h, xt, k5) {
+            return fail(t, stats);
+        }
+        // A step that lands on a breakpoint sees the right-hand side's left limit there.
+        let t_end_stage = if landing { (t + h).next_down() } else { t + h };
+        for i in 0..n {
+            xt[i] = x[i] + (k1[i] * A61 + k2[i] * A62 + k3[i] * A63 + k4[i] * A64 + k5[i] * A65) * h;
+        }
+        if !sys.rhs(t_end_stage, xt, k6) {
+            return fail(t, stats);
+        }
+        for i in 0..n {
+            x_new[i] = x[i] + (k1[i] * A71 + k3[i] * A73 + k4[i] * A74 + k5[i] * A75 + k6[i] * A76) * h;
+        }
+        if !sys.rhs(t_end_stage, x_new, k7) {
+            return fail(t, stats);
+        }
+        let mut err = 0.0;
+        for i in 0..n {
+            let e = (k1[i] * E1 + k3[i] * E3 + k4[i] * E4 + k5[i] * E5 + k6[i] * E6 + k7[i] * E7) * h;
+            let sc = settings.atol + settings.rtol * x[i].abs().max(x_new[i].abs());
+            err += (e / sc).powi(2);
+        }
+        let err = (err / n as f64).sqrt();
+        if !err.is_finite() {
+            if h < 1e-14 {
+                return fail(t, stats);
+            }
+            h *= 0.2;
+            stats.rejected += 1;
+            continue;
+        }
+        let factor = step_factor(err);
+        if err <= 1.0 {
+            stats.accepted += 1;
+            let t_new = if landing { stop_at } else { t + h };
+            // Dense output on [t, t_new].
+            while next_out <= n_out && out_time(next_out) <= t_new + 1e-12 * t_new.abs().max(1.0) {
+                let to = out_time(next_out);
+                let th = ((to - t) / h).clamp(0.0, 1.0);
+                let th1 = 1.0 - th;
+                for i in 0..n {
+                    let ydiff = x_new[i] - x[i];
+                    let bspl = k1[i] * h - ydiff;
+                    let r4 = ydiff - k7[i] * h - bspl;
+                    let r5 = (k1[i] * D1 + k3[i] * D3 + k4[i] * D4 + k5[i] * D5 + k6[i] * D6 + k7[i] * D7) * h;
+                    xo[i] = x[i] + (ydiff + (bspl + (r4 + r5 * th1) * th) * th1) * th;
+                }
+                if !sys.output(to, xo) {
+                    return Err((Dopri5Stop::Stopped { t: to }, stats));
+                }
+                next_out += 1;
+            }
+            t = t_new;
+            std::mem::swap(x, x_new);
+            if !sys.step(t, x) {
+                return Err((Dopri5Stop::Stopped { t }, stats));
+            }
+            if landing {
+                if !sys.rhs(t, x, k1) {
+                    return fail(t, stats);
+                }
+            } else {
+                std::mem::swap(k1, k7);
+            }
             h = (h * factor).min(settings.h_max);
         } else {
             stats.rejected += 1;

@@ -21,6 +21,7 @@ use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
 use crate::model::spatial::{Inertia, Mat3, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
+use crate::sim::integrate::Dopri5Settings;
 use crate::study::scenario::{
     check_figures, is_multiple, kind_name, parse_message, IntegratorName, MetricsSection, SimulationSection,
 };
@@ -584,7 +585,8 @@ impl UrdfScenario {
                     &format!("a time before simulation.horizon = {} s", sim.horizon),
                 ));
             }
-            if start > 0.0 && !is_multiple(start, sim.step) {
+            // The adaptive integrator lands a step on every switch-on time by itself.
+            if sim.integrator == IntegratorName::Rk4 && start > 0.0 && !is_multiple(start, sim.step) {
                 return Err(bad(
                     key,
                     start.to_string(),
@@ -731,7 +733,14 @@ impl UrdfScenario {
         SimulationSettings {
             horizon: s.horizon,
             step: s.step,
-            method: Method::Rk4,
+            method: match s.integrator {
+                IntegratorName::Rk4 => Method::Rk4,
+                IntegratorName::Dopri5 => Method::Dopri5(Dopri5Settings {
+                    rtol: s.rtol,
+                    atol: s.atol,
+                    ..Dopri5Settings::default()
+                }),
+            },
             output_interval: s.output_interval,
             sample_period: (s.sample_period > 0.0).then_some(s.sample_period),
             divergence_bound: s.divergence_bound,
@@ -953,7 +962,8 @@ fn check_urdf_figures(file: &UrdfScenarioFile, source: &str) -> Result<(), Scena
     check_figures(&file.figures, &runs, file.simulation.horizon, &bad)
 }
 
-/// Checks `[simulation]` and `[metrics]` of a URDF scenario (RK4 only).
+/// Checks `[simulation]` and `[metrics]` of a URDF scenario (as the paper's: RK4, or
+/// dopri5 with its tolerances and without a sample period).
 fn validate_simulation(sim: &SimulationSection, metrics: &MetricsSection, source: &str) -> Result<(), ScenarioError> {
     let bad = |key: &str, value: f64, allowed: String| ScenarioError::Invalid {
         file: source.to_string(),
@@ -971,13 +981,20 @@ fn validate_simulation(sim: &SimulationSection, metrics: &MetricsSection, source
             return Err(bad(key, v, "a finite number > 0".into()));
         }
     }
-    if sim.integrator != IntegratorName::Rk4 {
-        return Err(ScenarioError::Invalid {
-            file: source.to_string(),
-            key: "simulation.integrator".into(),
-            value: "\"dopri5\"".into(),
-            allowed: "\"rk4\" (URDF scenarios integrate with RK4)".into(),
-        });
+    let rk4 = sim.integrator == IntegratorName::Rk4;
+    if !rk4 {
+        for (key, v) in [("simulation.rtol", sim.rtol), ("simulation.atol", sim.atol)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(key, v, "a finite number > 0 (a tolerance of dopri5)".into()));
+            }
+        }
+        if sim.sample_period != 0.0 {
+            return Err(bad(
+                "simulation.sample_period",
+                sim.sample_period,
+                "0 with integrator = \"dopri5\" (sampled-data control needs rk4)".into(),
+            ));
+        }
     }
     if sim.step > sim.horizon || sim.horizon / sim.step > 1e9 {
         return Err(bad(
@@ -993,11 +1010,15 @@ fn validate_simulation(sim: &SimulationSection, metrics: &MetricsSection, source
             format!("at least horizon / 1e6 = {:e} s", sim.horizon / 1e6),
         ));
     }
-    if sim.output_interval < sim.step * (1.0 - 1e-9) || !is_multiple(sim.output_interval, sim.step) {
+    if sim.output_interval < sim.step * (1.0 - 1e-9) || (rk4 && !is_multiple(sim.output_interval, sim.step)) {
         return Err(bad(
             "simulation.output_interval",
             sim.output_interval,
-            format!("an integer multiple of the step {} s", sim.step),
+            if rk4 {
+                format!("an integer multiple of the step {} s", sim.step)
+            } else {
+                format!("at least the step {} s", sim.step)
+            },
         ));
     }
     if !(sim.sample_period.is_finite() && sim.sample_period >= 0.0)
