@@ -121,3 +121,55 @@ fn every_controller_runs_on_tiago() {
         assert!(m.effort() > 0.0);
     }
 }
+
+/// `scenarios/tiago.toml` with its payload on `link` at `point`.
+fn tiago_with_payload(link: &str, point: [f64; 3]) -> Result<UrdfScenario, passim::ScenarioError> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/tiago.toml");
+    let mut t: toml::Table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    t["payload"][0]["link"] = link.into();
+    t["payload"][0]["point"] = toml::Value::Array(point.iter().map(|&c| c.into()).collect());
+    UrdfScenario::from_toml(&toml::to_string(&t).unwrap(), "tiago.toml", path.parent().unwrap())
+}
+
+#[test]
+fn a_payload_on_a_link_merged_by_fixed_joints_is_the_same_payload_on_its_body() {
+    use passim::nalgebra::Vector3;
+    use passim::urdf::rpy_matrix;
+    // arm_tool_link hangs on arm_7_link by the fixed arm_tool_joint (xyz 0 0 0.046, a
+    // rotation); its origin is the point (0, 0, 0.046) of arm_7_link.
+    let on_tool = tiago_with_payload("arm_tool_link", [0.0; 3]).unwrap();
+    let on_body = tiago_with_payload("arm_7_link", [0.0, 0.0, 0.046]).unwrap();
+    assert_eq!(on_tool.payload_steps, on_body.payload_steps);
+    // wrist_ft_tool_link, three fixed joints below arm_7_link: the point carried through
+    // each joint's origin and rotation (the URDF's numbers, composed here by hand).
+    let p = Vector3::new(0.01, -0.02, 0.03);
+    let half = 1.57079632679;
+    let joints = [
+        ([half, -half, 3.14159265359], [0.0, 0.0, 0.046]),
+        ([half, 0.0, half], [0.00785, 0.0, 0.0]),
+        ([-half, -half, 0.0], [0.0, 0.0, 0.012725]),
+    ];
+    let mut in_body = p;
+    for (rpy, xyz) in joints.iter().rev() {
+        in_body = Vector3::new(xyz[0], xyz[1], xyz[2]) + rpy_matrix(rpy[0], rpy[1], rpy[2]) * in_body;
+    }
+    let deep = tiago_with_payload("wrist_ft_tool_link", [p.x, p.y, p.z]).unwrap();
+    let direct = tiago_with_payload("arm_7_link", [in_body.x, in_body.y, in_body.z]).unwrap();
+    let b = deep.robot.bodies().position(|n| n == "arm_7_link").unwrap();
+    let (d, e) = (&deep.payload_steps[0].delta, &direct.payload_steps[0].delta);
+    for k in 0..d.len() {
+        assert!((d[k] - e[k]).abs() <= 1e-14, "delta[{k}]: {} vs {}", d[k], e[k]);
+        if k / 10 != b {
+            assert_eq!(d[k], 0.0, "delta[{k}]: only arm_7_link's parameters change");
+        }
+    }
+    // The first moment is m times the point in the body's frame, not in the link's.
+    assert!((d[b * 10 + 3] - 1.5 * in_body.z).abs() < 1e-14);
+    assert!((in_body - p).norm() > 0.05, "the frames differ: {in_body} vs {p}");
+    // A name that is no link is refused with the links there are.
+    let e = tiago_with_payload("gripper", [0.0; 3]).unwrap_err().to_string();
+    assert!(
+        e.contains("payload[0].link") && e.contains("wrist_ft_tool_link") && e.contains("arm_7_link"),
+        "{e}"
+    );
+}

@@ -12,7 +12,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::multibody::{self, MultibodyWorkspace};
-use super::spatial::{Inertia, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
+use super::spatial::{Inertia, Mat3, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
 use super::tree::{Multibody, ROOT_BODY};
 use super::MIN_PIVOT_RATIO;
 use crate::ModelError;
@@ -121,6 +121,9 @@ pub struct UrdfRobot {
     coordinates: Vec<String>,
     eta_body: Vec<usize>,
     limits: Vec<JointLimits>,
+    /// Every link: its name, the parameter block of the body it belongs to (merged by
+    /// fixed joints or its own), its frame's rotation and origin in that body's frame.
+    link_frames: Vec<(String, usize, Mat3, Vec3)>,
 }
 
 impl UrdfRobot {
@@ -149,7 +152,33 @@ impl UrdfRobot {
             coordinates,
             eta_body,
             limits,
+            link_frames: Vec::new(),
         })
+    }
+
+    /// Records where every link's frame is (see [`Self::link_frame`]); `frames` holds
+    /// `(link, multibody body, rotation, origin)`.
+    pub(crate) fn set_link_frames(&mut self, frames: Vec<(String, usize, Mat3, Vec3)>) {
+        self.link_frames = frames
+            .into_iter()
+            .map(|(l, body, rot, pos)| (l, body - ROOT_BODY, rot, pos))
+            .collect();
+    }
+
+    /// The link's body (its parameter block, the position in [`Self::bodies`]) and the
+    /// pose of the link's frame in the body's frame, `p_body = origin + rotation · p_link`:
+    /// the identity for a body's own link, the fixed joints' chain for a link merged into
+    /// it. `None` for a name that is no link of the URDF.
+    pub fn link_frame(&self, link: &str) -> Option<(usize, &Mat3, &Vec3)> {
+        self.link_frames
+            .iter()
+            .find(|(l, ..)| l == link)
+            .map(|(_, b, rot, pos)| (*b, rot, pos))
+    }
+
+    /// Every link of the URDF, in the tree's order (bodies and links merged into them).
+    pub fn links(&self) -> impl Iterator<Item = &str> {
+        self.link_frames.iter().map(|(l, ..)| l.as_str())
     }
 
     /// Number of reduced coordinates `n = dim η`.

@@ -288,6 +288,8 @@ struct Builder<'a> {
     multibody: Multibody,
     continuous: Vec<bool>,
     limits: Vec<JointLimits>,
+    /// Every link: name, body, its frame's rotation and origin in the body's frame.
+    frames: Vec<(String, usize, Mat3, Vec3)>,
 }
 
 impl Builder<'_> {
@@ -302,6 +304,7 @@ impl Builder<'_> {
         stack: &mut Vec<(usize, usize, Mat3, Vec3)>,
     ) -> Result<(), UrdfError> {
         let inertia = self.check.inertia(&self.robot.links[link])?;
+        self.frames.push((self.robot.links[link].name.clone(), body, rot, pos));
         // The link's inertia in the body's frame: X from the body frame to the link frame.
         let x_link = Transform::from_pose(&rot, &pos);
         let merged = self.multibody.bodies[body].inertia.add(&inertia.to_parent(&x_link));
@@ -499,19 +502,23 @@ pub fn parse(text: &str, file: &str, options: &UrdfOptions) -> Result<UrdfRobot,
         multibody: Multibody::planar_root(&root_name, Inertia::zero(), options.gravity),
         continuous: vec![false; ROOT_BODY + 1],
         limits: Vec::new(),
+        frames: Vec::new(),
     };
     b.build(root)?;
     let Builder {
         multibody,
         continuous,
         limits,
+        frames,
         ..
     } = b;
     let wheels = find_wheels(file, &multibody, &continuous, options)?;
-    UrdfRobot::new(file, multibody, wheels, limits).map_err(|reason| UrdfError::Wheels {
+    let mut robot = UrdfRobot::new(file, multibody, wheels, limits).map_err(|reason| UrdfError::Wheels {
         file: file.to_string(),
         reason,
-    })
+    })?;
+    robot.set_link_frames(frames);
+    Ok(robot)
 }
 
 fn find_wheels(

@@ -219,12 +219,12 @@ impl Default for UrdfDisturbanceSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Payload {
-    /// The body's link name (one of the robot's bodies: a link merged into another by
-    /// fixed joints is not one; give the point in the body's frame).
+    /// A link of the robot: a body, or a link merged into one by fixed joints (the
+    /// payload is then on that body, at the point carried over from the link's frame).
     pub link: String,
     /// Mass (kg).
     pub mass: f64,
-    /// Where, in the body's frame (m).
+    /// Where, in the link's frame (m).
     #[serde(default)]
     pub point: [f64; 3],
     /// Time it is attached (s).
@@ -635,7 +635,10 @@ impl UrdfScenario {
         let mut payload_steps = Vec::new();
         for (i, p) in file.payloads.iter().enumerate() {
             let key = |k: &str| format!("payload[{i}].{k}");
-            let b = body_index(&key("link"), &p.link)?;
+            let links: Vec<String> = robot.links().map(String::from).collect();
+            let (b, rot, origin) = robot
+                .link_frame(&p.link)
+                .ok_or_else(|| unknown_name(source, &key("link"), &p.link, &links))?;
             if !(p.mass.is_finite() && p.mass > 0.0) {
                 return Err(bad(&key("mass"), p.mass.to_string(), "a finite mass > 0 (kg)"));
             }
@@ -645,6 +648,9 @@ impl UrdfScenario {
             step_time(&key("start"), p.start, with_payload)?;
             let mut delta = vec![0.0; robot.n_params()];
             let point = Vec3::new(p.point[0], p.point[1], p.point[2]);
+            // A link merged into its body by fixed joints: the point in the body's frame.
+            let is_body = bodies[b] == p.link;
+            let point = if is_body { point } else { origin + rot * point };
             let params = Inertia::from_com(p.mass, &point, &Mat3::zeros()).to_params();
             delta[b * N_BODY_PARAMS..(b + 1) * N_BODY_PARAMS].copy_from_slice(&params);
             payload_steps.push(ParameterStep { start: p.start, delta });
