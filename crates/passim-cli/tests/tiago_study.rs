@@ -373,3 +373,31 @@ fn bad_figure_tables_of_a_urdf_scenario_get_one_line() {
         assert!(!out.exists(), "{text}: nothing written");
     }
 }
+
+#[test]
+fn a_urdf_study_runs_with_dopri5() {
+    let dir = TempDir::new("tiago", "dopri5");
+    let (o, out) = run(
+        &dir,
+        &short_tiago(0.2, 0.1, |t| {
+            let sim = t["simulation"].as_table_mut().unwrap();
+            sim.insert("integrator".into(), "dopri5".into());
+            sim.insert("rtol".into(), 1e-8.into());
+        }),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("Dormand–Prince 5(4), rtol 0.00000001, atol"),
+        "{report}"
+    );
+    let summary: Value = serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for r in summary["runs"].as_array().unwrap() {
+        assert_eq!(r["status"], "completed", "{}", r["name"]);
+        // Accepted adaptive steps (a stiff PID takes about as many as RK4's 200 at 1 ms).
+        let steps = r["steps"].as_u64().unwrap();
+        assert!(steps > 5 && steps < 2000, "{}: {steps} steps", r["name"]);
+    }
+    let csv = fs::read_to_string(out.join("apbc-payload.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 22, "a header and 21 rows at the output times");
+}
