@@ -21,11 +21,14 @@ use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
 use crate::model::spatial::{Inertia, Mat3, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
-use crate::study::scenario::{is_multiple, parse_message, IntegratorName, MetricsSection, SimulationSection};
+use crate::sim::integrate::Dopri5Settings;
+use crate::study::scenario::{
+    check_figures, is_multiple, kind_name, parse_message, IntegratorName, MetricsSection, SimulationSection,
+};
 use crate::{
-    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation, Harmonic,
-    JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal, SimulationSettings,
-    UrdfOptions, UrdfRobot,
+    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation, FigureKind,
+    FigureSpec, Harmonic, JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal,
+    SimulationSettings, UrdfOptions, UrdfRobot,
 };
 
 /// A value per name (joint, or parameter of a body): one number for all, an array in
@@ -216,12 +219,12 @@ impl Default for UrdfDisturbanceSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Payload {
-    /// The body's link name (one of the robot's bodies: a link merged into another by
-    /// fixed joints is not one; give the point in the body's frame).
+    /// A link of the robot: a body, or a link merged into one by fixed joints (the
+    /// payload is then on that body, at the point carried over from the link's frame).
     pub link: String,
     /// Mass (kg).
     pub mass: f64,
-    /// Where, in the body's frame (m).
+    /// Where, in the link's frame (m).
     #[serde(default)]
     pub point: [f64; 3],
     /// Time it is attached (s).
@@ -365,6 +368,10 @@ pub struct UrdfScenarioFile {
     /// The runs (TOML `[[run]]`).
     #[serde(rename = "run")]
     pub runs: Vec<UrdfRunSpec>,
+    /// Figures (TOML `[[figure]]`); none: the default figures. Kinds: those of
+    /// [`URDF_FIGURE_KINDS`].
+    #[serde(default, rename = "figure", skip_serializing_if = "Vec::is_empty")]
+    pub figures: Vec<FigureSpec>,
     /// What the report compares.
     #[serde(default)]
     pub report: Option<UrdfReportSection>,
@@ -434,7 +441,7 @@ impl UrdfScenario {
         dir.join(&file.model.urdf)
     }
 
-    fn resolve(file: UrdfScenarioFile, source: &str, dir: &Path) -> Result<Self, ScenarioError> {
+    pub(crate) fn resolve(file: UrdfScenarioFile, source: &str, dir: &Path) -> Result<Self, ScenarioError> {
         let bad = |key: &str, value: String, allowed: &str| ScenarioError::Invalid {
             file: source.to_string(),
             key: key.to_string(),
@@ -460,6 +467,22 @@ impl UrdfScenario {
             value: format!("\"{}\"", m.urdf),
             allowed: format!("a readable differential-drive URDF ({e})"),
         })?;
+        Self::resolve_with_robot(file, source, robot)
+    }
+
+    /// Resolves `file` on `robot`, already loaded from `file.model` (a sweep's samples
+    /// that leave `[model]` as it is share the base scenario's robot).
+    pub(crate) fn resolve_with_robot(
+        file: UrdfScenarioFile,
+        source: &str,
+        robot: UrdfRobot,
+    ) -> Result<Self, ScenarioError> {
+        let bad = |key: &str, value: String, allowed: &str| ScenarioError::Invalid {
+            file: source.to_string(),
+            key: key.to_string(),
+            value,
+            allowed: allowed.to_string(),
+        };
         let names: Vec<String> = robot.coordinates().to_vec();
         let n = names.len();
         let bodies: Vec<String> = robot.bodies().map(String::from).collect();
@@ -562,7 +585,8 @@ impl UrdfScenario {
                     &format!("a time before simulation.horizon = {} s", sim.horizon),
                 ));
             }
-            if start > 0.0 && !is_multiple(start, sim.step) {
+            // The adaptive integrator lands a step on every switch-on time by itself.
+            if sim.integrator == IntegratorName::Rk4 && start > 0.0 && !is_multiple(start, sim.step) {
                 return Err(bad(
                     key,
                     start.to_string(),
@@ -611,7 +635,10 @@ impl UrdfScenario {
         let mut payload_steps = Vec::new();
         for (i, p) in file.payloads.iter().enumerate() {
             let key = |k: &str| format!("payload[{i}].{k}");
-            let b = body_index(&key("link"), &p.link)?;
+            let links: Vec<String> = robot.links().map(String::from).collect();
+            let (b, rot, origin) = robot
+                .link_frame(&p.link)
+                .ok_or_else(|| unknown_name(source, &key("link"), &p.link, &links))?;
             if !(p.mass.is_finite() && p.mass > 0.0) {
                 return Err(bad(&key("mass"), p.mass.to_string(), "a finite mass > 0 (kg)"));
             }
@@ -621,6 +648,9 @@ impl UrdfScenario {
             step_time(&key("start"), p.start, with_payload)?;
             let mut delta = vec![0.0; robot.n_params()];
             let point = Vec3::new(p.point[0], p.point[1], p.point[2]);
+            // A link merged into its body by fixed joints: the point in the body's frame.
+            let is_body = bodies[b] == p.link;
+            let point = if is_body { point } else { origin + rot * point };
             let params = Inertia::from_com(p.mass, &point, &Mat3::zeros()).to_params();
             delta[b * N_BODY_PARAMS..(b + 1) * N_BODY_PARAMS].copy_from_slice(&params);
             payload_steps.push(ParameterStep { start: p.start, delta });
@@ -649,6 +679,7 @@ impl UrdfScenario {
             let c = resolve_controller(&run.controller, &robot, &names, &bodies, source, r)?;
             controllers.push(c);
         }
+        check_urdf_figures(&file, source)?;
         if let Some(rep) = &file.report {
             for (k, run) in [("apbc_nominal", &rep.apbc_nominal), ("apbc_payload", &rep.apbc_payload)] {
                 if !file.runs.iter().any(|r| &r.name == run) {
@@ -708,7 +739,14 @@ impl UrdfScenario {
         SimulationSettings {
             horizon: s.horizon,
             step: s.step,
-            method: Method::Rk4,
+            method: match s.integrator {
+                IntegratorName::Rk4 => Method::Rk4,
+                IntegratorName::Dopri5 => Method::Dopri5(Dopri5Settings {
+                    rtol: s.rtol,
+                    atol: s.atol,
+                    ..Dopri5Settings::default()
+                }),
+            },
             output_interval: s.output_interval,
             sample_period: (s.sample_period > 0.0).then_some(s.sample_period),
             divergence_bound: s.divergence_bound,
@@ -739,6 +777,73 @@ impl UrdfScenario {
     /// Index of the run called `name`.
     pub fn run_index(&self, name: &str) -> Option<usize> {
         self.file.runs.iter().position(|r| r.name == name)
+    }
+
+    /// The file with every per-joint value written out as a table of every joint by name
+    /// (`Γ_α` by parameter name) and a `[plant] factors` entry for every body (1 where the
+    /// file has none): the same scenario, in the form in which a sweep's key path
+    /// `run[2].controller.kd1.arm_7_joint` or `plant.factors.arm_7_link` names one number
+    /// however the file wrote it (and `model.gravity` is written out too).
+    pub fn expanded_file(&self) -> UrdfScenarioFile {
+        let names = self.robot.coordinates();
+        let by_name = |names: &[String], values: Vec<f64>| {
+            PerName::Named(names.iter().cloned().zip(values).collect::<BTreeMap<_, _>>())
+        };
+        let joints = |values: &[f64]| by_name(names, values.to_vec());
+        let mut f = self.file.clone();
+        f.model.gravity = Some(f.model.gravity.unwrap_or(UrdfOptions::default().gravity));
+        for body in self.robot.bodies() {
+            f.plant.factors.entry(body.to_string()).or_insert(1.0);
+        }
+        f.initial.eta = Some(joints(&self.initial.eta));
+        f.initial.v = Some(joints(&self.initial.v));
+        for (run, c) in f.runs.iter_mut().zip(&self.controllers) {
+            match (&mut run.controller, c) {
+                (UrdfControllerSpec::Pid(s), DynController::Pid { kp, ki, kd }) => {
+                    s.kp = joints(kp);
+                    s.ki = joints(ki);
+                    s.kd = joints(kd);
+                }
+                (UrdfControllerSpec::Pbc(s), DynController::Pbc { gamma, kd1 }) => {
+                    s.gamma = joints(gamma);
+                    s.kd1 = joints(kd1);
+                }
+                (UrdfControllerSpec::ComputedTorque(s), DynController::ComputedTorque { kp, kd }) => {
+                    s.kp = joints(kp);
+                    s.kd = joints(kd);
+                }
+                (
+                    UrdfControllerSpec::Apbc(s),
+                    DynController::Apbc {
+                        gamma, kd1, gamma_d, ..
+                    },
+                ) => {
+                    s.gamma = joints(gamma);
+                    s.kd1 = joints(kd1);
+                    s.gamma_d = joints(gamma_d);
+                    let params: Vec<String> = BODY_PARAM_NAMES.iter().map(|p| p.to_string()).collect();
+                    let per_param = s
+                        .gamma_alpha
+                        .resolve(&params, &self.source, "gamma_alpha", None)
+                        .expect("validated when loaded");
+                    s.gamma_alpha = by_name(&params, per_param);
+                }
+                _ => unreachable!("each controller is resolved from its own spec"),
+            }
+        }
+        f
+    }
+}
+
+impl UrdfControllerSpec {
+    /// Short name (`pid`, `pbc`, `apbc`, `computed-torque`), as in the file's `type`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Pid(_) => "pid",
+            Self::Pbc(_) => "pbc",
+            Self::Apbc(_) => "apbc",
+            Self::ComputedTorque(_) => "computed-torque",
+        }
     }
 }
 
@@ -823,7 +928,48 @@ fn check_gains(v: &[f64], names: &[String], source: &str, key: &str, strict: boo
     Ok(())
 }
 
-/// Checks `[simulation]` and `[metrics]` of a URDF scenario (RK4 only).
+/// The figure kinds a URDF scenario draws, one panel per joint (`lyapunov`: one panel).
+/// `path` and `alpha` are the paper scenarios' only.
+pub const URDF_FIGURE_KINDS: [FigureKind; 6] = [
+    FigureKind::Tracking,
+    FigureKind::Errors,
+    FigureKind::LogErrors,
+    FigureKind::Torques,
+    FigureKind::DisturbanceEstimate,
+    FigureKind::Lyapunov,
+];
+
+/// Checks `[[figure]]` of a URDF scenario: the kinds it draws, then as the paper's.
+fn check_urdf_figures(file: &UrdfScenarioFile, source: &str) -> Result<(), ScenarioError> {
+    let bad = |key: &str, value: String, allowed: &str| ScenarioError::Invalid {
+        file: source.to_string(),
+        key: key.to_string(),
+        value,
+        allowed: allowed.to_string(),
+    };
+    for (i, f) in file.figures.iter().enumerate() {
+        if !URDF_FIGURE_KINDS.contains(&f.kind) {
+            let kinds: Vec<String> = URDF_FIGURE_KINDS
+                .iter()
+                .map(|k| format!("{:?}", kind_name(*k)))
+                .collect();
+            return Err(bad(
+                &format!("figure[{i}].kind"),
+                format!("{:?}", kind_name(f.kind)),
+                &format!("one of {} (the kinds of a URDF scenario)", kinds.join(", ")),
+            ));
+        }
+    }
+    let runs: Vec<(&str, &'static str)> = file
+        .runs
+        .iter()
+        .map(|r| (r.name.as_str(), r.controller.name()))
+        .collect();
+    check_figures(&file.figures, &runs, file.simulation.horizon, &bad)
+}
+
+/// Checks `[simulation]` and `[metrics]` of a URDF scenario (as the paper's: RK4, or
+/// dopri5 with its tolerances and without a sample period).
 fn validate_simulation(sim: &SimulationSection, metrics: &MetricsSection, source: &str) -> Result<(), ScenarioError> {
     let bad = |key: &str, value: f64, allowed: String| ScenarioError::Invalid {
         file: source.to_string(),
@@ -841,13 +987,20 @@ fn validate_simulation(sim: &SimulationSection, metrics: &MetricsSection, source
             return Err(bad(key, v, "a finite number > 0".into()));
         }
     }
-    if sim.integrator != IntegratorName::Rk4 {
-        return Err(ScenarioError::Invalid {
-            file: source.to_string(),
-            key: "simulation.integrator".into(),
-            value: "\"dopri5\"".into(),
-            allowed: "\"rk4\" (URDF scenarios integrate with RK4)".into(),
-        });
+    let rk4 = sim.integrator == IntegratorName::Rk4;
+    if !rk4 {
+        for (key, v) in [("simulation.rtol", sim.rtol), ("simulation.atol", sim.atol)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(key, v, "a finite number > 0 (a tolerance of dopri5)".into()));
+            }
+        }
+        if sim.sample_period != 0.0 {
+            return Err(bad(
+                "simulation.sample_period",
+                sim.sample_period,
+                "0 with integrator = \"dopri5\" (sampled-data control needs rk4)".into(),
+            ));
+        }
     }
     if sim.step > sim.horizon || sim.horizon / sim.step > 1e9 {
         return Err(bad(
@@ -863,11 +1016,15 @@ fn validate_simulation(sim: &SimulationSection, metrics: &MetricsSection, source
             format!("at least horizon / 1e6 = {:e} s", sim.horizon / 1e6),
         ));
     }
-    if sim.output_interval < sim.step * (1.0 - 1e-9) || !is_multiple(sim.output_interval, sim.step) {
+    if sim.output_interval < sim.step * (1.0 - 1e-9) || (rk4 && !is_multiple(sim.output_interval, sim.step)) {
         return Err(bad(
             "simulation.output_interval",
             sim.output_interval,
-            format!("an integer multiple of the step {} s", sim.step),
+            if rk4 {
+                format!("an integer multiple of the step {} s", sim.step)
+            } else {
+                format!("at least the step {} s", sim.step)
+            },
         ));
     }
     if !(sim.sample_period.is_finite() && sim.sample_period >= 0.0)
