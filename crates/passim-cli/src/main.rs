@@ -236,7 +236,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                         .unwrap_or_else(|| e.to_string()),
                 )
             })?;
-            run_study(&sc, &text, &out, &options)
+            let warnings = sc.warnings(&scenario.display().to_string());
+            run_study(&sc, &text, &out, &options, &warnings)
         }
         Command::Paper {
             out,
@@ -253,7 +254,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let Some(out) = out else {
                 return Err(UsageError("missing required argument(s): --out <DIR> (see --help)".into()).into());
             };
-            run_study(&sc, PAPER_SCENARIO, &out, &options)
+            let warnings = sc.warnings("built-in scenarios/paper.toml");
+            run_study(&sc, PAPER_SCENARIO, &out, &options, &warnings)
         }
         // In a sweep, divergence is data: diverged samples do not change the exit code.
         Command::Sweep(args) => sweep::run_sweep(&args).map(|()| ExitCode::SUCCESS),
@@ -289,7 +291,7 @@ fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
 
 /// Runs the study `sc` (parsed from `source`) and writes its files to `out`; exit code 0
 /// when every run completed, [`EXIT_DIVERGED`] when one diverged.
-fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions) -> Result<ExitCode> {
+fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions, warnings: &[String]) -> Result<ExitCode> {
     if args.threads == Some(0) {
         return Err(UsageError("--threads: expected a number >= 1, got 0".into()).into());
     }
@@ -306,6 +308,9 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions) -> Re
         output::plural(n, "run"),
         sc.model.name.name()
     );
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
     // The scenario as given, so that the directory describes itself (`passim animate` reads it).
     dir.write(SCENARIO_COPY, source.as_bytes())?;
     let done = std::sync::atomic::AtomicUsize::new(0);
@@ -356,7 +361,8 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions) -> Re
             figures.push(f?);
         }
     }
-    let report = report::report_markdown(sc, &results, &figures);
+    let mut report = report::report_markdown(sc, &results, &figures);
+    report.push_str(&report::warnings_markdown(warnings));
     dir.write("report.md", report.as_bytes())?;
     dir.finish()?;
     eprintln!(

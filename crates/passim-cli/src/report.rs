@@ -223,6 +223,19 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
     s
 }
 
+/// The `## Warnings` section of a report (empty without warnings): what the scenario's
+/// validation found valid but suspect, one item each.
+pub fn warnings_markdown(warnings: &[String]) -> String {
+    if warnings.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from("\n## Warnings\n\n");
+    for w in warnings {
+        let _ = writeln!(s, "- {w}");
+    }
+    s
+}
+
 /// The sections of a study on the robot as it really is: time spent at the actuator limits
 /// (runs with limited actuators), and the drift of the adaptive estimates (`apbc` runs, in
 /// a scenario where some run has limits, friction or sensors, or a robust adaptation).

@@ -168,11 +168,20 @@ pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
                 Status::Completed => ("completed", Value::Null, Value::Null),
                 Status::Diverged { t, reason } => ("diverged", json!(t), json!(reason_text(sc, &reason))),
             };
+            let limits = saturation(sc, r);
+            let drift = drift(sc, r);
+            let spec = &sc.file.runs.iter().find(|s| s.name == r.name);
             json!({
                 "name": r.name,
                 "controller": r.controller,
                 "disturbance": r.disturbance,
                 "payload": r.payload,
+                "actuators": spec.is_some_and(|s| s.actuators),
+                "friction": spec.is_some_and(|s| s.friction),
+                "sensors": spec.is_some_and(|s| s.sensors),
+                "time_saturated": limits.as_ref().map_or(Value::Null, |s| per(s.time_saturated())),
+                "time_limited": limits.as_ref().map_or(Value::Null, |s| per(s.time_limited())),
+                "alpha_hat_drift": drift.map_or(Value::Null, |d| finite_or_null(d.0.alpha_hat_drift())),
                 "status": status,
                 "diverged_at": t_div,
                 "reason": reason,
@@ -189,6 +198,8 @@ pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
         "model": sc.file.model.urdf,
         "coordinates": names,
         "effort_limit": per(&limits),
+        "actuator_limit": sc.actuators.as_ref().map_or(Value::Null, |a| per(&a.limit)),
+        "warnings": sc.warnings,
         "units": {"error": "rad or m (prismatic joints)", "torque": "N m or N", "effort": "(N m)^2 s"},
         "runs": runs_json,
     })
@@ -221,6 +232,120 @@ fn worst(w: Option<&DynWindowStats>, names: &[String]) -> (f64, String) {
 
 fn window<'a>(r: &'a UrdfRunResult, name: &str) -> Option<&'a DynWindowStats> {
     r.windows.iter().find(|w| w.window == name)
+}
+
+/// The saturation of run `r`'s applied torques (runs with limited actuators only).
+pub fn saturation(sc: &UrdfScenario, r: &UrdfRunResult) -> Option<passim::SaturationObserver> {
+    let limit = &sc.actuators.as_ref()?.limit;
+    r.records.first()?.tau_cmd.as_ref()?;
+    let mut sat = passim::SaturationObserver::new(limit);
+    for x in &r.records {
+        DynObserver::observe(&mut sat, x);
+    }
+    Some(sat)
+}
+
+/// The drift of run `r`'s estimates over the last metric window (adaptive runs only),
+/// and the largest tracking error after the first window.
+pub fn drift(sc: &UrdfScenario, r: &UrdfRunResult) -> Option<(passim::DriftObserver, passim::DriftObserver)> {
+    r.records.first()?.alpha_hat.as_ref()?;
+    let windows = &sc.file.metrics.windows;
+    let (first, last) = (windows.first()?, windows.last()?);
+    let mut drift = passim::DriftObserver::new(last.start);
+    let mut burst = passim::DriftObserver::new(first.end);
+    for x in &r.records {
+        DynObserver::observe(&mut drift, x);
+        DynObserver::observe(&mut burst, x);
+    }
+    Some((drift, burst))
+}
+
+fn fixed(v: f64, digits: usize) -> String {
+    if v.is_finite() {
+        format!("{v:.digits$}")
+    } else {
+        "—".into()
+    }
+}
+
+/// The report's sections on the robot as it really is: time at the actuator limits per
+/// joint, the drift of the adaptive estimates, and the validation's warnings.
+fn realism_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResult]) {
+    let names = sc.robot.coordinates();
+    let limited: Vec<(&UrdfRunResult, passim::SaturationObserver)> =
+        runs.iter().filter_map(|r| saturation(sc, r).map(|x| (r, x))).collect();
+    if let (false, Some(a)) = (limited.is_empty(), &sc.actuators) {
+        let _ = writeln!(
+            s,
+            "\n## Actuator limits\n\nPer joint: the time the applied torque sat at its saturation limit, and              the time it differed from the command at all (saturated or rate limited), counted at the output              records, with their shares of the run (saturated / limited).\n"
+        );
+        let _ = write!(s, "| joint | limit |");
+        for (r, _) in &limited {
+            let _ = write!(s, " {} |", r.name);
+        }
+        let _ = writeln!(s, "\n|---|---:|{}", "---|".repeat(limited.len()));
+        for (j, n) in names.iter().enumerate() {
+            let _ = write!(s, "| {n} | {} |", a.limit[j]);
+            for (_, sat) in &limited {
+                let total = sat.time_observed().max(f64::MIN_POSITIVE);
+                let cell = |t: f64| format!("{} s ({} %)", fixed(t, 1), fixed(100.0 * t / total, 1));
+                let _ = write!(
+                    s,
+                    " {} / {} |",
+                    cell(sat.time_saturated()[j]),
+                    cell(sat.time_limited()[j])
+                );
+            }
+            let _ = writeln!(s);
+        }
+    }
+    let realistic = sc.file.runs.iter().any(|r| {
+        r.actuators
+            || r.friction
+            || r.sensors
+            || matches!(&r.controller, passim::UrdfControllerSpec::Apbc(c) if c.robust.is_some())
+    });
+    let windows = &sc.file.metrics.windows;
+    let adaptive: Vec<(&UrdfRunResult, (passim::DriftObserver, passim::DriftObserver))> =
+        runs.iter().filter_map(|r| drift(sc, r).map(|d| (r, d))).collect();
+    if realistic && !adaptive.is_empty() {
+        let (first, last) = (&windows[0], &windows[windows.len() - 1]);
+        let _ = writeln!(
+            s,
+            "\n## Adaptive estimates\n\n‖α̂‖ at t = 0 and at the end of each window; its drift rate, the              least-squares slope of ‖α̂(t)‖ over the last window ({}); the largest ‖τ̂_p‖; and the largest              tracking error ‖e‖ after the first window ({}), with its time: a burst shows as a late, large ‖e‖.\n",
+            last.name, first.name
+        );
+        let mut head = String::from("| run | ‖α̂(0)‖ |");
+        let mut rule = String::from("|---|---|");
+        for w in windows {
+            let _ = write!(head, " ‖α̂({})‖ |", fixed(w.end, 0));
+            rule.push_str("---|");
+        }
+        head.push_str(" drift [1/s] | max ‖τ̂_p‖ | max ‖e‖ | at t [s] |");
+        rule.push_str("---|---|---|---|");
+        let _ = writeln!(s, "{head}\n{rule}");
+        for (r, (drift, burst)) in adaptive {
+            let norm_at = |t: f64| {
+                r.records
+                    .iter()
+                    .take_while(|x| x.t <= t + 1e-9)
+                    .last()
+                    .and_then(|x| x.alpha_hat.as_ref())
+                    .map_or(f64::NAN, |a| a.norm())
+            };
+            let mut cells = vec![e3(norm_at(0.0))];
+            cells.extend(windows.iter().map(|w| e3(norm_at(w.end))));
+            let (e, at) = burst.largest_error();
+            cells.extend([e3(drift.alpha_hat_drift()), e3(drift.maxima().1), e3(e), fixed(at, 2)]);
+            let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
+        }
+    }
+    if !sc.warnings.is_empty() {
+        let _ = writeln!(s, "\n## Warnings\n");
+        for w in &sc.warnings {
+            let _ = writeln!(s, "- {w}");
+        }
+    }
 }
 
 /// The `report.md` text.
@@ -355,6 +480,7 @@ pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[Str
             }
         );
     }
+    realism_markdown(&mut s, sc, runs);
     if !figures.is_empty() {
         let _ = writeln!(s, "\n## Figures\n");
         for f in figures {
@@ -383,6 +509,9 @@ pub fn run_study(sc: &UrdfScenario, source: &str, out: &Path, args: &StudyOption
         sc.file.model.urdf,
         sc.robot.n()
     );
+    for w in &sc.warnings {
+        eprintln!("warning: {w}");
+    }
     let done = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<UrdfRunResult> = pool.install(|| {
         (0..n)

@@ -129,6 +129,10 @@ pub use study::scenario::{
 };
 pub use study::settling::{Settling, SettlingObserver};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
+pub use study::urdf_realism::{
+    stiff_friction, UrdfActuatorSection, UrdfEntry, UrdfFrictionSection, UrdfRobust, UrdfSensorSection, UrdfValues,
+    RK4_REAL_STABILITY_BOUND,
+};
 pub use study::urdf_scenario::{
     Payload, PerName, UrdfApbc, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection, UrdfInitialSection,
     UrdfModelSection, UrdfPbc, UrdfPid, UrdfPlantSection, UrdfReferenceSection, UrdfReportSection, UrdfRunSpec,

@@ -8,4 +8,5 @@ pub(crate) mod scenario;
 pub(crate) mod settling;
 pub(crate) mod sweep;
 pub mod table;
+pub(crate) mod urdf_realism;
 pub(crate) mod urdf_scenario;

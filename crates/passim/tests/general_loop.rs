@@ -164,6 +164,9 @@ fn paper_rigid_urdf_follows_the_rigid_model_through_its_scenario() {
             }),
             perturbation: None,
             steps: Vec::new(),
+            actuators: None,
+            friction: None,
+            sensors: None,
         };
         let mut controller = DynController::from_paper(&sc.runs[i].controller);
         if let DynController::Apbc { gamma_alpha, .. } = &mut controller {

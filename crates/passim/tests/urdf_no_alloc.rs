@@ -129,8 +129,16 @@ fn control_laws_on_a_urdf_robot_do_not_allocate() {
 
 /// Allocations of a whole general-loop run of `controller` on TIAGo with `steps` RK4
 /// steps (an output record and a step point at every step, a payload switching on inside
-/// the run, external torques, sampled control when `sample_period` is set).
-fn run_allocations(robot: &UrdfRobot, controller: &DynController, steps: usize, sample_period: Option<f64>) -> usize {
+/// the run, external torques, sampled control when `sample_period` is set; with `realism`
+/// also limited actuators, friction and, with sampled control, noisy quantized delayed
+/// sensors).
+fn run_allocations(
+    robot: &UrdfRobot,
+    controller: &DynController,
+    steps: usize,
+    sample_period: Option<f64>,
+    realism: bool,
+) -> usize {
     let n = robot.n();
     let p = robot.n_params();
     let mut delta = vec![0.0; p];
@@ -154,6 +162,23 @@ fn run_allocations(robot: &UrdfRobot, controller: &DynController, steps: usize, 
         }),
         perturbation: None,
         steps: vec![ParameterStep { start: 0.002, delta }],
+        actuators: realism.then(|| passim::Actuators {
+            limit: vec![1.0; n],
+            rate_limit: sample_period.map(|_| vec![100.0; n]),
+        }),
+        friction: realism.then(|| passim::Friction {
+            viscous: vec![0.01; n],
+            coulomb: vec![0.01; n],
+            smoothing: vec![0.1; n],
+        }),
+        sensors: (realism && sample_period.is_some()).then(|| passim::Sensors {
+            seed: 3,
+            noise_eta: vec![1e-4; n],
+            noise_v: vec![1e-3; n],
+            counts_per_rev: Some(vec![4096.0; n]),
+            delay_samples: 2,
+            velocity_filter: Some(0.01),
+        }),
     };
     let reference = DynReference {
         base: BaseReference {
@@ -244,6 +269,16 @@ fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
             gamma_d: vec![1.0; n],
             adapt_parameters: true,
             adapt_disturbance: true,
+            robust: None,
+        },
+        DynController::Apbc {
+            gamma: vec![5.0; n],
+            kd1: g(10.0),
+            gamma_alpha: (0..p).map(|k| if k >= p - 10 { 1e-3 } else { 0.0 }).collect(),
+            gamma_d: vec![1.0; n],
+            adapt_parameters: true,
+            adapt_disturbance: true,
+            robust: Some(passim::Robust::Sigma { sigma: 0.1 }),
         },
         DynController::ComputedTorque {
             kp: vec![25.0; n],
@@ -251,14 +286,14 @@ fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
         },
     ];
     for c in &controllers {
-        for period in [None, Some(0.002)] {
-            let short = run_allocations(&robot, c, 4, period);
-            let long = run_allocations(&robot, c, 40, period);
+        for (period, realism) in [(None, false), (Some(0.002), false), (None, true), (Some(0.002), true)] {
+            let short = run_allocations(&robot, c, 4, period, realism);
+            let long = run_allocations(&robot, c, 40, period, realism);
             assert!(short > 0, "the run's buffers are counted");
             assert_eq!(
                 long,
                 short,
-                "{} (sample period {period:?}): allocations grow with the steps",
+                "{} (sample period {period:?}, realism {realism}): allocations grow with the steps",
                 c.name()
             );
         }

@@ -17,7 +17,8 @@ use super::tree::{Multibody, ROOT_BODY};
 use super::MIN_PIVOT_RATIO;
 use crate::ModelError;
 
-/// A joint's URDF `<limit>` (continuous joints: infinite position limits).
+/// A joint's URDF `<limit>` (continuous joints: infinite position limits) and
+/// `<dynamics>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointLimits {
     /// Lower position limit (rad or m).
@@ -28,6 +29,10 @@ pub struct JointLimits {
     pub effort: f64,
     /// Velocity limit (rad/s or m/s); 0 if the file gives none.
     pub velocity: f64,
+    /// `<dynamics damping>` (N·m·s/rad or N·s/m); 0 if the file gives none.
+    pub damping: f64,
+    /// `<dynamics friction>` (N·m or N); 0 if the file gives none.
+    pub friction: f64,
 }
 
 /// The two wheels of the differential drive, in the root frame.

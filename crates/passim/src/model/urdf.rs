@@ -357,11 +357,19 @@ impl Builder<'_> {
                 self.check.finite(&element, "limit lower and upper", &[f64::NAN])?;
             }
             let continuous = joint.joint_type == urdf_rs::JointType::Continuous;
+            let dynamics = joint.dynamics.clone().unwrap_or_default();
+            self.check.finite(
+                &element,
+                "dynamics damping and friction",
+                &[dynamics.damping, dynamics.friction],
+            )?;
             self.limits.push(JointLimits {
                 lower: if continuous { f64::NEG_INFINITY } else { lim.lower },
                 upper: if continuous { f64::INFINITY } else { lim.upper },
                 effort: lim.effort,
                 velocity: lim.velocity,
+                damping: dynamics.damping,
+                friction: dynamics.friction,
             });
             self.continuous.push(continuous);
             self.multibody.bodies.push(Body {

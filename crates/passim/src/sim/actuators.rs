@@ -54,71 +54,95 @@ impl Actuators {
 /// Time each coordinate's applied torque differed from the command (saturated or rate
 /// limited), and of that the time it sat at its saturation limit, counted over the output
 /// records: a record counts for the time to the next record. Runs without limited actuators
-/// count nothing.
+/// count nothing. One entry per coordinate of the limits it is made with; it observes the
+/// paper loop's records ([`crate::Observer`]) and the general loop's
+/// ([`crate::DynObserver`]) alike.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SaturationObserver {
-    limit: [f64; 4],
-    last: Option<(f64, [bool; 4], [bool; 4])>,
-    time: [f64; 4],
-    saturated: [f64; 4],
+    limit: Vec<f64>,
+    /// Time of the last record, if any.
+    last: Option<f64>,
+    /// Whether each coordinate was limited / saturated at the last record.
+    limited: Vec<bool>,
+    saturated: Vec<bool>,
+    time: Vec<f64>,
+    time_saturated: Vec<f64>,
     total: f64,
 }
 
 impl SaturationObserver {
-    /// An observer of the saturation limits `limit` (per coordinate; missing entries are
-    /// never reached).
+    /// An observer of the saturation limits `limit` (one per coordinate observed).
     pub fn new(limit: &[f64]) -> Self {
-        let mut l = [f64::INFINITY; 4];
-        for (a, b) in l.iter_mut().zip(limit) {
-            *a = *b;
-        }
+        let n = limit.len();
         Self {
-            limit: l,
-            ..Self::default()
+            limit: limit.to_vec(),
+            last: None,
+            limited: vec![false; n],
+            saturated: vec![false; n],
+            time: vec![0.0; n],
+            time_saturated: vec![0.0; n],
+            total: 0.0,
         }
     }
 
-    /// Time the applied torque differed from the command, per coordinate `θr, θl, θ1, θ2`
-    /// (s): saturated or rate limited.
-    pub fn time_limited(&self) -> [f64; 4] {
-        self.time
+    /// Time the applied torque differed from the command, per coordinate (s): saturated
+    /// or rate limited.
+    pub fn time_limited(&self) -> &[f64] {
+        &self.time
     }
 
     /// Time the applied torque sat at its saturation limit while the command was beyond it,
     /// per coordinate (s); the rest of [`Self::time_limited`] is the rate limit's.
-    pub fn time_saturated(&self) -> [f64; 4] {
-        self.saturated
+    pub fn time_saturated(&self) -> &[f64] {
+        &self.time_saturated
     }
 
     /// The time observed, first to last record (s).
     pub fn time_observed(&self) -> f64 {
         self.total
     }
+
+    /// One record at `t`: applied torque `tau(i)`, command `cmd(i)` (`None`: not limited).
+    fn record(&mut self, t: f64, tau: impl Fn(usize) -> f64, cmd: Option<&dyn Fn(usize) -> f64>) {
+        if let Some(t0) = self.last {
+            let dt = t - t0;
+            self.total += dt;
+            for i in 0..self.limit.len() {
+                if self.limited[i] {
+                    self.time[i] += dt;
+                }
+                if self.saturated[i] {
+                    self.time_saturated[i] += dt;
+                }
+            }
+        }
+        for i in 0..self.limit.len() {
+            let (limited, saturated) = match cmd {
+                Some(cmd) => {
+                    let (c, a) = (cmd(i), tau(i));
+                    let limited = c != a;
+                    (limited, limited && a.abs() >= self.limit[i] && c.abs() > self.limit[i])
+                }
+                None => (false, false),
+            };
+            self.limited[i] = limited;
+            self.saturated[i] = saturated;
+        }
+        self.last = Some(t);
+    }
 }
 
 impl crate::Observer for SaturationObserver {
     fn observe(&mut self, r: &Record) {
-        if let Some((t0, limited, saturated)) = self.last {
-            let dt = r.t - t0;
-            self.total += dt;
-            for i in 0..4 {
-                if limited[i] {
-                    self.time[i] += dt;
-                }
-                if saturated[i] {
-                    self.saturated[i] += dt;
-                }
-            }
-        }
-        let mut limited = [false; 4];
-        let mut saturated = [false; 4];
-        if let Some(cmd) = r.tau_cmd {
-            for i in 0..4 {
-                limited[i] = cmd[i] != r.tau[i];
-                saturated[i] = limited[i] && r.tau[i].abs() >= self.limit[i] && cmd[i].abs() > self.limit[i];
-            }
-        }
-        self.last = Some((r.t, limited, saturated));
+        let cmd = r.tau_cmd.map(|c| move |i: usize| c[i]);
+        self.record(r.t, |i| r.tau[i], cmd.as_ref().map(|c| c as &dyn Fn(usize) -> f64));
+    }
+}
+
+impl crate::DynObserver for SaturationObserver {
+    fn observe(&mut self, r: &crate::DynRecord) {
+        let cmd = r.tau_cmd.as_ref().map(|c| move |i: usize| c[i]);
+        self.record(r.t, |i| r.tau[i], cmd.as_ref().map(|c| c as &dyn Fn(usize) -> f64));
     }
 }
 

@@ -15,15 +15,21 @@ pub struct Friction {
     pub viscous: Vec<f64>,
     /// Coulomb levels `f_c` (N·m, ≥ 0).
     pub coulomb: Vec<f64>,
-    /// Smoothing speed `v_s` (rad/s, > 0).
-    pub smoothing: f64,
+    /// Smoothing speed `v_s` per coordinate (rad/s, > 0).
+    pub smoothing: Vec<f64>,
 }
 
 impl Friction {
     /// The friction torque `b v + f_c tanh(v / v_s)` of coordinate `i` at rate `v`.
     #[inline]
     pub fn torque(&self, i: usize, v: f64) -> f64 {
-        self.viscous[i] * v + self.coulomb[i] * (v / self.smoothing).tanh()
+        self.viscous[i] * v + self.coulomb[i] * (v / self.smoothing[i]).tanh()
+    }
+
+    /// The slope `b + f_c / v_s` of coordinate `i`'s friction torque at rest, its
+    /// steepest (N·m·s/rad): what bounds a fixed-step integrator's step (module docs).
+    pub fn slope_at_rest(&self, i: usize) -> f64 {
+        self.viscous[i] + self.coulomb[i] / self.smoothing[i]
     }
 
     /// The friction torques at rates `v` into `out`.
@@ -44,12 +50,27 @@ mod tests {
         let f = Friction {
             viscous: vec![0.5],
             coulomb: vec![2.0],
-            smoothing: 0.01,
+            smoothing: vec![0.01],
         };
         assert_eq!(f.torque(0, 0.0), 0.0);
         // Far from rest the Coulomb part is its level.
         assert!((f.torque(0, 1.0) - (0.5 + 2.0)).abs() < 1e-12);
         assert!((f.torque(0, -1.0) + (0.5 + 2.0)).abs() < 1e-12);
         assert!((f.torque(0, 0.01) - (0.005 + 2.0 * 1f64.tanh())).abs() < 1e-15);
+    }
+
+    #[test]
+    fn slope_at_rest_is_viscous_plus_coulomb_over_smoothing() {
+        let f = Friction {
+            viscous: vec![0.5, 0.0],
+            coulomb: vec![2.0, 1.0],
+            smoothing: vec![0.01, 0.1],
+        };
+        assert_eq!(f.slope_at_rest(0), 0.5 + 2.0 / 0.01);
+        assert_eq!(f.slope_at_rest(1), 10.0);
+        // The slope is the derivative at v = 0 (central difference).
+        let h = 1e-7;
+        let fd = (f.torque(0, h) - f.torque(0, -h)) / (2.0 * h);
+        assert!((fd - f.slope_at_rest(0)).abs() < 1e-4 * fd, "{fd}");
     }
 }

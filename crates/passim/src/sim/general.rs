@@ -84,6 +84,8 @@ pub enum DynController {
         adapt_parameters: bool,
         /// Adapt `τ̂_p`.
         adapt_disturbance: bool,
+        /// Robust modification of the adaptive law (none: the pure integrators).
+        robust: Option<crate::Robust>,
     },
     /// Computed torque with the nominal model.
     ComputedTorque {
@@ -118,6 +120,7 @@ impl DynController {
                 gamma_d: c.gamma_d.to_vec(),
                 adapt_parameters: c.adapt_parameters,
                 adapt_disturbance: c.adapt_disturbance,
+                robust: c.robust.clone(),
             },
             AnyController::ComputedTorque(c) => Self::ComputedTorque {
                 kp: c.kp.to_vec(),
@@ -227,9 +230,13 @@ impl DynController {
         match self {
             Self::Pid { kp, ki, kd } => laws::pid(kp, ki, kd, u, z, z_dot, tau),
             Self::Pbc { gamma, kd1 } => laws::pbc(model, gamma, kd1, nominal, u, b, tau),
-            Self::Apbc { gamma, kd1, .. } => {
+            Self::Apbc { gamma, kd1, robust, .. } => {
                 let adapt = self.adaptation().expect("apbc adapts");
-                laws::apbc(model, gamma, kd1, &adapt, u, z, z_dot, b, tau)
+                laws::apbc(model, gamma, kd1, &adapt, u, z, z_dot, b, tau);
+                // Robust adaptation changes the rates of the estimates only, never the torque.
+                if let Some(r) = robust {
+                    laws::robust_rates(r, &adapt, nominal.as_slice(), b.s.as_slice(), z, z_dot);
+                }
             }
             Self::ComputedTorque { kp, kd } => laws::computed_torque(model, kp, kd, nominal, u, b, tau),
         }
@@ -332,6 +339,13 @@ where
     pub perturbation: Option<AlphaPerturbation>,
     /// Step changes of the parameters (payloads).
     pub steps: Vec<ParameterStep>,
+    /// Torque and rate limits of the actuators, if applied (see [`crate::Actuators`]).
+    pub actuators: Option<crate::Actuators>,
+    /// Friction in the plant, unknown to the controller, if applied.
+    pub friction: Option<crate::Friction>,
+    /// What the controller measures, if not the true state (sampled-data control only;
+    /// see [`crate::Sensors`]).
+    pub sensors: Option<crate::Sensors>,
 }
 
 impl DynPlant<crate::MobileManipulator> {
@@ -350,6 +364,9 @@ impl DynPlant<crate::MobileManipulator> {
                 channels: q.channels().iter().map(|c| c.1.to_vec()).collect(),
             }),
             steps: Vec::new(),
+            actuators: p.actuators.clone(),
+            friction: p.friction.clone(),
+            sensors: p.sensors.clone(),
         }
     }
 }
@@ -392,8 +409,12 @@ pub struct DynRecord {
     pub v: DVector<f64>,
     /// `v_d`.
     pub v_d: DVector<f64>,
-    /// Controller output `τ` (without the external torque).
+    /// The torque the plant receives `τ` (without the external torque): the
+    /// controller's command after the actuator limits, where there are any.
     pub tau: DVector<f64>,
+    /// The controller's command, when actuators are limited (`None` otherwise: then the
+    /// plant receives the command, `tau`).
+    pub tau_cmd: Option<DVector<f64>>,
     /// External torque.
     pub tau_dist: DVector<f64>,
     /// The plant's true `α` at `t`.
@@ -411,7 +432,7 @@ pub struct DynRecord {
 }
 
 impl DynRecord {
-    fn new(n: usize, p: usize, c: &DynController) -> Self {
+    fn new(n: usize, p: usize, c: &DynController, limited: bool) -> Self {
         let z = |k| DVector::zeros(k);
         let adaptive = matches!(c, DynController::Apbc { .. });
         Self {
@@ -422,6 +443,7 @@ impl DynRecord {
             v: z(n),
             v_d: z(n),
             tau: z(n),
+            tau_cmd: limited.then(|| z(n)),
             tau_dist: z(n),
             alpha: z(p),
             s: c.has_sliding().then(|| z(n)),
@@ -451,6 +473,7 @@ impl DynRecord {
             ]
             .iter()
             .all(|v| fin(v))
+            && opt(&self.tau_cmd)
             && opt(&self.s)
             && opt(&self.alpha_hat)
             && opt(&self.tau_hat)
@@ -514,11 +537,14 @@ where
     eta: VectorN<M>,
     v: VectorN<M>,
     tau: VectorN<M>,
+    /// The controller's command (`tau` is what the plant receives).
+    cmd: VectorN<M>,
     total: VectorN<M>,
     vdot: VectorN<M>,
     sample: Sample<M>,
     z_dot: Vec<f64>,
     held_tau: VectorN<M>,
+    held_cmd: VectorN<M>,
     held_z_dot: Vec<f64>,
     error: Vec<f64>,
     record: DynRecord,
@@ -600,6 +626,7 @@ where
         for s in &self.plant.steps {
             length("parameter step", s.delta.len(), p)?;
         }
+        self.check_realism()?;
         if matches!(self.settings.method, Method::Dopri5(_)) {
             return Err(LoopError::Dopri5Unsupported);
         }
@@ -617,6 +644,7 @@ where
             eta: vn(),
             v: vn(),
             tau: vn(),
+            cmd: vn(),
             total: vn(),
             vdot: vn(),
             sample: Sample {
@@ -628,9 +656,10 @@ where
             },
             z_dot: vec![0.0; self.nz()],
             held_tau: vn(),
+            held_cmd: vn(),
             held_z_dot: vec![0.0; self.nz()],
             error: vec![0.0; self.n()],
-            record: DynRecord::new(self.n(), self.p(), self.controller),
+            record: DynRecord::new(self.n(), self.p(), self.controller, self.plant.actuators.is_some()),
         }
     }
 
@@ -727,6 +756,49 @@ where
         );
     }
 
+    /// Actuator stage, continuous-time control: the command `w.tau` is kept in `w.cmd`
+    /// and `w.tau` becomes the saturated command the plant receives.
+    fn saturate(&self, w: &mut Work<M>) {
+        w.cmd.copy_from(&w.tau);
+        if let Some(a) = &self.plant.actuators {
+            a.saturate(w.cmd.as_slice(), w.tau.as_mut_slice());
+        }
+    }
+
+    /// Actuator stage, sampled-data control: the command `w.tau` is kept in `w.cmd`, and
+    /// `w.tau` becomes the torque applied over the next sample of length `period`, from
+    /// the one applied over the previous sample (`w.held_tau`, 0 before the first).
+    fn actuate(&self, period: f64, w: &mut Work<M>) {
+        w.cmd.copy_from(&w.tau);
+        if let Some(a) = &self.plant.actuators {
+            a.sample(w.cmd.as_slice(), w.held_tau.as_slice(), period, w.tau.as_mut_slice());
+        }
+    }
+
+    /// Checks that the actuator, friction and sensor lists have one entry per coordinate.
+    fn check_realism(&self) -> Result<(), LoopError> {
+        let n = self.n();
+        if let Some(a) = &self.plant.actuators {
+            length("actuators.limit", a.limit.len(), n)?;
+            if let Some(r) = &a.rate_limit {
+                length("actuators.rate_limit", r.len(), n)?;
+            }
+        }
+        if let Some(f) = &self.plant.friction {
+            length("friction.viscous", f.viscous.len(), n)?;
+            length("friction.coulomb", f.coulomb.len(), n)?;
+            length("friction.smoothing", f.smoothing.len(), n)?;
+        }
+        if let Some(s) = &self.plant.sensors {
+            length("sensors.noise_eta", s.noise_eta.len(), n)?;
+            length("sensors.noise_v", s.noise_v.len(), n)?;
+            if let Some(c) = &s.counts_per_rev {
+                length("sensors.counts_per_rev", c.len(), n)?;
+            }
+        }
+        Ok(())
+    }
+
     /// The closed-loop right-hand side at `(t, x)` into `dx`; `held` = use the held
     /// (zero-order-hold) controller output.
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64], held: bool, w: &mut Work<M>) -> Result<(), RhsFault> {
@@ -738,16 +810,23 @@ where
         let wheel_rates = robot.wheel_rates(self.reference.base.speed, self.reference.base.yaw_rate);
         self.inputs(t, wheel_rates, &mut w.sample);
         let theta = self.unpack(x, w);
-        // Stage 1: the controller's sample (or the held one).
+        // Stage 1: the controller's sample (or the held one), through the actuators.
         if held {
             w.tau.copy_from(&w.held_tau);
             w.z_dot.copy_from_slice(&w.held_z_dot);
         } else {
             self.control(x, w);
+            self.saturate(w);
         }
-        // Stage 2: the torque the plant receives.
+        // Stage 2: the torque the plant receives, less the plant's friction (unknown to
+        // the controller).
         w.total.copy_from(&w.tau);
         w.total += &w.sample.dist;
+        if let Some(f) = &self.plant.friction {
+            for k in 0..n {
+                w.total[k] -= f.torque(k, w.v[k]);
+            }
+        }
         // Stage 3: the plant's derivative.
         robot
             .forward_dynamics(&mut w.plant, &w.pose, &w.sample.alpha, &w.v, &w.total, &mut w.vdot)
@@ -773,8 +852,10 @@ where
         let theta = self.unpack(x, w);
         if held {
             w.tau.copy_from(&w.held_tau);
+            w.cmd.copy_from(&w.held_cmd);
         } else {
             self.control(x, w);
+            self.saturate(w);
         }
         let ctrl = 3 + 2 * n;
         let z = &x[ctrl..];
@@ -803,6 +884,9 @@ where
             r.v_d[k] = w.sample.v_d[k];
             r.tau[k] = w.tau[k];
             r.tau_dist[k] = w.sample.dist[k];
+        }
+        if let Some(c) = r.tau_cmd.as_mut() {
+            c.copy_from_slice(w.cmd.as_slice());
         }
         r.alpha.copy_from_slice(w.sample.alpha.as_slice());
         if let Some(s) = r.s.as_mut() {
@@ -888,6 +972,16 @@ where
             .wheel_rates(self.reference.base.speed, self.reference.base.yaw_rate);
         let mut x = self.initial_state();
         let held = hold_every.is_some();
+        // Sensor stage: its noise stream and delay line, and the measured state the
+        // controller sees (its own state z is exact), made once per run.
+        let n = self.n();
+        let mut sensors = self
+            .plant
+            .sensors
+            .as_ref()
+            .zip(st.sample_period)
+            .map(|(s, p)| crate::SensorState::new(s, n, p));
+        let mut measured = DVector::zeros(if sensors.is_some() { dim } else { 0 });
         let diverged = |t, reason, steps| Outcome {
             status: Status::Diverged { t, reason },
             steps,
@@ -897,9 +991,20 @@ where
             if let Some(m) = hold_every {
                 if k % m == 0 {
                     self.inputs(t, wheel_rates, &mut w.sample);
-                    self.unpack(x.as_slice(), &mut w);
-                    self.control(x.as_slice(), &mut w);
+                    let seen = match sensors.as_mut() {
+                        Some(s) => {
+                            measured.copy_from(&x);
+                            let (eta, v) = measured.as_mut_slice()[2..2 + 2 * n].split_at_mut(n);
+                            s.measure(&x.as_slice()[2..2 + n], &x.as_slice()[2 + n..2 + 2 * n], eta, v);
+                            measured.as_slice()
+                        }
+                        None => x.as_slice(),
+                    };
+                    self.unpack(seen, &mut w);
+                    self.control(seen, &mut w);
+                    self.actuate(st.sample_period.unwrap_or(h), &mut w);
                     w.held_tau.copy_from(&w.tau);
+                    w.held_cmd.copy_from(&w.cmd);
                     w.held_z_dot.copy_from_slice(&w.z_dot);
                 }
             }

@@ -91,34 +91,53 @@ impl DriftObserver {
     }
 }
 
-impl Observer for DriftObserver {
-    fn observe(&mut self, r: &Record) {
-        let d = &r.diagnostics;
+impl DriftObserver {
+    /// One record at `t` with `‖α̂‖`, `‖τ̂_p‖` (where the run has them) and `‖e‖`.
+    fn add(&mut self, t: f64, alpha_hat: Option<f64>, tau_hat: Option<f64>, error: f64) {
         let fmax = |m: f64, x: f64| if m.is_nan() || x > m { x } else { m };
-        if let Some(a) = d.alpha_hat {
-            let n = a.norm();
+        if let Some(n) = alpha_hat {
             self.alpha_max = fmax(self.alpha_max, n);
-            if r.t >= self.from {
-                self.alpha.add(r.t, n);
+            if t >= self.from {
+                self.alpha.add(t, n);
                 if self.alpha_first.is_nan() {
                     self.alpha_first = n;
                 }
                 self.alpha_last = n;
             }
         }
-        if let Some(tau) = d.tau_hat {
-            let n = tau.norm();
+        if let Some(n) = tau_hat {
             self.tau_max = fmax(self.tau_max, n);
-            if r.t >= self.from {
-                self.tau.add(r.t, n);
+            if t >= self.from {
+                self.tau.add(t, n);
             }
         }
-        if r.t >= self.from {
-            let e = r.error().norm();
-            if self.error_max.1.is_nan() || e > self.error_max.0 {
-                self.error_max = (e, r.t);
-            }
+        if t >= self.from && (self.error_max.1.is_nan() || error > self.error_max.0) {
+            self.error_max = (error, t);
         }
+    }
+}
+
+impl Observer for DriftObserver {
+    fn observe(&mut self, r: &Record) {
+        let d = &r.diagnostics;
+        let e = if r.t >= self.from { r.error().norm() } else { 0.0 };
+        self.add(r.t, d.alpha_hat.map(|a| a.norm()), d.tau_hat.map(|a| a.norm()), e);
+    }
+}
+
+impl crate::DynObserver for DriftObserver {
+    fn observe(&mut self, r: &crate::DynRecord) {
+        let e = if r.t >= self.from {
+            (0..r.eta.len()).map(|i| r.error(i).powi(2)).sum::<f64>().sqrt()
+        } else {
+            0.0
+        };
+        self.add(
+            r.t,
+            r.alpha_hat.as_ref().map(|a| a.norm()),
+            r.tau_hat.as_ref().map(|a| a.norm()),
+            e,
+        );
     }
 }
 

@@ -263,7 +263,7 @@ impl FrictionSection {
         crate::Friction {
             viscous: self.viscous.clone(),
             coulomb: self.coulomb.clone(),
-            smoothing: self.smoothing,
+            smoothing: vec![self.smoothing; self.viscous.len()],
         }
     }
 }

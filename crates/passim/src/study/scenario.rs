@@ -1229,6 +1229,27 @@ impl Scenario {
     pub fn run_index(&self, name: &str) -> Option<usize> {
         self.runs.iter().position(|r| r.name == name)
     }
+
+    /// What is valid but suspect, one line each (`file` names the scenario): a
+    /// `[friction]` law some run applies that is too steep for RK4 at `simulation.step`
+    /// ([`crate::stiff_friction`], with `D` at the initial state and the plant's `α`).
+    pub fn warnings(&self, file: &str) -> Vec<String> {
+        let Some(run) = self.runs.iter().find(|r| r.friction) else {
+            return Vec::new();
+        };
+        if self.simulation.integrator != IntegratorName::Rk4 {
+            return Vec::new();
+        }
+        let plant = self.plant(run);
+        let Some(friction) = &plant.friction else {
+            return Vec::new();
+        };
+        let i = self.initial_state();
+        let eta = [i.wheels[0], i.wheels[1], i.q[3], i.q[4]];
+        let d = crate::study::urdf_realism::inertia_at(&plant.robot, &[i.q[0], i.q[1], i.q[2]], &eta, &plant.alpha);
+        let names: Vec<String> = ["θr", "θl", "θ1", "θ2"].map(String::from).to_vec();
+        crate::study::urdf_realism::stiff_friction_warnings(friction, &d, self.simulation.step, &names, file)
+    }
 }
 
 impl Scenario {

@@ -107,6 +107,9 @@ pub fn dyn_columns(coordinates: &[String], parameters: &[String], first: Option<
     h.extend(each("omega_", ""));
     h.extend(each("omega_", "_d"));
     h.extend(each("tau_dist_", ""));
+    if first.is_some_and(|r| r.tau_cmd.is_some()) {
+        h.extend(each("tau_cmd_", ""));
+    }
     if first.is_some_and(|r| r.s.is_some()) {
         h.extend(each("s_", ""));
     }
@@ -142,7 +145,7 @@ pub fn dyn_try_values<E>(r: &crate::DynRecord, mut field: impl FnMut(f64) -> Res
     for v in r.v.iter().chain(r.v_d.iter()).chain(r.tau_dist.iter()) {
         field(*v)?;
     }
-    for v in [&r.s, &r.alpha_hat, &r.tau_hat]
+    for v in [&r.tau_cmd, &r.s, &r.alpha_hat, &r.tau_hat]
         .into_iter()
         .flatten()
         .flat_map(|s| s.iter())

@@ -272,6 +272,9 @@ pub struct UrdfApbc {
     /// Adapt `τ̂_p`.
     #[serde(default = "yes")]
     pub adapt_disturbance: bool,
+    /// Robust modification of the adaptive law (none: the pure integrators).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<crate::UrdfRobust>,
 }
 
 /// `controller = { type = "computed-torque", … }`.
@@ -311,6 +314,15 @@ pub struct UrdfRunSpec {
     /// Attach every `[[payload]]`.
     #[serde(default)]
     pub payload: bool,
+    /// Apply `[actuators]`.
+    #[serde(default)]
+    pub actuators: bool,
+    /// Apply `[friction]`.
+    #[serde(default)]
+    pub friction: bool,
+    /// Apply `[sensors]` (the controllers see the measured state).
+    #[serde(default)]
+    pub sensors: bool,
     /// The controller.
     pub controller: UrdfControllerSpec,
 }
@@ -357,6 +369,15 @@ pub struct UrdfScenarioFile {
     /// Payloads (TOML `[[payload]]`).
     #[serde(default, rename = "payload")]
     pub payloads: Vec<Payload>,
+    /// Actuator limits.
+    #[serde(default)]
+    pub actuators: crate::UrdfActuatorSection,
+    /// Friction in the plant.
+    #[serde(default)]
+    pub friction: crate::UrdfFrictionSection,
+    /// What the controllers measure.
+    #[serde(default)]
+    pub sensors: crate::UrdfSensorSection,
     /// Integration and output.
     pub simulation: SimulationSection,
     /// Metric windows.
@@ -392,6 +413,14 @@ pub struct UrdfScenario {
     pub payload_steps: Vec<ParameterStep>,
     /// Each run's controller.
     pub controllers: Vec<DynController>,
+    /// The actuator limits by coordinate (`None` where no run uses them).
+    pub actuators: Option<crate::Actuators>,
+    /// The plant's friction by coordinate (`None` where no run uses it).
+    pub friction: Option<crate::Friction>,
+    /// The sensors by coordinate (`None` where no run uses them).
+    pub sensors: Option<crate::Sensors>,
+    /// What is valid but suspect (a friction law too stiff for the step), one line each.
+    pub warnings: Vec<String>,
 }
 
 impl UrdfScenario {
@@ -647,6 +676,7 @@ impl UrdfScenario {
                 ));
             }
             let c = resolve_controller(&run.controller, &robot, &names, &bodies, source, r)?;
+            let c = with_robust(c, &run.controller, &robot, sim.divergence_bound, source, r)?;
             controllers.push(c);
         }
         if let Some(rep) = &file.report {
@@ -673,6 +703,7 @@ impl UrdfScenario {
                 ));
             }
         }
+        let (realism, warnings) = resolve_realism(&file, &robot, &names, &plant_alpha, &initial, source)?;
         Ok(Self {
             file,
             source: source.to_string(),
@@ -683,6 +714,10 @@ impl UrdfScenario {
             disturbance,
             payload_steps,
             controllers,
+            actuators: realism.actuators,
+            friction: realism.friction,
+            sensors: realism.sensors,
+            warnings,
         })
     }
 
@@ -699,6 +734,9 @@ impl UrdfScenario {
             } else {
                 Vec::new()
             },
+            actuators: self.actuators.clone().filter(|_| run.actuators),
+            friction: self.friction.clone().filter(|_| run.friction),
+            sensors: self.sensors.clone().filter(|_| run.sensors),
         }
     }
 
@@ -799,8 +837,96 @@ fn resolve_controller(
                 gamma_d: gains(&c.gamma_d, "gamma_d", false)?,
                 adapt_parameters: c.adapt_parameters,
                 adapt_disturbance: c.adapt_disturbance,
+                robust: None,
             }
         }
+    })
+}
+
+/// The realism sections the runs use, resolved by joint, and the warnings they give.
+fn resolve_realism(
+    file: &UrdfScenarioFile,
+    robot: &UrdfRobot,
+    names: &[String],
+    plant_alpha: &DVector<f64>,
+    initial: &DynInitial,
+    source: &str,
+) -> Result<(crate::study::urdf_realism::Resolved, Vec<String>), ScenarioError> {
+    use crate::study::urdf_realism as realism;
+    let used = realism::Used {
+        actuators: file.runs.iter().any(|r| r.actuators),
+        friction: file.runs.iter().any(|r| r.friction),
+        sensors: file.runs.iter().any(|r| r.sensors),
+    };
+    let sim = &file.simulation;
+    let resolved = realism::resolve(
+        &file.actuators,
+        &file.friction,
+        &file.sensors,
+        used,
+        robot,
+        names,
+        source,
+        (sim.sample_period, sim.horizon),
+    )?;
+    let warnings = match &resolved.friction {
+        Some(f) => {
+            let d = realism::inertia_at(robot, &initial.base, &initial.eta, plant_alpha);
+            realism::stiff_friction_warnings(f, &d, sim.step, names, source)
+        }
+        None => Vec::new(),
+    };
+    Ok((resolved, warnings))
+}
+
+/// Run `r`'s `apbc` controller `c` with its `robust` setting (other controllers as they are).
+fn with_robust(
+    c: DynController,
+    spec: &UrdfControllerSpec,
+    robot: &UrdfRobot,
+    divergence_bound: f64,
+    source: &str,
+    r: usize,
+) -> Result<DynController, ScenarioError> {
+    let (UrdfControllerSpec::Apbc(spec), DynController::Apbc { .. }) = (spec, &c) else {
+        return Ok(c);
+    };
+    let Some(robust) = &spec.robust else {
+        return Ok(c);
+    };
+    let DynController::Apbc {
+        gamma,
+        kd1,
+        gamma_alpha,
+        gamma_d,
+        adapt_parameters,
+        adapt_disturbance,
+        ..
+    } = c
+    else {
+        return Ok(c);
+    };
+    // The adapted parameters: those with a gain, when the parameters adapt at all.
+    let adapted: Vec<usize> = (0..gamma_alpha.len())
+        .filter(|&k| adapt_parameters && gamma_alpha[k] > 0.0)
+        .collect();
+    let robust = crate::study::urdf_realism::resolve_robust(
+        robust,
+        &adapted,
+        &robot.parameter_names(),
+        &robot.parameters(),
+        divergence_bound,
+        source,
+        &format!("run[{r}].controller.robust"),
+    )?;
+    Ok(DynController::Apbc {
+        gamma,
+        kd1,
+        gamma_alpha,
+        gamma_d,
+        adapt_parameters,
+        adapt_disturbance,
+        robust: Some(robust),
     })
 }
 
