@@ -253,11 +253,35 @@ pub fn drift(sc: &UrdfScenario, r: &UrdfRunResult) -> Option<(passim::DriftObser
     let (first, last) = (windows.first()?, windows.last()?);
     let mut drift = passim::DriftObserver::new(last.start);
     let mut burst = passim::DriftObserver::new(first.end);
+    // ‖α̂‖ over the adapted parameters only: the others never move, and the base's
+    // mass alone would dwarf them.
+    let adapted = adapted_parameters(sc, r);
     for x in &r.records {
-        DynObserver::observe(&mut drift, x);
-        DynObserver::observe(&mut burst, x);
+        let norm = |v: &passim::nalgebra::DVector<f64>, idx: Option<&[usize]>| match idx {
+            Some(idx) => idx.iter().map(|&k| v[k] * v[k]).sum::<f64>().sqrt(),
+            None => v.norm(),
+        };
+        let alpha = x.alpha_hat.as_ref().map(|a| norm(a, Some(&adapted)));
+        let tau = x.tau_hat.as_ref().map(|a| norm(a, None));
+        let e = (0..x.eta.len()).map(|i| x.error(i).powi(2)).sum::<f64>().sqrt();
+        drift.observe_norms(x.t, alpha, tau, e);
+        burst.observe_norms(x.t, alpha, tau, e);
     }
     Some((drift, burst))
+}
+
+/// The indices of `α` run `r`'s controller adapts (gain `Γ_α > 0`; all of them for a
+/// controller that adapts none, so that its norm is still defined).
+fn adapted_parameters(sc: &UrdfScenario, r: &UrdfRunResult) -> Vec<usize> {
+    let index = sc.run_index(&r.name).unwrap_or(0);
+    match &sc.controllers[index] {
+        passim::DynController::Apbc {
+            gamma_alpha,
+            adapt_parameters: true,
+            ..
+        } if gamma_alpha.iter().any(|g| *g > 0.0) => (0..gamma_alpha.len()).filter(|&k| gamma_alpha[k] > 0.0).collect(),
+        _ => (0..sc.robot.n_params()).collect(),
+    }
 }
 
 fn fixed(v: f64, digits: usize) -> String {
@@ -277,7 +301,9 @@ fn realism_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResult]) {
     if let (false, Some(a)) = (limited.is_empty(), &sc.actuators) {
         let _ = writeln!(
             s,
-            "\n## Actuator limits\n\nPer joint: the time the applied torque sat at its saturation limit, and              the time it differed from the command at all (saturated or rate limited), counted at the output              records, with their shares of the run (saturated / limited).\n"
+            "\n## Actuator limits\n\nPer joint: the time the applied torque sat at its saturation limit, and \
+             the time it differed from the command at all (saturated or rate limited), counted at the output \
+             records, with their shares of the run (saturated / limited).\n"
         );
         let _ = write!(s, "| joint | limit |");
         for (r, _) in &limited {
@@ -312,7 +338,9 @@ fn realism_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResult]) {
         let (first, last) = (&windows[0], &windows[windows.len() - 1]);
         let _ = writeln!(
             s,
-            "\n## Adaptive estimates\n\n‖α̂‖ at t = 0 and at the end of each window; its drift rate, the              least-squares slope of ‖α̂(t)‖ over the last window ({}); the largest ‖τ̂_p‖; and the largest              tracking error ‖e‖ after the first window ({}), with its time: a burst shows as a late, large ‖e‖.\n",
+            "\n## Adaptive estimates\n\n‖α̂‖ over the adapted parameters at t = 0 and at the end of each window; its drift rate, the \
+             least-squares slope of ‖α̂(t)‖ over the last window ({}); the largest ‖τ̂_p‖; and the largest \
+             tracking error ‖e‖ after the first window ({}), with its time: a burst shows as a late, large ‖e‖.\n",
             last.name, first.name
         );
         let mut head = String::from("| run | ‖α̂(0)‖ |");
@@ -325,13 +353,14 @@ fn realism_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResult]) {
         rule.push_str("---|---|---|---|");
         let _ = writeln!(s, "{head}\n{rule}");
         for (r, (drift, burst)) in adaptive {
+            let adapted = adapted_parameters(sc, r);
             let norm_at = |t: f64| {
                 r.records
                     .iter()
                     .take_while(|x| x.t <= t + 1e-9)
                     .last()
                     .and_then(|x| x.alpha_hat.as_ref())
-                    .map_or(f64::NAN, |a| a.norm())
+                    .map_or(f64::NAN, |a| adapted.iter().map(|&k| a[k] * a[k]).sum::<f64>().sqrt())
             };
             let mut cells = vec![e3(norm_at(0.0))];
             cells.extend(windows.iter().map(|w| e3(norm_at(w.end))));

@@ -223,6 +223,181 @@ fn bad_urdf_scenarios_get_one_line_naming_file_key_and_allowed_names() {
     }
 }
 
+/// A TOML value from its text.
+fn value(text: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("v = {text}")).unwrap()["v"].clone()
+}
+
+/// Adds `section` (a table's TOML text) under `key` and switches `switch` on in run 1 (PBC).
+fn with_section(t: &mut toml::Table, key: &str, section: &str, switch: &str) {
+    t.insert(key.into(), toml::Value::Table(toml::from_str(section).unwrap()));
+    t["run"][1].as_table_mut().unwrap().insert(switch.into(), true.into());
+}
+
+#[test]
+fn bad_realism_sections_get_one_line_naming_file_key_joint_and_range() {
+    let dir = TempDir::new("tiago", "bad-realism");
+    let cases: Vec<(&str, Edit, Vec<&str>)> = vec![
+        (
+            "a negative torque limit by joint",
+            Box::new(|t| {
+                with_section(
+                    t,
+                    "actuators",
+                    "limit = { \"*\" = \"urdf\", arm_2_joint = -3.0 }",
+                    "actuators",
+                )
+            }),
+            vec![
+                "tiago-short.toml",
+                "`actuators.limit.arm_2_joint`",
+                "-3",
+                "a finite number > 0",
+            ],
+        ),
+        (
+            "a limit source other than \"urdf\"",
+            Box::new(|t| with_section(t, "actuators", "limit = \"datasheet\"", "actuators")),
+            vec!["tiago-short.toml", "actuators.limit", "\"urdf\", a number"],
+        ),
+        (
+            "a rate limit with continuous-time control",
+            Box::new(|t| with_section(t, "actuators", "limit = \"urdf\"\nrate_limit = 100.0", "actuators")),
+            vec!["`actuators.rate_limit`", "simulation.sample_period > 0"],
+        ),
+        (
+            "negative Coulomb friction by joint",
+            Box::new(|t| {
+                with_section(
+                    t,
+                    "friction",
+                    "coulomb = { \"*\" = 0.0, arm_1_joint = -1.0 }",
+                    "friction",
+                )
+            }),
+            vec!["`friction.coulomb.arm_1_joint`", ">= 0"],
+        ),
+        (
+            "friction of an unknown joint",
+            Box::new(|t| with_section(t, "friction", "viscous = { wrist = 1.0 }", "friction")),
+            vec!["`friction.viscous.wrist`", "one of wheel_right_joint"],
+        ),
+        (
+            "sensors without sampled control",
+            Box::new(|t| with_section(t, "sensors", "noise_eta = 0.001", "sensors")),
+            vec!["`simulation.sample_period`", "sensors = true"],
+        ),
+        (
+            "a negative noise deviation by joint",
+            Box::new(|t| {
+                t["simulation"]["sample_period"] = 0.001.into();
+                with_section(
+                    t,
+                    "sensors",
+                    "noise_v = { \"*\" = 0.0, head_1_joint = -0.1 }",
+                    "sensors",
+                )
+            }),
+            vec!["`sensors.noise_v.head_1_joint`", ">= 0", "standard deviation"],
+        ),
+        (
+            "a projection box that does not hold the nominal mass",
+            Box::new(|t| {
+                controller(t, 2).insert(
+                    "robust".into(),
+                    value("{ kind = \"projection\", lower = { \"*\" = -1.0, \"arm_7_link.m\" = 1.0 }, upper = 2.0 }"),
+                );
+            }),
+            vec![
+                "`run[2].controller.robust.lower.arm_7_link.m`",
+                "holds the nominal value",
+            ],
+        ),
+        (
+            "a dead zone wider than any error",
+            Box::new(|t| {
+                controller(t, 2).insert("robust".into(), value("{ kind = \"dead-zone\", width = 1e9 }"));
+            }),
+            vec!["`run[2].controller.robust.width`", "divergence_bound"],
+        ),
+    ];
+    for (what, edit, expected) in cases {
+        let (o, out) = run(&dir, &short_tiago(0.4, 0.2, edit));
+        assert_one_error_line(what, &o, &expected);
+        assert!(!out.exists(), "{what}: nothing written");
+    }
+}
+
+#[test]
+fn a_tiago_run_with_limits_friction_and_sensors_logs_commands_saturation_and_warnings() {
+    let dir = TempDir::new("tiago", "realism");
+    let (o, out) = run(
+        &dir,
+        &short_tiago(0.2, 0.1, |t| {
+            t["simulation"]["sample_period"] = 0.001.into();
+            let runs = t["run"].as_array_mut().unwrap();
+            runs.truncate(2);
+            let r = runs[1].as_table_mut().unwrap();
+            for k in ["actuators", "sensors"] {
+                r.insert(k.into(), true.into());
+            }
+            // The PID run gets the friction (it may diverge: a status, not hidden).
+            runs[0].as_table_mut().unwrap().insert("friction".into(), true.into());
+            t.insert(
+                "actuators".into(),
+                value("{ limit = { \"*\" = \"urdf\", torso_lift_joint = 60.0 } }"),
+            );
+            // The URDF's friction everywhere: stiff on the light wrist at 1 ms, so warned about.
+            t.insert(
+                "friction".into(),
+                value("{ viscous = \"urdf\", coulomb = \"urdf\", smoothing = 0.01 }"),
+            );
+            t.insert(
+                "sensors".into(),
+                value("{ seed = 3, noise_eta = 1e-4, counts_per_rev = 65536 }"),
+            );
+        }),
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("warning: ") && stderr.contains("`arm_7_joint`") && stderr.contains("stiff for RK4"),
+        "{stderr}"
+    );
+    let csv = fs::read_to_string(out.join("pbc-nominal.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert!(header.contains(&"tau_cmd_torso_lift_joint"), "{header:?}");
+    let plain = fs::read_to_string(out.join("pid-nominal.csv")).unwrap();
+    assert!(
+        !plain.lines().next().unwrap().contains("tau_cmd_"),
+        "no command columns without limits"
+    );
+    let summary: Value = serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let pbc = summary["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["name"] == "pbc-nominal")
+        .unwrap();
+    assert_eq!(pbc["actuators"], true);
+    assert!(
+        pbc["time_saturated"]["torso_lift_joint"].as_f64().unwrap() > 0.0,
+        "{pbc}"
+    );
+    assert_eq!(summary["actuator_limit"]["torso_lift_joint"].as_f64(), Some(60.0));
+    assert_eq!(summary["actuator_limit"]["arm_1_joint"].as_f64(), Some(39.0));
+    assert!(summary["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("arm_7_joint")));
+    let report = fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("## Actuator limits") && report.contains("| torso_lift_joint | 60 |"),
+        "{report}"
+    );
+    assert!(report.contains("## Warnings"), "{report}");
+}
+
 #[test]
 fn a_diverged_urdf_run_is_a_status_named_by_joint_and_exit_code_3() {
     let dir = TempDir::new("tiago", "diverged");

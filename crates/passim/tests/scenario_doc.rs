@@ -870,6 +870,21 @@ rate = 0.0
 start = 10.0
 scale = 1.0
 joints = { arm_2_joint = [{ amplitude = 2.0, frequency = 3.0, phase = 0.0, wave = "sin" }] }
+[actuators]
+limit = { "*" = "urdf", torso_lift_joint = 1000.0 }
+rate_limit = 1.0e4
+[friction]
+viscous = "urdf"
+coulomb = { "*" = 0.0, arm_1_joint = "urdf" }
+smoothing = 0.01
+[sensors]
+seed = 1
+noise_scale = 1.0
+noise_eta = 1e-4
+noise_v = 0.01
+counts_per_rev = 4096
+delay_samples = 1
+velocity_filter = 0.002
 "#
     .parse()
     .unwrap();
@@ -883,9 +898,31 @@ joints = { arm_2_joint = [{ amplitude = 2.0, frequency = 3.0, phase = 0.0, wave 
         .as_table_mut()
         .unwrap()
         .insert("payload".into(), Value::Boolean(true));
+    for key in ["actuators", "friction", "sensors"] {
+        runs[0].as_table_mut().unwrap().insert(key.into(), Value::Boolean(true));
+    }
     let apbc = runs[2]["controller"].as_table_mut().unwrap();
     apbc.insert("adapt_parameters".into(), Value::Boolean(true));
     apbc.insert("adapt_disturbance".into(), Value::Boolean(true));
+    let sigma: toml::Table = r#"r = { kind = "sigma", sigma = 0.01 }"#.parse().unwrap();
+    apbc.insert("robust".into(), sigma["r"].clone());
+    // One adaptive run per kind of robust adaptation (runs 8 to 11).
+    let template = runs[2].clone();
+    for robust in [
+        r#"{ kind = "sigma", sigma = 0.05 }"#,
+        r#"{ kind = "e-mod", sigma = 0.05 }"#,
+        r#"{ kind = "dead-zone", width = 0.1 }"#,
+        r#"{ kind = "projection", lower = -1.0, upper = { "*" = 1.0, "arm_7_link.m" = 2.0 } }"#,
+    ] {
+        let mut run = template.clone();
+        let r: toml::Table = format!("r = {robust}").parse().unwrap();
+        run["controller"]
+            .as_table_mut()
+            .unwrap()
+            .insert("robust".into(), r["r"].clone());
+        run.as_table_mut().unwrap()["name"] = Value::String(format!("apbc-{}", runs.len()));
+        runs.push(run);
+    }
     Value::Table(t)
 }
 
@@ -927,6 +964,29 @@ fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
             Some("computed-torque"),
         ),
         (vec![k("report")], "report", None),
+        (vec![k("actuators")], "actuators", None),
+        (vec![k("friction")], "friction", None),
+        (vec![k("sensors")], "sensors", None),
+        (
+            vec![k("run"), Seg::Index(8), k("controller"), k("robust")],
+            "run[].controller.robust",
+            None,
+        ),
+        (
+            vec![k("run"), Seg::Index(9), k("controller"), k("robust")],
+            "run[].controller.robust",
+            None,
+        ),
+        (
+            vec![k("run"), Seg::Index(10), k("controller"), k("robust")],
+            "run[].controller.robust",
+            None,
+        ),
+        (
+            vec![k("run"), Seg::Index(11), k("controller"), k("robust")],
+            "run[].controller.robust",
+            None,
+        ),
     ];
     let mut problems = Vec::new();
     let mut documented: BTreeMap<TableId, BTreeSet<String>> = BTreeMap::new();
@@ -974,6 +1034,13 @@ fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
         })
         .or_default()
         .insert("type".into());
+    documented
+        .entry(TableId {
+            path: "run[].controller.robust".into(),
+            tag: None,
+        })
+        .or_default()
+        .insert("kind".into());
     for sec in &secs {
         if sec.tables.is_empty() {
             continue;

@@ -92,7 +92,12 @@ impl DriftObserver {
 }
 
 impl DriftObserver {
-    /// One record at `t` with `‖α̂‖`, `‖τ̂_p‖` (where the run has them) and `‖e‖`.
+    /// One record at `t` with `‖α̂‖`, `‖τ̂_p‖` (where the run has them) and `‖e‖`, for a
+    /// reader that takes the norms itself (over the adapted parameters only, say).
+    pub fn observe_norms(&mut self, t: f64, alpha_hat: Option<f64>, tau_hat: Option<f64>, error: f64) {
+        self.add(t, alpha_hat, tau_hat, error);
+    }
+
     fn add(&mut self, t: f64, alpha_hat: Option<f64>, tau_hat: Option<f64>, error: f64) {
         let fmax = |m: f64, x: f64| if m.is_nan() || x > m { x } else { m };
         if let Some(n) = alpha_hat {
