@@ -70,6 +70,33 @@ pub fn default_figures(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Vec<Figure>
     out
 }
 
+/// Colours of the second, third, … run of one controller in a figure (the first has the
+/// controller's colour), so that runs of one controller with different settings (a robust
+/// adaptation, say) stay apart.
+const REPEAT_COLORS: [RGBColor; 6] = [
+    RGBColor(214, 39, 40),
+    RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+];
+
+/// The colour of run `i` in figure `f`: its controller's, or for a repeated controller one of
+/// [`REPEAT_COLORS`].
+fn run_color(f: &Figure, runs: &[UrdfRunResult], i: usize) -> RGBColor {
+    let same = f
+        .runs
+        .iter()
+        .take_while(|&&j| j != i)
+        .filter(|&&j| runs[j].controller == runs[i].controller)
+        .count();
+    match same {
+        0 => controller_color(runs[i].controller),
+        k => REPEAT_COLORS[(k - 1) % REPEAT_COLORS.len()],
+    }
+}
+
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
@@ -98,7 +125,7 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
         let mut x = 20;
         for &i in &f.runs {
             let r = &runs[i];
-            let c = controller_color(r.controller);
+            let c = run_color(f, runs, i);
             legend
                 .draw(&PathElement::new(vec![(x, 22), (x + 40, 22)], c.stroke_width(3)))
                 .map_err(de)?;
@@ -171,7 +198,7 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
             }
             for &i in &f.runs {
                 let r = &runs[i];
-                let c = controller_color(r.controller);
+                let c = run_color(f, runs, i);
                 chart
                     .draw_series(LineSeries::new(
                         r.records

@@ -2,9 +2,10 @@
 //! Coulomb `f_c sign(v)`, the sign smoothed as `tanh(v / v_s)` so that the right-hand side
 //! stays smooth for the integrator. The smoothing makes the Coulomb term a steep viscous
 //! law of slope `f_c / v_s` near rest: a fixed-step integrator needs
-//! `h · f_c / (v_s · d_min) ≲ 2.8` (RK4's real stability bound, `d_min` the smallest
-//! inertia a coordinate has) or the rates oscillate; such a run grows until the divergence
-//! checks stop it, and is reported, not hidden.
+//! `h · (b + f_c / v_s) / m_i ≲ 2.785` (RK4's real stability bound, `m_i` the inertia
+//! coordinate `i` shows) or the rates oscillate; such a run grows until the divergence
+//! checks stop it, and is reported, not hidden. Scenarios warn about such a law when they
+//! load ([`crate::stiff_friction`]).
 //!
 //! Written over slices, so it applies to any number of coordinates.
 
