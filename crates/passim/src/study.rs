@@ -8,5 +8,6 @@ pub(crate) mod scenario;
 pub(crate) mod settling;
 pub(crate) mod sweep;
 pub mod table;
+pub(crate) mod urdf_realism;
 pub(crate) mod urdf_scenario;
 pub(crate) mod urdf_sweep;
