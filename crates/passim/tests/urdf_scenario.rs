@@ -132,6 +132,8 @@ fn tiago_with_payload(link: &str, point: [f64; 3]) -> Result<UrdfScenario, passi
 }
 
 #[test]
+// The joints' rpy as the URDF writes them (1.57079632679, not π/2).
+#[allow(clippy::approx_constant)]
 fn a_payload_on_a_link_merged_by_fixed_joints_is_the_same_payload_on_its_body() {
     use passim::nalgebra::Vector3;
     use passim::urdf::rpy_matrix;
