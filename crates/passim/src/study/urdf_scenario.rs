@@ -822,13 +822,13 @@ impl UrdfScenario {
                     s.kd1 = joints(kd1);
                     s.gamma_d = joints(gamma_d);
                     let params: Vec<String> = BODY_PARAM_NAMES.iter().map(|p| p.to_string()).collect();
-                    let per_param = s
-                        .gamma_alpha
-                        .resolve(&params, &self.source, "gamma_alpha", None)
-                        .expect("validated when loaded");
-                    s.gamma_alpha = by_name(&params, per_param);
+                    if let Ok(per_param) = s.gamma_alpha.resolve(&params, &self.source, "gamma_alpha", None) {
+                        s.gamma_alpha = by_name(&params, per_param);
+                    }
                 }
-                _ => unreachable!("each controller is resolved from its own spec"),
+                // A scenario whose fields were changed after loading so that a run's
+                // controller no longer fits its spec: that spec stays as written.
+                _ => {}
             }
         }
         f
