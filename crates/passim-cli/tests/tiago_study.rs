@@ -335,6 +335,7 @@ fn a_tiago_run_with_limits_friction_and_sensors_logs_commands_saturation_and_war
         &dir,
         &short_tiago(0.2, 0.1, |t| {
             t["simulation"]["sample_period"] = 0.001.into();
+            t.remove("report");
             let runs = t["run"].as_array_mut().unwrap();
             runs.truncate(2);
             let r = runs[1].as_table_mut().unwrap();
