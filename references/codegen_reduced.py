@@ -14,6 +14,7 @@ Emitted Rust functions (geometry and alpha stay run-time inputs, nothing is bake
   inverse_dynamics_<model>(trig, geom, alpha, v, w, a) -> D a + F(v) w + N   PBC, CT
   regressor_<model>(trig, geom, v, w, a) -> Y with Y alpha = D a + F(v) w + N   APBC
   reduced_<model>(trig, geom, alpha, v) -> (D, F, N)
+and the lane-generic variants of the first three in crates/passim/src/sim/lanes/generated_lanes.rs,
 with sympy's common-subexpression elimination. Run from the repository root:
   python references/codegen_reduced.py && cargo fmt
 """
@@ -132,15 +133,41 @@ def rust(e):
     return RustPrinter().doprint(e)
 
 
-def emit(name, doc, args, ret_ty, outputs, ret_expr):
-    """A Rust function computing `outputs` (list of (var, expr)) with CSE."""
+# The lane-generic variant of each function (`generated_lanes.rs`): the same text over
+# `Lanes<L>` (one independent evaluation per lane, element-wise IEEE operations), so that
+# every lane computes exactly the bits of the scalar function.
+LANE_TYPES = [
+    ("trig: &ArmTrig", "trig: &LaneTrig<L>"),
+    ("geom: &Geometry", "geom: &LaneGeometry<L>"),
+    ("alpha: &Alpha", "alpha: &[Lanes<L>; N_ALPHA]"),
+    ("v: &Vector4", "v: &[Lanes<L>; 4]"),
+    ("w: &Vector4", "w: &[Lanes<L>; 4]"),
+    ("acc: &Vector4", "acc: &[Lanes<L>; 4]"),
+]
+
+
+def lane_args(args):
+    for a, b in LANE_TYPES:
+        args = args.replace(a, b)
+    return args
+
+
+def emit(name, doc, args, ret_ty, outputs, ret_expr, lanes=False):
+    """A Rust function computing `outputs` (list of (var, expr)) with CSE; with `lanes`,
+    its lane-generic variant (`args` and `ret_ty` already in lane types)."""
     names = [n for n, _ in outputs]
     exprs = [e for _, e in outputs]
     repl, red = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
-    lines = [f"/// {doc}", "#[inline]", "#[allow(clippy::all, unused_variables, unused_parens)]"]
-    lines.append(f"pub(crate) fn {name}({args}) -> {ret_ty} {{")
-    lines.append("    let ArmTrig { s1, c1, s2, c2 } = *trig;")
-    lines.append("    let Geometry { r, d: dh, l1, l2, g } = *geom;")
+    lines = [f"/// {doc}", "#[inline(always)]" if lanes else "#[inline]"]
+    lines.append("#[allow(clippy::all, unused_variables, unused_parens)]")
+    if lanes:
+        lines.append(f"pub(crate) fn {name}<const L: usize>({lane_args(args)}) -> {ret_ty} {{")
+        lines.append("    let LaneTrig { s1, c1, s2, c2 } = *trig;")
+        lines.append("    let LaneGeometry { r, d: dh, l1, l2, g } = *geom;")
+    else:
+        lines.append(f"pub(crate) fn {name}({args}) -> {ret_ty} {{")
+        lines.append("    let ArmTrig { s1, c1, s2, c2 } = *trig;")
+        lines.append("    let Geometry { r, d: dh, l1, l2, g } = *geom;")
     free = set().union(*[sp.sympify(e).free_symbols for e in exprs])
     for vecname, syms in (("alpha", alpha), ("v", v), ("w", w), ("acc", acc)):
         used = [str(z) for z in syms if z in free]
@@ -158,6 +185,70 @@ def emit(name, doc, args, ret_ty, outputs, ret_expr):
 
 def unpack_prelude():
     return ""
+
+
+def lane(names):
+    """Lane values of the outputs `names` (constant outputs are splatted)."""
+    return ", ".join(f"Lanes::from({n})" for n in names)
+
+
+def lane_code(model):
+    """The lane-generic plant and control-law functions of `model`."""
+    parts = reduced_parts(model)
+    Dt = sum((alpha[k] * parts[k][0] for k in range(7)), sp.zeros(4, 4))
+    Ft = sum((alpha[k] * parts[k][1] for k in range(7)), sp.zeros(4, 4))
+    Nt = sum((alpha[k] * parts[k][2] for k in range(7)), sp.zeros(4, 1))
+    vec = lambda V, p: [(f"{p}{i}", V[i]) for i in range(4)]
+    ctx = "trig: &ArmTrig, geom: &Geometry"
+    lt = "Lanes<L>"
+    out = []
+    h = Ft * v + Nt
+    dd = [(f"d{i}{j}", Dt[i, j]) for i in range(4) for j in range(i, 4)]
+    rows = [[f"d{min(i, j)}{max(i, j)}" for j in range(4)] for i in range(4)]
+    out.append(
+        emit(
+            f"mass_and_bias_{model}",
+            f"Lane-wise `mass_and_bias_{model}` of `generated.rs`.",
+            f"{ctx}, alpha: &Alpha, v: &Vector4",
+            f"([[{lt}; 4]; 4], [{lt}; 4])",
+            dd + vec(h, "h"),
+            "(["
+            + ", ".join("[" + lane(r) + "]" for r in rows)
+            + "], ["
+            + lane([f"h{i}" for i in range(4)])
+            + "])",
+            lanes=True,
+        )
+    )
+    tau = Dt * acc + Ft * w + Nt
+    out.append(
+        emit(
+            f"inverse_dynamics_{model}",
+            f"Lane-wise `inverse_dynamics_{model}` of `generated.rs`.",
+            f"{ctx}, alpha: &Alpha, v: &Vector4, w: &Vector4, acc: &Vector4",
+            f"[{lt}; 4]",
+            vec(tau, "t"),
+            "[" + lane([f"t{i}" for i in range(4)]) + "]",
+            lanes=True,
+        )
+    )
+    ys = []
+    for k in range(7):
+        col = parts[k][0] * acc + parts[k][1] * w + parts[k][2]
+        for i in range(4):
+            ys.append((f"y{i}{k}", col[i]))
+    out.append(
+        emit(
+            f"regressor_{model}",
+            f"Lane-wise `regressor_{model}` of `generated.rs` (row `i` is `Y[i][·]`).",
+            f"{ctx}, v: &Vector4, w: &Vector4, acc: &Vector4",
+            f"[[{lt}; N_ALPHA]; 4]",
+            ys,
+            "[" + ", ".join("[" + lane([f"y{i}{k}" for k in range(7)]) + "]" for i in range(4)) + "]",
+            lanes=True,
+        )
+    )
+    return out
 
 
 def model_code(model):
@@ -250,6 +341,22 @@ use crate::{Alpha, Geometry};
     text = text.replace("alpha[", "alpha[")
     with open("crates/passim/src/model/generated.rs", "w") as f:
         f.write(text)
+    lane_header = '''//! Lane-generic closed-form dynamics of both models, GENERATED by
+//! `references/codegen_reduced.py` from the same expressions as `model/generated.rs`.
+//! Do not edit by hand: change the script and rerun it.
+//!
+//! Each function is its scalar namesake over [`Lanes`]: the same operations in the same
+//! order on every lane, so lane `i` of the result has exactly the bits of the scalar
+//! function at lane `i` of the inputs (tested in `sim/lanes/tests.rs`).
+
+use crate::sim::lanes::lane::{LaneGeometry, LaneTrig, Lanes};
+use crate::N_ALPHA;
+'''
+    body = []
+    for m in ("paper", "rigid"):
+        body += lane_code(m)
+    with open("crates/passim/src/sim/lanes/generated_lanes.rs", "w") as f:
+        f.write(lane_header + "\n" + "\n\n".join(body) + "\n")
 
 
 if __name__ == "__main__":

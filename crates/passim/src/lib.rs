@@ -117,6 +117,7 @@ pub use study::settling::{Settling, SettlingObserver};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 
 pub(crate) use model::trig::sin_cos;
+pub use sim::lanes::{batchable, simulate_runs, unbatched_keys, LaneWidth};
 pub use sim::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};
 
 /// Re-export of the linear algebra crate used in every signature.

@@ -3,6 +3,7 @@
 
 pub(crate) mod inputs;
 pub mod integrate;
+pub(crate) mod lanes;
 pub(crate) mod reference;
 pub(crate) mod signal;
 pub(crate) mod simulate;

@@ -11,25 +11,31 @@
 
 // The constants are fdlibm's, as published (more digits than an f64 holds).
 #![allow(clippy::excessive_precision)]
+// Shared with the lane-wise version (`sim/lanes/lane.rs`), which must give the same bits.
+#![allow(missing_docs)]
 
-const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0; // first 33 bits of π/2
-const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // π/2 − PIO2_1
-const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
-const LIMIT: f64 = 1_647_099.0; // 2²⁰ · π/2: n stays exact in the reduction
+pub(crate) const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0; // first 33 bits of π/2
+pub(crate) const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // π/2 − PIO2_1
+pub(crate) const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
+pub(crate) const LIMIT: f64 = 1_647_099.0; // 2²⁰ · π/2: n stays exact in the reduction
 
-const S1: f64 = -1.666_666_666_666_663_243_48e-1;
-const S2: f64 = 8.333_333_333_322_489_461_24e-3;
-const S3: f64 = -1.984_126_982_985_794_931_34e-4;
-const S4: f64 = 2.755_731_370_707_006_767_89e-6;
-const S5: f64 = -2.505_076_025_340_686_341_95e-8;
-const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+/// Round to nearest by the 1.5·2⁵² trick: `f64::round` is a library call on baseline
+/// x86-64, `(x + SHIFT) − SHIFT` is two additions (exact for |x| < 2⁵¹).
+pub(crate) const SHIFT: f64 = 6_755_399_441_055_744.0;
 
-const C1: f64 = 4.166_666_666_666_660_190_37e-2;
-const C2: f64 = -1.388_888_888_887_410_957_49e-3;
-const C3: f64 = 2.480_158_728_947_672_941_78e-5;
-const C4: f64 = -2.755_731_435_139_066_330_35e-7;
-const C5: f64 = 2.087_572_321_298_174_827_90e-9;
-const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+pub(crate) const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+pub(crate) const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+pub(crate) const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+pub(crate) const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+pub(crate) const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+pub(crate) const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+
+pub(crate) const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+pub(crate) const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+pub(crate) const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+pub(crate) const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+pub(crate) const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+pub(crate) const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
 #[inline(always)]
 fn kernel_sin(x: f64) -> f64 {
@@ -53,9 +59,6 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() >= LIMIT {
         return x.sin_cos();
     }
-    // Round to nearest by the 1.5·2⁵² trick: `f64::round` is a library call on baseline
-    // x86-64, this is two additions (exact for |x·2/π| < 2⁵¹).
-    const SHIFT: f64 = 6_755_399_441_055_744.0;
     let n = (x * INV_PIO2 + SHIFT) - SHIFT;
     let y = (x - n * PIO2_1) - n * PIO2_1T;
     let (s, c) = (kernel_sin(y), kernel_cos(y));

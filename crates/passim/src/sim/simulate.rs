@@ -15,8 +15,8 @@ use crate::{
     solve_spd, Alpha, ArmTrig, MobileManipulator, ParameterPerturbation, Reference, TorqueDisturbance, Vector4, Vector5,
 };
 
-const EFFORT: usize = 10;
-const CTRL: usize = 11;
+pub(crate) const EFFORT: usize = 10;
+pub(crate) const CTRL: usize = 11;
 /// Dimension of the closed-loop state.
 pub const STATE_DIM: usize = CTRL + MAX_CONTROLLER_STATES;
 /// The closed-loop state vector.
@@ -55,7 +55,7 @@ impl Plant {
     }
 
     /// Times where an input switches on (`NaN` where there is none).
-    fn breakpoints(&self) -> [f64; 2] {
+    pub(crate) fn breakpoints(&self) -> [f64; 2] {
         [
             self.disturbance.as_ref().map_or(f64::NAN, |d| d.start),
             self.perturbation.as_ref().map_or(f64::NAN, |p| p.start),
@@ -308,10 +308,11 @@ pub struct Outcome {
     pub steps: usize,
 }
 
+/// The controller's output held over a sample period.
 #[derive(Clone, Copy)]
-struct Held {
-    tau: Vector4,
-    z_dot: [f64; MAX_CONTROLLER_STATES],
+pub(crate) struct Held {
+    pub(crate) tau: Vector4,
+    pub(crate) z_dot: [f64; MAX_CONTROLLER_STATES],
 }
 
 /// A closed-loop simulation of one controller on one plant.
@@ -352,7 +353,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     }
 
     #[inline]
-    fn input(&self, t: f64, x: &State, ts: &TimeSample) -> ControlInput<'_> {
+    pub(crate) fn input(&self, t: f64, x: &State, ts: &TimeSample) -> ControlInput<'_> {
         let robot = &self.plant.robot;
         let theta = robot.heading(
             self.initial.q[2],
@@ -372,7 +373,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     }
 
     #[inline]
-    fn control(&self, input: &ControlInput<'_>, x: &State) -> Held {
+    pub(crate) fn control(&self, input: &ControlInput<'_>, x: &State) -> Held {
         let n = self.controller.n_states();
         let mut z_dot = [0.0; MAX_CONTROLLER_STATES];
         let tau = self
@@ -415,7 +416,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
         self.rhs(t, x, None, &inputs.at(t))
     }
 
-    fn record(&self, t: f64, x: &State, held: Option<&Held>, ts: &TimeSample) -> Record {
+    pub(crate) fn record(&self, t: f64, x: &State, held: Option<&Held>, ts: &TimeSample) -> Record {
         let u = &self.input(t, x, ts);
         let tau = match held {
             Some(h) => h.tau,
@@ -471,7 +472,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     /// The first fault of the state `x` at an instant whose reference is `eta_d`: a
     /// non-finite number, or a rate or tracking error beyond the bound (see [`Bounded`]).
     #[inline]
-    fn fault(&self, x: &State, eta_d: &Vector4) -> Option<DivergenceReason> {
+    pub(crate) fn fault(&self, x: &State, eta_d: &Vector4) -> Option<DivergenceReason> {
         if x.iter().any(|v| !v.is_finite()) {
             return Some(DivergenceReason::NonFinite);
         }
@@ -673,7 +674,8 @@ mod tests {
 
     #[test]
     fn only_rates_and_tracking_errors_are_bounded() {
-        let mut sc = crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
+        let mut sc =
+            crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
         sc.simulation.divergence_bound = 10.0;
         let plant = sc.plant(&sc.runs[0]);
         let sim = sc.simulation(0, &plant);

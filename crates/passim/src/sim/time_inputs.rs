@@ -21,11 +21,11 @@ enum Target {
 }
 
 #[derive(Clone, Copy, Debug)]
-struct Term {
-    osc: u8,
-    index: u8,
-    amplitude: f64,
-    cos: bool,
+pub(crate) struct Term {
+    pub(crate) osc: u8,
+    pub(crate) index: u8,
+    pub(crate) amplitude: f64,
+    pub(crate) cos: bool,
 }
 
 impl Term {
@@ -40,10 +40,10 @@ impl Term {
 /// target adds its harmonics in the order of the scenario file); oscillator `i` owns
 /// `terms[ends[i - 1]..ends[i]]`.
 #[derive(Clone, Copy, Debug)]
-struct Terms {
-    terms: [Term; MAX_HARMONICS],
-    len: usize,
-    ends: [u8; MAX_HARMONICS],
+pub(crate) struct Terms {
+    pub(crate) terms: [Term; MAX_HARMONICS],
+    pub(crate) len: usize,
+    pub(crate) ends: [u8; MAX_HARMONICS],
 }
 
 impl Terms {
@@ -67,7 +67,7 @@ impl Terms {
 
     /// The terms of oscillator `i`.
     #[inline]
-    fn of(&self, i: usize) -> &[Term] {
+    pub(crate) fn of(&self, i: usize) -> &[Term] {
         let start = if i == 0 { 0 } else { self.ends[i - 1] as usize };
         &self.terms[start..self.ends[i] as usize]
     }
@@ -76,24 +76,24 @@ impl Terms {
 /// The time-dependent inputs of one run.
 #[derive(Clone, Copy, Debug)]
 pub struct TimeInputs {
-    osc: [(f64, f64); MAX_HARMONICS],
-    n_osc: usize,
+    pub(crate) osc: [(f64, f64); MAX_HARMONICS],
+    pub(crate) n_osc: usize,
     /// Whether oscillator `i` feeds the reference, the disturbance, the perturbation (a
     /// cache of which term lists hold it, so that the hot loop tests three booleans): an
     /// oscillator whose signals are all off is not evaluated.
-    feeds: [[bool; 3]; MAX_HARMONICS],
-    reference_terms: Terms,
-    disturbance_terms: Terms,
-    alpha_terms: Terms,
-    offsets: [f64; 2],
-    rates: [f64; 2],
-    wheel_rates: [f64; 2],
-    dist_start: f64,
-    dist_scale: f64,
-    has_dist: bool,
-    pert_start: f64,
-    has_pert: bool,
-    alpha: Alpha,
+    pub(crate) feeds: [[bool; 3]; MAX_HARMONICS],
+    pub(crate) reference_terms: Terms,
+    pub(crate) disturbance_terms: Terms,
+    pub(crate) alpha_terms: Terms,
+    pub(crate) offsets: [f64; 2],
+    pub(crate) rates: [f64; 2],
+    pub(crate) wheel_rates: [f64; 2],
+    pub(crate) dist_start: f64,
+    pub(crate) dist_scale: f64,
+    pub(crate) has_dist: bool,
+    pub(crate) pert_start: f64,
+    pub(crate) has_pert: bool,
+    pub(crate) alpha: Alpha,
 }
 
 /// The inputs at one instant.

@@ -88,7 +88,8 @@ mod tests {
 
     #[test]
     fn every_controller_has_one_value_per_column() {
-        let mut sc = crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
+        let mut sc =
+            crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
         sc.simulation.horizon = 0.05;
         for i in 0..sc.runs.len() {
             let mut records = Vec::new();
@@ -107,7 +108,8 @@ mod tests {
 
     #[test]
     fn adaptive_runs_carry_their_estimates() {
-        let mut sc = crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
+        let mut sc =
+            crate::Scenario::from_toml(include_str!("../../../../scenarios/paper.toml"), "paper.toml").unwrap();
         sc.simulation.horizon = 0.02;
         let i = sc.run_index("apbc-nominal").unwrap();
         let mut records = Vec::new();

@@ -1,0 +1,352 @@
+//! Lane-batched simulation: up to 8 independent runs of the paper's models advanced
+//! together, one per SIMD lane, with exactly the operations of the scalar loop
+//! ([`crate::Simulation::run`]), so that every lane's outcome, records and step points
+//! are bit for bit those of the scalar loop.
+//!
+//! | file | job |
+//! |---|---|
+//! | `lane.rs` | the lane type, lane-wise `sin_cos` |
+//! | `generated_lanes.rs` | `D`, `h`, the inverse dynamics, the regressor (generated) |
+//! | `solve.rs` | the `LDLᵀ` solve |
+//! | `time_inputs.rs` | references, disturbances and perturbations |
+//! | `control.rs` | PID, PBC, adaptive PBC, computed torque |
+//! | `kernel.rs` | the RK4 loop, divergence masking |
+//!
+//! Which runs are batched is decided per run by [`batchable`], an explicit allow-list
+//! (anything it does not know runs on the scalar loop); [`simulate_runs`] is the entry
+//! point, [`LaneWidth`] selects the kernel (baseline x86-64 with 2 lanes, AVX2 with 4,
+//! AVX-512 with 8, picked at run time from the CPU's features).
+
+pub(crate) mod control;
+pub(crate) mod generated_lanes;
+pub(crate) mod kernel;
+pub(crate) mod lane;
+pub(crate) mod solve;
+#[cfg(test)]
+mod tests;
+pub(crate) mod time_inputs;
+
+use crate::{AnyController, Observer, Outcome, Scenario, Simulation};
+use kernel::{run_batch, Grid};
+
+/// How many runs the batched kernel advances together (and for which instruction set).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum LaneWidth {
+    /// No batching: every run on the scalar loop.
+    Scalar,
+    /// 2 lanes (SSE2, the baseline x86-64 target).
+    Two,
+    /// 4 lanes (AVX2 where the CPU has it).
+    Four,
+    /// 8 lanes (AVX-512 where the CPU has it).
+    Eight,
+}
+
+impl LaneWidth {
+    /// The widest kernel this CPU runs: 8 lanes with AVX-512F, 4 with AVX2, else 2.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return Self::Eight;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Self::Four;
+            }
+        }
+        Self::Two
+    }
+
+    /// Parses `scalar`, `2`, `4` or `8` (the values of `PASSIM_SIMD`).
+    pub fn parse(text: &str) -> Option<Self> {
+        match text {
+            "scalar" => Some(Self::Scalar),
+            "2" => Some(Self::Two),
+            "4" => Some(Self::Four),
+            "8" => Some(Self::Eight),
+            _ => None,
+        }
+    }
+
+    /// Number of lanes (1 for [`Self::Scalar`]).
+    pub fn lanes(self) -> usize {
+        match self {
+            Self::Scalar => 1,
+            Self::Two => 2,
+            Self::Four => 4,
+            Self::Eight => 8,
+        }
+    }
+
+    /// The instruction set its kernel uses on this CPU.
+    pub fn instruction_set(self) -> &'static str {
+        match self {
+            Self::Scalar => "scalar",
+            Self::Two => "x86-64 baseline",
+            Self::Four if has_avx2() => "AVX2",
+            Self::Eight if has_avx512() => "AVX-512",
+            Self::Eight if has_avx2() => "AVX2",
+            Self::Four | Self::Eight => "x86-64 baseline",
+        }
+    }
+}
+
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+fn has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The scenario keys the batched kernel implements (dotted TOML paths, `[]` for any
+/// array index; `*` below a key for anything under it). A run whose scenario has any
+/// other key — an option added after this list — runs on the scalar loop.
+const ALLOWED_KEYS: &[&str] = &[
+    "name",
+    "description",
+    "model.name",
+    "model.params.*",
+    "plant.*",
+    "initial.q",
+    "initial.wheels",
+    "initial.v",
+    "reference.base.speed",
+    "reference.base.yaw_rate",
+    "reference.base.heading0",
+    "reference.theta_1.offset",
+    "reference.theta_1.rate",
+    "reference.theta_1.harmonics[].amplitude",
+    "reference.theta_1.harmonics[].frequency",
+    "reference.theta_1.harmonics[].phase",
+    "reference.theta_1.harmonics[].wave",
+    "reference.theta_2.offset",
+    "reference.theta_2.rate",
+    "reference.theta_2.harmonics[].amplitude",
+    "reference.theta_2.harmonics[].frequency",
+    "reference.theta_2.harmonics[].phase",
+    "reference.theta_2.harmonics[].wave",
+    "disturbance.start",
+    "disturbance.scale",
+    "disturbance.*[].amplitude",
+    "disturbance.*[].frequency",
+    "disturbance.*[].phase",
+    "disturbance.*[].wave",
+    "perturbation.start",
+    "perturbation.*[].amplitude",
+    "perturbation.*[].frequency",
+    "perturbation.*[].phase",
+    "perturbation.*[].wave",
+    "simulation.horizon",
+    "simulation.step",
+    "simulation.output_interval",
+    "simulation.integrator",
+    "simulation.rtol",
+    "simulation.atol",
+    "simulation.sample_period",
+    "simulation.divergence_bound",
+    "metrics.*",
+    "figure.*",
+    "report.*",
+    "run[].name",
+    "run[].disturbance",
+    "run[].perturbation",
+    "run[].controller.type",
+    "run[].controller.kp",
+    "run[].controller.ki",
+    "run[].controller.kd",
+    "run[].controller.gamma",
+    "run[].controller.kd1",
+    "run[].controller.gamma_alpha",
+    "run[].controller.gamma_d",
+    "run[].controller.adapt_parameters",
+    "run[].controller.adapt_disturbance",
+];
+
+/// Whether `path` (with `[]` for indices) matches an allowed pattern.
+fn allowed(path: &str) -> bool {
+    ALLOWED_KEYS.iter().any(|p| match p.find('*') {
+        None => *p == path,
+        Some(star) => {
+            let (head, tail) = (&p[..star], &p[star + 1..]);
+            path.starts_with(head)
+                && path.ends_with(tail)
+                && path.len() >= head.len() + tail.len()
+                && (tail.is_empty() || !path[head.len()..path.len() - tail.len()].contains('.'))
+        }
+    })
+}
+
+/// The leaf key paths of a TOML value (`[]` for every array index; an array of numbers
+/// or strings is one leaf).
+fn leaf_paths(value: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+    match value {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                let p = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                leaf_paths(v, &p, out);
+            }
+        }
+        toml::Value::Array(a) if a.iter().any(|v| v.is_table()) => {
+            for v in a {
+                leaf_paths(v, &format!("{prefix}[]"), out);
+            }
+        }
+        _ => out.push(prefix.to_string()),
+    }
+}
+
+/// The keys of `scenario` that are not on the batched kernel's allow-list (empty when it
+/// covers them all).
+pub fn unbatched_keys(scenario: &Scenario) -> Vec<String> {
+    let Ok(value) = toml::Value::try_from(scenario) else {
+        return vec!["(scenario not representable as TOML)".into()];
+    };
+    let mut paths = Vec::new();
+    leaf_paths(&value, "", &mut paths);
+    paths.retain(|p| !allowed(p));
+    paths
+}
+
+/// Whether run `index` of `scenario` runs on the batched kernel: every key of the
+/// scenario is on the allow-list, the integrator is RK4, and the controller is one the
+/// kernel implements (all four today).
+pub fn batchable(scenario: &Scenario, index: usize) -> bool {
+    index < scenario.runs.len()
+        && scenario.simulation.integrator == crate::IntegratorName::Rk4
+        && covered_controller(&scenario.runs[index].controller)
+        && unbatched_keys(scenario).is_empty()
+}
+
+fn covered_controller(c: &AnyController) -> bool {
+    matches!(
+        c,
+        AnyController::Pid(_) | AnyController::Pbc(_) | AnyController::Apbc(_) | AnyController::ComputedTorque(_)
+    )
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_avx2<const L: usize, O: Observer>(
+    sims: &[&Simulation<'_, AnyController>],
+    grid: &Grid,
+    observers: &mut [&mut O],
+) -> Option<Vec<Outcome>> {
+    run_batch::<L, O>(sims, grid, observers)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn run_avx512<const L: usize, O: Observer>(
+    sims: &[&Simulation<'_, AnyController>],
+    grid: &Grid,
+    observers: &mut [&mut O],
+) -> Option<Vec<Outcome>> {
+    run_batch::<L, O>(sims, grid, observers)
+}
+
+/// One batch on the kernel of `width`.
+// The only unsafe code of the crate: calling a `#[target_feature]` function, each call
+// guarded by the run-time check of that very feature.
+#[allow(unsafe_code)]
+fn dispatch<O: Observer>(
+    width: LaneWidth,
+    sims: &[&Simulation<'_, AnyController>],
+    grid: &Grid,
+    observers: &mut [&mut O],
+) -> Option<Vec<Outcome>> {
+    match width {
+        LaneWidth::Scalar => None,
+        LaneWidth::Two => run_batch::<2, O>(sims, grid, observers),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX2 (checked just before).
+        LaneWidth::Four if has_avx2() => unsafe { run_avx2::<4, O>(sims, grid, observers) },
+        LaneWidth::Four => run_batch::<4, O>(sims, grid, observers),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX-512F (checked just before).
+        LaneWidth::Eight if has_avx512() => unsafe { run_avx512::<8, O>(sims, grid, observers) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU has AVX2 (checked just before).
+        LaneWidth::Eight if has_avx2() => unsafe { run_avx2::<8, O>(sims, grid, observers) },
+        LaneWidth::Eight => run_batch::<8, O>(sims, grid, observers),
+    }
+}
+
+/// Simulates run `runs[j].1` of scenario `runs[j].0` into `observers[j]`, for every `j`,
+/// and returns the outcomes in that order: what [`Scenario::simulate`] of each gives, bit
+/// for bit, whatever `width`. Runs that [`batchable`] accepts and that share a time grid,
+/// a model and a controller kind go through the batched kernel `width.lanes()` at a time
+/// (in their order); the others run one by one on the scalar loop.
+///
+/// # Panics
+/// As [`Scenario::simulate`]: for a run index out of range, or a scenario changed after
+/// validation to hold more than [`crate::MAX_HARMONICS`] harmonics.
+pub fn simulate_runs<O: Observer>(width: LaneWidth, runs: &[(&Scenario, usize)], observers: &mut [O]) -> Vec<Outcome> {
+    assert_eq!(runs.len(), observers.len(), "one observer per run");
+    let plants: Vec<_> = runs.iter().map(|(sc, i)| sc.plant(&sc.runs[*i])).collect();
+    let sims: Vec<_> = runs
+        .iter()
+        .zip(&plants)
+        .map(|((sc, i), p)| sc.simulation(*i, p))
+        .collect();
+    let mut outcomes: Vec<Option<Outcome>> = vec![None; runs.len()];
+    let mut refs: Vec<Option<&mut O>> = observers.iter_mut().map(Some).collect();
+    let lanes = width.lanes();
+    if lanes > 1 {
+        // Groups of batchable runs with the same grid, model and controller kind, in order.
+        let mut groups: Vec<(Grid, crate::ModelKind, &'static str, Vec<usize>)> = Vec::new();
+        for (j, ((sc, i), sim)) in runs.iter().zip(&sims).enumerate() {
+            if !batchable(sc, *i) {
+                continue;
+            }
+            let Some(grid) = Grid::of(sim) else { continue };
+            let key = (grid, sim.plant.robot.kind, crate::Controller::name(sim.controller));
+            match groups.iter_mut().find(|g| (g.0, g.1, g.2) == key && g.3.len() < lanes) {
+                Some(g) => g.3.push(j),
+                None => groups.push((key.0, key.1, key.2, vec![j])),
+            }
+        }
+        for (grid, _, _, members) in groups {
+            let batch: Vec<_> = members.iter().map(|&j| &sims[j]).collect();
+            let mut obs: Vec<&mut O> = members
+                .iter()
+                .map(|&j| refs[j].take().expect("one group per run"))
+                .collect();
+            let done = dispatch(width, &batch, &grid, &mut obs);
+            for (&j, o) in members.iter().zip(obs) {
+                refs[j] = Some(o);
+            }
+            if let Some(done) = done {
+                for (&j, o) in members.iter().zip(done) {
+                    outcomes[j] = Some(o);
+                }
+            }
+        }
+    }
+    for (j, slot) in outcomes.iter_mut().enumerate() {
+        if slot.is_none() {
+            let (sc, i) = runs[j];
+            *slot = Some(sc.simulate(i, refs[j].take().expect("not observed yet")));
+        }
+    }
+    outcomes.into_iter().map(|o| o.expect("every run simulated")).collect()
+}

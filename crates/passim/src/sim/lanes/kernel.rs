@@ -1,0 +1,376 @@
+//! The closed loop of `L` runs at once: [`Simulation::run`]'s fixed-step RK4 loop with
+//! every lane-independent quantity per lane.
+//!
+//! The hot path (right-hand side, RK4 stages, the divergence test) is lane-wise. What is
+//! rare or per run is scalar and exactly the scalar loop's code: the output records
+//! (built by [`Simulation::record`] from the lane's state), the metrics' step points (sent
+//! to each lane's own observer), and the reason of a fault (found by
+//! [`Simulation::fault`] once the lane-wise test has flagged a lane). A lane that
+//! diverges is reported as the scalar loop reports it and then masked: its state is
+//! reset to its initial value so that it stays finite, and nothing of it is observed.
+
+use crate::control::controller::MAX_CONTROLLER_STATES;
+use crate::sim::lanes::control::{LaneLaw, LaneModel};
+use crate::sim::lanes::lane::{sin_cos, LaneGeometry, LaneTrig, Lanes};
+use crate::sim::lanes::solve::solve_spd;
+use crate::sim::lanes::time_inputs::{LaneSample, LaneTimeInputs};
+use crate::sim::simulate::{Held, State, CTRL, EFFORT, STATE_DIM};
+use crate::{
+    AnyController, Controller, DivergenceReason, Method, Observer, Outcome, Simulation, Status, StepPoint, TimeInputs,
+    Vector4,
+};
+
+/// The state of `L` runs.
+type LaneState<const L: usize> = [Lanes<L>; STATE_DIM];
+
+/// What the fixed-step loop derives from the settings: lanes batched together share it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Grid {
+    h: u64,
+    n_steps: usize,
+    out_every: usize,
+    hold_every: Option<usize>,
+    breaks: [usize; 2],
+}
+
+impl Grid {
+    /// The grid of `sim`; `None` unless it is integrated by RK4.
+    pub(crate) fn of(sim: &Simulation<'_, AnyController>) -> Option<Self> {
+        let st = &sim.settings;
+        if st.method != Method::Rk4 {
+            return None;
+        }
+        let h = st.step;
+        Some(Self {
+            h: h.to_bits(),
+            n_steps: (st.horizon / h).round() as usize,
+            out_every: ((st.output_interval / h).round() as usize).max(1),
+            hold_every: st.sample_period.map(|p| ((p / h).round() as usize).max(1)),
+            breaks: sim.plant.breakpoints().map(|b| {
+                if b.is_finite() {
+                    (b / h).round() as usize
+                } else {
+                    usize::MAX
+                }
+            }),
+        })
+    }
+}
+
+/// The controller's output per lane, held over a sample period.
+#[derive(Clone, Copy)]
+struct LaneHeld<const L: usize> {
+    tau: [Lanes<L>; 4],
+    z_dot: [Lanes<L>; MAX_CONTROLLER_STATES],
+}
+
+/// Per-lane failure of a right-hand side evaluation.
+const OK: u8 = 0;
+const NON_FINITE: u8 = 1;
+const SINGULAR: u8 = 2;
+
+/// `L` closed loops sharing a [`Grid`], one controller kind and one model kind.
+struct Batch<'s, 'a, const L: usize> {
+    sims: [&'s Simulation<'a, AnyController>; L],
+    model: LaneModel<L>,
+    law: LaneLaw<L>,
+    n_ctrl: usize,
+    nominal: [Lanes<L>; crate::N_ALPHA],
+    theta0: Lanes<L>,
+    wheels0: [Lanes<L>; 2],
+    heading_gain: Lanes<L>,
+    half_r: Lanes<L>,
+    bound: Lanes<L>,
+    inputs: LaneTimeInputs<L>,
+    scalar_inputs: [TimeInputs; L],
+}
+
+fn by_lane<const L: usize>(f: impl Fn(usize) -> f64) -> Lanes<L> {
+    Lanes(std::array::from_fn(f))
+}
+
+impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
+    fn new(sims: [&'s Simulation<'a, AnyController>; L]) -> Option<Self> {
+        let kind = sims[0].plant.robot.kind;
+        if sims.iter().any(|s| s.plant.robot.kind != kind) {
+            return None;
+        }
+        let law = LaneLaw::new(sims.map(|s| s.controller))?;
+        let mut scalar_inputs = [TimeInputs::new(sims[0].plant, sims[0].reference).ok()?; L];
+        for (slot, s) in scalar_inputs.iter_mut().zip(&sims) {
+            *slot = TimeInputs::new(s.plant, s.reference).ok()?;
+        }
+        let geometry = sims.map(|s| s.plant.robot.geometry);
+        let n_ctrl = law.n_states();
+        if sims.iter().any(|s| s.controller.n_states() != n_ctrl) {
+            return None;
+        }
+        Some(Self {
+            model: LaneModel {
+                kind,
+                geometry: LaneGeometry::new(geometry),
+            },
+            law,
+            n_ctrl,
+            nominal: std::array::from_fn(|k| by_lane(|i| sims[i].nominal[k])),
+            theta0: by_lane(|i| sims[i].initial.q[2]),
+            wheels0: [
+                by_lane(|i| sims[i].initial.wheels[0]),
+                by_lane(|i| sims[i].initial.wheels[1]),
+            ],
+            // As `MobileManipulator::heading`: r / (2D), then times the wheel difference.
+            heading_gain: by_lane(|i| geometry[i].r / (2.0 * geometry[i].d)),
+            half_r: by_lane(|i| 0.5 * geometry[i].r),
+            bound: by_lane(|i| sims[i].settings.divergence_bound),
+            inputs: LaneTimeInputs::new(scalar_inputs),
+            scalar_inputs,
+            sims,
+        })
+    }
+
+    fn initial_state(&self) -> LaneState<L> {
+        let states = self.sims.map(|s| s.initial_state());
+        std::array::from_fn(|j| by_lane(|i| states[i][j]))
+    }
+
+    fn lane_state(x: &LaneState<L>, i: usize) -> State {
+        State::from_fn(|j, _| x[j].lane(i))
+    }
+
+    /// `heading, trig, η, v` of the state, as `Simulation::input`.
+    #[inline(always)]
+    fn input(&self, x: &LaneState<L>) -> (Lanes<L>, LaneTrig<L>, [Lanes<L>; 4], [Lanes<L>; 4]) {
+        let theta = self.theta0 + self.heading_gain * ((x[2] - self.wheels0[0]) - (x[3] - self.wheels0[1]));
+        (
+            theta,
+            LaneTrig::new(x[4], x[5]),
+            [x[2], x[3], x[4], x[5]],
+            [x[6], x[7], x[8], x[9]],
+        )
+    }
+
+    #[inline(always)]
+    fn control(&self, x: &LaneState<L>, ts: &LaneSample<L>) -> LaneHeld<L> {
+        let (_, trig, eta, v) = self.input(x);
+        let mut z_dot = [Lanes::splat(0.0); MAX_CONTROLLER_STATES];
+        let tau = self.law.control(
+            &self.model,
+            &self.nominal,
+            &trig,
+            &eta,
+            &v,
+            ts,
+            &x[CTRL..CTRL + self.n_ctrl],
+            &mut z_dot,
+        );
+        LaneHeld { tau, z_dot }
+    }
+
+    /// `Simulation::rhs_checked` per lane, with each lane's failure.
+    #[inline(always)]
+    fn rhs(&self, x: &LaneState<L>, held: Option<&LaneHeld<L>>, ts: &LaneSample<L>) -> (LaneState<L>, [u8; L]) {
+        let mut fail = [OK; L];
+        let dim = CTRL + self.n_ctrl;
+        for (i, f) in fail.iter_mut().enumerate() {
+            if x[..dim].iter().any(|v| !v.lane(i).is_finite()) {
+                *f = NON_FINITE;
+            }
+        }
+        let (theta, trig, _, v) = self.input(x);
+        let h = match held {
+            Some(h) => *h,
+            None => self.control(x, ts),
+        };
+        let (d, bias) = self.model.mass_and_bias(&trig, &v, &ts.alpha);
+        let rhs: [Lanes<L>; 4] = std::array::from_fn(|k| h.tau[k] + ts.dist[k] - bias[k]);
+        let (vdot, singular) = solve_spd(&d, &rhs);
+        for (f, s) in fail.iter_mut().zip(singular) {
+            if *f == OK && s {
+                *f = SINGULAR;
+            }
+        }
+        let speed = self.half_r * (v[0] + v[1]);
+        let (s, c) = sin_cos(theta);
+        let mut dx = [Lanes::splat(0.0); STATE_DIM];
+        dx[0] = speed * c;
+        dx[1] = speed * s;
+        for k in 0..4 {
+            dx[2 + k] = v[k];
+            dx[6 + k] = vdot[k];
+        }
+        // nalgebra's `norm_squared` of a 4-vector: (τ0² + τ2²) + (τ1² + τ3²).
+        let t = h.tau;
+        dx[EFFORT] = (t[0] * t[0] + t[2] * t[2]) + (t[1] * t[1] + t[3] * t[3]);
+        dx[CTRL..dim].copy_from_slice(&h.z_dot[..self.n_ctrl]);
+        (dx, fail)
+    }
+
+    /// Runs every lane to its end, into `observers[i]` for lane `i`.
+    #[inline(always)]
+    fn run<O: Observer>(&self, grid: &Grid, observers: &mut [&mut O]) -> [Outcome; L] {
+        let h = f64::from_bits(grid.h);
+        let dim = CTRL + self.n_ctrl;
+        let per_second = (1.0 / h).round();
+        let integer_rate = per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12;
+        let time = |k: usize| {
+            if integer_rate {
+                k as f64 / per_second
+            } else {
+                k as f64 * h
+            }
+        };
+        let initial = self.initial_state();
+        let mut x = initial;
+        let mut held: Option<LaneHeld<L>> = None;
+        let mut outcome: [Option<Outcome>; L] = [None; L];
+        let mut active = [true; L];
+        // Lanes past the number of runs repeat the last run: simulated, never reported.
+        for (i, a) in active.iter_mut().enumerate() {
+            *a = i < observers.len();
+        }
+        let mut ts = self.inputs.at(time(0));
+        for k in 0..=grid.n_steps {
+            let t = time(k);
+            if let Some(m) = grid.hold_every {
+                if k % m == 0 {
+                    held = Some(self.control(&x, &ts));
+                }
+            }
+            for i in (0..L).filter(|&i| active[i]) {
+                let error = Vector4::from_fn(|j, _| (x[2 + j] - ts.eta[j]).lane(i));
+                observers[i].observe_step(&StepPoint {
+                    t,
+                    error,
+                    effort: x[EFFORT].lane(i),
+                });
+            }
+            if k % grid.out_every == 0 {
+                for i in 0..L {
+                    if !active[i] {
+                        continue;
+                    }
+                    let sim = self.sims[i];
+                    let xi = Self::lane_state(&x, i);
+                    let held_i = held.as_ref().map(|hl| Held {
+                        tau: Vector4::from_fn(|j, _| hl.tau[j].lane(i)),
+                        z_dot: std::array::from_fn(|j| hl.z_dot[j].lane(i)),
+                    });
+                    let record = sim.record(t, &xi, held_i.as_ref(), &self.scalar_inputs[i].at(t));
+                    if !record.is_finite() {
+                        outcome[i] = Some(Outcome {
+                            status: Status::Diverged {
+                                t,
+                                reason: DivergenceReason::NonFinite,
+                            },
+                            steps: k,
+                        });
+                        active[i] = false;
+                    } else {
+                        observers[i].observe(&record);
+                    }
+                }
+            }
+            if k == grid.n_steps || !active.iter().any(|a| *a) {
+                break;
+            }
+            let left_limit = grid.breaks.contains(&(k + 1));
+            let t_next = time(k + 1);
+            let hs = t_next - t;
+            let t_mid = t + 0.5 * hs;
+            let t_end = if left_limit { t_next.next_down() } else { t_next };
+            let held_ref = held.as_ref();
+            let mut fail = [OK; L];
+            let mut merge = |f: [u8; L]| {
+                for (a, b) in fail.iter_mut().zip(f) {
+                    if *a == OK {
+                        *a = b;
+                    }
+                }
+            };
+            let stage = |x0: &LaneState<L>, k: &LaneState<L>, c: f64| -> LaneState<L> {
+                let mut out = *x0;
+                for j in 0..dim {
+                    out[j] = x0[j] + k[j] * c;
+                }
+                out
+            };
+            let (k1, f1) = self.rhs(&x, held_ref, &ts);
+            merge(f1);
+            let ts_mid = self.inputs.at(t_mid);
+            let (k2, f2) = self.rhs(&stage(&x, &k1, 0.5 * hs), held_ref, &ts_mid);
+            merge(f2);
+            let (k3, f3) = self.rhs(&stage(&x, &k2, 0.5 * hs), held_ref, &ts_mid);
+            merge(f3);
+            let ts_end = self.inputs.at(t_end);
+            let (k4, f4) = self.rhs(&stage(&x, &k3, hs), held_ref, &ts_end);
+            merge(f4);
+            let mut x_new = x;
+            let c = hs / 6.0;
+            for j in 0..dim {
+                x_new[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * c;
+            }
+            ts = if left_limit { self.inputs.at(t_next) } else { ts_end };
+            // The lane-wise test; the exact reason comes from the scalar test.
+            let mut flagged = [false; L];
+            for (i, fl) in flagged.iter_mut().enumerate() {
+                let mut bad = x_new[..dim].iter().any(|v| !v.lane(i).is_finite());
+                for j in 0..4 {
+                    bad |= x_new[6 + j].abs().lane(i) > self.bound.lane(i);
+                    bad |= (x_new[2 + j] - ts.eta[j]).abs().lane(i) > self.bound.lane(i);
+                }
+                *fl = bad;
+            }
+            for i in 0..L {
+                if !active[i] {
+                    continue;
+                }
+                if fail[i] != OK {
+                    let reason = if fail[i] == NON_FINITE {
+                        DivergenceReason::NonFinite
+                    } else {
+                        DivergenceReason::SingularInertia
+                    };
+                    outcome[i] = Some(Outcome {
+                        status: Status::Diverged { t, reason },
+                        steps: k,
+                    });
+                    active[i] = false;
+                } else if flagged[i] {
+                    let eta_d = Vector4::from_fn(|j, _| ts.eta[j].lane(i));
+                    if let Some(reason) = self.sims[i].fault(&Self::lane_state(&x_new, i), &eta_d) {
+                        outcome[i] = Some(Outcome {
+                            status: Status::Diverged { t: t_next, reason },
+                            steps: k + 1,
+                        });
+                        active[i] = false;
+                    }
+                }
+            }
+            for (j, xj) in x_new.iter_mut().enumerate() {
+                *xj = Lanes::select(active, *xj, initial[j]);
+            }
+            x = x_new;
+        }
+        outcome.map(|o| {
+            o.unwrap_or(Outcome {
+                status: Status::Completed,
+                steps: grid.n_steps,
+            })
+        })
+    }
+}
+
+/// Simulates `sims` (at most `L`, sharing `grid`) together, lane `i` into `observers[i]`;
+/// `None` (and nothing observed) if they cannot share a batch (see [`Batch::new`]).
+#[inline(always)]
+pub(crate) fn run_batch<const L: usize, O: Observer>(
+    sims: &[&Simulation<'_, AnyController>],
+    grid: &Grid,
+    observers: &mut [&mut O],
+) -> Option<Vec<Outcome>> {
+    assert!(!sims.is_empty() && sims.len() <= L && sims.len() == observers.len());
+    let lanes: [&Simulation<'_, AnyController>; L] = std::array::from_fn(|i| sims[i.min(sims.len() - 1)]);
+    let batch = Batch::new(lanes)?;
+    let out = batch.run(grid, observers);
+    Some(out[..sims.len()].to_vec())
+}
