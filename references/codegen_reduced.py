@@ -158,7 +158,7 @@ def emit(name, doc, args, ret_ty, outputs, ret_expr, lanes=False):
     names = [n for n, _ in outputs]
     exprs = [e for _, e in outputs]
     repl, red = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
-    lines = [f"/// {doc}", "#[inline(always)]" if lanes else "#[inline]"]
+    lines = [f"/// {doc}", "#[cfg_attr(not(debug_assertions), inline(always))]" if lanes else "#[inline]"]
     lines.append("#[allow(clippy::all, unused_variables, unused_parens)]")
     if lanes:
         lines.append(f"pub(crate) fn {name}<const L: usize>({lane_args(args)}) -> {ret_ty} {{")
@@ -347,7 +347,7 @@ use crate::{Alpha, Geometry};
 //!
 //! Each function is its scalar namesake over [`Lanes`]: the same operations in the same
 //! order on every lane, so lane `i` of the result has exactly the bits of the scalar
-//! function at lane `i` of the inputs (tested in `sim/lanes/tests.rs`).
+//! function at lane `i` of the inputs (tested in `sim/lanes/tests.rs` and `tests/lanes.rs`).
 
 use crate::sim::lanes::lane::{LaneGeometry, LaneTrig, Lanes};
 use crate::N_ALPHA;

@@ -16,6 +16,10 @@
 //! (anything it does not know runs on the scalar loop); [`simulate_runs`] is the entry
 //! point, [`LaneWidth`] selects the kernel (baseline x86-64 with 2 lanes, AVX2 with 4,
 //! AVX-512 with 8, picked at run time from the CPU's features).
+//!
+//! The kernel is inlined whole into each instruction set's entry point (so that all of
+//! it is compiled for that target) in optimised builds only: unoptimised builds would
+//! give every inlined temporary its own stack slot, megabytes per kernel.
 
 pub(crate) mod control;
 pub(crate) mod generated_lanes;
@@ -114,81 +118,90 @@ fn has_avx512() -> bool {
     }
 }
 
-/// The scenario keys the batched kernel implements (dotted TOML paths, `[]` for any
-/// array index; `*` below a key for anything under it). A run whose scenario has any
-/// other key — an option added after this list — runs on the scalar loop.
-const ALLOWED_KEYS: &[&str] = &[
-    "name",
-    "description",
-    "model.name",
-    "model.params.*",
-    "plant.*",
-    "initial.q",
-    "initial.wheels",
-    "initial.v",
-    "reference.base.speed",
-    "reference.base.yaw_rate",
-    "reference.base.heading0",
-    "reference.theta_1.offset",
-    "reference.theta_1.rate",
-    "reference.theta_1.harmonics[].amplitude",
-    "reference.theta_1.harmonics[].frequency",
-    "reference.theta_1.harmonics[].phase",
-    "reference.theta_1.harmonics[].wave",
-    "reference.theta_2.offset",
-    "reference.theta_2.rate",
-    "reference.theta_2.harmonics[].amplitude",
-    "reference.theta_2.harmonics[].frequency",
-    "reference.theta_2.harmonics[].phase",
-    "reference.theta_2.harmonics[].wave",
-    "disturbance.start",
-    "disturbance.scale",
-    "disturbance.*[].amplitude",
-    "disturbance.*[].frequency",
-    "disturbance.*[].phase",
-    "disturbance.*[].wave",
-    "perturbation.start",
-    "perturbation.*[].amplitude",
-    "perturbation.*[].frequency",
-    "perturbation.*[].phase",
-    "perturbation.*[].wave",
-    "simulation.horizon",
-    "simulation.step",
-    "simulation.output_interval",
-    "simulation.integrator",
-    "simulation.rtol",
-    "simulation.atol",
-    "simulation.sample_period",
-    "simulation.divergence_bound",
-    "metrics.*",
-    "figure.*",
-    "report.*",
-    "run[].name",
-    "run[].disturbance",
-    "run[].perturbation",
-    "run[].controller.type",
-    "run[].controller.kp",
-    "run[].controller.ki",
-    "run[].controller.kd",
-    "run[].controller.gamma",
-    "run[].controller.kd1",
-    "run[].controller.gamma_alpha",
-    "run[].controller.gamma_d",
-    "run[].controller.adapt_parameters",
-    "run[].controller.adapt_disturbance",
-];
+/// The scenario keys the batched kernel implements: dotted TOML paths, `[]` for any
+/// array index, `*` for anything below a section that only names or shapes outputs. A run
+/// whose scenario has any other key — an option added after this list — runs on the
+/// scalar loop.
+fn allowed_keys() -> Vec<String> {
+    let mut keys: Vec<String> = [
+        "name",
+        "description",
+        "model.name",
+        "initial.q",
+        "initial.wheels",
+        "initial.v",
+    ]
+    .map(String::from)
+    .to_vec();
+    let alpha = ["m_p", "m_1", "m_2", "I_p", "I_1", "I_2", "I_2a"];
+    for p in alpha.iter().chain(&["r", "D", "l1", "l2", "g"]) {
+        keys.push(format!("model.params.{p}"));
+    }
+    for p in alpha {
+        keys.push(format!("plant.{p}"));
+    }
+    for p in ["speed", "yaw_rate", "heading0"] {
+        keys.push(format!("reference.base.{p}"));
+    }
+    let harmonic = ["amplitude", "frequency", "phase", "wave"];
+    let mut signals = vec![];
+    for joint in ["theta_1", "theta_2"] {
+        keys.push(format!("reference.{joint}.offset"));
+        keys.push(format!("reference.{joint}.rate"));
+        signals.push(format!("reference.{joint}.harmonics"));
+    }
+    for (section, channels) in [
+        ("disturbance", &["tau_r", "tau_l", "tau_1", "tau_2"][..]),
+        ("perturbation", &alpha[..]),
+    ] {
+        keys.push(format!("{section}.start"));
+        signals.extend(channels.iter().map(|c| format!("{section}.{c}")));
+    }
+    keys.push("disturbance.scale".into());
+    for s in signals {
+        // An empty list is a leaf itself.
+        keys.extend(harmonic.iter().map(|h| format!("{s}[].{h}")));
+        keys.push(s);
+    }
+    for p in [
+        "horizon",
+        "step",
+        "output_interval",
+        "integrator",
+        "rtol",
+        "atol",
+        "sample_period",
+        "divergence_bound",
+    ] {
+        keys.push(format!("simulation.{p}"));
+    }
+    for p in ["name", "disturbance", "perturbation"] {
+        keys.push(format!("run[].{p}"));
+    }
+    for p in [
+        "type",
+        "kp",
+        "ki",
+        "kd",
+        "gamma",
+        "kd1",
+        "gamma_alpha",
+        "gamma_d",
+        "adapt_parameters",
+        "adapt_disturbance",
+    ] {
+        keys.push(format!("run[].controller.{p}"));
+    }
+    // Sections that name or shape outputs only.
+    keys.extend(["metrics.*", "figure[].*", "report.*"].map(String::from));
+    keys
+}
 
-/// Whether `path` (with `[]` for indices) matches an allowed pattern.
-fn allowed(path: &str) -> bool {
-    ALLOWED_KEYS.iter().any(|p| match p.find('*') {
-        None => *p == path,
-        Some(star) => {
-            let (head, tail) = (&p[..star], &p[star + 1..]);
-            path.starts_with(head)
-                && path.ends_with(tail)
-                && path.len() >= head.len() + tail.len()
-                && (tail.is_empty() || !path[head.len()..path.len() - tail.len()].contains('.'))
-        }
+/// Whether `path` (with `[]` for indices) matches an allowed key.
+fn allowed(keys: &[String], path: &str) -> bool {
+    keys.iter().any(|p| match p.strip_suffix('*') {
+        None => p == path,
+        Some(head) => path.starts_with(head),
     })
 }
 
@@ -223,7 +236,9 @@ pub fn unbatched_keys(scenario: &Scenario) -> Vec<String> {
     };
     let mut paths = Vec::new();
     leaf_paths(&value, "", &mut paths);
-    paths.retain(|p| !allowed(p));
+    let keys = allowed_keys();
+    paths.retain(|p| !allowed(&keys, p));
+    paths.dedup();
     paths
 }
 
@@ -242,6 +257,17 @@ fn covered_controller(c: &AnyController) -> bool {
         c,
         AnyController::Pid(_) | AnyController::Pbc(_) | AnyController::Apbc(_) | AnyController::ComputedTorque(_)
     )
+}
+
+/// The kernel compiled for the baseline target (its own frame: unoptimised builds give
+/// every inlined kernel its own stack space).
+#[inline(never)]
+fn run_baseline<const L: usize, O: Observer>(
+    sims: &[&Simulation<'_, AnyController>],
+    grid: &Grid,
+    observers: &mut [&mut O],
+) -> Option<Vec<Outcome>> {
+    run_batch::<L, O>(sims, grid, observers)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -276,18 +302,18 @@ fn dispatch<O: Observer>(
 ) -> Option<Vec<Outcome>> {
     match width {
         LaneWidth::Scalar => None,
-        LaneWidth::Two => run_batch::<2, O>(sims, grid, observers),
+        LaneWidth::Two => run_baseline::<2, O>(sims, grid, observers),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the CPU has AVX2 (checked just before).
         LaneWidth::Four if has_avx2() => unsafe { run_avx2::<4, O>(sims, grid, observers) },
-        LaneWidth::Four => run_batch::<4, O>(sims, grid, observers),
+        LaneWidth::Four => run_baseline::<4, O>(sims, grid, observers),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the CPU has AVX-512F (checked just before).
         LaneWidth::Eight if has_avx512() => unsafe { run_avx512::<8, O>(sims, grid, observers) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the CPU has AVX2 (checked just before).
         LaneWidth::Eight if has_avx2() => unsafe { run_avx2::<8, O>(sims, grid, observers) },
-        LaneWidth::Eight => run_batch::<8, O>(sims, grid, observers),
+        LaneWidth::Eight => run_baseline::<8, O>(sims, grid, observers),
     }
 }
 

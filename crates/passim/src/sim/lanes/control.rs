@@ -17,7 +17,7 @@ pub(crate) struct LaneModel<const L: usize> {
 type V4<const L: usize> = [Lanes<L>; 4];
 
 impl<const L: usize> LaneModel<L> {
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn mass_and_bias(
         &self,
         trig: &LaneTrig<L>,
@@ -30,7 +30,7 @@ impl<const L: usize> LaneModel<L> {
         }
     }
 
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn inverse_dynamics(
         &self,
         trig: &LaneTrig<L>,
@@ -45,7 +45,7 @@ impl<const L: usize> LaneModel<L> {
         }
     }
 
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn regressor(&self, trig: &LaneTrig<L>, v: &V4<L>, w: &V4<L>, a: &V4<L>) -> [[Lanes<L>; N_ALPHA]; 4] {
         match self.kind {
             ModelKind::Paper => gen::regressor_paper(trig, &self.geometry, v, w, a),
@@ -197,7 +197,7 @@ impl<const L: usize> LaneLaw<L> {
 
     /// The torque, and the derivative of the internal state `z` into `z_dot`
     /// (the scalar `Controller::control`).
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn control(
         &self,
@@ -284,7 +284,7 @@ impl<const L: usize> LaneLaw<L> {
 }
 
 /// `e, ė, v_r, v̇_r, s` of `laws::sliding`.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 #[allow(clippy::type_complexity)]
 fn sliding<const L: usize>(
     gamma: &V4<L>,

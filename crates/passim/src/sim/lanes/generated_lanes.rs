@@ -4,13 +4,13 @@
 //!
 //! Each function is its scalar namesake over [`Lanes`]: the same operations in the same
 //! order on every lane, so lane `i` of the result has exactly the bits of the scalar
-//! function at lane `i` of the inputs (tested in `sim/lanes/tests.rs`).
+//! function at lane `i` of the inputs (tested in `sim/lanes/tests.rs` and `tests/lanes.rs`).
 
 use crate::sim::lanes::lane::{LaneGeometry, LaneTrig, Lanes};
 use crate::N_ALPHA;
 
 /// Lane-wise `mass_and_bias_paper` of `generated.rs`.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 #[allow(clippy::all, unused_variables, unused_parens)]
 pub(crate) fn mass_and_bias_paper<const L: usize>(
     trig: &LaneTrig<L>,
@@ -109,7 +109,7 @@ pub(crate) fn mass_and_bias_paper<const L: usize>(
 }
 
 /// Lane-wise `inverse_dynamics_paper` of `generated.rs`.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 #[allow(clippy::all, unused_variables, unused_parens)]
 pub(crate) fn inverse_dynamics_paper<const L: usize>(
     trig: &LaneTrig<L>,
@@ -219,7 +219,7 @@ pub(crate) fn inverse_dynamics_paper<const L: usize>(
 }
 
 /// Lane-wise `regressor_paper` of `generated.rs` (row `i` is `Y[i][·]`).
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 #[allow(clippy::all, unused_variables, unused_parens)]
 pub(crate) fn regressor_paper<const L: usize>(
     trig: &LaneTrig<L>,
@@ -380,7 +380,7 @@ pub(crate) fn regressor_paper<const L: usize>(
 }
 
 /// Lane-wise `mass_and_bias_rigid` of `generated.rs`.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 #[allow(clippy::all, unused_variables, unused_parens)]
 pub(crate) fn mass_and_bias_rigid<const L: usize>(
     trig: &LaneTrig<L>,
@@ -507,7 +507,7 @@ pub(crate) fn mass_and_bias_rigid<const L: usize>(
 }
 
 /// Lane-wise `inverse_dynamics_rigid` of `generated.rs`.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 #[allow(clippy::all, unused_variables, unused_parens)]
 pub(crate) fn inverse_dynamics_rigid<const L: usize>(
     trig: &LaneTrig<L>,
@@ -637,7 +637,7 @@ pub(crate) fn inverse_dynamics_rigid<const L: usize>(
 }
 
 /// Lane-wise `regressor_rigid` of `generated.rs` (row `i` is `Y[i][·]`).
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 #[allow(clippy::all, unused_variables, unused_parens)]
 pub(crate) fn regressor_rigid<const L: usize>(
     trig: &LaneTrig<L>,

@@ -82,7 +82,7 @@ struct Batch<'s, 'a, const L: usize> {
     half_r: Lanes<L>,
     bound: Lanes<L>,
     inputs: LaneTimeInputs<L>,
-    scalar_inputs: [TimeInputs; L],
+    scalar_inputs: Vec<TimeInputs>,
 }
 
 fn by_lane<const L: usize>(f: impl Fn(usize) -> f64) -> Lanes<L> {
@@ -96,10 +96,10 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
             return None;
         }
         let law = LaneLaw::new(sims.map(|s| s.controller))?;
-        let mut scalar_inputs = [TimeInputs::new(sims[0].plant, sims[0].reference).ok()?; L];
-        for (slot, s) in scalar_inputs.iter_mut().zip(&sims) {
-            *slot = TimeInputs::new(s.plant, s.reference).ok()?;
-        }
+        let scalar_inputs = sims
+            .iter()
+            .map(|s| TimeInputs::new(s.plant, s.reference).ok())
+            .collect::<Option<Vec<_>>>()?;
         let geometry = sims.map(|s| s.plant.robot.geometry);
         let n_ctrl = law.n_states();
         if sims.iter().any(|s| s.controller.n_states() != n_ctrl) {
@@ -122,7 +122,7 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
             heading_gain: by_lane(|i| geometry[i].r / (2.0 * geometry[i].d)),
             half_r: by_lane(|i| 0.5 * geometry[i].r),
             bound: by_lane(|i| sims[i].settings.divergence_bound),
-            inputs: LaneTimeInputs::new(scalar_inputs),
+            inputs: LaneTimeInputs::new(&scalar_inputs),
             scalar_inputs,
             sims,
         })
@@ -138,7 +138,7 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
     }
 
     /// `heading, trig, η, v` of the state, as `Simulation::input`.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn input(&self, x: &LaneState<L>) -> (Lanes<L>, LaneTrig<L>, [Lanes<L>; 4], [Lanes<L>; 4]) {
         let theta = self.theta0 + self.heading_gain * ((x[2] - self.wheels0[0]) - (x[3] - self.wheels0[1]));
         (
@@ -149,7 +149,7 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
         )
     }
 
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn control(&self, x: &LaneState<L>, ts: &LaneSample<L>) -> LaneHeld<L> {
         let (_, trig, eta, v) = self.input(x);
         let mut z_dot = [Lanes::splat(0.0); MAX_CONTROLLER_STATES];
@@ -167,7 +167,7 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
     }
 
     /// `Simulation::rhs_checked` per lane, with each lane's failure.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn rhs(&self, x: &LaneState<L>, held: Option<&LaneHeld<L>>, ts: &LaneSample<L>) -> (LaneState<L>, [u8; L]) {
         let mut fail = [OK; L];
         let dim = CTRL + self.n_ctrl;
@@ -206,7 +206,7 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
     }
 
     /// Runs every lane to its end, into `observers[i]` for lane `i`.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn run<O: Observer>(&self, grid: &Grid, observers: &mut [&mut O]) -> [Outcome; L] {
         let h = f64::from_bits(grid.h);
         let dim = CTRL + self.n_ctrl;
@@ -362,7 +362,7 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
 
 /// Simulates `sims` (at most `L`, sharing `grid`) together, lane `i` into `observers[i]`;
 /// `None` (and nothing observed) if they cannot share a batch (see [`Batch::new`]).
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 pub(crate) fn run_batch<const L: usize, O: Observer>(
     sims: &[&Simulation<'_, AnyController>],
     grid: &Grid,

@@ -15,18 +15,18 @@ pub(crate) struct Lanes<const L: usize>(pub(crate) [f64; L]);
 
 impl<const L: usize> Lanes<L> {
     /// Every lane `x`.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn splat(x: f64) -> Self {
         Self([x; L])
     }
 
     /// Lane `i`.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn lane(&self, i: usize) -> f64 {
         self.0[i]
     }
 
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
         let mut out = self.0;
         for x in out.iter_mut() {
@@ -35,7 +35,7 @@ impl<const L: usize> Lanes<L> {
         Self(out)
     }
 
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
         let mut out = self.0;
         for (x, y) in out.iter_mut().zip(other.0) {
@@ -45,32 +45,32 @@ impl<const L: usize> Lanes<L> {
     }
 
     /// `1 / x` per lane (what `f64::recip` computes).
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn recip(self) -> Self {
         self.map(|x| 1.0 / x)
     }
 
     /// `x.powi(n)` per lane, by `f64::powi` itself.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn powi(self, n: i32) -> Self {
         self.map(|x| x.powi(n))
     }
 
     /// `√x` per lane.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     #[allow(dead_code)] // the generated code may use it
     pub(crate) fn sqrt(self) -> Self {
         self.map(f64::sqrt)
     }
 
     /// `|x|` per lane.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn abs(self) -> Self {
         self.map(f64::abs)
     }
 
     /// Per lane: `x` where `mask`, else `other`.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn select(mask: [bool; L], x: Self, other: Self) -> Self {
         let mut out = other.0;
         for i in 0..L {
@@ -83,7 +83,7 @@ impl<const L: usize> Lanes<L> {
 }
 
 impl<const L: usize> From<f64> for Lanes<L> {
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn from(x: f64) -> Self {
         Self::splat(x)
     }
@@ -93,21 +93,21 @@ macro_rules! binary {
     ($trait:ident, $method:ident, $op:tt) => {
         impl<const L: usize> $trait for Lanes<L> {
             type Output = Self;
-            #[inline(always)]
+            #[cfg_attr(not(debug_assertions), inline(always))]
             fn $method(self, rhs: Self) -> Self {
                 self.zip(rhs, |a, b| a $op b)
             }
         }
         impl<const L: usize> $trait<f64> for Lanes<L> {
             type Output = Self;
-            #[inline(always)]
+            #[cfg_attr(not(debug_assertions), inline(always))]
             fn $method(self, rhs: f64) -> Self {
                 self.map(|a| a $op rhs)
             }
         }
         impl<const L: usize> $trait<Lanes<L>> for f64 {
             type Output = Lanes<L>;
-            #[inline(always)]
+            #[cfg_attr(not(debug_assertions), inline(always))]
             fn $method(self, rhs: Lanes<L>) -> Lanes<L> {
                 rhs.map(|b| self $op b)
             }
@@ -122,7 +122,7 @@ binary!(Div, div, /);
 
 impl<const L: usize> Neg for Lanes<L> {
     type Output = Self;
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     fn neg(self) -> Self {
         self.map(|a| -a)
     }
@@ -139,7 +139,7 @@ pub(crate) struct LaneTrig<const L: usize> {
 
 impl<const L: usize> LaneTrig<L> {
     /// [`crate::ArmTrig::new`] per lane.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn new(theta1: Lanes<L>, theta2: Lanes<L>) -> Self {
         let (s1, c1) = sin_cos(theta1);
         let (s2, c2) = sin_cos(theta2);
@@ -173,7 +173,7 @@ impl<const L: usize> LaneGeometry<L> {
 
 /// [`crate::sin_cos`] (`model/trig.rs`) per lane, with the same operations: lanes outside
 /// its reduction range (or NaN) take the same standard-library fallback.
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 pub(crate) fn sin_cos<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
     use crate::model::trig::{C1, C2, C3, C4, C5, C6, INV_PIO2, LIMIT, PIO2_1, PIO2_1T, S1, S2, S3, S4, S5, S6, SHIFT};
     let shifted = x * INV_PIO2 + SHIFT;

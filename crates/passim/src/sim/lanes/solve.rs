@@ -6,7 +6,7 @@ use crate::MIN_PIVOT_RATIO;
 
 /// Solves `D x = rhs` per lane; lane `i` of the flag is `true` where the scalar solve
 /// would refuse `D` (and its `x` is then meaningless).
-#[inline(always)]
+#[cfg_attr(not(debug_assertions), inline(always))]
 pub(crate) fn solve_spd<const L: usize>(d: &[[Lanes<L>; 4]; 4], rhs: &[Lanes<L>; 4]) -> ([Lanes<L>; 4], [bool; L]) {
     let (d00, d10, d20, d30) = (d[0][0], d[1][0], d[2][0], d[3][0]);
     let (d11, d21, d31) = (d[1][1], d[2][1], d[3][1]);

@@ -164,3 +164,26 @@ proptest! {
         }
     }
 }
+
+/// The allow-list covers the shipped scenarios and refuses keys it does not know.
+#[test]
+fn allow_list_covers_the_scenarios_and_nothing_else() {
+    let keys = super::allowed_keys();
+    for file in ["paper.toml", "paper-rigid.toml"] {
+        let path = format!("{}/../../scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
+        let sc = crate::Scenario::from_toml(&std::fs::read_to_string(path).unwrap(), file).unwrap();
+        assert_eq!(super::unbatched_keys(&sc), Vec::<String>::new(), "{file}");
+    }
+    for key in [
+        "plant.friction",
+        "plant.saturation.tau_max",
+        "simulation.noise",
+        "run[].controller.projection",
+        "reference.theta_1.harmonics[].skew",
+        "model.urdf",
+    ] {
+        assert!(!super::allowed(&keys, key), "{key}");
+    }
+    assert!(super::allowed(&keys, "metrics.windows[].closed"));
+    assert!(super::allowed(&keys, "perturbation.I_2a"));
+}

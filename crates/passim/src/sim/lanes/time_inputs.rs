@@ -44,7 +44,7 @@ pub(crate) enum LaneTimeInputs<const L: usize> {
         alpha: [Lanes<L>; N_ALPHA],
     },
     /// Structures differ: each lane on its own.
-    PerLane(Box<[TimeInputs; L]>),
+    PerLane(Vec<TimeInputs>),
 }
 
 fn same_structure(a: &TimeInputs, b: &TimeInputs) -> bool {
@@ -69,9 +69,10 @@ fn same_structure(a: &TimeInputs, b: &TimeInputs) -> bool {
 
 impl<const L: usize> LaneTimeInputs<L> {
     /// The inputs of lane `i` are `inputs[i]`.
-    pub(crate) fn new(inputs: [TimeInputs; L]) -> Self {
+    pub(crate) fn new(inputs: &[TimeInputs]) -> Self {
+        assert_eq!(inputs.len(), L, "one input per lane");
         if !inputs.iter().all(|x| same_structure(&inputs[0], x)) {
-            return Self::PerLane(Box::new(inputs));
+            return Self::PerLane(inputs.to_vec());
         }
         let lanes = |f: &dyn Fn(&TimeInputs) -> f64| Lanes(std::array::from_fn(|i| f(&inputs[i])));
         let mut osc = Box::new([(Lanes::splat(0.0), Lanes::splat(0.0)); MAX_HARMONICS]);
@@ -102,11 +103,11 @@ impl<const L: usize> LaneTimeInputs<L> {
     }
 
     /// The inputs at `t`: lane `i` has the bits of `inputs[i].at(t)`.
-    #[inline(always)]
+    #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn at(&self, t: f64) -> LaneSample<L> {
         match self {
             Self::PerLane(each) => {
-                let s = each.each_ref().map(|x| x.at(t));
+                let s: [crate::TimeSample; L] = std::array::from_fn(|i| each[i].at(t));
                 let by = |f: &dyn Fn(&crate::TimeSample) -> f64| Lanes(std::array::from_fn(|i| f(&s[i])));
                 LaneSample {
                     eta: std::array::from_fn(|k| by(&|x| x.reference.eta[k])),
