@@ -27,7 +27,7 @@ use std::time::Instant;
 
 use crate::output::plural;
 use anyhow::{Context, Result};
-use indicatif::{ParallelProgressIterator, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use passim::{Controller, MetricsObserver, Scenario, Status, Sweep, SweepPlan};
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
@@ -665,9 +665,26 @@ fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
         .context("cannot start worker threads")
 }
 
+/// The lane width of the batched kernel: `PASSIM_SIMD` (`scalar`, `2`, `4`, `8`) if set,
+/// else the widest this CPU runs.
+pub fn lane_width() -> Result<passim::LaneWidth> {
+    match std::env::var("PASSIM_SIMD") {
+        Ok(text) => passim::LaneWidth::parse(text.trim()).ok_or_else(|| {
+            usage(format!(
+                "PASSIM_SIMD = {text:?} is not allowed: expected scalar, 2, 4 or 8 (lanes of the batched kernel)"
+            ))
+        }),
+        Err(std::env::VarError::NotPresent) => Ok(passim::LaneWidth::detect()),
+        Err(std::env::VarError::NotUnicode(_)) => Err(usage(
+            "PASSIM_SIMD is not valid text: expected scalar, 2, 4 or 8 (lanes of the batched kernel)".into(),
+        )),
+    }
+}
+
 /// `passim sweep`.
 pub fn run_sweep(args: &SweepArgs) -> Result<()> {
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let width = lane_width()?;
     let pool = pool(args.threads)?;
     let sweep_name = args.sweep.display().to_string();
     let sweep_text = fs::read_to_string(&args.sweep).map_err(|e| usage(format!("{sweep_name}: cannot read: {e}")))?;
@@ -731,36 +748,55 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
         .expect("valid template")
         .progress_chars("=> "),
     );
-    let rows: Vec<Row> = pool.install(|| {
-        pairs
-            .par_iter()
-            .map(|&(i, pos)| {
-                let (values, sc) = &built[i];
-                let mut m = MetricsObserver::new(&sc.metrics.windows);
-                let outcome = sc.simulate(plan.runs[pos], &mut m);
-                let stats = m.stats();
-                let success = plan.succeeded(&outcome.status, &stats);
-                let mut metrics = Vec::with_capacity(stats.len() * 8);
-                for w in &stats {
-                    metrics.extend(w.rms);
-                    metrics.extend(w.max_abs);
-                }
-                Row {
-                    sample: samples[i],
-                    run: pos,
-                    values: values.clone(),
-                    diverged: match outcome.status {
-                        Status::Completed => None,
-                        Status::Diverged { t, reason } => Some((t, reason.to_string())),
-                    },
-                    success,
-                    metrics,
-                    effort: m.effort(),
-                }
+    // Runs of one base run in groups of up to `lanes` samples, simulated together by the
+    // batched kernel where it covers them (each run's result is the scalar loop's, bit for
+    // bit); rows are put back in sample then run order.
+    let lanes = width.lanes();
+    let mut jobs: Vec<Vec<(usize, usize)>> = Vec::new();
+    for pos in 0..nruns {
+        let column: Vec<(usize, usize)> = (0..built.len()).map(|i| (i, pos)).collect();
+        jobs.extend(column.chunks(lanes).map(<[_]>::to_vec));
+    }
+    let mut rows: Vec<Row> = pool.install(|| {
+        jobs.par_iter()
+            .flat_map_iter(|job| {
+                let runs: Vec<(&Scenario, usize)> = job.iter().map(|&(i, pos)| (&built[i].1, plan.runs[pos])).collect();
+                let mut observers: Vec<MetricsObserver> = job
+                    .iter()
+                    .map(|&(i, _)| MetricsObserver::new(&built[i].1.metrics.windows))
+                    .collect();
+                let outcomes = passim::simulate_runs(width, &runs, &mut observers);
+                bar.inc(job.len() as u64);
+                job.iter()
+                    .zip(outcomes)
+                    .zip(observers)
+                    .map(|((&(i, pos), outcome), m)| {
+                        let values = &built[i].0;
+                        let stats = m.stats();
+                        let success = plan.succeeded(&outcome.status, &stats);
+                        let mut metrics = Vec::with_capacity(stats.len() * 8);
+                        for w in &stats {
+                            metrics.extend(w.rms);
+                            metrics.extend(w.max_abs);
+                        }
+                        Row {
+                            sample: samples[i],
+                            run: pos,
+                            values: values.clone(),
+                            diverged: match outcome.status {
+                                Status::Completed => None,
+                                Status::Diverged { t, reason } => Some((t, reason.to_string())),
+                            },
+                            success,
+                            metrics,
+                            effort: m.effort(),
+                        }
+                    })
+                    .collect::<Vec<_>>()
             })
-            .progress_with(bar.clone())
             .collect()
     });
+    rows.sort_by_key(|r| (r.sample, r.run));
     bar.finish_and_clear();
     let sim_time = start.elapsed().as_secs_f64();
     let figures = pool.install(|| write_outputs(&loaded, &rows, &mut dir, shard, args.no_plots))?;
