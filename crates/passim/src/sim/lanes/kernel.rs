@@ -194,10 +194,8 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
         let mut dx = [Lanes::splat(0.0); STATE_DIM];
         dx[0] = speed * c;
         dx[1] = speed * s;
-        for k in 0..4 {
-            dx[2 + k] = v[k];
-            dx[6 + k] = vdot[k];
-        }
+        dx[2..6].copy_from_slice(&v);
+        dx[6..10].copy_from_slice(&vdot);
         // nalgebra's `norm_squared` of a 4-vector: (τ0² + τ2²) + (τ1² + τ3²).
         let t = h.tau;
         dx[EFFORT] = (t[0] * t[0] + t[2] * t[2]) + (t[1] * t[1] + t[3] * t[3]);
@@ -287,23 +285,29 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
                     }
                 }
             };
-            let stage = |x0: &LaneState<L>, k: &LaneState<L>, c: f64| -> LaneState<L> {
+            let stage = |x0: &LaneState<L>, slope: &LaneState<L>, c: f64| -> LaneState<L> {
                 let mut out = *x0;
                 for j in 0..dim {
-                    out[j] = x0[j] + k[j] * c;
+                    out[j] = x0[j] + slope[j] * c;
                 }
                 out
             };
-            let (k1, f1) = self.rhs(&x, held_ref, &ts);
-            merge(f1);
+            // The four stages in a loop, so that the right-hand side is compiled once.
             let ts_mid = self.inputs.at(t_mid);
-            let (k2, f2) = self.rhs(&stage(&x, &k1, 0.5 * hs), held_ref, &ts_mid);
-            merge(f2);
-            let (k3, f3) = self.rhs(&stage(&x, &k2, 0.5 * hs), held_ref, &ts_mid);
-            merge(f3);
             let ts_end = self.inputs.at(t_end);
-            let (k4, f4) = self.rhs(&stage(&x, &k3, hs), held_ref, &ts_end);
-            merge(f4);
+            let samples = [&ts, &ts_mid, &ts_mid, &ts_end];
+            let steps = [0.5 * hs, 0.5 * hs, hs];
+            let mut slopes = [[Lanes::splat(0.0); STATE_DIM]; 4];
+            let mut xs = x;
+            for s in 0..4 {
+                let (ks, f) = self.rhs(&xs, held_ref, samples[s]);
+                merge(f);
+                slopes[s] = ks;
+                if s < 3 {
+                    xs = stage(&x, &ks, steps[s]);
+                }
+            }
+            let [k1, k2, k3, k4] = slopes;
             let mut x_new = x;
             let c = hs / 6.0;
             for j in 0..dim {

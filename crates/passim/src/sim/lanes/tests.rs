@@ -1,5 +1,8 @@
 //! The lane-wise functions against their scalar namesakes, bit for bit.
 
+// Lanes index several arrays in step.
+#![allow(clippy::needless_range_loop)]
+
 use proptest::prelude::*;
 
 use super::lane::{sin_cos, LaneGeometry, LaneTrig, Lanes};
