@@ -83,15 +83,24 @@ impl LaneWidth {
         }
     }
 
-    /// The instruction set its kernel uses on this CPU.
-    pub fn instruction_set(self) -> &'static str {
+    /// The width this CPU runs for a request of `self`: 8 lanes need AVX-512F, 4 need
+    /// AVX2; a CPU without them runs the next narrower kernel (with the same results).
+    pub fn effective(self) -> Self {
         match self {
-            Self::Scalar => "scalar",
+            Self::Eight if has_avx512() => Self::Eight,
+            Self::Eight | Self::Four if has_avx2() => Self::Four,
+            Self::Scalar => Self::Scalar,
+            _ => Self::Two,
+        }
+    }
+
+    /// The instruction set of the kernel that [`Self::effective`] runs.
+    pub fn instruction_set(self) -> &'static str {
+        match self.effective() {
+            Self::Scalar => "scalar loop",
             Self::Two => "x86-64 baseline",
-            Self::Four if has_avx2() => "AVX2",
-            Self::Eight if has_avx512() => "AVX-512",
-            Self::Eight if has_avx2() => "AVX2",
-            Self::Four | Self::Eight => "x86-64 baseline",
+            Self::Four => "AVX2",
+            Self::Eight => "AVX-512",
         }
     }
 }
@@ -262,32 +271,32 @@ fn covered_controller(c: &AnyController) -> bool {
 /// The kernel compiled for the baseline target (its own frame: unoptimised builds give
 /// every inlined kernel its own stack space).
 #[inline(never)]
-fn run_baseline<const L: usize, O: Observer>(
+fn run_baseline(
     sims: &[&Simulation<'_, AnyController>],
     grid: &Grid,
-    observers: &mut [&mut O],
+    observers: &mut [&mut impl Observer],
 ) -> Option<Vec<Outcome>> {
-    run_batch::<L, O>(sims, grid, observers)
+    run_batch::<2, _>(sims, grid, observers)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn run_avx2<const L: usize, O: Observer>(
+fn run_avx2(
     sims: &[&Simulation<'_, AnyController>],
     grid: &Grid,
-    observers: &mut [&mut O],
+    observers: &mut [&mut impl Observer],
 ) -> Option<Vec<Outcome>> {
-    run_batch::<L, O>(sims, grid, observers)
+    run_batch::<4, _>(sims, grid, observers)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn run_avx512<const L: usize, O: Observer>(
+fn run_avx512(
     sims: &[&Simulation<'_, AnyController>],
     grid: &Grid,
-    observers: &mut [&mut O],
+    observers: &mut [&mut impl Observer],
 ) -> Option<Vec<Outcome>> {
-    run_batch::<L, O>(sims, grid, observers)
+    run_batch::<8, _>(sims, grid, observers)
 }
 
 /// One batch on the kernel of `width`.
@@ -300,20 +309,15 @@ fn dispatch<O: Observer>(
     grid: &Grid,
     observers: &mut [&mut O],
 ) -> Option<Vec<Outcome>> {
-    match width {
+    match width.effective() {
         LaneWidth::Scalar => None,
-        LaneWidth::Two => run_baseline::<2, O>(sims, grid, observers),
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU has AVX2 (checked just before).
-        LaneWidth::Four if has_avx2() => unsafe { run_avx2::<4, O>(sims, grid, observers) },
-        LaneWidth::Four => run_baseline::<4, O>(sims, grid, observers),
+        // SAFETY: `effective` gives `Four` only where the CPU has AVX2.
+        LaneWidth::Four => unsafe { run_avx2(sims, grid, observers) },
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU has AVX-512F (checked just before).
-        LaneWidth::Eight if has_avx512() => unsafe { run_avx512::<8, O>(sims, grid, observers) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU has AVX2 (checked just before).
-        LaneWidth::Eight if has_avx2() => unsafe { run_avx2::<8, O>(sims, grid, observers) },
-        LaneWidth::Eight => run_baseline::<8, O>(sims, grid, observers),
+        // SAFETY: `effective` gives `Eight` only where the CPU has AVX-512F.
+        LaneWidth::Eight => unsafe { run_avx512(sims, grid, observers) },
+        _ => run_baseline(sims, grid, observers),
     }
 }
 
@@ -334,6 +338,7 @@ pub fn simulate_runs<O: Observer>(width: LaneWidth, runs: &[(&Scenario, usize)],
         .zip(&plants)
         .map(|((sc, i), p)| sc.simulation(*i, p))
         .collect();
+    let width = width.effective();
     let mut outcomes: Vec<Option<Outcome>> = vec![None; runs.len()];
     let mut refs: Vec<Option<&mut O>> = observers.iter_mut().map(Some).collect();
     let lanes = width.lanes();
