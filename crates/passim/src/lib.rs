@@ -136,6 +136,7 @@ pub use study::urdf_scenario::{
 };
 
 pub(crate) use model::trig::sin_cos;
+pub use sim::lanes::{batchable, simulate_runs, unbatched_keys, LaneWidth};
 pub use sim::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};
 
 /// Re-export of the linear algebra crate used in every signature.
