@@ -14,10 +14,13 @@ Emitted Rust functions (geometry and alpha stay run-time inputs, nothing is bake
   inverse_dynamics_<model>(trig, geom, alpha, v, w, a) -> D a + F(v) w + N   PBC, CT
   regressor_<model>(trig, geom, v, w, a) -> Y with Y alpha = D a + F(v) w + N   APBC
   reduced_<model>(trig, geom, alpha, v) -> (D, F, N)
-and the lane-generic variants of the first three in crates/passim/src/sim/lanes/generated_lanes.rs,
+and the lane variants of the first three in crates/passim/src/sim/lanes/generated_lanes.rs (in a
+macro that emits them once per instruction set, for that set's lane count L),
 with sympy's common-subexpression elimination. Run from the repository root:
   python references/codegen_reduced.py && cargo fmt
 """
+import subprocess
+
 import sympy as sp
 from sympy.printing.str import StrPrinter
 
@@ -158,10 +161,13 @@ def emit(name, doc, args, ret_ty, outputs, ret_expr, lanes=False):
     names = [n for n, _ in outputs]
     exprs = [e for _, e in outputs]
     repl, red = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
-    lines = [f"/// {doc}", "#[cfg_attr(not(debug_assertions), inline(always))]" if lanes else "#[inline]"]
+    # A lane function carries the instruction set's attributes (`$(#[$isa])*`, see
+    # `lane_header`) and is its own function, so that each is compiled for its target
+    # without growing its caller.
+    lines = [f"/// {doc}"] + (["$(#[$isa])*", "#[inline(never)]"] if lanes else ["#[inline]"])
     lines.append("#[allow(clippy::all, unused_variables, unused_parens)]")
     if lanes:
-        lines.append(f"pub(crate) fn {name}<const L: usize>({lane_args(args)}) -> {ret_ty} {{")
+        lines.append(f"pub(crate) fn {name}({lane_args(args)}) -> {ret_ty} {{")
         lines.append("    let LaneTrig { s1, c1, s2, c2 } = *trig;")
         lines.append("    let LaneGeometry { r, d: dh, l1, l2, g } = *geom;")
     else:
@@ -349,14 +355,35 @@ use crate::{Alpha, Geometry};
 //! order on every lane, so lane `i` of the result has exactly the bits of the scalar
 //! function at lane `i` of the inputs (tested in `sim/lanes/tests.rs` and `tests/lanes.rs`).
 
-use crate::sim::lanes::lane::{LaneGeometry, LaneTrig, Lanes};
-use crate::N_ALPHA;
+/// Emits module `generated`: the functions below for the instruction set's `super::L`
+/// lanes, each with the attributes given (its `target_feature`).
+macro_rules! generated_lanes {
+    ($(#[$isa:meta])*) => {
+        /// The lane-wise closed-form dynamics.
+        pub(crate) mod generated {
+            use super::L;
+            use crate::sim::lanes::lane::{LaneGeometry, LaneTrig, Lanes};
+            use crate::N_ALPHA;
+
 '''
+    lane_footer = """        }
+    };
+}
+pub(crate) use generated_lanes;
+"""
     body = []
     for m in ("paper", "rigid"):
         body += lane_code(m)
+    # rustfmt does not format inside a macro: format the functions on their own (with a
+    # stand-in attribute, 12 columns narrower for the macro's indentation), then indent.
+    code = "\n\n".join(body).replace("$(#[$isa])*", "#[isa]")
+    code = subprocess.run(
+        ["rustfmt", "--edition", "2021", "--emit", "stdout", "--config", "max_width=108"],
+        input=code, capture_output=True, text=True, check=True,
+    ).stdout.replace("#[isa]", "$(#[$isa])*")
+    indented = "\n".join(" " * 12 + ln if ln else ln for ln in code.rstrip("\n").split("\n"))
     with open("crates/passim/src/sim/lanes/generated_lanes.rs", "w") as f:
-        f.write(lane_header + "\n" + "\n\n".join(body) + "\n")
+        f.write(lane_header + indented + "\n" + lane_footer)
 
 
 if __name__ == "__main__":

@@ -17,9 +17,15 @@
 //! point, [`LaneWidth`] selects the kernel (baseline x86-64 with 2 lanes, AVX2 with 4,
 //! AVX-512 with 8, picked at run time from the CPU's features).
 //!
-//! The kernel is inlined whole into each instruction set's entry point (so that all of
-//! it is compiled for that target) in optimised builds only: unoptimised builds would
-//! give every inlined temporary its own stack slot, megabytes per kernel.
+//! The kernel's source is written once, in macros (one per file), and emitted once per
+//! instruction set by [`isa_kernel`]: module `baseline` (2 lanes), `avx2` (4) and
+//! `avx512` (8), whose functions carry that set's `#[target_feature]`. Each medium
+//! function (a model's dynamics or regressor, the solve, the time inputs, the control
+//! law, the right-hand side, the RK4 loop) stays its own function compiled for its
+//! target; only the tiny [`lane::Lanes`] operations are inlined (in optimised builds:
+//! unoptimised builds would give every inlined temporary its own stack slot). So the
+//! optimiser sees a few dozen functions of moderate size instead of three huge ones,
+//! and the non-generic kernel is compiled once, in this crate.
 
 pub(crate) mod control;
 pub(crate) mod generated_lanes;
@@ -31,7 +37,7 @@ mod tests;
 pub(crate) mod time_inputs;
 
 use crate::{AnyController, Observer, Outcome, Scenario, Simulation};
-use kernel::{run_batch, Grid};
+use kernel::Grid;
 
 /// How many runs the batched kernel advances together (and for which instruction set).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -268,56 +274,72 @@ fn covered_controller(c: &AnyController) -> bool {
     )
 }
 
-/// The kernel compiled for the baseline target (its own frame: unoptimised builds give
-/// every inlined kernel its own stack space).
-#[inline(never)]
-fn run_baseline(
-    sims: &[&Simulation<'_, AnyController>],
-    grid: &Grid,
-    observers: &mut [&mut impl Observer],
-) -> Option<Vec<Outcome>> {
-    run_batch::<2, _>(sims, grid, observers)
+/// Emits module `$name`: the whole kernel (dynamics, solve, time inputs, control laws,
+/// right-hand side, RK4 loop) for `$lanes` lanes, every function of it carrying the
+/// attributes given (the instruction set's `target_feature`). Each function is its own
+/// function compiled for that target; only the tiny [`lane::Lanes`] operations are
+/// inlined into them.
+macro_rules! isa_kernel {
+    ($(#[$doc:meta])* $name:ident, $lanes:literal $(, $isa:meta)*) => {
+        $(#[$doc])*
+        pub(crate) mod $name {
+            /// Lanes of this kernel.
+            pub(crate) const L: usize = $lanes;
+            crate::sim::lanes::generated_lanes::generated_lanes!($(#[$isa])*);
+            crate::sim::lanes::solve::solve_lanes!($(#[$isa])*);
+            crate::sim::lanes::time_inputs::time_inputs_lanes!($(#[$isa])*);
+            crate::sim::lanes::control::control_lanes!($(#[$isa])*);
+            crate::sim::lanes::kernel::kernel_lanes!($(#[$isa])*);
+        }
+    };
 }
 
+isa_kernel!(
+    /// 2 lanes on the baseline target (SSE2 on x86-64).
+    baseline,
+    2
+);
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn run_avx2(
-    sims: &[&Simulation<'_, AnyController>],
-    grid: &Grid,
-    observers: &mut [&mut impl Observer],
-) -> Option<Vec<Outcome>> {
-    run_batch::<4, _>(sims, grid, observers)
-}
-
+isa_kernel!(
+    /// 4 lanes with AVX2 (callable only where the CPU has it).
+    avx2,
+    4,
+    target_feature(enable = "avx2")
+);
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn run_avx512(
-    sims: &[&Simulation<'_, AnyController>],
-    grid: &Grid,
-    observers: &mut [&mut impl Observer],
-) -> Option<Vec<Outcome>> {
-    run_batch::<8, _>(sims, grid, observers)
-}
+isa_kernel!(
+    /// 8 lanes with AVX-512F (callable only where the CPU has it).
+    avx512,
+    8,
+    target_feature(enable = "avx512f")
+);
+#[cfg(test)]
+isa_kernel!(
+    /// 4 lanes on the baseline target: the kernel's source at a second lane count for the
+    /// unit tests, runnable on any CPU.
+    portable4,
+    4
+);
 
 /// One batch on the kernel of `width`.
 // The only unsafe code of the crate: calling a `#[target_feature]` function, each call
 // guarded by the run-time check of that very feature.
 #[allow(unsafe_code)]
-fn dispatch<O: Observer>(
+fn dispatch(
     width: LaneWidth,
     sims: &[&Simulation<'_, AnyController>],
     grid: &Grid,
-    observers: &mut [&mut O],
+    observers: &mut [&mut dyn Observer],
 ) -> Option<Vec<Outcome>> {
     match width.effective() {
         LaneWidth::Scalar => None,
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `effective` gives `Four` only where the CPU has AVX2.
-        LaneWidth::Four => unsafe { run_avx2(sims, grid, observers) },
+        LaneWidth::Four => unsafe { avx2::step::run_batch(sims, grid, observers) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `effective` gives `Eight` only where the CPU has AVX-512F.
-        LaneWidth::Eight => unsafe { run_avx512(sims, grid, observers) },
-        _ => run_baseline(sims, grid, observers),
+        LaneWidth::Eight => unsafe { avx512::step::run_batch(sims, grid, observers) },
+        _ => baseline::step::run_batch(sims, grid, observers),
     }
 }
 
@@ -340,7 +362,6 @@ pub fn simulate_runs<O: Observer>(width: LaneWidth, runs: &[(&Scenario, usize)],
         .collect();
     let width = width.effective();
     let mut outcomes: Vec<Option<Outcome>> = vec![None; runs.len()];
-    let mut refs: Vec<Option<&mut O>> = observers.iter_mut().map(Some).collect();
     let lanes = width.lanes();
     if lanes > 1 {
         // Groups of batchable runs with the same grid, model and controller kind, in order.
@@ -358,15 +379,14 @@ pub fn simulate_runs<O: Observer>(width: LaneWidth, runs: &[(&Scenario, usize)],
         }
         for (grid, _, _, members) in groups {
             let batch: Vec<_> = members.iter().map(|&j| &sims[j]).collect();
-            let mut obs: Vec<&mut O> = members
-                .iter()
-                .map(|&j| refs[j].take().expect("one group per run"))
+            // `members` is in increasing order: the observers of the group, in its order.
+            let mut obs: Vec<&mut dyn Observer> = observers
+                .iter_mut()
+                .enumerate()
+                .filter(|(j, _)| members.contains(j))
+                .map(|(_, o)| o as &mut dyn Observer)
                 .collect();
-            let done = dispatch(width, &batch, &grid, &mut obs);
-            for (&j, o) in members.iter().zip(obs) {
-                refs[j] = Some(o);
-            }
-            if let Some(done) = done {
+            if let Some(done) = dispatch(width, &batch, &grid, &mut obs) {
                 for (&j, o) in members.iter().zip(done) {
                     outcomes[j] = Some(o);
                 }
@@ -376,7 +396,7 @@ pub fn simulate_runs<O: Observer>(width: LaneWidth, runs: &[(&Scenario, usize)],
     for (j, slot) in outcomes.iter_mut().enumerate() {
         if slot.is_none() {
             let (sc, i) = runs[j];
-            *slot = Some(sc.simulate(i, refs[j].take().expect("not observed yet")));
+            *slot = Some(sc.simulate(i, &mut observers[j]));
         }
     }
     outcomes.into_iter().map(|o| o.expect("every run simulated")).collect()

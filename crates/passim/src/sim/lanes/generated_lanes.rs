@@ -6,823 +6,891 @@
 //! order on every lane, so lane `i` of the result has exactly the bits of the scalar
 //! function at lane `i` of the inputs (tested in `sim/lanes/tests.rs` and `tests/lanes.rs`).
 
-use crate::sim::lanes::lane::{LaneGeometry, LaneTrig, Lanes};
-use crate::N_ALPHA;
+/// Emits module `generated`: the functions below for the instruction set's `super::L`
+/// lanes, each with the attributes given (its `target_feature`).
+macro_rules! generated_lanes {
+    ($(#[$isa:meta])*) => {
+        /// The lane-wise closed-form dynamics.
+        pub(crate) mod generated {
+            use super::L;
+            use crate::sim::lanes::lane::{LaneGeometry, LaneTrig, Lanes};
+            use crate::N_ALPHA;
 
-/// Lane-wise `mass_and_bias_paper` of `generated.rs`.
-#[cfg_attr(not(debug_assertions), inline(always))]
-#[allow(clippy::all, unused_variables, unused_parens)]
-pub(crate) fn mass_and_bias_paper<const L: usize>(
-    trig: &LaneTrig<L>,
-    geom: &LaneGeometry<L>,
-    alpha: &[Lanes<L>; N_ALPHA],
-    v: &[Lanes<L>; 4],
-) -> ([[Lanes<L>; 4]; 4], [Lanes<L>; 4]) {
-    let LaneTrig { s1, c1, s2, c2 } = *trig;
-    let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
-    let (a0, a1, a2, a3, a4, a5) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5]);
-    let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-    let x0 = (dh).recip();
-    let x1 = l2 * s2;
-    let x2 = x0 * x1;
-    let x3 = 2.0 * s1 * x2;
-    let x4 = (dh).powi(-2);
-    let x5 = (l2).powi(2);
-    let x6 = (s2).powi(2) * x5;
-    let x7 = x4 * x6;
-    let x8 = x7 + 1.0;
-    let x9 = a3 * x4;
-    let x10 = a0 + a1;
-    let x11 = x10 + x9;
-    let x12 = (r).powi(2) / 4.0;
-    let x13 = a2 * r;
-    let x14 = x1 / 2.0;
-    let x15 = x13 * x14;
-    let x16 = c1 * r;
-    let x17 = c2 * l2;
-    let x18 = a2 * x17;
-    let x19 = -x16 * x18 / 2.0;
-    let x20 = a2 * x5;
-    let x21 = c2 * x2;
-    let x22 = v3 * x21;
-    let x23 = c1 * s2;
-    let x24 = c2 * s1;
-    let x25 = v3 * x24;
-    let x26 = v2 * x23 + x25;
-    let x27 = x22 + x26;
-    let x28 = r * x0;
-    let x29 = v0 * x28;
-    let x30 = 2.0 * v3;
-    let x31 = x21 * x30;
-    let x32 = 2.0 * v2;
-    let x33 = v1 * x28;
-    let x34 = x23 * x29 - x23 * x33;
-    let x35 = x23 * x32 + 2.0 * x25 + x34;
-    let x36 = x21 * x32;
-    let x37 = c2 * r * x1 * x4;
-    let x38 = v0 * x37;
-    let x39 = v1 * x37;
-    let x40 = x23 * x30 + x24 * x29 + x24 * x32 - x24 * x33;
-    let x41 = x13 / 4.0;
-    let x42 = l2 * x41;
-    let x43 = -x22 + x26;
-    let x44 = c2 * s2 * v3 * x20;
-    let x45 = v1 * x16;
-    let x46 = v0 * x16;
-    let x47 = x17 * x30;
-    let x48 = x2 * x41;
-    let x49 = x29 + x32 - x33;
-    let x50 = r * s1;
-    let x51 = v0 * x50;
-    let x52 = v1 * x50;
-    let x53 = r * x2;
-    let x54 = v0 * x53 - v1 * x53 + x1 * x32;
-    let d00 = x12 * (a2 * (x3 + x8) + x11);
-    let d01 = x12 * (a2 * (1.0 - x7) + x10 - x9);
-    let d02 = x15 * (s1 + x2);
-    let d03 = x19;
-    let d11 = x12 * (a2 * (-x3 + x8) + x11);
-    let d12 = x15 * (s1 - x2);
-    let d13 = x19;
-    let d22 = a2 * x6 + a4 + a5;
-    let d23 = 0.0;
-    let d33 = a5 + (c2).powi(2) * x20;
-    let h0 = x42 * (v2 * (x31 + x35) + v3 * (x36 + x38 - x39 + x40) + x27 * x29 - x33 * (x27 + x34));
-    let h1 = x42 * (v2 * (-x31 + x35) + v3 * (-x36 - x38 + x39 + x40) + x29 * (x34 + x43) - x33 * x43);
-    let h2 = a1 * c1 * g * l1 / 2.0 + v0 * x48 * (x45 - x46 + x47) - v1 * x48 * (-x45 + x46 + x47)
-        + v2 * x44
-        + x44 * x49 / 2.0;
-    let h3 = x18
-        * (g / 2.0 + r * v1 * x0 * (-x51 + x52 + x54) / 4.0
-            - v2 * x14 * x49
-            - (v3).powi(2) * x1
-            - x29 * (x51 - x52 + x54) / 4.0);
-    (
-        [
-            [Lanes::from(d00), Lanes::from(d01), Lanes::from(d02), Lanes::from(d03)],
-            [Lanes::from(d01), Lanes::from(d11), Lanes::from(d12), Lanes::from(d13)],
-            [Lanes::from(d02), Lanes::from(d12), Lanes::from(d22), Lanes::from(d23)],
-            [Lanes::from(d03), Lanes::from(d13), Lanes::from(d23), Lanes::from(d33)],
-        ],
-        [Lanes::from(h0), Lanes::from(h1), Lanes::from(h2), Lanes::from(h3)],
-    )
-}
+            /// Lane-wise `mass_and_bias_paper` of `generated.rs`.
+            $(#[$isa])*
+            #[inline(never)]
+            #[allow(clippy::all, unused_variables, unused_parens)]
+            pub(crate) fn mass_and_bias_paper(
+                trig: &LaneTrig<L>,
+                geom: &LaneGeometry<L>,
+                alpha: &[Lanes<L>; N_ALPHA],
+                v: &[Lanes<L>; 4],
+            ) -> ([[Lanes<L>; 4]; 4], [Lanes<L>; 4]) {
+                let LaneTrig { s1, c1, s2, c2 } = *trig;
+                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let (a0, a1, a2, a3, a4, a5) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5]);
+                let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
+                let x0 = (dh).recip();
+                let x1 = l2 * s2;
+                let x2 = x0 * x1;
+                let x3 = 2.0 * s1 * x2;
+                let x4 = (dh).powi(-2);
+                let x5 = (l2).powi(2);
+                let x6 = (s2).powi(2) * x5;
+                let x7 = x4 * x6;
+                let x8 = x7 + 1.0;
+                let x9 = a3 * x4;
+                let x10 = a0 + a1;
+                let x11 = x10 + x9;
+                let x12 = (r).powi(2) / 4.0;
+                let x13 = a2 * r;
+                let x14 = x1 / 2.0;
+                let x15 = x13 * x14;
+                let x16 = c1 * r;
+                let x17 = c2 * l2;
+                let x18 = a2 * x17;
+                let x19 = -x16 * x18 / 2.0;
+                let x20 = a2 * x5;
+                let x21 = c2 * x2;
+                let x22 = v3 * x21;
+                let x23 = c1 * s2;
+                let x24 = c2 * s1;
+                let x25 = v3 * x24;
+                let x26 = v2 * x23 + x25;
+                let x27 = x22 + x26;
+                let x28 = r * x0;
+                let x29 = v0 * x28;
+                let x30 = 2.0 * v3;
+                let x31 = x21 * x30;
+                let x32 = 2.0 * v2;
+                let x33 = v1 * x28;
+                let x34 = x23 * x29 - x23 * x33;
+                let x35 = x23 * x32 + 2.0 * x25 + x34;
+                let x36 = x21 * x32;
+                let x37 = c2 * r * x1 * x4;
+                let x38 = v0 * x37;
+                let x39 = v1 * x37;
+                let x40 = x23 * x30 + x24 * x29 + x24 * x32 - x24 * x33;
+                let x41 = x13 / 4.0;
+                let x42 = l2 * x41;
+                let x43 = -x22 + x26;
+                let x44 = c2 * s2 * v3 * x20;
+                let x45 = v1 * x16;
+                let x46 = v0 * x16;
+                let x47 = x17 * x30;
+                let x48 = x2 * x41;
+                let x49 = x29 + x32 - x33;
+                let x50 = r * s1;
+                let x51 = v0 * x50;
+                let x52 = v1 * x50;
+                let x53 = r * x2;
+                let x54 = v0 * x53 - v1 * x53 + x1 * x32;
+                let d00 = x12 * (a2 * (x3 + x8) + x11);
+                let d01 = x12 * (a2 * (1.0 - x7) + x10 - x9);
+                let d02 = x15 * (s1 + x2);
+                let d03 = x19;
+                let d11 = x12 * (a2 * (-x3 + x8) + x11);
+                let d12 = x15 * (s1 - x2);
+                let d13 = x19;
+                let d22 = a2 * x6 + a4 + a5;
+                let d23 = 0.0;
+                let d33 = a5 + (c2).powi(2) * x20;
+                let h0 = x42 * (v2 * (x31 + x35) + v3 * (x36 + x38 - x39 + x40) + x27 * x29 - x33 * (x27 + x34));
+                let h1 = x42 * (v2 * (-x31 + x35) + v3 * (-x36 - x38 + x39 + x40) + x29 * (x34 + x43) - x33 * x43);
+                let h2 = a1 * c1 * g * l1 / 2.0 + v0 * x48 * (x45 - x46 + x47) - v1 * x48 * (-x45 + x46 + x47)
+                    + v2 * x44
+                    + x44 * x49 / 2.0;
+                let h3 = x18
+                    * (g / 2.0 + r * v1 * x0 * (-x51 + x52 + x54) / 4.0
+                        - v2 * x14 * x49
+                        - (v3).powi(2) * x1
+                        - x29 * (x51 - x52 + x54) / 4.0);
+                (
+                    [
+                        [
+                            Lanes::from(d00),
+                            Lanes::from(d01),
+                            Lanes::from(d02),
+                            Lanes::from(d03),
+                        ],
+                        [
+                            Lanes::from(d01),
+                            Lanes::from(d11),
+                            Lanes::from(d12),
+                            Lanes::from(d13),
+                        ],
+                        [
+                            Lanes::from(d02),
+                            Lanes::from(d12),
+                            Lanes::from(d22),
+                            Lanes::from(d23),
+                        ],
+                        [
+                            Lanes::from(d03),
+                            Lanes::from(d13),
+                            Lanes::from(d23),
+                            Lanes::from(d33),
+                        ],
+                    ],
+                    [Lanes::from(h0), Lanes::from(h1), Lanes::from(h2), Lanes::from(h3)],
+                )
+            }
 
-/// Lane-wise `inverse_dynamics_paper` of `generated.rs`.
-#[cfg_attr(not(debug_assertions), inline(always))]
-#[allow(clippy::all, unused_variables, unused_parens)]
-pub(crate) fn inverse_dynamics_paper<const L: usize>(
-    trig: &LaneTrig<L>,
-    geom: &LaneGeometry<L>,
-    alpha: &[Lanes<L>; N_ALPHA],
-    v: &[Lanes<L>; 4],
-    w: &[Lanes<L>; 4],
-    acc: &[Lanes<L>; 4],
-) -> [Lanes<L>; 4] {
-    let LaneTrig { s1, c1, s2, c2 } = *trig;
-    let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
-    let (a0, a1, a2, a3, a4, a5) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5]);
-    let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-    let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
-    let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
-    let x0 = a2 * l2;
-    let x1 = c2 * x0;
-    let x2 = c1 * x1;
-    let x3 = -2.0 * acc3 * x2;
-    let x4 = (dh).recip();
-    let x5 = l2 * s2;
-    let x6 = x4 * x5;
-    let x7 = a2 * x5;
-    let x8 = x7 * (s1 + x6);
-    let x9 = 2.0 * acc2;
-    let x10 = c2 * x6;
-    let x11 = v3 * x10;
-    let x12 = c1 * s2;
-    let x13 = c2 * s1;
-    let x14 = v3 * x13;
-    let x15 = v2 * x12 + x14;
-    let x16 = x11 + x15;
-    let x17 = r * x4;
-    let x18 = x0 * x17;
-    let x19 = w0 * x18;
-    let x20 = (dh).powi(-2);
-    let x21 = (l2).powi(2);
-    let x22 = (s2).powi(2) * x21;
-    let x23 = x20 * x22;
-    let x24 = a3 * x20;
-    let x25 = a0 + a1;
-    let x26 = a2 * (1.0 - x23) - x24 + x25;
-    let x27 = acc1 * r;
-    let x28 = 2.0 * s1 * x6;
-    let x29 = x23 + 1.0;
-    let x30 = x24 + x25;
-    let x31 = acc0 * r;
-    let x32 = 2.0 * v3;
-    let x33 = c2 * x32;
-    let x34 = x33 * x6;
-    let x35 = 2.0 * v2;
-    let x36 = v0 * x17;
-    let x37 = v1 * x17;
-    let x38 = x12 * x36 - x12 * x37;
-    let x39 = x12 * x35 + 2.0 * x14 + x38;
-    let x40 = w2 * x0;
-    let x41 = w1 * x18;
-    let x42 = x10 * x35;
-    let x43 = c2 * r * x20 * x5;
-    let x44 = v0 * x43;
-    let x45 = v1 * x43;
-    let x46 = x12 * x32 + x13 * x35 + x13 * x36 - x13 * x37;
-    let x47 = w3 * x0;
-    let x48 = r / 4.0;
-    let x49 = x7 * (s1 - x6);
-    let x50 = -x11 + x15;
-    let x51 = a2 * x21;
-    let x52 = c2 * s2 * x51;
-    let x53 = v3 * x52;
-    let x54 = x31 / 2.0;
-    let x55 = x27 / 2.0;
-    let x56 = c1 * r;
-    let x57 = v1 * x56;
-    let x58 = v0 * x56;
-    let x59 = l2 * x33;
-    let x60 = a2 * x6;
-    let x61 = w0 * x48;
-    let x62 = x52 * (x35 + x36 - x37) / 2.0;
-    let x63 = r * s1;
-    let x64 = v0 * x63;
-    let x65 = v1 * x63;
-    let x66 = r * x6;
-    let x67 = v0 * x66 - v1 * x66 + x35 * x5;
-    let t0 = x48
-        * (x16 * x19 + x26 * x27 + x3 + x31 * (a2 * (x28 + x29) + x30) + x40 * (x34 + x39) - x41 * (x16 + x38)
-            + x47 * (x42 + x44 - x45 + x46)
-            + x8 * x9);
-    let t1 = x48
-        * (x19 * (x38 + x50) + x26 * x31 + x27 * (a2 * (-x28 + x29) + x30) + x3 + x40 * (-x34 + x39) - x41 * x50
-            + x47 * (-x42 - x44 + x45 + x46)
-            + x49 * x9);
-    let t2 = a1 * c1 * g * l1 / 2.0 + acc2 * (a2 * x22 + a4 + a5) - w1 * x48 * x60 * (-x57 + x58 + x59)
-        + w2 * x53
-        + w3 * x62
-        + x49 * x55
-        + x54 * x8
-        + x60 * x61 * (x57 - x58 + x59);
-    let t3 = a2 * c2 * g * l2 / 2.0
-        + a2 * c2 * l2 * r * w1 * x4 * (-x64 + x65 + x67) / 4.0
-        + acc3 * (a5 + (c2).powi(2) * x51)
-        - w2 * x62
-        - w3 * x53
-        - x1 * x4 * x61 * (x64 - x65 + x67)
-        - x2 * x54
-        - x2 * x55;
-    [Lanes::from(t0), Lanes::from(t1), Lanes::from(t2), Lanes::from(t3)]
-}
+            /// Lane-wise `inverse_dynamics_paper` of `generated.rs`.
+            $(#[$isa])*
+            #[inline(never)]
+            #[allow(clippy::all, unused_variables, unused_parens)]
+            pub(crate) fn inverse_dynamics_paper(
+                trig: &LaneTrig<L>,
+                geom: &LaneGeometry<L>,
+                alpha: &[Lanes<L>; N_ALPHA],
+                v: &[Lanes<L>; 4],
+                w: &[Lanes<L>; 4],
+                acc: &[Lanes<L>; 4],
+            ) -> [Lanes<L>; 4] {
+                let LaneTrig { s1, c1, s2, c2 } = *trig;
+                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let (a0, a1, a2, a3, a4, a5) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5]);
+                let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
+                let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
+                let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
+                let x0 = a2 * l2;
+                let x1 = c2 * x0;
+                let x2 = c1 * x1;
+                let x3 = -2.0 * acc3 * x2;
+                let x4 = (dh).recip();
+                let x5 = l2 * s2;
+                let x6 = x4 * x5;
+                let x7 = a2 * x5;
+                let x8 = x7 * (s1 + x6);
+                let x9 = 2.0 * acc2;
+                let x10 = c2 * x6;
+                let x11 = v3 * x10;
+                let x12 = c1 * s2;
+                let x13 = c2 * s1;
+                let x14 = v3 * x13;
+                let x15 = v2 * x12 + x14;
+                let x16 = x11 + x15;
+                let x17 = r * x4;
+                let x18 = x0 * x17;
+                let x19 = w0 * x18;
+                let x20 = (dh).powi(-2);
+                let x21 = (l2).powi(2);
+                let x22 = (s2).powi(2) * x21;
+                let x23 = x20 * x22;
+                let x24 = a3 * x20;
+                let x25 = a0 + a1;
+                let x26 = a2 * (1.0 - x23) - x24 + x25;
+                let x27 = acc1 * r;
+                let x28 = 2.0 * s1 * x6;
+                let x29 = x23 + 1.0;
+                let x30 = x24 + x25;
+                let x31 = acc0 * r;
+                let x32 = 2.0 * v3;
+                let x33 = c2 * x32;
+                let x34 = x33 * x6;
+                let x35 = 2.0 * v2;
+                let x36 = v0 * x17;
+                let x37 = v1 * x17;
+                let x38 = x12 * x36 - x12 * x37;
+                let x39 = x12 * x35 + 2.0 * x14 + x38;
+                let x40 = w2 * x0;
+                let x41 = w1 * x18;
+                let x42 = x10 * x35;
+                let x43 = c2 * r * x20 * x5;
+                let x44 = v0 * x43;
+                let x45 = v1 * x43;
+                let x46 = x12 * x32 + x13 * x35 + x13 * x36 - x13 * x37;
+                let x47 = w3 * x0;
+                let x48 = r / 4.0;
+                let x49 = x7 * (s1 - x6);
+                let x50 = -x11 + x15;
+                let x51 = a2 * x21;
+                let x52 = c2 * s2 * x51;
+                let x53 = v3 * x52;
+                let x54 = x31 / 2.0;
+                let x55 = x27 / 2.0;
+                let x56 = c1 * r;
+                let x57 = v1 * x56;
+                let x58 = v0 * x56;
+                let x59 = l2 * x33;
+                let x60 = a2 * x6;
+                let x61 = w0 * x48;
+                let x62 = x52 * (x35 + x36 - x37) / 2.0;
+                let x63 = r * s1;
+                let x64 = v0 * x63;
+                let x65 = v1 * x63;
+                let x66 = r * x6;
+                let x67 = v0 * x66 - v1 * x66 + x35 * x5;
+                let t0 = x48
+                    * (x16 * x19 + x26 * x27 + x3 + x31 * (a2 * (x28 + x29) + x30) + x40 * (x34 + x39)
+                        - x41 * (x16 + x38)
+                        + x47 * (x42 + x44 - x45 + x46)
+                        + x8 * x9);
+                let t1 = x48
+                    * (x19 * (x38 + x50) + x26 * x31 + x27 * (a2 * (-x28 + x29) + x30) + x3 + x40 * (-x34 + x39)
+                        - x41 * x50
+                        + x47 * (-x42 - x44 + x45 + x46)
+                        + x49 * x9);
+                let t2 = a1 * c1 * g * l1 / 2.0 + acc2 * (a2 * x22 + a4 + a5) - w1 * x48 * x60 * (-x57 + x58 + x59)
+                    + w2 * x53
+                    + w3 * x62
+                    + x49 * x55
+                    + x54 * x8
+                    + x60 * x61 * (x57 - x58 + x59);
+                let t3 = a2 * c2 * g * l2 / 2.0
+                    + a2 * c2 * l2 * r * w1 * x4 * (-x64 + x65 + x67) / 4.0
+                    + acc3 * (a5 + (c2).powi(2) * x51)
+                    - w2 * x62
+                    - w3 * x53
+                    - x1 * x4 * x61 * (x64 - x65 + x67)
+                    - x2 * x54
+                    - x2 * x55;
+                [Lanes::from(t0), Lanes::from(t1), Lanes::from(t2), Lanes::from(t3)]
+            }
 
-/// Lane-wise `regressor_paper` of `generated.rs` (row `i` is `Y[i][·]`).
-#[cfg_attr(not(debug_assertions), inline(always))]
-#[allow(clippy::all, unused_variables, unused_parens)]
-pub(crate) fn regressor_paper<const L: usize>(
-    trig: &LaneTrig<L>,
-    geom: &LaneGeometry<L>,
-    v: &[Lanes<L>; 4],
-    w: &[Lanes<L>; 4],
-    acc: &[Lanes<L>; 4],
-) -> [[Lanes<L>; N_ALPHA]; 4] {
-    let LaneTrig { s1, c1, s2, c2 } = *trig;
-    let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
-    let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-    let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
-    let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
-    let x0 = (r).powi(2) / 4.0;
-    let x1 = x0 * (acc0 + acc1);
-    let x2 = c2 * l2;
-    let x3 = -2.0 * acc3 * c1 * x2;
-    let x4 = (dh).recip();
-    let x5 = l2 * s2;
-    let x6 = x4 * x5;
-    let x7 = s1 + x6;
-    let x8 = acc2 * x5;
-    let x9 = 2.0 * x8;
-    let x10 = (dh).powi(-2);
-    let x11 = (l2).powi(2) * (s2).powi(2) * x10;
-    let x12 = 1.0 - x11;
-    let x13 = acc1 * r;
-    let x14 = 2.0 * s1 * x6;
-    let x15 = x11 + 1.0;
-    let x16 = acc0 * r;
-    let x17 = c2 * v3;
-    let x18 = x17 * x6;
-    let x19 = c1 * s2;
-    let x20 = c2 * s1;
-    let x21 = v3 * x20;
-    let x22 = v2 * x19 + x21;
-    let x23 = x18 + x22;
-    let x24 = r * x4;
-    let x25 = l2 * x24;
-    let x26 = w0 * x25;
-    let x27 = 2.0 * v3;
-    let x28 = c2 * x6;
-    let x29 = x27 * x28;
-    let x30 = 2.0 * v2;
-    let x31 = v0 * x24;
-    let x32 = v1 * x24;
-    let x33 = x19 * x31 - x19 * x32;
-    let x34 = x19 * x30 + 2.0 * x21 + x33;
-    let x35 = l2 * w2;
-    let x36 = w1 * x25;
-    let x37 = x28 * x30;
-    let x38 = c2 * r * x10 * x5;
-    let x39 = v0 * x38;
-    let x40 = v1 * x38;
-    let x41 = x19 * x27 + x20 * x30 + x20 * x31 - x20 * x32;
-    let x42 = l2 * w3;
-    let x43 = r / 4.0;
-    let x44 = s1 - x6;
-    let x45 = -x18 + x22;
-    let x46 = x16 / 2.0;
-    let x47 = x13 / 2.0;
-    let x48 = x30 / 2.0 + x31 / 2.0 - x32 / 2.0;
-    let x49 = c1 * r;
-    let x50 = v1 * x49;
-    let x51 = v0 * x49;
-    let x52 = x2 * x27;
-    let x53 = x4 * x43;
-    let x54 = w0 * x53;
-    let x55 = r * s1;
-    let x56 = v0 * x55;
-    let x57 = v1 * x55;
-    let x58 = r * x6;
-    let x59 = v0 * x58 - v1 * x58 + x30 * x5;
-    let x60 = acc0 - acc1;
-    let x61 = x0 * x10;
-    let y00 = x1;
-    let y10 = x1;
-    let y20 = 0.0;
-    let y30 = 0.0;
-    let y01 = x1;
-    let y11 = x1;
-    let y21 = c1 * g * l1 / 2.0;
-    let y31 = 0.0;
-    let y02 = x43
-        * (x12 * x13 + x16 * (x14 + x15) + x23 * x26 + x3 + x35 * (x29 + x34) - x36 * (x23 + x33)
-            + x42 * (x37 + x39 - x40 + x41)
-            + x7 * x9);
-    let y12 = x43
-        * (x12 * x16 + x13 * (-x14 + x15) + x26 * (x33 + x45) + x3 + x35 * (-x29 + x34) - x36 * x45
-            + x42 * (-x37 - x39 + x40 + x41)
-            + x44 * x9);
-    let y22 = x5
-        * (c2 * x42 * x48 - w1 * x53 * (-x50 + x51 + x52)
-            + x17 * x35
-            + x44 * x47
-            + x46 * x7
-            + x54 * (x50 - x51 + x52)
-            + x8);
-    let y32 = x2
-        * (acc3 * c2 * l2 - c1 * x46 - c1 * x47 + g / 2.0 + r * w1 * x4 * (-x56 + x57 + x59) / 4.0
-            - s2 * v3 * x42
-            - s2 * x35 * x48
-            - x54 * (x56 - x57 + x59));
-    let y03 = x60 * x61;
-    let y13 = -x60 * x61;
-    let y23 = 0.0;
-    let y33 = 0.0;
-    let y04 = 0.0;
-    let y14 = 0.0;
-    let y24 = acc2;
-    let y34 = 0.0;
-    let y05 = 0.0;
-    let y15 = 0.0;
-    let y25 = acc2;
-    let y35 = acc3;
-    let y06 = 0.0;
-    let y16 = 0.0;
-    let y26 = 0.0;
-    let y36 = 0.0;
-    [
-        [
-            Lanes::from(y00),
-            Lanes::from(y01),
-            Lanes::from(y02),
-            Lanes::from(y03),
-            Lanes::from(y04),
-            Lanes::from(y05),
-            Lanes::from(y06),
-        ],
-        [
-            Lanes::from(y10),
-            Lanes::from(y11),
-            Lanes::from(y12),
-            Lanes::from(y13),
-            Lanes::from(y14),
-            Lanes::from(y15),
-            Lanes::from(y16),
-        ],
-        [
-            Lanes::from(y20),
-            Lanes::from(y21),
-            Lanes::from(y22),
-            Lanes::from(y23),
-            Lanes::from(y24),
-            Lanes::from(y25),
-            Lanes::from(y26),
-        ],
-        [
-            Lanes::from(y30),
-            Lanes::from(y31),
-            Lanes::from(y32),
-            Lanes::from(y33),
-            Lanes::from(y34),
-            Lanes::from(y35),
-            Lanes::from(y36),
-        ],
-    ]
-}
+            /// Lane-wise `regressor_paper` of `generated.rs` (row `i` is `Y[i][·]`).
+            $(#[$isa])*
+            #[inline(never)]
+            #[allow(clippy::all, unused_variables, unused_parens)]
+            pub(crate) fn regressor_paper(
+                trig: &LaneTrig<L>,
+                geom: &LaneGeometry<L>,
+                v: &[Lanes<L>; 4],
+                w: &[Lanes<L>; 4],
+                acc: &[Lanes<L>; 4],
+            ) -> [[Lanes<L>; N_ALPHA]; 4] {
+                let LaneTrig { s1, c1, s2, c2 } = *trig;
+                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
+                let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
+                let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
+                let x0 = (r).powi(2) / 4.0;
+                let x1 = x0 * (acc0 + acc1);
+                let x2 = c2 * l2;
+                let x3 = -2.0 * acc3 * c1 * x2;
+                let x4 = (dh).recip();
+                let x5 = l2 * s2;
+                let x6 = x4 * x5;
+                let x7 = s1 + x6;
+                let x8 = acc2 * x5;
+                let x9 = 2.0 * x8;
+                let x10 = (dh).powi(-2);
+                let x11 = (l2).powi(2) * (s2).powi(2) * x10;
+                let x12 = 1.0 - x11;
+                let x13 = acc1 * r;
+                let x14 = 2.0 * s1 * x6;
+                let x15 = x11 + 1.0;
+                let x16 = acc0 * r;
+                let x17 = c2 * v3;
+                let x18 = x17 * x6;
+                let x19 = c1 * s2;
+                let x20 = c2 * s1;
+                let x21 = v3 * x20;
+                let x22 = v2 * x19 + x21;
+                let x23 = x18 + x22;
+                let x24 = r * x4;
+                let x25 = l2 * x24;
+                let x26 = w0 * x25;
+                let x27 = 2.0 * v3;
+                let x28 = c2 * x6;
+                let x29 = x27 * x28;
+                let x30 = 2.0 * v2;
+                let x31 = v0 * x24;
+                let x32 = v1 * x24;
+                let x33 = x19 * x31 - x19 * x32;
+                let x34 = x19 * x30 + 2.0 * x21 + x33;
+                let x35 = l2 * w2;
+                let x36 = w1 * x25;
+                let x37 = x28 * x30;
+                let x38 = c2 * r * x10 * x5;
+                let x39 = v0 * x38;
+                let x40 = v1 * x38;
+                let x41 = x19 * x27 + x20 * x30 + x20 * x31 - x20 * x32;
+                let x42 = l2 * w3;
+                let x43 = r / 4.0;
+                let x44 = s1 - x6;
+                let x45 = -x18 + x22;
+                let x46 = x16 / 2.0;
+                let x47 = x13 / 2.0;
+                let x48 = x30 / 2.0 + x31 / 2.0 - x32 / 2.0;
+                let x49 = c1 * r;
+                let x50 = v1 * x49;
+                let x51 = v0 * x49;
+                let x52 = x2 * x27;
+                let x53 = x4 * x43;
+                let x54 = w0 * x53;
+                let x55 = r * s1;
+                let x56 = v0 * x55;
+                let x57 = v1 * x55;
+                let x58 = r * x6;
+                let x59 = v0 * x58 - v1 * x58 + x30 * x5;
+                let x60 = acc0 - acc1;
+                let x61 = x0 * x10;
+                let y00 = x1;
+                let y10 = x1;
+                let y20 = 0.0;
+                let y30 = 0.0;
+                let y01 = x1;
+                let y11 = x1;
+                let y21 = c1 * g * l1 / 2.0;
+                let y31 = 0.0;
+                let y02 = x43
+                    * (x12 * x13 + x16 * (x14 + x15) + x23 * x26 + x3 + x35 * (x29 + x34) - x36 * (x23 + x33)
+                        + x42 * (x37 + x39 - x40 + x41)
+                        + x7 * x9);
+                let y12 = x43
+                    * (x12 * x16 + x13 * (-x14 + x15) + x26 * (x33 + x45) + x3 + x35 * (-x29 + x34) - x36 * x45
+                        + x42 * (-x37 - x39 + x40 + x41)
+                        + x44 * x9);
+                let y22 = x5
+                    * (c2 * x42 * x48 - w1 * x53 * (-x50 + x51 + x52)
+                        + x17 * x35
+                        + x44 * x47
+                        + x46 * x7
+                        + x54 * (x50 - x51 + x52)
+                        + x8);
+                let y32 = x2
+                    * (acc3 * c2 * l2 - c1 * x46 - c1 * x47 + g / 2.0 + r * w1 * x4 * (-x56 + x57 + x59) / 4.0
+                        - s2 * v3 * x42
+                        - s2 * x35 * x48
+                        - x54 * (x56 - x57 + x59));
+                let y03 = x60 * x61;
+                let y13 = -x60 * x61;
+                let y23 = 0.0;
+                let y33 = 0.0;
+                let y04 = 0.0;
+                let y14 = 0.0;
+                let y24 = acc2;
+                let y34 = 0.0;
+                let y05 = 0.0;
+                let y15 = 0.0;
+                let y25 = acc2;
+                let y35 = acc3;
+                let y06 = 0.0;
+                let y16 = 0.0;
+                let y26 = 0.0;
+                let y36 = 0.0;
+                [
+                    [
+                        Lanes::from(y00),
+                        Lanes::from(y01),
+                        Lanes::from(y02),
+                        Lanes::from(y03),
+                        Lanes::from(y04),
+                        Lanes::from(y05),
+                        Lanes::from(y06),
+                    ],
+                    [
+                        Lanes::from(y10),
+                        Lanes::from(y11),
+                        Lanes::from(y12),
+                        Lanes::from(y13),
+                        Lanes::from(y14),
+                        Lanes::from(y15),
+                        Lanes::from(y16),
+                    ],
+                    [
+                        Lanes::from(y20),
+                        Lanes::from(y21),
+                        Lanes::from(y22),
+                        Lanes::from(y23),
+                        Lanes::from(y24),
+                        Lanes::from(y25),
+                        Lanes::from(y26),
+                    ],
+                    [
+                        Lanes::from(y30),
+                        Lanes::from(y31),
+                        Lanes::from(y32),
+                        Lanes::from(y33),
+                        Lanes::from(y34),
+                        Lanes::from(y35),
+                        Lanes::from(y36),
+                    ],
+                ]
+            }
 
-/// Lane-wise `mass_and_bias_rigid` of `generated.rs`.
-#[cfg_attr(not(debug_assertions), inline(always))]
-#[allow(clippy::all, unused_variables, unused_parens)]
-pub(crate) fn mass_and_bias_rigid<const L: usize>(
-    trig: &LaneTrig<L>,
-    geom: &LaneGeometry<L>,
-    alpha: &[Lanes<L>; N_ALPHA],
-    v: &[Lanes<L>; 4],
-) -> ([[Lanes<L>; 4]; 4], [Lanes<L>; 4]) {
-    let LaneTrig { s1, c1, s2, c2 } = *trig;
-    let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
-    let (a0, a1, a2, a3, a4, a5, a6) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5], alpha[6]);
-    let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-    let x0 = (dh).recip();
-    let x1 = 4.0 * x0;
-    let x2 = c2 * l2;
-    let x3 = s1 * x1 * x2;
-    let x4 = (c2).powi(2);
-    let x5 = (dh).powi(-2);
-    let x6 = (l2).powi(2);
-    let x7 = x4 * x5 * x6;
-    let x8 = x7 + 4.0;
-    let x9 = 4.0 * x5;
-    let x10 = a5 * x4;
-    let x11 = a6 * (s2).powi(2);
-    let x12 = a3 * x9 + a4 * x9 + x10 * x9 + x11 * x9;
-    let x13 = 4.0 * a0 + 4.0 * a1 + x12;
-    let x14 = (r).powi(2) / 16.0;
-    let x15 = 2.0 * s1;
-    let x16 = x0 * x2;
-    let x17 = a2 * x2;
-    let x18 = a4 * x1 + x1 * x10 + x1 * x11;
-    let x19 = r / 8.0;
-    let x20 = a2 * l2;
-    let x21 = c1 * r;
-    let x22 = -s2 * x20 * x21 / 4.0;
-    let x23 = a2 * x6;
-    let x24 = x23 / 4.0;
-    let x25 = 2.0 * v2;
-    let x26 = c1 * c2;
-    let x27 = x25 * x26;
-    let x28 = s2 * v3;
-    let x29 = x15 * x28;
-    let x30 = x16 * x28;
-    let x31 = x27 - x29 + x30;
-    let x32 = 4.0 * a6;
-    let x33 = x28 * x32;
-    let x34 = c2 * x0;
-    let x35 = 4.0 * a5;
-    let x36 = x28 * x35;
-    let x37 = -x33 * x34 + x34 * x36;
-    let x38 = r * x0;
-    let x39 = v0 * x38;
-    let x40 = x26 * x39;
-    let x41 = v1 * x38;
-    let x42 = x26 * x41;
-    let x43 = 2.0 * x42;
-    let x44 = 2.0 * x40;
-    let x45 = 4.0 * s1 * s2 * v2;
-    let x46 = 4.0 * v3 * x26;
-    let x47 = s2 * x39;
-    let x48 = x15 * x47;
-    let x49 = s2 * x41;
-    let x50 = x15 * x49;
-    let x51 = s2 * x25;
-    let x52 = r * s2 * x2 * x5;
-    let x53 = v0 * x52 - v1 * x52 + x16 * x51;
-    let x54 = x25 + x39 - x41;
-    let x55 = c2 * x54;
-    let x56 = x32 * x55;
-    let x57 = s2 * x0;
-    let x58 = x35 * x55;
-    let x59 = -x56 * x57 + x57 * x58;
-    let x60 = r / 16.0;
-    let x61 = -x27 + x29 + x30;
-    let x62 = x23 - x32 + x35;
-    let x63 = x28 * x62;
-    let x64 = v1 * x21;
-    let x65 = l2 * x28;
-    let x66 = v0 * x21;
-    let x67 = -x33 + x36;
-    let x68 = r * x15;
-    let x69 = v0 * x68;
-    let x70 = v1 * x68;
-    let x71 = r * x16;
-    let x72 = v0 * x71 - v1 * x71 + x2 * x25;
-    let x73 = -x56 + x58;
-    let d00 = x14 * (a2 * (-x3 + x8) + x13);
-    let d01 = x14 * (4.0 * a0 + 4.0 * a1 - a2 * (x7 - 4.0) - x12);
-    let d02 = x19 * (x17 * (-x15 + x16) + x18);
-    let d03 = x22;
-    let d11 = x14 * (a2 * (x3 + x8) + x13);
-    let d12 = -x19 * (x17 * (x15 + x16) + x18);
-    let d13 = x22;
-    let d22 = a4 + x10 + x11 + x24 * x4;
-    let d23 = 0.0;
-    let d33 = a5 + x24;
-    let h0 = x60
-        * (r * v1 * x0 * (x20 * (x31 - x43 + x44) + x37)
-            - v3 * (x20 * (-x45 + x46 - x48 + x50 + x53) + x59)
-            - x25 * (x20 * (x31 + x40 - x42) + x37)
-            - x39 * (x20 * x31 + x37));
-    let h1 = x60
-        * (v3 * (x20 * (x45 - x46 + x48 - x50 + x53) + x59)
-            + x25 * (x20 * (-x40 + x42 + x61) + x37)
-            + x39 * (x20 * (x43 - x44 + x61) + x37)
-            - x41 * (x20 * x61 + x37));
-    let h2 = c2
-        * (r * v1 * x0 * (x20 * (-x64 + x65 + x66) + x67)
-            - x25 * x63
-            - x39 * (x20 * (x64 + x65 - x66) + x67)
-            - x54 * x63)
-        / 8.0;
-    let h3 = g * x17 / 2.0 + x47 * (x20 * (-x69 + x70 + x72) + x73) / 16.0
-        - x49 * (x20 * (x69 - x70 + x72) + x73) / 16.0
-        + x51 * x55 * x62 / 16.0;
-    (
-        [
-            [Lanes::from(d00), Lanes::from(d01), Lanes::from(d02), Lanes::from(d03)],
-            [Lanes::from(d01), Lanes::from(d11), Lanes::from(d12), Lanes::from(d13)],
-            [Lanes::from(d02), Lanes::from(d12), Lanes::from(d22), Lanes::from(d23)],
-            [Lanes::from(d03), Lanes::from(d13), Lanes::from(d23), Lanes::from(d33)],
-        ],
-        [Lanes::from(h0), Lanes::from(h1), Lanes::from(h2), Lanes::from(h3)],
-    )
-}
+            /// Lane-wise `mass_and_bias_rigid` of `generated.rs`.
+            $(#[$isa])*
+            #[inline(never)]
+            #[allow(clippy::all, unused_variables, unused_parens)]
+            pub(crate) fn mass_and_bias_rigid(
+                trig: &LaneTrig<L>,
+                geom: &LaneGeometry<L>,
+                alpha: &[Lanes<L>; N_ALPHA],
+                v: &[Lanes<L>; 4],
+            ) -> ([[Lanes<L>; 4]; 4], [Lanes<L>; 4]) {
+                let LaneTrig { s1, c1, s2, c2 } = *trig;
+                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let (a0, a1, a2, a3, a4, a5, a6) = (
+                    alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5], alpha[6],
+                );
+                let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
+                let x0 = (dh).recip();
+                let x1 = 4.0 * x0;
+                let x2 = c2 * l2;
+                let x3 = s1 * x1 * x2;
+                let x4 = (c2).powi(2);
+                let x5 = (dh).powi(-2);
+                let x6 = (l2).powi(2);
+                let x7 = x4 * x5 * x6;
+                let x8 = x7 + 4.0;
+                let x9 = 4.0 * x5;
+                let x10 = a5 * x4;
+                let x11 = a6 * (s2).powi(2);
+                let x12 = a3 * x9 + a4 * x9 + x10 * x9 + x11 * x9;
+                let x13 = 4.0 * a0 + 4.0 * a1 + x12;
+                let x14 = (r).powi(2) / 16.0;
+                let x15 = 2.0 * s1;
+                let x16 = x0 * x2;
+                let x17 = a2 * x2;
+                let x18 = a4 * x1 + x1 * x10 + x1 * x11;
+                let x19 = r / 8.0;
+                let x20 = a2 * l2;
+                let x21 = c1 * r;
+                let x22 = -s2 * x20 * x21 / 4.0;
+                let x23 = a2 * x6;
+                let x24 = x23 / 4.0;
+                let x25 = 2.0 * v2;
+                let x26 = c1 * c2;
+                let x27 = x25 * x26;
+                let x28 = s2 * v3;
+                let x29 = x15 * x28;
+                let x30 = x16 * x28;
+                let x31 = x27 - x29 + x30;
+                let x32 = 4.0 * a6;
+                let x33 = x28 * x32;
+                let x34 = c2 * x0;
+                let x35 = 4.0 * a5;
+                let x36 = x28 * x35;
+                let x37 = -x33 * x34 + x34 * x36;
+                let x38 = r * x0;
+                let x39 = v0 * x38;
+                let x40 = x26 * x39;
+                let x41 = v1 * x38;
+                let x42 = x26 * x41;
+                let x43 = 2.0 * x42;
+                let x44 = 2.0 * x40;
+                let x45 = 4.0 * s1 * s2 * v2;
+                let x46 = 4.0 * v3 * x26;
+                let x47 = s2 * x39;
+                let x48 = x15 * x47;
+                let x49 = s2 * x41;
+                let x50 = x15 * x49;
+                let x51 = s2 * x25;
+                let x52 = r * s2 * x2 * x5;
+                let x53 = v0 * x52 - v1 * x52 + x16 * x51;
+                let x54 = x25 + x39 - x41;
+                let x55 = c2 * x54;
+                let x56 = x32 * x55;
+                let x57 = s2 * x0;
+                let x58 = x35 * x55;
+                let x59 = -x56 * x57 + x57 * x58;
+                let x60 = r / 16.0;
+                let x61 = -x27 + x29 + x30;
+                let x62 = x23 - x32 + x35;
+                let x63 = x28 * x62;
+                let x64 = v1 * x21;
+                let x65 = l2 * x28;
+                let x66 = v0 * x21;
+                let x67 = -x33 + x36;
+                let x68 = r * x15;
+                let x69 = v0 * x68;
+                let x70 = v1 * x68;
+                let x71 = r * x16;
+                let x72 = v0 * x71 - v1 * x71 + x2 * x25;
+                let x73 = -x56 + x58;
+                let d00 = x14 * (a2 * (-x3 + x8) + x13);
+                let d01 = x14 * (4.0 * a0 + 4.0 * a1 - a2 * (x7 - 4.0) - x12);
+                let d02 = x19 * (x17 * (-x15 + x16) + x18);
+                let d03 = x22;
+                let d11 = x14 * (a2 * (x3 + x8) + x13);
+                let d12 = -x19 * (x17 * (x15 + x16) + x18);
+                let d13 = x22;
+                let d22 = a4 + x10 + x11 + x24 * x4;
+                let d23 = 0.0;
+                let d33 = a5 + x24;
+                let h0 = x60
+                    * (r * v1 * x0 * (x20 * (x31 - x43 + x44) + x37)
+                        - v3 * (x20 * (-x45 + x46 - x48 + x50 + x53) + x59)
+                        - x25 * (x20 * (x31 + x40 - x42) + x37)
+                        - x39 * (x20 * x31 + x37));
+                let h1 = x60
+                    * (v3 * (x20 * (x45 - x46 + x48 - x50 + x53) + x59)
+                        + x25 * (x20 * (-x40 + x42 + x61) + x37)
+                        + x39 * (x20 * (x43 - x44 + x61) + x37)
+                        - x41 * (x20 * x61 + x37));
+                let h2 = c2
+                    * (r * v1 * x0 * (x20 * (-x64 + x65 + x66) + x67)
+                        - x25 * x63
+                        - x39 * (x20 * (x64 + x65 - x66) + x67)
+                        - x54 * x63)
+                    / 8.0;
+                let h3 = g * x17 / 2.0 + x47 * (x20 * (-x69 + x70 + x72) + x73) / 16.0
+                    - x49 * (x20 * (x69 - x70 + x72) + x73) / 16.0
+                    + x51 * x55 * x62 / 16.0;
+                (
+                    [
+                        [
+                            Lanes::from(d00),
+                            Lanes::from(d01),
+                            Lanes::from(d02),
+                            Lanes::from(d03),
+                        ],
+                        [
+                            Lanes::from(d01),
+                            Lanes::from(d11),
+                            Lanes::from(d12),
+                            Lanes::from(d13),
+                        ],
+                        [
+                            Lanes::from(d02),
+                            Lanes::from(d12),
+                            Lanes::from(d22),
+                            Lanes::from(d23),
+                        ],
+                        [
+                            Lanes::from(d03),
+                            Lanes::from(d13),
+                            Lanes::from(d23),
+                            Lanes::from(d33),
+                        ],
+                    ],
+                    [Lanes::from(h0), Lanes::from(h1), Lanes::from(h2), Lanes::from(h3)],
+                )
+            }
 
-/// Lane-wise `inverse_dynamics_rigid` of `generated.rs`.
-#[cfg_attr(not(debug_assertions), inline(always))]
-#[allow(clippy::all, unused_variables, unused_parens)]
-pub(crate) fn inverse_dynamics_rigid<const L: usize>(
-    trig: &LaneTrig<L>,
-    geom: &LaneGeometry<L>,
-    alpha: &[Lanes<L>; N_ALPHA],
-    v: &[Lanes<L>; 4],
-    w: &[Lanes<L>; 4],
-    acc: &[Lanes<L>; 4],
-) -> [Lanes<L>; 4] {
-    let LaneTrig { s1, c1, s2, c2 } = *trig;
-    let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
-    let (a0, a1, a2, a3, a4, a5, a6) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5], alpha[6]);
-    let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-    let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
-    let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
-    let x0 = 4.0 * acc3;
-    let x1 = a2 * l2;
-    let x2 = c1 * s2 * x1;
-    let x3 = x0 * x2;
-    let x4 = 2.0 * s1;
-    let x5 = (dh).recip();
-    let x6 = c2 * l2;
-    let x7 = x5 * x6;
-    let x8 = c2 * x1;
-    let x9 = 4.0 * a4;
-    let x10 = (c2).powi(2);
-    let x11 = 4.0 * a5;
-    let x12 = x10 * x11;
-    let x13 = 4.0 * a6;
-    let x14 = (s2).powi(2) * x13;
-    let x15 = x12 * x5 + x14 * x5 + x5 * x9;
-    let x16 = x15 + x8 * (-x4 + x7);
-    let x17 = 2.0 * v2;
-    let x18 = c1 * c2;
-    let x19 = x17 * x18;
-    let x20 = s2 * v3;
-    let x21 = x20 * x4;
-    let x22 = x20 * x7;
-    let x23 = x19 - x21 + x22;
-    let x24 = x13 * x20;
-    let x25 = c2 * x5;
-    let x26 = x11 * x20;
-    let x27 = -x24 * x25 + x25 * x26;
-    let x28 = r * x5;
-    let x29 = w0 * x28;
-    let x30 = 4.0 * a0;
-    let x31 = 4.0 * a1;
-    let x32 = (l2).powi(2);
-    let x33 = (dh).powi(-2);
-    let x34 = x10 * x33;
-    let x35 = x32 * x34;
-    let x36 = 4.0 * a3 * x33 + x11 * x34 + x14 * x33 + x33 * x9;
-    let x37 = a2 * (x35 - 4.0) - x30 - x31 + x36;
-    let x38 = acc1 * r;
-    let x39 = v0 * x28;
-    let x40 = x18 * x39;
-    let x41 = v1 * x28;
-    let x42 = x18 * x41;
-    let x43 = 2.0 * w2;
-    let x44 = 4.0 * s1;
-    let x45 = x44 * x7;
-    let x46 = x35 + 4.0;
-    let x47 = x30 + x31 + x36;
-    let x48 = 2.0 * x42;
-    let x49 = 2.0 * x40;
-    let x50 = s2 * v2 * x44;
-    let x51 = 4.0 * v3 * x18;
-    let x52 = s2 * x4;
-    let x53 = x39 * x52;
-    let x54 = x41 * x52;
-    let x55 = r * s2 * x33 * x6;
-    let x56 = s2 * x17 * x7 + v0 * x55 - v1 * x55;
-    let x57 = c2 * (x17 + x39 - x41);
-    let x58 = x13 * x57;
-    let x59 = s2 * x5;
-    let x60 = x11 * x57;
-    let x61 = -x58 * x59 + x59 * x60;
-    let x62 = r / 16.0;
-    let x63 = x15 + x8 * (x4 + x7);
-    let x64 = -x19 + x21 + x22;
-    let x65 = w1 * x28;
-    let x66 = acc0 * r;
-    let x67 = a2 * x32;
-    let x68 = x11 + x67;
-    let x69 = -x13 + x68;
-    let x70 = s2 * x57 * x69;
-    let x71 = c1 * r;
-    let x72 = v1 * x71;
-    let x73 = l2 * x20;
-    let x74 = v0 * x71;
-    let x75 = -x24 + x26;
-    let x76 = 4.0 * x2;
-    let x77 = r * x4;
-    let x78 = v0 * x77;
-    let x79 = v1 * x77;
-    let x80 = x17 * x6 + x39 * x6 - x41 * x6;
-    let x81 = -x58 + x60;
-    let t0 = x62
-        * (acc0 * r * (a2 * (-x45 + x46) + x47) + 2.0 * acc2 * x16 + r * w1 * x5 * (x1 * (x23 - x48 + x49) + x27)
-            - w3 * (x1 * (-x50 + x51 - x53 + x54 + x56) + x61)
-            - x29 * (x1 * x23 + x27)
-            - x3
-            - x37 * x38
-            - x43 * (x1 * (x23 + x40 - x42) + x27));
-    let t1 = x62
-        * (acc1 * r * (a2 * (x45 + x46) + x47) - 2.0 * acc2 * x63
-            + r * w0 * x5 * (x1 * (x48 - x49 + x64) + x27)
-            + 2.0 * w2 * (x1 * (-x40 + x42 + x64) + x27)
-            + w3 * (x1 * (x50 - x51 + x53 - x54 + x56) + x61)
-            - x3
-            - x37 * x66
-            - x65 * (x1 * x64 + x27));
-    let t2 = acc0 * r * x16 / 8.0
-        + acc2 * (x10 * x67 + x12 + x14 + x9) / 4.0
-        + c2 * r * w1 * x5 * (x1 * (-x72 + x73 + x74) + x75) / 8.0
-        - c2 * x20 * x43 * x69 / 8.0
-        - c2 * x29 * (x1 * (x72 + x73 - x74) + x75) / 8.0
-        - w3 * x70 / 8.0
-        - x38 * x63 / 8.0;
-    let t3 = g * x8 / 2.0 + s2 * x29 * (x1 * (-x78 + x79 + x80) + x81) / 16.0
-        - s2 * x65 * (x1 * (x78 - x79 + x80) + x81) / 16.0
-        + x0 * x68 / 16.0
-        - x38 * x76 / 16.0
-        + x43 * x70 / 16.0
-        - x66 * x76 / 16.0;
-    [Lanes::from(t0), Lanes::from(t1), Lanes::from(t2), Lanes::from(t3)]
-}
+            /// Lane-wise `inverse_dynamics_rigid` of `generated.rs`.
+            $(#[$isa])*
+            #[inline(never)]
+            #[allow(clippy::all, unused_variables, unused_parens)]
+            pub(crate) fn inverse_dynamics_rigid(
+                trig: &LaneTrig<L>,
+                geom: &LaneGeometry<L>,
+                alpha: &[Lanes<L>; N_ALPHA],
+                v: &[Lanes<L>; 4],
+                w: &[Lanes<L>; 4],
+                acc: &[Lanes<L>; 4],
+            ) -> [Lanes<L>; 4] {
+                let LaneTrig { s1, c1, s2, c2 } = *trig;
+                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let (a0, a1, a2, a3, a4, a5, a6) = (
+                    alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5], alpha[6],
+                );
+                let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
+                let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
+                let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
+                let x0 = 4.0 * acc3;
+                let x1 = a2 * l2;
+                let x2 = c1 * s2 * x1;
+                let x3 = x0 * x2;
+                let x4 = 2.0 * s1;
+                let x5 = (dh).recip();
+                let x6 = c2 * l2;
+                let x7 = x5 * x6;
+                let x8 = c2 * x1;
+                let x9 = 4.0 * a4;
+                let x10 = (c2).powi(2);
+                let x11 = 4.0 * a5;
+                let x12 = x10 * x11;
+                let x13 = 4.0 * a6;
+                let x14 = (s2).powi(2) * x13;
+                let x15 = x12 * x5 + x14 * x5 + x5 * x9;
+                let x16 = x15 + x8 * (-x4 + x7);
+                let x17 = 2.0 * v2;
+                let x18 = c1 * c2;
+                let x19 = x17 * x18;
+                let x20 = s2 * v3;
+                let x21 = x20 * x4;
+                let x22 = x20 * x7;
+                let x23 = x19 - x21 + x22;
+                let x24 = x13 * x20;
+                let x25 = c2 * x5;
+                let x26 = x11 * x20;
+                let x27 = -x24 * x25 + x25 * x26;
+                let x28 = r * x5;
+                let x29 = w0 * x28;
+                let x30 = 4.0 * a0;
+                let x31 = 4.0 * a1;
+                let x32 = (l2).powi(2);
+                let x33 = (dh).powi(-2);
+                let x34 = x10 * x33;
+                let x35 = x32 * x34;
+                let x36 = 4.0 * a3 * x33 + x11 * x34 + x14 * x33 + x33 * x9;
+                let x37 = a2 * (x35 - 4.0) - x30 - x31 + x36;
+                let x38 = acc1 * r;
+                let x39 = v0 * x28;
+                let x40 = x18 * x39;
+                let x41 = v1 * x28;
+                let x42 = x18 * x41;
+                let x43 = 2.0 * w2;
+                let x44 = 4.0 * s1;
+                let x45 = x44 * x7;
+                let x46 = x35 + 4.0;
+                let x47 = x30 + x31 + x36;
+                let x48 = 2.0 * x42;
+                let x49 = 2.0 * x40;
+                let x50 = s2 * v2 * x44;
+                let x51 = 4.0 * v3 * x18;
+                let x52 = s2 * x4;
+                let x53 = x39 * x52;
+                let x54 = x41 * x52;
+                let x55 = r * s2 * x33 * x6;
+                let x56 = s2 * x17 * x7 + v0 * x55 - v1 * x55;
+                let x57 = c2 * (x17 + x39 - x41);
+                let x58 = x13 * x57;
+                let x59 = s2 * x5;
+                let x60 = x11 * x57;
+                let x61 = -x58 * x59 + x59 * x60;
+                let x62 = r / 16.0;
+                let x63 = x15 + x8 * (x4 + x7);
+                let x64 = -x19 + x21 + x22;
+                let x65 = w1 * x28;
+                let x66 = acc0 * r;
+                let x67 = a2 * x32;
+                let x68 = x11 + x67;
+                let x69 = -x13 + x68;
+                let x70 = s2 * x57 * x69;
+                let x71 = c1 * r;
+                let x72 = v1 * x71;
+                let x73 = l2 * x20;
+                let x74 = v0 * x71;
+                let x75 = -x24 + x26;
+                let x76 = 4.0 * x2;
+                let x77 = r * x4;
+                let x78 = v0 * x77;
+                let x79 = v1 * x77;
+                let x80 = x17 * x6 + x39 * x6 - x41 * x6;
+                let x81 = -x58 + x60;
+                let t0 = x62
+                    * (acc0 * r * (a2 * (-x45 + x46) + x47)
+                        + 2.0 * acc2 * x16
+                        + r * w1 * x5 * (x1 * (x23 - x48 + x49) + x27)
+                        - w3 * (x1 * (-x50 + x51 - x53 + x54 + x56) + x61)
+                        - x29 * (x1 * x23 + x27)
+                        - x3
+                        - x37 * x38
+                        - x43 * (x1 * (x23 + x40 - x42) + x27));
+                let t1 = x62
+                    * (acc1 * r * (a2 * (x45 + x46) + x47) - 2.0 * acc2 * x63
+                        + r * w0 * x5 * (x1 * (x48 - x49 + x64) + x27)
+                        + 2.0 * w2 * (x1 * (-x40 + x42 + x64) + x27)
+                        + w3 * (x1 * (x50 - x51 + x53 - x54 + x56) + x61)
+                        - x3
+                        - x37 * x66
+                        - x65 * (x1 * x64 + x27));
+                let t2 = acc0 * r * x16 / 8.0
+                    + acc2 * (x10 * x67 + x12 + x14 + x9) / 4.0
+                    + c2 * r * w1 * x5 * (x1 * (-x72 + x73 + x74) + x75) / 8.0
+                    - c2 * x20 * x43 * x69 / 8.0
+                    - c2 * x29 * (x1 * (x72 + x73 - x74) + x75) / 8.0
+                    - w3 * x70 / 8.0
+                    - x38 * x63 / 8.0;
+                let t3 = g * x8 / 2.0 + s2 * x29 * (x1 * (-x78 + x79 + x80) + x81) / 16.0
+                    - s2 * x65 * (x1 * (x78 - x79 + x80) + x81) / 16.0
+                    + x0 * x68 / 16.0
+                    - x38 * x76 / 16.0
+                    + x43 * x70 / 16.0
+                    - x66 * x76 / 16.0;
+                [Lanes::from(t0), Lanes::from(t1), Lanes::from(t2), Lanes::from(t3)]
+            }
 
-/// Lane-wise `regressor_rigid` of `generated.rs` (row `i` is `Y[i][·]`).
-#[cfg_attr(not(debug_assertions), inline(always))]
-#[allow(clippy::all, unused_variables, unused_parens)]
-pub(crate) fn regressor_rigid<const L: usize>(
-    trig: &LaneTrig<L>,
-    geom: &LaneGeometry<L>,
-    v: &[Lanes<L>; 4],
-    w: &[Lanes<L>; 4],
-    acc: &[Lanes<L>; 4],
-) -> [[Lanes<L>; N_ALPHA]; 4] {
-    let LaneTrig { s1, c1, s2, c2 } = *trig;
-    let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
-    let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-    let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
-    let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
-    let x0 = (r).powi(2) / 4.0;
-    let x1 = x0 * (acc0 + acc1);
-    let x2 = 4.0 * acc3 * l2;
-    let x3 = c1 * s2 * x2;
-    let x4 = (dh).powi(-2);
-    let x5 = (c2).powi(2) * (l2).powi(2) * x4;
-    let x6 = x5 - 4.0;
-    let x7 = acc1 * r;
-    let x8 = 2.0 * s1;
-    let x9 = (dh).recip();
-    let x10 = c2 * l2;
-    let x11 = x10 * x9;
-    let x12 = x11 - x8;
-    let x13 = 4.0 * s1;
-    let x14 = x11 * x13;
-    let x15 = x5 + 4.0;
-    let x16 = 2.0 * v2;
-    let x17 = c1 * c2 * x16;
-    let x18 = s2 * v3;
-    let x19 = x18 * x8;
-    let x20 = x11 * x18;
-    let x21 = x17 - x19 + x20;
-    let x22 = r * x9;
-    let x23 = w0 * x22;
-    let x24 = c1 * r;
-    let x25 = v0 * x24;
-    let x26 = c2 * x9;
-    let x27 = x25 * x26;
-    let x28 = v1 * x24;
-    let x29 = x26 * x28;
-    let x30 = 2.0 * w2;
-    let x31 = 2.0 * x29;
-    let x32 = 2.0 * x27;
-    let x33 = s2 * v2 * x13;
-    let x34 = c2 * v3;
-    let x35 = 4.0 * c1;
-    let x36 = x34 * x35;
-    let x37 = v0 * x22;
-    let x38 = s2 * x8;
-    let x39 = x37 * x38;
-    let x40 = v1 * x22;
-    let x41 = x38 * x40;
-    let x42 = r * s2 * x10 * x4;
-    let x43 = s2 * x11 * x16 + v0 * x42 - v1 * x42;
-    let x44 = l2 * w3;
-    let x45 = r / 16.0;
-    let x46 = acc0 * r;
-    let x47 = x11 + x8;
-    let x48 = 2.0 * acc2;
-    let x49 = -x17 + x19 + x20;
-    let x50 = w1 * x22;
-    let x51 = l2 * x18;
-    let x52 = x16 + x37 - x40;
-    let x53 = s2 * x52;
-    let x54 = s2 * x35;
-    let x55 = r * x8;
-    let x56 = v0 * x55;
-    let x57 = v1 * x55;
-    let x58 = r * x11;
-    let x59 = v0 * x58 - v1 * x58 + x10 * x16;
-    let x60 = acc0 - acc1;
-    let x61 = x0 * x4;
-    let x62 = x46 * x9;
-    let x63 = x7 * x9;
-    let x64 = x48 + x62 - x63;
-    let x65 = x22 / 4.0;
-    let x66 = x62 / 2.0;
-    let x67 = x63 / 2.0;
-    let x68 = x18 * x23;
-    let x69 = w3 * x52;
-    let x70 = s2 * x69;
-    let x71 = -acc0 * c2 * r * x9 - 2.0 * acc2 * c2 + c2 * x63 - r * s2 * v3 * w1 * x9 + x18 * x30 + x68 + x70;
-    let x72 = c2 * x65;
-    let x73 = c2 * x53;
-    let x74 = x73 / 4.0;
-    let x75 = x23 * x34;
-    let x76 = x34 * x50;
-    let x77 = c2 * x69;
-    let x78 = s2 * x48 + s2 * x62 - s2 * x63 + x30 * x34 + x75 - x76 + x77;
-    let x79 = s2 * x65;
-    let y00 = x1;
-    let y10 = x1;
-    let y20 = 0.0;
-    let y30 = 0.0;
-    let y01 = x1;
-    let y11 = x1;
-    let y21 = 0.0;
-    let y31 = 0.0;
-    let y02 = x45
-        * (acc0 * r * (-x14 + x15) + 2.0 * acc2 * c2 * l2 * x12 + l2 * r * w1 * x9 * (x21 - x31 + x32)
-            - l2 * x21 * x23
-            - l2 * x30 * (x21 + x27 - x29)
-            - x3
-            - x44 * (-x33 + x36 - x39 + x41 + x43)
-            - x6 * x7);
-    let y12 = x45
-        * (acc1 * r * (x14 + x15)
-            + l2 * r * w0 * x9 * (x31 - x32 + x49)
-            + 2.0 * l2 * w2 * (-x27 + x29 + x49)
-            + l2 * w3 * (x33 - x36 + x39 - x41 + x43)
-            - l2 * x49 * x50
-            - x10 * x47 * x48
-            - x3
-            - x46 * x6);
-    let y22 = x10
-        * (acc0 * r * x12 + 2.0 * acc2 * c2 * l2 + r * w1 * x9 * (x25 - x28 + x51)
-            - x23 * (-x25 + x28 + x51)
-            - x30 * x51
-            - x44 * x53
-            - x47 * x7)
-        / 8.0;
-    let y32 = l2
-        * (8.0 * c2 * g + s2 * x23 * (-x56 + x57 + x59) - s2 * x50 * (x56 - x57 + x59) + x10 * x30 * x53 + x2
-            - x46 * x54
-            - x54 * x7)
-        / 16.0;
-    let y03 = x60 * x61;
-    let y13 = -x60 * x61;
-    let y23 = 0.0;
-    let y33 = 0.0;
-    let y04 = x64 * x65;
-    let y14 = -x64 * x65;
-    let y24 = acc2 + x66 - x67;
-    let y34 = 0.0;
-    let y05 = -x71 * x72;
-    let y15 = x71 * x72;
-    let y25 = c2
-        * (acc0 * c2 * r * x9 / 2.0 + acc2 * c2 - c2 * x67 + r * s2 * v3 * w1 * x9 / 2.0
-            - w2 * x18
-            - x68 / 2.0
-            - x70 / 2.0);
-    let y35 = acc3 + w2 * x73 / 2.0 + x23 * x74 - x50 * x74;
-    let y06 = x78 * x79;
-    let y16 = -x78 * x79;
-    let y26 = s2 * (acc2 * s2 + s2 * x66 - s2 * x67 + w2 * x34 + x75 / 2.0 - x76 / 2.0 + x77 / 2.0);
-    let y36 = x74 * (r * w1 * x9 - x23 - x30);
-    [
-        [
-            Lanes::from(y00),
-            Lanes::from(y01),
-            Lanes::from(y02),
-            Lanes::from(y03),
-            Lanes::from(y04),
-            Lanes::from(y05),
-            Lanes::from(y06),
-        ],
-        [
-            Lanes::from(y10),
-            Lanes::from(y11),
-            Lanes::from(y12),
-            Lanes::from(y13),
-            Lanes::from(y14),
-            Lanes::from(y15),
-            Lanes::from(y16),
-        ],
-        [
-            Lanes::from(y20),
-            Lanes::from(y21),
-            Lanes::from(y22),
-            Lanes::from(y23),
-            Lanes::from(y24),
-            Lanes::from(y25),
-            Lanes::from(y26),
-        ],
-        [
-            Lanes::from(y30),
-            Lanes::from(y31),
-            Lanes::from(y32),
-            Lanes::from(y33),
-            Lanes::from(y34),
-            Lanes::from(y35),
-            Lanes::from(y36),
-        ],
-    ]
+            /// Lane-wise `regressor_rigid` of `generated.rs` (row `i` is `Y[i][·]`).
+            $(#[$isa])*
+            #[inline(never)]
+            #[allow(clippy::all, unused_variables, unused_parens)]
+            pub(crate) fn regressor_rigid(
+                trig: &LaneTrig<L>,
+                geom: &LaneGeometry<L>,
+                v: &[Lanes<L>; 4],
+                w: &[Lanes<L>; 4],
+                acc: &[Lanes<L>; 4],
+            ) -> [[Lanes<L>; N_ALPHA]; 4] {
+                let LaneTrig { s1, c1, s2, c2 } = *trig;
+                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
+                let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
+                let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
+                let x0 = (r).powi(2) / 4.0;
+                let x1 = x0 * (acc0 + acc1);
+                let x2 = 4.0 * acc3 * l2;
+                let x3 = c1 * s2 * x2;
+                let x4 = (dh).powi(-2);
+                let x5 = (c2).powi(2) * (l2).powi(2) * x4;
+                let x6 = x5 - 4.0;
+                let x7 = acc1 * r;
+                let x8 = 2.0 * s1;
+                let x9 = (dh).recip();
+                let x10 = c2 * l2;
+                let x11 = x10 * x9;
+                let x12 = x11 - x8;
+                let x13 = 4.0 * s1;
+                let x14 = x11 * x13;
+                let x15 = x5 + 4.0;
+                let x16 = 2.0 * v2;
+                let x17 = c1 * c2 * x16;
+                let x18 = s2 * v3;
+                let x19 = x18 * x8;
+                let x20 = x11 * x18;
+                let x21 = x17 - x19 + x20;
+                let x22 = r * x9;
+                let x23 = w0 * x22;
+                let x24 = c1 * r;
+                let x25 = v0 * x24;
+                let x26 = c2 * x9;
+                let x27 = x25 * x26;
+                let x28 = v1 * x24;
+                let x29 = x26 * x28;
+                let x30 = 2.0 * w2;
+                let x31 = 2.0 * x29;
+                let x32 = 2.0 * x27;
+                let x33 = s2 * v2 * x13;
+                let x34 = c2 * v3;
+                let x35 = 4.0 * c1;
+                let x36 = x34 * x35;
+                let x37 = v0 * x22;
+                let x38 = s2 * x8;
+                let x39 = x37 * x38;
+                let x40 = v1 * x22;
+                let x41 = x38 * x40;
+                let x42 = r * s2 * x10 * x4;
+                let x43 = s2 * x11 * x16 + v0 * x42 - v1 * x42;
+                let x44 = l2 * w3;
+                let x45 = r / 16.0;
+                let x46 = acc0 * r;
+                let x47 = x11 + x8;
+                let x48 = 2.0 * acc2;
+                let x49 = -x17 + x19 + x20;
+                let x50 = w1 * x22;
+                let x51 = l2 * x18;
+                let x52 = x16 + x37 - x40;
+                let x53 = s2 * x52;
+                let x54 = s2 * x35;
+                let x55 = r * x8;
+                let x56 = v0 * x55;
+                let x57 = v1 * x55;
+                let x58 = r * x11;
+                let x59 = v0 * x58 - v1 * x58 + x10 * x16;
+                let x60 = acc0 - acc1;
+                let x61 = x0 * x4;
+                let x62 = x46 * x9;
+                let x63 = x7 * x9;
+                let x64 = x48 + x62 - x63;
+                let x65 = x22 / 4.0;
+                let x66 = x62 / 2.0;
+                let x67 = x63 / 2.0;
+                let x68 = x18 * x23;
+                let x69 = w3 * x52;
+                let x70 = s2 * x69;
+                let x71 =
+                    -acc0 * c2 * r * x9 - 2.0 * acc2 * c2 + c2 * x63 - r * s2 * v3 * w1 * x9 + x18 * x30 + x68 + x70;
+                let x72 = c2 * x65;
+                let x73 = c2 * x53;
+                let x74 = x73 / 4.0;
+                let x75 = x23 * x34;
+                let x76 = x34 * x50;
+                let x77 = c2 * x69;
+                let x78 = s2 * x48 + s2 * x62 - s2 * x63 + x30 * x34 + x75 - x76 + x77;
+                let x79 = s2 * x65;
+                let y00 = x1;
+                let y10 = x1;
+                let y20 = 0.0;
+                let y30 = 0.0;
+                let y01 = x1;
+                let y11 = x1;
+                let y21 = 0.0;
+                let y31 = 0.0;
+                let y02 = x45
+                    * (acc0 * r * (-x14 + x15) + 2.0 * acc2 * c2 * l2 * x12 + l2 * r * w1 * x9 * (x21 - x31 + x32)
+                        - l2 * x21 * x23
+                        - l2 * x30 * (x21 + x27 - x29)
+                        - x3
+                        - x44 * (-x33 + x36 - x39 + x41 + x43)
+                        - x6 * x7);
+                let y12 = x45
+                    * (acc1 * r * (x14 + x15)
+                        + l2 * r * w0 * x9 * (x31 - x32 + x49)
+                        + 2.0 * l2 * w2 * (-x27 + x29 + x49)
+                        + l2 * w3 * (x33 - x36 + x39 - x41 + x43)
+                        - l2 * x49 * x50
+                        - x10 * x47 * x48
+                        - x3
+                        - x46 * x6);
+                let y22 = x10
+                    * (acc0 * r * x12 + 2.0 * acc2 * c2 * l2 + r * w1 * x9 * (x25 - x28 + x51)
+                        - x23 * (-x25 + x28 + x51)
+                        - x30 * x51
+                        - x44 * x53
+                        - x47 * x7)
+                    / 8.0;
+                let y32 = l2
+                    * (8.0 * c2 * g + s2 * x23 * (-x56 + x57 + x59) - s2 * x50 * (x56 - x57 + x59)
+                        + x10 * x30 * x53
+                        + x2
+                        - x46 * x54
+                        - x54 * x7)
+                    / 16.0;
+                let y03 = x60 * x61;
+                let y13 = -x60 * x61;
+                let y23 = 0.0;
+                let y33 = 0.0;
+                let y04 = x64 * x65;
+                let y14 = -x64 * x65;
+                let y24 = acc2 + x66 - x67;
+                let y34 = 0.0;
+                let y05 = -x71 * x72;
+                let y15 = x71 * x72;
+                let y25 = c2
+                    * (acc0 * c2 * r * x9 / 2.0 + acc2 * c2 - c2 * x67 + r * s2 * v3 * w1 * x9 / 2.0
+                        - w2 * x18
+                        - x68 / 2.0
+                        - x70 / 2.0);
+                let y35 = acc3 + w2 * x73 / 2.0 + x23 * x74 - x50 * x74;
+                let y06 = x78 * x79;
+                let y16 = -x78 * x79;
+                let y26 = s2 * (acc2 * s2 + s2 * x66 - s2 * x67 + w2 * x34 + x75 / 2.0 - x76 / 2.0 + x77 / 2.0);
+                let y36 = x74 * (r * w1 * x9 - x23 - x30);
+                [
+                    [
+                        Lanes::from(y00),
+                        Lanes::from(y01),
+                        Lanes::from(y02),
+                        Lanes::from(y03),
+                        Lanes::from(y04),
+                        Lanes::from(y05),
+                        Lanes::from(y06),
+                    ],
+                    [
+                        Lanes::from(y10),
+                        Lanes::from(y11),
+                        Lanes::from(y12),
+                        Lanes::from(y13),
+                        Lanes::from(y14),
+                        Lanes::from(y15),
+                        Lanes::from(y16),
+                    ],
+                    [
+                        Lanes::from(y20),
+                        Lanes::from(y21),
+                        Lanes::from(y22),
+                        Lanes::from(y23),
+                        Lanes::from(y24),
+                        Lanes::from(y25),
+                        Lanes::from(y26),
+                    ],
+                    [
+                        Lanes::from(y30),
+                        Lanes::from(y31),
+                        Lanes::from(y32),
+                        Lanes::from(y33),
+                        Lanes::from(y34),
+                        Lanes::from(y35),
+                        Lanes::from(y36),
+                    ],
+                ]
+            }
+        }
+    };
 }
+pub(crate) use generated_lanes;

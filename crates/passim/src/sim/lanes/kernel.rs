@@ -11,26 +11,22 @@
 
 use crate::control::controller::MAX_CONTROLLER_STATES;
 use crate::sim::lanes::control::{LaneLaw, LaneModel};
-use crate::sim::lanes::lane::{sin_cos, LaneGeometry, LaneTrig, Lanes};
-use crate::sim::lanes::solve::solve_spd;
-use crate::sim::lanes::time_inputs::{LaneSample, LaneTimeInputs};
-use crate::sim::simulate::{Held, State, CTRL, EFFORT, STATE_DIM};
-use crate::{
-    AnyController, Controller, DivergenceReason, Method, Observer, Outcome, Simulation, Status, StepPoint, TimeInputs,
-    Vector4,
-};
+use crate::sim::lanes::lane::{LaneGeometry, Lanes};
+use crate::sim::lanes::time_inputs::LaneTimeInputs;
+use crate::sim::simulate::{State, STATE_DIM};
+use crate::{AnyController, Controller, Method, Simulation, TimeInputs};
 
 /// The state of `L` runs.
-type LaneState<const L: usize> = [Lanes<L>; STATE_DIM];
+pub(crate) type LaneState<const L: usize> = [Lanes<L>; STATE_DIM];
 
 /// What the fixed-step loop derives from the settings: lanes batched together share it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Grid {
-    h: u64,
-    n_steps: usize,
-    out_every: usize,
-    hold_every: Option<usize>,
-    breaks: [usize; 2],
+    pub(crate) h: u64,
+    pub(crate) n_steps: usize,
+    pub(crate) out_every: usize,
+    pub(crate) hold_every: Option<usize>,
+    pub(crate) breaks: [usize; 2],
 }
 
 impl Grid {
@@ -59,30 +55,30 @@ impl Grid {
 
 /// The controller's output per lane, held over a sample period.
 #[derive(Clone, Copy)]
-struct LaneHeld<const L: usize> {
-    tau: [Lanes<L>; 4],
-    z_dot: [Lanes<L>; MAX_CONTROLLER_STATES],
+pub(crate) struct LaneHeld<const L: usize> {
+    pub(crate) tau: [Lanes<L>; 4],
+    pub(crate) z_dot: [Lanes<L>; MAX_CONTROLLER_STATES],
 }
 
 /// Per-lane failure of a right-hand side evaluation.
-const OK: u8 = 0;
-const NON_FINITE: u8 = 1;
-const SINGULAR: u8 = 2;
+pub(crate) const OK: u8 = 0;
+pub(crate) const NON_FINITE: u8 = 1;
+pub(crate) const SINGULAR: u8 = 2;
 
 /// `L` closed loops sharing a [`Grid`], one controller kind and one model kind.
-struct Batch<'s, 'a, const L: usize> {
-    sims: [&'s Simulation<'a, AnyController>; L],
-    model: LaneModel<L>,
-    law: LaneLaw<L>,
-    n_ctrl: usize,
-    nominal: [Lanes<L>; crate::N_ALPHA],
-    theta0: Lanes<L>,
-    wheels0: [Lanes<L>; 2],
-    heading_gain: Lanes<L>,
-    half_r: Lanes<L>,
-    bound: Lanes<L>,
-    inputs: LaneTimeInputs<L>,
-    scalar_inputs: Vec<TimeInputs>,
+pub(crate) struct Batch<'s, 'a, const L: usize> {
+    pub(crate) sims: [&'s Simulation<'a, AnyController>; L],
+    pub(crate) model: LaneModel<L>,
+    pub(crate) law: LaneLaw<L>,
+    pub(crate) n_ctrl: usize,
+    pub(crate) nominal: [Lanes<L>; crate::N_ALPHA],
+    pub(crate) theta0: Lanes<L>,
+    pub(crate) wheels0: [Lanes<L>; 2],
+    pub(crate) heading_gain: Lanes<L>,
+    pub(crate) half_r: Lanes<L>,
+    pub(crate) bound: Lanes<L>,
+    pub(crate) inputs: LaneTimeInputs<L>,
+    pub(crate) scalar_inputs: Vec<TimeInputs>,
 }
 
 fn by_lane<const L: usize>(f: impl Fn(usize) -> f64) -> Lanes<L> {
@@ -90,7 +86,7 @@ fn by_lane<const L: usize>(f: impl Fn(usize) -> f64) -> Lanes<L> {
 }
 
 impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
-    fn new(sims: [&'s Simulation<'a, AnyController>; L]) -> Option<Self> {
+    pub(crate) fn new(sims: [&'s Simulation<'a, AnyController>; L]) -> Option<Self> {
         let kind = sims[0].plant.robot.kind;
         if sims.iter().any(|s| s.plant.robot.kind != kind) {
             return None;
@@ -128,258 +124,297 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
         })
     }
 
-    fn initial_state(&self) -> LaneState<L> {
+    pub(crate) fn initial_state(&self) -> LaneState<L> {
         let states = self.sims.map(|s| s.initial_state());
         std::array::from_fn(|j| by_lane(|i| states[i][j]))
     }
 
-    fn lane_state(x: &LaneState<L>, i: usize) -> State {
+    pub(crate) fn lane_state(x: &LaneState<L>, i: usize) -> State {
         State::from_fn(|j, _| x[j].lane(i))
     }
+}
 
-    /// `heading, trig, η, v` of the state, as `Simulation::input`.
-    #[cfg_attr(not(debug_assertions), inline(always))]
-    fn input(&self, x: &LaneState<L>) -> (Lanes<L>, LaneTrig<L>, [Lanes<L>; 4], [Lanes<L>; 4]) {
-        let theta = self.theta0 + self.heading_gain * ((x[2] - self.wheels0[0]) - (x[3] - self.wheels0[1]));
-        (
-            theta,
-            LaneTrig::new(x[4], x[5]),
-            [x[2], x[3], x[4], x[5]],
-            [x[6], x[7], x[8], x[9]],
-        )
-    }
+/// Emits module `step`: the right-hand side, the RK4 loop and the batch entry point, for
+/// the instruction set's `super::L` lanes, with the attributes given (its
+/// `target_feature`).
+macro_rules! kernel_lanes {
+    ($(#[$isa:meta])*) => {
+        /// The closed loop of `L` runs.
+        pub(crate) mod step {
+            use super::{inputs, law, solve, L};
+            use crate::sim::lanes::kernel::{Batch, Grid, LaneHeld, LaneState, NON_FINITE, OK, SINGULAR};
+            use crate::sim::lanes::lane::{sin_cos, LaneTrig, Lanes};
+            use crate::sim::lanes::time_inputs::LaneSample;
+            use crate::sim::simulate::{Held, CTRL, EFFORT, STATE_DIM};
+            use crate::{
+                AnyController, DivergenceReason, Observer, Outcome, Simulation, Status, StepPoint, Vector4,
+                MAX_CONTROLLER_STATES,
+            };
 
-    #[cfg_attr(not(debug_assertions), inline(always))]
-    fn control(&self, x: &LaneState<L>, ts: &LaneSample<L>) -> LaneHeld<L> {
-        let (_, trig, eta, v) = self.input(x);
-        let mut z_dot = [Lanes::splat(0.0); MAX_CONTROLLER_STATES];
-        let tau = self.law.control(
-            &self.model,
-            &self.nominal,
-            &trig,
-            &eta,
-            &v,
-            ts,
-            &x[CTRL..CTRL + self.n_ctrl],
-            &mut z_dot,
-        );
-        LaneHeld { tau, z_dot }
-    }
+            /// `heading, trig, η, v` of the state, as `Simulation::input`.
+            $(#[$isa])*
+            #[inline]
+            fn input(b: &Batch<'_, '_, L>, x: &LaneState<L>) -> (Lanes<L>, LaneTrig<L>, [Lanes<L>; 4], [Lanes<L>; 4]) {
+                let theta = b.theta0 + b.heading_gain * ((x[2] - b.wheels0[0]) - (x[3] - b.wheels0[1]));
+                (
+                    theta,
+                    LaneTrig::new(x[4], x[5]),
+                    [x[2], x[3], x[4], x[5]],
+                    [x[6], x[7], x[8], x[9]],
+                )
+            }
 
-    /// `Simulation::rhs_checked` per lane, with each lane's failure.
-    #[cfg_attr(not(debug_assertions), inline(always))]
-    fn rhs(&self, x: &LaneState<L>, held: Option<&LaneHeld<L>>, ts: &LaneSample<L>) -> (LaneState<L>, [u8; L]) {
-        let mut fail = [OK; L];
-        let dim = CTRL + self.n_ctrl;
-        for (i, f) in fail.iter_mut().enumerate() {
-            if x[..dim].iter().any(|v| !v.lane(i).is_finite()) {
-                *f = NON_FINITE;
+            /// The controller's output and internal-state derivative.
+            $(#[$isa])*
+            #[inline]
+            fn control(b: &Batch<'_, '_, L>, x: &LaneState<L>, ts: &LaneSample<L>) -> LaneHeld<L> {
+                let (_, trig, eta, v) = input(b, x);
+                let mut z_dot = [Lanes::splat(0.0); MAX_CONTROLLER_STATES];
+                let tau = law::control(
+                    &b.law,
+                    &b.model,
+                    &b.nominal,
+                    &trig,
+                    &eta,
+                    &v,
+                    ts,
+                    &x[CTRL..CTRL + b.n_ctrl],
+                    &mut z_dot,
+                );
+                LaneHeld { tau, z_dot }
             }
-        }
-        let (theta, trig, _, v) = self.input(x);
-        let h = match held {
-            Some(h) => *h,
-            None => self.control(x, ts),
-        };
-        let (d, bias) = self.model.mass_and_bias(&trig, &v, &ts.alpha);
-        let rhs: [Lanes<L>; 4] = std::array::from_fn(|k| h.tau[k] + ts.dist[k] - bias[k]);
-        let (vdot, singular) = solve_spd(&d, &rhs);
-        for (f, s) in fail.iter_mut().zip(singular) {
-            if *f == OK && s {
-                *f = SINGULAR;
-            }
-        }
-        let speed = self.half_r * (v[0] + v[1]);
-        let (s, c) = sin_cos(theta);
-        let mut dx = [Lanes::splat(0.0); STATE_DIM];
-        dx[0] = speed * c;
-        dx[1] = speed * s;
-        dx[2..6].copy_from_slice(&v);
-        dx[6..10].copy_from_slice(&vdot);
-        // nalgebra's `norm_squared` of a 4-vector: (τ0² + τ2²) + (τ1² + τ3²).
-        let t = h.tau;
-        dx[EFFORT] = (t[0] * t[0] + t[2] * t[2]) + (t[1] * t[1] + t[3] * t[3]);
-        dx[CTRL..dim].copy_from_slice(&h.z_dot[..self.n_ctrl]);
-        (dx, fail)
-    }
 
-    /// Runs every lane to its end, into `observers[i]` for lane `i`.
-    #[cfg_attr(not(debug_assertions), inline(always))]
-    fn run<O: Observer>(&self, grid: &Grid, observers: &mut [&mut O]) -> [Outcome; L] {
-        let h = f64::from_bits(grid.h);
-        let dim = CTRL + self.n_ctrl;
-        let per_second = (1.0 / h).round();
-        let integer_rate = per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12;
-        let time = |k: usize| {
-            if integer_rate {
-                k as f64 / per_second
-            } else {
-                k as f64 * h
-            }
-        };
-        let initial = self.initial_state();
-        let mut x = initial;
-        let mut held: Option<LaneHeld<L>> = None;
-        let mut outcome: [Option<Outcome>; L] = [None; L];
-        let mut active = [true; L];
-        // Lanes past the number of runs repeat the last run: simulated, never reported.
-        for (i, a) in active.iter_mut().enumerate() {
-            *a = i < observers.len();
-        }
-        let mut ts = self.inputs.at(time(0));
-        for k in 0..=grid.n_steps {
-            let t = time(k);
-            if let Some(m) = grid.hold_every {
-                if k % m == 0 {
-                    held = Some(self.control(&x, &ts));
-                }
-            }
-            for i in (0..L).filter(|&i| active[i]) {
-                let error = Vector4::from_fn(|j, _| (x[2 + j] - ts.eta[j]).lane(i));
-                observers[i].observe_step(&StepPoint {
-                    t,
-                    error,
-                    effort: x[EFFORT].lane(i),
-                });
-            }
-            if k % grid.out_every == 0 {
-                for i in 0..L {
-                    if !active[i] {
-                        continue;
+            /// `Simulation::rhs_checked` per lane, with each lane's failure.
+            $(#[$isa])*
+            #[inline(never)]
+            fn rhs(
+                b: &Batch<'_, '_, L>,
+                x: &LaneState<L>,
+                held: Option<&LaneHeld<L>>,
+                ts: &LaneSample<L>,
+            ) -> (LaneState<L>, [u8; L]) {
+                let mut fail = [OK; L];
+                let dim = CTRL + b.n_ctrl;
+                for (i, f) in fail.iter_mut().enumerate() {
+                    if x[..dim].iter().any(|v| !v.lane(i).is_finite()) {
+                        *f = NON_FINITE;
                     }
-                    let sim = self.sims[i];
-                    let xi = Self::lane_state(&x, i);
-                    // No actuator stage on the batched path: the plant receives the command.
-                    let held_i = held.as_ref().map(|hl| {
-                        let tau = Vector4::from_fn(|j, _| hl.tau[j].lane(i));
-                        Held {
-                            tau,
-                            cmd: tau,
-                            z_dot: std::array::from_fn(|j| hl.z_dot[j].lane(i)),
+                }
+                let (theta, trig, _, v) = input(b, x);
+                let h = match held {
+                    Some(h) => *h,
+                    None => control(b, x, ts),
+                };
+                let (d, bias) = law::mass_and_bias(&b.model, &trig, &v, &ts.alpha);
+                let rhs: [Lanes<L>; 4] = std::array::from_fn(|k| h.tau[k] + ts.dist[k] - bias[k]);
+                let (vdot, singular) = solve::solve_spd(&d, &rhs);
+                for (f, s) in fail.iter_mut().zip(singular) {
+                    if *f == OK && s {
+                        *f = SINGULAR;
+                    }
+                }
+                let speed = b.half_r * (v[0] + v[1]);
+                let (s, c) = sin_cos(theta);
+                let mut dx = [Lanes::splat(0.0); STATE_DIM];
+                dx[0] = speed * c;
+                dx[1] = speed * s;
+                dx[2..6].copy_from_slice(&v);
+                dx[6..10].copy_from_slice(&vdot);
+                // nalgebra's `norm_squared` of a 4-vector: (τ0² + τ2²) + (τ1² + τ3²).
+                let t = h.tau;
+                dx[EFFORT] = (t[0] * t[0] + t[2] * t[2]) + (t[1] * t[1] + t[3] * t[3]);
+                dx[CTRL..dim].copy_from_slice(&h.z_dot[..b.n_ctrl]);
+                (dx, fail)
+            }
+
+            /// Runs every lane to its end, into `observers[i]` for lane `i`.
+            $(#[$isa])*
+            #[inline(never)]
+            fn run(b: &Batch<'_, '_, L>, grid: &Grid, observers: &mut [&mut dyn Observer]) -> [Outcome; L] {
+                let h = f64::from_bits(grid.h);
+                let dim = CTRL + b.n_ctrl;
+                let per_second = (1.0 / h).round();
+                let integer_rate = per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12;
+                let time = |k: usize| {
+                    if integer_rate {
+                        k as f64 / per_second
+                    } else {
+                        k as f64 * h
+                    }
+                };
+                let initial = b.initial_state();
+                let mut x = initial;
+                let mut held: Option<LaneHeld<L>> = None;
+                let mut outcome: [Option<Outcome>; L] = [None; L];
+                let mut active = [true; L];
+                // Lanes past the number of runs repeat the last run: simulated, never reported.
+                for (i, a) in active.iter_mut().enumerate() {
+                    *a = i < observers.len();
+                }
+                let mut ts = inputs::at(&b.inputs, time(0));
+                for k in 0..=grid.n_steps {
+                    let t = time(k);
+                    if let Some(m) = grid.hold_every {
+                        if k % m == 0 {
+                            held = Some(control(b, &x, &ts));
                         }
-                    });
-                    let record = sim.record(t, &xi, held_i.as_ref(), &self.scalar_inputs[i].at(t));
-                    if !record.is_finite() {
-                        outcome[i] = Some(Outcome {
-                            status: Status::Diverged {
-                                t,
-                                reason: DivergenceReason::NonFinite,
-                            },
-                            steps: k,
+                    }
+                    for i in (0..L).filter(|&i| active[i]) {
+                        let error = Vector4::from_fn(|j, _| (x[2 + j] - ts.eta[j]).lane(i));
+                        observers[i].observe_step(&StepPoint {
+                            t,
+                            error,
+                            effort: x[EFFORT].lane(i),
                         });
-                        active[i] = false;
-                    } else {
-                        observers[i].observe(&record);
                     }
-                }
-            }
-            if k == grid.n_steps || !active.iter().any(|a| *a) {
-                break;
-            }
-            let left_limit = grid.breaks.contains(&(k + 1));
-            let t_next = time(k + 1);
-            let hs = t_next - t;
-            let t_mid = t + 0.5 * hs;
-            let t_end = if left_limit { t_next.next_down() } else { t_next };
-            let held_ref = held.as_ref();
-            let mut fail = [OK; L];
-            let mut merge = |f: [u8; L]| {
-                for (a, b) in fail.iter_mut().zip(f) {
-                    if *a == OK {
-                        *a = b;
+                    if k % grid.out_every == 0 {
+                        for i in 0..L {
+                            if !active[i] {
+                                continue;
+                            }
+                            let sim = b.sims[i];
+                            let xi = Batch::lane_state(&x, i);
+                            // No actuator stage on the batched path: the plant receives the command.
+                            let held_i = held.as_ref().map(|hl| {
+                                let tau = Vector4::from_fn(|j, _| hl.tau[j].lane(i));
+                                Held {
+                                    tau,
+                                    cmd: tau,
+                                    z_dot: std::array::from_fn(|j| hl.z_dot[j].lane(i)),
+                                }
+                            });
+                            let record = sim.record(t, &xi, held_i.as_ref(), &b.scalar_inputs[i].at(t));
+                            if !record.is_finite() {
+                                outcome[i] = Some(Outcome {
+                                    status: Status::Diverged {
+                                        t,
+                                        reason: DivergenceReason::NonFinite,
+                                    },
+                                    steps: k,
+                                });
+                                active[i] = false;
+                            } else {
+                                observers[i].observe(&record);
+                            }
+                        }
                     }
-                }
-            };
-            let stage = |x0: &LaneState<L>, slope: &LaneState<L>, c: f64| -> LaneState<L> {
-                let mut out = *x0;
-                for j in 0..dim {
-                    out[j] = x0[j] + slope[j] * c;
-                }
-                out
-            };
-            // The four stages in a loop, so that the right-hand side is compiled once.
-            let ts_mid = self.inputs.at(t_mid);
-            let ts_end = self.inputs.at(t_end);
-            let samples = [&ts, &ts_mid, &ts_mid, &ts_end];
-            let steps = [0.5 * hs, 0.5 * hs, hs];
-            let mut slopes = [[Lanes::splat(0.0); STATE_DIM]; 4];
-            let mut xs = x;
-            for s in 0..4 {
-                let (ks, f) = self.rhs(&xs, held_ref, samples[s]);
-                merge(f);
-                slopes[s] = ks;
-                if s < 3 {
-                    xs = stage(&x, &ks, steps[s]);
-                }
-            }
-            let [k1, k2, k3, k4] = slopes;
-            let mut x_new = x;
-            let c = hs / 6.0;
-            for j in 0..dim {
-                x_new[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * c;
-            }
-            ts = if left_limit { self.inputs.at(t_next) } else { ts_end };
-            // The lane-wise test; the exact reason comes from the scalar test.
-            let mut flagged = [false; L];
-            for (i, fl) in flagged.iter_mut().enumerate() {
-                let mut bad = x_new[..dim].iter().any(|v| !v.lane(i).is_finite());
-                for j in 0..4 {
-                    bad |= x_new[6 + j].abs().lane(i) > self.bound.lane(i);
-                    bad |= (x_new[2 + j] - ts.eta[j]).abs().lane(i) > self.bound.lane(i);
-                }
-                *fl = bad;
-            }
-            for i in 0..L {
-                if !active[i] {
-                    continue;
-                }
-                if fail[i] != OK {
-                    let reason = if fail[i] == NON_FINITE {
-                        DivergenceReason::NonFinite
-                    } else {
-                        DivergenceReason::SingularInertia
+                    if k == grid.n_steps || !active.iter().any(|a| *a) {
+                        break;
+                    }
+                    let left_limit = grid.breaks.contains(&(k + 1));
+                    let t_next = time(k + 1);
+                    let hs = t_next - t;
+                    let t_mid = t + 0.5 * hs;
+                    let t_end = if left_limit { t_next.next_down() } else { t_next };
+                    let held_ref = held.as_ref();
+                    let mut fail = [OK; L];
+                    let mut merge = |f: [u8; L]| {
+                        for (a, b) in fail.iter_mut().zip(f) {
+                            if *a == OK {
+                                *a = b;
+                            }
+                        }
                     };
-                    outcome[i] = Some(Outcome {
-                        status: Status::Diverged { t, reason },
-                        steps: k,
-                    });
-                    active[i] = false;
-                } else if flagged[i] {
-                    let eta_d = Vector4::from_fn(|j, _| ts.eta[j].lane(i));
-                    if let Some(reason) = self.sims[i].fault(&Self::lane_state(&x_new, i), &eta_d) {
-                        outcome[i] = Some(Outcome {
-                            status: Status::Diverged { t: t_next, reason },
-                            steps: k + 1,
-                        });
-                        active[i] = false;
+                    let stage = |x0: &LaneState<L>, slope: &LaneState<L>, c: f64| -> LaneState<L> {
+                        let mut out = *x0;
+                        for j in 0..dim {
+                            out[j] = x0[j] + slope[j] * c;
+                        }
+                        out
+                    };
+                    // The four stages in a loop, so that the right-hand side is called from
+                    // one place.
+                    let ts_mid = inputs::at(&b.inputs, t_mid);
+                    let ts_end = inputs::at(&b.inputs, t_end);
+                    let samples = [&ts, &ts_mid, &ts_mid, &ts_end];
+                    let steps = [0.5 * hs, 0.5 * hs, hs];
+                    let mut slopes = [[Lanes::splat(0.0); STATE_DIM]; 4];
+                    let mut xs = x;
+                    for s in 0..4 {
+                        let (ks, f) = rhs(b, &xs, held_ref, samples[s]);
+                        merge(f);
+                        slopes[s] = ks;
+                        if s < 3 {
+                            xs = stage(&x, &ks, steps[s]);
+                        }
                     }
+                    let [k1, k2, k3, k4] = slopes;
+                    let mut x_new = x;
+                    let c = hs / 6.0;
+                    for j in 0..dim {
+                        x_new[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * c;
+                    }
+                    ts = if left_limit {
+                        inputs::at(&b.inputs, t_next)
+                    } else {
+                        ts_end
+                    };
+                    // The lane-wise test; the exact reason comes from the scalar test.
+                    let mut flagged = [false; L];
+                    for (i, fl) in flagged.iter_mut().enumerate() {
+                        let mut bad = x_new[..dim].iter().any(|v| !v.lane(i).is_finite());
+                        for j in 0..4 {
+                            bad |= x_new[6 + j].abs().lane(i) > b.bound.lane(i);
+                            bad |= (x_new[2 + j] - ts.eta[j]).abs().lane(i) > b.bound.lane(i);
+                        }
+                        *fl = bad;
+                    }
+                    for i in 0..L {
+                        if !active[i] {
+                            continue;
+                        }
+                        if fail[i] != OK {
+                            let reason = if fail[i] == NON_FINITE {
+                                DivergenceReason::NonFinite
+                            } else {
+                                DivergenceReason::SingularInertia
+                            };
+                            outcome[i] = Some(Outcome {
+                                status: Status::Diverged { t, reason },
+                                steps: k,
+                            });
+                            active[i] = false;
+                        } else if flagged[i] {
+                            let eta_d = Vector4::from_fn(|j, _| ts.eta[j].lane(i));
+                            if let Some(reason) = b.sims[i].fault(&Batch::lane_state(&x_new, i), &eta_d) {
+                                outcome[i] = Some(Outcome {
+                                    status: Status::Diverged { t: t_next, reason },
+                                    steps: k + 1,
+                                });
+                                active[i] = false;
+                            }
+                        }
+                    }
+                    for (j, xj) in x_new.iter_mut().enumerate() {
+                        *xj = Lanes::select(active, *xj, initial[j]);
+                    }
+                    x = x_new;
                 }
+                outcome.map(|o| {
+                    o.unwrap_or(Outcome {
+                        status: Status::Completed,
+                        steps: grid.n_steps,
+                    })
+                })
             }
-            for (j, xj) in x_new.iter_mut().enumerate() {
-                *xj = Lanes::select(active, *xj, initial[j]);
-            }
-            x = x_new;
-        }
-        outcome.map(|o| {
-            o.unwrap_or(Outcome {
-                status: Status::Completed,
-                steps: grid.n_steps,
-            })
-        })
-    }
-}
 
-/// Simulates `sims` (at most `L`, sharing `grid`) together, lane `i` into `observers[i]`;
-/// `None` (and nothing observed) if they cannot share a batch (see [`Batch::new`]).
-#[cfg_attr(not(debug_assertions), inline(always))]
-pub(crate) fn run_batch<const L: usize, O: Observer>(
-    sims: &[&Simulation<'_, AnyController>],
-    grid: &Grid,
-    observers: &mut [&mut O],
-) -> Option<Vec<Outcome>> {
-    assert!(!sims.is_empty() && sims.len() <= L && sims.len() == observers.len());
-    let lanes: [&Simulation<'_, AnyController>; L] = std::array::from_fn(|i| sims[i.min(sims.len() - 1)]);
-    let batch = Batch::new(lanes)?;
-    let out = batch.run(grid, observers);
-    Some(out[..sims.len()].to_vec())
+            /// Simulates `sims` (at most `L`, sharing `grid`) together, lane `i` into
+            /// `observers[i]`; `None` (and nothing observed) if they cannot share a batch
+            /// (see `Batch::new`).
+            $(#[$isa])*
+            #[inline(never)]
+            pub(crate) fn run_batch(
+                sims: &[&Simulation<'_, AnyController>],
+                grid: &Grid,
+                observers: &mut [&mut dyn Observer],
+            ) -> Option<Vec<Outcome>> {
+                assert!(!sims.is_empty() && sims.len() <= L && sims.len() == observers.len());
+                let lanes: [&Simulation<'_, AnyController>; L] = std::array::from_fn(|i| sims[i.min(sims.len() - 1)]);
+                let batch = Batch::new(lanes)?;
+                let out = run(&batch, grid, observers);
+                Some(out[..sims.len()].to_vec())
+            }
+        }
+    };
 }
+pub(crate) use kernel_lanes;

@@ -8,7 +8,10 @@ use proptest::prelude::*;
 use super::lane::{sin_cos, LaneGeometry, LaneTrig, Lanes};
 use crate::{ArmTrig, Geometry, MobileManipulator, ModelKind, Vector4, N_ALPHA};
 
-const L: usize = 4;
+// The kernel's source at 4 lanes on the baseline target (the instruction sets' kernels
+// are tested through `simulate_runs` in tests/lanes.rs).
+use super::portable4 as isa;
+const L: usize = isa::L;
 
 fn bits(x: f64) -> u64 {
     x.to_bits()
@@ -108,10 +111,10 @@ proptest! {
         let theta = lanes(&x.theta);
         let trig = LaneTrig::new(theta[0], theta[1]);
         let (v, w, a, alpha) = (lanes(&x.v), lanes(&x.w), lanes(&x.a), lanes(&x.alpha));
-        let (d, h) = model.mass_and_bias(&trig, &v, &alpha);
-        let tau = model.inverse_dynamics_for_tests(&trig, &alpha, &v, &w, &a);
-        let y = model.regressor_for_tests(&trig, &v, &w, &a);
-        let (sol, singular) = super::solve::solve_spd(&d, &lanes(&x.rhs));
+        let (d, h) = isa::law::mass_and_bias(&model, &trig, &v, &alpha);
+        let tau = isa::law::inverse_dynamics(&model, &trig, &alpha, &v, &w, &a);
+        let y = isa::law::regressor(&model, &trig, &v, &w, &a);
+        let (sol, singular) = isa::solve::solve_spd(&d, &lanes(&x.rhs));
         for i in 0..L {
             let robot = MobileManipulator::new(kind, geometry(x.geometry[i]));
             let st = ArmTrig::new(x.theta[i][0], x.theta[i][1]);
@@ -159,7 +162,7 @@ proptest! {
         let d: [[Lanes<L>; 4]; 4] = std::array::from_fn(|r| std::array::from_fn(|c| {
             Lanes(std::array::from_fn(|i| m[i][4 * r.max(c) + r.min(c)]))
         }));
-        let (_, singular) = super::solve::solve_spd(&d, &[Lanes::splat(1.0); 4]);
+        let (_, singular) = isa::solve::solve_spd(&d, &[Lanes::splat(1.0); 4]);
         for i in 0..L {
             let d0 = crate::Matrix4::from_fn(|r, c| m[i][4 * r.max(c) + r.min(c)]);
             let scalar = crate::model::solve_spd(&d0, &Vector4::repeat(1.0));

@@ -5,7 +5,7 @@
 //! bits of its own [`TimeInputs::at`]. Runs whose structures differ are evaluated one by
 //! one with the scalar code.
 
-use crate::sim::lanes::lane::{sin_cos, Lanes};
+use crate::sim::lanes::lane::Lanes;
 use crate::sim::time_inputs::{TimeInputs, MAX_HARMONICS};
 use crate::N_ALPHA;
 
@@ -26,7 +26,7 @@ pub(crate) struct LaneSample<const L: usize> {
 
 /// Per-term numbers of one term list, by lane.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct LaneAmplitudes<const L: usize>([Lanes<L>; MAX_HARMONICS]);
+pub(crate) struct LaneAmplitudes<const L: usize>(pub(crate) [Lanes<L>; MAX_HARMONICS]);
 
 /// The time inputs of `L` runs.
 #[derive(Clone, Debug)]
@@ -101,100 +101,117 @@ impl<const L: usize> LaneTimeInputs<L> {
             shape: Box::new(inputs[0]),
         }
     }
+}
 
-    /// The inputs at `t`: lane `i` has the bits of `inputs[i].at(t)`.
-    #[cfg_attr(not(debug_assertions), inline(always))]
-    pub(crate) fn at(&self, t: f64) -> LaneSample<L> {
-        match self {
-            Self::PerLane(each) => {
-                let s: [crate::TimeSample; L] = std::array::from_fn(|i| each[i].at(t));
-                let by = |f: &dyn Fn(&crate::TimeSample) -> f64| Lanes(std::array::from_fn(|i| f(&s[i])));
-                LaneSample {
-                    eta: std::array::from_fn(|k| by(&|x| x.reference.eta[k])),
-                    v: std::array::from_fn(|k| by(&|x| x.reference.v[k])),
-                    a: std::array::from_fn(|k| by(&|x| x.reference.a[k])),
-                    dist: std::array::from_fn(|k| by(&|x| x.dist[k])),
-                    alpha: std::array::from_fn(|k| by(&|x| x.alpha[k])),
-                }
-            }
-            Self::Shared {
-                shape,
-                osc,
-                amplitudes,
-                offsets,
-                rates,
-                wheel_rates,
-                dist_scale,
-                alpha,
-            } => {
-                let sh = &**shape;
-                let dist_on = sh.has_dist && t >= sh.dist_start;
-                let pert_on = sh.has_pert && t >= sh.pert_start;
-                let mut pos = [offsets[0] + rates[0] * t, offsets[1] + rates[1] * t];
-                let mut vel = *rates;
-                let mut acc = [Lanes::splat(0.0); 2];
-                let mut dist = [Lanes::splat(0.0); 4];
-                let mut alpha = *alpha;
-                let starts = |terms: &crate::sim::time_inputs::Terms, i: usize| {
-                    if i == 0 {
-                        0
-                    } else {
-                        terms.ends[i - 1] as usize
-                    }
-                };
-                for i in 0..sh.n_osc {
-                    let [r, d, p] = sh.feeds[i];
-                    let (d, p) = (d && dist_on, p && pert_on);
-                    if !(r || d || p) {
-                        continue;
-                    }
-                    let (w, phi) = osc[i];
-                    let (s, c) = sin_cos(w * t + phi);
-                    let list = &sh.reference_terms;
-                    for j in starts(list, i)..list.ends[i] as usize {
-                        let term = &list.terms[j];
-                        let a = amplitudes[0].0[j];
-                        let (val, der) = if term.cos {
-                            (a * c, -a * w * s)
-                        } else {
-                            (a * s, a * w * c)
-                        };
-                        let k = term.index as usize;
-                        pos[k] = pos[k] + val;
-                        vel[k] = vel[k] + der;
-                        acc[k] = acc[k] - w * w * val;
-                    }
-                    if d {
-                        let list = &sh.disturbance_terms;
-                        for j in starts(list, i)..list.ends[i] as usize {
-                            let term = &list.terms[j];
-                            let value = amplitudes[1].0[j] * if term.cos { c } else { s };
-                            let k = term.index as usize;
-                            dist[k] = dist[k] + *dist_scale * value;
+/// Emits module `inputs`: [`LaneTimeInputs`] at an instant, for the instruction set's
+/// `super::L` lanes, with the attributes given (its `target_feature`).
+macro_rules! time_inputs_lanes {
+    ($(#[$isa:meta])*) => {
+        /// The time inputs of `L` runs at an instant.
+        pub(crate) mod inputs {
+            use super::L;
+            use crate::sim::lanes::lane::{sin_cos, Lanes};
+            use crate::sim::lanes::time_inputs::{LaneSample, LaneTimeInputs};
+            use crate::sim::time_inputs::Terms;
+            use crate::N_ALPHA;
+
+            /// The inputs at `t`: lane `i` has the bits of `inputs[i].at(t)`.
+            $(#[$isa])*
+            #[inline(never)]
+            pub(crate) fn at(inputs: &LaneTimeInputs<L>, t: f64) -> LaneSample<L> {
+                match inputs {
+                    LaneTimeInputs::PerLane(each) => {
+                        let s: [crate::TimeSample; L] = std::array::from_fn(|i| each[i].at(t));
+                        let by = |f: &dyn Fn(&crate::TimeSample) -> f64| Lanes(std::array::from_fn(|i| f(&s[i])));
+                        LaneSample {
+                            eta: std::array::from_fn(|k| by(&|x| x.reference.eta[k])),
+                            v: std::array::from_fn(|k| by(&|x| x.reference.v[k])),
+                            a: std::array::from_fn(|k| by(&|x| x.reference.a[k])),
+                            dist: std::array::from_fn(|k| by(&|x| x.dist[k])),
+                            alpha: std::array::from_fn(|k| by(&|x| x.alpha[k])),
                         }
                     }
-                    if p {
-                        let list = &sh.alpha_terms;
-                        for j in starts(list, i)..list.ends[i] as usize {
-                            let term = &list.terms[j];
-                            if (term.index as usize) < N_ALPHA {
-                                let value = amplitudes[2].0[j] * if term.cos { c } else { s };
+                    LaneTimeInputs::Shared {
+                        shape,
+                        osc,
+                        amplitudes,
+                        offsets,
+                        rates,
+                        wheel_rates,
+                        dist_scale,
+                        alpha,
+                    } => {
+                        let sh = &**shape;
+                        let dist_on = sh.has_dist && t >= sh.dist_start;
+                        let pert_on = sh.has_pert && t >= sh.pert_start;
+                        let mut pos = [offsets[0] + rates[0] * t, offsets[1] + rates[1] * t];
+                        let mut vel = *rates;
+                        let mut acc = [Lanes::splat(0.0); 2];
+                        let mut dist = [Lanes::splat(0.0); 4];
+                        let mut alpha = *alpha;
+                        let starts = |terms: &Terms, i: usize| {
+                            if i == 0 {
+                                0
+                            } else {
+                                terms.ends[i - 1] as usize
+                            }
+                        };
+                        for i in 0..sh.n_osc {
+                            let [r, d, p] = sh.feeds[i];
+                            let (d, p) = (d && dist_on, p && pert_on);
+                            if !(r || d || p) {
+                                continue;
+                            }
+                            let (w, phi) = osc[i];
+                            let (s, c) = sin_cos(w * t + phi);
+                            let list = &sh.reference_terms;
+                            for j in starts(list, i)..list.ends[i] as usize {
+                                let term = &list.terms[j];
+                                let a = amplitudes[0].0[j];
+                                let (val, der) = if term.cos {
+                                    (a * c, -a * w * s)
+                                } else {
+                                    (a * s, a * w * c)
+                                };
                                 let k = term.index as usize;
-                                alpha[k] = alpha[k] + value;
+                                pos[k] = pos[k] + val;
+                                vel[k] = vel[k] + der;
+                                acc[k] = acc[k] - w * w * val;
+                            }
+                            if d {
+                                let list = &sh.disturbance_terms;
+                                for j in starts(list, i)..list.ends[i] as usize {
+                                    let term = &list.terms[j];
+                                    let value = amplitudes[1].0[j] * if term.cos { c } else { s };
+                                    let k = term.index as usize;
+                                    dist[k] = dist[k] + *dist_scale * value;
+                                }
+                            }
+                            if p {
+                                let list = &sh.alpha_terms;
+                                for j in starts(list, i)..list.ends[i] as usize {
+                                    let term = &list.terms[j];
+                                    if (term.index as usize) < N_ALPHA {
+                                        let value = amplitudes[2].0[j] * if term.cos { c } else { s };
+                                        let k = term.index as usize;
+                                        alpha[k] = alpha[k] + value;
+                                    }
+                                }
                             }
                         }
+                        let [wr, wl] = *wheel_rates;
+                        let zero = Lanes::splat(0.0);
+                        LaneSample {
+                            eta: [wr * t, wl * t, pos[0], pos[1]],
+                            v: [wr, wl, vel[0], vel[1]],
+                            a: [zero, zero, acc[0], acc[1]],
+                            dist,
+                            alpha,
+                        }
                     }
-                }
-                let [wr, wl] = *wheel_rates;
-                let zero = Lanes::splat(0.0);
-                LaneSample {
-                    eta: [wr * t, wl * t, pos[0], pos[1]],
-                    v: [wr, wl, vel[0], vel[1]],
-                    a: [zero, zero, acc[0], acc[1]],
-                    dist,
-                    alpha,
                 }
             }
         }
-    }
+    };
 }
+pub(crate) use time_inputs_lanes;
