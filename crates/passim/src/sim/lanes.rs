@@ -316,7 +316,8 @@ isa_kernel!(
 #[cfg(test)]
 isa_kernel!(
     /// 4 lanes on the baseline target: the kernel's source at a second lane count for the
-    /// unit tests, runnable on any CPU.
+    /// unit tests, runnable on any CPU (they test its dynamics, laws and solve).
+    #[allow(dead_code)]
     portable4,
     4
 );

@@ -164,19 +164,24 @@ macro_rules! kernel_lanes {
                 )
             }
 
-            /// The controller's output and internal-state derivative.
+            /// The controller's output and internal-state derivative, from the state `x`
+            /// and its `trig, η, v` (of [`input`]).
             $(#[$isa])*
             #[inline]
-            fn control(b: &Batch<'_, '_, L>, x: &LaneState<L>, ts: &LaneSample<L>) -> LaneHeld<L> {
-                let (_, trig, eta, v) = input(b, x);
+            fn control(
+                b: &Batch<'_, '_, L>,
+                x: &LaneState<L>,
+                (trig, eta, v): (&LaneTrig<L>, &[Lanes<L>; 4], &[Lanes<L>; 4]),
+                ts: &LaneSample<L>,
+            ) -> LaneHeld<L> {
                 let mut z_dot = [Lanes::splat(0.0); MAX_CONTROLLER_STATES];
                 let tau = law::control(
                     &b.law,
                     &b.model,
                     &b.nominal,
-                    &trig,
-                    &eta,
-                    &v,
+                    trig,
+                    eta,
+                    v,
                     ts,
                     &x[CTRL..CTRL + b.n_ctrl],
                     &mut z_dot,
@@ -184,7 +189,22 @@ macro_rules! kernel_lanes {
                 LaneHeld { tau, z_dot }
             }
 
-            /// `Simulation::rhs_checked` per lane, with each lane's failure.
+            /// Per lane: whether any of `values` is not finite (NaN or infinite), without
+            /// early exits so that the test stays lane-wise.
+            $(#[$isa])*
+            #[inline]
+            fn any_non_finite(values: &[Lanes<L>]) -> [bool; L] {
+                let mut bad = [false; L];
+                for v in values {
+                    for i in 0..L {
+                        bad[i] |= !v.0[i].is_finite();
+                    }
+                }
+                bad
+            }
+
+            /// `Simulation::rhs_checked` per lane into `dx` (its first `CTRL + n_ctrl`
+            /// entries; the others are left as they are), with each lane's failure.
             $(#[$isa])*
             #[inline(never)]
             fn rhs(
@@ -192,18 +212,18 @@ macro_rules! kernel_lanes {
                 x: &LaneState<L>,
                 held: Option<&LaneHeld<L>>,
                 ts: &LaneSample<L>,
-            ) -> (LaneState<L>, [u8; L]) {
-                let mut fail = [OK; L];
+                dx: &mut LaneState<L>,
+            ) -> [u8; L] {
                 let dim = CTRL + b.n_ctrl;
-                for (i, f) in fail.iter_mut().enumerate() {
-                    if x[..dim].iter().any(|v| !v.lane(i).is_finite()) {
-                        *f = NON_FINITE;
-                    }
-                }
-                let (theta, trig, _, v) = input(b, x);
+                let mut fail = any_non_finite(&x[..dim]).map(|bad| if bad { NON_FINITE } else { OK });
+                let (theta, trig, eta, v) = input(b, x);
+                let computed;
                 let h = match held {
-                    Some(h) => *h,
-                    None => control(b, x, ts),
+                    Some(h) => h,
+                    None => {
+                        computed = control(b, x, (&trig, &eta, &v), ts);
+                        &computed
+                    }
                 };
                 let (d, bias) = law::mass_and_bias(&b.model, &trig, &v, &ts.alpha);
                 let rhs: [Lanes<L>; 4] = std::array::from_fn(|k| h.tau[k] + ts.dist[k] - bias[k]);
@@ -215,16 +235,15 @@ macro_rules! kernel_lanes {
                 }
                 let speed = b.half_r * (v[0] + v[1]);
                 let (s, c) = sin_cos(theta);
-                let mut dx = [Lanes::splat(0.0); STATE_DIM];
                 dx[0] = speed * c;
                 dx[1] = speed * s;
                 dx[2..6].copy_from_slice(&v);
                 dx[6..10].copy_from_slice(&vdot);
                 // nalgebra's `norm_squared` of a 4-vector: (τ0² + τ2²) + (τ1² + τ3²).
-                let t = h.tau;
+                let t = &h.tau;
                 dx[EFFORT] = (t[0] * t[0] + t[2] * t[2]) + (t[1] * t[1] + t[3] * t[3]);
                 dx[CTRL..dim].copy_from_slice(&h.z_dot[..b.n_ctrl]);
-                (dx, fail)
+                fail
             }
 
             /// Runs every lane to its end, into `observers[i]` for lane `i`.
@@ -252,11 +271,14 @@ macro_rules! kernel_lanes {
                     *a = i < observers.len();
                 }
                 let mut ts = inputs::at(&b.inputs, time(0));
+                let mut slopes = [[Lanes::splat(0.0); STATE_DIM]; 4];
+                let mut xs = x;
                 for k in 0..=grid.n_steps {
                     let t = time(k);
                     if let Some(m) = grid.hold_every {
                         if k % m == 0 {
-                            held = Some(control(b, &x, &ts));
+                            let (_, trig, eta, v) = input(b, &x);
+                            held = Some(control(b, &x, (&trig, &eta, &v), &ts));
                         }
                     }
                     for i in (0..L).filter(|&i| active[i]) {
@@ -315,49 +337,43 @@ macro_rules! kernel_lanes {
                             }
                         }
                     };
-                    let stage = |x0: &LaneState<L>, slope: &LaneState<L>, c: f64| -> LaneState<L> {
-                        let mut out = *x0;
-                        for j in 0..dim {
-                            out[j] = x0[j] + slope[j] * c;
-                        }
-                        out
-                    };
                     // The four stages in a loop, so that the right-hand side is called from
-                    // one place.
+                    // one place; the slopes and the stage states live in `slopes` and `xs`
+                    // (allocated once), and only the first `dim` entries are touched.
                     let ts_mid = inputs::at(&b.inputs, t_mid);
                     let ts_end = inputs::at(&b.inputs, t_end);
                     let samples = [&ts, &ts_mid, &ts_mid, &ts_end];
                     let steps = [0.5 * hs, 0.5 * hs, hs];
-                    let mut slopes = [[Lanes::splat(0.0); STATE_DIM]; 4];
-                    let mut xs = x;
+                    xs[..dim].copy_from_slice(&x[..dim]);
                     for s in 0..4 {
-                        let (ks, f) = rhs(b, &xs, held_ref, samples[s]);
-                        merge(f);
-                        slopes[s] = ks;
+                        merge(rhs(b, &xs, held_ref, samples[s], &mut slopes[s]));
                         if s < 3 {
-                            xs = stage(&x, &ks, steps[s]);
+                            let ks = &slopes[s];
+                            for j in 0..dim {
+                                xs[j] = x[j] + ks[j] * steps[s];
+                            }
                         }
                     }
-                    let [k1, k2, k3, k4] = slopes;
-                    let mut x_new = x;
+                    let [k1, k2, k3, k4] = &slopes;
                     let c = hs / 6.0;
+                    // `xs` becomes the new state.
                     for j in 0..dim {
-                        x_new[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * c;
+                        xs[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * c;
                     }
+                    let x_new = &xs;
                     ts = if left_limit {
                         inputs::at(&b.inputs, t_next)
                     } else {
                         ts_end
                     };
                     // The lane-wise test; the exact reason comes from the scalar test.
-                    let mut flagged = [false; L];
-                    for (i, fl) in flagged.iter_mut().enumerate() {
-                        let mut bad = x_new[..dim].iter().any(|v| !v.lane(i).is_finite());
-                        for j in 0..4 {
-                            bad |= x_new[6 + j].abs().lane(i) > b.bound.lane(i);
-                            bad |= (x_new[2 + j] - ts.eta[j]).abs().lane(i) > b.bound.lane(i);
+                    let mut flagged = any_non_finite(&x_new[..dim]);
+                    for j in 0..4 {
+                        let rate = x_new[6 + j].abs();
+                        let error = (x_new[2 + j] - ts.eta[j]).abs();
+                        for i in 0..L {
+                            flagged[i] |= (rate.0[i] > b.bound.0[i]) | (error.0[i] > b.bound.0[i]);
                         }
-                        *fl = bad;
                     }
                     for i in 0..L {
                         if !active[i] {
@@ -385,10 +401,10 @@ macro_rules! kernel_lanes {
                             }
                         }
                     }
-                    for (j, xj) in x_new.iter_mut().enumerate() {
-                        *xj = Lanes::select(active, *xj, initial[j]);
+                    // Past `dim`, every state is its initial value.
+                    for j in 0..dim {
+                        x[j] = Lanes::select(active, x_new[j], initial[j]);
                     }
-                    x = x_new;
                 }
                 outcome.map(|o| {
                     o.unwrap_or(Outcome {

@@ -195,7 +195,8 @@ pub(crate) fn sin_cos<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
         let (a, b) = if q & 1 == 0 { (s.0[i], c.0[i]) } else { (c.0[i], s.0[i]) };
         sin[i] = if q & 2 == 0 { a } else { -a };
         cos[i] = if (q + 1) & 2 == 0 { b } else { -b };
-        fallback |= x.0[i].is_nan() || x.0[i].abs() >= LIMIT;
+        // NaN or |x| ≥ LIMIT, without branches (so that the test stays lane-wise).
+        fallback |= x.0[i].is_nan() | (x.0[i].abs() >= LIMIT);
     }
     if fallback {
         for i in 0..L {
