@@ -141,6 +141,7 @@ pub use study::urdf_scenario::{
 pub use study::urdf_sweep::{UrdfSweepLayout, UrdfSweepPlan};
 
 pub(crate) use model::trig::sin_cos;
+pub use sim::lanes::{batchable, simulate_runs, unbatched_keys, LaneWidth};
 pub use sim::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};
 
 /// Re-export of the linear algebra crate used in every signature.

@@ -15,8 +15,8 @@ use crate::{
     solve_spd, Alpha, ArmTrig, MobileManipulator, ParameterPerturbation, Reference, TorqueDisturbance, Vector4, Vector5,
 };
 
-const EFFORT: usize = 10;
-const CTRL: usize = 11;
+pub(crate) const EFFORT: usize = 10;
+pub(crate) const CTRL: usize = 11;
 /// Dimension of the closed-loop state.
 pub const STATE_DIM: usize = CTRL + MAX_CONTROLLER_STATES;
 /// The closed-loop state vector.
@@ -62,7 +62,7 @@ impl Plant {
     }
 
     /// Times where an input switches on (`NaN` where there is none).
-    fn breakpoints(&self) -> [f64; 2] {
+    pub(crate) fn breakpoints(&self) -> [f64; 2] {
         [
             self.disturbance.as_ref().map_or(f64::NAN, |d| d.start),
             self.perturbation.as_ref().map_or(f64::NAN, |p| p.start),
@@ -320,13 +320,14 @@ pub struct Outcome {
     pub steps: usize,
 }
 
+/// The controller's output held over a sample period.
 #[derive(Clone, Copy)]
-struct Held {
+pub(crate) struct Held {
     /// The torque the plant receives (the command after the actuator stage).
-    tau: Vector4,
+    pub(crate) tau: Vector4,
     /// The controller's command.
-    cmd: Vector4,
-    z_dot: [f64; MAX_CONTROLLER_STATES],
+    pub(crate) cmd: Vector4,
+    pub(crate) z_dot: [f64; MAX_CONTROLLER_STATES],
 }
 
 /// A closed-loop simulation of one controller on one plant.
@@ -367,7 +368,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     }
 
     #[inline]
-    fn input(&self, t: f64, x: &State, ts: &TimeSample) -> ControlInput<'_> {
+    pub(crate) fn input(&self, t: f64, x: &State, ts: &TimeSample) -> ControlInput<'_> {
         let robot = &self.plant.robot;
         let theta = robot.heading(
             self.initial.q[2],
@@ -387,7 +388,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     }
 
     #[inline]
-    fn control(&self, input: &ControlInput<'_>, x: &State) -> Held {
+    pub(crate) fn control(&self, input: &ControlInput<'_>, x: &State) -> Held {
         let n = self.controller.n_states();
         let mut z_dot = [0.0; MAX_CONTROLLER_STATES];
         let tau = self
@@ -457,7 +458,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
         self.rhs(t, x, None, &inputs.at(t))
     }
 
-    fn record(&self, t: f64, x: &State, held: Option<&Held>, ts: &TimeSample) -> Record {
+    pub(crate) fn record(&self, t: f64, x: &State, held: Option<&Held>, ts: &TimeSample) -> Record {
         let u = &self.input(t, x, ts);
         let h = match held {
             Some(h) => *h,
@@ -514,7 +515,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     /// The first fault of the state `x` at an instant whose reference is `eta_d`: a
     /// non-finite number, or a rate or tracking error beyond the bound (see [`Bounded`]).
     #[inline]
-    fn fault(&self, x: &State, eta_d: &Vector4) -> Option<DivergenceReason> {
+    pub(crate) fn fault(&self, x: &State, eta_d: &Vector4) -> Option<DivergenceReason> {
         if x.iter().any(|v| !v.is_finite()) {
             return Some(DivergenceReason::NonFinite);
         }

@@ -1,0 +1,436 @@
+//! The closed loop of `L` runs at once: [`Simulation::run`]'s fixed-step RK4 loop with
+//! every lane-independent quantity per lane.
+//!
+//! The hot path (right-hand side, RK4 stages, the divergence test) is lane-wise. What is
+//! rare or per run is scalar and exactly the scalar loop's code: the output records
+//! (built by [`Simulation::record`] from the lane's state), the metrics' step points (sent
+//! to each lane's own observer), and the reason of a fault (found by
+//! [`Simulation::fault`] once the lane-wise test has flagged a lane). A lane that
+//! diverges is reported as the scalar loop reports it and then masked: its state is
+//! reset to its initial value so that it stays finite, and nothing of it is observed.
+
+use crate::control::controller::MAX_CONTROLLER_STATES;
+use crate::sim::lanes::control::{LaneLaw, LaneModel};
+use crate::sim::lanes::lane::{LaneGeometry, Lanes};
+use crate::sim::lanes::time_inputs::LaneTimeInputs;
+use crate::sim::simulate::{State, STATE_DIM};
+use crate::{AnyController, Controller, Method, Simulation, TimeInputs};
+
+/// The state of `L` runs.
+pub(crate) type LaneState<const L: usize> = [Lanes<L>; STATE_DIM];
+
+/// What the fixed-step loop derives from the settings: lanes batched together share it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Grid {
+    pub(crate) h: u64,
+    pub(crate) n_steps: usize,
+    pub(crate) out_every: usize,
+    pub(crate) hold_every: Option<usize>,
+    pub(crate) breaks: [usize; 2],
+}
+
+impl Grid {
+    /// The grid of `sim`; `None` unless it is integrated by RK4.
+    pub(crate) fn of(sim: &Simulation<'_, AnyController>) -> Option<Self> {
+        let st = &sim.settings;
+        if st.method != Method::Rk4 {
+            return None;
+        }
+        let h = st.step;
+        Some(Self {
+            h: h.to_bits(),
+            n_steps: (st.horizon / h).round() as usize,
+            out_every: ((st.output_interval / h).round() as usize).max(1),
+            hold_every: st.sample_period.map(|p| ((p / h).round() as usize).max(1)),
+            breaks: sim.plant.breakpoints().map(|b| {
+                if b.is_finite() {
+                    (b / h).round() as usize
+                } else {
+                    usize::MAX
+                }
+            }),
+        })
+    }
+}
+
+/// The controller's output per lane, held over a sample period.
+#[derive(Clone, Copy)]
+pub(crate) struct LaneHeld<const L: usize> {
+    pub(crate) tau: [Lanes<L>; 4],
+    pub(crate) z_dot: [Lanes<L>; MAX_CONTROLLER_STATES],
+}
+
+/// Per-lane failure of a right-hand side evaluation.
+pub(crate) const OK: u8 = 0;
+pub(crate) const NON_FINITE: u8 = 1;
+pub(crate) const SINGULAR: u8 = 2;
+
+/// `L` closed loops sharing a [`Grid`], one controller kind and one model kind.
+pub(crate) struct Batch<'s, 'a, const L: usize> {
+    pub(crate) sims: [&'s Simulation<'a, AnyController>; L],
+    pub(crate) model: LaneModel<L>,
+    pub(crate) law: LaneLaw<L>,
+    pub(crate) n_ctrl: usize,
+    pub(crate) nominal: [Lanes<L>; crate::N_ALPHA],
+    pub(crate) theta0: Lanes<L>,
+    pub(crate) wheels0: [Lanes<L>; 2],
+    pub(crate) heading_gain: Lanes<L>,
+    pub(crate) half_r: Lanes<L>,
+    pub(crate) bound: Lanes<L>,
+    pub(crate) inputs: LaneTimeInputs<L>,
+    pub(crate) scalar_inputs: Vec<TimeInputs>,
+}
+
+fn by_lane<const L: usize>(f: impl Fn(usize) -> f64) -> Lanes<L> {
+    Lanes(std::array::from_fn(f))
+}
+
+impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
+    pub(crate) fn new(sims: [&'s Simulation<'a, AnyController>; L]) -> Option<Self> {
+        let kind = sims[0].plant.robot.kind;
+        if sims.iter().any(|s| s.plant.robot.kind != kind) {
+            return None;
+        }
+        let law = LaneLaw::new(sims.map(|s| s.controller))?;
+        let scalar_inputs = sims
+            .iter()
+            .map(|s| TimeInputs::new(s.plant, s.reference).ok())
+            .collect::<Option<Vec<_>>>()?;
+        let geometry = sims.map(|s| s.plant.robot.geometry);
+        let n_ctrl = law.n_states();
+        if sims.iter().any(|s| s.controller.n_states() != n_ctrl) {
+            return None;
+        }
+        Some(Self {
+            model: LaneModel {
+                kind,
+                geometry: LaneGeometry::new(geometry),
+            },
+            law,
+            n_ctrl,
+            nominal: std::array::from_fn(|k| by_lane(|i| sims[i].nominal[k])),
+            theta0: by_lane(|i| sims[i].initial.q[2]),
+            wheels0: [
+                by_lane(|i| sims[i].initial.wheels[0]),
+                by_lane(|i| sims[i].initial.wheels[1]),
+            ],
+            // As `MobileManipulator::heading`: r / (2D), then times the wheel difference.
+            heading_gain: by_lane(|i| geometry[i].r / (2.0 * geometry[i].d)),
+            half_r: by_lane(|i| 0.5 * geometry[i].r),
+            bound: by_lane(|i| sims[i].settings.divergence_bound),
+            inputs: LaneTimeInputs::new(&scalar_inputs),
+            scalar_inputs,
+            sims,
+        })
+    }
+
+    pub(crate) fn initial_state(&self) -> LaneState<L> {
+        let states = self.sims.map(|s| s.initial_state());
+        std::array::from_fn(|j| by_lane(|i| states[i][j]))
+    }
+
+    pub(crate) fn lane_state(x: &LaneState<L>, i: usize) -> State {
+        State::from_fn(|j, _| x[j].lane(i))
+    }
+}
+
+/// Emits module `step`: the right-hand side, the RK4 loop and the batch entry point, for
+/// the instruction set's `super::L` lanes, with the attributes given (its
+/// `target_feature`).
+macro_rules! kernel_lanes {
+    ($(#[$isa:meta])*) => {
+        /// The closed loop of `L` runs.
+        pub(crate) mod step {
+            use super::{inputs, law, solve, L};
+            use crate::sim::lanes::kernel::{Batch, Grid, LaneHeld, LaneState, NON_FINITE, OK, SINGULAR};
+            use crate::sim::lanes::lane::{sin_cos, LaneTrig, Lanes};
+            use crate::sim::lanes::time_inputs::LaneSample;
+            use crate::sim::simulate::{Held, CTRL, EFFORT, STATE_DIM};
+            use crate::{
+                AnyController, DivergenceReason, Observer, Outcome, Simulation, Status, StepPoint, Vector4,
+                MAX_CONTROLLER_STATES,
+            };
+
+            /// `heading, trig, η, v` of the state, as `Simulation::input`.
+            $(#[$isa])*
+            #[inline]
+            fn input(b: &Batch<'_, '_, L>, x: &LaneState<L>) -> (Lanes<L>, LaneTrig<L>, [Lanes<L>; 4], [Lanes<L>; 4]) {
+                let theta = b.theta0 + b.heading_gain * ((x[2] - b.wheels0[0]) - (x[3] - b.wheels0[1]));
+                (
+                    theta,
+                    LaneTrig::new(x[4], x[5]),
+                    [x[2], x[3], x[4], x[5]],
+                    [x[6], x[7], x[8], x[9]],
+                )
+            }
+
+            /// The controller's output and internal-state derivative, from the state `x`
+            /// and its `trig, η, v` (of [`input`]).
+            $(#[$isa])*
+            #[inline]
+            fn control(
+                b: &Batch<'_, '_, L>,
+                x: &LaneState<L>,
+                (trig, eta, v): (&LaneTrig<L>, &[Lanes<L>; 4], &[Lanes<L>; 4]),
+                ts: &LaneSample<L>,
+            ) -> LaneHeld<L> {
+                let mut z_dot = [Lanes::splat(0.0); MAX_CONTROLLER_STATES];
+                let tau = law::control(
+                    &b.law,
+                    &b.model,
+                    &b.nominal,
+                    trig,
+                    eta,
+                    v,
+                    ts,
+                    &x[CTRL..CTRL + b.n_ctrl],
+                    &mut z_dot,
+                );
+                LaneHeld { tau, z_dot }
+            }
+
+            /// Per lane: whether any of `values` is not finite (NaN or infinite), without
+            /// early exits so that the test stays lane-wise.
+            $(#[$isa])*
+            #[inline]
+            fn any_non_finite(values: &[Lanes<L>]) -> [bool; L] {
+                let mut bad = [false; L];
+                for v in values {
+                    for i in 0..L {
+                        bad[i] |= !v.0[i].is_finite();
+                    }
+                }
+                bad
+            }
+
+            /// `Simulation::rhs_checked` per lane into `dx` (its first `CTRL + n_ctrl`
+            /// entries; the others are left as they are), with each lane's failure.
+            $(#[$isa])*
+            #[inline(never)]
+            fn rhs(
+                b: &Batch<'_, '_, L>,
+                x: &LaneState<L>,
+                held: Option<&LaneHeld<L>>,
+                ts: &LaneSample<L>,
+                dx: &mut LaneState<L>,
+            ) -> [u8; L] {
+                let dim = CTRL + b.n_ctrl;
+                let mut fail = any_non_finite(&x[..dim]).map(|bad| if bad { NON_FINITE } else { OK });
+                let (theta, trig, eta, v) = input(b, x);
+                let computed;
+                let h = match held {
+                    Some(h) => h,
+                    None => {
+                        computed = control(b, x, (&trig, &eta, &v), ts);
+                        &computed
+                    }
+                };
+                let (d, bias) = law::mass_and_bias(&b.model, &trig, &v, &ts.alpha);
+                let rhs: [Lanes<L>; 4] = std::array::from_fn(|k| h.tau[k] + ts.dist[k] - bias[k]);
+                let (vdot, singular) = solve::solve_spd(&d, &rhs);
+                for (f, s) in fail.iter_mut().zip(singular) {
+                    if *f == OK && s {
+                        *f = SINGULAR;
+                    }
+                }
+                let speed = b.half_r * (v[0] + v[1]);
+                let (s, c) = sin_cos(theta);
+                dx[0] = speed * c;
+                dx[1] = speed * s;
+                dx[2..6].copy_from_slice(&v);
+                dx[6..10].copy_from_slice(&vdot);
+                // nalgebra's `norm_squared` of a 4-vector: (τ0² + τ2²) + (τ1² + τ3²).
+                let t = &h.tau;
+                dx[EFFORT] = (t[0] * t[0] + t[2] * t[2]) + (t[1] * t[1] + t[3] * t[3]);
+                dx[CTRL..dim].copy_from_slice(&h.z_dot[..b.n_ctrl]);
+                fail
+            }
+
+            /// Runs every lane to its end, into `observers[i]` for lane `i`.
+            $(#[$isa])*
+            #[inline(never)]
+            fn run(b: &Batch<'_, '_, L>, grid: &Grid, observers: &mut [&mut dyn Observer]) -> [Outcome; L] {
+                let h = f64::from_bits(grid.h);
+                let dim = CTRL + b.n_ctrl;
+                let per_second = (1.0 / h).round();
+                let integer_rate = per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12;
+                let time = |k: usize| {
+                    if integer_rate {
+                        k as f64 / per_second
+                    } else {
+                        k as f64 * h
+                    }
+                };
+                let initial = b.initial_state();
+                let mut x = initial;
+                let mut held: Option<LaneHeld<L>> = None;
+                let mut outcome: [Option<Outcome>; L] = [None; L];
+                let mut active = [true; L];
+                // Lanes past the number of runs repeat the last run: simulated, never reported.
+                for (i, a) in active.iter_mut().enumerate() {
+                    *a = i < observers.len();
+                }
+                let mut ts = inputs::at(&b.inputs, time(0));
+                let mut slopes = [[Lanes::splat(0.0); STATE_DIM]; 4];
+                let mut xs = x;
+                for k in 0..=grid.n_steps {
+                    let t = time(k);
+                    if let Some(m) = grid.hold_every {
+                        if k % m == 0 {
+                            let (_, trig, eta, v) = input(b, &x);
+                            held = Some(control(b, &x, (&trig, &eta, &v), &ts));
+                        }
+                    }
+                    for i in (0..L).filter(|&i| active[i]) {
+                        let error = Vector4::from_fn(|j, _| (x[2 + j] - ts.eta[j]).lane(i));
+                        observers[i].observe_step(&StepPoint {
+                            t,
+                            error,
+                            effort: x[EFFORT].lane(i),
+                        });
+                    }
+                    if k % grid.out_every == 0 {
+                        for i in 0..L {
+                            if !active[i] {
+                                continue;
+                            }
+                            let sim = b.sims[i];
+                            let xi = Batch::lane_state(&x, i);
+                            // No actuator stage on the batched path: the plant receives the command.
+                            let held_i = held.as_ref().map(|hl| {
+                                let tau = Vector4::from_fn(|j, _| hl.tau[j].lane(i));
+                                Held {
+                                    tau,
+                                    cmd: tau,
+                                    z_dot: std::array::from_fn(|j| hl.z_dot[j].lane(i)),
+                                }
+                            });
+                            let record = sim.record(t, &xi, held_i.as_ref(), &b.scalar_inputs[i].at(t));
+                            if !record.is_finite() {
+                                outcome[i] = Some(Outcome {
+                                    status: Status::Diverged {
+                                        t,
+                                        reason: DivergenceReason::NonFinite,
+                                    },
+                                    steps: k,
+                                });
+                                active[i] = false;
+                            } else {
+                                observers[i].observe(&record);
+                            }
+                        }
+                    }
+                    if k == grid.n_steps || !active.iter().any(|a| *a) {
+                        break;
+                    }
+                    let left_limit = grid.breaks.contains(&(k + 1));
+                    let t_next = time(k + 1);
+                    let hs = t_next - t;
+                    let t_mid = t + 0.5 * hs;
+                    let t_end = if left_limit { t_next.next_down() } else { t_next };
+                    let held_ref = held.as_ref();
+                    let mut fail = [OK; L];
+                    let mut merge = |f: [u8; L]| {
+                        for (a, b) in fail.iter_mut().zip(f) {
+                            if *a == OK {
+                                *a = b;
+                            }
+                        }
+                    };
+                    // The four stages in a loop, so that the right-hand side is called from
+                    // one place; the slopes and the stage states live in `slopes` and `xs`
+                    // (allocated once), and only the first `dim` entries are touched.
+                    let ts_mid = inputs::at(&b.inputs, t_mid);
+                    let ts_end = inputs::at(&b.inputs, t_end);
+                    let samples = [&ts, &ts_mid, &ts_mid, &ts_end];
+                    let steps = [0.5 * hs, 0.5 * hs, hs];
+                    xs[..dim].copy_from_slice(&x[..dim]);
+                    for s in 0..4 {
+                        merge(rhs(b, &xs, held_ref, samples[s], &mut slopes[s]));
+                        if s < 3 {
+                            let ks = &slopes[s];
+                            for j in 0..dim {
+                                xs[j] = x[j] + ks[j] * steps[s];
+                            }
+                        }
+                    }
+                    let [k1, k2, k3, k4] = &slopes;
+                    let c = hs / 6.0;
+                    // `xs` becomes the new state.
+                    for j in 0..dim {
+                        xs[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * c;
+                    }
+                    let x_new = &xs;
+                    ts = if left_limit {
+                        inputs::at(&b.inputs, t_next)
+                    } else {
+                        ts_end
+                    };
+                    // The lane-wise test; the exact reason comes from the scalar test.
+                    let mut flagged = any_non_finite(&x_new[..dim]);
+                    for j in 0..4 {
+                        let rate = x_new[6 + j].abs();
+                        let error = (x_new[2 + j] - ts.eta[j]).abs();
+                        for i in 0..L {
+                            flagged[i] |= (rate.0[i] > b.bound.0[i]) | (error.0[i] > b.bound.0[i]);
+                        }
+                    }
+                    for i in 0..L {
+                        if !active[i] {
+                            continue;
+                        }
+                        if fail[i] != OK {
+                            let reason = if fail[i] == NON_FINITE {
+                                DivergenceReason::NonFinite
+                            } else {
+                                DivergenceReason::SingularInertia
+                            };
+                            outcome[i] = Some(Outcome {
+                                status: Status::Diverged { t, reason },
+                                steps: k,
+                            });
+                            active[i] = false;
+                        } else if flagged[i] {
+                            let eta_d = Vector4::from_fn(|j, _| ts.eta[j].lane(i));
+                            if let Some(reason) = b.sims[i].fault(&Batch::lane_state(&x_new, i), &eta_d) {
+                                outcome[i] = Some(Outcome {
+                                    status: Status::Diverged { t: t_next, reason },
+                                    steps: k + 1,
+                                });
+                                active[i] = false;
+                            }
+                        }
+                    }
+                    // Past `dim`, every state is its initial value.
+                    for j in 0..dim {
+                        x[j] = Lanes::select(active, x_new[j], initial[j]);
+                    }
+                }
+                outcome.map(|o| {
+                    o.unwrap_or(Outcome {
+                        status: Status::Completed,
+                        steps: grid.n_steps,
+                    })
+                })
+            }
+
+            /// Simulates `sims` (at most `L`, sharing `grid`) together, lane `i` into
+            /// `observers[i]`; `None` (and nothing observed) if they cannot share a batch
+            /// (see `Batch::new`).
+            $(#[$isa])*
+            #[inline(never)]
+            pub(crate) fn run_batch(
+                sims: &[&Simulation<'_, AnyController>],
+                grid: &Grid,
+                observers: &mut [&mut dyn Observer],
+            ) -> Option<Vec<Outcome>> {
+                assert!(!sims.is_empty() && sims.len() <= L && sims.len() == observers.len());
+                let lanes: [&Simulation<'_, AnyController>; L] = std::array::from_fn(|i| sims[i.min(sims.len() - 1)]);
+                let batch = Batch::new(lanes)?;
+                let out = run(&batch, grid, observers);
+                Some(out[..sims.len()].to_vec())
+            }
+        }
+    };
+}
+pub(crate) use kernel_lanes;
