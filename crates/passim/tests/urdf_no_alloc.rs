@@ -335,6 +335,9 @@ fn the_general_loop_with_dopri5_allocates_only_its_buffers() {
         let short = run_allocations_with(&robot, &c, 4, None, realism, method);
         let long = run_allocations_with(&robot, &c, 40, None, realism, method);
         assert!(short > 0, "the run's buffers are counted");
-        assert_eq!(long, short, "dopri5 (realism {realism}): allocations grow with the horizon");
+        assert_eq!(
+            long, short,
+            "dopri5 (realism {realism}): allocations grow with the horizon"
+        );
     }
 }
