@@ -4,8 +4,6 @@
 //! closed loop (which allocates its buffers once, so a longer run allocates no more).
 #![allow(unsafe_code)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::PathBuf;
 
 use passim::laws::{self, Adaptation, LawBuffers, Tracking};
@@ -16,35 +14,9 @@ use passim::{
     UrdfOptions, UrdfRobot, Wave,
 };
 
-struct Counting;
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-// SAFETY: forwards every call to the system allocator unchanged; only counts calls made
-// on a thread that switched counting on.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Counting = Counting;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations_during;
 
 #[test]
 fn urdf_evaluations_do_not_allocate() {
@@ -54,20 +26,20 @@ fn urdf_evaluations_do_not_allocate() {
     let q: Vec<f64> = (0..robot.nq()).map(|i| 0.1 * i as f64).collect();
     let v: Vec<f64> = (0..robot.n()).map(|i| 0.05 * i as f64 - 0.3).collect();
     let tau = vec![0.5; robot.n()];
-    COUNT.with(|c| c.set(0));
-    COUNTING.with(|c| c.set(true));
-    let mut acc = 0.0;
-    for _ in 0..10 {
-        acc += robot.dynamics(&mut ws, &q, &v).h[0];
-        acc += robot.forward_dynamics(&mut ws, &q, &v, &tau).unwrap()[0];
-        acc += robot.inverse_dynamics(&mut ws, &q, &v, &v, &tau)[0];
-        acc += robot.regressor(&mut ws, &q, &v, &v, &tau)[(0, 0)];
-        acc += robot.coriolis(&mut ws, &q, &v)[(0, 0)];
-        acc += robot.kinetic_energy(&mut ws, &q, &v) + robot.potential_energy(&mut ws, &q);
-    }
-    COUNTING.with(|c| c.set(false));
+    let (count, acc) = allocations_during(|| {
+        let mut acc = 0.0;
+        for _ in 0..10 {
+            acc += robot.dynamics(&mut ws, &q, &v).h[0];
+            acc += robot.forward_dynamics(&mut ws, &q, &v, &tau).unwrap()[0];
+            acc += robot.inverse_dynamics(&mut ws, &q, &v, &v, &tau)[0];
+            acc += robot.regressor(&mut ws, &q, &v, &v, &tau)[(0, 0)];
+            acc += robot.coriolis(&mut ws, &q, &v)[(0, 0)];
+            acc += robot.kinetic_energy(&mut ws, &q, &v) + robot.potential_energy(&mut ws, &q);
+        }
+        acc
+    });
     assert!(acc.is_finite());
-    assert_eq!(COUNT.with(Cell::get), 0, "allocations during evaluation");
+    assert_eq!(count, 0, "allocations during evaluation");
 }
 
 #[test]
@@ -97,34 +69,34 @@ fn control_laws_on_a_urdf_robot_do_not_allocate() {
     let z: Vec<f64> = nominal.iter().copied().chain(std::iter::repeat_n(0.0, n)).collect();
     let mut z_dot = vec![0.0; z.len()];
     let mut vdot = DVector::zeros(n);
-    COUNT.with(|c| c.set(0));
-    COUNTING.with(|c| c.set(true));
-    let mut acc = 0.0;
-    for k in 0..10 {
-        robot.set_pose(&[0.1, 0.2, 0.3], &eta, &mut pose);
-        let u = Tracking::<UrdfRobot> {
-            pose: &pose,
-            eta: &eta,
-            v: &v,
-            eta_d: &eta_d,
-            v_d: &v_d,
-            a_d: &a_d,
-        };
-        laws::pid(&gains, &gains, &gains, &u, &z, &mut z_dot, &mut tau);
-        acc += tau[0];
-        laws::pbc(&robot, &gains, &gains, &nominal, &u, &mut b, &mut tau);
-        acc += tau[0] + laws::lyapunov_base(&robot, &gains, &gains, &nominal, &u, &mut b);
-        laws::computed_torque(&robot, &gains, &gains, &nominal, &u, &mut b, &mut tau);
-        acc += tau[0];
-        laws::apbc(&robot, &gains, &gains, &adapt, &u, &z, &mut z_dot, &mut b, &mut tau);
-        acc += tau[0] + z_dot[0];
-        let alpha = if k % 2 == 0 { &other } else { &nominal };
-        RobotModel::forward_dynamics(&robot, &mut b.model, &pose, alpha, &v, &tau, &mut vdot).unwrap();
-        acc += vdot[0];
-    }
-    COUNTING.with(|c| c.set(false));
+    let (count, acc) = allocations_during(|| {
+        let mut acc = 0.0;
+        for k in 0..10 {
+            robot.set_pose(&[0.1, 0.2, 0.3], &eta, &mut pose);
+            let u = Tracking::<UrdfRobot> {
+                pose: &pose,
+                eta: &eta,
+                v: &v,
+                eta_d: &eta_d,
+                v_d: &v_d,
+                a_d: &a_d,
+            };
+            laws::pid(&gains, &gains, &gains, &u, &z, &mut z_dot, &mut tau);
+            acc += tau[0];
+            laws::pbc(&robot, &gains, &gains, &nominal, &u, &mut b, &mut tau);
+            acc += tau[0] + laws::lyapunov_base(&robot, &gains, &gains, &nominal, &u, &mut b);
+            laws::computed_torque(&robot, &gains, &gains, &nominal, &u, &mut b, &mut tau);
+            acc += tau[0];
+            laws::apbc(&robot, &gains, &gains, &adapt, &u, &z, &mut z_dot, &mut b, &mut tau);
+            acc += tau[0] + z_dot[0];
+            let alpha = if k % 2 == 0 { &other } else { &nominal };
+            RobotModel::forward_dynamics(&robot, &mut b.model, &pose, alpha, &v, &tau, &mut vdot).unwrap();
+            acc += vdot[0];
+        }
+        acc
+    });
     assert!(acc.is_finite());
-    assert_eq!(COUNT.with(Cell::get), 0, "allocations in the control laws");
+    assert_eq!(count, 0, "allocations in the control laws");
 }
 
 /// Allocations of a whole general-loop run of `controller` on TIAGo with `steps` RK4
@@ -240,13 +212,10 @@ fn run_allocations_with(
         }
     }
     let mut sum = Sum(0.0);
-    COUNT.with(|c| c.set(0));
-    COUNTING.with(|c| c.set(true));
-    let outcome = sim.run(&mut sum);
-    COUNTING.with(|c| c.set(false));
+    let (count, outcome) = allocations_during(|| sim.run(&mut sum));
     assert_eq!(outcome.unwrap().status, Status::Completed, "{}", controller.name());
     assert!(sum.0.is_finite());
-    COUNT.with(Cell::get)
+    count
 }
 
 #[test]
