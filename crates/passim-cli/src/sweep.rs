@@ -209,6 +209,10 @@ impl passim::Observer for SampleObserver {
     fn observe_step(&mut self, p: &passim::StepPoint) {
         self.metrics.observe_step(p);
     }
+    // Step points only feed the metrics: the batched kernel may compute them lane-wise.
+    fn step_metrics(&mut self) -> Option<&mut MetricsObserver> {
+        Some(&mut self.metrics)
+    }
 }
 
 fn header(plan: &SweepPlan) -> Vec<String> {

@@ -3,8 +3,8 @@
 //! diverge (by the bound, at different times) beside lanes that complete.
 
 use passim::{
-    batchable, simulate_runs, unbatched_keys, AnyController, ComputedTorque, IntegratorName, LaneWidth, Observer,
-    Outcome, Record, RunSpec, Scenario, StepPoint,
+    batchable, simulate_runs, unbatched_keys, AnyController, ComputedTorque, IntegratorName, LaneWidth,
+    MetricsObserver, Observer, Outcome, Record, RunSpec, Scenario, StepPoint, Window,
 };
 use proptest::prelude::*;
 
@@ -187,4 +187,59 @@ fn adaptive_integrator_falls_back_to_the_scalar_loop() {
     let (batched, t) = run_all(LaneWidth::Four, &scenarios);
     assert_eq!(batched, scalar);
     assert!(t == traces);
+}
+
+/// Metrics observers through `simulate_runs`: the batched kernel computes their step
+/// points lane-wise (they only feed metrics), which must leave each one exactly as the
+/// scalar loop does.
+fn metrics_all(width: LaneWidth, scenarios: &[Scenario]) -> (Vec<Outcome>, Vec<String>) {
+    let jobs: Vec<(&Scenario, usize)> = scenarios
+        .iter()
+        .flat_map(|sc| (0..sc.runs.len()).map(move |i| (sc, i)))
+        .collect();
+    let mut observers: Vec<MetricsObserver> = jobs
+        .iter()
+        .map(|(sc, _)| MetricsObserver::new(&sc.metrics.windows))
+        .collect();
+    let outcomes = simulate_runs(width, &jobs, &mut observers);
+    let text = observers
+        .iter()
+        .map(|m| format!("{:?} {:?} {:?}", m.stats(), m.effort(), m.last_time()))
+        .collect();
+    (outcomes, text)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3))]
+
+    /// Window statistics and effort of lane-wise metrics equal the scalar observer's bit
+    /// for bit, with window ends inside steps and lanes that diverge.
+    #[test]
+    fn lane_metrics_equal_scalar_metrics_bit_for_bit(
+        samples in proptest::collection::vec(sample(), 9),
+        rigid in any::<bool>(),
+        cut in 0.0001f64..0.0009,
+    ) {
+        let base = base(if rigid { "paper-rigid.toml" } else { "paper.toml" });
+        let scenarios: Vec<Scenario> = samples
+            .iter()
+            .map(|s| {
+                let mut sc = scenario(&base, s, 0.0);
+                sc.metrics.windows = vec![
+                    Window { name: "a".into(), start: 0.0, end: 0.1 + cut, closed: false },
+                    Window { name: "b".into(), start: 0.05 + cut, end: 0.2, closed: false },
+                    Window { name: "c".into(), start: 0.15, end: 0.3, closed: true },
+                ];
+                sc
+            })
+            .collect();
+        let (outcomes, stats) = metrics_all(LaneWidth::Scalar, &scenarios);
+        for width in [LaneWidth::Two, LaneWidth::Four, LaneWidth::Eight] {
+            let (o, s) = metrics_all(width, &scenarios);
+            prop_assert_eq!(&o, &outcomes, "{:?}", width);
+            for (j, (a, b)) in s.iter().zip(&stats).enumerate() {
+                prop_assert!(a == b, "{:?}: run {} differs:\n{}\n{}", width, j, a, b);
+            }
+        }
+    }
 }

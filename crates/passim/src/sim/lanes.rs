@@ -10,6 +10,7 @@
 //! | `solve.rs` | the `LDLᵀ` solve |
 //! | `time_inputs.rs` | references, disturbances and perturbations |
 //! | `control.rs` | PID, PBC, adaptive PBC, computed torque |
+//! | `metrics.rs` | the tracking metrics of every lane's step points |
 //! | `kernel.rs` | the RK4 loop, divergence masking |
 //!
 //! Which runs are batched is decided per run by [`batchable`], an explicit allow-list
@@ -31,6 +32,7 @@ pub(crate) mod control;
 pub(crate) mod generated_lanes;
 pub(crate) mod kernel;
 pub(crate) mod lane;
+pub(crate) mod metrics;
 pub(crate) mod solve;
 #[cfg(test)]
 mod tests;

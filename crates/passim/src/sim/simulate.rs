@@ -303,6 +303,16 @@ pub trait Observer {
     /// unless overridden.
     #[inline]
     fn observe_step(&mut self, _point: &StepPoint) {}
+
+    /// The [`crate::MetricsObserver`] that [`Self::observe_step`] feeds, when feeding it
+    /// is all that `observe_step` does. A batched simulation ([`crate::simulate_runs`])
+    /// may then update it directly, several runs at once and with the same operations
+    /// (so to the same bits), instead of calling `observe_step`. `None` unless
+    /// overridden: every step point is then sent to `observe_step`.
+    #[inline]
+    fn step_metrics(&mut self) -> Option<&mut crate::MetricsObserver> {
+        None
+    }
 }
 
 impl<F: FnMut(&Record)> Observer for F {

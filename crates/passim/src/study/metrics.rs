@@ -47,10 +47,10 @@ pub struct WindowStats {
 }
 
 #[derive(Clone, Copy, Debug, Default)]
-struct Accumulator {
-    integral_sq: [f64; 4],
-    max_abs: [f64; 4],
-    steps: usize,
+pub(crate) struct Accumulator {
+    pub(crate) integral_sq: [f64; 4],
+    pub(crate) max_abs: [f64; 4],
+    pub(crate) steps: usize,
 }
 
 /// Collects [`WindowStats`] for a list of windows, and the control effort, from the
@@ -122,11 +122,44 @@ impl MetricsObserver {
     pub fn last_time(&self) -> f64 {
         self.last_t
     }
+
+    /// The windows observed.
+    pub(crate) fn windows(&self) -> &[Window] {
+        &self.windows
+    }
+
+    /// Whether no step point has been observed yet.
+    pub(crate) fn is_fresh(&self) -> bool {
+        self.previous.is_none()
+    }
+
+    /// Sets the state that observing a sequence of step points leaves (computed elsewhere
+    /// with this observer's own operations: the batched kernel's lane-wise metrics).
+    pub(crate) fn set_state(
+        &mut self,
+        acc: impl Iterator<Item = Accumulator>,
+        previous: Option<(f64, [f64; 4])>,
+        first_t: f64,
+        effort: f64,
+        last_t: f64,
+    ) {
+        for (a, b) in self.acc.iter_mut().zip(acc) {
+            *a = b;
+        }
+        self.previous = previous;
+        self.first_t = first_t;
+        self.effort = effort;
+        self.last_t = last_t;
+    }
 }
 
 impl Observer for MetricsObserver {
     /// Records are not used: every metric comes from the step points.
     fn observe(&mut self, _record: &Record) {}
+
+    fn step_metrics(&mut self) -> Option<&mut MetricsObserver> {
+        Some(self)
+    }
 
     fn observe_step(&mut self, p: &StepPoint) {
         let e = &p.error;

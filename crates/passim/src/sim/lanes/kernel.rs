@@ -143,7 +143,8 @@ macro_rules! kernel_lanes {
         pub(crate) mod step {
             use super::{inputs, law, solve, L};
             use crate::sim::lanes::kernel::{Batch, Grid, LaneHeld, LaneState, NON_FINITE, OK, SINGULAR};
-            use crate::sim::lanes::lane::{sin_cos, LaneTrig, Lanes};
+            use crate::sim::lanes::lane::{non_finite_probe, sin_cos, LaneTrig, Lanes};
+            use crate::sim::lanes::metrics::LaneMetrics;
             use crate::sim::lanes::time_inputs::LaneSample;
             use crate::sim::simulate::{Held, CTRL, EFFORT, STATE_DIM};
             use crate::{
@@ -189,33 +190,31 @@ macro_rules! kernel_lanes {
                 LaneHeld { tau, z_dot }
             }
 
-            /// Per lane: whether any of `values` is not finite (NaN or infinite), without
-            /// early exits so that the test stays lane-wise.
+            /// Per lane: NaN where `value > bound`, else 0 (a lane-wise test that adds into
+            /// [`non_finite_probe`]'s sum).
             $(#[$isa])*
             #[inline]
-            fn any_non_finite(values: &[Lanes<L>]) -> [bool; L] {
-                let mut bad = [false; L];
-                for v in values {
-                    for i in 0..L {
-                        bad[i] |= !v.0[i].is_finite();
-                    }
+            fn beyond(value: Lanes<L>, bound: Lanes<L>) -> Lanes<L> {
+                let mut out = [0.0; L];
+                for i in 0..L {
+                    out[i] = if value.0[i] > bound.0[i] { f64::NAN } else { 0.0 };
                 }
-                bad
+                Lanes(out)
             }
 
-            /// `Simulation::rhs_checked` per lane into `dx` (its first `CTRL + n_ctrl`
-            /// entries; the others are left as they are), with each lane's failure.
+            /// `Simulation::rhs` per lane into `dx` (its first `N = CTRL + n_ctrl`
+            /// entries; the others are left as they are), with NaN on the lanes whose `D`
+            /// the solve refuses (0 elsewhere). (The test of the state itself, which
+            /// `rhs_checked` does first, is the caller's.)
             $(#[$isa])*
             #[inline(never)]
-            fn rhs(
+            fn rhs<const N: usize>(
                 b: &Batch<'_, '_, L>,
                 x: &LaneState<L>,
                 held: Option<&LaneHeld<L>>,
                 ts: &LaneSample<L>,
                 dx: &mut LaneState<L>,
-            ) -> [u8; L] {
-                let dim = CTRL + b.n_ctrl;
-                let mut fail = any_non_finite(&x[..dim]).map(|bad| if bad { NON_FINITE } else { OK });
+            ) -> Lanes<L> {
                 let (theta, trig, eta, v) = input(b, x);
                 let computed;
                 let h = match held {
@@ -228,11 +227,6 @@ macro_rules! kernel_lanes {
                 let (d, bias) = law::mass_and_bias(&b.model, &trig, &v, &ts.alpha);
                 let rhs: [Lanes<L>; 4] = std::array::from_fn(|k| h.tau[k] + ts.dist[k] - bias[k]);
                 let (vdot, singular) = solve::solve_spd(&d, &rhs);
-                for (f, s) in fail.iter_mut().zip(singular) {
-                    if *f == OK && s {
-                        *f = SINGULAR;
-                    }
-                }
                 let speed = b.half_r * (v[0] + v[1]);
                 let (s, c) = sin_cos(theta);
                 dx[0] = speed * c;
@@ -242,16 +236,21 @@ macro_rules! kernel_lanes {
                 // nalgebra's `norm_squared` of a 4-vector: (τ0² + τ2²) + (τ1² + τ3²).
                 let t = &h.tau;
                 dx[EFFORT] = (t[0] * t[0] + t[2] * t[2]) + (t[1] * t[1] + t[3] * t[3]);
-                dx[CTRL..dim].copy_from_slice(&h.z_dot[..b.n_ctrl]);
-                fail
+                for k in CTRL..N {
+                    dx[k] = h.z_dot[k - CTRL];
+                }
+                singular
             }
 
-            /// Runs every lane to its end, into `observers[i]` for lane `i`.
+            /// Runs every lane to its end, into `observers[i]` for lane `i`; `N` is the
+            /// length of the state (`CTRL` plus the controller's states), a constant so
+            /// that every loop over the state is unrolled into one vector operation per
+            /// entry.
             $(#[$isa])*
             #[inline(never)]
-            fn run(b: &Batch<'_, '_, L>, grid: &Grid, observers: &mut [&mut dyn Observer]) -> [Outcome; L] {
+            fn run<const N: usize>(b: &Batch<'_, '_, L>, grid: &Grid, observers: &mut [&mut dyn Observer]) -> [Outcome; L] {
+                debug_assert_eq!(N, CTRL + b.n_ctrl);
                 let h = f64::from_bits(grid.h);
-                let dim = CTRL + b.n_ctrl;
                 let per_second = (1.0 / h).round();
                 let integer_rate = per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12;
                 let time = |k: usize| {
@@ -270,24 +269,52 @@ macro_rules! kernel_lanes {
                 for (i, a) in active.iter_mut().enumerate() {
                     *a = i < observers.len();
                 }
-                let mut ts = inputs::at(&b.inputs, time(0));
+                // The step points go to lane-wise metrics when every observer only feeds
+                // a metrics observer with them (each lane's is written when its run ends).
+                let mut lane_metrics = {
+                    let n_observers = observers.len();
+                    let mut metrics: Vec<&mut crate::MetricsObserver> =
+                        observers.iter_mut().filter_map(|o| o.step_metrics()).collect();
+                    if metrics.len() == n_observers {
+                        LaneMetrics::<L>::new(&mut metrics)
+                    } else {
+                        None
+                    }
+                };
+                let retire = |lane_metrics: &Option<LaneMetrics<L>>, observer: &mut dyn Observer, i: usize| {
+                    if let (Some(lm), Some(m)) = (lane_metrics, observer.step_metrics()) {
+                        lm.write_lane(i, m);
+                    }
+                };
+                let mut ts_buf = [inputs::zero(); 3];
+                let (mut now, mid, mut end) = (0, 1, 2);
+                inputs::at(&b.inputs, time(0), &mut ts_buf[now]);
                 let mut slopes = [[Lanes::splat(0.0); STATE_DIM]; 4];
                 let mut xs = x;
                 for k in 0..=grid.n_steps {
                     let t = time(k);
+                    let ts = &ts_buf[now];
                     if let Some(m) = grid.hold_every {
                         if k % m == 0 {
                             let (_, trig, eta, v) = input(b, &x);
-                            held = Some(control(b, &x, (&trig, &eta, &v), &ts));
+                            held = Some(control(b, &x, (&trig, &eta, &v), ts));
                         }
                     }
-                    for i in (0..L).filter(|&i| active[i]) {
-                        let error = Vector4::from_fn(|j, _| (x[2 + j] - ts.eta[j]).lane(i));
-                        observers[i].observe_step(&StepPoint {
-                            t,
-                            error,
-                            effort: x[EFFORT].lane(i),
-                        });
+                    match lane_metrics.as_mut() {
+                        Some(m) => {
+                            let error: [Lanes<L>; 4] = std::array::from_fn(|j| x[2 + j] - ts.eta[j]);
+                            m.observe(t, &error, x[EFFORT]);
+                        }
+                        None => {
+                            for i in (0..L).filter(|&i| active[i]) {
+                                let error = Vector4::from_fn(|j, _| (x[2 + j] - ts.eta[j]).lane(i));
+                                observers[i].observe_step(&StepPoint {
+                                    t,
+                                    error,
+                                    effort: x[EFFORT].lane(i),
+                                });
+                            }
+                        }
                     }
                     if k % grid.out_every == 0 {
                         for i in 0..L {
@@ -315,6 +342,7 @@ macro_rules! kernel_lanes {
                                     steps: k,
                                 });
                                 active[i] = false;
+                                retire(&lane_metrics, &mut *observers[i], i);
                             } else {
                                 observers[i].observe(&record);
                             }
@@ -329,52 +357,86 @@ macro_rules! kernel_lanes {
                     let t_mid = t + 0.5 * hs;
                     let t_end = if left_limit { t_next.next_down() } else { t_next };
                     let held_ref = held.as_ref();
+                    // Per lane, the failure of the first stage that fails, as the scalar
+                    // loop stops there: a non-finite stage state, else a refused `D`.
                     let mut fail = [OK; L];
-                    let mut merge = |f: [u8; L]| {
-                        for (a, b) in fail.iter_mut().zip(f) {
-                            if *a == OK {
-                                *a = b;
+                    // Both flags are NaN on a failing lane and 0 elsewhere, so one test of
+                    // their sum skips the per-lane work in the usual case.
+                    let mut merge = |non_finite: Lanes<L>, singular: Lanes<L>| {
+                        if !(non_finite + singular).any_nan() {
+                            return;
+                        }
+                        let (non_finite, singular) = (non_finite.is_nan(), singular.is_nan());
+                        for i in 0..L {
+                            if fail[i] == OK {
+                                fail[i] = if non_finite[i] {
+                                    NON_FINITE
+                                } else if singular[i] {
+                                    SINGULAR
+                                } else {
+                                    OK
+                                };
                             }
                         }
                     };
                     // The four stages in a loop, so that the right-hand side is called from
                     // one place; the slopes and the stage states live in `slopes` and `xs`
-                    // (allocated once), and only the first `dim` entries are touched.
-                    let ts_mid = inputs::at(&b.inputs, t_mid);
-                    let ts_end = inputs::at(&b.inputs, t_end);
-                    let samples = [&ts, &ts_mid, &ts_mid, &ts_end];
+                    // (allocated once), and only the first `N` entries are touched.
+                    // The inputs at the step's three instants live in `ts_buf` (written in
+                    // place, never copied): `now` is the step's start, `mid`, `end`.
+                    inputs::at(&b.inputs, t_mid, &mut ts_buf[mid]);
+                    inputs::at(&b.inputs, t_end, &mut ts_buf[end]);
                     let steps = [0.5 * hs, 0.5 * hs, hs];
-                    xs[..dim].copy_from_slice(&x[..dim]);
+                    // The step's state is finite (it passed the test below) but at the
+                    // start, where it is the initial state.
+                    let mut non_finite = if k == 0 {
+                        non_finite_probe(&x[..N])
+                    } else {
+                        Lanes::splat(0.0)
+                    };
                     for s in 0..4 {
-                        merge(rhs(b, &xs, held_ref, samples[s], &mut slopes[s]));
+                        let sample = &ts_buf[[now, mid, mid, end][s]];
+                        // The first stage evaluates at the step's state itself.
+                        let state = if s == 0 { &x } else { &xs };
+                        let singular = rhs::<N>(b, state, held_ref, sample, &mut slopes[s]);
+                        merge(non_finite, singular);
                         if s < 3 {
                             let ks = &slopes[s];
-                            for j in 0..dim {
-                                xs[j] = x[j] + ks[j] * steps[s];
+                            // The next stage's state, and its test (four partial sums, so
+                            // that the test is not one long chain of additions).
+                            let mut probe = [Lanes::splat(0.0); 4];
+                            for j in 0..N {
+                                let v = x[j] + ks[j] * steps[s];
+                                xs[j] = v;
+                                probe[j % 4] = probe[j % 4] + v * 0.0;
                             }
+                            non_finite = (probe[0] + probe[1]) + (probe[2] + probe[3]);
                         }
                     }
                     let [k1, k2, k3, k4] = &slopes;
                     let c = hs / 6.0;
                     // `xs` becomes the new state.
-                    for j in 0..dim {
+                    for j in 0..N {
                         xs[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * c;
                     }
                     let x_new = &xs;
-                    ts = if left_limit {
-                        inputs::at(&b.inputs, t_next)
+                    if left_limit {
+                        inputs::at(&b.inputs, t_next, &mut ts_buf[now]);
                     } else {
-                        ts_end
-                    };
+                        std::mem::swap(&mut now, &mut end);
+                    }
+                    let ts = &ts_buf[now];
                     // The lane-wise test; the exact reason comes from the scalar test.
-                    let mut flagged = any_non_finite(&x_new[..dim]);
+                    // NaN on a lane exactly where a state is not finite or a rate or
+                    // tracking error is beyond the bound (`|v| > bound` as a NaN through
+                    // `0 · ∞`), in vector operations without a branch per lane.
+                    let mut probe = non_finite_probe(&x_new[..N]);
                     for j in 0..4 {
                         let rate = x_new[6 + j].abs();
                         let error = (x_new[2 + j] - ts.eta[j]).abs();
-                        for i in 0..L {
-                            flagged[i] |= (rate.0[i] > b.bound.0[i]) | (error.0[i] > b.bound.0[i]);
-                        }
+                        probe = probe + beyond(rate, b.bound) + beyond(error, b.bound);
                     }
+                    let flagged = probe.is_nan();
                     for i in 0..L {
                         if !active[i] {
                             continue;
@@ -390,6 +452,7 @@ macro_rules! kernel_lanes {
                                 steps: k,
                             });
                             active[i] = false;
+                            retire(&lane_metrics, &mut *observers[i], i);
                         } else if flagged[i] {
                             let eta_d = Vector4::from_fn(|j, _| ts.eta[j].lane(i));
                             if let Some(reason) = b.sims[i].fault(&Batch::lane_state(&x_new, i), &eta_d) {
@@ -398,12 +461,18 @@ macro_rules! kernel_lanes {
                                     steps: k + 1,
                                 });
                                 active[i] = false;
+                                retire(&lane_metrics, &mut *observers[i], i);
                             }
                         }
                     }
-                    // Past `dim`, every state is its initial value.
-                    for j in 0..dim {
+                    // Past `N`, every state is its initial value.
+                    for j in 0..N {
                         x[j] = Lanes::select(active, x_new[j], initial[j]);
+                    }
+                }
+                for i in 0..observers.len() {
+                    if active[i] {
+                        retire(&lane_metrics, &mut *observers[i], i);
                     }
                 }
                 outcome.map(|o| {
@@ -427,7 +496,13 @@ macro_rules! kernel_lanes {
                 assert!(!sims.is_empty() && sims.len() <= L && sims.len() == observers.len());
                 let lanes: [&Simulation<'_, AnyController>; L] = std::array::from_fn(|i| sims[i.min(sims.len() - 1)]);
                 let batch = Batch::new(lanes)?;
-                let out = run(&batch, grid, observers);
+                let out = match batch.n_ctrl {
+                    0 => run::<{ CTRL }>(&batch, grid, observers),
+                    4 => run::<{ CTRL + 4 }>(&batch, grid, observers),
+                    MAX_CONTROLLER_STATES => run::<{ CTRL + MAX_CONTROLLER_STATES }>(&batch, grid, observers),
+                    // A controller with another number of states runs on the scalar loop.
+                    _ => return None,
+                };
                 Some(out[..sims.len()].to_vec())
             }
         }

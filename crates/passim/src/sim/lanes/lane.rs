@@ -82,6 +82,42 @@ impl<const L: usize> Lanes<L> {
     }
 }
 
+impl<const L: usize> Lanes<L> {
+    /// Whether any lane is NaN (without an exit per lane, so that it stays one vector
+    /// comparison).
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    pub(crate) fn any_nan(self) -> bool {
+        let mut any = false;
+        for i in 0..L {
+            any |= self.0[i].is_nan();
+        }
+        any
+    }
+
+    /// Per lane: whether it is NaN.
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    pub(crate) fn is_nan(self) -> [bool; L] {
+        let mut out = [false; L];
+        for i in 0..L {
+            out[i] = self.0[i].is_nan();
+        }
+        out
+    }
+}
+
+/// Per lane, NaN exactly where one of `values` is not finite (`x · 0` is NaN for ±∞ and
+/// NaN and ±0 otherwise, and a sum with a NaN is NaN): a test of every value that costs
+/// two vector operations each, with no per-lane branch.
+#[cfg_attr(not(debug_assertions), inline(always))]
+pub(crate) fn non_finite_probe<const L: usize>(values: &[Lanes<L>]) -> Lanes<L> {
+    // Four partial sums, so that the test is not one long chain of additions.
+    let mut acc = [Lanes::splat(0.0); 4];
+    for (j, v) in values.iter().enumerate() {
+        acc[j % 4] = acc[j % 4] + *v * 0.0;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
+
 impl<const L: usize> From<f64> for Lanes<L> {
     #[cfg_attr(not(debug_assertions), inline(always))]
     fn from(x: f64) -> Self {
@@ -186,21 +222,26 @@ pub(crate) fn sin_cos<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     let c = w + (((1.0 - w) - hz) + z * rc);
+    // The quadrant's swap and signs as bit operations on every lane (no branch per lane,
+    // so the compiler keeps it in vector registers): n + 1.5·2⁵² holds n in the low bits
+    // of its mantissa, so `bits & 3 = n & 3`; negating a double flips its sign bit.
     let mut sin = [0.0; L];
     let mut cos = [0.0; L];
-    let mut fallback = false;
+    let mut fallback = [false; L];
     for i in 0..L {
-        // n + 1.5·2⁵² holds n in the low bits of its mantissa: bits & 3 = n & 3.
         let q = shifted.0[i].to_bits() & 3;
-        let (a, b) = if q & 1 == 0 { (s.0[i], c.0[i]) } else { (c.0[i], s.0[i]) };
-        sin[i] = if q & 2 == 0 { a } else { -a };
-        cos[i] = if (q + 1) & 2 == 0 { b } else { -b };
-        // NaN or |x| ≥ LIMIT, without branches (so that the test stays lane-wise).
-        fallback |= x.0[i].is_nan() | (x.0[i].abs() >= LIMIT);
+        let swap = 0u64.wrapping_sub(q & 1);
+        let (sb, cb) = (s.0[i].to_bits(), c.0[i].to_bits());
+        let a = (sb & !swap) | (cb & swap);
+        let b = (cb & !swap) | (sb & swap);
+        sin[i] = f64::from_bits(a ^ ((q & 2) << 62));
+        cos[i] = f64::from_bits(b ^ (((q + 1) & 2) << 62));
+        // NaN or |x| ≥ LIMIT (the comparison is false for NaN).
+        fallback[i] = !(x.0[i].abs() < LIMIT);
     }
-    if fallback {
+    if fallback.iter().any(|f| *f) {
         for i in 0..L {
-            if x.0[i].is_nan() || x.0[i].abs() >= LIMIT {
+            if fallback[i] {
                 (sin[i], cos[i]) = x.0[i].sin_cos();
             }
         }

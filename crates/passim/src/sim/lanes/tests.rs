@@ -139,12 +139,12 @@ proptest! {
             }
             match crate::model::solve_spd(&d0, &Vector4::from(x.rhs[i])) {
                 Ok(s0) => {
-                    prop_assert!(!singular[i]);
+                    prop_assert!(!singular.lane(i).is_nan());
                     for r in 0..4 {
                         same(sol[r], i, s0[r], "solve")?;
                     }
                 }
-                Err(_) => prop_assert!(singular[i]),
+                Err(_) => prop_assert!(singular.lane(i).is_nan()),
             }
         }
     }
@@ -166,7 +166,7 @@ proptest! {
         for i in 0..L {
             let d0 = crate::Matrix4::from_fn(|r, c| m[i][4 * r.max(c) + r.min(c)]);
             let scalar = crate::model::solve_spd(&d0, &Vector4::repeat(1.0));
-            prop_assert_eq!(singular[i], scalar.is_err());
+            prop_assert_eq!(singular.lane(i).is_nan(), scalar.is_err());
         }
     }
 }

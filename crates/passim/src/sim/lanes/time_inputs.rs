@@ -115,11 +115,17 @@ macro_rules! time_inputs_lanes {
             use crate::sim::time_inputs::Terms;
             use crate::N_ALPHA;
 
-            /// The inputs at `t`: lane `i` has the bits of `inputs[i].at(t)`.
+            /// A sample of zeros (a buffer for [`at`]).
+            pub(crate) fn zero() -> LaneSample<L> {
+                let z = [Lanes::splat(0.0); 4];
+                LaneSample { eta: z, v: z, a: z, dist: z, alpha: [Lanes::splat(0.0); N_ALPHA] }
+            }
+
+            /// The inputs at `t` into `out`: lane `i` has the bits of `inputs[i].at(t)`.
             $(#[$isa])*
             #[inline(never)]
-            pub(crate) fn at(inputs: &LaneTimeInputs<L>, t: f64) -> LaneSample<L> {
-                match inputs {
+            pub(crate) fn at(inputs: &LaneTimeInputs<L>, t: f64, out: &mut LaneSample<L>) {
+                *out = match inputs {
                     LaneTimeInputs::PerLane(each) => {
                         let s: [crate::TimeSample; L] = std::array::from_fn(|i| each[i].at(t));
                         let by = |f: &dyn Fn(&crate::TimeSample) -> f64| Lanes(std::array::from_fn(|i| f(&s[i])));
@@ -209,7 +215,7 @@ macro_rules! time_inputs_lanes {
                             alpha,
                         }
                     }
-                }
+                };
             }
         }
     };
