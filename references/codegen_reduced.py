@@ -169,7 +169,7 @@ def emit(name, doc, args, ret_ty, outputs, ret_expr, lanes=False):
     if lanes:
         lines.append(f"pub(crate) fn {name}({lane_args(args)}) -> {ret_ty} {{")
         lines.append("    let LaneTrig { s1, c1, s2, c2 } = *trig;")
-        lines.append("    let LaneGeometry { r, d: dh, l1, l2, g } = *geom;")
+        lines.append("    let LaneGeometry { r, d: dh, l1, l2, g, inv_d, inv_d2 } = *geom;")
     else:
         lines.append(f"pub(crate) fn {name}({args}) -> {ret_ty} {{")
         lines.append("    let ArmTrig { s1, c1, s2, c2 } = *trig;")
@@ -186,6 +186,10 @@ def emit(name, doc, args, ret_ty, outputs, ret_expr, lanes=False):
         lines.append(f"    let {n} = {rust(e)};")
     lines.append(f"    {ret_expr}")
     lines.append("}")
+    if lanes:
+        # The geometry's divisions are made once per batch (`LaneGeometry::new`, the
+        # same operations, so the same bits), not at every call.
+        lines = [ln.replace("(dh).recip()", "inv_d").replace("(dh).powi(-2)", "inv_d2") for ln in lines]
     return "\n".join(lines)
 
 

@@ -27,14 +27,22 @@ macro_rules! generated_lanes {
                 v: &[Lanes<L>; 4],
             ) -> ([[Lanes<L>; 4]; 4], [Lanes<L>; 4]) {
                 let LaneTrig { s1, c1, s2, c2 } = *trig;
-                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let LaneGeometry {
+                    r,
+                    d: dh,
+                    l1,
+                    l2,
+                    g,
+                    inv_d,
+                    inv_d2,
+                } = *geom;
                 let (a0, a1, a2, a3, a4, a5) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5]);
                 let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-                let x0 = (dh).recip();
+                let x0 = inv_d;
                 let x1 = l2 * s2;
                 let x2 = x0 * x1;
                 let x3 = 2.0 * s1 * x2;
-                let x4 = (dh).powi(-2);
+                let x4 = inv_d2;
                 let x5 = (l2).powi(2);
                 let x6 = (s2).powi(2) * x5;
                 let x7 = x4 * x6;
@@ -149,7 +157,15 @@ macro_rules! generated_lanes {
                 acc: &[Lanes<L>; 4],
             ) -> [Lanes<L>; 4] {
                 let LaneTrig { s1, c1, s2, c2 } = *trig;
-                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let LaneGeometry {
+                    r,
+                    d: dh,
+                    l1,
+                    l2,
+                    g,
+                    inv_d,
+                    inv_d2,
+                } = *geom;
                 let (a0, a1, a2, a3, a4, a5) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5]);
                 let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
                 let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
@@ -158,7 +174,7 @@ macro_rules! generated_lanes {
                 let x1 = c2 * x0;
                 let x2 = c1 * x1;
                 let x3 = -2.0 * acc3 * x2;
-                let x4 = (dh).recip();
+                let x4 = inv_d;
                 let x5 = l2 * s2;
                 let x6 = x4 * x5;
                 let x7 = a2 * x5;
@@ -174,7 +190,7 @@ macro_rules! generated_lanes {
                 let x17 = r * x4;
                 let x18 = x0 * x17;
                 let x19 = w0 * x18;
-                let x20 = (dh).powi(-2);
+                let x20 = inv_d2;
                 let x21 = (l2).powi(2);
                 let x22 = (s2).powi(2) * x21;
                 let x23 = x20 * x22;
@@ -261,7 +277,15 @@ macro_rules! generated_lanes {
                 acc: &[Lanes<L>; 4],
             ) -> [[Lanes<L>; N_ALPHA]; 4] {
                 let LaneTrig { s1, c1, s2, c2 } = *trig;
-                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let LaneGeometry {
+                    r,
+                    d: dh,
+                    l1,
+                    l2,
+                    g,
+                    inv_d,
+                    inv_d2,
+                } = *geom;
                 let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
                 let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
                 let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
@@ -269,13 +293,13 @@ macro_rules! generated_lanes {
                 let x1 = x0 * (acc0 + acc1);
                 let x2 = c2 * l2;
                 let x3 = -2.0 * acc3 * c1 * x2;
-                let x4 = (dh).recip();
+                let x4 = inv_d;
                 let x5 = l2 * s2;
                 let x6 = x4 * x5;
                 let x7 = s1 + x6;
                 let x8 = acc2 * x5;
                 let x9 = 2.0 * x8;
-                let x10 = (dh).powi(-2);
+                let x10 = inv_d2;
                 let x11 = (l2).powi(2) * (s2).powi(2) * x10;
                 let x12 = 1.0 - x11;
                 let x13 = acc1 * r;
@@ -422,17 +446,25 @@ macro_rules! generated_lanes {
                 v: &[Lanes<L>; 4],
             ) -> ([[Lanes<L>; 4]; 4], [Lanes<L>; 4]) {
                 let LaneTrig { s1, c1, s2, c2 } = *trig;
-                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let LaneGeometry {
+                    r,
+                    d: dh,
+                    l1,
+                    l2,
+                    g,
+                    inv_d,
+                    inv_d2,
+                } = *geom;
                 let (a0, a1, a2, a3, a4, a5, a6) = (
                     alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5], alpha[6],
                 );
                 let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-                let x0 = (dh).recip();
+                let x0 = inv_d;
                 let x1 = 4.0 * x0;
                 let x2 = c2 * l2;
                 let x3 = s1 * x1 * x2;
                 let x4 = (c2).powi(2);
-                let x5 = (dh).powi(-2);
+                let x5 = inv_d2;
                 let x6 = (l2).powi(2);
                 let x7 = x4 * x5 * x6;
                 let x8 = x7 + 4.0;
@@ -574,7 +606,15 @@ macro_rules! generated_lanes {
                 acc: &[Lanes<L>; 4],
             ) -> [Lanes<L>; 4] {
                 let LaneTrig { s1, c1, s2, c2 } = *trig;
-                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let LaneGeometry {
+                    r,
+                    d: dh,
+                    l1,
+                    l2,
+                    g,
+                    inv_d,
+                    inv_d2,
+                } = *geom;
                 let (a0, a1, a2, a3, a4, a5, a6) = (
                     alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5], alpha[6],
                 );
@@ -586,7 +626,7 @@ macro_rules! generated_lanes {
                 let x2 = c1 * s2 * x1;
                 let x3 = x0 * x2;
                 let x4 = 2.0 * s1;
-                let x5 = (dh).recip();
+                let x5 = inv_d;
                 let x6 = c2 * l2;
                 let x7 = x5 * x6;
                 let x8 = c2 * x1;
@@ -614,7 +654,7 @@ macro_rules! generated_lanes {
                 let x30 = 4.0 * a0;
                 let x31 = 4.0 * a1;
                 let x32 = (l2).powi(2);
-                let x33 = (dh).powi(-2);
+                let x33 = inv_d2;
                 let x34 = x10 * x33;
                 let x35 = x32 * x34;
                 let x36 = 4.0 * a3 * x33 + x11 * x34 + x14 * x33 + x33 * x9;
@@ -708,7 +748,15 @@ macro_rules! generated_lanes {
                 acc: &[Lanes<L>; 4],
             ) -> [[Lanes<L>; N_ALPHA]; 4] {
                 let LaneTrig { s1, c1, s2, c2 } = *trig;
-                let LaneGeometry { r, d: dh, l1, l2, g } = *geom;
+                let LaneGeometry {
+                    r,
+                    d: dh,
+                    l1,
+                    l2,
+                    g,
+                    inv_d,
+                    inv_d2,
+                } = *geom;
                 let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
                 let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
                 let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
@@ -716,12 +764,12 @@ macro_rules! generated_lanes {
                 let x1 = x0 * (acc0 + acc1);
                 let x2 = 4.0 * acc3 * l2;
                 let x3 = c1 * s2 * x2;
-                let x4 = (dh).powi(-2);
+                let x4 = inv_d2;
                 let x5 = (c2).powi(2) * (l2).powi(2) * x4;
                 let x6 = x5 - 4.0;
                 let x7 = acc1 * r;
                 let x8 = 2.0 * s1;
-                let x9 = (dh).recip();
+                let x9 = inv_d;
                 let x10 = c2 * l2;
                 let x11 = x10 * x9;
                 let x12 = x11 - x8;

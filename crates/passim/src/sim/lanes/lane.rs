@@ -191,6 +191,10 @@ pub(crate) struct LaneGeometry<const L: usize> {
     pub(crate) l1: Lanes<L>,
     pub(crate) l2: Lanes<L>,
     pub(crate) g: Lanes<L>,
+    /// `1 / d`, made once (the generated dynamics use it at every call).
+    pub(crate) inv_d: Lanes<L>,
+    /// `d⁻²` (`powi(-2)`), made once.
+    pub(crate) inv_d2: Lanes<L>,
 }
 
 impl<const L: usize> LaneGeometry<L> {
@@ -203,6 +207,8 @@ impl<const L: usize> LaneGeometry<L> {
             l1: field(|g| g.l1),
             l2: field(|g| g.l2),
             g: field(|g| g.g),
+            inv_d: field(|g| g.d.recip()),
+            inv_d2: field(|g| g.d.powi(-2)),
         }
     }
 }
