@@ -46,6 +46,7 @@ impl<const L: usize> Lanes<L> {
 
     /// `1 / x` per lane (what `f64::recip` computes).
     #[cfg_attr(not(debug_assertions), inline(always))]
+    #[allow(dead_code)] // the generated code may use it
     pub(crate) fn recip(self) -> Self {
         self.map(|x| 1.0 / x)
     }
