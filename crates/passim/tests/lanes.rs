@@ -188,3 +188,49 @@ fn adaptive_integrator_falls_back_to_the_scalar_loop() {
     assert_eq!(batched, scalar);
     assert!(t == traces);
 }
+
+/// Runs whose disturbance and perturbation switch on at different steps (or not at all)
+/// share a batch: the paper's nominal and disturbed runs of each controller side by side,
+/// with switch-on times that fall between steps, bit for bit the scalar loop's.
+#[test]
+fn runs_with_different_switch_on_times_share_a_batch() {
+    let base = base("paper.toml");
+    let scenarios: Vec<Scenario> = [[0.1004, 0.2], [0.15, 0.0506], [0.1, 0.1]]
+        .iter()
+        .map(|&starts| {
+            let s = Sample {
+                factors: [1.0; 6],
+                scale: 1.0,
+                starts,
+                v0: [0.0; 4],
+                bound: 1e3,
+                gain: 1.0,
+            };
+            scenario(&base, &s, 0.0)
+        })
+        .collect();
+    // By controller kind, nominal beside disturbed, across the three scenarios.
+    let mut jobs: Vec<(&Scenario, usize)> = Vec::new();
+    for kind in ["pid", "pbc", "apbc"] {
+        for sc in &scenarios {
+            for (i, run) in sc.runs.iter().enumerate() {
+                if passim::Controller::name(&run.controller) == kind {
+                    jobs.push((sc, i));
+                }
+            }
+        }
+    }
+    assert!(jobs.iter().any(|(sc, i)| !sc.runs[*i].disturbance) && jobs.iter().any(|(sc, i)| sc.runs[*i].disturbance));
+    let trace = |width| {
+        let mut traces: Vec<Trace> = jobs.iter().map(|_| Trace::default()).collect();
+        (simulate_runs(width, &jobs, &mut traces), traces)
+    };
+    let (scalar, traces) = trace(LaneWidth::Scalar);
+    for width in [LaneWidth::Two, LaneWidth::Four, LaneWidth::Eight] {
+        let (o, t) = trace(width);
+        assert_eq!(o, scalar, "{width:?}");
+        for (j, (a, b)) in t.iter().zip(&traces).enumerate() {
+            assert!(a == b, "{width:?}: run {j} differs");
+        }
+    }
+}

@@ -20,13 +20,15 @@ use crate::{AnyController, Controller, Method, Simulation, TimeInputs};
 pub(crate) type LaneState<const L: usize> = [Lanes<L>; STATE_DIM];
 
 /// What the fixed-step loop derives from the settings: lanes batched together share it.
+/// The switch-on steps of disturbance and perturbation are not part of it: they are per
+/// lane ([`Batch::breaks`]), so that a run with a disturbance and one without (the paper's
+/// `*-nominal` and `*-disturbed`) share a batch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Grid {
     pub(crate) h: u64,
     pub(crate) n_steps: usize,
     pub(crate) out_every: usize,
     pub(crate) hold_every: Option<usize>,
-    pub(crate) breaks: [usize; 2],
 }
 
 impl Grid {
@@ -42,15 +44,22 @@ impl Grid {
             n_steps: (st.horizon / h).round() as usize,
             out_every: ((st.output_interval / h).round() as usize).max(1),
             hold_every: st.sample_period.map(|p| ((p / h).round() as usize).max(1)),
-            breaks: sim.plant.breakpoints().map(|b| {
-                if b.is_finite() {
-                    (b / h).round() as usize
-                } else {
-                    usize::MAX
-                }
-            }),
         })
     }
+}
+
+/// The steps at which `sim`'s disturbance and perturbation switch on (`usize::MAX` for
+/// none), as the scalar loop computes them: the step that ends there takes its last stage
+/// at the left limit.
+fn breaks_of(sim: &Simulation<'_, AnyController>) -> [usize; 2] {
+    let h = sim.settings.step;
+    sim.plant.breakpoints().map(|b| {
+        if b.is_finite() {
+            (b / h).round() as usize
+        } else {
+            usize::MAX
+        }
+    })
 }
 
 /// The controller's output per lane, held over a sample period.
@@ -79,6 +88,8 @@ pub(crate) struct Batch<'s, 'a, const L: usize> {
     pub(crate) bound: Lanes<L>,
     pub(crate) inputs: LaneTimeInputs<L>,
     pub(crate) scalar_inputs: Vec<TimeInputs>,
+    /// Per lane, the switch-on steps of [`breaks_of`].
+    pub(crate) breaks: [[usize; 2]; L],
 }
 
 fn by_lane<const L: usize>(f: impl Fn(usize) -> f64) -> Lanes<L> {
@@ -120,6 +131,7 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
             bound: by_lane(|i| sims[i].settings.divergence_bound),
             inputs: LaneTimeInputs::new(&scalar_inputs),
             scalar_inputs,
+            breaks: sims.map(breaks_of),
             sims,
         })
     }
@@ -323,11 +335,13 @@ macro_rules! kernel_lanes {
                     if k == grid.n_steps || !active.iter().any(|a| *a) {
                         break;
                     }
-                    let left_limit = grid.breaks.contains(&(k + 1));
+                    // Lanes whose disturbance or perturbation switches on at t_next take the
+                    // last stage at its left limit, as the scalar loop does.
+                    let left_limit: [bool; L] = std::array::from_fn(|i| b.breaks[i].contains(&(k + 1)));
+                    let any_left = left_limit.iter().any(|l| *l);
                     let t_next = time(k + 1);
                     let hs = t_next - t;
                     let t_mid = t + 0.5 * hs;
-                    let t_end = if left_limit { t_next.next_down() } else { t_next };
                     let held_ref = held.as_ref();
                     let mut fail = [OK; L];
                     let mut merge = |f: [u8; L]| {
@@ -341,7 +355,16 @@ macro_rules! kernel_lanes {
                     // one place; the slopes and the stage states live in `slopes` and `xs`
                     // (allocated once), and only the first `dim` entries are touched.
                     let ts_mid = inputs::at(&b.inputs, t_mid);
-                    let ts_end = inputs::at(&b.inputs, t_end);
+                    // Lane i of `inputs::at` is that lane's own inputs at the instant, so
+                    // picking lane by lane between the two instants gives every lane the
+                    // inputs at its own last-stage time (at most two steps per lane).
+                    let ts_next = inputs::at(&b.inputs, t_next);
+                    let ts_end = if any_left {
+                        let ts_left = inputs::at(&b.inputs, t_next.next_down());
+                        LaneSample::select(left_limit, &ts_left, &ts_next)
+                    } else {
+                        ts_next
+                    };
                     let samples = [&ts, &ts_mid, &ts_mid, &ts_end];
                     let steps = [0.5 * hs, 0.5 * hs, hs];
                     xs[..dim].copy_from_slice(&x[..dim]);
@@ -361,11 +384,7 @@ macro_rules! kernel_lanes {
                         xs[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * c;
                     }
                     let x_new = &xs;
-                    ts = if left_limit {
-                        inputs::at(&b.inputs, t_next)
-                    } else {
-                        ts_end
-                    };
+                    ts = ts_next;
                     // The lane-wise test; the exact reason comes from the scalar test.
                     let mut flagged = any_non_finite(&x_new[..dim]);
                     for j in 0..4 {

@@ -24,6 +24,20 @@ pub(crate) struct LaneSample<const L: usize> {
     pub(crate) alpha: [Lanes<L>; N_ALPHA],
 }
 
+impl<const L: usize> LaneSample<L> {
+    /// Per lane: `a` where `mask`, else `b`.
+    pub(crate) fn select(mask: [bool; L], a: &Self, b: &Self) -> Self {
+        let pick = |x: &[Lanes<L>], y: &[Lanes<L>], k: usize| Lanes::select(mask, x[k], y[k]);
+        Self {
+            eta: std::array::from_fn(|k| pick(&a.eta, &b.eta, k)),
+            v: std::array::from_fn(|k| pick(&a.v, &b.v, k)),
+            a: std::array::from_fn(|k| pick(&a.a, &b.a, k)),
+            dist: std::array::from_fn(|k| pick(&a.dist, &b.dist, k)),
+            alpha: std::array::from_fn(|k| pick(&a.alpha, &b.alpha, k)),
+        }
+    }
+}
+
 /// Per-term numbers of one term list, by lane.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct LaneAmplitudes<const L: usize>(pub(crate) [Lanes<L>; MAX_HARMONICS]);
