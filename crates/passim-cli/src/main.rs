@@ -296,6 +296,7 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions, warni
     if args.threads == Some(0) {
         return Err(UsageError("--threads: expected a number >= 1, got 0".into()).into());
     }
+    let width = study::lane_width()?;
     let mut dir = manifest::OutputDir::prepare(out, args.force)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
@@ -315,11 +316,13 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions, warni
     // The scenario as given, so that the directory describes itself (`passim animate` reads it).
     dir.write(SCENARIO_COPY, source.as_bytes())?;
     let done = std::sync::atomic::AtomicUsize::new(0);
-    // Each run's CSV is formatted by the worker that simulated it and written by the
-    // directory's writer thread while the next runs are simulated.
+    // Runs sharing a controller kind are simulated together in SIMD lanes where the batched
+    // kernel covers them (each run's result is the scalar loop's, bit for bit). Each run's
+    // CSV is formatted by the worker that simulated it and written by the directory's
+    // writer thread while the next runs are simulated.
     let csv_files = dir.files();
     let results = pool.install(|| {
-        study::run_all(sc, &|r| {
+        study::run_all(sc, width, &|r| {
             let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
             // One write: stderr is unbuffered, and `eprintln!` writes each piece.
             let line = format!("  [{k}/{n}] {}: {}\n", r.name, output::status_text(&r.outcome.status));

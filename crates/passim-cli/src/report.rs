@@ -574,7 +574,7 @@ mod tests {
         sc.metrics.windows[1].start = 1.0;
         sc.metrics.windows[1].end = 2.0;
         sc.validate("drift.toml").unwrap();
-        let runs = run_all(&sc, &|_| {});
+        let runs = run_all(&sc, passim::LaneWidth::detect(), &|_| {});
         let report = report_markdown(&sc, &runs, &[]);
         assert!(report.contains("## Actuator limits"), "{report}");
         assert!(report.contains("| apbc-sigma |"));
@@ -590,7 +590,7 @@ mod tests {
             w.start = 0.0;
             w.end = 0.1;
         }
-        let runs = run_all(&paper, &|_| {});
+        let runs = run_all(&paper, passim::LaneWidth::detect(), &|_| {});
         let report = report_markdown(&paper, &runs, &[]);
         assert!(!report.contains("## Actuator limits") && !report.contains("## Adaptive estimates"));
     }
@@ -601,7 +601,7 @@ mod tests {
     fn windows_without_data_are_said_in_words() {
         let mut sc = paper();
         sc.simulation.horizon = 12.0;
-        let runs = run_all(&sc, &|_| {});
+        let runs = run_all(&sc, passim::LaneWidth::detect(), &|_| {});
         let report = report_markdown(&sc, &runs, &[]);
         let table = summary_table(&sc, &runs);
         assert_no_nan_or_inf(&report);
@@ -618,7 +618,7 @@ mod tests {
         sc.simulation.horizon = 1.0;
         sc.initial.q[3] = 0.5;
         sc.simulation.divergence_bound = 0.01;
-        let runs = run_all(&sc, &|_| {});
+        let runs = run_all(&sc, passim::LaneWidth::detect(), &|_| {});
         assert!(runs.iter().all(|r| r.outcome.status != Status::Completed));
         let report = report_markdown(&sc, &runs, &[]);
         assert_no_nan_or_inf(&report);
@@ -635,7 +635,7 @@ mod tests {
     #[test]
     fn pid_theta_r_is_not_settled_in_the_paper_study() {
         let sc = paper();
-        let runs = run_all(&sc, &|_| {});
+        let runs = run_all(&sc, passim::LaneWidth::detect(), &|_| {});
         let report = report_markdown(&sc, &runs, &[]);
         let row = report.lines().find(|l| l.starts_with("| θ_R | ")).unwrap();
         let cells: Vec<&str> = row.split('|').map(str::trim).collect();

@@ -714,26 +714,10 @@ pub(crate) fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
         .context("cannot start worker threads")
 }
 
-/// The lane width of the batched kernel: `PASSIM_SIMD` (`scalar`, `2`, `4`, `8`) if set,
-/// else the widest this CPU runs.
-pub fn lane_width() -> Result<passim::LaneWidth> {
-    match std::env::var("PASSIM_SIMD") {
-        Ok(text) => passim::LaneWidth::parse(text.trim()).ok_or_else(|| {
-            usage(format!(
-                "PASSIM_SIMD = {text:?} is not allowed: expected scalar, 2, 4 or 8 (lanes of the batched kernel)"
-            ))
-        }),
-        Err(std::env::VarError::NotPresent) => Ok(passim::LaneWidth::detect()),
-        Err(std::env::VarError::NotUnicode(_)) => Err(usage(
-            "PASSIM_SIMD is not valid text: expected scalar, 2, 4 or 8 (lanes of the batched kernel)".into(),
-        )),
-    }
-}
-
 /// `passim sweep`.
 pub fn run_sweep(args: &SweepArgs) -> Result<()> {
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
-    let width = lane_width()?;
+    let width = crate::study::lane_width()?;
     let pool = pool(args.threads)?;
     let sweep_name = args.sweep.display().to_string();
     let sweep_text = fs::read_to_string(&args.sweep).map_err(|e| usage(format!("{sweep_name}: cannot read: {e}")))?;
