@@ -112,3 +112,19 @@ fn an_unbatched_scenario_writes_the_same_bytes() {
     fs::write(dir.path().join("dopri5.toml"), sc.to_toml()).unwrap();
     same_bytes_at_every_width(dir.path(), &["run", "dopri5.toml", "--no-plots"], &["4"]);
 }
+
+/// `passim paper` reads `PASSIM_SIMD` too: a bad value is one line, exit code 2, and no
+/// output directory.
+#[test]
+fn a_bad_simd_setting_stops_paper_before_any_output() {
+    let dir = TempDir::new("study-lanes", "bad");
+    let out = passim(dir.path(), "3", &["paper", "--no-plots", "--out", "out"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("PASSIM_SIMD") && err.contains("scalar, 2, 4 or 8"),
+        "{err}"
+    );
+    assert!(!dir.path().join("out").exists());
+}
