@@ -20,13 +20,15 @@ use crate::{AnyController, Controller, Method, Simulation, TimeInputs};
 pub(crate) type LaneState<const L: usize> = [Lanes<L>; STATE_DIM];
 
 /// What the fixed-step loop derives from the settings: lanes batched together share it.
+/// The switch-on steps of disturbance and perturbation are not part of it: they are per
+/// lane ([`Batch::breaks`]), so that a run with a disturbance and one without (the paper's
+/// `*-nominal` and `*-disturbed`) share a batch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Grid {
     pub(crate) h: u64,
     pub(crate) n_steps: usize,
     pub(crate) out_every: usize,
     pub(crate) hold_every: Option<usize>,
-    pub(crate) breaks: [usize; 2],
 }
 
 impl Grid {
@@ -42,15 +44,22 @@ impl Grid {
             n_steps: (st.horizon / h).round() as usize,
             out_every: ((st.output_interval / h).round() as usize).max(1),
             hold_every: st.sample_period.map(|p| ((p / h).round() as usize).max(1)),
-            breaks: sim.plant.breakpoints().map(|b| {
-                if b.is_finite() {
-                    (b / h).round() as usize
-                } else {
-                    usize::MAX
-                }
-            }),
         })
     }
+}
+
+/// The steps at which `sim`'s disturbance and perturbation switch on (`usize::MAX` for
+/// none), as the scalar loop computes them: the step that ends there takes its last stage
+/// at the left limit.
+fn breaks_of(sim: &Simulation<'_, AnyController>) -> [usize; 2] {
+    let h = sim.settings.step;
+    sim.plant.breakpoints().map(|b| {
+        if b.is_finite() {
+            (b / h).round() as usize
+        } else {
+            usize::MAX
+        }
+    })
 }
 
 /// The controller's output per lane, held over a sample period.
@@ -79,6 +88,8 @@ pub(crate) struct Batch<'s, 'a, const L: usize> {
     pub(crate) bound: Lanes<L>,
     pub(crate) inputs: LaneTimeInputs<L>,
     pub(crate) scalar_inputs: Vec<TimeInputs>,
+    /// Per lane, the switch-on steps of [`breaks_of`].
+    pub(crate) breaks: [[usize; 2]; L],
 }
 
 fn by_lane<const L: usize>(f: impl Fn(usize) -> f64) -> Lanes<L> {
@@ -120,6 +131,7 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
             bound: by_lane(|i| sims[i].settings.divergence_bound),
             inputs: LaneTimeInputs::new(&scalar_inputs),
             scalar_inputs,
+            breaks: sims.map(breaks_of),
             sims,
         })
     }
@@ -286,8 +298,9 @@ macro_rules! kernel_lanes {
                         lm.write_lane(i, m);
                     }
                 };
-                let mut ts_buf = [inputs::zero(); 3];
+                let mut ts_buf = [inputs::zero(); 4];
                 let (mut now, mid, mut end) = (0, 1, 2);
+                const LEFT: usize = 3;
                 inputs::at(&b.inputs, time(0), &mut ts_buf[now]);
                 let mut slopes = [[Lanes::splat(0.0); STATE_DIM]; 4];
                 let mut xs = x;
@@ -351,11 +364,13 @@ macro_rules! kernel_lanes {
                     if k == grid.n_steps || !active.iter().any(|a| *a) {
                         break;
                     }
-                    let left_limit = grid.breaks.contains(&(k + 1));
+                    // Lanes whose disturbance or perturbation switches on at t_next take the
+                    // last stage at its left limit, as the scalar loop does.
+                    let left_limit: [bool; L] = std::array::from_fn(|i| b.breaks[i].contains(&(k + 1)));
+                    let any_left = left_limit.iter().any(|l| *l);
                     let t_next = time(k + 1);
                     let hs = t_next - t;
                     let t_mid = t + 0.5 * hs;
-                    let t_end = if left_limit { t_next.next_down() } else { t_next };
                     let held_ref = held.as_ref();
                     // Per lane, the failure of the first stage that fails, as the scalar
                     // loop stops there: a non-finite stage state, else a refused `D`.
@@ -382,10 +397,20 @@ macro_rules! kernel_lanes {
                     // The four stages in a loop, so that the right-hand side is called from
                     // one place; the slopes and the stage states live in `slopes` and `xs`
                     // (allocated once), and only the first `N` entries are touched.
-                    // The inputs at the step's three instants live in `ts_buf` (written in
-                    // place, never copied): `now` is the step's start, `mid`, `end`.
+                    // The inputs live in `ts_buf`, written in place and never copied: `now`
+                    // at the step's start, `mid`, `end` at t_next. Lane i of `inputs::at` is
+                    // that lane's own inputs at the instant, so a lane whose disturbance or
+                    // perturbation switches on at t_next takes its last stage at the left
+                    // limit by picking lane by lane into `LEFT` (at most two steps per lane).
                     inputs::at(&b.inputs, t_mid, &mut ts_buf[mid]);
-                    inputs::at(&b.inputs, t_end, &mut ts_buf[end]);
+                    inputs::at(&b.inputs, t_next, &mut ts_buf[end]);
+                    let last = if any_left {
+                        inputs::at(&b.inputs, t_next.next_down(), &mut ts_buf[LEFT]);
+                        ts_buf[LEFT] = LaneSample::select(left_limit, &ts_buf[LEFT], &ts_buf[end]);
+                        LEFT
+                    } else {
+                        end
+                    };
                     let steps = [0.5 * hs, 0.5 * hs, hs];
                     // The step's state is finite (it passed the test below) but at the
                     // start, where it is the initial state.
@@ -395,7 +420,7 @@ macro_rules! kernel_lanes {
                         Lanes::splat(0.0)
                     };
                     for s in 0..4 {
-                        let sample = &ts_buf[[now, mid, mid, end][s]];
+                        let sample = &ts_buf[[now, mid, mid, last][s]];
                         // The first stage evaluates at the step's state itself.
                         let state = if s == 0 { &x } else { &xs };
                         let singular = rhs::<N>(b, state, held_ref, sample, &mut slopes[s]);
@@ -420,11 +445,7 @@ macro_rules! kernel_lanes {
                         xs[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * c;
                     }
                     let x_new = &xs;
-                    if left_limit {
-                        inputs::at(&b.inputs, t_next, &mut ts_buf[now]);
-                    } else {
-                        std::mem::swap(&mut now, &mut end);
-                    }
+                    std::mem::swap(&mut now, &mut end);
                     let ts = &ts_buf[now];
                     // The lane-wise test; the exact reason comes from the scalar test.
                     // NaN on a lane exactly where a state is not finite or a rate or
