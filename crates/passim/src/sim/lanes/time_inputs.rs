@@ -50,6 +50,10 @@ pub(crate) enum LaneTimeInputs<const L: usize> {
     Shared {
         shape: Box<TimeInputs>,
         osc: Box<[(Lanes<L>, Lanes<L>); MAX_HARMONICS]>,
+        /// Every oscillator has the same frequency and phase on every lane (a sweep that
+        /// varies amplitudes only): then the oscillators' `sin_cos` are evaluated packed,
+        /// one oscillator per lane, instead of one lane-wise `sin_cos` per oscillator.
+        uniform_osc: bool,
         amplitudes: Box<[LaneAmplitudes<L>; 3]>,
         offsets: [Lanes<L>; 2],
         rates: [Lanes<L>; 2],
@@ -104,8 +108,12 @@ impl<const L: usize> LaneTimeInputs<L> {
                 amps.0[j] = lanes(&|x| terms(x).terms[j].amplitude);
             }
         }
+        let uniform_osc = osc.iter().take(inputs[0].n_osc).all(|(w, phi)| {
+            (0..L).all(|i| w.0[i].to_bits() == w.0[0].to_bits() && phi.0[i].to_bits() == phi.0[0].to_bits())
+        });
         Self::Shared {
             osc,
+            uniform_osc,
             amplitudes,
             offsets: [lanes(&|x| x.offsets[0]), lanes(&|x| x.offsets[1])],
             rates: [lanes(&|x| x.rates[0]), lanes(&|x| x.rates[1])],
@@ -126,7 +134,7 @@ macro_rules! time_inputs_lanes {
             use super::L;
             use crate::sim::lanes::lane::{sin_cos, Lanes};
             use crate::sim::lanes::time_inputs::{LaneSample, LaneTimeInputs};
-            use crate::sim::time_inputs::Terms;
+            use crate::sim::time_inputs::{Terms, MAX_HARMONICS};
             use crate::N_ALPHA;
 
             /// A sample of zeros (a buffer for [`at`]).
@@ -154,6 +162,7 @@ macro_rules! time_inputs_lanes {
                     LaneTimeInputs::Shared {
                         shape,
                         osc,
+                        uniform_osc,
                         amplitudes,
                         offsets,
                         rates,
@@ -176,14 +185,46 @@ macro_rules! time_inputs_lanes {
                                 terms.ends[i - 1] as usize
                             }
                         };
-                        for i in 0..sh.n_osc {
+                        let on = |i: usize| {
                             let [r, d, p] = sh.feeds[i];
-                            let (d, p) = (d && dist_on, p && pert_on);
+                            (r, d && dist_on, p && pert_on)
+                        };
+                        // With the same oscillators on every lane, the arguments of the ones
+                        // that are on go one per lane into lane-wise `sin_cos` (lane k of its
+                        // result has the bits of the scalar `sin_cos` of argument k).
+                        let mut packed = [(0.0, 0.0); MAX_HARMONICS];
+                        if *uniform_osc {
+                            let mut args = [0.0; MAX_HARMONICS];
+                            let mut which = [0usize; MAX_HARMONICS];
+                            let mut n = 0;
+                            for i in 0..sh.n_osc {
+                                let (r, d, p) = on(i);
+                                if r || d || p {
+                                    let (w, phi) = osc[i];
+                                    args[n] = w.0[0] * t + phi.0[0];
+                                    which[n] = i;
+                                    n += 1;
+                                }
+                            }
+                            for start in (0..n).step_by(L) {
+                                let lanes = Lanes::<L>(std::array::from_fn(|k| if start + k < n { args[start + k] } else { 0.0 }));
+                                let (s, c) = sin_cos(lanes);
+                                for k in 0..L.min(n - start) {
+                                    packed[which[start + k]] = (s.0[k], c.0[k]);
+                                }
+                            }
+                        }
+                        for i in 0..sh.n_osc {
+                            let (r, d, p) = on(i);
                             if !(r || d || p) {
                                 continue;
                             }
                             let (w, phi) = osc[i];
-                            let (s, c) = sin_cos(w * t + phi);
+                            let (s, c) = if *uniform_osc {
+                                (Lanes::splat(packed[i].0), Lanes::splat(packed[i].1))
+                            } else {
+                                sin_cos(w * t + phi)
+                            };
                             let list = &sh.reference_terms;
                             for j in starts(list, i)..list.ends[i] as usize {
                                 let term = &list.terms[j];
