@@ -273,6 +273,8 @@ def main():
     ap.add_argument("--sweep-tol", type=float, default=1e-8, help="relative tolerance of the peers' sweep metrics")
     ap.add_argument("--sweep-only", action="store_true", help="only the sweep-throughput section")
     args = ap.parse_args()
+    if args.sweep_only and args.sweep_samples < 1:
+        ap.error("--sweep-only needs --sweep-samples >= 1")
     work = args.work or tempfile.mkdtemp(prefix="passim-peers-")
     os.makedirs(work, exist_ok=True)
     horizon = tomllib.load(open(SCENARIO, "rb"))["simulation"]["horizon"]
