@@ -1,7 +1,11 @@
 //! Sweep throughput: the runs of `scenarios/robustness.toml` (pid, pbc and apbc under
 //! disturbance, with sampled plant errors) for 16 samples shortened to 5 s, on the scalar
 //! loop and on the batched kernel at each lane width, in samples per second (one
-//! thread). Run with `cargo bench -p passim --bench sweep`.
+//! thread). The disturbance and the parameter perturbation start at 2 s instead of 10 s,
+//! so that the shortened runs spend most of their time as the sweep's runs do (with both
+//! on). A request for more lanes than the CPU runs gets the next narrower kernel
+//! (`LaneWidth::effective`; the benchmark's name says which). Run with
+//! `cargo bench -p passim --bench sweep`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use passim::{simulate_runs, LaneWidth, MetricsObserver, Scenario, Sweep, SweepPlan};
@@ -23,6 +27,8 @@ fn sweep(c: &mut Criterion) {
         .map(|k| {
             let mut sc = plan.scenario(k).unwrap().1;
             sc.simulation.horizon = 5.0;
+            sc.disturbance.start = 2.0;
+            sc.perturbation.start = 2.0;
             sc
         })
         .collect();
