@@ -134,7 +134,7 @@ macro_rules! time_inputs_lanes {
             use super::L;
             use crate::sim::lanes::lane::{sin_cos, Lanes};
             use crate::sim::lanes::time_inputs::{LaneSample, LaneTimeInputs};
-            use crate::sim::time_inputs::{Terms, MAX_HARMONICS};
+            use crate::sim::time_inputs::Terms;
             use crate::N_ALPHA;
 
             /// A sample of zeros (a buffer for [`at`]).
@@ -192,10 +192,13 @@ macro_rules! time_inputs_lanes {
                         // With the same oscillators on every lane, the arguments of the ones
                         // that are on go one per lane into lane-wise `sin_cos` (lane k of its
                         // result has the bits of the scalar `sin_cos` of argument k).
-                        let mut packed = [(0.0, 0.0); MAX_HARMONICS];
-                        if *uniform_osc {
-                            let mut args = [0.0; MAX_HARMONICS];
-                            let mut which = [0usize; MAX_HARMONICS];
+                        // (At most `PACKED` oscillators, so that the buffers are small.)
+                        const PACKED: usize = 8;
+                        let pack = *uniform_osc && sh.n_osc <= PACKED;
+                        let mut packed = [(0.0, 0.0); PACKED];
+                        if pack {
+                            let mut args = [0.0; PACKED];
+                            let mut which = [0usize; PACKED];
                             let mut n = 0;
                             for i in 0..sh.n_osc {
                                 let (r, d, p) = on(i);
@@ -220,7 +223,7 @@ macro_rules! time_inputs_lanes {
                                 continue;
                             }
                             let (w, phi) = osc[i];
-                            let (s, c) = if *uniform_osc {
+                            let (s, c) = if pack {
                                 (Lanes::splat(packed[i].0), Lanes::splat(packed[i].1))
                             } else {
                                 sin_cos(w * t + phi)
