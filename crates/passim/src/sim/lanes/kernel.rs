@@ -273,10 +273,7 @@ macro_rules! kernel_lanes {
                     }
                 };
                 let initial = b.initial_state();
-                // The state at the step's start and the stage states / new state, in two
-                // buffers that swap roles every step (so the new state is never copied).
-                let mut bufs = [initial, initial];
-                let mut cur = 0;
+                let mut x = initial;
                 let mut held: Option<LaneHeld<L>> = None;
                 let mut outcome: [Option<Outcome>; L] = [None; L];
                 let mut active = [true; L];
@@ -306,15 +303,14 @@ macro_rules! kernel_lanes {
                 const LEFT: usize = 3;
                 inputs::at(&b.inputs, time(0), &mut ts_buf[now]);
                 let mut slopes = [[Lanes::splat(0.0); STATE_DIM]; 4];
+                let mut xs = x;
                 for k in 0..=grid.n_steps {
                     let t = time(k);
                     let ts = &ts_buf[now];
-                    let (lo, hi) = bufs.split_at_mut(1);
-                    let (x, xs) = if cur == 0 { (&lo[0], &mut hi[0]) } else { (&hi[0], &mut lo[0]) };
                     if let Some(m) = grid.hold_every {
                         if k % m == 0 {
-                            let (_, trig, eta, v) = input(b, x);
-                            held = Some(control(b, x, (&trig, &eta, &v), ts));
+                            let (_, trig, eta, v) = input(b, &x);
+                            held = Some(control(b, &x, (&trig, &eta, &v), ts));
                         }
                     }
                     match lane_metrics.as_mut() {
@@ -339,7 +335,7 @@ macro_rules! kernel_lanes {
                                 continue;
                             }
                             let sim = b.sims[i];
-                            let xi = Batch::lane_state(x, i);
+                            let xi = Batch::lane_state(&x, i);
                             // No actuator stage on the batched path: the plant receives the command.
                             let held_i = held.as_ref().map(|hl| {
                                 let tau = Vector4::from_fn(|j, _| hl.tau[j].lane(i));
@@ -426,7 +422,7 @@ macro_rules! kernel_lanes {
                     for s in 0..4 {
                         let sample = &ts_buf[[now, mid, mid, last][s]];
                         // The first stage evaluates at the step's state itself.
-                        let state = if s == 0 { x } else { &*xs };
+                        let state = if s == 0 { &x } else { &xs };
                         let singular = rhs::<N>(b, state, held_ref, sample, &mut slopes[s]);
                         merge(non_finite, singular);
                         if s < 3 {
@@ -448,7 +444,7 @@ macro_rules! kernel_lanes {
                     for j in 0..N {
                         xs[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * c;
                     }
-                    let x_new = &*xs;
+                    let x_new = &xs;
                     std::mem::swap(&mut now, &mut end);
                     let ts = &ts_buf[now];
                     // The lane-wise test; the exact reason comes from the scalar test.
@@ -480,7 +476,7 @@ macro_rules! kernel_lanes {
                             retire(&lane_metrics, &mut *observers[i], i);
                         } else if flagged[i] {
                             let eta_d = Vector4::from_fn(|j, _| ts.eta[j].lane(i));
-                            if let Some(reason) = b.sims[i].fault(&Batch::lane_state(x_new, i), &eta_d) {
+                            if let Some(reason) = b.sims[i].fault(&Batch::lane_state(&x_new, i), &eta_d) {
                                 outcome[i] = Some(Outcome {
                                     status: Status::Diverged { t: t_next, reason },
                                     steps: k + 1,
@@ -490,14 +486,10 @@ macro_rules! kernel_lanes {
                             }
                         }
                     }
-                    // A masked lane restarts from its initial state (so that it stays
-                    // finite); past `N`, every state is its initial value in both buffers.
-                    if active.iter().any(|a| !*a) {
-                        for j in 0..N {
-                            xs[j] = Lanes::select(active, xs[j], initial[j]);
-                        }
+                    // Past `N`, every state is its initial value.
+                    for j in 0..N {
+                        x[j] = Lanes::select(active, x_new[j], initial[j]);
                     }
-                    cur ^= 1;
                 }
                 for i in 0..observers.len() {
                     if active[i] {
