@@ -99,8 +99,8 @@ impl<const L: usize> Lanes<L> {
     #[cfg_attr(not(debug_assertions), inline(always))]
     pub(crate) fn is_nan(self) -> [bool; L] {
         let mut out = [false; L];
-        for i in 0..L {
-            out[i] = self.0[i].is_nan();
+        for (o, x) in out.iter_mut().zip(self.0) {
+            *o = x.is_nan();
         }
         out
     }
@@ -243,8 +243,8 @@ pub(crate) fn sin_cos<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
         let b = (cb & !swap) | (sb & swap);
         sin[i] = f64::from_bits(a ^ ((q & 2) << 62));
         cos[i] = f64::from_bits(b ^ (((q + 1) & 2) << 62));
-        // NaN or |x| ≥ LIMIT (the comparison is false for NaN).
-        fallback[i] = !(x.0[i].abs() < LIMIT);
+        // NaN or |x| ≥ LIMIT, without branches (so that the test stays lane-wise).
+        fallback[i] = x.0[i].is_nan() | (x.0[i].abs() >= LIMIT);
     }
     if fallback.iter().any(|f| *f) {
         for i in 0..L {

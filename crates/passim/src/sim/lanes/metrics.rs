@@ -102,8 +102,8 @@ impl<const L: usize> LaneMetrics<L> {
                 a.steps += 1;
                 for (max, v) in a.max_abs.iter_mut().zip(&abs) {
                     let mut out = max.0;
-                    for i in 0..L {
-                        out[i] = if v.0[i] > out[i] { v.0[i] } else { out[i] };
+                    for (o, &x) in out.iter_mut().zip(&v.0) {
+                        *o = if x > *o { x } else { *o };
                     }
                     *max = Lanes(out);
                 }
