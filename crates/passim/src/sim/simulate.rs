@@ -427,6 +427,20 @@ impl<'a, C: Controller> Simulation<'a, C> {
         h
     }
 
+    /// The steps at which the disturbance and the perturbation switch on (`usize::MAX` for
+    /// none) on the fixed RK4 grid: the step that ends there takes its last stage at the
+    /// left limit.
+    pub(crate) fn break_steps(&self) -> [usize; 2] {
+        let h = self.settings.step;
+        self.plant.breakpoints().map(|b| {
+            if b.is_finite() {
+                (b / h).round() as usize
+            } else {
+                usize::MAX
+            }
+        })
+    }
+
     /// The closed-loop right-hand side; `None` where `D` is singular.
     #[inline]
     fn rhs(&self, t: f64, x: &State, held: Option<&Held>, ts: &TimeSample) -> Option<State> {
@@ -554,13 +568,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
         let n_steps = (st.horizon / h).round() as usize;
         let out_every = ((st.output_interval / h).round() as usize).max(1);
         let hold_every = st.sample_period.map(|p| ((p / h).round() as usize).max(1));
-        let breaks = self.plant.breakpoints().map(|b| {
-            if b.is_finite() {
-                (b / h).round() as usize
-            } else {
-                usize::MAX
-            }
-        });
+        let breaks = self.break_steps();
         // The time-dependent inputs at the last instant asked for: RK4's two midpoint
         // stages share an instant, and so do the end of one step and the start of the next.
         let mut cache = (f64::NAN, inputs.at(0.0));

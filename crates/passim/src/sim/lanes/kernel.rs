@@ -21,7 +21,7 @@ pub(crate) type LaneState<const L: usize> = [Lanes<L>; STATE_DIM];
 
 /// What the fixed-step loop derives from the settings: lanes batched together share it.
 /// The switch-on steps of disturbance and perturbation are not part of it: they are per
-/// lane ([`Batch::breaks`]), so that a run with a disturbance and one without (the paper's
+/// lane (`Batch::breaks`), so that a run with a disturbance and one without (the paper's
 /// `*-nominal` and `*-disturbed`) share a batch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Grid {
@@ -46,20 +46,6 @@ impl Grid {
             hold_every: st.sample_period.map(|p| ((p / h).round() as usize).max(1)),
         })
     }
-}
-
-/// The steps at which `sim`'s disturbance and perturbation switch on (`usize::MAX` for
-/// none), as the scalar loop computes them: the step that ends there takes its last stage
-/// at the left limit.
-fn breaks_of(sim: &Simulation<'_, AnyController>) -> [usize; 2] {
-    let h = sim.settings.step;
-    sim.plant.breakpoints().map(|b| {
-        if b.is_finite() {
-            (b / h).round() as usize
-        } else {
-            usize::MAX
-        }
-    })
 }
 
 /// The controller's output per lane, held over a sample period.
@@ -88,7 +74,7 @@ pub(crate) struct Batch<'s, 'a, const L: usize> {
     pub(crate) bound: Lanes<L>,
     pub(crate) inputs: LaneTimeInputs<L>,
     pub(crate) scalar_inputs: Vec<TimeInputs>,
-    /// Per lane, the switch-on steps of [`breaks_of`].
+    /// Per lane, the switch-on steps (`Simulation::break_steps`).
     pub(crate) breaks: [[usize; 2]; L],
 }
 
@@ -131,7 +117,7 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
             bound: by_lane(|i| sims[i].settings.divergence_bound),
             inputs: LaneTimeInputs::new(&scalar_inputs),
             scalar_inputs,
-            breaks: sims.map(breaks_of),
+            breaks: sims.map(Simulation::break_steps),
             sims,
         })
     }
