@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use passim::{Scenario, Skeleton};
 
-use crate::{output, UsageError, SCENARIO_COPY};
+use crate::{output, usage, SCENARIO_COPY};
 
 /// Allowed frame rates (frames per second).
 pub const FPS_RANGE: std::ops::RangeInclusive<u32> = 1..=50;
@@ -129,10 +129,6 @@ pub fn run_animate(args: &AnimateArgs) -> Result<()> {
         gif.len().div_ceil(1024)
     );
     Ok(())
-}
-
-fn usage(message: String) -> anyhow::Error {
-    UsageError(message).into()
 }
 
 fn read_scenario(path: &Path, given: bool) -> Result<Scenario> {

@@ -35,6 +35,11 @@ pub const SCENARIO_COPY: &str = "scenario.toml";
 #[derive(Debug)]
 pub struct UsageError(pub String);
 
+/// A usage error (exit code 2) with `msg` as its one line.
+pub(crate) fn usage(msg: String) -> anyhow::Error {
+    UsageError(msg).into()
+}
+
 impl std::fmt::Display for UsageError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.0)

@@ -7,7 +7,7 @@ use passim::{
 };
 use rayon::prelude::*;
 
-use crate::UsageError;
+use crate::usage;
 
 /// Everything one run produced.
 #[derive(Clone, Debug)]
@@ -36,7 +36,6 @@ pub struct RunResult {
 /// The lane width of the batched kernel: `PASSIM_SIMD` (`scalar`, `2`, `4`, `8`) if set,
 /// else the widest this CPU runs.
 pub fn lane_width() -> Result<LaneWidth> {
-    let usage = |msg: String| anyhow::Error::from(UsageError(msg));
     match std::env::var("PASSIM_SIMD") {
         Ok(text) => LaneWidth::parse(text.trim()).ok_or_else(|| {
             usage(format!(

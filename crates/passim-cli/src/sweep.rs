@@ -33,7 +33,7 @@ use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
 use crate::manifest::OutputDir;
-use crate::UsageError;
+use crate::usage;
 
 /// Names of the coordinates in column names, in `η` order.
 const COORDS: [&str; 4] = ["theta_r", "theta_l", "theta_1", "theta_2"];
@@ -82,10 +82,6 @@ pub struct MergeArgs {
     /// Skip the figures.
     #[arg(long)]
     no_plots: bool,
-}
-
-fn usage(msg: String) -> anyhow::Error {
-    UsageError(msg).into()
 }
 
 /// `K/N` of `--shard`.

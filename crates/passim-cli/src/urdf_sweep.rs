@@ -26,11 +26,7 @@ use serde_json::{json, Map, Value};
 use crate::manifest::OutputDir;
 use crate::output::plural;
 use crate::sweep::{inputs_hash, num, parse_num, pct, plots, qjson, quantiles, sig, wilson, FORMAT};
-use crate::UsageError;
-
-fn usage(msg: String) -> anyhow::Error {
-    UsageError(msg).into()
-}
+use crate::usage;
 
 /// What `passim sweep` has read before it knows the base scenario is a URDF scenario.
 pub struct Inputs {
