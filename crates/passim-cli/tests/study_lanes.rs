@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 mod common;
-use common::{short_paper_scenario, snapshot, TempDir, BIN};
+use common::{assert_bad_simd_refused, short_paper_scenario, snapshot, TempDir, BIN};
 use passim::{AnyController, IntegratorName};
 
 fn passim(dir: &Path, simd: &str, args: &[&str]) -> Output {
@@ -119,12 +119,5 @@ fn an_unbatched_scenario_writes_the_same_bytes() {
 fn a_bad_simd_setting_stops_paper_before_any_output() {
     let dir = TempDir::new("study-lanes", "bad");
     let out = passim(dir.path(), "3", &["paper", "--no-plots", "--out", "out"]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(
-        err.contains("PASSIM_SIMD") && err.contains("scalar, 2, 4 or 8"),
-        "{err}"
-    );
-    assert!(!dir.path().join("out").exists());
+    assert_bad_simd_refused(&out, &dir.path().join("out"));
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 mod common;
-use common::{short_paper_scenario, snapshot, TempDir, BIN};
+use common::{assert_bad_simd_refused, short_paper_scenario, snapshot, TempDir, BIN};
 
 /// Every run of a 1-s variant of the paper's scenario, 11 samples (so that 8 lanes leave
 /// a partial batch), with divergence bounds low enough that some runs diverge.
@@ -102,12 +102,5 @@ fn every_lane_width_writes_the_same_bytes() {
 fn a_bad_simd_setting_is_one_line_and_exit_code_2() {
     let dir = setup("bad");
     let out = sweep(dir.path(), "16", "out");
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(
-        err.contains("PASSIM_SIMD") && err.contains("scalar, 2, 4 or 8"),
-        "{err}"
-    );
-    assert!(!dir.path().join("out").exists());
+    assert_bad_simd_refused(&out, &dir.path().join("out"));
 }

@@ -84,3 +84,16 @@ pub fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
     v.sort();
     v
 }
+
+/// The refusal of a bad `PASSIM_SIMD`: exit code 2, one line on stderr naming the variable
+/// and its allowed values, and no output directory `out`.
+pub fn assert_bad_simd_refused(output: &std::process::Output, out: &Path) {
+    assert_eq!(output.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("PASSIM_SIMD") && err.contains("scalar, 2, 4 or 8"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
