@@ -125,6 +125,26 @@ def timed(cmd, env=None):
     return wall, ru.ru_utime + ru.ru_stime, text
 
 
+def best_of(repeat, cmd_for, base, pattern=None, keep_first=False, env=None):
+    """Runs `cmd_for(d)` `repeat` times, each writing a fresh output directory
+    `d = base-<i>` that is removed after it; returns (best wall s, best CPU s, the time
+    `pattern` reads from the output of the fastest run, or None). With `keep_first`, the
+    first run's output is kept as `base`."""
+    best, best_cpu, self_time = float("inf"), float("inf"), None
+    for i in range(repeat):
+        d = f"{base}-{i}"
+        wall, cpu, text = timed(cmd_for(d), env=env)
+        best_cpu = min(best_cpu, cpu)
+        if wall < best:
+            best = wall
+            m = re.search(pattern, text) if pattern else None
+            self_time = float(m.group(1)) if m else None
+        if i == 0 and keep_first:
+            shutil.copytree(d, base)
+        shutil.rmtree(d)
+    return best, best_cpu, self_time
+
+
 def results(stdout):
     out = {}
     for ln in stdout.splitlines():
@@ -179,19 +199,15 @@ def sweep_throughput(args, work, exe):
         env.pop("PASSIM_SIMD", None)
         if simd:
             env["PASSIM_SIMD"] = simd
-        best, best_cpu, self_time = float("inf"), float("inf"), None
-        for i in range(args.sweep_repeat):
-            d = os.path.join(work, f"passim-sweep-{label}-{i}")
-            wall, cpu, text = timed(pin() + [exe, "sweep", path, "--out", d, "--no-plots", "--threads", "1"], env=env)
-            best_cpu = min(best_cpu, cpu)
-            if wall < best:
-                best = wall
-                m = re.search(r"simulations? in ([0-9.]+) s", text)
-                self_time = float(m.group(1)) if m else None
-            if i == 0:
-                ref[label] = os.path.join(work, f"passim-sweep-{label}")
-                shutil.copytree(d, ref[label])
-            shutil.rmtree(d)
+        ref[label] = os.path.join(work, f"passim-sweep-{label}")
+        best, best_cpu, self_time = best_of(
+            args.sweep_repeat,
+            lambda d: pin() + [exe, "sweep", path, "--out", d, "--no-plots", "--threads", "1"],
+            ref[label],
+            r"simulations? in ([0-9.]+) s",
+            keep_first=True,
+            env=env,
+        )
         out[f"passim-{label}"] = {"wall": best, "cpu": best_cpu, "self_reported": self_time}
         print(f"  passim sweep ({label} kernel): {best:.3f} s wall, {best_cpu:.3f} s CPU", flush=True)
     out["identical"] = filecmp.cmp(os.path.join(ref["default"], "samples.csv"),
@@ -330,18 +346,13 @@ def main():
 
     # --- passim: reference CSVs and the whole study in one process
     ref = os.path.join(work, "passim")
-    best_study, best_study_cpu, study_self = float("inf"), float("inf"), None
-    for i in range(args.repeat):
-        d = os.path.join(work, f"passim-study-{i}")
-        wall, cpu, text = timed(pin() + [exe, "paper", "--out", d, "--no-plots", "--threads", "1"])
-        best_study_cpu = min(best_study_cpu, cpu)
-        if wall < best_study:
-            best_study = wall
-            m = re.search(r"simulated in ([0-9.]+) s", text)
-            study_self = float(m.group(1)) if m else None
-        if i == 0:
-            shutil.copytree(d, ref)
-        shutil.rmtree(d)
+    best_study, best_study_cpu, study_self = best_of(
+        args.repeat,
+        lambda d: pin() + [exe, "paper", "--out", d, "--no-plots", "--threads", "1"],
+        ref,
+        r"simulated in ([0-9.]+) s",
+        keep_first=True,
+    )
     startup = min(timed(pin() + [exe, "--version"])[0] for _ in range(args.repeat))
 
     # --- passim: one process per run
@@ -356,12 +367,11 @@ def main():
     passim_res, passim_tmpfs = {}, {}
     for name in RUNS:
         for where, root in out_roots.items():
-            best, best_cpu = float("inf"), float("inf")
-            for i in range(args.repeat):
-                d = os.path.join(root, f"passim-run-{name}-{i}")
-                wall, cpu, _ = timed(pin() + [exe, "run", scen[name], "--out", d, "--no-plots", "--threads", "1"])
-                best, best_cpu = min(best, wall), min(best_cpu, cpu)
-                shutil.rmtree(d)
+            best, best_cpu, _ = best_of(
+                args.repeat,
+                lambda d: pin() + [exe, "run", scen[name], "--out", d, "--no-plots", "--threads", "1"],
+                os.path.join(root, f"passim-run-{name}"),
+            )
             (passim_res if where == "disk" else passim_tmpfs)[name] = (horizon, best, best_cpu)
             print(f"  passim {name} (output on {where}): {best:.3f} s wall, {best_cpu:.3f} s CPU", flush=True)
     if "tmpfs" in out_roots:
