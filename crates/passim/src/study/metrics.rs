@@ -1,6 +1,8 @@
 //! Tracking metrics of a run: RMS and max |e| per joint over time windows, and the
 //! control effort `∫‖τ‖² dt`, all from the integrator's steps.
 
+use std::ops::{Add, Mul, Sub};
+
 use serde::{Deserialize, Serialize};
 
 use crate::{Observer, Record, StepPoint};
@@ -46,11 +48,140 @@ pub struct WindowStats {
     pub covered: f64,
 }
 
-#[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Accumulator {
-    pub(crate) integral_sq: [f64; 4],
-    pub(crate) max_abs: [f64; 4],
+/// What the step sums are made of: `f64` for one run, the batched kernel's lanes for
+/// several runs at once (`sim/lanes/metrics.rs`). The sums are written once, in
+/// [`StepSums::observe`], over this type, so both give the same bits lane for lane.
+pub(crate) trait StepValue:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Mul<f64, Output = Self>
+{
+    /// Zero.
+    fn zero() -> Self;
+    /// `|x|`.
+    fn abs(self) -> Self;
+    /// `v` where `v > self`, else `self` (a running maximum).
+    fn raised_to(self, v: Self) -> Self;
+}
+
+impl StepValue for f64 {
+    #[inline(always)]
+    fn zero() -> Self {
+        0.0
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn raised_to(self, v: Self) -> Self {
+        if v > self {
+            v
+        } else {
+            self
+        }
+    }
+}
+
+/// `a · b` of two `f64`.
+#[inline(always)]
+fn scale(a: f64, b: f64) -> f64 {
+    a * b
+}
+
+/// One window's sums and maxima.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Accumulator<T> {
+    pub(crate) integral_sq: [T; 4],
+    pub(crate) max_abs: [T; 4],
     pub(crate) steps: usize,
+}
+
+/// What observing step points leaves, for a list of windows.
+#[derive(Clone, Debug)]
+pub(crate) struct StepSums<T> {
+    pub(crate) acc: Vec<Accumulator<T>>,
+    pub(crate) previous: Option<(f64, [T; 4])>,
+    pub(crate) first_t: f64,
+    pub(crate) effort: T,
+    pub(crate) last_t: f64,
+}
+
+impl<T: StepValue> StepSums<T>
+where
+    f64: Mul<T, Output = T>,
+{
+    /// Nothing observed, for `windows` windows.
+    pub(crate) fn new(windows: usize) -> Self {
+        let zero = T::zero();
+        Self {
+            acc: vec![
+                Accumulator {
+                    integral_sq: [zero; 4],
+                    max_abs: [zero; 4],
+                    steps: 0
+                };
+                windows
+            ],
+            previous: None,
+            first_t: f64::NAN,
+            effort: zero,
+            last_t: 0.0,
+        }
+    }
+
+    /// Adds the step point `(t1, e, effort)`, for `windows` (those of [`Self::new`]).
+    #[inline(always)]
+    pub(crate) fn observe(&mut self, windows: &[Window], t1: f64, e: &[T; 4], effort: T) {
+        let abs = [e[0].abs(), e[1].abs(), e[2].abs(), e[3].abs()];
+        let sq = [e[0] * e[0], e[1] * e[1], e[2] * e[2], e[3] * e[3]];
+        match self.previous {
+            None => self.first_t = t1,
+            Some((t0, sq0)) => {
+                // The step's trapezoid, shared by every window that holds the whole step.
+                // (`f64 · f64` named: the bound `f64: Mul<T>` would otherwise be picked.)
+                let half = scale(0.5, t1 - t0);
+                let whole = [0, 1, 2, 3].map(|j| half * (sq0[j] + sq[j]));
+                for (w, a) in windows.iter().zip(self.acc.iter_mut()) {
+                    if t1 <= w.start || t0 >= w.end {
+                        continue;
+                    }
+                    if t0 >= w.start && t1 <= w.end {
+                        for (sum, add) in a.integral_sq.iter_mut().zip(&whole) {
+                            *sum = *sum + *add;
+                        }
+                        continue;
+                    }
+                    // A window end inside the step: e² at the clipped ends on the line
+                    // through the two step points.
+                    let (lo, hi) = (t0.max(w.start), t1.min(w.end));
+                    let span = t1 - t0;
+                    for j in 0..4 {
+                        let at = |t: f64| {
+                            if t == t0 {
+                                sq0[j]
+                            } else if t == t1 {
+                                sq[j]
+                            } else {
+                                sq0[j] + (sq[j] - sq0[j]) * ((t - t0) / span)
+                            }
+                        };
+                        a.integral_sq[j] = a.integral_sq[j] + scale(0.5, hi - lo) * (at(lo) + at(hi));
+                    }
+                }
+            }
+        }
+        for (w, a) in windows.iter().zip(self.acc.iter_mut()) {
+            if w.contains(t1) {
+                a.steps += 1;
+                // Step points are finite (a non-finite state ends the run first).
+                for (max, v) in a.max_abs.iter_mut().zip(&abs) {
+                    *max = max.raised_to(*v);
+                }
+            }
+        }
+        self.previous = Some((t1, sq));
+        self.effort = effort;
+        self.last_t = t1;
+    }
 }
 
 /// Collects [`WindowStats`] for a list of windows, and the control effort, from the
@@ -65,11 +196,7 @@ pub(crate) struct Accumulator {
 #[derive(Clone, Debug)]
 pub struct MetricsObserver {
     windows: Vec<Window>,
-    acc: Vec<Accumulator>,
-    previous: Option<(f64, [f64; 4])>,
-    first_t: f64,
-    effort: f64,
-    last_t: f64,
+    sums: StepSums<f64>,
 }
 
 impl MetricsObserver {
@@ -77,11 +204,7 @@ impl MetricsObserver {
     pub fn new(windows: &[Window]) -> Self {
         Self {
             windows: windows.to_vec(),
-            acc: vec![Accumulator::default(); windows.len()],
-            previous: None,
-            first_t: f64::NAN,
-            effort: 0.0,
-            last_t: 0.0,
+            sums: StepSums::new(windows.len()),
         }
     }
 
@@ -89,12 +212,12 @@ impl MetricsObserver {
     pub fn stats(&self) -> Vec<WindowStats> {
         self.windows
             .iter()
-            .zip(&self.acc)
+            .zip(&self.sums.acc)
             .map(|(w, a)| {
                 // The covered part of the window, from the ends of the run: exact, where a
                 // sum of step lengths would carry rounding.
-                let covered = if self.previous.is_some() {
-                    (self.last_t.min(w.end) - self.first_t.max(w.start)).max(0.0)
+                let covered = if self.sums.previous.is_some() {
+                    (self.sums.last_t.min(w.end) - self.sums.first_t.max(w.start)).max(0.0)
                 } else {
                     0.0
                 };
@@ -115,12 +238,12 @@ impl MetricsObserver {
 
     /// `∫‖τ‖² dt` up to the last step point.
     pub fn effort(&self) -> f64 {
-        self.effort
+        self.sums.effort
     }
 
     /// Time of the last step point.
     pub fn last_time(&self) -> f64 {
-        self.last_t
+        self.sums.last_t
     }
 
     /// The windows observed.
@@ -130,26 +253,13 @@ impl MetricsObserver {
 
     /// Whether no step point has been observed yet.
     pub(crate) fn is_fresh(&self) -> bool {
-        self.previous.is_none()
+        self.sums.previous.is_none()
     }
 
     /// Sets the state that observing a sequence of step points leaves (computed elsewhere
-    /// with this observer's own operations: the batched kernel's lane-wise metrics).
-    pub(crate) fn set_state(
-        &mut self,
-        acc: impl Iterator<Item = Accumulator>,
-        previous: Option<(f64, [f64; 4])>,
-        first_t: f64,
-        effort: f64,
-        last_t: f64,
-    ) {
-        for (a, b) in self.acc.iter_mut().zip(acc) {
-            *a = b;
-        }
-        self.previous = previous;
-        self.first_t = first_t;
-        self.effort = effort;
-        self.last_t = last_t;
+    /// by the same [`StepSums::observe`]: the batched kernel's lane-wise metrics).
+    pub(crate) fn set_sums(&mut self, sums: StepSums<f64>) {
+        self.sums = sums;
     }
 }
 
@@ -163,58 +273,8 @@ impl Observer for MetricsObserver {
 
     fn observe_step(&mut self, p: &StepPoint) {
         let e = &p.error;
-        let abs = [e[0].abs(), e[1].abs(), e[2].abs(), e[3].abs()];
-        let sq = [e[0] * e[0], e[1] * e[1], e[2] * e[2], e[3] * e[3]];
-        let t1 = p.t;
-        match self.previous {
-            None => self.first_t = t1,
-            Some((t0, sq0)) => {
-                // The step's trapezoid, shared by every window that holds the whole step.
-                let half = 0.5 * (t1 - t0);
-                let whole = [0, 1, 2, 3].map(|j| half * (sq0[j] + sq[j]));
-                for (w, a) in self.windows.iter().zip(self.acc.iter_mut()) {
-                    if t1 <= w.start || t0 >= w.end {
-                        continue;
-                    }
-                    if t0 >= w.start && t1 <= w.end {
-                        for (sum, add) in a.integral_sq.iter_mut().zip(&whole) {
-                            *sum += add;
-                        }
-                        continue;
-                    }
-                    // A window end inside the step: e² at the clipped ends on the line
-                    // through the two step points.
-                    let (lo, hi) = (t0.max(w.start), t1.min(w.end));
-                    let span = t1 - t0;
-                    for j in 0..4 {
-                        let at = |t: f64| {
-                            if t == t0 {
-                                sq0[j]
-                            } else if t == t1 {
-                                sq[j]
-                            } else {
-                                sq0[j] + (sq[j] - sq0[j]) * ((t - t0) / span)
-                            }
-                        };
-                        a.integral_sq[j] += 0.5 * (hi - lo) * (at(lo) + at(hi));
-                    }
-                }
-            }
-        }
-        for (w, a) in self.windows.iter().zip(self.acc.iter_mut()) {
-            if w.contains(t1) {
-                a.steps += 1;
-                // Step points are finite (a non-finite state ends the run first).
-                for (max, v) in a.max_abs.iter_mut().zip(&abs) {
-                    if *v > *max {
-                        *max = *v;
-                    }
-                }
-            }
-        }
-        self.previous = Some((t1, sq));
-        self.effort = p.effort;
-        self.last_t = t1;
+        self.sums
+            .observe(&self.windows, p.t, &[e[0], e[1], e[2], e[3]], p.effort);
     }
 }
 
