@@ -3,7 +3,8 @@
 //!
 //! The hot path (right-hand side, RK4 stages, the divergence test) is lane-wise. What is
 //! rare or per run is scalar and exactly the scalar loop's code: the output records
-//! (built by [`Simulation::record`] from the lane's state), the metrics' step points (sent
+//! (built by [`Simulation::record`] from the lane's state and its lane of the
+//! lane-wise time inputs), the metrics' step points (sent
 //! to each lane's own observer), and the reason of a fault (found by
 //! [`Simulation::fault`] once the lane-wise test has flagged a lane). A lane that
 //! diverges is reported as the scalar loop reports it and then masked: its state is
@@ -73,7 +74,6 @@ pub(crate) struct Batch<'s, 'a, const L: usize> {
     pub(crate) half_r: Lanes<L>,
     pub(crate) bound: Lanes<L>,
     pub(crate) inputs: LaneTimeInputs<L>,
-    pub(crate) scalar_inputs: Vec<TimeInputs>,
     /// Per lane, the switch-on steps (`Simulation::break_steps`).
     pub(crate) breaks: [[usize; 2]; L],
 }
@@ -116,7 +116,6 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
             half_r: by_lane(|i| 0.5 * geometry[i].r),
             bound: by_lane(|i| sims[i].settings.divergence_bound),
             inputs: LaneTimeInputs::new(&scalar_inputs),
-            scalar_inputs,
             breaks: sims.map(Simulation::break_steps),
             sims,
         })
@@ -331,7 +330,7 @@ macro_rules! kernel_lanes {
                                     z_dot: std::array::from_fn(|j| hl.z_dot[j].lane(i)),
                                 }
                             });
-                            let record = sim.record(t, &xi, held_i.as_ref(), &b.scalar_inputs[i].at(t));
+                            let record = sim.record(t, &xi, held_i.as_ref(), &ts.lane(i));
                             if !record.is_finite() {
                                 outcome[i] = Some(Outcome {
                                     status: Status::Diverged {

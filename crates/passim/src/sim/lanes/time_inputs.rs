@@ -25,6 +25,21 @@ pub(crate) struct LaneSample<const L: usize> {
 }
 
 impl<const L: usize> LaneSample<L> {
+    /// Lane `i` as the scalar loop's sample (its bits are those of that lane's own
+    /// `TimeInputs::at` at the same instant).
+    pub(crate) fn lane(&self, i: usize) -> crate::TimeSample {
+        let v4 = |x: &[Lanes<L>; 4]| crate::Vector4::from_fn(|k, _| x[k].lane(i));
+        crate::TimeSample {
+            reference: crate::ReferenceSample {
+                eta: v4(&self.eta),
+                v: v4(&self.v),
+                a: v4(&self.a),
+            },
+            dist: v4(&self.dist),
+            alpha: crate::Alpha::from_fn(|k, _| self.alpha[k].lane(i)),
+        }
+    }
+
     /// Per lane: `a` where `mask`, else `b`.
     pub(crate) fn select(mask: [bool; L], a: &Self, b: &Self) -> Self {
         let pick = |x: &[Lanes<L>], y: &[Lanes<L>], k: usize| Lanes::select(mask, x[k], y[k]);
