@@ -378,7 +378,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     }
 
     #[inline]
-    pub(crate) fn input(&self, t: f64, x: &State, ts: &TimeSample) -> ControlInput<'_> {
+    pub(crate) fn input<const N: usize>(&self, t: f64, x: &SVector<f64, N>, ts: &TimeSample) -> ControlInput<'_> {
         let robot = &self.plant.robot;
         let theta = robot.heading(
             self.initial.q[2],
@@ -398,7 +398,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     }
 
     #[inline]
-    pub(crate) fn control(&self, input: &ControlInput<'_>, x: &State) -> Held {
+    pub(crate) fn control<const N: usize>(&self, input: &ControlInput<'_>, x: &SVector<f64, N>) -> Held {
         let n = self.controller.n_states();
         let mut z_dot = [0.0; MAX_CONTROLLER_STATES];
         let tau = self
@@ -441,9 +441,17 @@ impl<'a, C: Controller> Simulation<'a, C> {
         })
     }
 
-    /// The closed-loop right-hand side; `None` where `D` is singular.
+    /// The closed-loop right-hand side; `None` where `D` is singular. `N` is the length of
+    /// the state: [`STATE_DIM`], or `CTRL` plus the controller's states (the fixed-step
+    /// loop's own length, see [`Self::run_rk4`]).
     #[inline]
-    fn rhs(&self, t: f64, x: &State, held: Option<&Held>, ts: &TimeSample) -> Option<State> {
+    fn rhs<const N: usize>(
+        &self,
+        t: f64,
+        x: &SVector<f64, N>,
+        held: Option<&Held>,
+        ts: &TimeSample,
+    ) -> Option<SVector<f64, N>> {
         let u = &self.input(t, x, ts);
         let h = match held {
             Some(h) => *h,
@@ -461,7 +469,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
         let r = self.plant.robot.geometry.r;
         let speed = 0.5 * r * (u.v[0] + u.v[1]);
         let (s, c) = crate::sin_cos(u.q[2]);
-        let mut dx = State::zeros();
+        let mut dx = SVector::<f64, N>::zeros();
         dx[0] = speed * c;
         dx[1] = speed * s;
         for k in 0..4 {
@@ -482,7 +490,13 @@ impl<'a, C: Controller> Simulation<'a, C> {
         self.rhs(t, x, None, &inputs.at(t))
     }
 
-    pub(crate) fn record(&self, t: f64, x: &State, held: Option<&Held>, ts: &TimeSample) -> Record {
+    pub(crate) fn record<const N: usize>(
+        &self,
+        t: f64,
+        x: &SVector<f64, N>,
+        held: Option<&Held>,
+        ts: &TimeSample,
+    ) -> Record {
         let u = &self.input(t, x, ts);
         let h = match held {
             Some(h) => *h,
@@ -509,7 +523,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     }
 
     #[inline]
-    fn step_point(&self, t: f64, x: &State, ts: &TimeSample) -> StepPoint {
+    fn step_point<const N: usize>(&self, t: f64, x: &SVector<f64, N>, ts: &TimeSample) -> StepPoint {
         let eta = Vector4::new(x[2], x[3], x[4], x[5]);
         StepPoint {
             t,
@@ -521,14 +535,14 @@ impl<'a, C: Controller> Simulation<'a, C> {
     /// The closed-loop right-hand side, refusing a non-finite state: a blow-up inside a
     /// step is reported as such, not as the singular `D` it would cause next.
     #[inline]
-    fn rhs_checked(
+    fn rhs_checked<const N: usize>(
         &self,
         t: f64,
-        x: &State,
+        x: &SVector<f64, N>,
         held: Option<&Held>,
         ts: &TimeSample,
         nonfinite: &std::cell::Cell<bool>,
-    ) -> Option<State> {
+    ) -> Option<SVector<f64, N>> {
         if x.iter().any(|v| !v.is_finite()) {
             nonfinite.set(true);
             return None;
@@ -539,7 +553,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     /// The first fault of the state `x` at an instant whose reference is `eta_d`: a
     /// non-finite number, or a rate or tracking error beyond the bound (see [`Bounded`]).
     #[inline]
-    pub(crate) fn fault(&self, x: &State, eta_d: &Vector4) -> Option<DivergenceReason> {
+    pub(crate) fn fault<const N: usize>(&self, x: &SVector<f64, N>, eta_d: &Vector4) -> Option<DivergenceReason> {
         if x.iter().any(|v| !v.is_finite()) {
             return Some(DivergenceReason::NonFinite);
         }
@@ -562,7 +576,23 @@ impl<'a, C: Controller> Simulation<'a, C> {
         })
     }
 
+    /// The fixed-step loop on a state of `CTRL` plus the controller's states only (as the
+    /// batched kernel's `run_batch`): RK4's arithmetic is entry-wise, so the entries in use
+    /// have the bits they have on the padded [`State`], and the padding (always 0: no
+    /// slope writes it) is not computed at every stage.
     fn run_rk4<O: Observer>(&self, inputs: &TimeInputs, observer: &mut O) -> Outcome {
+        match self.controller.n_states() {
+            0 => self.run_rk4_n::<CTRL, O>(inputs, observer),
+            4 => self.run_rk4_n::<{ CTRL + 4 }, O>(inputs, observer),
+            // MAX_CONTROLLER_STATES, and any other number of states, on the full state.
+            _ => self.run_rk4_n::<STATE_DIM, O>(inputs, observer),
+        }
+    }
+
+    /// [`Self::run_rk4`] with a state of length `N`, at least `CTRL` plus the controller's
+    /// states.
+    fn run_rk4_n<const N: usize, O: Observer>(&self, inputs: &TimeInputs, observer: &mut O) -> Outcome {
+        debug_assert!(N >= CTRL + self.controller.n_states() && N <= STATE_DIM);
         let st = &self.settings;
         let h = st.step;
         let n_steps = (st.horizon / h).round() as usize;
@@ -589,7 +619,8 @@ impl<'a, C: Controller> Simulation<'a, C> {
                 k as f64 * h
             }
         };
-        let mut x = self.initial_state();
+        // Past `N`, the full initial state is 0 (no controller state lives there).
+        let mut x = self.initial_state().fixed_rows::<N>(0).into_owned();
         let mut held: Option<Held> = None;
         // Sensor stage: its noise stream and delay line, made once per run.
         let mut sensors = self
@@ -633,7 +664,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
             }
             let left_limit = breaks.contains(&(k + 1));
             let nonfinite = std::cell::Cell::new(false);
-            let mut f = |tt: f64, xx: &State| self.rhs_checked(tt, xx, held.as_ref(), &at(tt), &nonfinite);
+            let mut f = |tt: f64, xx: &SVector<f64, N>| self.rhs_checked(tt, xx, held.as_ref(), &at(tt), &nonfinite);
             let t_next = time(k + 1);
             let Some(x_new) = rk4_step_between(&mut f, t, t_next, &x, left_limit) else {
                 let reason = if nonfinite.get() {
