@@ -663,19 +663,47 @@ impl<'a, C: Controller> Simulation<'a, C> {
                 break;
             }
             let left_limit = breaks.contains(&(k + 1));
-            let nonfinite = std::cell::Cell::new(false);
-            let mut f = |tt: f64, xx: &SVector<f64, N>| self.rhs_checked(tt, xx, held.as_ref(), &at(tt), &nonfinite);
             let t_next = time(k + 1);
-            let Some(x_new) = rk4_step_between(&mut f, t, t_next, &x, left_limit) else {
-                let reason = if nonfinite.get() {
-                    DivergenceReason::NonFinite
-                } else {
-                    DivergenceReason::SingularInertia
-                };
-                return Outcome {
-                    status: Status::Diverged { t, reason },
-                    steps: k,
-                };
+            // The four stages with the plain right-hand side, and one test per step of what
+            // `rhs_checked` tests at every stage (a stage state with a non-finite entry):
+            // `probe` sums every entry of every stage state, and a sum with an infinite or
+            // NaN term is not finite (∞ + finite = ∞, ∞ − ∞ = NaN, NaN stays NaN). A finite
+            // probe means that every stage state was finite, so the checked stages would
+            // have computed exactly these: the same end state goes to the same `fault`
+            // test below. Otherwise (a non-finite stage state, a singular `D`, or, rarely, a
+            // sum of finite entries past f64::MAX) the same step is redone below with the
+            // checked right-hand side, from the same state with the same held torque and the
+            // same inputs: the computation of the loop that checks every stage, so the same
+            // report (non-finite at t, singular `D` at t, or the fault of the end state at
+            // t_next). The end state alone would not do: a non-finite slope does make the
+            // end state non-finite (∞ and NaN pass through the final combination), but a
+            // stage state can also overflow from a finite state and a finite slope
+            // (|x + k·a| > f64::MAX) while the end state stays finite.
+            let probe = std::cell::Cell::new(0.0);
+            let mut f = |tt: f64, xx: &SVector<f64, N>| {
+                probe.set(probe.get() + xx.sum());
+                self.rhs(tt, xx, held.as_ref(), &at(tt))
+            };
+            let fast = rk4_step_between(&mut f, t, t_next, &x, left_limit).filter(|_| probe.get().is_finite());
+            let x_new = match fast {
+                Some(x_new) => x_new,
+                None => {
+                    let nonfinite = std::cell::Cell::new(false);
+                    let mut f =
+                        |tt: f64, xx: &SVector<f64, N>| self.rhs_checked(tt, xx, held.as_ref(), &at(tt), &nonfinite);
+                    let Some(x_new) = rk4_step_between(&mut f, t, t_next, &x, left_limit) else {
+                        let reason = if nonfinite.get() {
+                            DivergenceReason::NonFinite
+                        } else {
+                            DivergenceReason::SingularInertia
+                        };
+                        return Outcome {
+                            status: Status::Diverged { t, reason },
+                            steps: k,
+                        };
+                    };
+                    x_new
+                }
             };
             // The last stage asked for the inputs at t_next (but at a switch-on), so this
             // reads the cache.
