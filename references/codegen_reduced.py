@@ -174,6 +174,7 @@ def emit(name, doc, args, ret_ty, outputs, ret_expr, lanes=False):
         lines.append(f"pub(crate) fn {name}({args}) -> {ret_ty} {{")
         lines.append("    let ArmTrig { s1, c1, s2, c2 } = *trig;")
         lines.append("    let Geometry { r, d: dh, l1, l2, g } = *geom;")
+        lines.append("    let GeometryInverses { inv_d, inv_d2, .. } = *inv;")
     free = set().union(*[sp.sympify(e).free_symbols for e in exprs])
     for vecname, syms in (("alpha", alpha), ("v", v), ("w", w), ("acc", acc)):
         used = [str(z) for z in syms if z in free]
@@ -186,10 +187,9 @@ def emit(name, doc, args, ret_ty, outputs, ret_expr, lanes=False):
         lines.append(f"    let {n} = {rust(e)};")
     lines.append(f"    {ret_expr}")
     lines.append("}")
-    if lanes:
-        # The geometry's divisions are made once per batch (`LaneGeometry::new`, the
-        # same operations, so the same bits), not at every call.
-        lines = [ln.replace("(dh).recip()", "inv_d").replace("(dh).powi(-2)", "inv_d2") for ln in lines]
+    # The geometry's divisions are made once (per robot, `GeometryInverses::new`; per
+    # batch, `LaneGeometry::new`: the same operations, so the same bits), not at every call.
+    lines = [ln.replace("(dh).recip()", "inv_d").replace("(dh).powi(-2)", "inv_d2") for ln in lines]
     return "\n".join(lines)
 
 
@@ -270,7 +270,7 @@ def model_code(model):
     sym = lambda M, p: [(f"{p}{i}{j}", M[i, j]) for i in range(4) for j in range(4)]
     vec = lambda V, p: [(f"{p}{i}", V[i]) for i in range(4)]
     a_args = "alpha: &Alpha"
-    ctx = "trig: &ArmTrig, geom: &Geometry"
+    ctx = "trig: &ArmTrig, geom: &Geometry, inv: &GeometryInverses"
     # Plant: D and h = F(v) v + N.
     h = Ft * v + Nt
     dd = [(f"d{i}{j}", Dt[i, j]) for i in range(4) for j in range(i, 4)]
@@ -337,11 +337,12 @@ def main():
 //! `references/codegen_reduced.py` (sympy, common-subexpression elimination) from the
 //! energies of the model contract (`docs/model.md`). Do not edit by hand: change the script and rerun it.
 //!
-//! Inputs are the arm's trigonometry, the geometry and `α`; the base pose does not enter
-//! (the reduced dynamics are invariant under base motion). The row-based implementation in
-//! `model.rs` is the readable reference these functions are tested against.
+//! Inputs are the arm's trigonometry, the geometry (with its divisions `1/d` and `d⁻²`
+//! made once, `GeometryInverses`) and `α`; the base pose does not enter (the reduced
+//! dynamics are invariant under base motion). The row-based implementation in `model.rs`
+//! is the readable reference these functions are tested against.
 
-use crate::model::{ArmTrig, Matrix4, Regressor, Vector4};
+use crate::model::{ArmTrig, GeometryInverses, Matrix4, Regressor, Vector4};
 use crate::{Alpha, Geometry};
 '''
     body = []

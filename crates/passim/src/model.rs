@@ -185,27 +185,86 @@ const I_1: usize = 4;
 const I_2: usize = 5;
 const I_2A: usize = 6;
 
+/// The divisions by the geometry that the dynamics make at every call, made once: the
+/// same operations as at the call (`1 / d` by `f64::recip`, `d⁻²` by `powi(-2)`,
+/// `r / (2d)`), so the same bits.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct GeometryInverses {
+    /// The `r` and `d` these are of.
+    r: f64,
+    d: f64,
+    /// `1 / d`.
+    pub(crate) inv_d: f64,
+    /// `d⁻²`.
+    pub(crate) inv_d2: f64,
+    /// `r / (2d)`, the heading's gain on the wheel-angle difference.
+    pub(crate) heading_gain: f64,
+}
+
+impl GeometryInverses {
+    pub(crate) fn new(geometry: &Geometry) -> Self {
+        let Geometry { r, d, .. } = *geometry;
+        Self {
+            r,
+            d,
+            inv_d: d.recip(),
+            inv_d2: d.powi(-2),
+            heading_gain: r / (2.0 * d),
+        }
+    }
+
+    /// Whether these are of `geometry`'s `r` and `d` (to the bit).
+    #[inline]
+    fn of(&self, geometry: &Geometry) -> bool {
+        self.r.to_bits() == geometry.r.to_bits() && self.d.to_bits() == geometry.d.to_bits()
+    }
+}
+
 /// A nonholonomic mobile manipulator: a model and its known geometry.
 ///
 /// The inertial parameters `α` are passed to every call, because the plant's vary in
 /// time (paper eqs. 52–53) and the adaptive controller uses its estimate `α̂`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct MobileManipulator {
     /// Which model.
     pub kind: ModelKind,
     /// The known geometry.
     pub geometry: Geometry,
+    /// The geometry's divisions, made at construction.
+    inverses: GeometryInverses,
+}
+
+/// Equal robots are of the same model and geometry (the divisions made of it follow).
+impl PartialEq for MobileManipulator {
+    fn eq(&self, other: &Self) -> bool {
+        self.kind == other.kind && self.geometry == other.geometry
+    }
 }
 
 impl MobileManipulator {
     /// A robot of model `kind` with geometry `geometry`.
     pub fn new(kind: ModelKind, geometry: Geometry) -> Self {
-        Self { kind, geometry }
+        Self {
+            kind,
+            geometry,
+            inverses: GeometryInverses::new(&geometry),
+        }
+    }
+
+    /// The geometry's divisions: those made at construction, or made anew if the (public)
+    /// geometry has changed since (one comparison instead of the divisions).
+    #[inline]
+    fn inverses(&self) -> GeometryInverses {
+        if self.inverses.of(&self.geometry) {
+            self.inverses
+        } else {
+            GeometryInverses::new(&self.geometry)
+        }
     }
 
     /// The heading as a function of the wheel angles: `θ = θ(0) + (r/2D)(θr − θl)`.
     pub fn heading(&self, theta0: f64, theta_r: f64, theta_l: f64) -> f64 {
-        theta0 + self.geometry.r / (2.0 * self.geometry.d) * (theta_r - theta_l)
+        theta0 + self.inverses().heading_gain * (theta_r - theta_l)
     }
 
     /// The constraint row `A(q) = [sin θ, −cos θ, 0, 0, 0]` (paper eq. 6).
@@ -379,8 +438,8 @@ impl MobileManipulator {
     #[inline]
     pub fn reduced_trig(&self, trig: &ArmTrig, v: &Vector4, alpha: &Alpha) -> ReducedDynamics {
         let (d, f, n) = match self.kind {
-            ModelKind::Paper => generated::reduced_paper(trig, &self.geometry, alpha, v),
-            ModelKind::Rigid => generated::reduced_rigid(trig, &self.geometry, alpha, v),
+            ModelKind::Paper => generated::reduced_paper(trig, &self.geometry, &self.inverses(), alpha, v),
+            ModelKind::Rigid => generated::reduced_rigid(trig, &self.geometry, &self.inverses(), alpha, v),
         };
         ReducedDynamics { d, f, n }
     }
@@ -389,8 +448,8 @@ impl MobileManipulator {
     #[inline]
     pub fn mass_and_bias(&self, trig: &ArmTrig, v: &Vector4, alpha: &Alpha) -> (Matrix4, Vector4) {
         match self.kind {
-            ModelKind::Paper => generated::mass_and_bias_paper(trig, &self.geometry, alpha, v),
-            ModelKind::Rigid => generated::mass_and_bias_rigid(trig, &self.geometry, alpha, v),
+            ModelKind::Paper => generated::mass_and_bias_paper(trig, &self.geometry, &self.inverses(), alpha, v),
+            ModelKind::Rigid => generated::mass_and_bias_rigid(trig, &self.geometry, &self.inverses(), alpha, v),
         }
     }
 
@@ -399,8 +458,12 @@ impl MobileManipulator {
     #[inline]
     pub fn inverse_dynamics(&self, trig: &ArmTrig, alpha: &Alpha, v: &Vector4, w: &Vector4, a: &Vector4) -> Vector4 {
         match self.kind {
-            ModelKind::Paper => generated::inverse_dynamics_paper(trig, &self.geometry, alpha, v, w, a),
-            ModelKind::Rigid => generated::inverse_dynamics_rigid(trig, &self.geometry, alpha, v, w, a),
+            ModelKind::Paper => {
+                generated::inverse_dynamics_paper(trig, &self.geometry, &self.inverses(), alpha, v, w, a)
+            }
+            ModelKind::Rigid => {
+                generated::inverse_dynamics_rigid(trig, &self.geometry, &self.inverses(), alpha, v, w, a)
+            }
         }
     }
 
@@ -414,8 +477,8 @@ impl MobileManipulator {
     #[inline]
     pub fn regressor_trig(&self, trig: &ArmTrig, v: &Vector4, vr: &Vector4, vr_dot: &Vector4) -> Regressor {
         match self.kind {
-            ModelKind::Paper => generated::regressor_paper(trig, &self.geometry, v, vr, vr_dot),
-            ModelKind::Rigid => generated::regressor_rigid(trig, &self.geometry, v, vr, vr_dot),
+            ModelKind::Paper => generated::regressor_paper(trig, &self.geometry, &self.inverses(), v, vr, vr_dot),
+            ModelKind::Rigid => generated::regressor_rigid(trig, &self.geometry, &self.inverses(), v, vr, vr_dot),
         }
     }
 

@@ -2,26 +2,34 @@
 //! `references/codegen_reduced.py` (sympy, common-subexpression elimination) from the
 //! energies of the model contract (`docs/model.md`). Do not edit by hand: change the script and rerun it.
 //!
-//! Inputs are the arm's trigonometry, the geometry and `α`; the base pose does not enter
-//! (the reduced dynamics are invariant under base motion). The row-based implementation in
-//! `model.rs` is the readable reference these functions are tested against.
+//! Inputs are the arm's trigonometry, the geometry (with its divisions `1/d` and `d⁻²`
+//! made once, `GeometryInverses`) and `α`; the base pose does not enter (the reduced
+//! dynamics are invariant under base motion). The row-based implementation in `model.rs`
+//! is the readable reference these functions are tested against.
 
-use crate::model::{ArmTrig, Matrix4, Regressor, Vector4};
+use crate::model::{ArmTrig, GeometryInverses, Matrix4, Regressor, Vector4};
 use crate::{Alpha, Geometry};
 
 /// `D` and `h = F(v) v + N` of model `paper` (plant side).
 #[inline]
 #[allow(clippy::all, unused_variables, unused_parens)]
-pub(crate) fn mass_and_bias_paper(trig: &ArmTrig, geom: &Geometry, alpha: &Alpha, v: &Vector4) -> (Matrix4, Vector4) {
+pub(crate) fn mass_and_bias_paper(
+    trig: &ArmTrig,
+    geom: &Geometry,
+    inv: &GeometryInverses,
+    alpha: &Alpha,
+    v: &Vector4,
+) -> (Matrix4, Vector4) {
     let ArmTrig { s1, c1, s2, c2 } = *trig;
     let Geometry { r, d: dh, l1, l2, g } = *geom;
+    let GeometryInverses { inv_d, inv_d2, .. } = *inv;
     let (a0, a1, a2, a3, a4, a5) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5]);
     let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-    let x0 = (dh).recip();
+    let x0 = inv_d;
     let x1 = l2 * s2;
     let x2 = x0 * x1;
     let x3 = 2.0 * s1 * x2;
-    let x4 = (dh).powi(-2);
+    let x4 = inv_d2;
     let x5 = (l2).powi(2);
     let x6 = (s2).powi(2) * x5;
     let x7 = x4 * x6;
@@ -106,6 +114,7 @@ pub(crate) fn mass_and_bias_paper(trig: &ArmTrig, geom: &Geometry, alpha: &Alpha
 pub(crate) fn inverse_dynamics_paper(
     trig: &ArmTrig,
     geom: &Geometry,
+    inv: &GeometryInverses,
     alpha: &Alpha,
     v: &Vector4,
     w: &Vector4,
@@ -113,6 +122,7 @@ pub(crate) fn inverse_dynamics_paper(
 ) -> Vector4 {
     let ArmTrig { s1, c1, s2, c2 } = *trig;
     let Geometry { r, d: dh, l1, l2, g } = *geom;
+    let GeometryInverses { inv_d, inv_d2, .. } = *inv;
     let (a0, a1, a2, a3, a4, a5) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5]);
     let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
     let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
@@ -121,7 +131,7 @@ pub(crate) fn inverse_dynamics_paper(
     let x1 = c2 * x0;
     let x2 = c1 * x1;
     let x3 = -2.0 * acc3 * x2;
-    let x4 = (dh).recip();
+    let x4 = inv_d;
     let x5 = l2 * s2;
     let x6 = x4 * x5;
     let x7 = a2 * x5;
@@ -137,7 +147,7 @@ pub(crate) fn inverse_dynamics_paper(
     let x17 = r * x4;
     let x18 = x0 * x17;
     let x19 = w0 * x18;
-    let x20 = (dh).powi(-2);
+    let x20 = inv_d2;
     let x21 = (l2).powi(2);
     let x22 = (s2).powi(2) * x21;
     let x23 = x20 * x22;
@@ -213,9 +223,17 @@ pub(crate) fn inverse_dynamics_paper(
 /// Regressor `Y` of model `paper`: `Y α = D a + F(v) w + N`.
 #[inline]
 #[allow(clippy::all, unused_variables, unused_parens)]
-pub(crate) fn regressor_paper(trig: &ArmTrig, geom: &Geometry, v: &Vector4, w: &Vector4, acc: &Vector4) -> Regressor {
+pub(crate) fn regressor_paper(
+    trig: &ArmTrig,
+    geom: &Geometry,
+    inv: &GeometryInverses,
+    v: &Vector4,
+    w: &Vector4,
+    acc: &Vector4,
+) -> Regressor {
     let ArmTrig { s1, c1, s2, c2 } = *trig;
     let Geometry { r, d: dh, l1, l2, g } = *geom;
+    let GeometryInverses { inv_d, inv_d2, .. } = *inv;
     let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
     let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
     let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
@@ -223,13 +241,13 @@ pub(crate) fn regressor_paper(trig: &ArmTrig, geom: &Geometry, v: &Vector4, w: &
     let x1 = x0 * (acc0 + acc1);
     let x2 = c2 * l2;
     let x3 = -2.0 * acc3 * c1 * x2;
-    let x4 = (dh).recip();
+    let x4 = inv_d;
     let x5 = l2 * s2;
     let x6 = x4 * x5;
     let x7 = s1 + x6;
     let x8 = acc2 * x5;
     let x9 = 2.0 * x8;
-    let x10 = (dh).powi(-2);
+    let x10 = inv_d2;
     let x11 = (l2).powi(2) * (s2).powi(2) * x10;
     let x12 = 1.0 - x11;
     let x13 = acc1 * r;
@@ -337,18 +355,20 @@ pub(crate) fn regressor_paper(trig: &ArmTrig, geom: &Geometry, v: &Vector4, w: &
 pub(crate) fn reduced_paper(
     trig: &ArmTrig,
     geom: &Geometry,
+    inv: &GeometryInverses,
     alpha: &Alpha,
     v: &Vector4,
 ) -> (Matrix4, Matrix4, Vector4) {
     let ArmTrig { s1, c1, s2, c2 } = *trig;
     let Geometry { r, d: dh, l1, l2, g } = *geom;
+    let GeometryInverses { inv_d, inv_d2, .. } = *inv;
     let (a0, a1, a2, a3, a4, a5) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5]);
     let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-    let x0 = (dh).recip();
+    let x0 = inv_d;
     let x1 = l2 * s2;
     let x2 = x0 * x1;
     let x3 = 2.0 * s1 * x2;
-    let x4 = (dh).powi(-2);
+    let x4 = inv_d2;
     let x5 = (l2).powi(2);
     let x6 = (s2).powi(2) * x5;
     let x7 = x4 * x6;
@@ -458,17 +478,24 @@ pub(crate) fn reduced_paper(
 /// `D` and `h = F(v) v + N` of model `rigid` (plant side).
 #[inline]
 #[allow(clippy::all, unused_variables, unused_parens)]
-pub(crate) fn mass_and_bias_rigid(trig: &ArmTrig, geom: &Geometry, alpha: &Alpha, v: &Vector4) -> (Matrix4, Vector4) {
+pub(crate) fn mass_and_bias_rigid(
+    trig: &ArmTrig,
+    geom: &Geometry,
+    inv: &GeometryInverses,
+    alpha: &Alpha,
+    v: &Vector4,
+) -> (Matrix4, Vector4) {
     let ArmTrig { s1, c1, s2, c2 } = *trig;
     let Geometry { r, d: dh, l1, l2, g } = *geom;
+    let GeometryInverses { inv_d, inv_d2, .. } = *inv;
     let (a0, a1, a2, a3, a4, a5, a6) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5], alpha[6]);
     let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-    let x0 = (dh).recip();
+    let x0 = inv_d;
     let x1 = 4.0 * x0;
     let x2 = c2 * l2;
     let x3 = s1 * x1 * x2;
     let x4 = (c2).powi(2);
-    let x5 = (dh).powi(-2);
+    let x5 = inv_d2;
     let x6 = (l2).powi(2);
     let x7 = x4 * x5 * x6;
     let x8 = x7 + 4.0;
@@ -580,6 +607,7 @@ pub(crate) fn mass_and_bias_rigid(trig: &ArmTrig, geom: &Geometry, alpha: &Alpha
 pub(crate) fn inverse_dynamics_rigid(
     trig: &ArmTrig,
     geom: &Geometry,
+    inv: &GeometryInverses,
     alpha: &Alpha,
     v: &Vector4,
     w: &Vector4,
@@ -587,6 +615,7 @@ pub(crate) fn inverse_dynamics_rigid(
 ) -> Vector4 {
     let ArmTrig { s1, c1, s2, c2 } = *trig;
     let Geometry { r, d: dh, l1, l2, g } = *geom;
+    let GeometryInverses { inv_d, inv_d2, .. } = *inv;
     let (a0, a1, a2, a3, a4, a5, a6) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5], alpha[6]);
     let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
     let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
@@ -596,7 +625,7 @@ pub(crate) fn inverse_dynamics_rigid(
     let x2 = c1 * s2 * x1;
     let x3 = x0 * x2;
     let x4 = 2.0 * s1;
-    let x5 = (dh).recip();
+    let x5 = inv_d;
     let x6 = c2 * l2;
     let x7 = x5 * x6;
     let x8 = c2 * x1;
@@ -624,7 +653,7 @@ pub(crate) fn inverse_dynamics_rigid(
     let x30 = 4.0 * a0;
     let x31 = 4.0 * a1;
     let x32 = (l2).powi(2);
-    let x33 = (dh).powi(-2);
+    let x33 = inv_d2;
     let x34 = x10 * x33;
     let x35 = x32 * x34;
     let x36 = 4.0 * a3 * x33 + x11 * x34 + x14 * x33 + x33 * x9;
@@ -707,9 +736,17 @@ pub(crate) fn inverse_dynamics_rigid(
 /// Regressor `Y` of model `rigid`: `Y α = D a + F(v) w + N`.
 #[inline]
 #[allow(clippy::all, unused_variables, unused_parens)]
-pub(crate) fn regressor_rigid(trig: &ArmTrig, geom: &Geometry, v: &Vector4, w: &Vector4, acc: &Vector4) -> Regressor {
+pub(crate) fn regressor_rigid(
+    trig: &ArmTrig,
+    geom: &Geometry,
+    inv: &GeometryInverses,
+    v: &Vector4,
+    w: &Vector4,
+    acc: &Vector4,
+) -> Regressor {
     let ArmTrig { s1, c1, s2, c2 } = *trig;
     let Geometry { r, d: dh, l1, l2, g } = *geom;
+    let GeometryInverses { inv_d, inv_d2, .. } = *inv;
     let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
     let (w0, w1, w2, w3) = (w[0], w[1], w[2], w[3]);
     let (acc0, acc1, acc2, acc3) = (acc[0], acc[1], acc[2], acc[3]);
@@ -717,12 +754,12 @@ pub(crate) fn regressor_rigid(trig: &ArmTrig, geom: &Geometry, v: &Vector4, w: &
     let x1 = x0 * (acc0 + acc1);
     let x2 = 4.0 * acc3 * l2;
     let x3 = c1 * s2 * x2;
-    let x4 = (dh).powi(-2);
+    let x4 = inv_d2;
     let x5 = (c2).powi(2) * (l2).powi(2) * x4;
     let x6 = x5 - 4.0;
     let x7 = acc1 * r;
     let x8 = 2.0 * s1;
-    let x9 = (dh).recip();
+    let x9 = inv_d;
     let x10 = c2 * l2;
     let x11 = x10 * x9;
     let x12 = x11 - x8;
@@ -861,19 +898,21 @@ pub(crate) fn regressor_rigid(trig: &ArmTrig, geom: &Geometry, v: &Vector4, w: &
 pub(crate) fn reduced_rigid(
     trig: &ArmTrig,
     geom: &Geometry,
+    inv: &GeometryInverses,
     alpha: &Alpha,
     v: &Vector4,
 ) -> (Matrix4, Matrix4, Vector4) {
     let ArmTrig { s1, c1, s2, c2 } = *trig;
     let Geometry { r, d: dh, l1, l2, g } = *geom;
+    let GeometryInverses { inv_d, inv_d2, .. } = *inv;
     let (a0, a1, a2, a3, a4, a5, a6) = (alpha[0], alpha[1], alpha[2], alpha[3], alpha[4], alpha[5], alpha[6]);
     let (v0, v1, v2, v3) = (v[0], v[1], v[2], v[3]);
-    let x0 = (dh).recip();
+    let x0 = inv_d;
     let x1 = 4.0 * x0;
     let x2 = c2 * l2;
     let x3 = s1 * x1 * x2;
     let x4 = (c2).powi(2);
-    let x5 = (dh).powi(-2);
+    let x5 = inv_d2;
     let x6 = (l2).powi(2);
     let x7 = x4 * x5 * x6;
     let x8 = x7 + 4.0;
