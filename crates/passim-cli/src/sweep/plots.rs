@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use anyhow::Result;
-use passim::{Controller, Distribution, Sweep, SweepPlan};
+use passim::{Distribution, Sweep};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -206,21 +206,9 @@ pub struct FigureData<'a> {
 }
 
 impl<'a> FigureData<'a> {
-    /// The data of `plan`'s figures.
-    pub fn new(plan: &SweepPlan, points: impl Iterator<Item = Point<'a>>) -> Self {
-        let runs = plan.runs.iter().map(|&k| &plan.base.runs[k]);
-        Self::from_parts(
-            &plan.sweep,
-            runs.clone().map(|r| r.name.clone()).collect(),
-            runs.clone().map(|r| r.controller.name()).collect(),
-            runs.map(|r| r.disturbance || r.perturbation).collect(),
-            points,
-        )
-    }
-
     /// The data of the figures of `sweep` over runs named `runs`, with controllers
     /// `controllers` (their colours), disturbed or perturbed where `disturbed`.
-    pub fn from_parts(
+    pub fn new(
         sweep: &Sweep,
         runs: Vec<String>,
         controllers: Vec<&str>,
@@ -547,7 +535,7 @@ pub fn draw_variables(d: &FigureData, path: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use passim::{Scenario, Sweep};
+    use passim::{Controller, Scenario, SweepPlan};
 
     #[test]
     fn runs_have_their_controller_colour_as_in_the_run_figures() {
@@ -561,7 +549,14 @@ mod tests {
             values: &values,
             worst_rms: Some(0.01 * (run + 1) as f64),
         });
-        let d = FigureData::new(&plan, points);
+        let runs = plan.runs.iter().map(|&k| &plan.base.runs[k]);
+        let d = FigureData::new(
+            &plan.sweep,
+            runs.clone().map(|r| r.name.clone()).collect(),
+            runs.clone().map(|r| r.controller.name()).collect(),
+            runs.map(|r| r.disturbance || r.perturbation).collect(),
+            points,
+        );
         let expected: Vec<RGBColor> = plan
             .runs
             .iter()
