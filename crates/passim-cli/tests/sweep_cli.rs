@@ -2,13 +2,11 @@
 //! paper's scenario): thread-count invariance, shards + merge identity, bad input.
 
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use passim::Scenario;
 
 mod common;
-use common::{short_paper_scenario, TempDir, BIN};
+use common::{fails, ok, passim, read, short_paper_scenario, TempDir};
 
 /// The paper's scenario shortened to 2 s, disturbed from 1 s, without figures.
 fn short_scenario() -> String {
@@ -53,33 +51,6 @@ fn setup(name: &str, edit: impl Fn(&str) -> String) -> TempDir {
     fs::write(dir.path().join("short.toml"), short_scenario()).unwrap();
     fs::write(dir.path().join("small.toml"), edit(SWEEP)).unwrap();
     dir
-}
-
-fn passim(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN).current_dir(dir).args(args).output().unwrap()
-}
-
-fn ok(dir: &Path, args: &[&str]) -> Output {
-    let out = passim(dir, args);
-    assert!(
-        out.status.success(),
-        "passim {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-/// Runs and expects exit code 2 with `needle` in the one-line error.
-fn fails(dir: &Path, args: &[&str], needle: &str) {
-    let out = passim(dir, args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "passim {args:?}: {err}");
-    assert!(err.contains(needle), "passim {args:?}: expected {needle:?} in:\n{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-}
-
-fn read(p: PathBuf) -> Vec<u8> {
-    fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 #[test]
@@ -205,18 +176,18 @@ fn merge_refuses_missing_overlapping_and_foreign_shards() {
     fails(
         dir,
         &["merge", "half1", "--out", "m"],
-        "3 of the sweep's 6 samples are missing (e.g. 1, 3, 5)",
+        &["3 of the sweep's 6 samples are missing (e.g. 1, 3, 5)"],
     );
     fails(
         dir,
         &["merge", "half1", "half2", "third", "--out", "m"],
-        "the shards overlap",
+        &["the shards overlap"],
     );
-    fails(dir, &["merge", "half1", "half1", "--out", "m"], "given twice");
+    fails(dir, &["merge", "half1", "half1", "--out", "m"], &["given twice"]);
     fails(
         dir,
         &["merge", "half1", "nowhere", "--out", "m"],
-        "nowhere: not a directory",
+        &["nowhere: not a directory"],
     );
 
     // A shard of another sweep (another seed).
@@ -236,7 +207,7 @@ fn merge_refuses_missing_overlapping_and_foreign_shards() {
     fails(
         dir,
         &["merge", "half1", "foreign", "--out", "m"],
-        "come from different sweeps (sweep.toml differs)",
+        &["come from different sweeps (sweep.toml differs)"],
     );
 
     // An edited copy is noticed.
@@ -248,7 +219,7 @@ fn merge_refuses_missing_overlapping_and_foreign_shards() {
     fails(
         dir,
         &["merge", "half1", "half2", "--out", "m"],
-        "was changed after the sweep",
+        &["was changed after the sweep"],
     );
     assert!(!dir.join("m").exists());
 }
@@ -260,22 +231,22 @@ fn bad_input_exits_with_code_2_and_one_line() {
     fails(
         dir,
         &["sweep", "small.toml", "--out", "o", "--shard", "0/3"],
-        "--shard 0/3: expected K/N",
+        &["--shard 0/3: expected K/N"],
     );
     fails(
         dir,
         &["sweep", "small.toml", "--out", "o", "--shard", "two"],
-        "--shard two",
+        &["--shard two"],
     );
     fails(
         dir,
         &["sweep", "small.toml", "--out", "o", "--threads", "0"],
-        "--threads",
+        &["--threads"],
     );
     fails(
         dir,
         &["sweep", "missing.toml", "--out", "o"],
-        "missing.toml: cannot read",
+        &["missing.toml: cannot read"],
     );
     let cases: [(&str, &str, &str); 6] = [
         ("seed = 11", "seed = 11\ncolour = 1", "unknown field `colour`"),
@@ -305,7 +276,7 @@ fn bad_input_exits_with_code_2_and_one_line() {
     for (i, (from, to, needle)) in cases.iter().enumerate() {
         let name = format!("bad{i}.toml");
         fs::write(dir.join(&name), SWEEP.replacen(from, to, 1)).unwrap();
-        fails(dir, &["sweep", &name, "--out", "o"], needle);
+        fails(dir, &["sweep", &name, "--out", "o"], &[*needle]);
         let err = String::from_utf8_lossy(&passim(dir, &["sweep", &name, "--out", "o"]).stderr).into_owned();
         assert!(
             err.starts_with(&format!("error: {name}: ")) || err.contains(&name),
@@ -321,7 +292,7 @@ fn bad_input_exits_with_code_2_and_one_line() {
     fails(
         dir,
         &["sweep", "small.toml", "--out", "o", "--no-plots"],
-        "pass --force",
+        &["pass --force"],
     );
     ok(dir, &["sweep", "small.toml", "--out", "o", "--no-plots", "--force"]);
 }
@@ -393,14 +364,18 @@ fn a_file_given_to_the_other_subcommand_says_which_it_is_for() {
     fails(
         dir,
         &["run", "small.toml", "--out", "o"],
-        "small.toml: a sweep file (top-level `vary`, `samples`, `scenario`), not a scenario: \
+        &[
+            "small.toml: a sweep file (top-level `vary`, `samples`, `scenario`), not a scenario: \
          run it with `passim sweep small.toml --out DIR`",
+        ],
     );
     fails(
         dir,
         &["sweep", "short.toml", "--out", "o"],
-        "short.toml: a scenario file (top-level `run`, `simulation`, `model`), not a sweep file: \
+        &[
+            "short.toml: a scenario file (top-level `run`, `simulation`, `model`), not a sweep file: \
          run it with `passim run short.toml --out DIR`",
+        ],
     );
     assert!(!dir.join("o").exists());
 }

@@ -5,10 +5,9 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 mod common;
-use common::{TempDir, BIN};
+use common::{fails, ok, read, TempDir};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -58,34 +57,6 @@ fn setup(name: &str, sweep: &str) -> TempDir {
     fs::write(dir.path().join("short.toml"), short_tiago()).unwrap();
     fs::write(dir.path().join("small.toml"), sweep).unwrap();
     dir
-}
-
-fn passim(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN).current_dir(dir).args(args).output().unwrap()
-}
-
-fn ok(dir: &Path, args: &[&str]) -> Output {
-    let out = passim(dir, args);
-    assert!(
-        out.status.success(),
-        "passim {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-fn fails(dir: &Path, args: &[&str], needles: &[&str]) {
-    let out = passim(dir, args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "passim {args:?}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "passim {args:?}: expected {n:?} in:\n{err}");
-    }
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-}
-
-fn read(p: PathBuf) -> Vec<u8> {
-    fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 #[test]

@@ -4,6 +4,7 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use passim::{Scenario, Window};
@@ -96,4 +97,37 @@ pub fn assert_bad_simd_refused(output: &std::process::Output, out: &Path) {
         "{err}"
     );
     assert!(!out.exists());
+}
+
+/// Runs `passim args` in `dir`.
+pub fn passim(dir: &Path, args: &[&str]) -> Output {
+    Command::new(BIN).current_dir(dir).args(args).output().unwrap()
+}
+
+/// Runs `passim args` in `dir` and expects success (its stderr in the failure otherwise).
+pub fn ok(dir: &Path, args: &[&str]) -> Output {
+    let out = passim(dir, args);
+    assert!(
+        out.status.success(),
+        "passim {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Runs `passim args` in `dir` and expects exit code 2 with a one-line error holding
+/// every one of `needles`.
+pub fn fails(dir: &Path, args: &[&str], needles: &[&str]) {
+    let out = passim(dir, args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "passim {args:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "passim {args:?}: expected {n:?} in:\n{err}");
+    }
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+}
+
+/// The bytes of file `p` (its name in the failure when it cannot be read).
+pub fn read(p: PathBuf) -> Vec<u8> {
+    fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
