@@ -690,6 +690,165 @@ pub(crate) fn number_like(old: &toml::Value, x: f64) -> toml::Value {
     }
 }
 
+/// A base scenario (the file `base_file`) as TOML, for setting the varied numbers; the
+/// error names the sweep file `file`.
+pub(crate) fn base_toml(base: &impl serde::Serialize, file: &str, base_file: &str) -> Result<toml::Value, SweepError> {
+    toml::Value::try_from(base).map_err(|e| SweepError::Key {
+        file: file.to_string(),
+        key: "scenario".into(),
+        message: format!("{base_file}: cannot convert the scenario to TOML: {e}"),
+    })
+}
+
+/// Checks that every vary key of `sweep` (the file `file`) names a number of the base
+/// scenario `base_file`, as TOML `base_value`.
+pub(crate) fn check_vary_keys(
+    sweep: &Sweep,
+    file: &str,
+    base_value: &toml::Value,
+    base_file: &str,
+) -> Result<(), SweepError> {
+    for (i, v) in sweep.vary.iter().enumerate() {
+        let message = match get_path(base_value, &v.key) {
+            Ok(toml::Value::Float(_) | toml::Value::Integer(_)) => continue,
+            Ok(other) => format!(
+                "{:?} is {} in the base scenario {base_file}; only numbers can be varied",
+                v.key,
+                kind(other)
+            ),
+            Err(m) => format!("{:?} is not in the base scenario {base_file}: {m}", v.key),
+        };
+        return Err(SweepError::Key {
+            file: file.to_string(),
+            key: format!("vary[{i}].key"),
+            message,
+        });
+    }
+    Ok(())
+}
+
+/// The index of the sweep's success window among the base scenario's metric `windows`,
+/// and the indices of its runs among the base's `runs` (sorted; all of them when the
+/// sweep names none), all by name.
+///
+/// # Errors
+/// A window or run the base scenario `base_file` does not have: [`SweepError::Invalid`]
+/// naming the sweep file, the key and the names allowed.
+pub(crate) fn window_and_runs(
+    sweep: &Sweep,
+    file: &str,
+    windows: &[&str],
+    runs: &[&str],
+    base_file: &str,
+) -> Result<(usize, Vec<usize>), SweepError> {
+    let invalid = |key: String, value: &str, allowed: String| SweepError::Invalid {
+        file: file.to_string(),
+        key,
+        value: format!("{value:?}"),
+        allowed,
+    };
+    let window = windows.iter().position(|w| *w == sweep.success_window).ok_or_else(|| {
+        invalid(
+            "success_window".into(),
+            &sweep.success_window,
+            if windows.is_empty() {
+                format!("a window of [metrics], but {base_file} has none")
+            } else {
+                format!("a window of {base_file}'s [metrics]: {}", windows.join(", "))
+            },
+        )
+    })?;
+    let runs = if sweep.runs.is_empty() {
+        (0..runs.len()).collect()
+    } else {
+        let mut idx = Vec::with_capacity(sweep.runs.len());
+        for (i, name) in sweep.runs.iter().enumerate() {
+            let k = runs.iter().position(|n| n == name).ok_or_else(|| {
+                invalid(
+                    format!("runs[{i}]"),
+                    name,
+                    format!("a run of {base_file}: {}", runs.join(", ")),
+                )
+            })?;
+            idx.push(k);
+        }
+        idx.sort_unstable();
+        idx
+    };
+    Ok((window, runs))
+}
+
+/// The varied values of a sample as text: "`key` = value, …".
+fn describe_values(vary: &[Vary], values: &[f64]) -> String {
+    let parts: Vec<String> = vary
+        .iter()
+        .zip(values)
+        .map(|(v, x)| format!("`{}` = {x}", v.key))
+        .collect();
+    parts.join(", ")
+}
+
+/// The base scenario `base_value` with sample `k`'s `values` (one per vary entry) set,
+/// read back as a scenario file of type `T`; errors name the sweep file `file`.
+pub(crate) fn sample_file<T: serde::de::DeserializeOwned>(
+    base_value: &toml::Value,
+    file: &str,
+    k: u64,
+    vary: &[Vary],
+    values: &[f64],
+) -> Result<T, SweepError> {
+    let err = |message: String| SweepError::Sample {
+        file: file.to_string(),
+        sample: k,
+        message,
+    };
+    let mut value = base_value.clone();
+    for (v, x) in vary.iter().zip(values) {
+        let steps = parse_path(&v.key).map_err(err)?;
+        let slot = walk(&mut value, &steps).map_err(err)?;
+        *slot = number_like(slot, *x);
+    }
+    value.try_into().map_err(|e: toml::de::Error| {
+        err(format!(
+            "{} makes the scenario invalid: {}",
+            describe_values(vary, values),
+            e.message().trim()
+        ))
+    })
+}
+
+/// The error of sample `k` whose `values` make the scenario invalid (`e`): it names the
+/// first vary entry whose key `culprit(e, key)` blames, or else every value.
+pub(crate) fn invalid_sample(
+    file: &str,
+    k: u64,
+    vary: &[Vary],
+    values: &[f64],
+    e: &ScenarioError,
+    culprit: impl Fn(&ScenarioError, &str) -> bool,
+) -> SweepError {
+    let named = vary
+        .iter()
+        .zip(values)
+        .enumerate()
+        .find(|(_, (v, _))| culprit(e, &v.key))
+        .map(|(i, (v, x))| format!("`{}` = {x} (vary[{i}])", v.key));
+    let inner = match e {
+        ScenarioError::Invalid {
+            key, value, allowed, ..
+        } => format!("`{key}` = {value} is not allowed: expected {allowed}"),
+        other => other.to_string(),
+    };
+    SweepError::Sample {
+        file: file.to_string(),
+        sample: k,
+        message: format!(
+            "{} makes the scenario invalid: {inner}",
+            named.unwrap_or_else(|| describe_values(vary, values))
+        ),
+    }
+}
+
 /// A sweep bound to its base scenario: ready to build any sample's scenario.
 #[derive(Clone, Debug)]
 pub struct SweepPlan {
@@ -712,77 +871,11 @@ impl SweepPlan {
     /// Checks `sweep` against `base`: every vary key is a number of the scenario, the
     /// runs and the success window exist.
     pub fn new(sweep: Sweep, file: &str, base: Scenario, base_file: &str) -> Result<Self, SweepError> {
-        let keyerr = |key: String, message: String| SweepError::Key {
-            file: file.to_string(),
-            key,
-            message,
-        };
-        let base_value = toml::Value::try_from(&base).map_err(|e| {
-            keyerr(
-                "scenario".into(),
-                format!("{base_file}: cannot convert the scenario to TOML: {e}"),
-            )
-        })?;
-        for (i, v) in sweep.vary.iter().enumerate() {
-            match get_path(&base_value, &v.key) {
-                Ok(toml::Value::Float(_) | toml::Value::Integer(_)) => {}
-                Ok(other) => {
-                    return Err(keyerr(
-                        format!("vary[{i}].key"),
-                        format!(
-                            "{:?} is {} in the base scenario {base_file}; only numbers can be varied",
-                            v.key,
-                            kind(other)
-                        ),
-                    ))
-                }
-                Err(m) => {
-                    return Err(keyerr(
-                        format!("vary[{i}].key"),
-                        format!("{:?} is not in the base scenario {base_file}: {m}", v.key),
-                    ))
-                }
-            }
-        }
-        let window = base
-            .metrics
-            .windows
-            .iter()
-            .position(|w| w.name == sweep.success_window)
-            .ok_or_else(|| {
-                let names: Vec<&str> = base.metrics.windows.iter().map(|w| w.name.as_str()).collect();
-                SweepError::Invalid {
-                    file: file.to_string(),
-                    key: "success_window".into(),
-                    value: format!("{:?}", sweep.success_window),
-                    allowed: if names.is_empty() {
-                        format!("a window of [metrics], but {base_file} has none")
-                    } else {
-                        format!("a window of {base_file}'s [metrics]: {}", names.join(", "))
-                    },
-                }
-            })?;
-        let runs = if sweep.runs.is_empty() {
-            (0..base.runs.len()).collect()
-        } else {
-            let mut idx = Vec::new();
-            for (i, name) in sweep.runs.iter().enumerate() {
-                match base.run_index(name) {
-                    Some(k) => idx.push(k),
-                    None => {
-                        let names: Vec<&str> = base.runs.iter().map(|r| r.name.as_str()).collect();
-                        return Err(SweepError::Invalid {
-                            file: file.to_string(),
-                            key: format!("runs[{i}]"),
-                            value: format!("{name:?}"),
-                            allowed: format!("a run of {base_file}: {}", names.join(", ")),
-                        });
-                    }
-                }
-            }
-            idx.sort_unstable();
-            idx
-        };
+        let base_value = base_toml(&base, file, base_file)?;
+        check_vary_keys(&sweep, file, &base_value, base_file)?;
+        let windows: Vec<&str> = base.metrics.windows.iter().map(|w| w.name.as_str()).collect();
+        let names: Vec<&str> = base.runs.iter().map(|r| r.name.as_str()).collect();
+        let (window, runs) = window_and_runs(&sweep, file, &windows, &names, base_file)?;
         Ok(Self {
             sweep,
             file: file.to_string(),
@@ -814,53 +907,12 @@ impl SweepPlan {
     /// The base scenario with `values` (one per vary entry) set; `k` names the sample in
     /// messages.
     pub fn scenario_with(&self, k: u64, values: &[f64]) -> Result<Scenario, SweepError> {
-        let err = |message: String| SweepError::Sample {
-            file: self.file.clone(),
-            sample: k,
-            message,
-        };
-        let with = || {
-            let parts: Vec<String> = self
-                .sweep
-                .vary
-                .iter()
-                .zip(values)
-                .map(|(v, x)| format!("`{}` = {x}", v.key))
-                .collect();
-            parts.join(", ")
-        };
-        let mut value = self.base_value.clone();
-        for (v, x) in self.sweep.vary.iter().zip(values) {
-            let steps = parse_path(&v.key).map_err(err)?;
-            let slot = walk(&mut value, &steps).map_err(err)?;
-            *slot = number_like(slot, *x);
-        }
-        let sc: Scenario = value.try_into().map_err(|e: toml::de::Error| {
-            err(format!("{} makes the scenario invalid: {}", with(), e.message().trim()))
-        })?;
-        if let Err(e) = sc.validate(&self.base_file) {
-            let culprit = match &e {
-                ScenarioError::Invalid { key, .. } => self
-                    .sweep
-                    .vary
-                    .iter()
-                    .zip(values)
-                    .enumerate()
-                    .find(|(_, (v, _))| &v.key == key)
-                    .map(|(i, (v, x))| format!("`{}` = {x} (vary[{i}])", v.key)),
-                _ => None,
-            };
-            let inner = match &e {
-                ScenarioError::Invalid {
-                    key, value, allowed, ..
-                } => format!("`{key}` = {value} is not allowed: expected {allowed}"),
-                other => other.to_string(),
-            };
-            return Err(err(format!(
-                "{} makes the scenario invalid: {inner}",
-                culprit.unwrap_or_else(with)
-            )));
-        }
+        let vary = &self.sweep.vary;
+        let sc: Scenario = sample_file(&self.base_value, &self.file, k, vary, values)?;
+        // A check of the scenario names the key it refuses: the varied one, if any.
+        let culprit = |e: &ScenarioError, key: &str| matches!(e, ScenarioError::Invalid { key: bad, .. } if bad == key);
+        sc.validate(&self.base_file)
+            .map_err(|e| invalid_sample(&self.file, k, vary, values, &e, culprit))?;
         Ok(sc)
     }
 

@@ -19,7 +19,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::study::sweep::{get_path, kind, number_like, parse_path, walk};
+use crate::study::sweep::{base_toml, check_vary_keys, invalid_sample, sample_file, window_and_runs};
 use crate::{
     DynWindowStats, ScenarioError, Status, Sweep, SweepError, UrdfModelSection, UrdfScenario, UrdfScenarioFile,
 };
@@ -57,42 +57,9 @@ impl UrdfSweepLayout {
         base_file: &str,
         coordinates: Vec<String>,
     ) -> Result<Self, SweepError> {
-        let invalid = |key: String, value: &str, allowed: String| SweepError::Invalid {
-            file: file.to_string(),
-            key,
-            value: format!("{value:?}"),
-            allowed,
-        };
         let windows: Vec<&str> = base.metrics.windows.iter().map(|w| w.name.as_str()).collect();
-        let window = windows.iter().position(|w| *w == sweep.success_window).ok_or_else(|| {
-            invalid(
-                "success_window".into(),
-                &sweep.success_window,
-                if windows.is_empty() {
-                    format!("a window of [metrics], but {base_file} has none")
-                } else {
-                    format!("a window of {base_file}'s [metrics]: {}", windows.join(", "))
-                },
-            )
-        })?;
-        let runs = if sweep.runs.is_empty() {
-            (0..base.runs.len()).collect()
-        } else {
-            let names: Vec<&str> = base.runs.iter().map(|r| r.name.as_str()).collect();
-            let mut idx = Vec::with_capacity(sweep.runs.len());
-            for (i, name) in sweep.runs.iter().enumerate() {
-                let k = names.iter().position(|n| n == name).ok_or_else(|| {
-                    invalid(
-                        format!("runs[{i}]"),
-                        name,
-                        format!("a run of {base_file}: {}", names.join(", ")),
-                    )
-                })?;
-                idx.push(k);
-            }
-            idx.sort_unstable();
-            idx
-        };
+        let names: Vec<&str> = base.runs.iter().map(|r| r.name.as_str()).collect();
+        let (window, runs) = window_and_runs(&sweep, file, &windows, &names, base_file)?;
         Ok(Self {
             sweep,
             file: file.to_string(),
@@ -186,40 +153,10 @@ impl UrdfSweepPlan {
     /// A key that is not in the scenario or is not a number ([`SweepError::Key`], with the
     /// keys that are there), a run or window that does not exist.
     pub fn new(sweep: Sweep, file: &str, base: UrdfScenario, base_file: &str, dir: &Path) -> Result<Self, SweepError> {
-        let keyerr = |key: String, message: String| SweepError::Key {
-            file: file.to_string(),
-            key,
-            message,
-        };
         let expanded = base.expanded_file();
         let base_model = expanded.model.clone();
-        let base_value = toml::Value::try_from(expanded).map_err(|e| {
-            keyerr(
-                "scenario".into(),
-                format!("{base_file}: cannot convert the scenario to TOML: {e}"),
-            )
-        })?;
-        for (i, v) in sweep.vary.iter().enumerate() {
-            match get_path(&base_value, &v.key) {
-                Ok(toml::Value::Float(_) | toml::Value::Integer(_)) => {}
-                Ok(other) => {
-                    return Err(keyerr(
-                        format!("vary[{i}].key"),
-                        format!(
-                            "{:?} is {} in the base scenario {base_file}; only numbers can be varied",
-                            v.key,
-                            kind(other)
-                        ),
-                    ))
-                }
-                Err(m) => {
-                    return Err(keyerr(
-                        format!("vary[{i}].key"),
-                        format!("{:?} is not in the base scenario {base_file}: {m}", v.key),
-                    ))
-                }
-            }
-        }
+        let base_value = base_toml(&expanded, file, base_file)?;
+        check_vary_keys(&sweep, file, &base_value, base_file)?;
         let layout = UrdfSweepLayout::new(
             sweep,
             file,
@@ -259,54 +196,21 @@ impl UrdfSweepPlan {
     /// the varied key and value, and what the scenario allows there.
     pub fn scenario_with(&self, k: u64, values: &[f64]) -> Result<UrdfScenario, SweepError> {
         let vary = &self.layout.sweep.vary;
-        let err = |message: String| SweepError::Sample {
-            file: self.layout.file.clone(),
-            sample: k,
-            message,
-        };
-        let with = || {
-            let parts: Vec<String> = vary
-                .iter()
-                .zip(values)
-                .map(|(v, x)| format!("`{}` = {x}", v.key))
-                .collect();
-            parts.join(", ")
-        };
-        let mut value = self.base_value.clone();
-        for (v, x) in vary.iter().zip(values) {
-            let steps = parse_path(&v.key).map_err(err)?;
-            let slot = walk(&mut value, &steps).map_err(err)?;
-            *slot = number_like(slot, *x);
-        }
-        let file: UrdfScenarioFile = value.try_into().map_err(|e: toml::de::Error| {
-            err(format!("{} makes the scenario invalid: {}", with(), e.message().trim()))
-        })?;
+        let file: UrdfScenarioFile = sample_file(&self.base_value, &self.layout.file, k, vary, values)?;
         let source = &self.layout.base_file;
         let built = if file.model == self.base_model {
             UrdfScenario::resolve_with_robot(file, source, self.base.robot.clone())
         } else {
             UrdfScenario::resolve(file, source, &self.dir)
         };
-        built.map_err(|e| {
-            let culprit = match &e {
-                ScenarioError::Invalid { key, .. } | ScenarioError::Length { key, .. } => vary
-                    .iter()
-                    .zip(values)
-                    .enumerate()
-                    .find(|(_, (v, _))| key == &v.key || key.starts_with(&format!("{}.", v.key)))
-                    .map(|(i, (v, x))| format!("`{}` = {x} (vary[{i}])", v.key)),
-                _ => None,
-            };
-            let inner = match &e {
-                ScenarioError::Invalid {
-                    key, value, allowed, ..
-                } => format!("`{key}` = {value} is not allowed: expected {allowed}"),
-                other => other.to_string(),
-            };
-            err(format!(
-                "{} makes the scenario invalid: {inner}",
-                culprit.unwrap_or_else(with)
-            ))
-        })
+        // A check of the scenario names the key it refuses, which may lie below a varied
+        // table (one joint's value of a per-joint table).
+        let culprit = |e: &ScenarioError, key: &str| match e {
+            ScenarioError::Invalid { key: bad, .. } | ScenarioError::Length { key: bad, .. } => {
+                bad == key || bad.starts_with(&format!("{key}."))
+            }
+            _ => false,
+        };
+        built.map_err(|e| invalid_sample(&self.layout.file, k, vary, values, &e, culprit))
     }
 }
