@@ -3,12 +3,12 @@
 //!
 //! The hot path (right-hand side, RK4 stages, the divergence test) is lane-wise. What is
 //! rare or per run is scalar and exactly the scalar loop's code: the output records
-//! (built by [`Simulation::record`] from the lane's state and its lane of the
-//! lane-wise time inputs), the metrics' step points (sent
-//! to each lane's own observer), and the reason of a fault (found by
-//! [`Simulation::fault`] once the lane-wise test has flagged a lane). A lane that
-//! diverges is reported as the scalar loop reports it and then masked: its state is
-//! reset to its initial value so that it stays finite, and nothing of it is observed.
+//! (built by [`Simulation::record`] from the lane's state and its lane of the lane-wise
+//! time inputs), the metrics' step points (sent to each lane's own observer), and the
+//! reason of a fault (found by [`Simulation::fault`] once the lane-wise test has flagged
+//! a lane). A lane that diverges is reported as the scalar loop reports it and then
+//! masked: its state is reset to its initial value so that it stays finite, and nothing
+//! of it is observed.
 
 use crate::control::controller::MAX_CONTROLLER_STATES;
 use crate::sim::lanes::control::{LaneLaw, LaneModel};
