@@ -36,17 +36,7 @@ pub struct RunResult {
 /// The lane width of the batched kernel: `PASSIM_SIMD` (`scalar`, `2`, `4`, `8`) if set,
 /// else the widest this CPU runs.
 pub fn lane_width() -> Result<LaneWidth> {
-    match std::env::var("PASSIM_SIMD") {
-        Ok(text) => LaneWidth::parse(text.trim()).ok_or_else(|| {
-            usage(format!(
-                "PASSIM_SIMD = {text:?} is not allowed: expected scalar, 2, 4 or 8 (lanes of the batched kernel)"
-            ))
-        }),
-        Err(std::env::VarError::NotPresent) => Ok(LaneWidth::detect()),
-        Err(std::env::VarError::NotUnicode(_)) => Err(usage(
-            "PASSIM_SIMD is not valid text: expected scalar, 2, 4 or 8 (lanes of the batched kernel)".into(),
-        )),
-    }
+    LaneWidth::from_env().map_err(|e| usage(e.to_string()))
 }
 
 /// One run's observers: its records, its window metrics and (with `[report]`) its settling.

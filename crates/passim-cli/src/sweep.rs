@@ -30,7 +30,7 @@ use std::time::Instant;
 
 use crate::output::plural;
 use anyhow::{Context, Result};
-use passim::{Controller, MetricsObserver, Scenario, Status, Sweep, SweepPlan};
+use passim::{Controller, Scenario, Sweep, SweepPlan};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
@@ -127,12 +127,6 @@ fn run_controller(plan: &SweepPlan, pos: usize) -> &'static str {
     plan.base.runs[plan.runs[pos]].controller.name()
 }
 
-/// Whether the sweep records the drift of the adaptive estimates: when a run of the base
-/// scenario has `sensors = true` (a study of the robot as it really is).
-fn has_drift(plan: &SweepPlan) -> bool {
-    plan.base.runs.iter().any(|r| r.sensors)
-}
-
 /// The drift columns, after the windows' (see [`passim::DriftObserver`]): the slope of
 /// `‖α̂(t)‖` over the last metric window, the largest `‖α̂‖` and `‖τ̂_p‖` (empty for runs
 /// without estimates).
@@ -148,31 +142,10 @@ fn metric_columns(plan: &SweepPlan) -> Vec<String> {
             }
         }
     }
-    if has_drift(plan) {
+    if plan.tracks_drift() {
         cols.extend(DRIFT_COLUMNS.map(String::from));
     }
     cols
-}
-
-/// The metrics and the drift of the estimates, from one run.
-struct SampleObserver {
-    metrics: MetricsObserver,
-    drift: Option<passim::DriftObserver>,
-}
-
-impl passim::Observer for SampleObserver {
-    fn observe(&mut self, r: &passim::Record) {
-        if let Some(d) = &mut self.drift {
-            d.observe(r);
-        }
-    }
-    fn observe_step(&mut self, p: &passim::StepPoint) {
-        self.metrics.observe_step(p);
-    }
-    // Step points only feed the metrics: the batched kernel may compute them lane-wise.
-    fn step_metrics(&mut self) -> Option<&mut MetricsObserver> {
-        Some(&mut self.metrics)
-    }
 }
 
 impl Kind for Loaded {
@@ -268,7 +241,7 @@ impl Kind for Loaded {
                 sig(effort[1])
             ));
         }
-        if has_drift(plan) {
+        if plan.tracks_drift() {
             let k = metric_columns(plan).len() - DRIFT_COLUMNS.len();
             s.push_str(&format!(
                 "\n## Drift of the adaptive estimates: p5 / median / p95 / max\n\nThe drift is the \
@@ -386,60 +359,13 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
     // Runs of one base run in groups of up to `lanes` samples, simulated together by the
     // batched kernel where it covers them (each run's result is the scalar loop's, bit for
     // bit); rows are put back in sample then run order.
-    let lanes = width.lanes();
-    let mut jobs: Vec<Vec<(usize, usize)>> = Vec::new();
-    for pos in 0..nruns {
-        let column: Vec<(usize, usize)> = (0..built.len()).map(|i| (i, pos)).collect();
-        jobs.extend(column.chunks(lanes).map(<[_]>::to_vec));
-    }
+    let jobs = passim::sweep_batches(built.len(), nruns, width);
     let mut rows: Vec<Row> = pool.install(|| {
         jobs.par_iter()
             .flat_map_iter(|job| {
-                let runs: Vec<(&Scenario, usize)> = job.iter().map(|&(i, pos)| (&built[i].1, plan.runs[pos])).collect();
-                let mut observers: Vec<SampleObserver> = job
-                    .iter()
-                    .map(|&(i, _)| {
-                        let sc = &built[i].1;
-                        let from = sc.metrics.windows.last().map_or(0.0, |w| w.start);
-                        SampleObserver {
-                            metrics: MetricsObserver::new(&sc.metrics.windows),
-                            drift: has_drift(plan).then(|| passim::DriftObserver::new(from)),
-                        }
-                    })
-                    .collect();
-                let outcomes = passim::simulate_runs(width, &runs, &mut observers);
+                let rows = passim::simulate_sweep_batch(plan, &built, &samples, job, width);
                 bar.inc(job.len() as u64);
-                job.iter()
-                    .zip(outcomes)
-                    .zip(observers)
-                    .map(|((&(i, pos), outcome), obs)| {
-                        let values = &built[i].0;
-                        let m = obs.metrics;
-                        let stats = m.stats();
-                        let success = plan.succeeded(&outcome.status, &stats);
-                        let mut metrics = Vec::with_capacity(stats.len() * 8 + 3);
-                        for w in &stats {
-                            metrics.extend(w.rms);
-                            metrics.extend(w.max_abs);
-                        }
-                        if let Some(d) = obs.drift {
-                            let (a, t) = d.maxima();
-                            metrics.extend([d.alpha_hat_drift(), a, t]);
-                        }
-                        Row {
-                            sample: samples[i],
-                            run: pos,
-                            values: values.clone(),
-                            diverged: match outcome.status {
-                                Status::Completed => None,
-                                Status::Diverged { t, reason } => Some((t, reason.to_string())),
-                            },
-                            success,
-                            metrics,
-                            effort: m.effort(),
-                        }
-                    })
-                    .collect::<Vec<_>>()
+                rows
             })
             .collect()
     });

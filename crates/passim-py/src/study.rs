@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use numpy::PyArray1;
-use passim::{Controller, MetricsObserver, Outcome, Record, Scenario, Status, Sweep, SweepPlan};
+use passim::{Controller, Outcome, Record, Scenario, Status, Sweep, SweepPlan, SweepRow};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -284,38 +284,6 @@ fn dataframe<'py>(py: Python<'py>, data: &Bound<'py, PyDict>) -> PyResult<Bound<
     py.import("pandas")?.call_method1("DataFrame", (data,))
 }
 
-/// The window metrics and the drift of the estimates, from one run of a sweep.
-struct SampleObserver {
-    metrics: MetricsObserver,
-    drift: Option<passim::DriftObserver>,
-}
-
-impl passim::Observer for SampleObserver {
-    fn observe(&mut self, r: &Record) {
-        if let Some(d) = &mut self.drift {
-            passim::Observer::observe(d, r);
-        }
-    }
-    fn observe_step(&mut self, p: &passim::StepPoint) {
-        self.metrics.observe_step(p);
-    }
-    // Step points only feed the metrics: the batched kernel may compute them lane-wise.
-    fn step_metrics(&mut self) -> Option<&mut MetricsObserver> {
-        Some(&mut self.metrics)
-    }
-}
-
-/// One (sample, run) row of the samples table.
-struct SweepRow {
-    sample: u64,
-    run: usize,
-    values: Vec<f64>,
-    diverged: Option<(f64, String)>,
-    success: bool,
-    metrics: Vec<f64>,
-    effort: f64,
-}
-
 /// Runs the sweep file at `path` (its `scenario` is relative to it) and returns the
 /// samples table, one row per (sample, run): the columns of `samples.csv` of
 /// `passim sweep`, each a 1-D array (a dict; `pandas=True` gives a DataFrame). `shard =
@@ -355,54 +323,27 @@ pub fn sweep<'py>(
         None => (0..total).collect(),
         Some((k, n)) => (k - 1..total).step_by(n as usize).collect(),
     };
-    // As `passim sweep`: the drift of the estimates when a run of the base scenario has sensors.
-    let drift = plan.base.runs.iter().any(|r| r.sensors);
-    let rows = py.detach(|| -> Result<Vec<SweepRow>, passim::SweepError> {
-        pool.install(|| {
-            let built = samples
-                .par_iter()
-                .map(|&k| plan.scenario(k))
-                .collect::<Result<Vec<_>, _>>()?;
-            let nruns = plan.runs.len();
-            let pairs: Vec<(usize, usize)> = (0..built.len()).flat_map(|i| (0..nruns).map(move |r| (i, r))).collect();
-            Ok(pairs
-                .par_iter()
-                .map(|&(i, pos)| {
-                    let (values, sc) = &built[i];
-                    let from = sc.metrics.windows.last().map_or(0.0, |w| w.start);
-                    let mut obs = SampleObserver {
-                        metrics: MetricsObserver::new(&sc.metrics.windows),
-                        drift: drift.then(|| passim::DriftObserver::new(from)),
-                    };
-                    let outcome = sc.simulate(plan.runs[pos], &mut obs);
-                    let m = obs.metrics;
-                    let stats = m.stats();
-                    let mut metrics = Vec::with_capacity(stats.len() * 8 + 3);
-                    for w in &stats {
-                        metrics.extend(w.rms);
-                        metrics.extend(w.max_abs);
-                    }
-                    if let Some(d) = obs.drift {
-                        let (a, t) = d.maxima();
-                        metrics.extend([d.alpha_hat_drift(), a, t]);
-                    }
-                    SweepRow {
-                        sample: samples[i],
-                        run: pos,
-                        values: values.clone(),
-                        success: plan.succeeded(&outcome.status, &stats),
-                        diverged: match outcome.status {
-                            Status::Completed => None,
-                            Status::Diverged { t, reason } => Some((t, reason.to_string())),
-                        },
-                        metrics,
-                        effort: m.effort(),
-                    }
-                })
-                .collect())
+    let width = passim::LaneWidth::from_env().map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let rows = py
+        .detach(|| -> Result<Vec<SweepRow>, passim::SweepError> {
+            pool.install(|| {
+                let built = samples
+                    .par_iter()
+                    .map(|&k| plan.scenario(k))
+                    .collect::<Result<Vec<_>, _>>()?;
+                // As `passim sweep`: the runs of one base run in batches of the kernel's lanes
+                // (each run's result is the scalar loop's, bit for bit), rows in sample then
+                // run order.
+                let batches = passim::sweep_batches(built.len(), plan.runs.len(), width);
+                let mut rows: Vec<SweepRow> = batches
+                    .par_iter()
+                    .flat_map_iter(|batch| passim::simulate_sweep_batch(&plan, &built, &samples, batch, width))
+                    .collect();
+                rows.sort_by_key(|r| (r.sample, r.run));
+                Ok(rows)
+            })
         })
-    });
-    let rows = rows.map_err(scenario_error)?;
+        .map_err(scenario_error)?;
     let table = PyDict::new(py);
     let np = py.import("numpy")?;
     let strings =
@@ -455,7 +396,7 @@ pub fn sweep<'py>(
             }
         }
     }
-    if drift {
+    if plan.tracks_drift() {
         for name in ["alpha_hat_drift", "alpha_hat_max", "tau_hat_max"] {
             table.set_item(name, floats(rows.iter().map(|r| r.metrics[j]).collect()))?;
             j += 1;

@@ -57,6 +57,29 @@ def test_shards_are_the_samples_of_the_whole(sweep_file):
     assert np.array_equal(second["effort"], whole["effort"][2:4])
 
 
+def test_every_lane_width_gives_the_same_table(sweep_file, monkeypatch):
+    """The samples run in the lanes of the batched kernel (PASSIM_SIMD picks how many, as for
+    `passim sweep`); every width gives the scalar loop's numbers, bit for bit."""
+    tables = {}
+    for width in ["scalar", "2", "4", "8"]:
+        monkeypatch.setenv("PASSIM_SIMD", width)
+        tables[width] = passim.sweep(sweep_file, threads=1)
+    scalar = tables["scalar"]
+    for width, table in tables.items():
+        assert list(table) == list(scalar)
+        for k in scalar:
+            if scalar[k].dtype.kind == "f":
+                assert np.array_equal(table[k].view(np.uint64), scalar[k].view(np.uint64)), (width, k)
+            else:
+                assert table[k].tolist() == scalar[k].tolist(), (width, k)
+
+
+def test_a_bad_passim_simd_is_a_value_error(sweep_file, monkeypatch):
+    monkeypatch.setenv("PASSIM_SIMD", "3")
+    with pytest.raises(ValueError, match=r'PASSIM_SIMD = "3" is not allowed: expected scalar, 2, 4 or 8'):
+        passim.sweep(sweep_file)
+
+
 def test_sweep_errors(sweep_file, tmp_path):
     with pytest.raises(ValueError, match=r"`shard` = \(3, 2\)"):
         passim.sweep(sweep_file, shard=(3, 2))

@@ -129,6 +129,7 @@ pub use study::scenario::{
 };
 pub use study::settling::{Settling, SettlingObserver};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
+pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};
 pub use study::urdf_realism::{
     stiff_friction, UrdfActuatorSection, UrdfEntry, UrdfFrictionSection, UrdfRobust, UrdfSensorSection, UrdfValues,
     RK4_REAL_STABILITY_BOUND,
@@ -141,7 +142,7 @@ pub use study::urdf_scenario::{
 pub use study::urdf_sweep::{UrdfSweepLayout, UrdfSweepPlan};
 
 pub(crate) use model::trig::sin_cos;
-pub use sim::lanes::{batchable, simulate_runs, unbatched_keys, LaneWidth};
+pub use sim::lanes::{batchable, simulate_runs, unbatched_keys, LaneWidth, LaneWidthError};
 pub use sim::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};
 
 /// Re-export of the linear algebra crate used in every signature.

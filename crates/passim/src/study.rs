@@ -7,6 +7,7 @@ pub(crate) mod realism;
 pub(crate) mod scenario;
 pub(crate) mod settling;
 pub(crate) mod sweep;
+pub(crate) mod sweep_run;
 pub mod table;
 pub(crate) mod urdf_realism;
 pub(crate) mod urdf_scenario;

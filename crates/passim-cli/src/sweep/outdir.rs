@@ -102,20 +102,9 @@ pub(crate) trait Kind: Sized {
     fn differs(&self, other: &Self) -> Option<&'static str>;
 }
 
-/// One (sample, run) result: a row of `samples.csv`.
-#[derive(Clone, Debug, PartialEq)]
-pub(crate) struct Row {
-    pub sample: u64,
-    /// Position in the simulated runs.
-    pub run: usize,
-    pub values: Vec<f64>,
-    /// Time and reason of a divergence.
-    pub diverged: Option<(f64, String)>,
-    pub success: bool,
-    /// In the order of [`Kind::metric_columns`].
-    pub metrics: Vec<f64>,
-    pub effort: f64,
-}
+/// One (sample, run) result: a row of `samples.csv` (its metrics in the order of
+/// [`Kind::metric_columns`]).
+pub(crate) use passim::SweepRow as Row;
 
 fn header(k: &impl Kind) -> Vec<String> {
     let mut h: Vec<String> = ["sample", "run", "controller"].map(String::from).to_vec();

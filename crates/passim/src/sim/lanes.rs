@@ -55,6 +55,18 @@ pub enum LaneWidth {
     Eight,
 }
 
+/// `PASSIM_SIMD` names no lane width ([`LaneWidth::from_env`]).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LaneWidthError {
+    /// The value is not one of the allowed ones.
+    #[error("PASSIM_SIMD = {0:?} is not allowed: expected scalar, 2, 4 or 8 (lanes of the batched kernel)")]
+    NotAllowed(String),
+    /// The value is not valid Unicode.
+    #[error("PASSIM_SIMD is not valid text: expected scalar, 2, 4 or 8 (lanes of the batched kernel)")]
+    NotText,
+}
+
 impl LaneWidth {
     /// The widest kernel this CPU runs: 8 lanes with AVX-512F, 4 with AVX2, else 2.
     pub fn detect() -> Self {
@@ -68,6 +80,16 @@ impl LaneWidth {
             }
         }
         Self::Two
+    }
+
+    /// The width `PASSIM_SIMD` asks for (`scalar`, `2`, `4` or `8`), else [`Self::detect`];
+    /// an error names the variable, its value and the allowed ones.
+    pub fn from_env() -> Result<Self, LaneWidthError> {
+        match std::env::var("PASSIM_SIMD") {
+            Ok(text) => Self::parse(text.trim()).ok_or(LaneWidthError::NotAllowed(text)),
+            Err(std::env::VarError::NotPresent) => Ok(Self::detect()),
+            Err(std::env::VarError::NotUnicode(_)) => Err(LaneWidthError::NotText),
+        }
     }
 
     /// Parses `scalar`, `2`, `4` or `8` (the values of `PASSIM_SIMD`).

@@ -916,6 +916,12 @@ impl SweepPlan {
         Ok(sc)
     }
 
+    /// Whether the samples table carries the drift of the estimates: when a run of the base
+    /// scenario has sensors (noise and quantization make the estimates drift).
+    pub fn tracks_drift(&self) -> bool {
+        self.base.runs.iter().any(|r| r.sensors)
+    }
+
     /// Whether a run succeeded: it completed, and every coordinate's RMS error over the
     /// success window (which the run must have covered) is below the threshold.
     pub fn succeeded(&self, status: &Status, stats: &[WindowStats]) -> bool {
