@@ -330,6 +330,48 @@ pub struct Outcome {
     pub steps: usize,
 }
 
+/// What the fixed-step loop derives from the settings (the scalar loop and the batched
+/// kernel alike; lanes batched together share it). The switch-on steps of disturbance and
+/// perturbation are not part of it: the kernel has them per lane, so that a run with a
+/// disturbance and one without (the paper's `*-nominal` and `*-disturbed`) share a batch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Grid {
+    /// The step's bits.
+    pub(crate) h: u64,
+    pub(crate) n_steps: usize,
+    pub(crate) out_every: usize,
+    pub(crate) hold_every: Option<usize>,
+}
+
+impl Grid {
+    /// The grid of `st` (its step, horizon, output interval and sample period).
+    pub(crate) fn new(st: &SimulationSettings) -> Self {
+        let h = st.step;
+        Self {
+            h: h.to_bits(),
+            n_steps: (st.horizon / h).round() as usize,
+            out_every: ((st.output_interval / h).round() as usize).max(1),
+            hold_every: st.sample_period.map(|p| ((p / h).round() as usize).max(1)),
+        }
+    }
+
+    /// The time at which step `k` starts, `k·h`. When 1/h is an integer (h = 1 ms: 1000),
+    /// k / (1/h) is the correctly rounded time, so outputs read 0.35, not
+    /// 0.35000000000000003.
+    pub(crate) fn step_time(&self) -> impl Fn(usize) -> f64 {
+        let h = f64::from_bits(self.h);
+        let per_second = (1.0 / h).round();
+        let integer_rate = per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12;
+        move |k: usize| {
+            if integer_rate {
+                k as f64 / per_second
+            } else {
+                k as f64 * h
+            }
+        }
+    }
+}
+
 /// The controller's output held over a sample period.
 #[derive(Clone, Copy)]
 pub(crate) struct Held {
@@ -595,9 +637,14 @@ impl<'a, C: Controller> Simulation<'a, C> {
         debug_assert!(N >= CTRL + self.controller.n_states() && N <= STATE_DIM);
         let st = &self.settings;
         let h = st.step;
-        let n_steps = (st.horizon / h).round() as usize;
-        let out_every = ((st.output_interval / h).round() as usize).max(1);
-        let hold_every = st.sample_period.map(|p| ((p / h).round() as usize).max(1));
+        let grid = Grid::new(st);
+        let Grid {
+            n_steps,
+            out_every,
+            hold_every,
+            ..
+        } = grid;
+        let time = grid.step_time();
         let breaks = self.break_steps();
         // The time-dependent inputs at the last instant asked for: RK4's two midpoint
         // stages share an instant, and so do the end of one step and the start of the next.
@@ -607,17 +654,6 @@ impl<'a, C: Controller> Simulation<'a, C> {
                 cache = (t, inputs.at(t));
             }
             cache.1
-        };
-        // Step k starts at t = k·h. When 1/h is an integer (h = 1 ms: 1000), k / (1/h) is
-        // the correctly rounded time, so outputs read 0.35, not 0.35000000000000003.
-        let per_second = (1.0 / h).round();
-        let integer_rate = per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12;
-        let time = |k: usize| {
-            if integer_rate {
-                k as f64 / per_second
-            } else {
-                k as f64 * h
-            }
         };
         // Past `N`, the full initial state is 0 (no controller state lives there).
         let mut x = self.initial_state().fixed_rows::<N>(0).into_owned();

@@ -14,38 +14,17 @@ use crate::control::controller::MAX_CONTROLLER_STATES;
 use crate::sim::lanes::control::{LaneLaw, LaneModel};
 use crate::sim::lanes::lane::{LaneGeometry, Lanes};
 use crate::sim::lanes::time_inputs::LaneTimeInputs;
+pub(crate) use crate::sim::simulate::Grid;
 use crate::sim::simulate::{State, STATE_DIM};
 use crate::{AnyController, Controller, Method, Simulation, TimeInputs};
 
 /// The state of `L` runs.
 pub(crate) type LaneState<const L: usize> = [Lanes<L>; STATE_DIM];
 
-/// What the fixed-step loop derives from the settings: lanes batched together share it.
-/// The switch-on steps of disturbance and perturbation are not part of it: they are per
-/// lane (`Batch::breaks`), so that a run with a disturbance and one without (the paper's
-/// `*-nominal` and `*-disturbed`) share a batch.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) struct Grid {
-    pub(crate) h: u64,
-    pub(crate) n_steps: usize,
-    pub(crate) out_every: usize,
-    pub(crate) hold_every: Option<usize>,
-}
-
 impl Grid {
     /// The grid of `sim`; `None` unless it is integrated by RK4.
     pub(crate) fn of(sim: &Simulation<'_, AnyController>) -> Option<Self> {
-        let st = &sim.settings;
-        if st.method != Method::Rk4 {
-            return None;
-        }
-        let h = st.step;
-        Some(Self {
-            h: h.to_bits(),
-            n_steps: (st.horizon / h).round() as usize,
-            out_every: ((st.output_interval / h).round() as usize).max(1),
-            hold_every: st.sample_period.map(|p| ((p / h).round() as usize).max(1)),
-        })
+        (sim.settings.method == Method::Rk4).then(|| Self::new(&sim.settings))
     }
 }
 
@@ -247,16 +226,7 @@ macro_rules! kernel_lanes {
             #[inline(never)]
             fn run<const N: usize>(b: &Batch<'_, '_, L>, grid: &Grid, observers: &mut [&mut dyn Observer]) -> [Outcome; L] {
                 debug_assert_eq!(N, CTRL + b.n_ctrl);
-                let h = f64::from_bits(grid.h);
-                let per_second = (1.0 / h).round();
-                let integer_rate = per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12;
-                let time = |k: usize| {
-                    if integer_rate {
-                        k as f64 / per_second
-                    } else {
-                        k as f64 * h
-                    }
-                };
+                let time = grid.step_time();
                 let initial = b.initial_state();
                 let mut x = initial;
                 let mut held: Option<LaneHeld<L>> = None;
