@@ -46,7 +46,11 @@ fn hashes(dir: &Path, files: &[String]) -> BTreeMap<String, String> {
         .args(files)
         .output()
         .expect("sha256sum runs");
-    assert!(out.status.success(), "sha256sum: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "sha256sum: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     parse_sums(&String::from_utf8(out.stdout).unwrap())
 }
 
@@ -102,13 +106,37 @@ fn the_shipped_studies_give_the_golden_outputs() {
     passim(&["run", &paper_rigid, "--out", &out("paper-rigid"), "--no-plots"], None);
     passim(&["run", &drift, "--out", &out("drift"), "--no-plots"], None);
     passim(
-        &["sweep", "robustness-96.toml", "--out", &out("robustness-96-scalar"), "--no-plots"],
+        &[
+            "sweep",
+            "robustness-96.toml",
+            "--out",
+            &out("robustness-96-scalar"),
+            "--no-plots",
+        ],
         Some("scalar"),
     );
-    passim(&["sweep", "robustness-96.toml", "--out", &out("robustness-96"), "--no-plots"], None);
-    passim(&["run", "tiago-short.toml", "--out", &out("tiago-short"), "--no-plots"], None);
     passim(
-        &["sweep", "tiago-sweep-short.toml", "--out", &out("tiago-sweep-short"), "--no-plots"],
+        &[
+            "sweep",
+            "robustness-96.toml",
+            "--out",
+            &out("robustness-96"),
+            "--no-plots",
+        ],
+        None,
+    );
+    passim(
+        &["run", "tiago-short.toml", "--out", &out("tiago-short"), "--no-plots"],
+        None,
+    );
+    passim(
+        &[
+            "sweep",
+            "tiago-sweep-short.toml",
+            "--out",
+            &out("tiago-sweep-short"),
+            "--no-plots",
+        ],
         None,
     );
 
@@ -117,7 +145,10 @@ fn the_shipped_studies_give_the_golden_outputs() {
     let files: Vec<String> = want.keys().cloned().collect();
     let got = hashes(tmp.path(), &files);
     let changed: Vec<&String> = files.iter().filter(|f| want[*f] != got[*f]).collect();
-    assert!(changed.is_empty(), "outputs that are no longer the golden bytes: {changed:?}");
+    assert!(
+        changed.is_empty(),
+        "outputs that are no longer the golden bytes: {changed:?}"
+    );
 
     for (study, rel) in [
         ("paper", 0.0),
@@ -132,7 +163,11 @@ fn the_shipped_studies_give_the_golden_outputs() {
         let g = read(tmp.path().join(study).join("summary.json"));
         let mut diffs = Vec::new();
         compare(study, &w, &g, rel, &mut diffs);
-        assert!(diffs.is_empty(), "summary.json of {study} changed:\n{}", diffs.join("\n"));
+        assert!(
+            diffs.is_empty(),
+            "summary.json of {study} changed:\n{}",
+            diffs.join("\n")
+        );
     }
 }
 
@@ -140,11 +175,29 @@ fn the_shipped_studies_give_the_golden_outputs() {
 fn the_comparison_sees_a_changed_number_and_allows_a_new_key() {
     let w: Value = serde_json::json!({"a": {"rms": [1.0, 2.0]}, "s": "completed"});
     let mut diffs = Vec::new();
-    compare("x", &w, &serde_json::json!({"a": {"rms": [1.0, 2.0], "new": 3}, "s": "completed"}), 0.0, &mut diffs);
+    compare(
+        "x",
+        &w,
+        &serde_json::json!({"a": {"rms": [1.0, 2.0], "new": 3}, "s": "completed"}),
+        0.0,
+        &mut diffs,
+    );
     assert!(diffs.is_empty(), "{diffs:?}");
-    compare("x", &w, &serde_json::json!({"a": {"rms": [1.0, 2.000000001]}, "s": "completed"}), 0.0, &mut diffs);
+    compare(
+        "x",
+        &w,
+        &serde_json::json!({"a": {"rms": [1.0, 2.000000001]}, "s": "completed"}),
+        0.0,
+        &mut diffs,
+    );
     assert_eq!(diffs, vec!["x.a.rms[1]: 2e0 became 2.000000001e0"]);
     diffs.clear();
-    compare("x", &w, &serde_json::json!({"a": {"rms": [1.0, 2.0 + 1e-15]}, "s": "diverged"}), 1e-12, &mut diffs);
+    compare(
+        "x",
+        &w,
+        &serde_json::json!({"a": {"rms": [1.0, 2.0 + 1e-15]}, "s": "diverged"}),
+        1e-12,
+        &mut diffs,
+    );
     assert_eq!(diffs, vec!["x.s: \"completed\" became \"diverged\""]);
 }

@@ -379,3 +379,30 @@ fn a_file_given_to_the_other_subcommand_says_which_it_is_for() {
     );
     assert!(!dir.join("o").exists());
 }
+
+#[test]
+fn a_run_named_by_name_gives_the_table_of_its_index() {
+    let by_index = setup("by-index", |s| s.to_string());
+    let by_name = setup("by-name", |s| {
+        s.replace("run[5].controller", "run[apbc-disturbed].controller")
+    });
+    assert!(read(by_name.path().join("small.toml")) != read(by_index.path().join("small.toml")));
+    ok(by_index.path(), &["sweep", "small.toml", "--out", "o", "--no-plots"]);
+    ok(by_name.path(), &["sweep", "small.toml", "--out", "o", "--no-plots"]);
+    assert_eq!(
+        read(by_index.path().join("o/samples.csv")),
+        read(by_name.path().join("o/samples.csv"))
+    );
+    // A run the sweep does not simulate is refused, naming it.
+    let other = setup("not-simulated", |s| {
+        s.replace("run[5].controller", "run[pbc-disturbed].controller")
+    });
+    fails(
+        other.path(),
+        &["sweep", "small.toml", "--out", "o"],
+        &[
+            "vary[2].key",
+            "varies run 4 (pbc-disturbed), which this sweep does not simulate",
+        ],
+    );
+}

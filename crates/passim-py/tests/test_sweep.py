@@ -127,3 +127,21 @@ def test_a_sweep_with_sensors_has_the_drift_columns_of_the_cli(tmp_path):
             assert same, f"{column}[{k}]: {mine!r} vs {cli!r}"
     apbc = [k for k in range(len(body)) if table["run"][k] == "apbc-disturbed"]
     assert all(np.isfinite(table["alpha_hat_max"][k]) for k in apbc)
+
+
+def test_a_run_named_by_name_is_the_run_of_its_index(tmp_path):
+    (tmp_path / "short.toml").write_text(short_paper(horizon=2.0))
+    gain = '\n[[vary]]\nkey = "run[{}].controller.gamma_d[0]"\ndistribution = "log-uniform"\nmin = 10.0\nmax = 100.0\n'
+    tables = []
+    for run in ["5", "apbc-disturbed"]:
+        path = tmp_path / f"by-{run}.toml"
+        path.write_text(SWEEP + gain.format(run))
+        tables.append(passim.sweep(path, threads=1))
+    by_index, by_name = tables
+    assert "run[5].controller.gamma_d[0]" in by_name
+    assert list(by_name) == list(by_index)
+    assert all(np.array_equal(by_name[k], by_index[k], equal_nan=True) for k in by_index if by_index[k].dtype.kind == "f")
+    path = tmp_path / "not-simulated.toml"
+    path.write_text(SWEEP + gain.format("pbc-disturbed"))
+    with pytest.raises(ValueError, match="which this sweep does not simulate"):
+        passim.sweep(path)

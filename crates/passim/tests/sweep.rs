@@ -354,3 +354,57 @@ fn the_shipped_robustness_sweep_is_valid() {
         assert_eq!(sc.disturbance.scale, v[6]);
     }
 }
+
+#[test]
+fn a_run_named_by_its_name_is_the_run_of_that_index() {
+    let vary = |key: &str| {
+        format!("runs = [\"pid-disturbed\", \"apbc-disturbed\"]\n[[vary]]\nkey = \"{key}\"\ndistribution = \"uniform\"\nmin = 10.0\nmax = 100.0\n")
+    };
+    let by_index = plan(&vary("run[5].controller.gamma_d[1]")).unwrap();
+    let by_name = plan(&vary("run[apbc-disturbed].controller.gamma_d[1]")).unwrap();
+    // One form in every output: the index's.
+    assert_eq!(by_name.sweep.vary[0].key, "run[5].controller.gamma_d[1]");
+    assert_eq!(by_name.sweep, by_index.sweep);
+    for k in 0..5 {
+        let (vi, si) = by_index.scenario(k).unwrap();
+        let (vn, sn) = by_name.scenario(k).unwrap();
+        assert_eq!(vi, vn);
+        assert_eq!(si, sn);
+    }
+}
+
+#[test]
+fn a_varied_run_must_exist_and_be_simulated() {
+    let vary = |runs: &str, key: &str| {
+        format!("{runs}\n[[vary]]\nkey = \"{key}\"\ndistribution = \"uniform\"\nmin = 10.0\nmax = 100.0\n")
+    };
+    let e = err(&vary("", "run[apbc-typo].controller.gamma_d[1]"));
+    assert!(
+        e.contains("vary[0].key")
+            && e.contains("names no run of the base scenario paper.toml")
+            && e.contains("apbc-disturbed"),
+        "{e}"
+    );
+    // Run 2 is apbc-nominal; the sweep simulates two others.
+    let runs = "runs = [\"pid-disturbed\", \"apbc-disturbed\"]";
+    for key in [
+        "run[2].controller.gamma_d[1]",
+        "run[apbc-nominal].controller.gamma_d[1]",
+    ] {
+        let e = err(&vary(runs, key));
+        assert!(
+            e.contains("vary[0].key") && e.contains("varies run 2 (apbc-nominal), which this sweep does not simulate"),
+            "{key}: {e}"
+        );
+    }
+    // Without `runs` every run is simulated.
+    assert!(plan(&vary("", "run[2].controller.gamma_d[1]")).is_ok());
+}
+
+#[test]
+fn two_forms_of_one_number_are_refused() {
+    let body = "[[vary]]\nkey = \"run[5].controller.gamma_d[1]\"\ndistribution = \"grid\"\nvalues = [10.0]\n\
+                [[vary]]\nkey = \"run[apbc-disturbed].controller.gamma_d[1]\"\ndistribution = \"grid\"\nvalues = [20.0]\n";
+    let e = err(body);
+    assert!(e.contains("vary[1].key") && e.contains("of vary[0] already"), "{e}");
+}

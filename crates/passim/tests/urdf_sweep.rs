@@ -196,3 +196,33 @@ fn a_sample_changing_the_model_section_reloads_the_robot() {
     assert!(n_of(&base).abs() > 1.0, "{}", n_of(&base));
     assert!(n_of(&sc).abs() < 1e-9, "{}", n_of(&sc));
 }
+
+#[test]
+fn a_run_by_name_is_the_run_by_index() {
+    // run[6] is apbc-payload.
+    let by_index = plan(&grid("run[6].controller.gamma_alpha.m", 3.0)).unwrap();
+    let by_name = plan(&grid("run[apbc-payload].controller.gamma_alpha.m", 3.0)).unwrap();
+    assert_eq!(by_name.layout.sweep.vary[0].key, "run[6].controller.gamma_alpha.m");
+    assert_eq!(by_name.layout.sweep, by_index.layout.sweep);
+    let (_, a) = by_index.scenario(0).unwrap();
+    let (_, b) = by_name.scenario(0).unwrap();
+    assert_eq!(a.controllers, b.controllers);
+    let e = plan(&grid("run[apbc-heavy].controller.gamma_alpha.m", 3.0))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("vary[0].key") && e.contains("names no run") && e.contains("apbc-payload"),
+        "{e}"
+    );
+    let only = "runs = [\"pbc-payload\", \"apbc-payload\"]\n";
+    let e = UrdfSweepPlan::new(
+        sweep(&format!("{only}{}", grid("run[0].controller.kp.arm_7_joint", 3.0))),
+        "s.toml",
+        tiago(),
+        "tiago.toml",
+        &scenarios(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("which this sweep does not simulate"), "{e}");
+}

@@ -320,7 +320,7 @@ impl Sweep {
         let mut vary = Vec::with_capacity(raw.vary.len());
         for (i, v) in raw.vary.into_iter().enumerate() {
             let at = |k: &str| format!("vary[{i}].{k}");
-            if let Err(m) = parse_path(&v.key) {
+            if let Err(m) = parse_path(&run_as_index(&v.key)) {
                 return Err(keyerr(at("key"), format!("{:?} is not a key path: {m}", v.key)));
             }
             if !keys.insert(v.key.clone()) {
@@ -588,6 +588,108 @@ pub(crate) fn parse_path(path: &str) -> Result<Vec<Step>, String> {
         }
     }
     Ok(steps)
+}
+
+/// The run selector and the rest of a key path that starts with a run: `("6",
+/// ".controller.kp")` for `run[6].controller.kp`, `("apbc-payload", ".controller.kp")` for
+/// `run[apbc-payload].controller.kp`. Run names may hold `.`, so this is read before the
+/// path is split at dots.
+fn run_selector(key: &str) -> Option<(&str, &str)> {
+    let inner = key.strip_prefix("run[")?;
+    let close = inner.find(']')?;
+    Some((&inner[..close], &inner[close + 1..]))
+}
+
+fn is_index(selector: &str) -> bool {
+    !selector.is_empty() && selector.bytes().all(|b| b.is_ascii_digit())
+}
+
+/// `key` with a run named by its name written as index 0, for checking the rest of the
+/// path's syntax before the base scenario (and so the run's index) is known.
+fn run_as_index(key: &str) -> std::borrow::Cow<'_, str> {
+    match run_selector(key) {
+        Some((sel, rest)) if !sel.is_empty() && !is_index(sel) => format!("run[0]{rest}").into(),
+        _ => key.into(),
+    }
+}
+
+/// Rewrites every vary key of `sweep` (the file `file`) that names its run
+/// (`run[apbc-payload].controller.kp`) into the index form (`run[6].controller.kp`), so
+/// that the samples table, `sweep.json` and the figures are the same whichever form the
+/// file used; `names` are the base scenario's runs in its order.
+///
+/// # Errors
+/// [`SweepError::Key`] naming `vary[i].key` for a name that is not a run of the base
+/// scenario, for a run (by name or index) that the sweep's `runs` does not simulate, and
+/// for two entries that name the same number once resolved.
+pub(crate) fn resolve_run_keys(
+    sweep: &mut Sweep,
+    file: &str,
+    names: &[&str],
+    base_file: &str,
+) -> Result<(), SweepError> {
+    let keyerr = |i: usize, message: String| SweepError::Key {
+        file: file.to_string(),
+        key: format!("vary[{i}].key"),
+        message,
+    };
+    let simulated = |name: &str| sweep.runs.is_empty() || sweep.runs.iter().any(|r| r == name);
+    let mut resolved = Vec::with_capacity(sweep.vary.len());
+    for (i, v) in sweep.vary.iter().enumerate() {
+        let Some((sel, rest)) = run_selector(&v.key) else {
+            resolved.push(v.key.clone());
+            continue;
+        };
+        let index = if is_index(sel) {
+            match sel.parse::<usize>() {
+                Ok(k) if k < names.len() => k,
+                // Out of range: the key check reports it with the runs there are.
+                _ => {
+                    resolved.push(v.key.clone());
+                    continue;
+                }
+            }
+        } else {
+            names.iter().position(|n| *n == sel).ok_or_else(|| {
+                keyerr(
+                    i,
+                    format!(
+                        "{:?} names no run of the base scenario {base_file} (its runs: {})",
+                        v.key,
+                        names.join(", ")
+                    ),
+                )
+            })?
+        };
+        if !simulated(names[index]) {
+            return Err(keyerr(
+                i,
+                format!(
+                    "{:?} varies run {index} ({}), which this sweep does not simulate (`runs` = [{}]): \
+                     add it to `runs` or vary a run listed there",
+                    v.key,
+                    names[index],
+                    sweep.runs.join(", ")
+                ),
+            ));
+        }
+        resolved.push(format!("run[{index}]{rest}"));
+    }
+    for (i, key) in resolved.iter().enumerate() {
+        if let Some(j) = resolved[..i].iter().position(|k| k == key) {
+            return Err(keyerr(
+                i,
+                format!(
+                    "{:?} is the number {:?} of vary[{j}] already ({key})",
+                    sweep.vary[i].key, sweep.vary[j].key
+                ),
+            ));
+        }
+    }
+    for (v, key) in sweep.vary.iter_mut().zip(resolved) {
+        v.key = key;
+    }
+    Ok(())
 }
 
 fn describe_steps(steps: &[Step]) -> String {
@@ -870,11 +972,12 @@ pub struct SweepPlan {
 impl SweepPlan {
     /// Checks `sweep` against `base`: every vary key is a number of the scenario, the
     /// runs and the success window exist.
-    pub fn new(sweep: Sweep, file: &str, base: Scenario, base_file: &str) -> Result<Self, SweepError> {
+    pub fn new(mut sweep: Sweep, file: &str, base: Scenario, base_file: &str) -> Result<Self, SweepError> {
         let base_value = base_toml(&base, file, base_file)?;
+        let names: Vec<&str> = base.runs.iter().map(|r| r.name.as_str()).collect();
+        resolve_run_keys(&mut sweep, file, &names, base_file)?;
         check_vary_keys(&sweep, file, &base_value, base_file)?;
         let windows: Vec<&str> = base.metrics.windows.iter().map(|w| w.name.as_str()).collect();
-        let names: Vec<&str> = base.runs.iter().map(|r| r.name.as_str()).collect();
         let (window, runs) = window_and_runs(&sweep, file, &windows, &names, base_file)?;
         Ok(Self {
             sweep,

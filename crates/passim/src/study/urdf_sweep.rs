@@ -19,7 +19,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::study::sweep::{base_toml, check_vary_keys, invalid_sample, sample_file, window_and_runs};
+use crate::study::sweep::{base_toml, check_vary_keys, invalid_sample, resolve_run_keys, sample_file, window_and_runs};
 use crate::{
     DynWindowStats, ScenarioError, Status, Sweep, SweepError, UrdfModelSection, UrdfScenario, UrdfScenarioFile,
 };
@@ -51,7 +51,7 @@ impl UrdfSweepLayout {
     /// A run or window the base scenario does not have: [`SweepError::Invalid`] naming the
     /// sweep file, the key and the names allowed.
     pub fn new(
-        sweep: Sweep,
+        mut sweep: Sweep,
         file: &str,
         base: UrdfScenarioFile,
         base_file: &str,
@@ -59,6 +59,7 @@ impl UrdfSweepLayout {
     ) -> Result<Self, SweepError> {
         let windows: Vec<&str> = base.metrics.windows.iter().map(|w| w.name.as_str()).collect();
         let names: Vec<&str> = base.runs.iter().map(|r| r.name.as_str()).collect();
+        resolve_run_keys(&mut sweep, file, &names, base_file)?;
         let (window, runs) = window_and_runs(&sweep, file, &windows, &names, base_file)?;
         Ok(Self {
             sweep,
@@ -152,10 +153,18 @@ impl UrdfSweepPlan {
     /// # Errors
     /// A key that is not in the scenario or is not a number ([`SweepError::Key`], with the
     /// keys that are there), a run or window that does not exist.
-    pub fn new(sweep: Sweep, file: &str, base: UrdfScenario, base_file: &str, dir: &Path) -> Result<Self, SweepError> {
+    pub fn new(
+        mut sweep: Sweep,
+        file: &str,
+        base: UrdfScenario,
+        base_file: &str,
+        dir: &Path,
+    ) -> Result<Self, SweepError> {
         let expanded = base.expanded_file();
         let base_model = expanded.model.clone();
         let base_value = base_toml(&expanded, file, base_file)?;
+        let names: Vec<&str> = expanded.runs.iter().map(|r| r.name.as_str()).collect();
+        resolve_run_keys(&mut sweep, file, &names, base_file)?;
         check_vary_keys(&sweep, file, &base_value, base_file)?;
         let layout = UrdfSweepLayout::new(
             sweep,
