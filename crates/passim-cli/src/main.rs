@@ -3,6 +3,7 @@
 mod animate;
 mod dynamics;
 mod filekind;
+mod init;
 mod manifest;
 mod output;
 mod plots;
@@ -148,6 +149,12 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Merge the output directories of the shards of one sweep.
     Merge(sweep::MergeArgs),
+    /// Write a commented starter scenario for a differential-drive URDF robot, ready for `passim run`.
+    #[command(
+        after_help = "Exit codes: 0 written; 2 bad input (unreadable URDF, wheels not found, an existing file \
+without --force: one `error:` line, nothing written)."
+    )]
+    Init(init::InitArgs),
     /// Write an animated GIF of one run of a study: top view of the base's path and a 3-D view of the robot.
     Animate(animate::AnimateArgs),
 }
@@ -267,6 +274,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Sweep(args) => sweep::run_sweep(&args).map(|()| ExitCode::SUCCESS),
         Command::Merge(args) => sweep::run_merge(&args).map(|()| ExitCode::SUCCESS),
         Command::Animate(args) => animate::run_animate(&args).map(|()| ExitCode::SUCCESS),
+        Command::Init(args) => init::run_init(&args).map(|()| ExitCode::SUCCESS),
     }
 }
 

@@ -128,6 +128,9 @@ pub use study::scenario::{
     RunSpec, Scenario, ScenarioError, SimulationSection, FIGURE_EXTENSIONS,
 };
 pub use study::settling::{Settling, SettlingObserver};
+pub use study::starter::{
+    relative_path, starter_scenario, StarterError, StarterOptions, STARTER_OUTPUT_INTERVAL, STARTER_STEPS,
+};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};
 pub use study::urdf_realism::{

@@ -6,6 +6,7 @@ pub(crate) mod metrics;
 pub(crate) mod realism;
 pub(crate) mod scenario;
 pub(crate) mod settling;
+pub(crate) mod starter;
 pub(crate) mod sweep;
 pub(crate) mod sweep_run;
 pub mod table;
