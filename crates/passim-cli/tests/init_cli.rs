@@ -356,6 +356,7 @@ fn bad_input_is_one_line_and_writes_nothing() {
     let missing = dir.path().join("nope.urdf");
     let not_urdf = dir.path().join("not.urdf");
     fs::write(&not_urdf, "<robot name=\"x\"><link name=\"a\"/></rob").unwrap();
+    let nowhere = dir.path().join("no/such/dir/x.toml");
     let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
         (
             vec!["--urdf", missing.to_str().unwrap(), "--out", out],
@@ -375,19 +376,14 @@ fn bad_input_is_one_line_and_writes_nothing() {
         ),
         (
             vec!["--urdf", rigid, "--out", out, "--wheel-radius", "-0.1"],
-            vec!["wheel_radius", "-0.1"],
+            vec!["wheel radius = -0.1", "> 0"],
         ),
         (
             vec!["--urdf", rigid, "--out", out, "--horizon", "0.5"],
             vec!["--horizon = 0.5", "from 1 to 1e5"],
         ),
         (
-            vec![
-                "--urdf",
-                rigid,
-                "--out",
-                dir.path().join("no/such/dir/x.toml").to_str().unwrap(),
-            ],
+            vec!["--urdf", rigid, "--out", nowhere.to_str().unwrap()],
             vec!["--out", "does not exist"],
         ),
         (

@@ -630,6 +630,14 @@ impl Design {
             }
         }
 
+        // Rounding noise of the two evaluations is no torque.
+        let noise = 1e-9 * payload_torque.iter().copied().fold(0.0f64, f64::max);
+        for t in &mut payload_torque {
+            if *t <= noise {
+                *t = 0.0;
+            }
+        }
+
         // Bandwidths and gains.
         let mut capped = vec![false; n];
         let omega: Vec<f64> = (0..n)
@@ -985,18 +993,22 @@ impl Design {
         );
         let limit = match self.wheel_limit {
             Some(l) => format!(
-                "within {} × the URDF's wheel velocity limit {} rad/s",
+                "at most {} × the URDF's wheel velocity limit {} rad/s",
                 o.velocity_margin,
                 short(l)
             ),
-            None => "(the URDF gives the wheels no velocity limit)".to_string(),
+            None => "the URDF gives the wheels no velocity limit".to_string(),
         };
         let _ = writeln!(
             s,
-            "# Wheel rates {} and {} rad/s, {limit}; asked for: {} m/s, one turn every {} s.",
+            "# Wheel rates {} and {} rad/s ({limit}); asked for: {} m/s,",
             short(self.wheel_rates[0]),
             short(self.wheel_rates[1]),
             o.speed,
+        );
+        let _ = writeln!(
+            s,
+            "# one turn every {} s, both scaled down together where a wheel would be faster.",
             o.circle_period
         );
         w(&mut s, "[reference.base]");
@@ -1017,11 +1029,12 @@ impl Design {
         );
         let _ = writeln!(
             s,
-            "# ω = min({} rad/s × ({}, cycled over the joints), {} × velocity limit / A), rounded down, so",
+            "# ω = min({} rad/s × ({}, cycled over the joints), {} × velocity limit / A),",
             o.joint_frequency,
             FREQUENCY_FACTORS.map(|f| f.to_string()).join(", "),
             o.velocity_margin
         );
+        w(&mut s, "# rounded down, so that");
         let _ = writeln!(
             s,
             "# the peak rate A ω is at most {} × the URDF's <limit velocity>. A joint without position",
@@ -1066,10 +1079,12 @@ impl Design {
             "# The payload: {} × the mass of the chain from the base to the arm's last body (the deepest)",
             o.payload_fraction
         );
+        for chunk in p.chain.chunks(4) {
+            let _ = writeln!(s, "#   {}", chunk.join(", "));
+        }
         let _ = writeln!(
             s,
-            "# ({}: {} kg) = {} kg, at {} (the point of `{}` farthest from its joint's frame",
-            p.chain.join(", "),
+            "# ({} kg) = {} kg, at {}: the point of `{}` farthest from its",
             short(p.chain_mass),
             p.mass,
             p.place,
@@ -1077,10 +1092,9 @@ impl Design {
         );
         let _ = writeln!(
             s,
-            "# among its merged links' origins and its centre of mass), attached at T/3 = {} s, unknown to",
-            p.start
+            "# frame's origin among its merged links' origins and its centre of mass; attached at"
         );
-        w(&mut s, "# the controllers.");
+        let _ = writeln!(s, "# T/3 = {} s, unknown to the controllers.", p.start);
         w(&mut s, "[[payload]]");
         let _ = writeln!(s, "link = {}", quoted(&p.link));
         let _ = writeln!(s, "mass = {}", num(p.mass));
@@ -1117,10 +1131,10 @@ impl Design {
             short(self.rates[2]),
             short(self.rates[3])
         );
+        let _ = writeln!(s, "# {} s", STARTER_STEPS.map(num).join(", "));
         let _ = writeln!(
             s,
-            "# {} s with h |λ|max <= {} × 2.785 (RK4's stability bound on the negative real axis):",
-            STARTER_STEPS.map(num).join(", "),
+            "# with h |λ|max <= {} × 2.785 (RK4's stability bound on the negative real axis):",
             o.stability_margin
         );
         let _ = writeln!(
@@ -1360,5 +1374,136 @@ impl Design {
             num(o.payload_error)
         );
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn relative_paths_climb_out_of_the_scenario_directory() {
+        let p = relative_path(Path::new("/a/b/robots/r.urdf"), Path::new("/a/b/scenarios"));
+        assert_eq!(p, Path::new("../robots/r.urdf"));
+        let p = relative_path(Path::new("/a/b/r.urdf"), Path::new("/a/b/./c/../"));
+        assert_eq!(p, Path::new("r.urdf"));
+        let p = relative_path(Path::new("/x/r.urdf"), Path::new("/a/b"));
+        assert_eq!(p, Path::new("../../x/r.urdf"));
+    }
+
+    #[test]
+    fn numbers_are_rounded_and_written_as_toml_floats() {
+        assert_eq!(sig(7300.4, 2, false), 7300.0);
+        assert_eq!(sig(0.0016049, 3, false), 0.0016);
+        assert_eq!(sig(0.2999, 3, true), 0.299);
+        assert_eq!(num(20.0), "20.0");
+        assert_eq!(num(1.6e-5), "1.6e-5");
+        assert_eq!(num(-0.5), "-0.5");
+        for x in [20.0, 1.6e-5, 0.3141592653589793, 1.0e9, -2.5e-12] {
+            let t: toml::Table = toml::from_str(&format!("x = {}", num(x))).unwrap();
+            assert_eq!(t["x"].as_float(), Some(x), "{x}");
+        }
+        assert_eq!(key("arm_1_joint"), "arm_1_joint");
+        assert_eq!(key("base_link-base"), "base_link-base");
+        assert_eq!(key("a.b"), "\"a.b\"");
+    }
+
+    /// `h |λ| <= 0.5 × 2.785` is inside RK4's stability region in the whole left half-plane,
+    /// not only on the real axis: `|R(z)| <= 1` with `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24`.
+    #[test]
+    fn the_step_bound_is_inside_rk4s_region_at_every_angle() {
+        let r = StarterOptions::default().stability_margin * RK4_REAL_STABILITY_BOUND;
+        for k in 0..=180 {
+            let phi = std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * f64::from(k) / 180.0;
+            let z = nalgebra::Complex::from_polar(r, phi);
+            let one = nalgebra::Complex::new(1.0, 0.0);
+            let amp = (one + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0).norm();
+            assert!(amp <= 1.0, "|R({z})| = {amp} at angle {phi}");
+        }
+    }
+
+    #[test]
+    fn options_out_of_range_are_named() {
+        for (o, name) in [
+            (
+                StarterOptions {
+                    horizon: 0.5,
+                    ..StarterOptions::default()
+                },
+                "horizon",
+            ),
+            (
+                StarterOptions {
+                    damping: 0.7,
+                    ..StarterOptions::default()
+                },
+                "damping",
+            ),
+            (
+                StarterOptions {
+                    bandwidth: f64::NAN,
+                    ..StarterOptions::default()
+                },
+                "bandwidth",
+            ),
+            (
+                StarterOptions {
+                    max_bandwidth: 10.0,
+                    ..StarterOptions::default()
+                },
+                "max_bandwidth",
+            ),
+        ] {
+            match o.validate() {
+                Err(StarterError::Option { option, .. }) => assert_eq!(option, name),
+                other => panic!("{name}: {other:?}"),
+            }
+        }
+        StarterOptions::default().validate().unwrap();
+    }
+
+    #[test]
+    fn the_text_loads_as_a_urdf_scenario_and_holds_the_limits() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let dir = root.join("scenarios");
+        for robot in [
+            "robots/paper-rigid.urdf",
+            "robots/tiago/tiago.urdf",
+            "robots/paper-base-ur5.urdf",
+        ] {
+            let text = starter_scenario(&root.join(robot), &dir, &StarterOptions::default()).unwrap();
+            let sc = crate::UrdfScenario::from_toml(&text, robot, &dir).unwrap_or_else(|e| panic!("{e}\n{text}"));
+            assert_eq!(sc.file.model.urdf, format!("../{robot}"));
+            assert_eq!(sc.file.runs.len(), 6);
+            assert!(sc.warnings.is_empty(), "{:?}", sc.warnings);
+            let wheel_rates = sc
+                .robot
+                .wheel_rates(sc.reference.base.speed, sc.reference.base.yaw_rate);
+            for (i, l) in sc.robot.limits().iter().enumerate() {
+                let rate = if i < 2 {
+                    assert!(approx::relative_eq!(
+                        sc.initial.v[i],
+                        wheel_rates[i],
+                        max_relative = 1e-12
+                    ));
+                    wheel_rates[i].abs()
+                } else {
+                    let h = &sc.reference.joints[i - 2].harmonics[0];
+                    let c = sc.reference.joints[i - 2].offset;
+                    assert!(
+                        c - h.amplitude.abs() >= l.lower && c + h.amplitude.abs() <= l.upper,
+                        "{robot} {i}"
+                    );
+                    (h.amplitude * h.frequency).abs()
+                };
+                if l.velocity > 0.0 {
+                    assert!(
+                        rate <= 0.5 * l.velocity * (1.0 + 1e-12),
+                        "{robot} {i}: {rate} against {}",
+                        l.velocity
+                    );
+                }
+            }
+        }
     }
 }
