@@ -520,7 +520,7 @@ impl Design {
         let d = robot.dynamics(&mut ws, &q0, &v0).d.clone();
         let d_diag: Vec<f64> = (0..n).map(|i| d[(i, i)]).collect();
         let min_inertia = 1e-12 * d_diag.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        if let Some(i) = (0..n).find(|&i| !(d_diag[i] > min_inertia)) {
+        if let Some(i) = (0..n).find(|&i| d_diag[i].is_nan() || d_diag[i] <= min_inertia) {
             return Err(StarterError::NoInertia {
                 file,
                 joint: names[i].clone(),
