@@ -112,8 +112,10 @@ fn init_and_run(dir: &TempDir, urdf: &Path, extra: &[&str]) -> (Value, [f64; 2])
             .fold(0.0, f64::max)
     };
     let w = [worst("pbc-payload"), worst("apbc-payload")];
+    let text = fs::read_to_string(&scenario).unwrap();
+    let step = text.lines().find(|l| l.starts_with("step = ")).unwrap_or("step = ?");
     eprintln!(
-        "{}: worst late-window RMS: pbc-payload {:.3e}, apbc-payload {:.3e}; run in {elapsed:.2} s",
+        "{}: worst late-window RMS: pbc-payload {:.3e}, apbc-payload {:.3e}; {step}; run in {elapsed:.2} s",
         urdf.display(),
         w[0],
         w[1]
