@@ -469,3 +469,108 @@ fn robust_adaptation_errors_name_the_key() {
         "{unknown}"
     );
 }
+
+/// The paper's `apbc-disturbed` run with a projection box of ±8 % about the nominal `α`
+/// (`I_1` in [0.1104, 0.1296]), sampled every `sample_period` (0: continuous), with a
+/// record at every step: the box and the records.
+fn projected_run(sample_period: f64) -> (Vec<f64>, Vec<f64>, Scenario) {
+    let mut sc = paper_with("", 2.0).unwrap();
+    let nominal = sc.model.params.alpha();
+    let lower: Vec<f64> = nominal.iter().take(6).map(|a| 0.92 * a).collect();
+    let upper: Vec<f64> = nominal.iter().take(6).map(|a| 1.08 * a).collect();
+    let i = sc.run_index("apbc-disturbed").unwrap();
+    if let AnyController::Apbc(c) = &mut sc.runs[i].controller {
+        c.robust = Some(Robust::Projection {
+            lower: lower.clone(),
+            upper: upper.clone(),
+        });
+    }
+    sc.runs = vec![sc.runs[i].clone()];
+    sc.simulation.sample_period = sample_period;
+    sc.simulation.output_interval = sc.simulation.step;
+    sc.validate("paper.toml").unwrap();
+    (lower, upper, sc)
+}
+
+#[test]
+fn projection_keeps_every_estimate_in_its_box_sampled_and_continuous() {
+    for period in [0.0, 0.001, 0.005] {
+        let (lower, upper, sc) = projected_run(period);
+        // The paper's fixed-size loop.
+        let mut records = Vec::new();
+        let out = sc.simulate(0, &mut |r: &passim::Record| {
+            records.push(r.diagnostics.alpha_hat.unwrap())
+        });
+        assert_eq!(out.status, Status::Completed, "{period}");
+        assert_eq!(records.len(), 2001);
+        let mut touched = [false; 6];
+        for a in &records {
+            for k in 0..6 {
+                assert!(
+                    a[k] >= lower[k] && a[k] <= upper[k],
+                    "period {period}: α̂[{k}] = {} outside [{}, {}]",
+                    a[k],
+                    lower[k],
+                    upper[k]
+                );
+                touched[k] |= a[k] == lower[k] || a[k] == upper[k];
+            }
+        }
+        // The box is tight enough that the estimate reaches a bound (I_1 among them).
+        assert!(touched[4], "period {period}: {touched:?}");
+        // The general loop on the same robot.
+        let plant = sc.plant(&sc.runs[0]);
+        let sim = sc.simulation(0, &plant);
+        let dplant = passim::DynPlant::from_paper(&plant);
+        let dref = passim::DynReference::from_paper(&sc.reference);
+        let dc = passim::DynController::from_paper(&sc.runs[0].controller);
+        let general = passim::DynSimulation {
+            plant: &dplant,
+            nominal: sim.nominal,
+            reference: &dref,
+            controller: &dc,
+            initial: passim::DynInitial::from_paper(&sim.initial),
+            settings: sim.settings,
+        };
+        let mut n = 0;
+        let out = general
+            .run(&mut |r: &passim::DynRecord| {
+                let a = r.alpha_hat.as_ref().unwrap();
+                for k in 0..6 {
+                    assert!(
+                        a[k] >= lower[k] && a[k] <= upper[k],
+                        "general loop, period {period}: α̂[{k}] = {}",
+                        a[k]
+                    );
+                }
+                n += 1;
+            })
+            .unwrap();
+        assert_eq!((out.status, n), (Status::Completed, 2001), "{period}");
+    }
+}
+
+#[test]
+fn a_sampled_controller_clips_its_update_to_the_box() {
+    let (lower, upper, sc) = projected_run(0.001);
+    let robot: MobileManipulator = sc.robot();
+    let dc = passim::DynController::from_paper(&sc.runs[0].controller);
+    let mut c = passim::SampledController::new(&robot, dc, sc.model.params.alpha()).unwrap();
+    // A large, persistent sliding error drives the estimate into its bounds within a few samples.
+    for _ in 0..200 {
+        c.step(
+            &robot,
+            &[0.0, 0.0, 0.3, 0.2],
+            &[0.4, 0.3, 0.2, -0.1],
+            &[-0.01, 0.01, 0.29, 0.21],
+            &[0.0; 4],
+            &[0.0; 4],
+            0.01,
+        );
+        let z = c.state();
+        for k in 0..6 {
+            assert!(z[k] >= lower[k] && z[k] <= upper[k], "α̂[{k}] = {}", z[k]);
+        }
+    }
+    assert!((0..6).any(|k| c.state()[k] == lower[k] || c.state()[k] == upper[k]));
+}

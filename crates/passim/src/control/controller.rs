@@ -68,6 +68,11 @@ pub trait Controller {
     /// The Lyapunov function of the closed loop, given the plant's true `α` and
     /// disturbance (eqs. 24, 31, 43, with `eᵀγ kd1 e`, see `docs/model.md`).
     fn lyapunov(&self, input: &ControlInput<'_>, z: &[f64], plant_alpha: &Alpha, dist: &Vector4) -> Option<f64>;
+    /// Moves the internal state `z` back into its admissible set after an integrator
+    /// step (the box of a `projection` robust adaptation, [`laws::project_estimate`]).
+    /// Does nothing unless overridden.
+    #[inline]
+    fn project(&self, _z: &mut [f64]) {}
 }
 
 fn check(name: &str, values: &[f64], min: f64, strict: bool) -> Result<(), GainError> {
@@ -345,6 +350,12 @@ impl Controller for AdaptivePassivity {
             tau_hat: Some(Vector4::from_column_slice(&z[N_ALPHA..N_ALPHA + 4])),
         }
     }
+    #[inline]
+    fn project(&self, z: &mut [f64]) {
+        if let Some(r) = &self.robust {
+            laws::project_estimate(r, z);
+        }
+    }
     fn lyapunov(&self, u: &ControlInput<'_>, z: &[f64], alpha: &Alpha, dist: &Vector4) -> Option<f64> {
         let base = u.lyapunov_base(&self.gamma, &self.kd1, alpha);
         Some(laws::lyapunov_adaptive(
@@ -464,5 +475,9 @@ impl Controller for AnyController {
     }
     fn lyapunov(&self, input: &ControlInput<'_>, z: &[f64], alpha: &Alpha, dist: &Vector4) -> Option<f64> {
         dispatch!(self, c => c.lyapunov(input, z, alpha, dist))
+    }
+    #[inline]
+    fn project(&self, z: &mut [f64]) {
+        dispatch!(self, c => c.project(z))
     }
 }

@@ -268,6 +268,22 @@ pub fn robust_rates(
     }
 }
 
+/// Keeps the estimate in the box of a `projection` (`robust`; other kinds: nothing):
+/// `α̂ₖ ← min(max(α̂ₖ, lowerₖ), upperₖ)` over the entries the box has, in the controller
+/// state `z = [α̂, τ̂_p]`. The loops apply it to the integrator's state after every step,
+/// so that an update that crosses a bound within one step (a sampled-data update
+/// `α̂ + T·rate` held over the sample, an RK4 step's stages) ends on the bound:
+/// `α̂ₖ₊₁ = Proj(α̂ₖ + h·rate)`. With [`robust_rates`] zeroing the outward rate at the
+/// bound, the estimate then never leaves the box.
+pub fn project_estimate(robust: &crate::Robust, z: &mut [f64]) {
+    if let crate::Robust::Projection { lower, upper } = robust {
+        for k in 0..z.len().min(lower.len()).min(upper.len()) {
+            // max then min (not `clamp`, which panics on an empty box; validation refuses one).
+            z[k] = z[k].max(lower[k]).min(upper[k]);
+        }
+    }
+}
+
 /// Computed torque: `τ = D̂(v̇_d − kd ė − kp e) + F̂ v + N̂` with the nominal `α`.
 #[inline]
 #[allow(clippy::too_many_arguments)]

@@ -88,7 +88,8 @@ where
 
     /// One sample at the measured `eta`, `v` and the reference `eta_d`, `v_d`, `a_d` (each
     /// of `n` entries; checked by the caller): returns the torque, and advances the
-    /// internal state over `dt` with its rate at this sample held (`z += dt ż`).
+    /// internal state over `dt` with its rate at this sample held (`z += dt ż`, then back
+    /// into a projection's box).
     #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
@@ -126,6 +127,8 @@ where
         for (z, zd) in self.z.iter_mut().zip(&self.z_dot) {
             *z += dt * zd;
         }
+        // A projection's box: α̂ₖ₊₁ = Proj(α̂ₖ + dt·rate).
+        self.controller.project(&mut self.z);
         self.tau.as_slice()
     }
 }

@@ -197,6 +197,15 @@ impl DynController {
         }
     }
 
+    /// Moves the internal state `z` back into its admissible set after an integrator
+    /// step: the box of a `projection` robust adaptation ([`laws::project_estimate`]);
+    /// nothing for any other controller.
+    pub fn project(&self, z: &mut [f64]) {
+        if let Self::Apbc { robust: Some(r), .. } = self {
+            laws::project_estimate(r, z);
+        }
+    }
+
     fn adaptation(&self) -> Option<Adaptation<'_>> {
         match self {
             Self::Apbc {
@@ -1044,6 +1053,8 @@ where
                 };
                 return Ok(diverged(t, reason, k));
             }
+            // A projection's box holds the estimate after every step (no-op otherwise).
+            self.controller.project(&mut x.as_mut_slice()[3 + 2 * n..]);
             self.inputs(t_next, wheel_rates, &mut w.sample);
             if let Some(reason) = self.fault(x.as_slice(), &w) {
                 return Ok(diverged(t_next, reason, k + 1));

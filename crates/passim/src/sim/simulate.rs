@@ -750,6 +750,9 @@ impl<'a, C: Controller> Simulation<'a, C> {
                 };
             }
             x = x_new;
+            // A projection's box holds the estimate after every step (no-op otherwise).
+            let nz = self.controller.n_states();
+            self.controller.project(&mut x.as_mut_slice()[CTRL..CTRL + nz]);
         }
         Outcome {
             status: Status::Completed,
