@@ -337,7 +337,11 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions, warni
     });
     drop(csv_files);
     let sim_time = start.elapsed();
-    let summary = output::summary_json(sc, &results);
+    let mut summary = output::summary_json(sc, &results);
+    // The validation's warnings, where there are any (a study without keeps its summary as it was).
+    if let (false, Some(m)) = (warnings.is_empty(), summary.as_object_mut()) {
+        m.insert("warnings".into(), serde_json::json!(warnings));
+    }
     let mut text = serde_json::to_string_pretty(&summary)?;
     text.push('\n');
     dir.write("summary.json", text.as_bytes())?;

@@ -34,11 +34,14 @@ pub struct UrdfRunResult {
     pub windows: Vec<DynWindowStats>,
     /// `∫‖τ‖² dt`.
     pub effort: f64,
+    /// The URDF joint limits the reference or the state crossed.
+    pub limits: Vec<passim::LimitViolation>,
 }
 
 struct Collect<'a> {
     records: Vec<DynRecord>,
     metrics: &'a mut DynMetricsObserver,
+    joint_limits: &'a mut passim::JointLimitObserver,
 }
 
 impl DynObserver for Collect<'_> {
@@ -47,6 +50,7 @@ impl DynObserver for Collect<'_> {
     }
     fn observe_step(&mut self, p: &DynStepPoint<'_>) {
         self.metrics.observe_step(p);
+        self.joint_limits.observe_point(p);
     }
 }
 
@@ -54,10 +58,12 @@ impl DynObserver for Collect<'_> {
 pub fn run_one(sc: &UrdfScenario, index: usize) -> Result<UrdfRunResult> {
     let spec = &sc.file.runs[index];
     let mut metrics = DynMetricsObserver::new(&sc.file.metrics.windows, sc.robot.n());
+    let mut joint_limits = passim::JointLimitObserver::new(sc.robot.coordinates(), sc.robot.limits());
     let sim = &sc.file.simulation;
     let mut obs = Collect {
         records: Vec::with_capacity((sim.horizon / sim.output_interval) as usize + 1),
         metrics: &mut metrics,
+        joint_limits: &mut joint_limits,
     };
     let outcome = sc
         .simulate(index, &mut obs)
@@ -71,6 +77,7 @@ pub fn run_one(sc: &UrdfScenario, index: usize) -> Result<UrdfRunResult> {
         records: obs.records,
         windows: metrics.stats(),
         effort: metrics.effort(),
+        limits: joint_limits.violations(),
     })
 }
 
@@ -189,6 +196,7 @@ pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
                 "effort": finite_or_null(r.effort),
                 "peak_torque": per(&peak_torques(r, names.len())),
                 "windows": Value::Object(windows),
+                "warnings": serde_json::to_value(&r.limits).unwrap_or(Value::Null),
             })
         })
         .collect();
@@ -513,6 +521,7 @@ pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[Str
             }
         );
     }
+    joint_limits_markdown(&mut s, sc, runs);
     realism_markdown(&mut s, sc, runs);
     if !figures.is_empty() {
         let _ = writeln!(s, "\n## Figures\n");
@@ -521,6 +530,64 @@ pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[Str
         }
     }
     s
+}
+
+/// Whether coordinate `name` of `sc`'s robot is a prismatic joint (its limits in m).
+fn prismatic(sc: &UrdfScenario, name: &str) -> bool {
+    sc.robot
+        .multibody
+        .bodies
+        .iter()
+        .any(|b| b.joint == name && b.kind == passim::tree::JointKind::Prismatic)
+}
+
+/// One line per joint limit run `r` crossed: `run apbc-payload: arm_1_joint reference above
+/// its upper limit 2.749 rad for 3.20 s (max 2.9 rad)`.
+pub fn limit_warnings(sc: &UrdfScenario, r: &UrdfRunResult) -> Vec<String> {
+    r.limits
+        .iter()
+        .map(|v| format!("run {}: {}", r.name, v.text(prismatic(sc, &v.joint))))
+        .collect()
+}
+
+/// The report's section on the URDF joint limits: every limit a run's reference or state
+/// crossed, or that none did.
+fn joint_limits_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResult]) {
+    let _ = writeln!(
+        s,
+        "\n## Joint limits\n\nThe URDF's position limits (`lower`, `upper`; continuous joints have none) and velocity \
+         limits against each run's reference and simulated state, at every integration step; time outside by the \
+         trapezoidal rule on the step points.{}\n",
+        if sc.stops.is_some() {
+            " The joints have stops at their position limits (`[limits] enforce = true`)."
+        } else {
+            ""
+        }
+    );
+    if runs.iter().all(|r| r.limits.is_empty()) {
+        let _ = writeln!(s, "Every reference and state stayed within its joint's limits.");
+        return;
+    }
+    let _ = writeln!(s, "| run | joint | what | limit | value | extreme | time outside [s] |");
+    let _ = writeln!(s, "|---|---|---|---|---:|---:|---:|");
+    for r in runs {
+        for v in &r.limits {
+            let what = match v.what {
+                passim::LimitedQuantity::Reference => "reference",
+                _ => "state",
+            };
+            let limit = match v.limit {
+                passim::LimitKind::Lower => "lower",
+                passim::LimitKind::Upper => "upper",
+                _ => "velocity",
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {what} | {limit} | {} | {:.4} | {:.3} |",
+                r.name, v.joint, v.value, v.extreme, v.time
+            );
+        }
+    }
 }
 
 /// Runs the URDF study `sc` (file text `source`) into `out`.
@@ -557,6 +624,11 @@ pub fn run_study(sc: &UrdfScenario, source: &str, out: &Path, args: &StudyOption
             })
             .collect::<Result<_>>()
     })?;
+    for r in &results {
+        for w in limit_warnings(sc, r) {
+            eprintln!("warning: {w}");
+        }
+    }
     for r in &results {
         dir.write(&format!("{}.csv", r.name), &csv_bytes(sc, r)?)?;
     }

@@ -577,3 +577,136 @@ fn a_urdf_study_runs_with_dopri5() {
     let csv = fs::read_to_string(out.join("apbc-payload.csv")).unwrap();
     assert_eq!(csv.lines().count(), 22, "a header and 21 rows at the output times");
 }
+
+/// `arm_1_joint`'s reference (and initial position) at 2.9 rad, above its URDF upper limit
+/// of 2.749 rad.
+fn arm_1_at(t: &mut toml::Table, position: f64) {
+    t["reference"]["joints"]["arm_1_joint"] = value(&format!("{{ offset = {position} }}"));
+    t["initial"]["eta"]["arm_1_joint"] = position.into();
+}
+
+#[test]
+fn a_reference_beyond_a_joint_limit_is_reported_by_joint_on_stderr_in_the_summary_and_the_report() {
+    let dir = TempDir::new("tiago", "limits");
+    let (o, out) = run(&dir, &short_tiago(0.4, 0.2, |t| arm_1_at(t, 2.9)));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "stderr: {stderr}");
+    let summary: Value = serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let report = fs::read_to_string(out.join("report.md")).unwrap();
+    for run in summary["runs"].as_array().unwrap() {
+        let name = run["name"].as_str().unwrap();
+        // On stderr: every run's reference sat above the limit for the whole 0.4 s.
+        let line = format!(
+            "warning: run {name}: arm_1_joint reference above its upper limit 2.749 rad for 0.40 s (max 2.9 rad)"
+        );
+        assert!(stderr.lines().any(|l| l == line), "{line} not in {stderr}");
+        // In the summary, structured.
+        let entry = run["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|w| w["joint"] == "arm_1_joint" && w["what"] == "reference")
+            .unwrap_or_else(|| panic!("{name}: {}", run["warnings"]));
+        assert_eq!(entry["limit"], "upper");
+        assert_eq!(entry["limit_value"], 2.749);
+        assert_eq!(entry["extreme"], 2.9);
+        let time = entry["time_outside"].as_f64().unwrap();
+        assert!((time - 0.4).abs() < 1e-9, "{name}: {time}");
+        // In the report, a row.
+        let row = format!("| {name} | arm_1_joint | reference | upper | 2.749 | 2.9000 | 0.400 |");
+        assert!(report.contains(&row), "{row} not in the report:\n{report}");
+    }
+    assert!(report.contains("## Joint limits"), "{report}");
+}
+
+#[test]
+fn the_shipped_tiago_references_stay_within_their_joint_limits() {
+    let dir = TempDir::new("tiago", "limits-shipped");
+    let (o, out) = run(&dir, &short_tiago(0.4, 0.2, |_| {}));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "stderr: {stderr}");
+    assert!(!stderr.contains(" reference "), "{stderr}");
+    let summary: Value = serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for run in summary["runs"].as_array().unwrap() {
+        for w in run["warnings"].as_array().unwrap() {
+            assert_eq!(w["what"], "state", "{w}");
+            // What the state did is on stderr too, line by line.
+            let line = format!("warning: run {}: {} state", run["name"].as_str().unwrap(), w["joint"].as_str().unwrap());
+            assert!(stderr.contains(&line), "{line}: {stderr}");
+        }
+    }
+    // No gain, stop or friction is stiff for the step.
+    assert!(summary["warnings"].as_array().unwrap().is_empty(), "{}", summary["warnings"]);
+}
+
+#[test]
+fn bad_limits_sections_get_one_line_naming_file_key_joint_and_range() {
+    let dir = TempDir::new("tiago", "bad-limits");
+    let cases: Vec<(&str, Edit, Vec<&str>)> = vec![
+        (
+            "a negative stop stiffness",
+            Box::new(|t| {
+                t.insert("limits".into(), value("{ enforce = true, stiffness = -1.0 }"));
+            }),
+            vec![
+                "tiago-short.toml",
+                "`limits.stiffness.wheel_right_joint`",
+                "-1",
+                "a finite number > 0 (N·m/rad or N/m)",
+            ],
+        ),
+        (
+            "a zero stop stiffness by joint",
+            Box::new(|t| {
+                t.insert("limits".into(), value("{ stiffness = { \"*\" = 1e4, arm_2_joint = 0.0 } }"));
+            }),
+            vec!["`limits.stiffness.arm_2_joint`", "a finite number > 0"],
+        ),
+        (
+            "a negative stop damping by joint",
+            Box::new(|t| {
+                t.insert("limits".into(), value("{ enforce = true, damping = { \"*\" = 1.0, arm_1_joint = -2.0 } }"));
+            }),
+            vec!["`limits.damping.arm_1_joint`", "-2", "a finite number >= 0 (N·m·s/rad or N·s/m)"],
+        ),
+        (
+            "an infinite stop damping",
+            Box::new(|t| {
+                t.insert("limits".into(), value("{ damping = inf }"));
+            }),
+            vec!["`limits.damping.wheel_right_joint`", "inf", ">= 0"],
+        ),
+        (
+            "a stop stiffness of an unknown joint",
+            Box::new(|t| {
+                t.insert("limits".into(), value("{ stiffness = { wrist = 1.0 } }"));
+            }),
+            vec!["`limits.stiffness.wrist`", "one of wheel_right_joint"],
+        ),
+        (
+            "a stiffness list of the wrong length",
+            Box::new(|t| {
+                t.insert("limits".into(), value("{ stiffness = [1.0, 2.0] }"));
+            }),
+            vec!["limits.stiffness", "2 entries", "12"],
+        ),
+        (
+            "an unknown key under [limits]",
+            Box::new(|t| {
+                t.insert("limits".into(), value("{ enforce = true, hardness = 3.0 }"));
+            }),
+            vec!["tiago-short.toml", "hardness", "enforce", "stiffness", "damping"],
+        ),
+        (
+            "enforce not a boolean",
+            Box::new(|t| {
+                t.insert("limits".into(), value("{ enforce = \"yes\" }"));
+            }),
+            vec!["tiago-short.toml", "enforce", "bool"],
+        ),
+    ];
+    for (what, edit, expected) in cases {
+        let (o, _) = run(&dir, &short_tiago(0.4, 0.2, edit));
+        assert_one_error_line(what, &o, &expected);
+    }
+}

@@ -12,4 +12,5 @@ pub(crate) mod reference;
 pub(crate) mod sensors;
 pub(crate) mod signal;
 pub(crate) mod simulate;
+pub(crate) mod stops;
 pub(crate) mod time_inputs;

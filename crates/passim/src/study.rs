@@ -2,13 +2,16 @@
 //! (metrics, settling times, the CSV table).
 
 pub(crate) mod drift;
+pub(crate) mod joint_limits;
 pub(crate) mod metrics;
 pub(crate) mod realism;
 pub(crate) mod scenario;
 pub(crate) mod settling;
 pub(crate) mod sweep;
+pub(crate) mod stiffness;
 pub(crate) mod sweep_run;
 pub mod table;
+pub(crate) mod urdf_limits;
 pub(crate) mod urdf_realism;
 pub(crate) mod urdf_scenario;
 pub(crate) mod urdf_sweep;

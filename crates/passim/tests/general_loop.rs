@@ -167,6 +167,7 @@ fn paper_rigid_urdf_follows_the_rigid_model_through_its_scenario() {
             actuators: None,
             friction: None,
             sensors: None,
+            stops: None,
         };
         let mut controller = DynController::from_paper(&sc.runs[i].controller);
         if let DynController::Apbc { gamma_alpha, .. } = &mut controller {

@@ -163,6 +163,12 @@ fn run_allocations_with(
             delay_samples: 2,
             velocity_filter: Some(0.01),
         }),
+        stops: realism.then(|| passim::JointStops {
+            lower: robot.limits().iter().map(|l| l.lower).collect(),
+            upper: robot.limits().iter().map(|l| l.upper).collect(),
+            stiffness: vec![1e3; n],
+            damping: vec![1.0; n],
+        }),
     };
     let reference = DynReference {
         base: BaseReference {

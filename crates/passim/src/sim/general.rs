@@ -358,6 +358,9 @@ where
     /// What the controller measures, if not the true state (sampled-data control only;
     /// see [`crate::Sensors`]).
     pub sensors: Option<crate::Sensors>,
+    /// Stops at the joints' position limits, unknown to the controller, if applied (see
+    /// [`crate::JointStops`]).
+    pub stops: Option<crate::JointStops>,
 }
 
 impl DynPlant<crate::MobileManipulator> {
@@ -379,6 +382,8 @@ impl DynPlant<crate::MobileManipulator> {
             actuators: p.actuators.clone(),
             friction: p.friction.clone(),
             sensors: p.sensors.clone(),
+            // The paper's models have no joint limits.
+            stops: None,
         }
     }
 }
@@ -506,6 +511,14 @@ pub struct DynStepPoint<'a> {
     pub error: &'a [f64],
     /// `∫₀ᵗ ‖τ‖² dt`.
     pub effort: f64,
+    /// `η`.
+    pub eta: &'a [f64],
+    /// `v`.
+    pub v: &'a [f64],
+    /// `η_d`.
+    pub eta_d: &'a [f64],
+    /// `v_d`.
+    pub v_d: &'a [f64],
 }
 
 /// Receives the records of a general-loop run, in time order.
@@ -801,6 +814,12 @@ where
             length("friction.coulomb", f.coulomb.len(), n)?;
             length("friction.smoothing", f.smoothing.len(), n)?;
         }
+        if let Some(s) = &self.plant.stops {
+            length("limits.lower", s.lower.len(), n)?;
+            length("limits.upper", s.upper.len(), n)?;
+            length("limits.stiffness", s.stiffness.len(), n)?;
+            length("limits.damping", s.damping.len(), n)?;
+        }
         if let Some(s) = &self.plant.sensors {
             length("sensors.noise_eta", s.noise_eta.len(), n)?;
             length("sensors.noise_v", s.noise_v.len(), n)?;
@@ -837,6 +856,12 @@ where
         if let Some(f) = &self.plant.friction {
             for k in 0..n {
                 w.total[k] -= f.torque(k, w.v[k]);
+            }
+        }
+        // The joint stops, unknown to the controller too.
+        if let Some(s) = &self.plant.stops {
+            for k in 0..n {
+                w.total[k] += s.torque(k, w.eta[k], w.v[k]);
             }
         }
         // Stage 3: the plant's derivative.
@@ -1029,6 +1054,10 @@ where
                 t,
                 error: &w.error,
                 effort: x[2 + 2 * self.n()],
+                eta: &x.as_slice()[2..2 + n],
+                v: &x.as_slice()[2 + n..2 + 2 * n],
+                eta_d: w.sample.eta_d.as_slice(),
+                v_d: w.sample.v_d.as_slice(),
             });
             if k % out_every == 0 {
                 self.fill_record(t, x.as_slice(), held, &mut w);

@@ -1250,23 +1250,45 @@ impl Scenario {
 
     /// What is valid but suspect, one line each (`file` names the scenario): a
     /// `[friction]` law some run applies that is too steep for RK4 at `simulation.step`
-    /// ([`crate::stiff_friction`], with `D` at the initial state and the plant's `α`).
+    /// ([`crate::stiff_friction`]), and a run whose gains are too stiff for the step or the
+    /// sample period ([`crate::stiff_gain_warnings`]), each with `D` at the initial state
+    /// and the plant's `α`. Nothing with the adaptive integrator (it picks its own step).
     pub fn warnings(&self, file: &str) -> Vec<String> {
-        let Some(run) = self.runs.iter().find(|r| r.friction) else {
-            return Vec::new();
-        };
-        if self.simulation.integrator != IntegratorName::Rk4 {
+        if self.simulation.integrator != IntegratorName::Rk4 || self.runs.is_empty() {
             return Vec::new();
         }
-        let plant = self.plant(run);
-        let Some(friction) = &plant.friction else {
-            return Vec::new();
-        };
         let i = self.initial_state();
         let eta = [i.wheels[0], i.wheels[1], i.q[3], i.q[4]];
-        let d = crate::study::urdf_realism::inertia_at(&plant.robot, &[i.q[0], i.q[1], i.q[2]], &eta, &plant.alpha);
         let names: Vec<String> = ["θr", "θl", "θ1", "θ2"].map(String::from).to_vec();
-        crate::study::urdf_realism::stiff_friction_warnings(friction, &d, self.simulation.step, &names, file)
+        let inertia = |plant: &Plant| {
+            crate::study::urdf_realism::inertia_at(&plant.robot, &[i.q[0], i.q[1], i.q[2]], &eta, &plant.alpha)
+        };
+        let mut out = Vec::new();
+        if let Some(run) = self.runs.iter().find(|r| r.friction) {
+            let plant = self.plant(run);
+            if let Some(friction) = &plant.friction {
+                out.extend(crate::study::urdf_realism::stiff_friction_warnings(
+                    friction,
+                    &inertia(&plant),
+                    self.simulation.step,
+                    &names,
+                    file,
+                ));
+            }
+        }
+        // The plant without its perturbation at t = 0: the same `D` for every run.
+        let d = inertia(&self.plant(&self.runs[0]));
+        for run in &self.runs {
+            out.extend(crate::stiff_gain_warnings(
+                &run.name,
+                &crate::DynController::from_paper(&run.controller),
+                &d,
+                (self.simulation.step, self.simulation.sample_period),
+                &names,
+                file,
+            ));
+        }
+        out
     }
 }
 

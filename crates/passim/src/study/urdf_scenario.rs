@@ -381,6 +381,9 @@ pub struct UrdfScenarioFile {
     /// What the controllers measure.
     #[serde(default)]
     pub sensors: crate::UrdfSensorSection,
+    /// The URDF's joint limits as stops in the plant.
+    #[serde(default, skip_serializing_if = "crate::UrdfLimitsSection::is_default")]
+    pub limits: crate::UrdfLimitsSection,
     /// Integration and output.
     pub simulation: SimulationSection,
     /// Metric windows.
@@ -426,7 +429,10 @@ pub struct UrdfScenario {
     pub friction: Option<crate::Friction>,
     /// The sensors by coordinate (`None` where no run uses them).
     pub sensors: Option<crate::Sensors>,
-    /// What is valid but suspect (a friction law too stiff for the step), one line each.
+    /// The joint stops of every run's plant (`None` unless `[limits] enforce = true`).
+    pub stops: Option<crate::JointStops>,
+    /// What is valid but suspect (a friction law, a joint stop or a run's gains too stiff
+    /// for the step), one line each.
     pub warnings: Vec<String>,
 }
 
@@ -734,7 +740,24 @@ impl UrdfScenario {
                 ));
             }
         }
-        let (realism, warnings) = resolve_realism(&file, &robot, &names, &plant_alpha, &initial, source)?;
+        let (realism, mut warnings) = resolve_realism(&file, &robot, &names, &plant_alpha, &initial, source)?;
+        let stops = file.limits.validate(&names, robot.limits(), source)?;
+        let d = crate::study::urdf_realism::inertia_at(&robot, &initial.base, &initial.eta, &plant_alpha);
+        // The adaptive integrator picks its own step: nothing to check it against.
+        let rk4 = sim.integrator == IntegratorName::Rk4;
+        if let Some(s) = stops.as_ref().filter(|_| rk4) {
+            warnings.extend(crate::study::urdf_limits::stiff_stop_warnings(s, &d, sim.step, &names, source));
+        }
+        for (run, c) in file.runs.iter().zip(&controllers).filter(|_| rk4) {
+            warnings.extend(crate::stiff_gain_warnings(
+                &run.name,
+                c,
+                &d,
+                (sim.step, sim.sample_period),
+                &names,
+                source,
+            ));
+        }
         Ok(Self {
             file,
             source: source.to_string(),
@@ -748,6 +771,7 @@ impl UrdfScenario {
             actuators: realism.actuators,
             friction: realism.friction,
             sensors: realism.sensors,
+            stops,
             warnings,
         })
     }
@@ -768,6 +792,7 @@ impl UrdfScenario {
             actuators: self.actuators.clone().filter(|_| run.actuators),
             friction: self.friction.clone().filter(|_| run.friction),
             sensors: self.sensors.clone().filter(|_| run.sensors),
+            stops: self.stops.clone(),
         }
     }
 

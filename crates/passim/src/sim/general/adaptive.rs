@@ -72,10 +72,15 @@ where
             return false;
         }
         sim.step_error(x, &mut self.work);
+        let n = sim.n();
         self.observer.observe_step(&DynStepPoint {
             t,
             error: &self.work.error,
-            effort: x[2 + 2 * sim.n()],
+            effort: x[2 + 2 * n],
+            eta: &x[2..2 + n],
+            v: &x[2 + n..2 + 2 * n],
+            eta_d: self.work.sample.eta_d.as_slice(),
+            v_d: self.work.sample.v_d.as_slice(),
         });
         true
     }
