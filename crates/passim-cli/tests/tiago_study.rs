@@ -608,12 +608,12 @@ fn a_reference_beyond_a_joint_limit_is_reported_by_joint_on_stderr_in_the_summar
             .find(|w| w["joint"] == "arm_1_joint" && w["what"] == "reference")
             .unwrap_or_else(|| panic!("{name}: {}", run["warnings"]));
         assert_eq!(entry["limit"], "upper");
-        assert_eq!(entry["limit_value"], 2.749);
+        assert_eq!(entry["limit_value"], 2.74889357189);
         assert_eq!(entry["extreme"], 2.9);
         let time = entry["time_outside"].as_f64().unwrap();
         assert!((time - 0.4).abs() < 1e-9, "{name}: {time}");
         // In the report, a row.
-        let row = format!("| {name} | arm_1_joint | reference | upper | 2.749 | 2.9000 | 0.400 |");
+        let row = format!("| {name} | arm_1_joint | reference | upper | 2.74889357189 | 2.9000 | 0.400 |");
         assert!(report.contains(&row), "{row} not in the report:\n{report}");
     }
     assert!(report.contains("## Joint limits"), "{report}");
@@ -631,12 +631,20 @@ fn the_shipped_tiago_references_stay_within_their_joint_limits() {
         for w in run["warnings"].as_array().unwrap() {
             assert_eq!(w["what"], "state", "{w}");
             // What the state did is on stderr too, line by line.
-            let line = format!("warning: run {}: {} state", run["name"].as_str().unwrap(), w["joint"].as_str().unwrap());
+            let line = format!(
+                "warning: run {}: {} state",
+                run["name"].as_str().unwrap(),
+                w["joint"].as_str().unwrap()
+            );
             assert!(stderr.contains(&line), "{line}: {stderr}");
         }
     }
     // No gain, stop or friction is stiff for the step.
-    assert!(summary["warnings"].as_array().unwrap().is_empty(), "{}", summary["warnings"]);
+    assert!(
+        summary["warnings"].as_array().unwrap().is_empty(),
+        "{}",
+        summary["warnings"]
+    );
 }
 
 #[test]
@@ -658,16 +666,26 @@ fn bad_limits_sections_get_one_line_naming_file_key_joint_and_range() {
         (
             "a zero stop stiffness by joint",
             Box::new(|t| {
-                t.insert("limits".into(), value("{ stiffness = { \"*\" = 1e4, arm_2_joint = 0.0 } }"));
+                t.insert(
+                    "limits".into(),
+                    value("{ stiffness = { \"*\" = 1e4, arm_2_joint = 0.0 } }"),
+                );
             }),
             vec!["`limits.stiffness.arm_2_joint`", "a finite number > 0"],
         ),
         (
             "a negative stop damping by joint",
             Box::new(|t| {
-                t.insert("limits".into(), value("{ enforce = true, damping = { \"*\" = 1.0, arm_1_joint = -2.0 } }"));
+                t.insert(
+                    "limits".into(),
+                    value("{ enforce = true, damping = { \"*\" = 1.0, arm_1_joint = -2.0 } }"),
+                );
             }),
-            vec!["`limits.damping.arm_1_joint`", "-2", "a finite number >= 0 (N·m·s/rad or N·s/m)"],
+            vec![
+                "`limits.damping.arm_1_joint`",
+                "-2",
+                "a finite number >= 0 (N·m·s/rad or N·s/m)",
+            ],
         ),
         (
             "an infinite stop damping",

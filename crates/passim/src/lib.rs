@@ -116,15 +116,13 @@ pub use sim::inputs::{ParameterPerturbation, TorqueDisturbance};
 pub use sim::reference::{BaseReference, Reference, ReferenceSample};
 pub use sim::sensors::{quantize, standard_normal, SensorState, Sensors};
 pub use sim::signal::{Harmonic, Signal, Wave};
-pub use sim::stops::JointStops;
 pub use sim::simulate::{
     Bounded, DivergenceReason, InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings,
     State, Status, StepPoint, STATE_DIM,
 };
+pub use sim::stops::JointStops;
 pub use study::drift::DriftObserver;
 pub use study::joint_limits::{JointLimitObserver, LimitKind, LimitViolation, LimitedQuantity};
-pub use study::stiffness::{closed_loop_modes, stiff_gain_warnings, StiffMode, HELD_REAL_STABILITY_BOUND};
-pub use study::urdf_limits::{UrdfLimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
 pub use study::metrics::{DynMetricsObserver, DynWindowStats, MetricsObserver, Window, WindowStats};
 pub use study::realism::{ActuatorSection, EffortLimits, FrictionSection, LimitSource, SensorSection};
 pub use study::scenario::{
@@ -132,8 +130,10 @@ pub use study::scenario::{
     RunSpec, Scenario, ScenarioError, SimulationSection, FIGURE_EXTENSIONS,
 };
 pub use study::settling::{Settling, SettlingObserver};
+pub use study::stiffness::{closed_loop_modes, stiff_gain_warnings, StiffMode, HELD_REAL_STABILITY_BOUND};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};
+pub use study::urdf_limits::{UrdfLimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
 pub use study::urdf_realism::{
     stiff_friction, UrdfActuatorSection, UrdfEntry, UrdfFrictionSection, UrdfRobust, UrdfSensorSection, UrdfValues,
     RK4_REAL_STABILITY_BOUND,

@@ -84,15 +84,15 @@ impl LimitViolation {
         format!(
             "{} {what} {side} {} {unit} for {:.2} s ({extreme} {} {unit})",
             self.joint,
-            self.value,
+            short(self.value),
             self.time,
-            crate::study::joint_limits::short(self.extreme)
+            short(self.extreme)
         )
     }
 }
 
-/// A number to 4 significant digits without trailing zeros (2.9, 2.751, 0.0123).
-pub(crate) fn short(v: f64) -> String {
+/// A number to 4 significant digits without trailing zeros (2.9, 2.749, 0.0123).
+fn short(v: f64) -> String {
     if !v.is_finite() || v == 0.0 {
         return v.to_string();
     }

@@ -49,18 +49,18 @@ pub struct StiffMode {
 fn largest(d: &DMatrix<f64>, k: &[f64]) -> Option<(f64, usize)> {
     let inv = d.clone().cholesky()?.inverse();
     let n = d.nrows();
-    let sq: Vec<f64> = (0..n).map(|i| k.get(i).copied().unwrap_or(0.0).max(0.0).sqrt()).collect();
+    let sq: Vec<f64> = (0..n)
+        .map(|i| k.get(i).copied().unwrap_or(0.0).max(0.0).sqrt())
+        .collect();
     let m = DMatrix::from_fn(n, n, |i, j| sq[i] * inv[(i, j)] * sq[j]);
     let eig = SymmetricEigen::new(m);
-    let (idx, &lambda) = eig
-        .eigenvalues
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.total_cmp(b.1))?;
+    let (idx, &lambda) = eig.eigenvalues.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
     // The eigenvector of D⁻¹K is K^-½ times that of the symmetric form; K^½ D⁻¹ K^½ u = λ u
     // gives x = D⁻¹ K^½ u, whose largest entry names the coordinate.
     let u = eig.eigenvectors.column(idx);
-    let x: Vec<f64> = (0..n).map(|i| (0..n).map(|j| inv[(i, j)] * sq[j] * u[j]).sum()).collect();
+    let x: Vec<f64> = (0..n)
+        .map(|i| (0..n).map(|j| inv[(i, j)] * sq[j] * u[j]).sum())
+        .collect();
     let coordinate = (0..n).max_by(|&a, &b| x[a].abs().total_cmp(&x[b].abs())).unwrap_or(0);
     Some((lambda, coordinate))
 }

@@ -12,7 +12,7 @@ use crate::{JointLimits, JointStops, ScenarioError};
 /// Default stop stiffness (N·m/rad or N/m).
 pub const DEFAULT_STOP_STIFFNESS: f64 = 1.0e4;
 /// Default stop damping (N·m·s/rad or N·s/m).
-pub const DEFAULT_STOP_DAMPING: f64 = 1.0;
+pub const DEFAULT_STOP_DAMPING: f64 = 0.01;
 
 /// `[limits]` of a URDF scenario. The limits are always monitored (reported by joint);
 /// `enforce = true` adds a stop at each end of every joint's position range in every

@@ -746,7 +746,9 @@ impl UrdfScenario {
         // The adaptive integrator picks its own step: nothing to check it against.
         let rk4 = sim.integrator == IntegratorName::Rk4;
         if let Some(s) = stops.as_ref().filter(|_| rk4) {
-            warnings.extend(crate::study::urdf_limits::stiff_stop_warnings(s, &d, sim.step, &names, source));
+            warnings.extend(crate::study::urdf_limits::stiff_stop_warnings(
+                s, &d, sim.step, &names, source,
+            ));
         }
         for (run, c) in file.runs.iter().zip(&controllers).filter(|_| rk4) {
             warnings.extend(crate::stiff_gain_warnings(
