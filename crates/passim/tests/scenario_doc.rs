@@ -891,6 +891,10 @@ noise_v = 0.01
 counts_per_rev = 4096
 delay_samples = 1
 velocity_filter = 0.002
+[limits]
+enforce = true
+stiffness = { "*" = 1.0e4, arm_5_joint = 100.0, arm_6_joint = 100.0, arm_7_joint = 100.0 }
+damping = 0.01
 "#
     .parse()
     .unwrap();
@@ -974,6 +978,7 @@ fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
         (vec![k("actuators")], "actuators", None),
         (vec![k("friction")], "friction", None),
         (vec![k("sensors")], "sensors", None),
+        (vec![k("limits")], "limits", None),
         (
             vec![k("run"), Seg::Index(8), k("controller"), k("robust")],
             "run[].controller.robust",
