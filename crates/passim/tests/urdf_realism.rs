@@ -88,7 +88,7 @@ fn paper_rigid_urdf_with_actuators_friction_and_sensors_follows_the_rigid_model(
             actuators: plant.actuators.clone(),
             friction: plant.friction.clone(),
             sensors: plant.sensors.clone(),
-            stops: plant.stops.clone(),
+            stops: None,
         };
         assert!(general_plant.actuators.is_some() && general_plant.friction.is_some());
         assert!(general_plant.sensors.is_some());
