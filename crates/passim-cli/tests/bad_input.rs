@@ -78,6 +78,8 @@ const SCENARIOS: &[(&str, &[&str])] = &[
         &["`simulation.horizn`", "unknown field", "`horizon`"],
     ),
     ("unknown-key-top.toml", &["`version`", "unknown field"]),
+    // the paper's models have no joint limits: no [limits] (a URDF scenario's table)
+    ("limits-paper-model.toml", &["`limits`", "unknown field"]),
     (
         "unknown-key-run.toml",
         &["`run[3].foo`", "unknown field", "`controller`"],
