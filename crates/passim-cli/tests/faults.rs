@@ -194,3 +194,54 @@ fn the_library_reports_a_negative_mass_as_a_singular_inertia_matrix() {
     let last = records.last().unwrap();
     assert!(last.alpha[0] < 0.0, "m_p = {}", last.alpha[0]);
 }
+
+/// A paper run whose damping is 1000 times too large for the 1 ms step: the validation's
+/// stiffness warning names it on stderr, in `summary.json` and in `report.md`, before the
+/// run diverges.
+#[test]
+fn gains_too_stiff_for_the_step_are_a_warning_before_the_run() {
+    let dir = TempDir::new("faults", "stiff");
+    let mut sc = short_paper_scenario(0.5, 0.25);
+    sc.report = None;
+    sc.figures.clear();
+    let i = sc.run_index("pbc-nominal").unwrap();
+    let mut stiff = sc.runs[i].clone();
+    if let AnyController::Pbc(c) = &mut stiff.controller {
+        c.kd1 = c.kd1.map(|k| 1000.0 * k);
+    }
+    stiff.name = "pbc-stiff".into();
+    sc.runs = vec![sc.runs[i].clone(), stiff];
+    let file = dir.path().join("stiff.toml");
+    fs::write(&file, toml::to_string(&sc).unwrap()).unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(BIN)
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--no-plots",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let warnings: Vec<&str> = stderr.lines().filter(|l| l.starts_with("warning: ")).collect();
+    assert!(!warnings.is_empty(), "{stderr}");
+    for w in &warnings {
+        assert!(
+            w.contains("run `pbc-stiff`: gain `kd1` is stiff for the step") && w.contains("> 2.785"),
+            "{w}"
+        );
+    }
+    let summary: Value = serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["warnings"].as_array().unwrap().len(), warnings.len());
+    let report = fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("## Warnings") && report.contains("run `pbc-stiff`"),
+        "{report}"
+    );
+    let runs = summary["runs"].as_array().unwrap();
+    assert_eq!(runs[0]["status"], "completed");
+    assert_eq!(runs[1]["status"], "diverged", "{}", runs[1]);
+    assert_eq!(o.status.code(), Some(3));
+}
