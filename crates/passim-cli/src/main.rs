@@ -14,6 +14,7 @@ mod sweep;
 mod urdf_plots;
 mod urdf_study;
 mod urdf_sweep;
+mod view;
 
 use std::fs;
 use std::io::Write;
@@ -150,6 +151,8 @@ enum Command {
     Merge(sweep::MergeArgs),
     /// Write an animated GIF of one run of a study: top view of the base's path and a 3-D view of the robot.
     Animate(animate::AnimateArgs),
+    /// Write an interactive 3-D replay of a study's runs: one HTML page that opens offline (docs/view.md).
+    View(view::ViewArgs),
 }
 
 /// One line for an argument error of clap: its first line, with the names of the
@@ -267,6 +270,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Sweep(args) => sweep::run_sweep(&args).map(|()| ExitCode::SUCCESS),
         Command::Merge(args) => sweep::run_merge(&args).map(|()| ExitCode::SUCCESS),
         Command::Animate(args) => animate::run_animate(&args).map(|()| ExitCode::SUCCESS),
+        Command::View(args) => view::run_view(&args).map(|()| ExitCode::SUCCESS),
     }
 }
 
