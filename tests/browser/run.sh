@@ -31,7 +31,7 @@ fi
 work=$(mktemp -d /tmp/passim-view-browser.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 # TIAGo: two runs of its study (the payload from t = 10 s in one), 21 s, so that #t=20 exists.
-sed -e 's/^horizon = 30.0/horizon = 21.0/' -e 's|^urdf = "../robots/|urdf = "'"$repo"'/robots/|' \
+sed -e 's/^horizon = 30.0/horizon = 21.0/' -e 's/end = 30.0, closed/end = 21.0, closed/' -e 's|^urdf = "../robots/|urdf = "'"$repo"'/robots/|' \
     "$repo/scenarios/tiago.toml" >"$work/tiago.toml"
 grep -q '^horizon = 21.0' "$work/tiago.toml" || { echo "run.sh: scenarios/tiago.toml has no 'horizon = 30.0' line" >&2; exit 1; }
 "$passim" run "$work/tiago.toml" --out "$work/tiago" --no-plots >/dev/null 2>"$work/tiago.log" ||

@@ -5,7 +5,7 @@
 //
 //   node view_test.mjs [--screenshot FILE] PAGE.html...
 //
-// (the screenshot is of the first page at #t=12). Prints one line per check and
+// (the screenshot is of the first page at #t=12&layout=side). Prints one line per check and
 // "N passed, N failed"; exits 1 when a check failed.
 import { chromium } from 'playwright-core';
 import { pathToFileURL } from 'node:url';
@@ -106,7 +106,7 @@ try {
     check(`${name}: the slider moves the robot`, frame0 === 0 && slid > 200, `frame ${frame0}, ${slid} pixels differ`);
 
     if (k === 0 && screenshot) {
-      await page.goto(`${url}#t=12`);
+      await page.goto(`${url}#t=12&layout=side`);
       await page.reload();
       await page.waitForFunction(() => window.passimView && window.passimView.ready, null, { timeout: 60000 });
       await grab(page);

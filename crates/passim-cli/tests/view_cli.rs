@@ -213,7 +213,7 @@ fn a_tiago_study_is_drawn_from_its_urdf_with_the_forward_kinematics_of_its_runs(
     let out = passim(&["view", s(&dir)]);
     assert_ok(&out);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("0 of 25 mesh references found"), "{err}");
+    assert!(err.contains("0 of 24 mesh references found"), "{err}");
     let html = fs::read_to_string(dir.join("view.html")).unwrap();
     assert_offline(&html);
     let data = page_data(&html);
@@ -285,7 +285,7 @@ fn tiago_meshes_are_embedded_when_found_and_the_urdf_can_be_given() {
     let out = passim(&["view", s(&dir), "--urdf", s(&urdf), "--mesh-path", s(&meshes)]);
     assert_ok(&out);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("1 of 25 mesh references found (1 STL file(s) embedded)"), "{err}");
+    assert!(err.contains("1 of 24 mesh references found (1 STL file(s) embedded)"), "{err}");
     let data = page_data(&fs::read_to_string(dir.join("view.html")).unwrap());
     assert_eq!(data["meshes"].as_array().unwrap().len(), 1);
     let arm1 = data["bodies"].as_array().unwrap().iter().find(|b| b["name"] == "arm_1_link").unwrap();

@@ -41,15 +41,16 @@ const point = (a, i) => new THREE.Vector3(a[i], a[i + 1], a[i + 2]);
 for (let f = 0; f < nFrames; f++) {
   box.expandByPoint(point(reference, f * nBodies * 7));
   for (const r of runs) {
-    const p = point(r.poses, f * nBodies * 7);
-    if (Number.isFinite(p.x + p.y + p.z)) box.expandByPoint(p);
+    for (const p of [point(r.poses, f * nBodies * 7), point(r.ee, f * 3)]) {
+      if (Number.isFinite(p.x + p.y + p.z)) box.expandByPoint(p);
+    }
   }
 }
 const size = box.getSize(new THREE.Vector3());
 const centre = box.getCenter(new THREE.Vector3());
 const spacing = size.y + 2;
-const reach = Math.max(size.x, size.y, 1) + 2;
-const grid = new THREE.GridHelper(Math.ceil(reach * 2), Math.ceil(reach * 2), 0x999999, 0xcccccc);
+const reach = Math.max(size.x, size.y, 1) + 1;
+const grid = new THREE.GridHelper(2 * Math.ceil(reach), 2 * Math.ceil(reach), 0x999999, 0xcccccc);
 grid.rotation.x = Math.PI / 2;
 grid.position.set(Math.round(centre.x), Math.round(centre.y), D.ground);
 scene.add(grid);
@@ -169,9 +170,9 @@ for (const [k, r] of runs.entries()) {
 $('title').textContent = D.title;
 
 const camera = new THREE.PerspectiveCamera(45, 1, 0.01, 1000);
-camera.position.set(centre.x - 0.2 * reach, centre.y - 1.3 * reach, D.ground + 0.9 * reach);
+camera.position.set(centre.x - 0.2 * reach, centre.y - 1.2 * reach, centre.z + 0.8 * reach);
 const controls = new OrbitControls(camera, renderer.domElement);
-controls.target.set(centre.x, centre.y, D.ground + 0.4);
+controls.target.set(centre.x, centre.y, centre.z);
 controls.update();
 
 // State: the frame, playing or not, speed, which runs, layout.
@@ -231,14 +232,17 @@ function setFrame(f) {
 function writeHash() {
   const names = runs.filter((r) => r.checkbox.checked).map((r) => `&run=${encodeURIComponent(r.name)}`);
   const all = names.length === runs.length ? '' : names.join('');
-  history.replaceState(null, '', `#t=${times[frame].toFixed(2)}${all}`);
+  const layout = $('layout').value === 'side' ? '&layout=side' : '';
+  history.replaceState(null, '', `#t=${times[frame].toFixed(2)}${all}${layout}`);
 }
 
-// The URL fragment: #t=SECONDS pauses there; run=NAME (repeatable) shows only those runs.
+// The URL fragment: #t=SECONDS pauses there; run=NAME (repeatable) shows only those runs;
+// layout=side puts them side by side.
 function readHash() {
   const params = new URLSearchParams(location.hash.slice(1));
   const wanted = params.getAll('run').flatMap((s) => s.split(','));
   if (wanted.length) for (const r of runs) r.checkbox.checked = wanted.includes(r.name);
+  if (params.has('layout')) $('layout').value = params.get('layout') === 'side' ? 'side' : 'overlaid';
   if (params.has('t')) {
     playing = false;
     frame = frameAt(Number(params.get('t')) || 0);
@@ -255,7 +259,7 @@ $('play').addEventListener('click', () => {
   $('play').textContent = playing ? 'Pause' : 'Play';
   if (!playing) writeHash();
 });
-$('layout').addEventListener('change', show);
+$('layout').addEventListener('change', () => { show(); writeHash(); });
 $('ghost').addEventListener('change', show);
 window.addEventListener('hashchange', readHash);
 

@@ -28,8 +28,6 @@ const STANDIN_EDGE: (f64, f64) = (0.01, 1.0);
 const AXIS_LENGTH: f64 = 0.12;
 /// Density of the payload's sphere (kg/m³, steel): its radius shows its mass.
 const PAYLOAD_DENSITY: f64 = 7800.0;
-/// Colour of the stand-ins: light grey, a little transparent.
-const STANDIN_COLOR: [f64; 4] = [0.72, 0.72, 0.76, 0.9];
 
 /// The drawn URDF robot.
 pub struct TreeRobot {
@@ -156,7 +154,8 @@ impl TreeRobot {
                         geometry,
                         position: pos + rot * at,
                         rotation: rot * axes,
-                        color: Some(STANDIN_COLOR),
+                        // The run's colour.
+                        color: None,
                     });
                     standins += 1;
                 }
