@@ -88,7 +88,11 @@ pub fn run_view(args: &ViewArgs) -> Result<()> {
         robot.summary(),
         html.len().div_ceil(1024),
         start.elapsed().as_secs_f64(),
-        if listed { "" } else { " (not in DIR: not listed in its manifest)" }
+        if listed {
+            ""
+        } else {
+            " (not in DIR: not listed in its manifest)"
+        }
     );
     Ok(())
 }

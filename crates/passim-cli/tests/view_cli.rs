@@ -34,7 +34,10 @@ fn assert_usage_error(out: &Output, needle: &str) {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "stderr: {err}");
     assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    assert!(err.starts_with("error: ") && err.contains(needle), "`{needle}` not in: {err}");
+    assert!(
+        err.starts_with("error: ") && err.contains(needle),
+        "`{needle}` not in: {err}"
+    );
 }
 
 /// A 2-s paper study (rows every 10 ms) in `tmp/paper`.
@@ -69,7 +72,11 @@ fn tiago_study(tmp: &TempDir, name: &str, horizon: f64, runs: &[usize], urdf: &s
     fs::write(&file, toml::to_string(&t).unwrap()).unwrap();
     let dir = tmp.path().join(name);
     let out = passim(&["run", s(&file), "--out", s(&dir), "--no-plots"]);
-    assert!(matches!(out.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        matches!(out.status.code(), Some(0 | 3)),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     dir
 }
 
@@ -84,7 +91,10 @@ fn floats(b64: &Value) -> Vec<f32> {
     let bytes = base64::engine::general_purpose::STANDARD
         .decode(b64.as_str().unwrap())
         .unwrap();
-    bytes.chunks(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect()
+    bytes
+        .chunks(4)
+        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+        .collect()
 }
 
 /// The page has no address to fetch: no `http://` or `https://` outside its licence
@@ -100,13 +110,18 @@ fn assert_offline(html: &str) {
     let map: Value = serde_json::from_str(&html[map_start..map_end]).unwrap();
     let imports = map["imports"].as_object().unwrap();
     assert_eq!(imports.len(), 4);
-    assert!(imports.values().all(|u| u.as_str().unwrap().starts_with("data:text/javascript;base64,")));
+    assert!(imports
+        .values()
+        .all(|u| u.as_str().unwrap().starts_with("data:text/javascript;base64,")));
 }
 
 fn csv_rows(path: &Path, cols: &[&str]) -> Vec<Vec<f64>> {
     let mut r = csv::Reader::from_path(path).unwrap();
     let header = r.headers().unwrap().clone();
-    let idx: Vec<usize> = cols.iter().map(|c| header.iter().position(|h| h == *c).unwrap()).collect();
+    let idx: Vec<usize> = cols
+        .iter()
+        .map(|c| header.iter().position(|h| h == *c).unwrap())
+        .collect();
     r.records()
         .map(|rec| {
             let rec = rec.unwrap();
@@ -145,7 +160,11 @@ fn a_paper_study_gets_one_offline_page_listed_in_its_manifest() {
     let runs = data["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 6, "every run of the study");
     let colors: Vec<&str> = runs.iter().map(|r| r["color"].as_str().unwrap()).collect();
-    assert_eq!(colors[..3], ["#1f77b4", "#2ca02c", "#ff7f0e"], "PID blue, PBC green, APBC orange");
+    assert_eq!(
+        colors[..3],
+        ["#1f77b4", "#2ca02c", "#ff7f0e"],
+        "PID blue, PBC green, APBC orange"
+    );
     let times = floats(&data["times"]);
     assert_eq!(times.len(), 121);
     approx::assert_abs_diff_eq!(f64::from(times[60]), 1.0, epsilon = 1e-6);
@@ -169,7 +188,14 @@ fn a_paper_study_gets_one_offline_page_listed_in_its_manifest() {
     }
     // A chosen run, elsewhere; --force to write over it.
     let other = tmp.path().join("apbc.html");
-    assert_ok(&passim(&["view", s(&dir), "--run", "apbc-disturbed", "--out", s(&other)]));
+    assert_ok(&passim(&[
+        "view",
+        s(&dir),
+        "--run",
+        "apbc-disturbed",
+        "--out",
+        s(&other),
+    ]));
     let one = page_data(&fs::read_to_string(&other).unwrap());
     assert_eq!(one["runs"].as_array().unwrap().len(), 1);
     assert_eq!(one["runs"][0]["name"], "apbc-disturbed");
@@ -177,7 +203,15 @@ fn a_paper_study_gets_one_offline_page_listed_in_its_manifest() {
         &passim(&["view", s(&dir), "--run", "apbc-disturbed", "--out", s(&other)]),
         "file exists; pass --force",
     );
-    assert_ok(&passim(&["view", s(&dir), "--run", "pid-nominal", "--out", s(&other), "--force"]));
+    assert_ok(&passim(&[
+        "view",
+        s(&dir),
+        "--run",
+        "pid-nominal",
+        "--out",
+        s(&other),
+        "--force",
+    ]));
 }
 
 #[test]
@@ -190,8 +224,14 @@ fn bad_directories_runs_and_options_get_one_line() {
         &passim(&["view", s(&dir), "--run", "nope"]),
         "--run nope: no run `nope` in",
     );
-    assert_usage_error(&passim(&["view", s(&dir), "--out", "x.png"]), "expected a file name ending in .html");
-    assert_usage_error(&passim(&["view", s(&dir), "--fps", "0"]), "--fps: expected a whole number from 1 to 120");
+    assert_usage_error(
+        &passim(&["view", s(&dir), "--out", "x.png"]),
+        "expected a file name ending in .html",
+    );
+    assert_usage_error(
+        &passim(&["view", s(&dir), "--fps", "0"]),
+        "--fps: expected a whole number from 1 to 120",
+    );
     fs::remove_file(dir.join("pid-nominal.csv")).unwrap();
     assert_usage_error(
         &passim(&["view", s(&dir), "--run", "pid-nominal"]),
@@ -222,7 +262,12 @@ fn a_tiago_study_is_drawn_from_its_urdf_with_the_forward_kinematics_of_its_runs(
     assert_eq!(bodies.len(), 13);
     assert_eq!(bodies[0]["name"], "base_footprint");
     let shapes = |b: &Value| -> Vec<String> {
-        b["shapes"].as_array().unwrap().iter().map(|s| s["type"].as_str().unwrap().to_string()).collect()
+        b["shapes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["type"].as_str().unwrap().to_string())
+            .collect()
     };
     // Without its meshes, the base is drawn from the URDF's boxes and cylinders and the
     // inertia of the links whose only visual is a mesh; each joint has its axis.
@@ -241,7 +286,10 @@ fn a_tiago_study_is_drawn_from_its_urdf_with_the_forward_kinematics_of_its_runs(
     let robot = passim::urdf::load(&urdf, &passim::UrdfOptions::default()).unwrap();
     for run in runs {
         let name = run["name"].as_str().unwrap();
-        let rows = csv_rows(&dir.join(format!("{name}.csv")), &["t", "x", "y", "theta", "torso_lift_joint"]);
+        let rows = csv_rows(
+            &dir.join(format!("{name}.csv")),
+            &["t", "x", "y", "theta", "torso_lift_joint"],
+        );
         let poses = floats(&run["poses"]);
         assert_eq!(poses.len(), 61 * 13 * 7);
         for f in [0, 30, 60] {
@@ -272,7 +320,10 @@ fn tiago_meshes_are_embedded_when_found_and_the_urdf_can_be_given() {
     let moved = copy.replace(&format!("\"{}\"", s(&urdf)), "\"../no/such/tiago.urdf\"");
     assert_ne!(moved, copy);
     fs::write(dir.join("scenario.toml"), moved).unwrap();
-    assert_usage_error(&passim(&["view", s(&dir)]), "[model] urdf \"../no/such/tiago.urdf\": not found from");
+    assert_usage_error(
+        &passim(&["view", s(&dir)]),
+        "[model] urdf \"../no/such/tiago.urdf\": not found from",
+    );
     let meshes = tmp.path().join("meshes");
     let arm = meshes.join("example-robot-data/robots/tiago_description/meshes/arm");
     fs::create_dir_all(&arm).unwrap();
@@ -285,11 +336,24 @@ fn tiago_meshes_are_embedded_when_found_and_the_urdf_can_be_given() {
     let out = passim(&["view", s(&dir), "--urdf", s(&urdf), "--mesh-path", s(&meshes)]);
     assert_ok(&out);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("1 of 24 mesh references found (1 STL file(s) embedded)"), "{err}");
+    assert!(
+        err.contains("1 of 24 mesh references found (1 STL file(s) embedded)"),
+        "{err}"
+    );
     let data = page_data(&fs::read_to_string(dir.join("view.html")).unwrap());
     assert_eq!(data["meshes"].as_array().unwrap().len(), 1);
-    let arm1 = data["bodies"].as_array().unwrap().iter().find(|b| b["name"] == "arm_1_link").unwrap();
-    let types: Vec<&str> = arm1["shapes"].as_array().unwrap().iter().map(|s| s["type"].as_str().unwrap()).collect();
+    let arm1 = data["bodies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["name"] == "arm_1_link")
+        .unwrap();
+    let types: Vec<&str> = arm1["shapes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["type"].as_str().unwrap())
+        .collect();
     assert_eq!(types, ["mesh", "axis"], "the mesh replaces the stand-in");
 }
 

@@ -16,8 +16,16 @@ pub struct Plan {
 impl Plan {
     /// The frames for `tracks` at `fps` frames per second at most.
     pub fn new(tracks: &[Columns], fps: u32) -> Result<Self, String> {
-        let first = tracks.iter().filter_map(|c| c.t.first()).copied().fold(f64::INFINITY, f64::min);
-        let last = tracks.iter().filter_map(|c| c.t.last()).copied().fold(f64::NEG_INFINITY, f64::max);
+        let first = tracks
+            .iter()
+            .filter_map(|c| c.t.first())
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let last = tracks
+            .iter()
+            .filter_map(|c| c.t.last())
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
         if !first.is_finite() || !last.is_finite() {
             return Err("no run has data rows".into());
         }

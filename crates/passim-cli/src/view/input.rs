@@ -100,8 +100,7 @@ impl Study {
         let summary_path = dir.join("summary.json");
         let summary = match fs::read_to_string(&summary_path) {
             Ok(text) => Some(
-                serde_json::from_str(&text)
-                    .map_err(|e| usage(format!("{}: not JSON: {e}", summary_path.display())))?,
+                serde_json::from_str(&text).map_err(|e| usage(format!("{}: not JSON: {e}", summary_path.display())))?,
             ),
             Err(_) => None,
         };
@@ -155,7 +154,11 @@ impl Study {
             names
         };
         if names.is_empty() {
-            return Err(usage(format!("{}: no run to show; available: {}", self.dir.display(), list())));
+            return Err(usage(format!(
+                "{}: no run to show; available: {}",
+                self.dir.display(),
+                list()
+            )));
         }
         Ok(names.into_iter().map(|n| self.run(n)).collect())
     }

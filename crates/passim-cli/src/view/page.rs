@@ -65,13 +65,19 @@ pub fn html(replay: &Replay) -> String {
 /// Refuses an output that is not an `.html` file, or exists without `force`.
 pub fn check_out(out: &Path, force: bool) -> Result<()> {
     if out.extension().and_then(|e| e.to_str()) != Some("html") {
-        return Err(usage(format!("--out {}: expected a file name ending in .html", out.display())));
+        return Err(usage(format!(
+            "--out {}: expected a file name ending in .html",
+            out.display()
+        )));
     }
     if out.is_dir() {
         return Err(usage(format!("--out {}: is a directory", out.display())));
     }
     if out.exists() && !force {
-        return Err(usage(format!("--out {}: file exists; pass --force to overwrite it", out.display())));
+        return Err(usage(format!(
+            "--out {}: file exists; pass --force to overwrite it",
+            out.display()
+        )));
     }
     Ok(())
 }

@@ -67,7 +67,10 @@ impl PaperRobot {
     pub fn bodies(&self) -> Vec<Body> {
         let g = &self.robot.geometry;
         let [_, joint2, tip] = self.robot.arm_points(&Vector5::new(0.0, 0.0, 0.0, 0.0, 0.0));
-        let (h1, l2) = (joint2[2], (0..3).map(|k| (tip[k] - joint2[k]).powi(2)).sum::<f64>().sqrt());
+        let (h1, l2) = (
+            joint2[2],
+            (0..3).map(|k| (tip[k] - joint2[k]).powi(2)).sum::<f64>().sqrt(),
+        );
         let link = |length: f64| {
             vec![
                 shape(
@@ -91,12 +94,20 @@ impl PaperRobot {
                 Some(DARK),
             ),
             // A spoke, so that the wheel's turning shows.
-            shape(Geometry::Box([1.8 * g.r, 0.2 * g.r, 0.42 * g.r]), Vec3::zeros(), Some([0.85, 0.85, 0.85, 1.0])),
+            shape(
+                Geometry::Box([1.8 * g.r, 0.2 * g.r, 0.42 * g.r]),
+                Vec3::zeros(),
+                Some([0.85, 0.85, 0.85, 1.0]),
+            ),
         ];
         vec![
             Body {
                 name: "platform".into(),
-                shapes: vec![shape(Geometry::Box([1.6 * g.d, 1.6 * g.d, 0.6 * g.r]), Vec3::zeros(), None)],
+                shapes: vec![shape(
+                    Geometry::Box([1.6 * g.d, 1.6 * g.d, 0.6 * g.r]),
+                    Vec3::zeros(),
+                    None,
+                )],
             },
             Body {
                 name: "wheel_r".into(),
@@ -180,7 +191,12 @@ mod tests {
                 };
                 poses[b].0 + poses[b].1 * Vec3::new(0.0, 0.0, length)
             };
-            for (a, b) in [(end(3), j2), (end(4), tip), (poses[3].0, j1), (r.end_effector(&poses), tip)] {
+            for (a, b) in [
+                (end(3), j2),
+                (end(4), tip),
+                (poses[3].0, j1),
+                (r.end_effector(&poses), tip),
+            ] {
                 for k in 0..3 {
                     assert_abs_diff_eq!(a[k], b[k], epsilon = 1e-12);
                 }

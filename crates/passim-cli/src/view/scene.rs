@@ -293,7 +293,9 @@ fn body_json(b: &Body) -> Value {
             push_pose(&mut pose, &(s.position, s.rotation));
             let mut v = match &s.geometry {
                 Geometry::Box(size) => json!({"type": "box", "size": size}),
-                Geometry::Cylinder { radius, length } => json!({"type": "cylinder", "radius": radius, "length": length}),
+                Geometry::Cylinder { radius, length } => {
+                    json!({"type": "cylinder", "radius": radius, "length": length})
+                }
                 Geometry::Sphere(radius) => json!({"type": "sphere", "radius": radius}),
                 Geometry::Mesh { index, scale } => json!({"type": "mesh", "mesh": index, "scale": scale}),
                 Geometry::Axis(length) => json!({"type": "axis", "length": length}),

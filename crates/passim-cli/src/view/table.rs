@@ -34,9 +34,12 @@ pub fn read_columns(bytes: &[u8], names: &[String]) -> Result<Columns, String> {
         let record = record.map_err(|e| format!("line {line}: {}", flat(&e)))?;
         let value = |col: usize| -> Result<f64, String> {
             let text = record.get(col).unwrap_or("");
-            text.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("line {line}, column `{}`: expected a number, got `{text}`", &header[col]))
+            text.trim().parse::<f64>().map_err(|_| {
+                format!(
+                    "line {line}, column `{}`: expected a number, got `{text}`",
+                    &header[col]
+                )
+            })
         };
         let t = value(t_col)?;
         let previous = out.t.last().copied().unwrap_or(f64::NEG_INFINITY);

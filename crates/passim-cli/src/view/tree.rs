@@ -75,7 +75,12 @@ fn equivalent_box(link: &urdf_rs::Link) -> Option<(Geometry, Vec3, Mat3)> {
     let inertia = Mat3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
     let eig = SymmetricEigen::new(inertia);
     let p = eig.eigenvalues;
-    let edge = |a: f64, b: f64, c: f64| (6.0 * (b + c - a) / m).max(0.0).sqrt().clamp(STANDIN_EDGE.0, STANDIN_EDGE.1);
+    let edge = |a: f64, b: f64, c: f64| {
+        (6.0 * (b + c - a) / m)
+            .max(0.0)
+            .sqrt()
+            .clamp(STANDIN_EDGE.0, STANDIN_EDGE.1)
+    };
     let size = [edge(p[0], p[1], p[2]), edge(p[1], p[2], p[0]), edge(p[2], p[0], p[1])];
     let mut axes = eig.eigenvectors;
     if axes.determinant() < 0.0 {
@@ -102,8 +107,8 @@ fn color(visual: &urdf_rs::Visual, robot: &urdf_rs::Robot) -> Option<[f64; 4]> {
 impl TreeRobot {
     /// The robot of `sc`, whose URDF is `urdf`; meshes are looked up with `mesh_paths`.
     pub fn new(sc: &UrdfScenario, urdf: &Path, mesh_paths: &[PathBuf]) -> Result<Self> {
-        let description = urdf_rs::read_file(urdf)
-            .map_err(|e| usage(format!("{}: cannot read the URDF: {e}", urdf.display())))?;
+        let description =
+            urdf_rs::read_file(urdf).map_err(|e| usage(format!("{}: cannot read the URDF: {e}", urdf.display())))?;
         let robot = sc.robot.clone();
         let mb = &robot.multibody;
         let urdf_dir = urdf.parent().unwrap_or(Path::new("."));
@@ -251,7 +256,9 @@ fn end_effector(robot: &passim::UrdfRobot) -> (usize, Vec3) {
     for (i, b) in mb.bodies.iter().enumerate() {
         depth[i] = b.parent.map_or(0, |p| depth[p] + 1);
     }
-    let deepest = (ROOT_BODY..mb.dof()).max_by_key(|&i| (depth[i], i)).unwrap_or(ROOT_BODY);
+    let deepest = (ROOT_BODY..mb.dof())
+        .max_by_key(|&i| (depth[i], i))
+        .unwrap_or(ROOT_BODY);
     let b = deepest - ROOT_BODY;
     let point = robot
         .links()
