@@ -384,3 +384,52 @@ fn a_page_of_eight_tiago_runs_over_30_s_stays_under_20_mb() {
     approx::assert_relative_eq!(per_frame, expected, max_relative = 0.02);
     assert!(full < 20e6, "{full} bytes");
 }
+
+#[test]
+fn a_diverged_run_carries_its_time_and_reason_and_holds_its_last_state() {
+    let tmp = TempDir::new("view", "diverged");
+    // A bound the wheel rates cross within the first steps.
+    let mut sc = short_paper_scenario(2.0, 1.0);
+    sc.figures.clear();
+    sc.report = None;
+    sc.simulation.divergence_bound = 1.0;
+    let file = tmp.path().join("diverging.toml");
+    fs::write(&file, sc.to_toml()).unwrap();
+    let dir = tmp.path().join("study");
+    let out = passim(&["run", s(&file), "--out", s(&dir), "--no-plots"]);
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_ok(&passim(&["view", s(&dir)]));
+    let data = page_data(&fs::read_to_string(dir.join("view.html")).unwrap());
+    let summary: Value = serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let mut diverged = 0;
+    for (run, entry) in data["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(summary["runs"].as_array().unwrap())
+    {
+        assert_eq!(run["name"], entry["name"]);
+        assert_eq!(run["status"], entry["status"]);
+        if entry["status"] != "diverged" {
+            continue;
+        }
+        diverged += 1;
+        assert_eq!(run["diverged"]["t"], entry["diverged_at"]);
+        assert_eq!(run["diverged"]["reason"], entry["reason"]);
+        // Its frames end with its CSV; after them (when another run goes on) the poses
+        // hold its last row.
+        let t_end = entry["diverged_at"].as_f64().unwrap();
+        let total = data["frames"].as_u64().unwrap() as usize;
+        let frames = run["frames"].as_u64().unwrap() as usize;
+        assert!(frames >= 1 && frames <= total, "{frames} of {total}");
+        assert!(frames as f64 <= t_end * 60.0 + 1.0, "{frames} frames for {t_end} s");
+        let poses = floats(&run["poses"]);
+        let stride = 5 * 7;
+        assert_eq!(poses.len(), total * stride);
+        assert_eq!(
+            poses[(frames - 1) * stride..frames * stride],
+            poses[(total - 1) * stride..]
+        );
+    }
+    assert!(diverged > 0, "the bound makes runs diverge");
+}

@@ -170,9 +170,12 @@ mod tests {
     use approx::assert_abs_diff_eq;
 
     fn robot(model: &str) -> PaperRobot {
-        let text = crate::PAPER_SCENARIO.replacen("name = \"paper\" ", &format!("name = \"{model}\" "), 1);
-        assert!(text.contains(&format!("name = \"{model}\" ")));
-        let sc = Scenario::from_toml(&text, "paper").unwrap();
+        let text = match model {
+            "paper" => crate::PAPER_SCENARIO,
+            _ => include_str!("../../../../scenarios/paper-rigid.toml"),
+        };
+        let sc = Scenario::from_toml(text, model).unwrap();
+        assert_eq!(sc.model.name.name(), model);
         PaperRobot::new(&sc)
     }
 

@@ -68,7 +68,7 @@ fn z_to(u: &Vec3) -> Mat3 {
 /// for a light link.
 fn equivalent_box(link: &urdf_rs::Link) -> Option<(Geometry, Vec3, Mat3)> {
     let m = link.inertial.mass.value;
-    if !(m >= STANDIN_MIN_MASS) {
+    if m.is_nan() || m < STANDIN_MIN_MASS {
         return None;
     }
     let i = &link.inertial.inertia;
@@ -279,11 +279,14 @@ mod tests {
     fn equivalent_box_has_the_links_inertia() {
         // A 2 kg box 0.3 × 0.2 × 0.1 m: I = m/12 (b² + c²) about each axis.
         let (a, b, c, m) = (0.3f64, 0.2f64, 0.1f64, 2.0);
-        let mut link = urdf_rs::Link::default();
-        link.inertial.mass.value = m;
-        link.inertial.inertia.ixx = m / 12.0 * (b * b + c * c);
-        link.inertial.inertia.iyy = m / 12.0 * (a * a + c * c);
-        link.inertial.inertia.izz = m / 12.0 * (a * a + b * b);
+        let urdf = format!(
+            r#"<robot name="r"><link name="l"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="{m}"/>
+            <inertia ixx="{}" ixy="0" ixz="0" iyy="{}" iyz="0" izz="{}"/></inertial></link></robot>"#,
+            m / 12.0 * (b * b + c * c),
+            m / 12.0 * (a * a + c * c),
+            m / 12.0 * (a * a + b * b)
+        );
+        let mut link = urdf_rs::read_from_string(&urdf).unwrap().links.remove(0);
         let (Geometry::Box(mut size), _, axes) = equivalent_box(&link).unwrap() else {
             panic!("a box")
         };
