@@ -234,7 +234,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 let dir = scenario.parent().unwrap_or(Path::new("."));
                 let sc = passim::UrdfScenario::from_toml(&text, &scenario.display().to_string(), dir)
                     .map_err(|e| UsageError(e.to_string()))?;
-                return urdf_study::run_study(&sc, &text, &out, &options);
+                return urdf_study::run_study(&sc, &text, dir, &out, &options);
             }
             let sc = Scenario::from_toml(&text, &scenario.display().to_string()).map_err(|e| {
                 UsageError(

@@ -16,36 +16,84 @@ const COORDS: [&str; 4] = ["θ_R", "θ_L", "θ1", "θ2"];
 
 /// The summary table printed on stdout: RMS error per coordinate in each window.
 pub fn summary_table(scenario: &Scenario, runs: &[RunResult]) -> String {
+    let windows: Vec<&str> = scenario.metrics.windows.iter().map(|w| w.name.as_str()).collect();
+    let rows: Vec<TableRow> = runs
+        .iter()
+        .map(|r| TableRow {
+            name: &r.name,
+            rms: windows
+                .iter()
+                .map(|w| window(r, w).map(|st| st.rms.to_vec()))
+                .collect(),
+            status: status_text(&r.outcome.status),
+        })
+        .collect();
+    let columns = ["theta_r", "theta_l", "theta_1", "theta_2"].map(String::from);
+    rms_table(
+        &format!("scenario {} (model {})", scenario.name, scenario.model.name.name()),
+        "[rad]",
+        &columns,
+        &windows,
+        &rows,
+    )
+}
+
+/// One run of [`rms_table`]: its name, its RMS errors per window in the table's column
+/// order (`None`: the run has no such window), and its status.
+pub(crate) struct TableRow<'a> {
+    /// The run's name.
+    pub name: &'a str,
+    /// Per window, the RMS error of each coordinate.
+    pub rms: Vec<Option<Vec<f64>>>,
+    /// The run's status.
+    pub status: String,
+}
+
+/// The widest line of a block of [`rms_table`] (characters), before the status.
+const TABLE_WIDTH: usize = 100;
+
+/// The stdout table of a study of any robot: a `title` line, then per window a block of
+/// one row per run and one column per coordinate (`columns`: their headers), cells in
+/// `{:.3e}`, "no data" or `-`. Columns are at least 10 wide; a robot with more
+/// coordinates than fit in [`TABLE_WIDTH`] gets several blocks per window, each with
+/// every run and a share of the columns.
+pub(crate) fn rms_table(title: &str, unit: &str, columns: &[String], windows: &[&str], runs: &[TableRow]) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "scenario {} (model {})", scenario.name, scenario.model.name.name());
-    for w in &scenario.metrics.windows {
-        let _ = writeln!(
-            s,
-            "RMS error over {} s [rad]\n{:<18} {:>10} {:>10} {:>10} {:>10}  status",
-            w.name, "run", "theta_r", "theta_l", "theta_1", "theta_2"
-        );
-        for r in runs {
-            let cells: Vec<String> = match window(r, &w.name) {
-                Some(st) => st
-                    .rms
-                    .iter()
-                    .map(|v| {
-                        if v.is_finite() {
-                            format!("{v:>10.3e}")
-                        } else {
-                            format!("{NO_DATA:>10}")
-                        }
-                    })
-                    .collect(),
-                None => vec![format!("{:>10}", "-"); 4],
+    let _ = writeln!(s, "{title}");
+    let name_w = runs.iter().map(|r| r.name.chars().count()).max().unwrap_or(0).max(18);
+    let col_w = columns.iter().map(|c| c.chars().count()).max().unwrap_or(0).max(10);
+    let per_block = ((TABLE_WIDTH.saturating_sub(name_w)) / (col_w + 1)).max(1);
+    let blocks: Vec<std::ops::Range<usize>> = (0..columns.len())
+        .step_by(per_block)
+        .map(|a| a..(a + per_block).min(columns.len()))
+        .collect();
+    for (k, w) in windows.iter().enumerate() {
+        for (b, cols) in blocks.iter().enumerate() {
+            let part = if blocks.len() > 1 {
+                format!(" ({}/{})", b + 1, blocks.len())
+            } else {
+                String::new()
             };
+            let head: Vec<String> = columns[cols.clone()].iter().map(|c| format!("{c:>col_w$}")).collect();
             let _ = writeln!(
                 s,
-                "{:<18} {}  {}",
-                r.name,
-                cells.join(" "),
-                status_text(&r.outcome.status)
+                "RMS error over {w} s {unit}{part}\n{:<name_w$} {}  status",
+                "run",
+                head.join(" ")
             );
+            for r in runs {
+                let cells: Vec<String> = match r.rms.get(k).and_then(Option::as_ref) {
+                    Some(rms) => cols
+                        .clone()
+                        .map(|j| match rms.get(j) {
+                            Some(v) if v.is_finite() => format!("{v:>col_w$.3e}"),
+                            _ => format!("{NO_DATA:>col_w$}"),
+                        })
+                        .collect(),
+                    None => vec![format!("{:>col_w$}", "-"); cols.len()],
+                };
+                let _ = writeln!(s, "{:<name_w$} {}  {}", r.name, cells.join(" "), r.status);
+            }
         }
     }
     s
@@ -85,10 +133,17 @@ fn ratio(v: f64) -> String {
 
 /// A settling cell: the time, "not settled", or nothing for a diverged run.
 fn settle_cell(run: &RunResult, j: usize) -> String {
-    if run.outcome.status != Status::Completed {
+    settling_text(&run.outcome.status, run.settling.as_deref(), j)
+}
+
+/// The settling of coordinate `j` of a run that ended with `status`, as a table cell:
+/// the time (s, 2 decimals), "not settled", "— (diverged)", or "no data" without a
+/// settling band.
+pub(crate) fn settling_text(status: &Status, settling: Option<&[Settling]>, j: usize) -> String {
+    if *status != Status::Completed {
         return "— (diverged)".into();
     }
-    match run.settling.map(|s| s[j]) {
+    match settling.and_then(|s| s.get(j)) {
         Some(Settling::Settled { t }) => format!("{t:.2}"),
         Some(Settling::NotSettled { .. }) => "not settled".into(),
         None => NO_DATA.into(),
@@ -360,7 +415,7 @@ fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, runs: &[RunR
     let late = |r: &RunResult| window(r, &rep.late_window).map(|w| w.rms).unwrap_or([f64::NAN; 4]);
     let settle = |r: &RunResult, j: usize| -> Option<Option<f64>> {
         (r.outcome.status == Status::Completed)
-            .then_some(r.settling.map(|st| st[j].time()))
+            .then_some(r.settling.as_ref().map(|st| st[j].time()))
             .flatten()
     };
     // None: no data (a diverged run).

@@ -30,7 +30,7 @@ pub struct RunResult {
     pub effort: f64,
     /// Settling of each coordinate into the band of `[report]` (without `[report]`:
     /// none); meaningless when the run diverged.
-    pub settling: Option<[Settling; 4]>,
+    pub settling: Option<Vec<Settling>>,
 }
 
 /// The lane width of the batched kernel: `PASSIM_SIMD` (`scalar`, `2`, `4`, `8`) if set,

@@ -9,7 +9,10 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use passim::{DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, DynWindowStats, Outcome, Status, UrdfScenario};
+use passim::{
+    DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, DynWindowStats, Outcome, Settling, SettlingObserver,
+    Status, UrdfScenario,
+};
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
@@ -34,11 +37,15 @@ pub struct UrdfRunResult {
     pub windows: Vec<DynWindowStats>,
     /// `∫‖τ‖² dt`.
     pub effort: f64,
+    /// Settling of each coordinate into the band of `[report] settle_tolerance` (without
+    /// it: none); meaningless when the run diverged.
+    pub settling: Option<Vec<Settling>>,
 }
 
 struct Collect<'a> {
     records: Vec<DynRecord>,
     metrics: &'a mut DynMetricsObserver,
+    settling: Option<SettlingObserver>,
 }
 
 impl DynObserver for Collect<'_> {
@@ -47,6 +54,9 @@ impl DynObserver for Collect<'_> {
     }
     fn observe_step(&mut self, p: &DynStepPoint<'_>) {
         self.metrics.observe_step(p);
+        if let Some(s) = self.settling.as_mut() {
+            DynObserver::observe_step(s, p);
+        }
     }
 }
 
@@ -58,6 +68,12 @@ pub fn run_one(sc: &UrdfScenario, index: usize) -> Result<UrdfRunResult> {
     let mut obs = Collect {
         records: Vec::with_capacity((sim.horizon / sim.output_interval) as usize + 1),
         metrics: &mut metrics,
+        settling: sc
+            .file
+            .report
+            .as_ref()
+            .and_then(|r| r.settling())
+            .map(|(tol, dwell)| SettlingObserver::with_coordinates(tol, dwell, sc.robot.n())),
     };
     let outcome = sc
         .simulate(index, &mut obs)
@@ -68,6 +84,7 @@ pub fn run_one(sc: &UrdfScenario, index: usize) -> Result<UrdfRunResult> {
         disturbance: spec.disturbance,
         payload: spec.payload,
         outcome,
+        settling: obs.settling.map(|s| s.settling()),
         records: obs.records,
         windows: metrics.stats(),
         effort: metrics.effort(),
@@ -188,6 +205,7 @@ pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
                 "steps": r.outcome.steps,
                 "effort": finite_or_null(r.effort),
                 "peak_torque": per(&peak_torques(r, names.len())),
+                "settling_time": settling_times(r).map_or(Value::Null, |t| per(&t)),
                 "windows": Value::Object(windows),
             })
         })
@@ -203,6 +221,78 @@ pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
         "units": {"error": "rad or m (prismatic joints)", "torque": "N m or N", "effort": "(N m)^2 s"},
         "runs": runs_json,
     })
+}
+
+/// The settling time of each coordinate of a completed run with a settling band (NaN:
+/// not settled); `None` without a band or for a diverged run.
+fn settling_times(r: &UrdfRunResult) -> Option<Vec<f64>> {
+    let s = r.settling.as_ref().filter(|_| r.outcome.status == Status::Completed)?;
+    Some(s.iter().map(|s| s.time().unwrap_or(f64::NAN)).collect())
+}
+
+/// The report's settling section (with `[report] settle_tolerance`): per joint, the
+/// settling time of each run, as the paper's claim 1 tabulates it.
+fn settling_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResult]) {
+    let Some((tol, dwell)) = sc.file.report.as_ref().and_then(|r| r.settling()) else {
+        return;
+    };
+    let _ = writeln!(
+        s,
+        "\n## Settling times\n\nSettling time t_s [s]: |e| < {tol} (rad or m) at every integration step from t_s to the end \
+         of the run, and the run goes on for at least {dwell} s (`report.settle_dwell`) after t_s, so that the end of the \
+         run cannot fake settling. \"not settled\": outside the band at the end, or back inside for less than {dwell} s; \
+         diverged runs have none.\n"
+    );
+    if dwell >= sc.file.simulation.horizon {
+        let _ = writeln!(
+            s,
+            "The dwell of {dwell} s is not shorter than the horizon of {} s: no coordinate can settle in this study.\n",
+            sc.file.simulation.horizon
+        );
+    }
+    let _ = write!(s, "| joint |");
+    for r in runs {
+        let _ = write!(s, " {} |", r.name);
+    }
+    let _ = writeln!(s, "\n|---|{}", "---:|".repeat(runs.len()));
+    for (j, n) in sc.robot.coordinates().iter().enumerate() {
+        let _ = write!(s, "| {n} |");
+        for r in runs {
+            let _ = write!(
+                s,
+                " {} |",
+                crate::report::settling_text(&r.outcome.status, r.settling.as_deref(), j)
+            );
+        }
+        let _ = writeln!(s);
+    }
+}
+
+/// The summary table printed on stdout, as the paper study's ([`crate::report::rms_table`]):
+/// per window the RMS error of each run by joint (names without a trailing `_joint`).
+pub fn summary_table(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> String {
+    let windows: Vec<&str> = sc.file.metrics.windows.iter().map(|w| w.name.as_str()).collect();
+    let rows: Vec<crate::report::TableRow> = runs
+        .iter()
+        .map(|r| crate::report::TableRow {
+            name: &r.name,
+            rms: windows.iter().map(|w| window(r, w).map(|st| st.rms.clone())).collect(),
+            status: status_text(sc, &r.outcome.status),
+        })
+        .collect();
+    let columns: Vec<String> = sc
+        .robot
+        .coordinates()
+        .iter()
+        .map(|c| c.strip_suffix("_joint").filter(|s| !s.is_empty()).unwrap_or(c).to_string())
+        .collect();
+    crate::report::rms_table(
+        &format!("scenario {} (robot {})", sc.file.name, sc.file.model.urdf),
+        "[rad or m]",
+        &columns,
+        &windows,
+        &rows,
+    )
 }
 
 fn e3(v: f64) -> String {
@@ -513,6 +603,7 @@ pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[Str
             }
         );
     }
+    settling_markdown(&mut s, sc, runs);
     realism_markdown(&mut s, sc, runs);
     if !figures.is_empty() {
         let _ = writeln!(s, "\n## Figures\n");
@@ -523,11 +614,42 @@ pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[Str
     s
 }
 
-/// Runs the URDF study `sc` (file text `source`) into `out`.
-pub fn run_study(sc: &UrdfScenario, source: &str, out: &Path, args: &StudyOptions) -> Result<ExitCode> {
+/// The copy of the URDF file in the output directory of a URDF run, beside
+/// [`SCENARIO_COPY`], which names it.
+pub const URDF_COPY: &str = "robot.urdf";
+
+/// The `scenario.toml` of an output directory: the scenario as given (comments and all),
+/// with `[model] urdf` naming the copy [`URDF_COPY`] beside it and `urdf_hash` its hash,
+/// so that `passim run DIR/scenario.toml` runs the same study from anywhere.
+pub fn scenario_copy(source: &str, urdf: &str, hash: &str) -> Result<String> {
+    let mut doc: toml_edit::DocumentMut = source.parse().context("scenario copy")?;
+    let model = doc["model"]
+        .as_table_like_mut()
+        .context("scenario copy: [model] is not a table")?;
+    if urdf != URDF_COPY {
+        let mut name = toml_edit::Value::from(URDF_COPY);
+        name.decor_mut().set_suffix(format!(" # copy of {urdf}"));
+        model.insert("urdf", toml_edit::Item::Value(name));
+    }
+    model.insert("urdf_hash", toml_edit::value(hash));
+    Ok(doc.to_string())
+}
+
+/// Runs the URDF study `sc` (file text `source`, in directory `dir`) into `out`.
+pub fn run_study(sc: &UrdfScenario, source: &str, dir: &Path, out: &Path, args: &StudyOptions) -> Result<ExitCode> {
     if args.threads == Some(0) {
         return Err(UsageError("--threads: expected a number >= 1, got 0".into()).into());
     }
+    let urdf_path = UrdfScenario::urdf_path(&sc.file, dir);
+    let urdf_bytes = std::fs::read(&urdf_path).map_err(|e| {
+        UsageError(format!(
+            "{}: `model.urdf`: cannot read {}: {e}",
+            sc.source,
+            urdf_path.display()
+        ))
+    })?;
+    let hash = passim::urdf_hash(&urdf_bytes);
+    let copy = scenario_copy(source, &sc.file.model.urdf, &hash)?;
     let mut dir = manifest::OutputDir::prepare(out, args.force)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
@@ -560,10 +682,13 @@ pub fn run_study(sc: &UrdfScenario, source: &str, out: &Path, args: &StudyOption
     for r in &results {
         dir.write(&format!("{}.csv", r.name), &csv_bytes(sc, r)?)?;
     }
-    let mut text = serde_json::to_string_pretty(&summary_json(sc, &results))?;
+    let mut summary = summary_json(sc, &results);
+    summary["urdf_hash"] = json!(hash);
+    let mut text = serde_json::to_string_pretty(&summary)?;
     text.push('\n');
     dir.write("summary.json", text.as_bytes())?;
-    dir.write(SCENARIO_COPY, source.as_bytes())?;
+    dir.write(SCENARIO_COPY, copy.as_bytes())?;
+    dir.write(URDF_COPY, &urdf_bytes)?;
     let mut figures = Vec::new();
     if !args.no_plots {
         let specs = urdf_plots::figures(sc, &results);
@@ -586,16 +711,14 @@ pub fn run_study(sc: &UrdfScenario, source: &str, out: &Path, args: &StudyOption
     dir.write("report.md", report_markdown(sc, &results, &figures).as_bytes())?;
     dir.finish()?;
     eprintln!(
-        "passim: total {:.2} s; wrote {} CSV, summary.json, scenario.toml, report.md and {} to {}",
+        "passim: total {:.2} s; wrote {} CSV, summary.json, scenario.toml, robot.urdf, report.md and {} to {}",
         start.elapsed().as_secs_f64(),
         results.len(),
         output::plural(figures.len(), "figure"),
         out.display()
     );
     let mut stdout = std::io::stdout().lock();
-    for r in &results {
-        writeln!(stdout, "{}: {}", r.name, status_text(sc, &r.outcome.status))?;
-    }
+    stdout.write_all(summary_table(sc, &results).as_bytes())?;
     stdout.flush()?;
     Ok(crate::study_exit_code(
         results.iter().map(|r| (r.name.as_str(), &r.outcome.status)),

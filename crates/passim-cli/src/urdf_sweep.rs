@@ -216,16 +216,6 @@ impl DynObserver for SampleObserver {
     }
 }
 
-/// FNV-1a (64 bit) of a file's bytes.
-fn bytes_hash(bytes: &[u8]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("fnv1a64:{h:016x}")
-}
-
 /// Runs one simulation of the sweep: run `pos` of `plan` on the sample's scenario `sc`.
 fn simulate(plan: &UrdfSweepPlan, sample: u64, values: &[f64], sc: &UrdfScenario, pos: usize) -> Result<Row> {
     let l = &plan.layout;
@@ -285,7 +275,7 @@ pub fn run_sweep(
             base_text,
             sweep_file: outdir::file_name(&sweep_name),
         },
-        urdf_hash: bytes_hash(&urdf_bytes),
+        urdf_hash: passim::urdf_hash(&urdf_bytes),
     };
     let total = plan.total_samples();
     let samples = outdir::shard_samples(total, shard);

@@ -15,7 +15,7 @@ use crate::controller::PyController;
 use crate::ScenarioError;
 
 /// `(eta_d, v_d, a_d)` as NumPy arrays.
-type Reference<'py> = (
+pub(crate) type Reference<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,

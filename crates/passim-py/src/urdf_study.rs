@@ -8,7 +8,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use numpy::PyArray1;
-use passim::{DynController, DynRecord, Outcome, SampledController, Status, UrdfRobot, UrdfScenario};
+use passim::{DynController, DynRecord, Outcome, RobotModel, SampledController, Status, UrdfRobot, UrdfScenario};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -16,7 +16,7 @@ use pyo3::types::PyDict;
 use crate::arrays::{arg, out1, sample_times, state_dict, Arg, StateKind};
 use rayon::prelude::*;
 
-use crate::study::{pool, scenario_error, PyRunResult};
+use crate::study::{pool, scenario_error, PyRunResult, Reference};
 
 /// Reads and validates the URDF scenario in `text` (the file at `path`).
 pub fn load(py: Python<'_>, path: &Path, text: &str) -> PyResult<PyUrdfScenario> {
@@ -133,6 +133,26 @@ impl PyUrdfScenario {
         crate::robot::PyRobot {
             model: crate::robot::Model::Urdf(Box::new(self.inner.robot.clone())),
         }
+    }
+
+    /// The controller sampling period (s) of `[simulation] sample_period`; 0 for
+    /// continuous-time control.
+    #[getter]
+    fn sample_period(&self) -> f64 {
+        self.inner.file.simulation.sample_period
+    }
+
+    /// The reference at time `t` (s): `(eta_d, v_d, a_d)`, the desired coordinates, rates
+    /// and accelerations in the order of `coordinates` (the wheels at the constant rates
+    /// of the base's path).
+    fn reference<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Reference<'py>> {
+        let t = crate::arrays::scalar("t", t)?;
+        let n = self.inner.robot.n();
+        let base = &self.inner.reference.base;
+        let rates = self.inner.robot.wheel_rates(base.speed, base.yaw_rate);
+        let (mut eta, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        self.inner.reference.sample_into(t, rates, &mut eta, &mut v, &mut a);
+        Ok((PyArray1::from_vec(py, eta), PyArray1::from_vec(py, v), PyArray1::from_vec(py, a)))
     }
 
     /// Simulates the run called `name` (the GIL is released meanwhile).

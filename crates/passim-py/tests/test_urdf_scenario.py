@@ -170,3 +170,24 @@ def test_urdf_apbc_adapts_only_the_bodies_named_and_resets(tmp_path):
         ctrl.step(0.0, eta[:3], v, eta_d, v_d, a_d, 0.01)
     with pytest.raises(ValueError, match=r"`v\[0\]`"):
         ctrl.step(0.0, eta, np.r_[np.nan, v[1:]], eta_d, v_d, a_d, 0.01)
+
+
+def test_urdf_reference_and_sample_period_match_the_run(tmp_path):
+    """`reference(t)` is the run's `η_d` and `v_d` (CSV columns `<joint>_d`,
+    `omega_<joint>_d`) at every record; `sample_period` is the file's."""
+    path = short_tiago(tmp_path, horizon=0.1, payload_at=0.05)
+    sc = passim.load_scenario(path)
+    assert sc.sample_period == 0.0
+    data = sc.simulate("pid-nominal").data
+    for k, t in enumerate(data["t"]):
+        eta_d, v_d, a_d = sc.reference(t)
+        assert len(eta_d) == len(v_d) == len(a_d) == len(sc.coordinates)
+        # The run evaluates its signals by recurrence, `reference` directly: equal to rounding.
+        assert np.allclose(eta_d, [data[f"{c}_d"][k] for c in sc.coordinates], rtol=1e-12, atol=1e-12)
+        assert np.allclose(v_d, [data[f"omega_{c}_d"][k] for c in sc.coordinates], rtol=1e-12, atol=1e-12)
+        assert a_d[0] == a_d[1] == 0.0
+    sampled = path.read_text().replace("sample_period = 0.0", "sample_period = 0.002", 1)
+    path.write_text(sampled)
+    assert passim.load_scenario(path).sample_period == 0.002
+    with pytest.raises(ValueError):
+        sc.reference(float("nan"))

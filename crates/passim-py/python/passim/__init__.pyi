@@ -170,6 +170,12 @@ class UrdfScenario:
     @property
     def robot(self) -> Robot:
         """The scenario's robot with its nominal (URDF) parameters."""
+    @property
+    def sample_period(self) -> float:
+        """``[simulation] sample_period`` (s); 0 for continuous-time control."""
+    def reference(self, t: float) -> Tuple[_Array, _Array, _Array]:
+        """The reference at ``t``: ``(eta_d, v_d, a_d)``, one entry per coordinate (the
+        wheels at the constant rates of the base's path)."""
     def simulate(self, name: str) -> Result:
         """Simulates one run (GIL released)."""
     def simulate_all(self, threads: Optional[int] = None) -> List[Result]:

@@ -285,6 +285,25 @@ pub struct DynReference {
 }
 
 impl DynReference {
+    /// The reference at `t` into `eta_d`, `v_d` and `a_d` (one entry per coordinate): the
+    /// wheels at the constant rates `wheel_rates` ([`RobotModel::wheel_rates`] of the base's
+    /// path), every other coordinate on its signal.
+    pub fn sample_into(&self, t: f64, wheel_rates: [f64; 2], eta_d: &mut [f64], v_d: &mut [f64], a_d: &mut [f64]) {
+        let [wr, wl] = wheel_rates;
+        eta_d[0] = wr * t;
+        eta_d[1] = wl * t;
+        v_d[0] = wr;
+        v_d[1] = wl;
+        a_d[0] = 0.0;
+        a_d[1] = 0.0;
+        for (i, sig) in self.joints.iter().enumerate() {
+            let (p, v, a) = sig.eval(t);
+            eta_d[2 + i] = p;
+            v_d[2 + i] = v;
+            a_d[2 + i] = a;
+        }
+    }
+
     /// The paper's reference.
     pub fn from_paper(r: &Reference) -> Self {
         Self {
@@ -684,19 +703,13 @@ where
 
     /// The time-dependent inputs at `t` into `s`.
     fn inputs(&self, t: f64, wheel_rates: [f64; 2], s: &mut Sample<M>) {
-        let [wr, wl] = wheel_rates;
-        s.eta_d[0] = wr * t;
-        s.eta_d[1] = wl * t;
-        s.v_d[0] = wr;
-        s.v_d[1] = wl;
-        s.a_d[0] = 0.0;
-        s.a_d[1] = 0.0;
-        for (i, sig) in self.reference.joints.iter().enumerate() {
-            let (p, v, a) = sig.eval(t);
-            s.eta_d[2 + i] = p;
-            s.v_d[2 + i] = v;
-            s.a_d[2 + i] = a;
-        }
+        self.reference.sample_into(
+            t,
+            wheel_rates,
+            s.eta_d.as_mut_slice(),
+            s.v_d.as_mut_slice(),
+            s.a_d.as_mut_slice(),
+        );
         s.dist.fill(0.0);
         if let Some(d) = self.plant.disturbance.as_ref().filter(|d| t >= d.start) {
             for (i, hs) in d.channels.iter().enumerate() {

@@ -182,7 +182,7 @@ fn default_atol() -> f64 {
 fn default_bound() -> f64 {
     1e6
 }
-fn default_settle_dwell() -> f64 {
+pub(crate) fn default_settle_dwell() -> f64 {
     5.0
 }
 

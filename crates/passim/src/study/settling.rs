@@ -4,8 +4,11 @@
 //! step point from `t_s` to the end of the run **and** the run goes on for at least the
 //! dwell time after `t_s`. Without the dwell, the end of the run would fake it: an error
 //! that leaves the band periodically would "settle" at its last entry before the horizon.
+//!
+//! One observer for both loops: the paper's four coordinates ([`Observer`]) and a URDF
+//! robot's `n` ([`DynObserver`]).
 
-use crate::{Observer, Record, StepPoint};
+use crate::{DynObserver, DynRecord, DynStepPoint, Observer, Record, StepPoint};
 
 /// Settling of one coordinate.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,34 +37,57 @@ impl Settling {
 }
 
 /// Finds the [`Settling`] of each coordinate's error from the integrator's step points
-/// ([`Observer::observe_step`]). Meaningless for a run that diverged: report nothing then.
-#[derive(Clone, Copy, Debug)]
+/// ([`Observer::observe_step`], [`DynObserver::observe_step`]). Meaningless for a run
+/// that diverged: report nothing then.
+#[derive(Clone, Debug)]
 pub struct SettlingObserver {
     tolerance: f64,
     dwell: f64,
-    /// Time of the first step point of the current stay in the band (`None`: outside).
-    entry: [Option<f64>; 4],
+    /// Time of the first step point of the current stay in the band (`None`: outside),
+    /// per coordinate.
+    entry: Vec<Option<f64>>,
     last_t: Option<f64>,
 }
 
 impl SettlingObserver {
-    /// Band `|e| < tolerance` (rad), held for at least `dwell` (s).
+    /// Band `|e| < tolerance` (rad), held for at least `dwell` (s), on the paper's four
+    /// coordinates.
     pub fn new(tolerance: f64, dwell: f64) -> Self {
+        Self::with_coordinates(tolerance, dwell, 4)
+    }
+
+    /// As [`Self::new`], on `n` coordinates (a URDF robot's).
+    pub fn with_coordinates(tolerance: f64, dwell: f64, n: usize) -> Self {
         Self {
             tolerance,
             dwell,
-            entry: [None; 4],
+            entry: vec![None; n],
             last_t: None,
         }
     }
 
-    /// The settling of each coordinate, in `[r, l, 1, 2]` order, given the step points
-    /// seen so far as the whole run.
-    pub fn settling(&self) -> [Settling; 4] {
-        self.entry.map(|entry| match (entry, self.last_t) {
-            (Some(t), Some(end)) if end - t >= self.dwell => Settling::Settled { t },
-            (entry, _) => Settling::NotSettled { last_entry: entry },
-        })
+    /// The settling of each coordinate, in coordinate order (the paper's `[r, l, 1, 2]`),
+    /// given the step points seen so far as the whole run.
+    pub fn settling(&self) -> Vec<Settling> {
+        self.entry
+            .iter()
+            .map(|&entry| match (entry, self.last_t) {
+                (Some(t), Some(end)) if end - t >= self.dwell => Settling::Settled { t },
+                (entry, _) => Settling::NotSettled { last_entry: entry },
+            })
+            .collect()
+    }
+
+    /// One step point: time `t` and the error of each coordinate.
+    pub fn observe_errors(&mut self, t: f64, error: &[f64]) {
+        for (entry, e) in self.entry.iter_mut().zip(error) {
+            if e.abs() < self.tolerance {
+                entry.get_or_insert(t);
+            } else {
+                *entry = None;
+            }
+        }
+        self.last_t = Some(t);
     }
 }
 
@@ -70,14 +96,16 @@ impl Observer for SettlingObserver {
     fn observe(&mut self, _record: &Record) {}
 
     fn observe_step(&mut self, p: &StepPoint) {
-        for j in 0..4 {
-            if p.error[j].abs() < self.tolerance {
-                self.entry[j].get_or_insert(p.t);
-            } else {
-                self.entry[j] = None;
-            }
-        }
-        self.last_t = Some(p.t);
+        self.observe_errors(p.t, p.error.as_slice());
+    }
+}
+
+impl DynObserver for SettlingObserver {
+    /// Records are not used: settling comes from the step points.
+    fn observe(&mut self, _record: &DynRecord) {}
+
+    fn observe_step(&mut self, p: &DynStepPoint<'_>) {
+        self.observe_errors(p.t, p.error);
     }
 }
 
@@ -142,6 +170,22 @@ mod tests {
         let s = run(&[(0.0, 0.0)], 0.01, 5.0);
         assert_eq!(s.time(), None);
         assert_eq!(run(&[], 0.01, 0.0), Settling::NotSettled { last_entry: None });
+    }
+
+    #[test]
+    fn counts_every_coordinate_of_a_wide_robot() {
+        let mut o = SettlingObserver::with_coordinates(0.01, 1.0, 6);
+        for k in 0..=30 {
+            let t = k as f64 * 0.1;
+            // Coordinate j leaves the band for the last time at step j.
+            let e: Vec<f64> = (0..6).map(|j| if k <= j { 1.0 } else { 0.0 }).collect();
+            DynObserver::observe_step(&mut o, &DynStepPoint { t, error: &e, effort: 0.0 });
+        }
+        let s = o.settling();
+        assert_eq!(s.len(), 6);
+        for (j, s) in s.iter().enumerate() {
+            approx::assert_abs_diff_eq!(s.time().unwrap(), (j + 1) as f64 * 0.1, epsilon = 1e-12);
+        }
     }
 
     #[test]

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use crate::model::spatial::{Inertia, Mat3, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
 use crate::sim::integrate::Dopri5Settings;
 use crate::study::scenario::{
-    check_figures, is_multiple, kind_name, parse_message, IntegratorName, MetricsSection, SimulationSection,
+    check_figures, default_settle_dwell, is_multiple, kind_name, parse_message, IntegratorName, MetricsSection, SimulationSection,
 };
 use crate::{
     BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation, FigureKind,
@@ -159,6 +159,21 @@ pub struct UrdfModelSection {
     /// Gravitational acceleration (m/s², default 9.81).
     #[serde(default)]
     pub gravity: Option<f64>,
+    /// The URDF file's [`urdf_hash`]; when given, a file with other bytes is refused (the
+    /// `scenario.toml` of an output directory records it for its copy of the URDF).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf_hash: Option<String>,
+}
+
+/// The hash of a URDF file's bytes, as `scenario.toml`, `summary.json` and a sweep's
+/// `sweep.json` record it: FNV-1a (64 bit), written `fnv1a64:` and 16 hex digits.
+pub fn urdf_hash(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("fnv1a64:{h:016x}")
 }
 
 /// `[plant]`: the true plant against the nominal model the controllers know, as factors
@@ -345,6 +360,21 @@ pub struct UrdfReportSection {
     /// The error that counts as small (rad or m): the largest RMS over the joints in
     /// `after_window` must stay below it.
     pub small_error: f64,
+    /// The settling band `|e|` below this (rad or m), as the paper's
+    /// `report.settle_tolerance`; none: no settling times.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle_tolerance: Option<f64>,
+    /// How long a run must go on after `t_s` for a coordinate to count as settled at
+    /// `t_s` (s), as the paper's `report.settle_dwell`; default 5 s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle_dwell: Option<f64>,
+}
+
+impl UrdfReportSection {
+    /// The settling band and dwell (s), when `settle_tolerance` is given.
+    pub fn settling(&self) -> Option<(f64, f64)> {
+        Some((self.settle_tolerance?, self.settle_dwell.unwrap_or_else(default_settle_dwell)))
+    }
 }
 
 /// The file as written (see [`UrdfScenario`] for the loaded study).
@@ -490,6 +520,18 @@ impl UrdfScenario {
             gravity: m.gravity.unwrap_or(UrdfOptions::default().gravity),
         };
         let path = Self::urdf_path(&file, dir);
+        if let Some(expected) = &m.urdf_hash {
+            // An unreadable file is the loader's error below.
+            if let Some(actual) = std::fs::read(&path).ok().map(|b| urdf_hash(&b)) {
+                if &actual != expected {
+                    return Err(bad(
+                        "model.urdf_hash",
+                        format!("\"{expected}\""),
+                        &format!("the hash of {} (\"{actual}\"): the URDF file has changed", path.display()),
+                    ));
+                }
+            }
+        }
         let robot = crate::urdf::load(&path, &options).map_err(|e| ScenarioError::Invalid {
             file: source.to_string(),
             key: "model.urdf".to_string(),
@@ -732,6 +774,11 @@ impl UrdfScenario {
                     rep.small_error.to_string(),
                     "a finite number > 0",
                 ));
+            }
+            for (k, v) in [("settle_tolerance", rep.settle_tolerance), ("settle_dwell", rep.settle_dwell)] {
+                if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                    return Err(bad(&format!("report.{k}"), v.to_string(), "a finite number > 0"));
+                }
             }
         }
         let (realism, warnings) = resolve_realism(&file, &robot, &names, &plant_alpha, &initial, source)?;
