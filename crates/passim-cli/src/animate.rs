@@ -5,7 +5,9 @@
 //! the base's path so far against the reference path, with the robot drawn at its pose
 //! and, in light red, the robot at its reference; right, a fixed oblique 3-D view of the
 //! same. The robot's geometry comes from the library ([`passim::Skeleton`]), so any model
-//! that can draw itself can be animated. `docs/animation.md` describes the output.
+//! that can draw itself can be animated: the paper's models and every URDF robot (whose
+//! output directory holds its `robot.urdf` beside `scenario.toml`). `docs/animation.md`
+//! describes the output.
 
 mod draw;
 mod encode;
@@ -14,7 +16,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
-use passim::{Scenario, Skeleton};
+use passim::{BaseReference, Controller, Scenario, Skeleton, UrdfScenario};
 
 use crate::{output, usage, SCENARIO_COPY};
 
@@ -61,8 +63,68 @@ pub struct Track {
     /// The robot's configuration at each row, in the model's
     /// [`Skeleton::configuration_names`] order.
     pub q: Vec<Vec<f64>>,
-    /// The joint references `[θ1_d, θ2_d]` at each row.
-    pub arm_reference: Vec<[f64; 2]>,
+    /// The joint references at each row (the [`Subject::reference_columns`]: the paper's
+    /// `[θ1_d, θ2_d]`, a URDF robot's `η_d`).
+    pub arm_reference: Vec<Vec<f64>>,
+}
+
+/// What an animation draws of a study, from the paper's scenario or a URDF scenario: the
+/// robot's [`Skeleton`], its base reference, and the run CSV's reference columns.
+pub struct Subject {
+    /// The robot.
+    pub skeleton: Box<dyn Skeleton>,
+    /// The base's reference path, …
+    pub base: BaseReference,
+    /// … from this initial position `(x, y)`.
+    pub start: (f64, f64),
+    /// The CSV columns of the joint references, in the order that follows `x, y, θ` in
+    /// [`Skeleton::configuration_names`].
+    pub reference_columns: Vec<String>,
+    /// The runs: name and controller.
+    pub runs: Vec<(String, &'static str)>,
+    /// The model, as the frame's header names it (`model paper`, `scenario tiago`).
+    pub model: String,
+    /// The horizon and the output interval (s): a run that ends earlier stopped early.
+    pub horizon: (f64, f64),
+}
+
+impl Subject {
+    /// The paper's scenario.
+    pub fn paper(sc: &Scenario) -> Self {
+        Self {
+            skeleton: Box::new(sc.robot()),
+            base: sc.reference.base,
+            start: (sc.initial.q[0], sc.initial.q[1]),
+            reference_columns: vec!["theta_1_d".into(), "theta_2_d".into()],
+            runs: sc.runs.iter().map(|r| (r.name.clone(), r.controller.name())).collect(),
+            model: format!("model {}", sc.model.name.name()),
+            horizon: (sc.simulation.horizon, sc.simulation.output_interval),
+        }
+    }
+
+    /// A URDF scenario: the columns `<joint>_d` of every coordinate.
+    pub fn urdf(sc: &UrdfScenario) -> Self {
+        let [x0, y0, _] = sc.file.initial.base;
+        Self {
+            skeleton: Box::new(sc.robot.clone()),
+            base: sc.reference.base,
+            start: (x0, y0),
+            reference_columns: sc.robot.coordinates().iter().map(|c| format!("{c}_d")).collect(),
+            runs: sc
+                .file
+                .runs
+                .iter()
+                .zip(&sc.controllers)
+                .map(|(r, c)| (r.name.clone(), c.name()))
+                .collect(),
+            model: format!("scenario {}", sc.file.name),
+            horizon: (sc.file.simulation.horizon, sc.file.simulation.output_interval),
+        }
+    }
+
+    fn has_run(&self, run: &str) -> bool {
+        self.runs.iter().any(|(r, _)| r == run)
+    }
 }
 
 /// Which rows become frames, and how they are played.
@@ -98,7 +160,7 @@ pub fn run_animate(args: &AnimateArgs) -> Result<()> {
     let scenario_path = args.scenario.clone().unwrap_or_else(|| dir.join(SCENARIO_COPY));
     let sc = read_scenario(&scenario_path, args.scenario.is_some())?;
     let csv_path = dir.join(format!("{}.csv", args.run));
-    if sc.run_index(&args.run).is_none() || !csv_path.is_file() {
+    if !sc.has_run(&args.run) || !csv_path.is_file() {
         return Err(usage(unknown_run(dir, &sc, &args.run)));
     }
     let out = match &args.out {
@@ -106,12 +168,11 @@ pub fn run_animate(args: &AnimateArgs) -> Result<()> {
         None => dir.join(format!("{}.gif", args.run)),
     };
     check_out(&out, args.force)?;
-    let robot = sc.robot();
     let bytes = fs::read(&csv_path).map_err(|e| usage(format!("{}: cannot read: {e}", csv_path.display())))?;
-    let track =
-        read_track(&bytes, &robot.configuration_names()).map_err(|e| usage(format!("{}: {e}", csv_path.display())))?;
+    let track = read_track(&bytes, &sc.skeleton.configuration_names(), &sc.reference_columns)
+        .map_err(|e| usage(format!("{}: {e}", csv_path.display())))?;
     let plan = plan_frames(&track.t, args.fps).map_err(|e| usage(format!("{}: {e}", csv_path.display())))?;
-    let frames = draw::Frames::new(&sc, &args.run, &robot, &track, &plan)?;
+    let frames = draw::Frames::new(&sc, &args.run, &track, &plan)?;
     let gif = encode::encode_gif(&frames, &plan)?;
     output::write_atomic(&out, &gif)?;
     eprintln!(
@@ -131,7 +192,7 @@ pub fn run_animate(args: &AnimateArgs) -> Result<()> {
     Ok(())
 }
 
-fn read_scenario(path: &Path, given: bool) -> Result<Scenario> {
+fn read_scenario(path: &Path, given: bool) -> Result<Subject> {
     let text = match fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) if !given && e.kind() == std::io::ErrorKind::NotFound => {
@@ -143,15 +204,23 @@ fn read_scenario(path: &Path, given: bool) -> Result<Scenario> {
         }
         Err(e) => return Err(usage(format!("{}: cannot read: {e}", path.display()))),
     };
-    Scenario::from_toml(&text, &path.display().to_string()).map_err(|e| usage(e.to_string()))
+    let name = path.display().to_string();
+    if UrdfScenario::is_urdf_scenario(&text) {
+        // The URDF resolves from the scenario's directory: an output directory's copy.
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let sc = UrdfScenario::from_toml(&text, &name, dir).map_err(|e| usage(e.to_string()))?;
+        return Ok(Subject::urdf(&sc));
+    }
+    let sc = Scenario::from_toml(&text, &name).map_err(|e| usage(e.to_string()))?;
+    Ok(Subject::paper(&sc))
 }
 
 /// The message for a run that the directory does not hold, listing the ones it does.
-fn unknown_run(dir: &Path, sc: &Scenario, run: &str) -> String {
+fn unknown_run(dir: &Path, sc: &Subject, run: &str) -> String {
     let available: Vec<&str> = sc
         .runs
         .iter()
-        .map(|r| r.name.as_str())
+        .map(|r| r.0.as_str())
         .filter(|name| dir.join(format!("{name}.csv")).is_file())
         .collect();
     let list = if available.is_empty() {
@@ -159,7 +228,7 @@ fn unknown_run(dir: &Path, sc: &Scenario, run: &str) -> String {
     } else {
         available.join(", ")
     };
-    let why = if sc.run_index(run).is_some() {
+    let why = if sc.has_run(run) {
         format!("run `{run}` has no CSV in {}", dir.display())
     } else {
         format!("no run `{run}` in {}", dir.display())
@@ -187,8 +256,8 @@ fn check_out(out: &Path, force: bool) -> Result<()> {
 }
 
 /// Reads a run's CSV: the time, the columns `names` (the configuration) and the joint
-/// references. Errors name the line and the column.
-pub fn read_track(bytes: &[u8], names: &[String]) -> Result<Track, String> {
+/// references `references`. Errors name the line and the column.
+pub fn read_track(bytes: &[u8], names: &[String], references: &[String]) -> Result<Track, String> {
     let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(bytes);
     let header = reader
         .headers()
@@ -202,7 +271,7 @@ pub fn read_track(bytes: &[u8], names: &[String]) -> Result<Track, String> {
     };
     let t_col = column("t")?;
     let q_cols = names.iter().map(|n| column(n)).collect::<Result<Vec<_>, _>>()?;
-    let ref_cols = [column("theta_1_d")?, column("theta_2_d")?];
+    let ref_cols = references.iter().map(|n| column(n)).collect::<Result<Vec<_>, _>>()?;
     let mut track = Track {
         t: Vec::new(),
         q: Vec::new(),
@@ -231,7 +300,9 @@ pub fn read_track(bytes: &[u8], names: &[String]) -> Result<Track, String> {
         track
             .q
             .push(q_cols.iter().map(|&c| value(c)).collect::<Result<_, _>>()?);
-        track.arm_reference.push([value(ref_cols[0])?, value(ref_cols[1])?]);
+        track
+            .arm_reference
+            .push(ref_cols.iter().map(|&c| value(c)).collect::<Result<_, _>>()?);
     }
     if track.t.is_empty() {
         return Err("no data rows".into());
@@ -298,11 +369,12 @@ pub fn plan_frames(t: &[f64], fps: u32) -> Result<Plan, String> {
 }
 
 /// The reference configuration at row `k`: the base on its reference path (from the
-/// initial position, with the reference heading) and the arm at its joint references.
-pub fn reference_configuration(sc: &Scenario, track: &Track, k: usize) -> Vec<f64> {
-    let (x, y, theta) = sc.reference.base_pose(track.t[k], sc.initial.q[0], sc.initial.q[1]);
-    let [t1, t2] = track.arm_reference[k];
-    vec![x, y, theta, t1, t2]
+/// initial position, with the reference heading) and the joints at their references.
+pub fn reference_configuration(sc: &Subject, track: &Track, k: usize) -> Vec<f64> {
+    let (x, y, theta) = sc.base.pose(track.t[k], sc.start.0, sc.start.1);
+    let mut q = vec![x, y, theta];
+    q.extend(&track.arm_reference[k]);
+    q
 }
 
 #[cfg(test)]
@@ -313,12 +385,16 @@ mod tests {
         ["x", "y", "theta", "theta_1", "theta_2"].map(String::from).to_vec()
     }
 
+    fn refs() -> Vec<String> {
+        ["theta_1_d", "theta_2_d"].map(String::from).to_vec()
+    }
+
     const HEADER: &str = "t,theta_r,x,y,theta,theta_1,theta_2,theta_1_d,theta_2_d\n";
 
     #[test]
     fn reads_the_configuration_columns_by_name() {
         let text = format!("{HEADER}0,9,1,2,3,4,5,6,7\n0.01,9,1.5,2.5,3.5,4.5,5.5,6.5,NaN\n");
-        let track = read_track(text.as_bytes(), &names()).unwrap();
+        let track = read_track(text.as_bytes(), &names(), &refs()).unwrap();
         assert_eq!(track.t, vec![0.0, 0.01]);
         assert_eq!(track.q[1], vec![1.5, 2.5, 3.5, 4.5, 5.5]);
         assert_eq!(track.arm_reference[0], [6.0, 7.0]);
@@ -329,24 +405,24 @@ mod tests {
     fn names_the_line_and_column_of_bad_data() {
         let bad_number = format!("{HEADER}0,9,1,2,3,4,5,6,7\n0.01,9,1,zwei,3,4,5,6,7\n");
         assert_eq!(
-            read_track(bad_number.as_bytes(), &names()).unwrap_err(),
+            read_track(bad_number.as_bytes(), &names(), &refs()).unwrap_err(),
             "line 3, column `y`: expected a number, got `zwei`"
         );
         let missing = "t,x,y\n0,1,2\n";
         assert_eq!(
-            read_track(missing.as_bytes(), &names()).unwrap_err(),
+            read_track(missing.as_bytes(), &names(), &refs()).unwrap_err(),
             "the header has no column `theta`"
         );
         let short_row = format!("{HEADER}0,9,1,2\n");
-        assert!(read_track(short_row.as_bytes(), &names())
+        assert!(read_track(short_row.as_bytes(), &names(), &refs())
             .unwrap_err()
             .starts_with("line 2: "));
         let backwards = format!("{HEADER}1,9,1,2,3,4,5,6,7\n0.5,9,1,2,3,4,5,6,7\n");
-        assert!(read_track(backwards.as_bytes(), &names())
+        assert!(read_track(backwards.as_bytes(), &names(), &refs())
             .unwrap_err()
             .starts_with("line 3, column `t`: 0.5 is not"));
-        assert_eq!(read_track(HEADER.as_bytes(), &names()).unwrap_err(), "no data rows");
-        assert!(read_track(b"", &names()).is_err());
+        assert_eq!(read_track(HEADER.as_bytes(), &names(), &refs()).unwrap_err(), "no data rows");
+        assert!(read_track(b"", &names(), &refs()).is_err());
     }
 
     #[test]

@@ -86,10 +86,7 @@ pub(crate) struct LineStyle {
 /// The line of a run: its controller's colour; solid when nominal, long dashes when the
 /// run is disturbed or perturbed.
 pub(crate) fn run_style(r: &RunResult) -> LineStyle {
-    LineStyle {
-        color: controller_color(r.controller),
-        dash: (r.disturbance || r.perturbation).then_some(DISTURBED_DASH),
-    }
+    controller_style(r.controller, r.disturbance || r.perturbation)
 }
 
 /// The lines of the runs of one figure: each run's [`run_style`], except that a run whose
@@ -97,12 +94,26 @@ pub(crate) fn run_style(r: &RunResult) -> LineStyle {
 /// the variants of a robust-adaptation study) gets a shade of its colour (darker, lighter,
 /// …) and its own dash pattern, so that every run of a figure can be told apart.
 pub(crate) fn figure_run_styles(runs: &[&RunResult]) -> Vec<LineStyle> {
+    distinct_styles(runs.iter().map(|r| run_style(r)))
+}
+
+/// The line of a run of any robot: its controller's colour; solid when nominal, long
+/// dashes when `changed` (disturbed, perturbed, or with a payload).
+pub(crate) fn controller_style(controller: &str, changed: bool) -> LineStyle {
+    LineStyle {
+        color: controller_color(controller),
+        dash: changed.then_some(DISTURBED_DASH),
+    }
+}
+
+/// [`figure_run_styles`] from the runs' own styles: a style an earlier run already has
+/// gets a shade and a dash pattern of its own.
+pub(crate) fn distinct_styles(bases: impl Iterator<Item = LineStyle>) -> Vec<LineStyle> {
     const SHADES: [f64; 4] = [-0.45, 0.45, -0.7, 0.7];
     const DASHES: [Option<(f64, f64)>; 4] = [Some((14.0, 4.0)), Some((5.0, 4.0)), None, Some((30.0, 10.0))];
     let mut seen: Vec<LineStyle> = Vec::new();
-    runs.iter()
-        .map(|r| {
-            let base = run_style(r);
+    bases
+        .map(|base| {
             let repeat = seen.iter().filter(|s| **s == base).count();
             seen.push(base);
             if repeat == 0 {
@@ -123,7 +134,7 @@ pub(crate) fn figure_run_styles(runs: &[&RunResult]) -> Vec<LineStyle> {
         .collect()
 }
 
-const REFERENCE_STYLE: LineStyle = LineStyle {
+pub(crate) const REFERENCE_STYLE: LineStyle = LineStyle {
     color: REFERENCE,
     dash: Some(REFERENCE_DASH),
 };
@@ -174,24 +185,26 @@ fn font(size: u32) -> TextStyle<'static> {
     TextStyle::from((FAMILY, size).into_font()).color(&BLACK)
 }
 
+/// The frame of every figure: the title, under it the legend strip (`legend`, then the
+/// `notes` on runs that stopped early); returns the area left for the panels.
+pub(crate) fn framed<'a>(root: &Area<'a>, title: &str, legend: &[Entry], notes: &[String]) -> Result<Area<'a>> {
+    let (head, body) = root.split_vertically(TITLE_SIZE + 26);
+    let (w, h) = head.dim_in_pixel();
+    let title_style = font(TITLE_SIZE).pos(Pos::new(HPos::Center, VPos::Center));
+    head.draw(&Text::new(title, ((w / 2) as i32, h as i32 / 2), title_style))
+        .map_err(de)?;
+    let rows = legend_rows(&body, legend, w)?;
+    let strip_h = LEGEND_ROW * (rows.len() as u32) + NOTE_SIZE.saturating_add(8) * (notes.len() as u32) + 8;
+    let (strip, body) = body.split_vertically(strip_h);
+    draw_legend(&strip, legend, &rows, notes)?;
+    Ok(body)
+}
+
 fn draw_on(root: &Area, scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResult]) -> Result<()> {
     let (t0, t1) = time_window(scenario, spec);
     let notes = run_notes(runs);
     let legend = legend_entries(scenario, spec.kind, runs, (t0, t1));
-    let (title, body) = root.split_vertically(TITLE_SIZE + 26);
-    let (w, h) = title.dim_in_pixel();
-    let title_style = font(TITLE_SIZE).pos(Pos::new(HPos::Center, VPos::Center));
-    title
-        .draw(&Text::new(
-            spec.title.as_str(),
-            ((w / 2) as i32, h as i32 / 2),
-            title_style,
-        ))
-        .map_err(de)?;
-    let rows = legend_rows(&body, &legend, w)?;
-    let strip_h = LEGEND_ROW * (rows.len() as u32) + NOTE_SIZE.saturating_add(8) * (notes.len() as u32) + 8;
-    let (strip, body) = body.split_vertically(strip_h);
-    draw_legend(&strip, &legend, &rows, &notes)?;
+    let body = framed(root, &spec.title, &legend, &notes)?;
     let events = events(scenario, runs, (t0, t1));
     let win = (t0, t1);
     let styles = figure_run_styles(runs);
@@ -351,8 +364,14 @@ fn alpha_unit(k: usize) -> &'static str {
 
 /// The true-value line of a run's parameters: black with the perturbation, grey without.
 fn truth_style(r: &RunResult) -> LineStyle {
+    truth_line(r.perturbation)
+}
+
+/// A true-value line: black for a run whose parameters change (perturbation, payload),
+/// grey for one whose do not.
+pub(crate) fn truth_line(changed: bool) -> LineStyle {
     LineStyle {
-        color: if r.perturbation { REFERENCE } else { EVENT },
+        color: if changed { REFERENCE } else { EVENT },
         dash: Some(REFERENCE_DASH),
     }
 }
@@ -381,21 +400,21 @@ fn time_window(scenario: &Scenario, spec: &FigureSpec) -> (f64, f64) {
 }
 
 /// A line of a panel, split into finite pieces.
-struct Series {
+pub(crate) struct Series {
     style: LineStyle,
     width: u32,
     segments: Vec<Vec<(f64, f64)>>,
 }
 
 impl Series {
-    fn new(style: LineStyle, segments: Vec<Vec<(f64, f64)>>) -> Self {
+    pub(crate) fn new(style: LineStyle, segments: Vec<Vec<(f64, f64)>>) -> Self {
         Series {
             style,
             width: 2,
             segments,
         }
     }
-    fn width(mut self, width: u32) -> Self {
+    pub(crate) fn width(mut self, width: u32) -> Self {
         self.width = width;
         self
     }
@@ -421,21 +440,45 @@ fn split_finite(points: impl Iterator<Item = (f64, f64)>) -> Vec<Vec<(f64, f64)>
     out
 }
 
+/// An output record of either loop: what a time plot needs of it.
+pub(crate) trait Timed {
+    /// Time (s).
+    fn time(&self) -> f64;
+}
+
+impl Timed for Record {
+    fn time(&self) -> f64 {
+        self.t
+    }
+}
+
+impl Timed for passim::DynRecord {
+    fn time(&self) -> f64 {
+        self.t
+    }
+}
+
 /// `(t, f(record))` for the records inside the window.
-fn time_segments(records: &[Record], (t0, t1): (f64, f64), f: impl Fn(&Record) -> f64) -> Vec<Vec<(f64, f64)>> {
+pub(crate) fn time_segments<R: Timed>(
+    records: &[R],
+    (t0, t1): (f64, f64),
+    f: impl Fn(&R) -> f64,
+) -> Vec<Vec<(f64, f64)>> {
     let tol = 1e-9 * (t1 - t0);
     split_finite(
         records
             .iter()
-            .filter(|r| r.t >= t0 - tol && r.t <= t1 + tol)
-            .map(|r| (r.t.clamp(t0, t1), f(r))),
+            .filter(|r| r.time() >= t0 - tol && r.time() <= t1 + tol)
+            .map(|r| (r.time().clamp(t0, t1), f(r))),
     )
 }
 
 /// A vertical marker on the time axis.
-struct Event {
-    t: f64,
-    label: &'static str,
+pub(crate) struct Event {
+    /// Time (s).
+    pub t: f64,
+    /// What happens then.
+    pub label: &'static str,
 }
 
 /// The switch-on times of the disturbance and the perturbation, for the runs that have them.
@@ -519,7 +562,7 @@ fn tick_formatter(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
 
 /// Options of a time panel.
 #[derive(Clone, Copy, Default)]
-struct PanelOptions {
+pub(crate) struct PanelOptions {
     /// Leave an initial peak off scale when it dwarfs the rest (noted in the panel).
     clip_transient: bool,
     /// Unit of the values, for the off-scale note.
@@ -799,7 +842,7 @@ fn dash_pieces(px: &[(i32, i32)], on: f64, off: f64) -> Vec<Vec<(i32, i32)>> {
 }
 
 /// One time panel: caption, axes, the series, the event markers; a note when empty.
-fn time_panel(
+pub(crate) fn time_panel(
     area: &Area,
     caption: &str,
     y_desc: &str,
@@ -906,49 +949,107 @@ fn time_panel(
 /// The top view: reference path, each run's base path, the start and the switch-on points.
 fn path_panel(area: &Area, scenario: &Scenario, runs: &[&RunResult], (t0, t1): (f64, f64)) -> Result<()> {
     let (x0, y0) = (scenario.initial.q[0], scenario.initial.q[1]);
-    // The reference over the window, but at most one lap of a circle: laps drawn over
-    // each other would merge their dashes into a solid line.
-    const SAMPLES: usize = 2000;
-    let yaw = scenario.reference.base.yaw_rate.abs();
-    let t_ref = if yaw > 1e-12 {
-        t1.min(t0 + 2.0 * std::f64::consts::PI / yaw)
-    } else {
-        t1
-    };
-    let reference = split_finite((0..=SAMPLES).map(|k| {
-        let t = t0 + (t_ref - t0) * k as f64 / SAMPLES as f64;
-        let (x, y, _) = scenario.reference.base_pose(t, x0, y0);
-        (x, y)
-    }));
-    let tol = 1e-9 * (t1 - t0);
-    let paths: Vec<Vec<Vec<(f64, f64)>>> = runs
-        .iter()
-        .map(|r| {
-            split_finite(
-                r.records
-                    .iter()
-                    .filter(|x| x.t >= t0 - tol && x.t <= t1 + tol)
-                    .map(|x| (x.q[0], x.q[1])),
-            )
-        })
-        .collect();
-    let start = {
-        let (x, y, _) = scenario.reference.base_pose(t0, x0, y0);
-        Some((x, y)).filter(|p| p.0.is_finite() && p.1.is_finite())
-    };
-    // Where each run's disturbance (or perturbation) switched on.
-    let switch_on: Vec<Option<(f64, f64)>> = runs
-        .iter()
-        .map(|r| {
-            let ts = switch_time(scenario, r)?;
-            if ts < t0 || ts > t1 {
-                return None;
-            }
-            let rec = r.records.iter().find(|x| x.t >= ts - tol)?;
-            Some((rec.q[0], rec.q[1])).filter(|p| p.0.is_finite() && p.1.is_finite())
-        })
-        .collect();
+    let view = PathView::new(
+        &scenario.reference.base,
+        (x0, y0),
+        (t0, t1),
+        runs.iter()
+            .zip(figure_run_styles(runs))
+            .map(|(r, style)| RunPath {
+                style,
+                points: r.records.iter().map(|x| (x.t, x.q[0], x.q[1])).collect(),
+                switch_on: switch_time(scenario, r),
+            }),
+    );
+    draw_path(area, &view)
+}
 
+/// A run of a path figure: its line, its base's `(t, x, y)` at each record, and when its
+/// disturbance (perturbation, payload) switched on.
+pub(crate) struct RunPath {
+    /// The run's line.
+    pub style: LineStyle,
+    /// `(t, x, y)` of the base at each record.
+    pub points: Vec<(f64, f64, f64)>,
+    /// When the run's disturbance, perturbation or payload switched on.
+    pub switch_on: Option<f64>,
+}
+
+/// What a path figure draws, for either robot: the reference over the window (at most
+/// one lap of a circle), each run's path and switch-on point, the start.
+pub(crate) struct PathView {
+    t0: f64,
+    reference: Vec<Vec<(f64, f64)>>,
+    styles: Vec<LineStyle>,
+    paths: Vec<Vec<Vec<(f64, f64)>>>,
+    start: Option<(f64, f64)>,
+    switch_on: Vec<Option<(f64, f64)>>,
+}
+
+impl PathView {
+    /// The view of `runs` against the base reference `base` from `(x0, y0)` over `[t0, t1]`.
+    pub(crate) fn new(
+        base: &passim::BaseReference,
+        (x0, y0): (f64, f64),
+        (t0, t1): (f64, f64),
+        runs: impl Iterator<Item = RunPath>,
+    ) -> Self {
+        // The reference over the window, but at most one lap of a circle: laps drawn over
+        // each other would merge their dashes into a solid line.
+        const SAMPLES: usize = 2000;
+        let yaw = base.yaw_rate.abs();
+        let t_ref = if yaw > 1e-12 {
+            t1.min(t0 + 2.0 * std::f64::consts::PI / yaw)
+        } else {
+            t1
+        };
+        let reference = split_finite((0..=SAMPLES).map(|k| {
+            let t = t0 + (t_ref - t0) * k as f64 / SAMPLES as f64;
+            let (x, y, _) = base.pose(t, x0, y0);
+            (x, y)
+        }));
+        let tol = 1e-9 * (t1 - t0);
+        let start = {
+            let (x, y, _) = base.pose(t0, x0, y0);
+            Some((x, y)).filter(|p| p.0.is_finite() && p.1.is_finite())
+        };
+        let (mut styles, mut paths, mut switch_on) = (Vec::new(), Vec::new(), Vec::new());
+        for r in runs {
+            styles.push(r.style);
+            paths.push(split_finite(
+                r.points
+                    .iter()
+                    .filter(|x| x.0 >= t0 - tol && x.0 <= t1 + tol)
+                    .map(|x| (x.1, x.2)),
+            ));
+            // Where the run's disturbance (or perturbation) switched on.
+            switch_on.push(r.switch_on.filter(|ts| *ts >= t0 && *ts <= t1).and_then(|ts| {
+                let p = r.points.iter().find(|x| x.0 >= ts - tol)?;
+                Some((p.1, p.2)).filter(|p| p.0.is_finite() && p.1.is_finite())
+            }));
+        }
+        Self {
+            t0,
+            reference,
+            styles,
+            paths,
+            start,
+            switch_on,
+        }
+    }
+}
+
+/// Draws a [`PathView`] with equal scales on both axes.
+pub(crate) fn draw_path(area: &Area, view: &PathView) -> Result<()> {
+    let PathView {
+        t0,
+        reference,
+        styles,
+        paths,
+        start,
+        switch_on,
+    } = view;
+    let (t0, start) = (*t0, *start);
     let all = reference
         .iter()
         .flatten()
@@ -996,13 +1097,14 @@ fn path_panel(area: &Area, scenario: &Scenario, runs: &[&RunResult], (t0, t1): (
         .light_line_style(RGBColor(242, 242, 242))
         .draw()
         .map_err(de)?;
-    for (style, segs) in figure_run_styles(runs).into_iter().zip(&paths) {
+    for (style, segs) in styles.iter().zip(paths) {
+        let style = *style;
         for seg in segs {
             draw_line(area, &to_pixels(&chart, area, seg), style, 2)?;
         }
     }
     // The reference over the runs, so it stays visible where it is tracked closely.
-    for seg in &reference {
+    for seg in reference {
         draw_line(area, &to_pixels(&chart, area, seg), REFERENCE_STYLE, 2)?;
     }
     if let Some(p) = start {
@@ -1041,7 +1143,7 @@ fn path_panel(area: &Area, scenario: &Scenario, runs: &[&RunResult], (t0, t1): (
             ))
             .map_err(de)?;
     }
-    if paths.iter().all(|p| p.is_empty()) && !runs.is_empty() {
+    if paths.iter().all(|p| p.is_empty()) && !paths.is_empty() {
         let note = "no run data in this time window";
         let style = font(NOTE_SIZE).color(&NOTE);
         let (tw, th) = area.estimate_text_size(note, &style).map_err(de)?;
@@ -1077,7 +1179,8 @@ enum Swatch {
     Cross(RGBColor),
 }
 
-struct Entry {
+/// An entry of a figure's legend.
+pub(crate) struct Entry {
     swatch: Swatch,
     label: String,
 }
@@ -1127,24 +1230,44 @@ fn legend_entries(scenario: &Scenario, kind: FigureKind, runs: &[&RunResult], (t
             }
         }
         FigureKind::Path => {
-            v.insert(0, e(Swatch::Line(REFERENCE_STYLE), "reference"));
-            let start = if t0 <= 0.0 {
-                "start"
-            } else {
-                "reference at window start"
-            };
-            v.push(e(Swatch::Ring(BLACK), start));
             let tol = 1e-9 * (t1 - t0);
             let marked = |r: &&&RunResult| {
                 switch_time(scenario, r)
                     .is_some_and(|ts| ts >= t0 && ts <= t1 && r.records.last().is_some_and(|x| x.t >= ts - tol))
             };
-            if runs.iter().any(|r| marked(&r)) {
-                v.push(e(Swatch::Cross(EVENT), "disturbance on"));
-            }
+            path_entries(&mut v, t0, runs.iter().any(|r| marked(&r)).then_some("disturbance on"));
         }
     }
     v
+}
+
+/// A legend entry: a run's (or a reference's) line and its label.
+pub(crate) fn line_entry(style: LineStyle, label: &str) -> Entry {
+    Entry {
+        swatch: Swatch::Line(style),
+        label: label.to_string(),
+    }
+}
+
+/// The legend of a path figure around the runs' entries `v`: the reference first, then
+/// the start ring, and the switch-on cross labelled `marked` when some run has one.
+pub(crate) fn path_entries(v: &mut Vec<Entry>, t0: f64, marked: Option<&str>) {
+    v.insert(0, line_entry(REFERENCE_STYLE, "reference"));
+    let start = if t0 <= 0.0 {
+        "start"
+    } else {
+        "reference at window start"
+    };
+    v.push(Entry {
+        swatch: Swatch::Ring(BLACK),
+        label: start.into(),
+    });
+    if let Some(label) = marked {
+        v.push(Entry {
+            swatch: Swatch::Cross(EVENT),
+            label: label.into(),
+        });
+    }
 }
 
 /// Notes on runs that have no data or stopped before the horizon.

@@ -1,6 +1,8 @@
 //! Figures of a URDF study: one panel per joint, titled by the joint's name, one line per
 //! run in its controller's colour (the colours of every other figure of the tool). Torque
-//! panels show the URDF effort limit as dashed lines.
+//! panels show the URDF effort limit as dashed lines. `path` and `alpha` are drawn by the
+//! paper study's code ([`crate::plots`]): the base's top view against the reference, and
+//! one panel per adapted parameter.
 
 use std::path::Path;
 
@@ -8,7 +10,10 @@ use anyhow::Result;
 use passim::{FigureKind, UrdfScenario};
 use plotters::prelude::*;
 
-use crate::plots::controller_color;
+use crate::plots::{
+    controller_color, controller_style, distinct_styles, draw_path, framed, line_entry, path_entries, time_panel,
+    time_segments, truth_line, Entry, Event, PanelOptions, PathView, RunPath, Series,
+};
 use crate::render::{de, write_figure, FAMILY};
 use crate::urdf_study::UrdfRunResult;
 
@@ -19,7 +24,7 @@ pub struct Figure {
     pub file: String,
     /// Title.
     pub title: String,
-    /// What it shows (one of [`passim::URDF_FIGURE_KINDS`]).
+    /// What it shows.
     pub kind: FigureKind,
     /// The runs drawn.
     pub runs: Vec<usize>,
@@ -84,7 +89,187 @@ pub fn default_figures(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Vec<Figure>
             time: None,
         });
     }
+    out.push(Figure {
+        file: "path.png".into(),
+        title: format!("{}: base path (top view)", sc.file.name),
+        kind: FigureKind::Path,
+        runs: (0..runs.len()).collect(),
+        time: None,
+    });
+    let adaptive: Vec<usize> = (0..runs.len()).filter(|&i| runs[i].controller == "apbc").collect();
+    if !adaptive.is_empty() {
+        out.push(Figure {
+            file: "alpha.png".into(),
+            title: format!("{}: APBC's parameter estimates α̂ and the true values", sc.file.name),
+            kind: FigureKind::Alpha,
+            runs: adaptive,
+            time: None,
+        });
+    }
     out
+}
+
+/// Size of the path figure (px), as the paper study's.
+const SIZE_PATH: (u32, u32) = (1300, 1200);
+
+/// The parameters of `α` that some run of `runs` adapts (`Γ_α > 0`), in order.
+fn adapted(sc: &UrdfScenario, runs: &[&UrdfRunResult]) -> Vec<usize> {
+    let mut out: Vec<usize> = Vec::new();
+    for r in runs {
+        if let Some(passim::DynController::Apbc {
+            gamma_alpha,
+            adapt_parameters: true,
+            ..
+        }) = sc.run_index(&r.name).map(|i| &sc.controllers[i])
+        {
+            out.extend((0..gamma_alpha.len()).filter(|&k| gamma_alpha[k] > 0.0));
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// The unit of a parameter named `link.p` ([`passim::UrdfRobot::parameter_names`]).
+fn parameter_unit(name: &str) -> &'static str {
+    match name.rsplit('.').next() {
+        Some("m") => "mass [kg]",
+        Some(p) if p.starts_with("mc") => "first moment [kg·m]",
+        _ => "inertia [kg·m²]",
+    }
+}
+
+/// Draws a `path` or `alpha` figure in the frame and with the panels of the paper study's
+/// figures ([`crate::plots`]): the base's top view against the reference, or one panel per
+/// adapted parameter with each run's `α̂` and the true values (black dashed with the
+/// payload attached, grey without).
+fn draw_framed(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) -> Result<()> {
+    let drawn: Vec<&UrdfRunResult> = f.runs.iter().map(|&i| &runs[i]).collect();
+    let styles = distinct_styles(
+        drawn
+            .iter()
+            .map(|r| controller_style(r.controller, r.payload || r.disturbance)),
+    );
+    let win = f.time.map_or((0.0, sc.file.simulation.horizon), |[a, b]| (a, b));
+    let mut legend: Vec<Entry> = drawn.iter().zip(&styles).map(|(r, s)| line_entry(*s, &r.name)).collect();
+    let notes: Vec<String> = drawn
+        .iter()
+        .filter_map(|r| match (&r.outcome.status, r.records.is_empty()) {
+            (passim::Status::Diverged { t, reason }, _) => Some(format!(
+                "{}: stopped at t = {t:.3} s ({})",
+                r.name,
+                crate::urdf_study::reason_text(sc, reason)
+            )),
+            (passim::Status::Completed, true) => Some(format!("{}: no records", r.name)),
+            _ => None,
+        })
+        .collect();
+    let payload_at = sc.file.payloads.iter().map(|p| p.start).reduce(f64::min);
+    let switch_on = |r: &UrdfRunResult| {
+        if r.payload {
+            payload_at
+        } else if r.disturbance {
+            Some(sc.file.disturbance.start)
+        } else {
+            None
+        }
+    };
+    let label = |r: &UrdfRunResult| if r.payload { "payload on" } else { "disturbance on" };
+    if f.kind == FigureKind::Path {
+        let tol = 1e-9 * (win.1 - win.0);
+        let marked = drawn.iter().find(|r| {
+            switch_on(r).is_some_and(|ts| {
+                ts >= win.0 && ts <= win.1 && r.records.last().is_some_and(|x| x.t >= ts - tol)
+            })
+        });
+        path_entries(&mut legend, win.0, marked.map(|r| label(r)));
+        let [x0, y0, _] = sc.file.initial.base;
+        return write_figure(path, SIZE_PATH, |root| {
+            let body = framed(root, &f.title, &legend, &notes)?;
+            let view = PathView::new(
+                &sc.reference.base,
+                (x0, y0),
+                win,
+                drawn.iter().zip(&styles).map(|(r, s)| RunPath {
+                    style: *s,
+                    points: r.records.iter().map(|x| (x.t, x.q[0], x.q[1])).collect(),
+                    switch_on: switch_on(r),
+                }),
+            );
+            draw_path(&body, &view)
+        });
+    }
+    let params = adapted(sc, &drawn);
+    let names = sc.robot.parameter_names();
+    // The true α with and without the payload, from the first run of each kind.
+    let truths: Vec<&UrdfRunResult> = [true, false]
+        .iter()
+        .filter_map(|&p| drawn.iter().find(|r| r.payload == p).copied())
+        .collect();
+    for r in &truths {
+        let what = match (truths.len(), r.payload) {
+            (1, _) => "true α",
+            (_, true) => "true α (payload)",
+            _ => "true α (no payload)",
+        };
+        legend.push(line_entry(truth_line(r.payload), what));
+    }
+    let mut events: Vec<Event> = Vec::new();
+    for (t, label) in [
+        (drawn.iter().any(|r| r.payload).then_some(payload_at).flatten(), "payload on"),
+        (
+            drawn.iter().any(|r| r.disturbance).then_some(sc.file.disturbance.start),
+            "disturbance on",
+        ),
+    ] {
+        if let Some(t) = t.filter(|t| t.is_finite() && *t >= win.0 && *t <= win.1) {
+            events.push(Event { t, label });
+        }
+    }
+    let cols = params.len().clamp(1, 5);
+    let rows = params.len().div_ceil(cols).max(1);
+    let size = (
+        if cols > 2 { 1900 } else { 1600 },
+        if rows <= 2 { 1000 } else { 200 + 400 * rows as u32 },
+    );
+    write_figure(path, size, |root| {
+        let body = framed(root, &f.title, &legend, &notes)?;
+        let panels = body.split_evenly((rows, cols));
+        if params.is_empty() {
+            let caption = "no parameter adapts in these runs";
+            return time_panel(&panels[0], caption, "", win, &[], &events, PanelOptions::default());
+        }
+        for (panel, &k) in panels.iter().zip(&params) {
+            let mut series: Vec<Series> = drawn
+                .iter()
+                .zip(&styles)
+                .enumerate()
+                .map(|(i, (r, style))| {
+                    let estimate = |x: &passim::DynRecord| x.alpha_hat.as_ref().map_or(f64::NAN, |a| a[k]);
+                    // Earlier runs wider, so that overlapping lines stay visible.
+                    let width = 2 + (drawn.len() - 1 - i).min(1) as u32;
+                    Series::new(*style, time_segments(&r.records, win, estimate)).width(width)
+                })
+                .collect();
+            for r in &truths {
+                series.push(Series::new(
+                    truth_line(r.payload),
+                    time_segments(&r.records, win, |x| x.alpha[k]),
+                ));
+            }
+            // The title says what the lines are: the panel names only the parameter.
+            time_panel(
+                panel,
+                &names[k],
+                parameter_unit(&names[k]),
+                win,
+                &series,
+                &events,
+                PanelOptions::default(),
+            )?;
+        }
+        Ok(())
+    })
 }
 
 /// Colours of the second, third, … run of one controller in a figure (the first has the
@@ -157,6 +342,9 @@ fn reference(kind: FigureKind, r: &passim::DynRecord, j: usize) -> Option<f64> {
 
 /// Draws figure `f` into `path`.
 pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) -> Result<()> {
+    if matches!(f.kind, FigureKind::Path | FigureKind::Alpha) {
+        return draw_framed(sc, f, runs, path);
+    }
     let names = sc.robot.coordinates();
     let single = f.kind == FigureKind::Lyapunov;
     let n = if single { 1 } else { names.len() };

@@ -508,20 +508,6 @@ fn bad_figure_tables_of_a_urdf_scenario_get_one_line() {
     };
     let cases = [
         (
-            fig("path", "\"pid-nominal\"", ""),
-            vec![
-                "figure[0].kind",
-                "\"path\"",
-                "\"tracking\", \"errors\"",
-                "\"lyapunov\"",
-                "URDF",
-            ],
-        ),
-        (
-            fig("alpha", "\"apbc-nominal\"", ""),
-            vec!["figure[0].kind", "\"alpha\"", "kinds of a URDF scenario"],
-        ),
-        (
             fig("errors", "\"pid\"", ""),
             vec!["figure[0].runs", "\"pid\"", "names of runs"],
         ),

@@ -137,7 +137,7 @@ pub use study::urdf_realism::{
 pub use study::urdf_scenario::{
     Payload, PerName, UrdfApbc, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection, UrdfInitialSection,
     UrdfModelSection, UrdfPbc, UrdfPid, UrdfPlantSection, UrdfReferenceSection, UrdfReportSection, UrdfRunSpec,
-    UrdfScenario, UrdfScenarioFile, urdf_hash, URDF_FIGURE_KINDS,
+    UrdfScenario, UrdfScenarioFile, urdf_hash,
 };
 pub use study::urdf_sweep::{UrdfSweepLayout, UrdfSweepPlan};
 

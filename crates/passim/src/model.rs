@@ -21,6 +21,7 @@ pub mod spatial;
 pub mod tree;
 pub(crate) mod trig;
 pub mod urdf;
+mod urdf_skeleton;
 
 use nalgebra::{RowSVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};

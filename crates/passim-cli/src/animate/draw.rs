@@ -8,12 +8,12 @@
 //! frame), so nothing jumps between frames. Non-finite points are skipped.
 
 use anyhow::{anyhow, Result};
-use passim::{BodyKind, Controller, MobileManipulator, Scenario, Skeleton, StickFigure};
+use passim::{BodyKind, StickFigure};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{reference_configuration, Plan, Track};
+use super::{reference_configuration, Plan, Subject, Track};
 use crate::render::{ensure_font, FAMILY};
 
 /// Frame width (px).
@@ -122,8 +122,9 @@ pub struct Frames {
 
 impl Frames {
     /// Prepares the frames of `plan` for run `run` of `sc`.
-    pub fn new(sc: &Scenario, run: &str, robot: &MobileManipulator, track: &Track, plan: &Plan) -> Result<Self> {
+    pub fn new(sc: &Subject, run: &str, track: &Track, plan: &Plan) -> Result<Self> {
         ensure_font()?;
+        let robot = sc.skeleton.as_ref();
         let names = robot.configuration_names();
         let index = |n: &str| names.iter().position(|x| x == n);
         let (Some(ix), Some(iy)) = (index("x"), index("y")) else {
@@ -132,7 +133,7 @@ impl Frames {
         let trail: Vec<[f64; 3]> = track.q.iter().map(|q| [q[ix], q[iy], 0.0]).collect();
         let figures = |configs: &mut dyn Iterator<Item = Vec<f64>>| -> Result<Vec<StickFigure>> {
             configs
-                .map(|q| Skeleton::stick_figure(robot, &q).map_err(|e| anyhow!("{e}")))
+                .map(|q| robot.stick_figure(&q).map_err(|e| anyhow!("{e}")))
                 .collect()
         };
         let robot_figs = figures(&mut plan.rows.iter().map(|&k| track.q[k].clone()))?;
@@ -142,7 +143,7 @@ impl Frames {
         let reference_path: Vec<[f64; 3]> = (0..=SAMPLES)
             .map(|k| {
                 let t = t0 + (t1 - t0) * k as f64 / SAMPLES as f64;
-                let (x, y, _) = sc.reference.base_pose(t, sc.initial.q[0], sc.initial.q[1]);
+                let (x, y, _) = sc.base.pose(t, sc.start.0, sc.start.1);
                 [x, y, 0.0]
             })
             .collect();
@@ -220,13 +221,10 @@ impl Frames {
         };
         let grid_step = nice_step((xr.1 - xr.0).max(yr.1 - yr.0) / 5.0);
 
-        let run_spec = &sc.runs[sc.run_index(run).unwrap_or(0)];
-        let title = format!(
-            "{run}  ·  {} controller  ·  model {}",
-            run_spec.controller.name(),
-            sc.model.name.name()
-        );
-        let ended_early = (t1 < sc.simulation.horizon - 0.5 * sc.simulation.output_interval).then_some(t1);
+        let controller = sc.runs.iter().find(|r| r.0 == run).map_or("?", |r| r.1);
+        let title = format!("{run}  ·  {controller} controller  ·  {}", sc.model);
+        let (horizon, interval) = sc.horizon;
+        let ended_early = (t1 < horizon - 0.5 * interval).then_some(t1);
         Ok(Self {
             title,
             ended_early,

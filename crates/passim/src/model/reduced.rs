@@ -196,6 +196,17 @@ impl UrdfRobot {
         self.n() + 3
     }
 
+    /// `q = [x, y, θ, η…]` (length [`Self::nq`]) as the tree's full coordinates, one per
+    /// body ([`Multibody::bodies`]).
+    pub(crate) fn full_coordinates(&self, q: &[f64]) -> Vec<f64> {
+        let mut qf = vec![0.0; self.multibody.dof()];
+        qf[..3].copy_from_slice(&q[..3]);
+        for (k, &i) in self.eta_body.iter().enumerate() {
+            qf[i] = q[3 + k];
+        }
+        qf
+    }
+
     /// The joint names of `η`, in order.
     pub fn coordinates(&self) -> &[String] {
         &self.coordinates

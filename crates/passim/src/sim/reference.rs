@@ -64,9 +64,18 @@ impl Reference {
         }
     }
 
-    /// The base's reference path `(x_d, y_d, θ_d)` at `t`, from `(x0, y0)`.
+    /// The base's reference path `(x_d, y_d, θ_d)` at `t`, from `(x0, y0)`
+    /// ([`BaseReference::pose`]).
     pub fn base_pose(&self, t: f64, x0: f64, y0: f64) -> (f64, f64, f64) {
-        let b = &self.base;
+        self.base.pose(t, x0, y0)
+    }
+}
+
+impl BaseReference {
+    /// The path `(x_d, y_d, θ_d)` at `t`, from `(x0, y0)`: a straight line without yaw
+    /// rate, else a circle of radius `speed / yaw_rate`.
+    pub fn pose(&self, t: f64, x0: f64, y0: f64) -> (f64, f64, f64) {
+        let b = self;
         let th = b.heading0 + b.yaw_rate * t;
         if b.yaw_rate.abs() < 1e-12 {
             (

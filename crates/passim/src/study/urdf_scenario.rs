@@ -23,10 +23,10 @@ use serde::{Deserialize, Serialize};
 use crate::model::spatial::{Inertia, Mat3, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
 use crate::sim::integrate::Dopri5Settings;
 use crate::study::scenario::{
-    check_figures, default_settle_dwell, is_multiple, kind_name, parse_message, IntegratorName, MetricsSection, SimulationSection,
+    check_figures, default_settle_dwell, is_multiple, parse_message, IntegratorName, MetricsSection, SimulationSection,
 };
 use crate::{
-    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation, FigureKind,
+    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation,
     FigureSpec, Harmonic, JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal,
     SimulationSettings, UrdfOptions, UrdfRobot,
 };
@@ -419,8 +419,7 @@ pub struct UrdfScenarioFile {
     /// The runs (TOML `[[run]]`).
     #[serde(rename = "run")]
     pub runs: Vec<UrdfRunSpec>,
-    /// Figures (TOML `[[figure]]`); none: the default figures. Kinds: those of
-    /// [`URDF_FIGURE_KINDS`].
+    /// Figures (TOML `[[figure]]`); none: the default figures.
     #[serde(default, rename = "figure", skip_serializing_if = "Vec::is_empty")]
     pub figures: Vec<FigureSpec>,
     /// What the report compares.
@@ -1101,18 +1100,8 @@ fn check_gains(v: &[f64], names: &[String], source: &str, key: &str, strict: boo
     Ok(())
 }
 
-/// The figure kinds a URDF scenario draws, one panel per joint (`lyapunov`: one panel).
-/// `path` and `alpha` are the paper scenarios' only.
-pub const URDF_FIGURE_KINDS: [FigureKind; 6] = [
-    FigureKind::Tracking,
-    FigureKind::Errors,
-    FigureKind::LogErrors,
-    FigureKind::Torques,
-    FigureKind::DisturbanceEstimate,
-    FigureKind::Lyapunov,
-];
-
-/// Checks `[[figure]]` of a URDF scenario: the kinds it draws, then as the paper's.
+/// Checks `[[figure]]` of a URDF scenario, as the paper's (every kind: per joint, the
+/// base's path, and per adapted parameter).
 fn check_urdf_figures(file: &UrdfScenarioFile, source: &str) -> Result<(), ScenarioError> {
     let bad = |key: &str, value: String, allowed: &str| ScenarioError::Invalid {
         file: source.to_string(),
@@ -1120,19 +1109,6 @@ fn check_urdf_figures(file: &UrdfScenarioFile, source: &str) -> Result<(), Scena
         value,
         allowed: allowed.to_string(),
     };
-    for (i, f) in file.figures.iter().enumerate() {
-        if !URDF_FIGURE_KINDS.contains(&f.kind) {
-            let kinds: Vec<String> = URDF_FIGURE_KINDS
-                .iter()
-                .map(|k| format!("{:?}", kind_name(*k)))
-                .collect();
-            return Err(bad(
-                &format!("figure[{i}].kind"),
-                format!("{:?}", kind_name(f.kind)),
-                &format!("one of {} (the kinds of a URDF scenario)", kinds.join(", ")),
-            ));
-        }
-    }
     let runs: Vec<(&str, &'static str)> = file
         .runs
         .iter()
