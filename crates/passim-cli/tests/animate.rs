@@ -1,5 +1,6 @@
 //! `passim animate`: a study's output directory becomes a valid, reproducible animated
-//! GIF of one run; bad directories, runs, files and options get one line and exit code 2.
+//! GIF of one run, of the paper's models and of a URDF robot (`robots/paper-rigid.urdf`);
+//! bad directories, runs, files and options get one line and exit code 2.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -117,6 +118,100 @@ fn writes_a_valid_reproducible_gif_with_one_frame_per_interval() {
     let out = passim(&["animate", s(&dir), "pbc-disturbed", "--force"]);
     assert_eq!(out.status.code(), Some(0));
     assert!(fs::read(dir.join("pbc-disturbed.gif")).unwrap() == gif);
+}
+
+/// The paper's robot as a URDF (`robots/paper-rigid.urdf`), 1 s of PID, PBC and APBC,
+/// with settling times; the URDF path absolute, `{urdf}`.
+const RIGID_URDF_SCENARIO: &str = r#"
+name = "paper-rigid-urdf"
+[model]
+urdf = "{urdf}"
+[initial]
+base = [0.0, 0.0, 0.0]
+eta = [0.0, 0.0, 0.3, -0.2]
+[reference.base]
+speed = 0.3
+yaw_rate = 0.3
+heading0 = 0.0
+[reference.joints.theta1]
+offset = 0.0
+[reference.joints.theta2]
+offset = 0.0
+[simulation]
+horizon = 1.0
+step = 0.001
+integrator = "rk4"
+output_interval = 0.01
+sample_period = 0.0
+divergence_bound = 1.0e3
+[metrics]
+windows = [{ name = "all", start = 0.0, end = 1.0, closed = true }]
+[[run]]
+name = "pid"
+controller = { type = "pid", kp = [35.0, 35.0, 35.0, 35.0], ki = [25.0, 25.0, 25.0, 25.0], kd = [5.0, 5.0, 5.0, 5.0] }
+[[run]]
+name = "apbc"
+controller = { type = "apbc", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = 0.5, gamma_d = [50.0, 50.0, 50.0, 50.0] }
+[report]
+apbc_nominal = "apbc"
+apbc_payload = "apbc"
+before_window = "all"
+after_window = "all"
+small_error = 0.01
+settle_tolerance = 0.05
+settle_dwell = 0.2
+"#;
+
+/// A URDF study: one stdout block of four joints, its default figures (α̂ of every body,
+/// the path), the output directory that runs again to the same CSVs from another working
+/// directory, and the animation of a run, the stick figure from the URDF's joint frames.
+#[test]
+fn animates_a_urdf_robot_from_its_self_describing_output_directory() {
+    let tmp = TempDir::new("animate", "urdf");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/paper-rigid.urdf");
+    let file = tmp.path().join("rigid-urdf.toml");
+    fs::write(&file, RIGID_URDF_SCENARIO.replace("{urdf}", s(&urdf))).unwrap();
+    let dir = tmp.path().join("study");
+    let out = passim(&["run", s(&file), "--out", s(&dir)]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("RMS error over all s [rad or m]\n"), "{stdout}");
+    let head = stdout.lines().nth(2).unwrap();
+    assert_eq!(
+        head.split_whitespace().collect::<Vec<_>>(),
+        ["run", "wheel_right", "wheel_left", "theta1", "theta2", "status"]
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let apbc = &summary["runs"][1]["settling_time"];
+    assert_eq!(apbc.as_object().unwrap().len(), 4, "{apbc}");
+    for f in ["path.png", "alpha.png"] {
+        assert!(fs::read(dir.join(f)).unwrap().starts_with(b"\x89PNG"), "{f}");
+    }
+    // Again from the output directory, from another working directory.
+    let elsewhere = tmp.path().join("elsewhere");
+    fs::create_dir_all(&elsewhere).unwrap();
+    let again = Command::new(BIN)
+        .current_dir(&elsewhere)
+        .args(["run", s(&dir.join("scenario.toml")), "--out", "again", "--no-plots"])
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(0), "{}", String::from_utf8_lossy(&again.stderr));
+    for run in ["pid", "apbc"] {
+        let csv = format!("{run}.csv");
+        assert_eq!(fs::read(dir.join(&csv)).unwrap(), fs::read(elsewhere.join("again").join(&csv)).unwrap());
+    }
+    let out = passim(&["animate", s(&dir), "apbc", "--fps", "10"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = fs::read(dir.join("apbc.gif")).unwrap();
+    let (size, frames) = decode(&bytes);
+    assert_eq!(size, (960, 480));
+    assert_eq!(frames.len(), 11, "1 s at 10 fps");
+    // Reproducible, and a run the directory does not hold is named with the ones it does.
+    let again = dir.join("again.gif");
+    let out = passim(&["animate", s(&dir), "apbc", "--out", s(&again)]);
+    assert_eq!(out.status.code(), Some(0));
+    assert_eq!(fs::read(&again).unwrap(), bytes);
+    assert_usage_error(&passim(&["animate", s(&dir), "pbc"]), "available: pid, apbc");
 }
 
 #[test]

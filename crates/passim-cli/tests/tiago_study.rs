@@ -1,7 +1,9 @@
 //! `passim run` on a URDF scenario: `scenarios/tiago.toml`, shortened (the payload attached
-//! inside the run), end to end — every file, columns named by joint, the report's payload
-//! verdict and effort table — and bad URDF-scenario input (unknown joint, wrong count,
-//! unknown body) refused with one line naming file, key and the allowed names.
+//! inside the run), end to end — every file, columns named by joint, the stdout table, the
+//! settling times, the report's payload verdict and effort table, the path and α̂ figures,
+//! the output directory that runs again to the same CSVs and animates — and bad
+//! URDF-scenario input (unknown joint, wrong count, unknown body, a changed URDF) refused
+//! with one line naming file, key and the allowed names.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -50,9 +52,27 @@ fn run(dir: &TempDir, text: &str) -> (Output, PathBuf) {
 #[test]
 fn a_shortened_tiago_study_runs_end_to_end() {
     let dir = TempDir::new("tiago", "short");
-    let (o, out) = run(&dir, &short_tiago(0.4, 0.2, |_| {}));
+    let (o, out) = run(
+        &dir,
+        &short_tiago(0.4, 0.2, |t| {
+            t["report"]["settle_dwell"] = 0.1.into();
+        }),
+    );
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "stderr: {stderr}");
+    // The paper study's stdout table, by joint, in two blocks of six joints per window.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.starts_with("scenario tiago (robot "), "{stdout}");
+    for block in ["5-10 s [rad or m] (1/2)", "5-10 s [rad or m] (2/2)", "20-30 s [rad or m] (2/2)"] {
+        assert!(stdout.contains(&format!("RMS error over {block}\n")), "{block}: {stdout}");
+    }
+    let head = stdout.lines().find(|l| l.contains("wheel_right")).unwrap();
+    assert_eq!(
+        head.split_whitespace().collect::<Vec<_>>(),
+        ["run", "wheel_right", "wheel_left", "torso_lift", "head_1", "head_2", "arm_1", "status"]
+    );
+    // A row per run and block: 8 runs × 2 windows × 2 blocks.
+    assert_eq!(stdout.lines().filter(|l| l.ends_with("  completed")).count(), 32, "{stdout}");
     let names: Vec<String> = ["pid", "pbc", "apbc", "computed-torque"]
         .iter()
         .flat_map(|c| [format!("{c}-nominal"), format!("{c}-payload")])
@@ -86,8 +106,16 @@ fn a_shortened_tiago_study_runs_end_to_end() {
     assert_eq!(runs.len(), 8);
     assert_eq!(summary["coordinates"].as_array().unwrap().len(), 12);
     assert_eq!(summary["effort_limit"]["torso_lift_joint"].as_f64(), Some(2000.0));
+    assert_eq!(
+        summary["urdf_hash"].as_str().unwrap(),
+        passim::urdf_hash(&fs::read(repo().join("robots/tiago/tiago.urdf")).unwrap())
+    );
     for r in runs {
         assert_eq!(r["status"], "completed", "{r}");
+        // Settling time per joint: a number, or null where the error is not in the band.
+        let settling = r["settling_time"].as_object().unwrap();
+        assert_eq!(settling.len(), 12, "{r}");
+        assert!(settling.values().all(|v| v.is_null() || v.as_f64().is_some_and(|t| (0.0..=0.3).contains(&t))));
         assert!(r["windows"]["20-30"]["rms"]["arm_7_joint"]
             .as_f64()
             .unwrap()
@@ -101,11 +129,21 @@ fn a_shortened_tiago_study_runs_end_to_end() {
             .unwrap()
     };
     assert!(rms("pbc-payload", "20-30", "arm_3_joint") > 100.0 * rms("pbc-nominal", "20-30", "arm_3_joint"));
+    // PBC starts on the reference and stays there to rounding without the payload: in
+    // the band from t = 0 on every joint.
+    let pbc = runs.iter().find(|r| r["name"] == "pbc-nominal").unwrap();
+    assert!(
+        pbc["settling_time"].as_object().unwrap().values().all(|v| v.as_f64() == Some(0.0)),
+        "{pbc}"
+    );
     let report = fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         report.contains("## Does adaptation keep the error small after the payload?"),
         "{report}"
     );
+    assert!(report.contains("## Settling times"), "{report}");
+    let row = report.lines().find(|l| l.starts_with("| arm_7_joint | 0.00 | 0.00 |")).unwrap();
+    assert_eq!(row.matches(" | ").count(), 8, "{row}");
     assert!(report.contains("## Torques against the URDF effort limits"), "{report}");
     assert!(report.contains("| arm_7_joint | 6.6 |"), "{report}");
     for fig in [
@@ -113,12 +151,65 @@ fn a_shortened_tiago_study_runs_end_to_end() {
         "errors-payload.png",
         "torques-nominal.png",
         "torques-payload.png",
+        "path.png",
+        "alpha.png",
     ] {
         let bytes = fs::read(out.join(fig)).unwrap();
         assert!(bytes.starts_with(b"\x89PNG"), "{fig}");
         assert!(report.contains(&format!("]({fig})")), "{fig} in report.md");
     }
-    assert!(out.join("scenario.toml").exists());
+    again_from_the_output_directory(&dir, &out);
+    let gif = out.join("apbc-payload.gif");
+    let o = Command::new(BIN)
+        .args(["animate", out.to_str().unwrap(), "apbc-payload"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(fs::read(gif).unwrap().starts_with(b"GIF89a"));
+}
+
+/// The output directory describes itself: its `scenario.toml` names the copy `robot.urdf`
+/// beside it (with its hash), so that it runs again from another working directory to
+/// the same CSVs, byte for byte; a changed copy is refused.
+fn again_from_the_output_directory(dir: &TempDir, out: &Path) {
+    let copy = fs::read_to_string(out.join("scenario.toml")).unwrap();
+    let t: toml::Table = toml::from_str(&copy).unwrap();
+    assert_eq!(t["model"]["urdf"].as_str(), Some("robot.urdf"));
+    let urdf = fs::read(out.join("robot.urdf")).unwrap();
+    assert_eq!(urdf, fs::read(repo().join("robots/tiago/tiago.urdf")).unwrap());
+    assert_eq!(t["model"]["urdf_hash"].as_str().unwrap(), passim::urdf_hash(&urdf));
+    let manifest = fs::read_to_string(out.join("manifest.json")).unwrap();
+    assert!(manifest.contains("\"robot.urdf\""), "{manifest}");
+    let elsewhere = dir.path().join("elsewhere");
+    fs::create_dir_all(&elsewhere).unwrap();
+    let o = Command::new(BIN)
+        .current_dir(&elsewhere)
+        .args(["run", out.join("scenario.toml").to_str().unwrap(), "--out", "again", "--no-plots"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut csvs = 0;
+    for entry in fs::read_dir(out).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "csv") {
+            let name = path.file_name().unwrap();
+            assert_eq!(fs::read(&path).unwrap(), fs::read(elsewhere.join("again").join(name)).unwrap(), "{name:?}");
+            csvs += 1;
+        }
+    }
+    assert_eq!(csvs, 8);
+    // The same scenario beside a URDF with other bytes.
+    let changed = dir.path().join("changed");
+    fs::create_dir_all(&changed).unwrap();
+    fs::write(changed.join("scenario.toml"), &copy).unwrap();
+    let mut other = urdf.clone();
+    other.extend_from_slice(b"\n<!-- edited -->\n");
+    fs::write(changed.join("robot.urdf"), other).unwrap();
+    let o = Command::new(BIN)
+        .args(["run", changed.join("scenario.toml").to_str().unwrap(), "--out", changed.join("out").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_one_error_line("a changed URDF", &o, &["model.urdf_hash", "the URDF file has changed"]);
 }
 
 fn assert_one_error_line(what: &str, o: &Output, expected: &[&str]) {
@@ -216,6 +307,25 @@ fn bad_urdf_scenarios_get_one_line_naming_file_key_and_allowed_names() {
             vec!["initial.eta.elbow", "one of wheel_right_joint"],
         ),
     ];
+    let cases: Vec<(&str, Edit, Vec<&str>)> = cases
+        .into_iter()
+        .chain([
+            (
+                "a settling band of zero",
+                Box::new(|t: &mut toml::Table| {
+                    t["report"]["settle_tolerance"] = 0.0.into();
+                }) as Edit,
+                vec!["report.settle_tolerance", "a finite number > 0"],
+            ),
+            (
+                "a negative settling dwell",
+                Box::new(|t: &mut toml::Table| {
+                    t["report"]["settle_dwell"] = (-1.0).into();
+                }),
+                vec!["report.settle_dwell", "-1", "a finite number > 0"],
+            ),
+        ])
+        .collect();
     for (what, edit, expected) in cases {
         let (o, out) = run(&dir, &short_tiago(0.4, 0.2, edit));
         assert_one_error_line(what, &o, &expected);
