@@ -579,6 +579,17 @@ file = "v.svg"
 kind = "lyapunov"
 runs = ["pbc-payload", "apbc-payload"]
 title = "Lyapunov"
+[[figure]]
+file = "alpha.svg"
+kind = "alpha"
+runs = ["apbc-nominal", "apbc-payload"]
+title = "Estimates"
+[[figure]]
+file = "top.svg"
+kind = "path"
+runs = ["pid-nominal", "apbc-payload"]
+title = "Path"
+time = [0.0, 0.15]
 "#;
     let (o, out) = run(&dir, &short_tiago(0.2, 0.1, |t| set_figures(t, figures)));
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
@@ -600,9 +611,23 @@ title = "Lyapunov"
     assert!(logerr.contains("|e| of arm_3_joint [rad] (log scale)"), "logerr.svg");
     let v = fs::read_to_string(out.join("v.svg")).unwrap();
     assert!(v.contains("V (log scale)") && !v.contains("arm_1_joint"), "v.svg");
+    // α̂: one panel per adapted parameter (arm_7_link's 10), the true values with and
+    // without the payload, the payload's switch-on.
+    let alpha = fs::read_to_string(out.join("alpha.svg")).unwrap();
+    for p in ["m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz"] {
+        assert!(alpha.contains(&format!("\narm_7_link.{p}\n")), "alpha.svg has no panel {p}");
+    }
+    for t in ["true α (payload)", "true α (no payload)", "payload on", "mass [kg]", "inertia [kg·m²]"] {
+        assert!(alpha.contains(t), "alpha.svg has no {t:?}");
+    }
+    assert!(!alpha.contains("arm_6_link."), "only the adapted body");
+    let top = fs::read_to_string(out.join("top.svg")).unwrap();
+    for t in ["reference", "start", "payload on", "x [m]", "y [m]", "pid-nominal", "apbc-payload"] {
+        assert!(top.contains(t), "top.svg has no {t:?}");
+    }
     assert!(fs::read(out.join("err.png")).unwrap().starts_with(b"\x89PNG"));
     // The figures replace the default ones, and report.md links them.
-    assert!(!out.join("errors-nominal.png").exists());
+    assert!(!out.join("errors-nominal.png").exists() && !out.join("path.png").exists());
     let report = fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         report.contains("(dist.svg)") && report.contains("(err.png)"),
