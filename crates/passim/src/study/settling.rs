@@ -117,7 +117,7 @@ mod tests {
     fn run(points: &[(f64, f64)], tol: f64, dwell: f64) -> Settling {
         let mut o = SettlingObserver::new(tol, dwell);
         for &(t, e) in points {
-            o.observe_step(&StepPoint {
+            Observer::observe_step(&mut o, &StepPoint {
                 t,
                 error: Vector4::new(e, 0.0, 0.0, 0.0),
                 effort: 0.0,
