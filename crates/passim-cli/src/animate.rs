@@ -421,7 +421,10 @@ mod tests {
         assert!(read_track(backwards.as_bytes(), &names(), &refs())
             .unwrap_err()
             .starts_with("line 3, column `t`: 0.5 is not"));
-        assert_eq!(read_track(HEADER.as_bytes(), &names(), &refs()).unwrap_err(), "no data rows");
+        assert_eq!(
+            read_track(HEADER.as_bytes(), &names(), &refs()).unwrap_err(),
+            "no data rows"
+        );
         assert!(read_track(b"", &names(), &refs()).is_err());
     }
 

@@ -953,13 +953,11 @@ fn path_panel(area: &Area, scenario: &Scenario, runs: &[&RunResult], (t0, t1): (
         &scenario.reference.base,
         (x0, y0),
         (t0, t1),
-        runs.iter()
-            .zip(figure_run_styles(runs))
-            .map(|(r, style)| RunPath {
-                style,
-                points: r.records.iter().map(|x| (x.t, x.q[0], x.q[1])).collect(),
-                switch_on: switch_time(scenario, r),
-            }),
+        runs.iter().zip(figure_run_styles(runs)).map(|(r, style)| RunPath {
+            style,
+            points: r.records.iter().map(|x| (x.t, x.q[0], x.q[1])).collect(),
+            switch_on: switch_time(scenario, r),
+        }),
     );
     draw_path(area, &view)
 }

@@ -21,10 +21,7 @@ pub fn summary_table(scenario: &Scenario, runs: &[RunResult]) -> String {
         .iter()
         .map(|r| TableRow {
             name: &r.name,
-            rms: windows
-                .iter()
-                .map(|w| window(r, w).map(|st| st.rms.to_vec()))
-                .collect(),
+            rms: windows.iter().map(|w| window(r, w).map(|st| st.rms.to_vec())).collect(),
             status: status_text(&r.outcome.status),
         })
         .collect();

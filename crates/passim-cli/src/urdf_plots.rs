@@ -151,7 +151,11 @@ fn draw_framed(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Pat
             .map(|r| controller_style(r.controller, r.payload || r.disturbance)),
     );
     let win = f.time.map_or((0.0, sc.file.simulation.horizon), |[a, b]| (a, b));
-    let mut legend: Vec<Entry> = drawn.iter().zip(&styles).map(|(r, s)| line_entry(*s, &r.name)).collect();
+    let mut legend: Vec<Entry> = drawn
+        .iter()
+        .zip(&styles)
+        .map(|(r, s)| line_entry(*s, &r.name))
+        .collect();
     let notes: Vec<String> = drawn
         .iter()
         .filter_map(|r| match (&r.outcome.status, r.records.is_empty()) {
@@ -178,9 +182,8 @@ fn draw_framed(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Pat
     if f.kind == FigureKind::Path {
         let tol = 1e-9 * (win.1 - win.0);
         let marked = drawn.iter().find(|r| {
-            switch_on(r).is_some_and(|ts| {
-                ts >= win.0 && ts <= win.1 && r.records.last().is_some_and(|x| x.t >= ts - tol)
-            })
+            switch_on(r)
+                .is_some_and(|ts| ts >= win.0 && ts <= win.1 && r.records.last().is_some_and(|x| x.t >= ts - tol))
         });
         path_entries(&mut legend, win.0, marked.map(|r| label(r)));
         let [x0, y0, _] = sc.file.initial.base;
@@ -216,7 +219,10 @@ fn draw_framed(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Pat
     }
     let mut events: Vec<Event> = Vec::new();
     for (t, label) in [
-        (drawn.iter().any(|r| r.payload).then_some(payload_at).flatten(), "payload on"),
+        (
+            drawn.iter().any(|r| r.payload).then_some(payload_at).flatten(),
+            "payload on",
+        ),
         (
             drawn.iter().any(|r| r.disturbance).then_some(sc.file.disturbance.start),
             "disturbance on",

@@ -284,7 +284,12 @@ pub fn summary_table(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> String {
         .robot
         .coordinates()
         .iter()
-        .map(|c| c.strip_suffix("_joint").filter(|s| !s.is_empty()).unwrap_or(c).to_string())
+        .map(|c| {
+            c.strip_suffix("_joint")
+                .filter(|s| !s.is_empty())
+                .unwrap_or(c)
+                .to_string()
+        })
         .collect();
     crate::report::rms_table(
         &format!("scenario {} (robot {})", sc.file.name, sc.file.model.urdf),

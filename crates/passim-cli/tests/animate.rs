@@ -195,10 +195,18 @@ fn animates_a_urdf_robot_from_its_self_describing_output_directory() {
         .args(["run", s(&dir.join("scenario.toml")), "--out", "again", "--no-plots"])
         .output()
         .unwrap();
-    assert_eq!(again.status.code(), Some(0), "{}", String::from_utf8_lossy(&again.stderr));
+    assert_eq!(
+        again.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
     for run in ["pid", "apbc"] {
         let csv = format!("{run}.csv");
-        assert_eq!(fs::read(dir.join(&csv)).unwrap(), fs::read(elsewhere.join("again").join(&csv)).unwrap());
+        assert_eq!(
+            fs::read(dir.join(&csv)).unwrap(),
+            fs::read(elsewhere.join("again").join(&csv)).unwrap()
+        );
     }
     let out = passim(&["animate", s(&dir), "apbc", "--fps", "10"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));

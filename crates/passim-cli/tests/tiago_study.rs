@@ -63,16 +63,36 @@ fn a_shortened_tiago_study_runs_end_to_end() {
     // The paper study's stdout table, by joint, in two blocks of six joints per window.
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.starts_with("scenario tiago (robot "), "{stdout}");
-    for block in ["5-10 s [rad or m] (1/2)", "5-10 s [rad or m] (2/2)", "20-30 s [rad or m] (2/2)"] {
-        assert!(stdout.contains(&format!("RMS error over {block}\n")), "{block}: {stdout}");
+    for block in [
+        "5-10 s [rad or m] (1/2)",
+        "5-10 s [rad or m] (2/2)",
+        "20-30 s [rad or m] (2/2)",
+    ] {
+        assert!(
+            stdout.contains(&format!("RMS error over {block}\n")),
+            "{block}: {stdout}"
+        );
     }
     let head = stdout.lines().find(|l| l.contains("wheel_right")).unwrap();
     assert_eq!(
         head.split_whitespace().collect::<Vec<_>>(),
-        ["run", "wheel_right", "wheel_left", "torso_lift", "head_1", "head_2", "arm_1", "status"]
+        [
+            "run",
+            "wheel_right",
+            "wheel_left",
+            "torso_lift",
+            "head_1",
+            "head_2",
+            "arm_1",
+            "status"
+        ]
     );
     // A row per run and block: 8 runs × 2 windows × 2 blocks.
-    assert_eq!(stdout.lines().filter(|l| l.ends_with("  completed")).count(), 32, "{stdout}");
+    assert_eq!(
+        stdout.lines().filter(|l| l.ends_with("  completed")).count(),
+        32,
+        "{stdout}"
+    );
     let names: Vec<String> = ["pid", "pbc", "apbc", "computed-torque"]
         .iter()
         .flat_map(|c| [format!("{c}-nominal"), format!("{c}-payload")])
@@ -115,7 +135,9 @@ fn a_shortened_tiago_study_runs_end_to_end() {
         // Settling time per joint: a number, or null where the error is not in the band.
         let settling = r["settling_time"].as_object().unwrap();
         assert_eq!(settling.len(), 12, "{r}");
-        assert!(settling.values().all(|v| v.is_null() || v.as_f64().is_some_and(|t| (0.0..=0.3).contains(&t))));
+        assert!(settling
+            .values()
+            .all(|v| v.is_null() || v.as_f64().is_some_and(|t| (0.0..=0.3).contains(&t))));
         assert!(r["windows"]["20-30"]["rms"]["arm_7_joint"]
             .as_f64()
             .unwrap()
@@ -133,7 +155,11 @@ fn a_shortened_tiago_study_runs_end_to_end() {
     // the band from t = 0 on every joint.
     let pbc = runs.iter().find(|r| r["name"] == "pbc-nominal").unwrap();
     assert!(
-        pbc["settling_time"].as_object().unwrap().values().all(|v| v.as_f64() == Some(0.0)),
+        pbc["settling_time"]
+            .as_object()
+            .unwrap()
+            .values()
+            .all(|v| v.as_f64() == Some(0.0)),
         "{pbc}"
     );
     let report = fs::read_to_string(out.join("report.md")).unwrap();
@@ -142,7 +168,10 @@ fn a_shortened_tiago_study_runs_end_to_end() {
         "{report}"
     );
     assert!(report.contains("## Settling times"), "{report}");
-    let row = report.lines().find(|l| l.starts_with("| arm_7_joint | 0.00 | 0.00 |")).unwrap();
+    let row = report
+        .lines()
+        .find(|l| l.starts_with("| arm_7_joint | 0.00 | 0.00 |"))
+        .unwrap();
     assert_eq!(row.matches(" | ").count(), 8, "{row}");
     assert!(report.contains("## Torques against the URDF effort limits"), "{report}");
     assert!(report.contains("| arm_7_joint | 6.6 |"), "{report}");
@@ -184,7 +213,13 @@ fn again_from_the_output_directory(dir: &TempDir, out: &Path) {
     fs::create_dir_all(&elsewhere).unwrap();
     let o = Command::new(BIN)
         .current_dir(&elsewhere)
-        .args(["run", out.join("scenario.toml").to_str().unwrap(), "--out", "again", "--no-plots"])
+        .args([
+            "run",
+            out.join("scenario.toml").to_str().unwrap(),
+            "--out",
+            "again",
+            "--no-plots",
+        ])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
@@ -193,7 +228,11 @@ fn again_from_the_output_directory(dir: &TempDir, out: &Path) {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "csv") {
             let name = path.file_name().unwrap();
-            assert_eq!(fs::read(&path).unwrap(), fs::read(elsewhere.join("again").join(name)).unwrap(), "{name:?}");
+            assert_eq!(
+                fs::read(&path).unwrap(),
+                fs::read(elsewhere.join("again").join(name)).unwrap(),
+                "{name:?}"
+            );
             csvs += 1;
         }
     }
@@ -206,7 +245,12 @@ fn again_from_the_output_directory(dir: &TempDir, out: &Path) {
     other.extend_from_slice(b"\n<!-- edited -->\n");
     fs::write(changed.join("robot.urdf"), other).unwrap();
     let o = Command::new(BIN)
-        .args(["run", changed.join("scenario.toml").to_str().unwrap(), "--out", changed.join("out").to_str().unwrap()])
+        .args([
+            "run",
+            changed.join("scenario.toml").to_str().unwrap(),
+            "--out",
+            changed.join("out").to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert_one_error_line("a changed URDF", &o, &["model.urdf_hash", "the URDF file has changed"]);
@@ -615,14 +659,31 @@ time = [0.0, 0.15]
     // without the payload, the payload's switch-on.
     let alpha = fs::read_to_string(out.join("alpha.svg")).unwrap();
     for p in ["m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz"] {
-        assert!(alpha.contains(&format!("\narm_7_link.{p}\n")), "alpha.svg has no panel {p}");
+        assert!(
+            alpha.contains(&format!("\narm_7_link.{p}\n")),
+            "alpha.svg has no panel {p}"
+        );
     }
-    for t in ["true α (payload)", "true α (no payload)", "payload on", "mass [kg]", "inertia [kg·m²]"] {
+    for t in [
+        "true α (payload)",
+        "true α (no payload)",
+        "payload on",
+        "mass [kg]",
+        "inertia [kg·m²]",
+    ] {
         assert!(alpha.contains(t), "alpha.svg has no {t:?}");
     }
     assert!(!alpha.contains("arm_6_link."), "only the adapted body");
     let top = fs::read_to_string(out.join("top.svg")).unwrap();
-    for t in ["reference", "start", "payload on", "x [m]", "y [m]", "pid-nominal", "apbc-payload"] {
+    for t in [
+        "reference",
+        "start",
+        "payload on",
+        "x [m]",
+        "y [m]",
+        "pid-nominal",
+        "apbc-payload",
+    ] {
         assert!(top.contains(t), "top.svg has no {t:?}");
     }
     assert!(fs::read(out.join("err.png")).unwrap().starts_with(b"\x89PNG"));

@@ -152,7 +152,11 @@ impl PyUrdfScenario {
         let rates = self.inner.robot.wheel_rates(base.speed, base.yaw_rate);
         let (mut eta, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         self.inner.reference.sample_into(t, rates, &mut eta, &mut v, &mut a);
-        Ok((PyArray1::from_vec(py, eta), PyArray1::from_vec(py, v), PyArray1::from_vec(py, a)))
+        Ok((
+            PyArray1::from_vec(py, eta),
+            PyArray1::from_vec(py, v),
+            PyArray1::from_vec(py, a),
+        ))
     }
 
     /// Simulates the run called `name` (the GIL is released meanwhile).

@@ -135,9 +135,9 @@ pub use study::urdf_realism::{
     RK4_REAL_STABILITY_BOUND,
 };
 pub use study::urdf_scenario::{
-    Payload, PerName, UrdfApbc, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection, UrdfInitialSection,
-    UrdfModelSection, UrdfPbc, UrdfPid, UrdfPlantSection, UrdfReferenceSection, UrdfReportSection, UrdfRunSpec,
-    UrdfScenario, UrdfScenarioFile, urdf_hash,
+    urdf_hash, Payload, PerName, UrdfApbc, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection,
+    UrdfInitialSection, UrdfModelSection, UrdfPbc, UrdfPid, UrdfPlantSection, UrdfReferenceSection, UrdfReportSection,
+    UrdfRunSpec, UrdfScenario, UrdfScenarioFile,
 };
 pub use study::urdf_sweep::{UrdfSweepLayout, UrdfSweepPlan};
 

@@ -117,11 +117,14 @@ mod tests {
     fn run(points: &[(f64, f64)], tol: f64, dwell: f64) -> Settling {
         let mut o = SettlingObserver::new(tol, dwell);
         for &(t, e) in points {
-            Observer::observe_step(&mut o, &StepPoint {
-                t,
-                error: Vector4::new(e, 0.0, 0.0, 0.0),
-                effort: 0.0,
-            });
+            Observer::observe_step(
+                &mut o,
+                &StepPoint {
+                    t,
+                    error: Vector4::new(e, 0.0, 0.0, 0.0),
+                    effort: 0.0,
+                },
+            );
         }
         o.settling()[0]
     }
@@ -179,7 +182,14 @@ mod tests {
             let t = k as f64 * 0.1;
             // Coordinate j leaves the band for the last time at step j.
             let e: Vec<f64> = (0..6).map(|j| if k <= j { 1.0 } else { 0.0 }).collect();
-            DynObserver::observe_step(&mut o, &DynStepPoint { t, error: &e, effort: 0.0 });
+            DynObserver::observe_step(
+                &mut o,
+                &DynStepPoint {
+                    t,
+                    error: &e,
+                    effort: 0.0,
+                },
+            );
         }
         let s = o.settling();
         assert_eq!(s.len(), 6);

@@ -26,9 +26,9 @@ use crate::study::scenario::{
     check_figures, default_settle_dwell, is_multiple, parse_message, IntegratorName, MetricsSection, SimulationSection,
 };
 use crate::{
-    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation,
-    FigureSpec, Harmonic, JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal,
-    SimulationSettings, UrdfOptions, UrdfRobot,
+    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation, FigureSpec, Harmonic,
+    JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal, SimulationSettings,
+    UrdfOptions, UrdfRobot,
 };
 
 /// A value per name (joint, or parameter of a body): one number for all, an array in
@@ -373,7 +373,10 @@ pub struct UrdfReportSection {
 impl UrdfReportSection {
     /// The settling band and dwell (s), when `settle_tolerance` is given.
     pub fn settling(&self) -> Option<(f64, f64)> {
-        Some((self.settle_tolerance?, self.settle_dwell.unwrap_or_else(default_settle_dwell)))
+        Some((
+            self.settle_tolerance?,
+            self.settle_dwell.unwrap_or_else(default_settle_dwell),
+        ))
     }
 }
 
@@ -526,7 +529,10 @@ impl UrdfScenario {
                     return Err(bad(
                         "model.urdf_hash",
                         format!("\"{expected}\""),
-                        &format!("the hash of {} (\"{actual}\"): the URDF file has changed", path.display()),
+                        &format!(
+                            "the hash of {} (\"{actual}\"): the URDF file has changed",
+                            path.display()
+                        ),
                     ));
                 }
             }
@@ -774,7 +780,10 @@ impl UrdfScenario {
                     "a finite number > 0",
                 ));
             }
-            for (k, v) in [("settle_tolerance", rep.settle_tolerance), ("settle_dwell", rep.settle_dwell)] {
+            for (k, v) in [
+                ("settle_tolerance", rep.settle_tolerance),
+                ("settle_dwell", rep.settle_dwell),
+            ] {
                 if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
                     return Err(bad(&format!("report.{k}"), v.to_string(), "a finite number > 0"));
                 }
