@@ -26,10 +26,11 @@ pub fn summary_table(scenario: &Scenario, runs: &[RunResult]) -> String {
         })
         .collect();
     let columns = ["theta_r", "theta_l", "theta_1", "theta_2"].map(String::from);
+    // A name longer than 18 overflows its cell, as it always has in this table.
     rms_table(
         &format!("scenario {} (model {})", scenario.name, scenario.model.name.name()),
         "[rad]",
-        &columns,
+        (18, &columns),
         &windows,
         &rows,
     )
@@ -50,14 +51,19 @@ pub(crate) struct TableRow<'a> {
 const TABLE_WIDTH: usize = 100;
 
 /// The stdout table of a study of any robot: a `title` line, then per window a block of
-/// one row per run and one column per coordinate (`columns`: their headers), cells in
-/// `{:.3e}`, "no data" or `-`. Columns are at least 10 wide; a robot with more
-/// coordinates than fit in [`TABLE_WIDTH`] gets several blocks per window, each with
-/// every run and a share of the columns.
-pub(crate) fn rms_table(title: &str, unit: &str, columns: &[String], windows: &[&str], runs: &[TableRow]) -> String {
+/// one row per run (names in a column `name_w` wide) and one column per coordinate
+/// (`columns`: their headers), cells in `{:.3e}`, "no data" or `-`. Columns are at least
+/// 10 wide; a robot with more coordinates than fit in [`TABLE_WIDTH`] gets several blocks
+/// per window, each with every run and a share of the columns.
+pub(crate) fn rms_table(
+    title: &str,
+    unit: &str,
+    (name_w, columns): (usize, &[String]),
+    windows: &[&str],
+    runs: &[TableRow],
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{title}");
-    let name_w = runs.iter().map(|r| r.name.chars().count()).max().unwrap_or(0).max(18);
     let col_w = columns.iter().map(|c| c.chars().count()).max().unwrap_or(0).max(10);
     let per_block = ((TABLE_WIDTH.saturating_sub(name_w)) / (col_w + 1)).max(1);
     let blocks: Vec<std::ops::Range<usize>> = (0..columns.len())

@@ -291,10 +291,11 @@ pub fn summary_table(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> String {
                 .to_string()
         })
         .collect();
+    let name_w = runs.iter().map(|r| r.name.chars().count()).max().unwrap_or(0).max(18);
     crate::report::rms_table(
         &format!("scenario {} (robot {})", sc.file.name, sc.file.model.urdf),
         "[rad or m]",
-        &columns,
+        (name_w, &columns),
         &windows,
         &rows,
     )
