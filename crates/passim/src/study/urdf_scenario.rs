@@ -23,12 +23,12 @@ use serde::{Deserialize, Serialize};
 use crate::model::spatial::{Inertia, Mat3, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
 use crate::sim::integrate::Dopri5Settings;
 use crate::study::scenario::{
-    check_figures, is_multiple, kind_name, parse_message, IntegratorName, MetricsSection, SimulationSection,
+    check_figures, default_settle_dwell, is_multiple, parse_message, IntegratorName, MetricsSection, SimulationSection,
 };
 use crate::{
-    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation, FigureKind,
-    FigureSpec, Harmonic, JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal,
-    SimulationSettings, UrdfOptions, UrdfRobot,
+    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation, FigureSpec, Harmonic,
+    JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal, SimulationSettings,
+    UrdfOptions, UrdfRobot,
 };
 
 /// A value per name (joint, or parameter of a body): one number for all, an array in
@@ -159,6 +159,21 @@ pub struct UrdfModelSection {
     /// Gravitational acceleration (m/s², default 9.81).
     #[serde(default)]
     pub gravity: Option<f64>,
+    /// The URDF file's [`urdf_hash`]; when given, a file with other bytes is refused (the
+    /// `scenario.toml` of an output directory records it for its copy of the URDF).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf_hash: Option<String>,
+}
+
+/// The hash of a URDF file's bytes, as `scenario.toml`, `summary.json` and a sweep's
+/// `sweep.json` record it: FNV-1a (64 bit), written `fnv1a64:` and 16 hex digits.
+pub fn urdf_hash(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("fnv1a64:{h:016x}")
 }
 
 /// `[plant]`: the true plant against the nominal model the controllers know, as factors
@@ -345,6 +360,24 @@ pub struct UrdfReportSection {
     /// The error that counts as small (rad or m): the largest RMS over the joints in
     /// `after_window` must stay below it.
     pub small_error: f64,
+    /// The settling band `|e|` below this (rad or m), as the paper's
+    /// `report.settle_tolerance`; none: no settling times.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle_tolerance: Option<f64>,
+    /// How long a run must go on after `t_s` for a coordinate to count as settled at
+    /// `t_s` (s), as the paper's `report.settle_dwell`; default 5 s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle_dwell: Option<f64>,
+}
+
+impl UrdfReportSection {
+    /// The settling band and dwell (s), when `settle_tolerance` is given.
+    pub fn settling(&self) -> Option<(f64, f64)> {
+        Some((
+            self.settle_tolerance?,
+            self.settle_dwell.unwrap_or_else(default_settle_dwell),
+        ))
+    }
 }
 
 /// The file as written (see [`UrdfScenario`] for the loaded study).
@@ -392,8 +425,7 @@ pub struct UrdfScenarioFile {
     /// The runs (TOML `[[run]]`).
     #[serde(rename = "run")]
     pub runs: Vec<UrdfRunSpec>,
-    /// Figures (TOML `[[figure]]`); none: the default figures. Kinds: those of
-    /// [`URDF_FIGURE_KINDS`].
+    /// Figures (TOML `[[figure]]`); none: the default figures.
     #[serde(default, rename = "figure", skip_serializing_if = "Vec::is_empty")]
     pub figures: Vec<FigureSpec>,
     /// What the report compares.
@@ -496,6 +528,21 @@ impl UrdfScenario {
             gravity: m.gravity.unwrap_or(UrdfOptions::default().gravity),
         };
         let path = Self::urdf_path(&file, dir);
+        if let Some(expected) = &m.urdf_hash {
+            // An unreadable file is the loader's error below.
+            if let Some(actual) = std::fs::read(&path).ok().map(|b| urdf_hash(&b)) {
+                if &actual != expected {
+                    return Err(bad(
+                        "model.urdf_hash",
+                        format!("\"{expected}\""),
+                        &format!(
+                            "the hash of {} (\"{actual}\"): the URDF file has changed",
+                            path.display()
+                        ),
+                    ));
+                }
+            }
+        }
         let robot = crate::urdf::load(&path, &options).map_err(|e| ScenarioError::Invalid {
             file: source.to_string(),
             key: "model.urdf".to_string(),
@@ -738,6 +785,14 @@ impl UrdfScenario {
                     rep.small_error.to_string(),
                     "a finite number > 0",
                 ));
+            }
+            for (k, v) in [
+                ("settle_tolerance", rep.settle_tolerance),
+                ("settle_dwell", rep.settle_dwell),
+            ] {
+                if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                    return Err(bad(&format!("report.{k}"), v.to_string(), "a finite number > 0"));
+                }
             }
         }
         let (realism, mut warnings) = resolve_realism(&file, &robot, &names, &plant_alpha, &initial, source)?;
@@ -1081,18 +1136,8 @@ fn check_gains(v: &[f64], names: &[String], source: &str, key: &str, strict: boo
     Ok(())
 }
 
-/// The figure kinds a URDF scenario draws, one panel per joint (`lyapunov`: one panel).
-/// `path` and `alpha` are the paper scenarios' only.
-pub const URDF_FIGURE_KINDS: [FigureKind; 6] = [
-    FigureKind::Tracking,
-    FigureKind::Errors,
-    FigureKind::LogErrors,
-    FigureKind::Torques,
-    FigureKind::DisturbanceEstimate,
-    FigureKind::Lyapunov,
-];
-
-/// Checks `[[figure]]` of a URDF scenario: the kinds it draws, then as the paper's.
+/// Checks `[[figure]]` of a URDF scenario, as the paper's (every kind: per joint, the
+/// base's path, and per adapted parameter).
 fn check_urdf_figures(file: &UrdfScenarioFile, source: &str) -> Result<(), ScenarioError> {
     let bad = |key: &str, value: String, allowed: &str| ScenarioError::Invalid {
         file: source.to_string(),
@@ -1100,19 +1145,6 @@ fn check_urdf_figures(file: &UrdfScenarioFile, source: &str) -> Result<(), Scena
         value,
         allowed: allowed.to_string(),
     };
-    for (i, f) in file.figures.iter().enumerate() {
-        if !URDF_FIGURE_KINDS.contains(&f.kind) {
-            let kinds: Vec<String> = URDF_FIGURE_KINDS
-                .iter()
-                .map(|k| format!("{:?}", kind_name(*k)))
-                .collect();
-            return Err(bad(
-                &format!("figure[{i}].kind"),
-                format!("{:?}", kind_name(f.kind)),
-                &format!("one of {} (the kinds of a URDF scenario)", kinds.join(", ")),
-            ));
-        }
-    }
     let runs: Vec<(&str, &'static str)> = file
         .runs
         .iter()
