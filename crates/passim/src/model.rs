@@ -15,6 +15,7 @@ pub(crate) mod error;
 pub(crate) mod generated;
 pub mod multibody;
 pub(crate) mod params;
+pub mod prescan;
 pub mod reduced;
 pub(crate) mod skeleton;
 pub mod spatial;

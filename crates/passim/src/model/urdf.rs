@@ -32,6 +32,25 @@ pub enum UrdfError {
         /// The operating system's message.
         reason: String,
     },
+    /// The file is not well-formed XML (a truncated file, a binary file, a typo in a tag).
+    #[error("{file}: not a complete XML document, so not a URDF: {reason}")]
+    NotXml {
+        /// The file.
+        file: String,
+        /// What is wrong, with its line when the parser gives one.
+        reason: String,
+    },
+    /// The file is xacro (macros, includes, properties, `${…}` or `$(…)` substitutions),
+    /// which must be expanded into plain URDF first.
+    #[error("{file}: line {line}: {what} is xacro, not URDF: {hint}", hint = super::prescan::XACRO_HINT)]
+    Xacro {
+        /// The file.
+        file: String,
+        /// The line (from 1) of the element or attribute.
+        line: u32,
+        /// The element or attribute, as written.
+        what: String,
+    },
     /// The file is not a URDF document `urdf-rs` can parse.
     #[error("{file}: not a valid URDF document: {reason}")]
     Parse {
@@ -122,6 +141,25 @@ pub enum UrdfError {
         /// Why it is rejected.
         reason: &'static str,
     },
+    /// A movable joint (not a wheel) moves links that have no mass and no inertia about
+    /// its axis: the reduced inertia matrix `D` would be singular at every configuration.
+    #[error(
+        "{file}: joint `{joint}` moves {links} with total mass {mass} kg and no inertia about its axis: \
+         the reduced inertia matrix D would be singular; give one of these links an <inertial> with mass, \
+         or make the joint fixed",
+        links = links_list(.links)
+    )]
+    MasslessSubtree {
+        /// The file.
+        file: String,
+        /// The joint.
+        joint: String,
+        /// The links it moves (its child and everything below it, through fixed and
+        /// movable joints).
+        links: Vec<String>,
+        /// Their total mass (kg): 0.
+        mass: f64,
+    },
     /// The two wheels could not be found or do not make a differential-drive base.
     #[error("{file}: wheels: {reason}")]
     Wheels {
@@ -142,6 +180,14 @@ pub enum UrdfError {
         /// The allowed range.
         allowed: &'static str,
     },
+}
+
+/// `link `a``, or `links `a`, `b``, for [`UrdfError::MasslessSubtree`].
+fn links_list(links: &[String]) -> String {
+    match links {
+        [one] => format!("link `{one}`"),
+        many => format!("links `{}`", many.join("`, `")),
+    }
 }
 
 /// How to read a URDF robot: the wheel joints and radius, if not found from the file.
@@ -188,14 +234,14 @@ fn joint_type_name(t: &urdf_rs::JointType) -> &'static str {
     }
 }
 
-struct Checker<'a> {
-    file: &'a str,
+pub(crate) struct Checker<'a> {
+    pub(crate) file: &'a str,
 }
 
 impl Checker<'_> {
     /// Each value finite and of magnitude at most [`MAX_MAGNITUDE`] (beyond, products
     /// of lengths, masses and inertias can overflow).
-    fn finite(&self, element: &str, field: &'static str, values: &[f64]) -> Result<(), UrdfError> {
+    pub(crate) fn finite(&self, element: &str, field: &'static str, values: &[f64]) -> Result<(), UrdfError> {
         for &value in values {
             if value.is_nan() || value.abs() > MAX_MAGNITUDE {
                 return Err(UrdfError::BadNumber {
@@ -219,7 +265,7 @@ impl Checker<'_> {
     }
 
     /// The link's inertia in its own frame, after checking it is a rigid body's.
-    fn inertia(&self, link: &urdf_rs::Link) -> Result<Inertia, UrdfError> {
+    pub(crate) fn inertia(&self, link: &urdf_rs::Link) -> Result<Inertia, UrdfError> {
         let element = format!("link `{}`", link.name);
         let inertial = &link.inertial;
         let m = inertial.mass.value;
@@ -401,10 +447,33 @@ pub fn parse(text: &str, file: &str, options: &UrdfOptions) -> Result<UrdfRobot,
             allowed: "a finite number ≥ 0 (m/s²)",
         });
     }
-    let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Parse {
-        file: file.to_string(),
-        reason: e.to_string().lines().next().unwrap_or("").to_string(),
+    let (robot, _) = read(text, file)?;
+    let robot = build(&robot, file, options)?;
+    if let Some(e) = massless_subtrees(&robot).into_iter().next() {
+        return Err(e);
+    }
+    Ok(robot)
+}
+
+/// Reads URDF text after [`super::prescan::scan`] (well-formed XML, no xacro): the
+/// document as `urdf-rs` reads it and where its elements are.
+pub(crate) fn read(text: &str, file: &str) -> Result<(urdf_rs::Robot, super::prescan::XmlIndex), UrdfError> {
+    let index = super::prescan::scan(text, file)?;
+    let robot = urdf_rs::read_from_string(text).map_err(|e| {
+        let message = e.to_string();
+        let first = message.lines().next().unwrap_or("");
+        UrdfError::Parse {
+            file: file.to_string(),
+            // serde's `custom:` prefix says nothing to the reader.
+            reason: first.strip_prefix("custom: ").unwrap_or(first).to_string(),
+        }
     })?;
+    Ok((robot, index))
+}
+
+/// Validates the document `robot` and builds its tree and wheels; every check of
+/// [`parse`] but [`massless_subtrees`].
+pub(crate) fn build(robot: &urdf_rs::Robot, file: &str, options: &UrdfOptions) -> Result<UrdfRobot, UrdfError> {
     let err_tree = |reason: String| UrdfError::NotATree {
         file: file.to_string(),
         reason,
@@ -504,7 +573,7 @@ pub fn parse(text: &str, file: &str, options: &UrdfOptions) -> Result<UrdfRobot,
     let root_name = robot.links[root].name.clone();
     let mut b = Builder {
         check: Checker { file },
-        robot: &robot,
+        robot,
         children,
         link_of,
         multibody: Multibody::planar_root(&root_name, Inertia::zero(), options.gravity),
@@ -527,6 +596,58 @@ pub fn parse(text: &str, file: &str, options: &UrdfOptions) -> Result<UrdfRobot,
     })?;
     robot.set_link_frames(frames);
     Ok(robot)
+}
+
+/// Every movable joint other than the wheels whose subtree (its child link and every link
+/// below it) has zero total mass and no rotational inertia about the joint's axis: its
+/// column of `D = SᵀMS` is zero, so `D` is singular at every configuration. (A wheel's
+/// rate moves the whole robot, so a massless wheel is allowed.) Ordered as the tree.
+pub(crate) fn massless_subtrees(robot: &UrdfRobot) -> Vec<UrdfError> {
+    let bodies = &robot.multibody.bodies;
+    // Composite inertia of each body's subtree in its frame at q = 0, children first.
+    let mut composite: Vec<Inertia> = bodies.iter().map(|b| b.inertia).collect();
+    for i in (ROOT_BODY + 1..bodies.len()).rev() {
+        if let Some(p) = bodies[i].parent {
+            composite[p] = composite[p].add(&composite[i].to_parent(&bodies[i].x_tree));
+        }
+    }
+    let in_subtree = |mut j: usize, i: usize| loop {
+        if j == i {
+            return true;
+        }
+        match bodies[j].parent {
+            Some(p) if p >= i => j = p,
+            _ => return false,
+        }
+    };
+    let mut found = Vec::new();
+    for i in ROOT_BODY + 1..bodies.len() {
+        if robot.wheels.bodies.contains(&i) {
+            continue;
+        }
+        let c = &composite[i];
+        let s = bodies[i].motion_subspace();
+        let about_axis = s.dot(&c.mul_motion(&s));
+        let trace = c.ibar.trace().abs();
+        if c.m == 0.0 && about_axis <= 1e-12 * trace {
+            let links: Vec<String> = robot
+                .links()
+                .filter(|l| {
+                    robot
+                        .link_frame(l)
+                        .is_some_and(|(block, ..)| in_subtree(block + ROOT_BODY, i))
+                })
+                .map(String::from)
+                .collect();
+            found.push(UrdfError::MasslessSubtree {
+                file: robot.source.clone(),
+                joint: bodies[i].joint.clone(),
+                links,
+                mass: c.m,
+            });
+        }
+    }
+    found
 }
 
 fn find_wheels(
@@ -632,7 +753,8 @@ fn find_wheels(
                 allowed: "a finite radius > 0 (m)",
             },
             None => err(format!(
-                "the centre of `{}` is at height {radius} above the root frame: give the wheel radius",
+                "the centre of `{}` is at height {radius} above the root frame, so it is no wheel radius: \
+                 give the radius with --wheel-radius R (command line) or model.wheel_radius (scenario)",
                 name(right)
             )),
         });
