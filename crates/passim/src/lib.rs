@@ -101,7 +101,7 @@ pub use model::reduced::{JointLimits, Reduced, UrdfRobot, UrdfWorkspace, WheelGe
 pub use model::skeleton::{BodyKind, Polyline, Skeleton, StickFigure};
 pub(crate) use model::solve_spd;
 pub use model::urdf::{UrdfError, UrdfOptions};
-pub use model::{dynamics, multibody, reduced, spatial, tree, urdf};
+pub use model::{dynamics, lint, multibody, prescan, reduced, spatial, tree, urdf};
 pub use model::{
     ArmTrig, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics, Regressor,
     Vector4, Vector5, MIN_PIVOT_RATIO,

@@ -13,6 +13,7 @@
 pub mod dynamics;
 pub(crate) mod error;
 pub(crate) mod generated;
+pub mod lint;
 pub mod multibody;
 pub(crate) mod params;
 pub mod prescan;

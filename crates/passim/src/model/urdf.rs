@@ -222,7 +222,7 @@ pub fn load(path: &Path, options: &UrdfOptions) -> Result<UrdfRobot, UrdfError> 
     parse(&text, &file, options)
 }
 
-fn joint_type_name(t: &urdf_rs::JointType) -> &'static str {
+pub(crate) fn joint_type_name(t: &urdf_rs::JointType) -> &'static str {
     match t {
         urdf_rs::JointType::Revolute => "revolute",
         urdf_rs::JointType::Continuous => "continuous",
