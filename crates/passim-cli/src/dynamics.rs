@@ -135,6 +135,16 @@ fn dmatrix_rows(m: &DMatrix<f64>) -> Value {
     )
 }
 
+/// Parses `--wheels RIGHT,LEFT` (`passim dynamics --urdf`, `passim check`).
+pub fn parse_wheels(text: &str) -> Result<[String; 2], UsageError> {
+    match text.split(',').map(str::trim).collect::<Vec<_>>().as_slice() {
+        [right, left] if !right.is_empty() && !left.is_empty() => Ok([right.to_string(), left.to_string()]),
+        _ => Err(UsageError(format!(
+            "--wheels: expected two joint names RIGHT,LEFT, got {text:?}"
+        ))),
+    }
+}
+
 /// Computes the JSON object of `passim dynamics --urdf FILE`: the names of `η`, `D`, `F`,
 /// `N`, `h = F v + N` and `v̇` at `q = [x, y, θ, η…]`, `v = η̇`.
 pub fn urdf_dynamics_json(
@@ -145,17 +155,7 @@ pub fn urdf_dynamics_json(
     wheels: Option<&str>,
     wheel_radius: Option<f64>,
 ) -> Result<Value, UsageError> {
-    let wheels = match wheels {
-        None => None,
-        Some(text) => match text.split(',').map(str::trim).collect::<Vec<_>>().as_slice() {
-            [right, left] if !right.is_empty() && !left.is_empty() => Some([right.to_string(), left.to_string()]),
-            _ => {
-                return Err(UsageError(format!(
-                    "--wheels: expected two joint names RIGHT,LEFT, got {text:?}"
-                )))
-            }
-        },
-    };
+    let wheels = wheels.map(parse_wheels).transpose()?;
     let options = UrdfOptions {
         wheels,
         wheel_radius,

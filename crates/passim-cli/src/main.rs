@@ -1,6 +1,7 @@
 //! `passim`: the command-line tool of the passim library.
 
 mod animate;
+mod check;
 mod dynamics;
 mod filekind;
 mod manifest;
@@ -54,7 +55,7 @@ impl std::error::Error for UsageError {}
     version,
     about = "Model, simulate and control nonholonomic mobile manipulators",
     after_help = "Exit codes: 0 success; 2 bad input (one `error:` line, nothing written); 3 `run` or `paper`: \
-at least one run diverged (all files written). `sweep` exits 0 when samples diverge: there divergence is data."
+at least one run diverged (all files written); 1 `check`: the URDF file has errors. `sweep` exits 0 when samples diverge: there divergence is data."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -148,6 +149,12 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Merge the output directories of the shards of one sweep.
     Merge(sweep::MergeArgs),
+    /// List every problem of a URDF file for passim, one per line; --repair writes a copy with its bad inertias repaired (docs/urdf-check.md).
+    #[command(
+        after_help = "Exit codes: 0 no errors (warnings allowed); 1 errors found (with --repair: in the repaired \
+copy); 2 the file cannot be read as a URDF (not XML, xacro, unparsable) or a bad argument (one `error:` line)."
+    )]
+    Check(check::CheckArgs),
     /// Write an animated GIF of one run of a study: top view of the base's path and a 3-D view of the robot.
     Animate(animate::AnimateArgs),
 }
@@ -267,6 +274,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Sweep(args) => sweep::run_sweep(&args).map(|()| ExitCode::SUCCESS),
         Command::Merge(args) => sweep::run_merge(&args).map(|()| ExitCode::SUCCESS),
         Command::Animate(args) => animate::run_animate(&args).map(|()| ExitCode::SUCCESS),
+        Command::Check(args) => check::run_check(&args),
     }
 }
 

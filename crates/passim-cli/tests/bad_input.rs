@@ -735,3 +735,84 @@ fn print_scenario_help_points_to_the_format_reference() {
         "docs/scenario.md is missing"
     );
 }
+
+fn urdf_corpus_dir() -> PathBuf {
+    corpus_dir().join("urdf")
+}
+
+/// The URDF corpus (`tests/bad-inputs/urdf/`): each file with the words its error must
+/// contain (besides its name), as `passim dynamics --urdf` and a URDF scenario's
+/// `passim run` print it, and whether `passim check` must refuse it as unreadable (exit 2)
+/// rather than list it as findings (exit 1).
+const URDFS: &[(&str, &[&str], bool)] = &[
+    (
+        "xacro-macro.urdf.xacro",
+        &[
+            "line 10",
+            "<xacro:macro>",
+            "`arm_link`",
+            "xacro robot.urdf.xacro > robot.urdf",
+        ],
+        true,
+    ),
+    (
+        "xacro-substitution.urdf",
+        &["line 41", "${wheel_radius}", "<origin>", "is xacro, not URDF"],
+        true,
+    ),
+    ("truncated.urdf", &["not a complete XML document", "truncated"], true),
+    (
+        "massless-arm.urdf",
+        &["joint `theta2` moves link `link2`", "0 kg", "singular"],
+        false,
+    ),
+    ("wheels-below.urdf", &["--wheel-radius", "model.wheel_radius"], false),
+];
+
+#[test]
+fn the_urdf_table_lists_every_urdf_corpus_file() {
+    let mut files: Vec<String> = fs::read_dir(urdf_corpus_dir())
+        .expect("tests/bad-inputs/urdf")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    let mut listed: Vec<String> = URDFS.iter().map(|(f, ..)| f.to_string()).collect();
+    listed.sort();
+    assert_eq!(files, listed, "tests/bad-inputs/urdf and URDFS differ");
+}
+
+#[test]
+fn every_bad_urdf_is_refused_by_dynamics_run_and_check() {
+    let tmp = TempDir::new("bad-input", "urdf");
+    let tiago = fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/tiago.toml")).unwrap();
+    let robot_line = "urdf = \"../robots/tiago/tiago.urdf\"";
+    assert!(tiago.contains(robot_line));
+    for (file, expected, unreadable) in URDFS {
+        let path = urdf_corpus_dir().join(file);
+        let path = path.to_str().unwrap();
+        let mut all = vec![*file];
+        all.extend_from_slice(expected);
+        // The URDF is read before --q and --v are: their lengths do not matter.
+        let out = passim(&["dynamics", "--urdf", path, "--q=0,0,0", "--v=0"]);
+        assert_usage_error(&format!("dynamics {file}"), &out, &all);
+        // A URDF scenario on it: refused before anything is written.
+        let scenario = tmp.path().join(format!("{file}.toml"));
+        fs::write(&scenario, tiago.replace(robot_line, &format!("urdf = {path:?}"))).unwrap();
+        let out_dir = tmp.path().join(format!("{file}.out"));
+        let out = passim(&["run", scenario.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        assert_usage_error(&format!("run {file}"), &out, &all);
+        assert!(!out_dir.exists(), "{file}: output directory created");
+        // `passim check`: unreadable files exit 2, the others list their errors (exit 1).
+        let out = passim(&["check", path]);
+        if *unreadable {
+            assert_usage_error(&format!("check {file}"), &out, &all);
+        } else {
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            assert_eq!(out.status.code(), Some(1), "check {file}: {stdout}");
+            assert!(out.stderr.is_empty(), "check {file}: stderr");
+            for e in *expected {
+                assert!(stdout.contains(e), "check {file}: {e:?} not in {stdout}");
+            }
+        }
+    }
+}

@@ -160,7 +160,10 @@ fn bad_urdf_input_gets_one_line_and_exit_2() {
             vec!["--urdf", "/nonexistent/robot.urdf", q, v],
             vec!["/nonexistent/robot.urdf", "cannot read"],
         ),
-        (vec!["--urdf", &not_xml, q, v], vec!["not-xml.urdf", "not a valid URDF"]),
+        (
+            vec!["--urdf", &not_xml, q, v],
+            vec!["not-xml.urdf", "not a complete XML document"],
+        ),
         (
             vec!["--urdf", &point_mass, q, v],
             vec!["point-mass.urdf", "link2", "is zero"],

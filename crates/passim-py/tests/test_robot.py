@@ -109,3 +109,25 @@ def test_bad_urdf_paths_raise_value_error(tmp_path):
     bad.write_text("<robot name='x'><link name='a'/></robot")
     with pytest.raises(ValueError, match="bad.urdf"):
         passim.Robot.from_urdf(bad)
+
+
+def test_a_urdf_with_a_massless_moving_link_raises_value_error(tmp_path):
+    # paper-rigid.urdf with link2's <inertial> removed: theta2 moves no mass, D is singular.
+    text = (ROBOTS / "paper-rigid.urdf").read_text()
+    start = text.index('<link name="link2">')
+    end = text.index("</link>", start) + len("</link>")
+    massless = tmp_path / "massless.urdf"
+    massless.write_text(text[:start] + '<link name="link2"/>' + text[end:])
+    with pytest.raises(ValueError, match=r"massless\.urdf: joint `theta2` moves link `link2` with total mass 0 kg"):
+        passim.Robot.from_urdf(massless)
+
+
+def test_a_xacro_file_raises_value_error(tmp_path):
+    xacro = tmp_path / "robot.urdf.xacro"
+    xacro.write_text(
+        '<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro">\n'
+        '  <xacro:include filename="arm.xacro"/>\n'
+        "</robot>\n"
+    )
+    with pytest.raises(ValueError, match=r"line 2: element `<xacro:include>` .* is xacro, not URDF"):
+        passim.Robot.from_urdf(xacro)

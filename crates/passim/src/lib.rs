@@ -44,7 +44,8 @@
 //!
 //! - `model/`: the robots. The paper's closed-form models (`model.rs`, `generated.rs`,
 //!   `params.rs`), URDF robots (`urdf.rs`, `tree.rs`, `spatial.rs`, `multibody.rs`,
-//!   `reduced.rs`), and the one interface over both ([`dynamics::RobotModel`]);
+//!   `reduced.rs`; the XML pass before parsing, `prescan.rs`; `passim check`, `lint.rs`),
+//!   and the one interface over both ([`dynamics::RobotModel`]);
 //! - `control/`: the control laws written once ([`laws`]), the controllers and the robust
 //!   modifications of the adaptive law ([`Robust`]);
 //! - `sim/`: the closed loop, its integrators ([`integrate`]), its time inputs, and the robot

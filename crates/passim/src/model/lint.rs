@@ -348,9 +348,9 @@ impl InertiaRepair {
     }
 }
 
-/// A number as the repaired file writes it: the shortest text that reads back as the
-/// same `f64`, in exponent form when very small or large.
-fn number(x: f64) -> String {
+/// A number as [`repair`] writes it: the shortest text that reads back as the same
+/// `f64`, in exponent form when very small or large (`0`, `0.06`, `4e-6`).
+pub fn number(x: f64) -> String {
     if x == 0.0 {
         "0".to_string()
     } else if (1e-4..1e6).contains(&x.abs()) {
