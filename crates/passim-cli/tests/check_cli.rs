@@ -117,7 +117,7 @@ fn repair_writes_a_copy_that_passes_and_refuses_to_overwrite() {
     );
     assert!(
         text.contains(&format!(
-            "wrote {out_s}: 1 repaired inertia; {out_s}: 0 errors, 1 warning"
+            "wrote {out_s}: 1 inertia repaired; {out_s}: 0 errors, 1 warning"
         )),
         "{text}"
     );
