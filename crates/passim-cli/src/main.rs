@@ -1,6 +1,7 @@
 //! `passim`: the command-line tool of the passim library.
 
 mod animate;
+mod check;
 mod dynamics;
 mod filekind;
 mod init;
@@ -56,7 +57,7 @@ impl std::error::Error for UsageError {}
     version,
     about = "Model, simulate and control nonholonomic mobile manipulators",
     after_help = "Exit codes: 0 success; 2 bad input (one `error:` line, nothing written); 3 `run` or `paper`: \
-at least one run diverged (all files written). `sweep` exits 0 when samples diverge: there divergence is data."
+at least one run diverged (all files written); 1 `check`: the URDF file has errors. `sweep` exits 0 when samples diverge: there divergence is data."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -156,6 +157,12 @@ enum Command {
 without --force: one `error:` line, nothing written)."
     )]
     Init(init::InitArgs),
+    /// List every problem of a URDF file for passim, one per line; --repair writes a copy with its bad inertias repaired (docs/urdf-check.md).
+    #[command(
+        after_help = "Exit codes: 0 no errors (warnings allowed); 1 errors found (with --repair: in the repaired \
+copy); 2 the file cannot be read as a URDF (not XML, xacro, unparsable) or a bad argument (one `error:` line)."
+    )]
+    Check(check::CheckArgs),
     /// Write an animated GIF of one run of a study: top view of the base's path and a 3-D view of the robot.
     Animate(animate::AnimateArgs),
     /// Write an interactive 3-D replay of a study's runs: one HTML page that opens offline (docs/view.md).
@@ -279,6 +286,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Animate(args) => animate::run_animate(&args).map(|()| ExitCode::SUCCESS),
         Command::Init(args) => init::run_init(&args).map(|()| ExitCode::SUCCESS),
         Command::View(args) => view::run_view(&args).map(|()| ExitCode::SUCCESS),
+        Command::Check(args) => check::run_check(&args),
     }
 }
 

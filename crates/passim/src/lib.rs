@@ -44,7 +44,8 @@
 //!
 //! - `model/`: the robots. The paper's closed-form models (`model.rs`, `generated.rs`,
 //!   `params.rs`), URDF robots (`urdf.rs`, `tree.rs`, `spatial.rs`, `multibody.rs`,
-//!   `reduced.rs`), and the one interface over both ([`dynamics::RobotModel`]);
+//!   `reduced.rs`; the XML pass before parsing, `prescan.rs`; `passim check`, `lint.rs`),
+//!   and the one interface over both ([`dynamics::RobotModel`]);
 //! - `control/`: the control laws written once ([`laws`]), the controllers and the robust
 //!   modifications of the adaptive law ([`Robust`]);
 //! - `sim/`: the closed loop, its integrators ([`integrate`]), its time inputs, and the robot
@@ -101,7 +102,7 @@ pub use model::reduced::{JointLimits, Reduced, UrdfRobot, UrdfWorkspace, WheelGe
 pub use model::skeleton::{BodyKind, Polyline, Skeleton, StickFigure};
 pub(crate) use model::solve_spd;
 pub use model::urdf::{UrdfError, UrdfOptions};
-pub use model::{dynamics, multibody, reduced, spatial, tree, urdf};
+pub use model::{dynamics, lint, multibody, prescan, reduced, spatial, tree, urdf};
 pub use model::{
     ArmTrig, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics, Regressor,
     Vector4, Vector5, MIN_PIVOT_RATIO,

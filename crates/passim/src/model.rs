@@ -13,8 +13,10 @@
 pub mod dynamics;
 pub(crate) mod error;
 pub(crate) mod generated;
+pub mod lint;
 pub mod multibody;
 pub(crate) mod params;
+pub mod prescan;
 pub mod reduced;
 pub(crate) mod skeleton;
 pub mod spatial;
