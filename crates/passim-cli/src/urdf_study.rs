@@ -687,7 +687,6 @@ fn joint_limits_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResul
     }
 }
 
-
 /// The copy of the URDF file in the output directory of a URDF run, beside
 /// [`SCENARIO_COPY`], which names it.
 pub const URDF_COPY: &str = "robot.urdf";

@@ -124,6 +124,7 @@ pub use sim::simulate::{
 pub use sim::stops::JointStops;
 pub use study::drift::DriftObserver;
 pub use study::joint_limits::{JointLimitObserver, LimitKind, LimitViolation, LimitedQuantity};
+pub use study::limits_section::{LimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
 pub use study::metrics::{DynMetricsObserver, DynWindowStats, MetricsObserver, Window, WindowStats};
 pub use study::realism::{ActuatorSection, EffortLimits, FrictionSection, LimitSource, SensorSection};
 pub use study::scenario::{
@@ -137,7 +138,6 @@ pub use study::starter::{
 pub use study::stiffness::{closed_loop_modes, stiff_gain_warnings, StiffMode, HELD_REAL_STABILITY_BOUND};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};
-pub use study::limits_section::{LimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
 pub use study::urdf_realism::{
     stiff_friction, UrdfActuatorSection, UrdfEntry, UrdfFrictionSection, UrdfRobust, UrdfSensorSection, UrdfValues,
     RK4_REAL_STABILITY_BOUND,

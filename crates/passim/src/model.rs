@@ -21,9 +21,9 @@ pub mod reduced;
 pub(crate) mod skeleton;
 pub mod spatial;
 pub mod tree;
+mod tree_skeleton;
 pub(crate) mod trig;
 pub mod urdf;
-mod tree_skeleton;
 
 use nalgebra::{RowSVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};

@@ -3,6 +3,7 @@
 
 pub(crate) mod drift;
 pub(crate) mod joint_limits;
+pub(crate) mod limits_section;
 pub(crate) mod metrics;
 pub(crate) mod realism;
 pub(crate) mod scenario;
@@ -12,7 +13,6 @@ pub(crate) mod stiffness;
 pub(crate) mod sweep;
 pub(crate) mod sweep_run;
 pub mod table;
-pub(crate) mod limits_section;
 pub(crate) mod urdf_realism;
 pub(crate) mod urdf_scenario;
 pub(crate) mod urdf_sweep;
