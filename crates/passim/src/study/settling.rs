@@ -178,6 +178,7 @@ mod tests {
     #[test]
     fn counts_every_coordinate_of_a_wide_robot() {
         let mut o = SettlingObserver::with_coordinates(0.01, 1.0, 6);
+        let zeros = [0.0; 6];
         for k in 0..=30 {
             let t = k as f64 * 0.1;
             // Coordinate j leaves the band for the last time at step j.
@@ -188,6 +189,10 @@ mod tests {
                     t,
                     error: &e,
                     effort: 0.0,
+                    eta: &zeros,
+                    v: &zeros,
+                    eta_d: &zeros,
+                    v_d: &zeros,
                 },
             );
         }
