@@ -366,7 +366,7 @@ fn bad_input_is_one_line_and_writes_nothing() {
         ),
         (
             vec!["--urdf", not_urdf.to_str().unwrap(), "--out", out],
-            vec!["--urdf", "not.urdf", "not a valid URDF"],
+            vec!["--urdf", "not.urdf", "not a complete XML document, so not a URDF"],
         ),
         (
             vec!["--urdf", rigid, "--out", out, "--wheels", "theta1,wheel_left_joint"],

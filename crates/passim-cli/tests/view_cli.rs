@@ -317,7 +317,8 @@ fn tiago_meshes_are_embedded_when_found_and_the_urdf_can_be_given() {
     // A study whose URDF moved: its path, relative to the scenario, is not found from the
     // directory or its parents, so --urdf names it.
     let copy = fs::read_to_string(dir.join("scenario.toml")).unwrap();
-    let moved = copy.replace(&format!("\"{}\"", s(&urdf)), "\"../no/such/tiago.urdf\"");
+    // (The output directory names its copy of the URDF, robot.urdf, beside scenario.toml.)
+    let moved = copy.replace("\"robot.urdf\"", "\"../no/such/tiago.urdf\"");
     assert_ne!(moved, copy);
     fs::write(dir.join("scenario.toml"), moved).unwrap();
     assert_usage_error(

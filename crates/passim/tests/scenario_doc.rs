@@ -899,6 +899,12 @@ damping = 0.01
     .parse()
     .unwrap();
     merge(&mut t, &extra, true);
+    // The hash of the URDF the scenario names (scenarios/tiago.toml's), so that it loads.
+    let hash = passim::urdf_hash(repo_file("robots/tiago/tiago.urdf").as_bytes());
+    t["model"]
+        .as_table_mut()
+        .unwrap()
+        .insert("urdf_hash".into(), Value::String(hash));
     let runs = t["run"].as_array_mut().unwrap();
     runs[0]
         .as_table_mut()
