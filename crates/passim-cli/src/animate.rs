@@ -258,60 +258,21 @@ fn check_out(out: &Path, force: bool) -> Result<()> {
 /// Reads a run's CSV: the time, the columns `names` (the configuration) and the joint
 /// references `references`. Errors name the line and the column.
 pub fn read_track(bytes: &[u8], names: &[String], references: &[String]) -> Result<Track, String> {
-    let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(bytes);
-    let header = reader
-        .headers()
-        .map_err(|e| format!("cannot read the header: {}", flat(&e)))?
-        .clone();
-    let column = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| format!("the header has no column `{name}`"))
-    };
-    let t_col = column("t")?;
-    let q_cols = names.iter().map(|n| column(n)).collect::<Result<Vec<_>, _>>()?;
-    let ref_cols = references.iter().map(|n| column(n)).collect::<Result<Vec<_>, _>>()?;
-    let mut track = Track {
-        t: Vec::new(),
-        q: Vec::new(),
-        arm_reference: Vec::new(),
-    };
-    for (k, record) in reader.records().enumerate() {
-        let line = k + 2;
-        let record = record.map_err(|e| format!("line {line}: {}", flat(&e)))?;
-        let value = |col: usize| -> Result<f64, String> {
-            let text = record.get(col).unwrap_or("");
-            text.trim().parse::<f64>().map_err(|_| {
-                format!(
-                    "line {line}, column `{}`: expected a number, got `{text}`",
-                    &header[col]
-                )
-            })
-        };
-        let t = value(t_col)?;
-        let previous = track.t.last().copied().unwrap_or(f64::NEG_INFINITY);
-        if !t.is_finite() || t < previous {
-            return Err(format!(
-                "line {line}, column `t`: {t} is not a finite time at or after the previous row's {previous}"
-            ));
-        }
-        track.t.push(t);
-        track
-            .q
-            .push(q_cols.iter().map(|&c| value(c)).collect::<Result<_, _>>()?);
-        track
-            .arm_reference
-            .push(ref_cols.iter().map(|&c| value(c)).collect::<Result<_, _>>()?);
-    }
-    if track.t.is_empty() {
-        return Err("no data rows".into());
-    }
-    Ok(track)
-}
-
-fn flat(e: &csv::Error) -> String {
-    e.to_string().replace('\n', " ")
+    let all: Vec<String> = names.iter().chain(references).cloned().collect();
+    let columns = crate::columns::read_columns(bytes, &all)?;
+    let (q, arm_reference) = columns
+        .rows
+        .into_iter()
+        .map(|mut row| {
+            let reference = row.split_off(names.len());
+            (row, reference)
+        })
+        .unzip();
+    Ok(Track {
+        t: columns.t,
+        q,
+        arm_reference,
+    })
 }
 
 /// Chooses the frames: one every `round(100/fps)` hundredths of a second of simulated

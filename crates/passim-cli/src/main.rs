@@ -2,6 +2,7 @@
 
 mod animate;
 mod check;
+mod columns;
 mod dynamics;
 mod filekind;
 mod init;

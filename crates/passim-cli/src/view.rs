@@ -13,7 +13,6 @@ mod meshes;
 mod page;
 mod paper;
 mod scene;
-mod table;
 mod tree;
 
 use std::path::PathBuf;

@@ -1,7 +1,7 @@
 //! The frames of the page: a common clock for every run, at the display rate or at the
 //! CSV's row interval when that is coarser.
 
-use super::table::Columns;
+use crate::columns::Columns;
 
 /// When the frames are, for every run alike.
 #[derive(Clone, Debug, PartialEq)]

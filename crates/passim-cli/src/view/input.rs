@@ -9,7 +9,7 @@ use anyhow::Result;
 use passim::{Scenario, UrdfScenario};
 use serde_json::Value;
 
-use super::table::{self, Columns};
+use crate::columns::{self, Columns};
 use crate::{usage, SCENARIO_COPY};
 
 /// The scenario of the directory.
@@ -211,5 +211,5 @@ fn find_urdf(dir: &Path, relative: &str) -> Result<(PathBuf, PathBuf)> {
 pub fn read_run(dir: &Path, run: &Run, names: &[String]) -> Result<Columns> {
     let path = dir.join(format!("{}.csv", run.name));
     let bytes = fs::read(&path).map_err(|e| usage(format!("{}: cannot read: {e}", path.display())))?;
-    table::read_columns(&bytes, names).map_err(|e| usage(format!("{}: {e}", path.display())))
+    columns::read_columns(&bytes, names).map_err(|e| usage(format!("{}: {e}", path.display())))
 }

@@ -11,8 +11,8 @@ use serde_json::{json, Value};
 
 use super::frames::Plan;
 use super::input::{Model, Run, Study};
-use super::table::Columns;
 use super::{paper, tree};
+use crate::columns::Columns;
 
 /// The form of a shape, in its own frame (cylinders along their `z` axis, as in URDF).
 #[derive(Clone, Debug, PartialEq)]

@@ -1,4 +1,4 @@
-//! Named columns of a run's CSV, for `passim view`.
+//! Named columns of a run's CSV, read by `passim view` and `passim animate`.
 
 /// The time and the requested columns of a run's CSV.
 #[derive(Clone, Debug, PartialEq)]
