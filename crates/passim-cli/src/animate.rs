@@ -149,14 +149,7 @@ pub fn run_animate(args: &AnimateArgs) -> Result<()> {
         )));
     }
     let dir = &args.dir;
-    if !dir.is_dir() {
-        let what = if dir.exists() {
-            "is not a directory"
-        } else {
-            "no such directory"
-        };
-        return Err(usage(format!("{}: {what}", dir.display())));
-    }
+    crate::paths::check_input_dir(dir)?;
     let scenario_path = args.scenario.clone().unwrap_or_else(|| dir.join(SCENARIO_COPY));
     let sc = read_scenario(&scenario_path, args.scenario.is_some())?;
     let csv_path = dir.join(format!("{}.csv", args.run));
@@ -167,7 +160,7 @@ pub fn run_animate(args: &AnimateArgs) -> Result<()> {
         Some(p) => p.clone(),
         None => dir.join(format!("{}.gif", args.run)),
     };
-    check_out(&out, args.force)?;
+    crate::paths::check_out_file(&out, "gif", args.force)?;
     let bytes = fs::read(&csv_path).map_err(|e| usage(format!("{}: cannot read: {e}", csv_path.display())))?;
     let track = read_track(&bytes, &sc.skeleton.configuration_names(), &sc.reference_columns)
         .map_err(|e| usage(format!("{}: {e}", csv_path.display())))?;
@@ -234,25 +227,6 @@ fn unknown_run(dir: &Path, sc: &Subject, run: &str) -> String {
         format!("no run `{run}` in {}", dir.display())
     };
     format!("{why}; available: {list}")
-}
-
-fn check_out(out: &Path, force: bool) -> Result<()> {
-    if out.extension().and_then(|e| e.to_str()) != Some("gif") {
-        return Err(usage(format!(
-            "--out {}: expected a file name ending in .gif",
-            out.display()
-        )));
-    }
-    if out.is_dir() {
-        return Err(usage(format!("--out {}: is a directory", out.display())));
-    }
-    if out.exists() && !force {
-        return Err(usage(format!(
-            "--out {}: file exists; pass --force to overwrite it",
-            out.display()
-        )));
-    }
-    Ok(())
 }
 
 /// Reads a run's CSV: the time, the columns `names` (the configuration) and the joint

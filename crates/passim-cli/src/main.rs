@@ -8,6 +8,7 @@ mod filekind;
 mod init;
 mod manifest;
 mod output;
+mod paths;
 mod plots;
 mod render;
 mod report;

@@ -66,7 +66,7 @@ pub fn run_view(args: &ViewArgs) -> Result<()> {
         Some(p) => p.clone(),
         None => args.dir.join(page::DEFAULT_NAME),
     };
-    page::check_out(&out, args.force)?;
+    crate::paths::check_out_file(&out, "html", args.force)?;
     let robot = scene::Robot::new(&study, &args.mesh_paths)?;
     let tracks = runs
         .iter()

@@ -50,14 +50,7 @@ pub struct Run {
 impl Study {
     /// Reads `dir`'s scenario and summary; `urdf` overrides the URDF's location.
     pub fn read(dir: &Path, urdf: Option<&Path>) -> Result<Self> {
-        if !dir.is_dir() {
-            let what = if dir.exists() {
-                "is not a directory"
-            } else {
-                "no such directory"
-            };
-            return Err(usage(format!("{}: {what}", dir.display())));
-        }
+        crate::paths::check_input_dir(dir)?;
         let path = dir.join(SCENARIO_COPY);
         let text = fs::read_to_string(&path).map_err(|e| {
             usage(format!(

@@ -11,7 +11,6 @@ use serde_json::Value;
 
 use super::scene::Replay;
 use crate::manifest::MANIFEST;
-use crate::usage;
 
 /// The page's file name in the study's directory by default.
 pub const DEFAULT_NAME: &str = "view.html";
@@ -60,26 +59,6 @@ pub fn html(replay: &Replay) -> String {
         .replace("{{IMPORT_MAP}}", &import_map())
         .replace("{{DATA}}", &script_json(&replay.data))
         .replace("{{SCRIPT}}", SCRIPT)
-}
-
-/// Refuses an output that is not an `.html` file, or exists without `force`.
-pub fn check_out(out: &Path, force: bool) -> Result<()> {
-    if out.extension().and_then(|e| e.to_str()) != Some("html") {
-        return Err(usage(format!(
-            "--out {}: expected a file name ending in .html",
-            out.display()
-        )));
-    }
-    if out.is_dir() {
-        return Err(usage(format!("--out {}: is a directory", out.display())));
-    }
-    if out.exists() && !force {
-        return Err(usage(format!(
-            "--out {}: file exists; pass --force to overwrite it",
-            out.display()
-        )));
-    }
-    Ok(())
 }
 
 /// Lists `out` in the manifest of `dir` when it is a file of `dir` and `dir` has a
