@@ -215,14 +215,8 @@ fn a_run_by_name_is_the_run_by_index() {
         "{e}"
     );
     let only = "runs = [\"pbc-payload\", \"apbc-payload\"]\n";
-    let e = UrdfSweepPlan::new(
-        sweep(&format!("{only}{}", grid("run[0].controller.kp.arm_7_joint", 3.0))),
-        "s.toml",
-        tiago(),
-        "tiago.toml",
-        &scenarios(),
-    )
-    .unwrap_err()
-    .to_string();
+    let e = plan(&format!("{only}{}", grid("run[0].controller.kp.arm_7_joint", 3.0)))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("which this sweep does not simulate"), "{e}");
 }
