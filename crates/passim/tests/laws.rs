@@ -83,7 +83,10 @@ proptest! {
         laws::apbc(&robot, g, g, &adapt, &uu, &zu, &mut zdu, &mut bu, &mut tu);
         close("apbc", tu.as_slice(), t4.as_slice())?;
         close("τ̂_p rate", &zdu[alpha_u.len()..], &zd4[alpha4.len()..])?;
-        // Yᵀ s in the URDF parameters is −α̂̇ with unit gains.
+        // Yᵀ s in the URDF parameters is −α̂̇ with unit gains (the URDF law does not form
+        // Y: form it here, at the law's v_r and v̇_r).
+        let (vr, vr_dot) = (bu.vr.clone(), bu.vr_dot.clone());
+        RobotModel::regressor(&robot, &mut bu.model, &qu, &v_u, &vr, &vr_dot, &mut bu.y);
         let ys = bu.y.transpose() * &bu.s;
         let rate: Vec<f64> = ys.iter().map(|x| -x).collect();
         close("α̂ rate", &zdu[..alpha_u.len()], &rate)?;

@@ -2,6 +2,7 @@
 //! `robots/tiago/tiago.urdf`, `robots/paper-base-ur5.urdf`) at random states:
 //! `D` symmetric positive definite; `Ḋ − 2F` skew-symmetric (`Ḋ` by central differences
 //! along the motion); `Y α = D v̇_r + F v_r + N` (with `D`, `F`, `N` formed separately);
+//! `Yᵀ w` and `Y α̂` of the adaptive law without forming `Y` equal to the formed product;
 //! results independent of the base pose `(x, y, θ)`; energy conserved with zero torque.
 
 use std::path::PathBuf;
@@ -103,6 +104,72 @@ proptest! {
             // h = F v + N.
             let h = &f * DVector::from_column_slice(&v) + &red.n;
             prop_assert!((&h - &red.h).amax() <= 1e-12 * red.h.amax().max(1.0), "{}: h", name);
+        }
+    }
+
+    #[test]
+    fn regressor_transpose_mul_is_y_transpose_times_w_on_the_adapted_bodies(
+        u in samples(),
+        w in vec(-1.0f64..1.0, 36),
+        mask in vec(any::<bool>(), 13),
+    ) {
+        for name in ROBOTS {
+            let robot = load(name);
+            let mut ws = robot.workspace();
+            let (q, v) = state(&robot, &u);
+            let n = robot.n();
+            let (vr, ar, s) = (&w[..n], &w[12..12 + n], &w[24..24 + n]);
+            let y = robot.regressor(&mut ws, &q, &v, vr, ar).clone();
+            let want = y.transpose() * DVector::from_column_slice(s);
+            let got = robot.regressor_transpose_mul(&mut ws, &q, &v, vr, ar, s, &mask).clone();
+            let scale = want.amax().max(1.0);
+            for (b, block) in got.as_slice().chunks(10).enumerate() {
+                for (k, x) in block.iter().enumerate() {
+                    let expected = if mask[b] { want[10 * b + k] } else { 0.0 };
+                    prop_assert!(
+                        (x - expected).abs() <= 1e-12 * scale,
+                        "{}: body block {} entry {}: {:e} against {:e}", name, b, k, x, expected
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn adaptive_terms_agree_with_the_formed_regressor(
+        u in samples(),
+        w in vec(-1.0f64..1.0, 36),
+        scale_alpha in vec(0.5f64..1.5, 130),
+        adapted_body in 0usize..13,
+    ) {
+        use passim::RobotModel;
+        for name in ROBOTS {
+            let robot = load(name);
+            let (q, v) = state(&robot, &u);
+            let n = robot.n();
+            let dv = DVector::from_column_slice;
+            let (v, vr, ar, s) = (dv(&v), dv(&w[..n]), dv(&w[12..12 + n]), dv(&w[24..24 + n]));
+            let nominal = robot.parameters();
+            let p = nominal.len();
+            // An estimate away from the loaded parameters, and gains on one body only.
+            let alpha_hat = DVector::from_iterator(p, nominal.iter().zip(&scale_alpha).map(|(a, k)| a * k));
+            let body = adapted_body % (p / 10);
+            let gains: Vec<f64> = (0..p).map(|k| if k / 10 == body { 2.0 } else { 0.0 }).collect();
+            let mut ws = RobotModel::workspace(&robot);
+            let mut pose = robot.empty_pose();
+            robot.set_pose(&q[..3], &dv(&q[3..]), &mut pose);
+            let (mut y, mut yt) = (DMatrix::zeros(n, p), DMatrix::zeros(p, n));
+            let (mut ys, mut tau) = (DVector::zeros(p), DVector::zeros(n));
+            robot.adaptive_terms(&mut ws, &pose, &v, &vr, &ar, &alpha_hat, &s, Some(&gains), (&mut y, &mut yt), &mut ys, &mut tau);
+            // The reference: the regressor formed, then multiplied.
+            let y_formed = robot.regressor(&mut robot.workspace(), &q, v.as_slice(), vr.as_slice(), ar.as_slice()).clone();
+            let want_tau = &y_formed * &alpha_hat;
+            let want_ys = y_formed.transpose() * &s;
+            prop_assert!((&tau - &want_tau).amax() <= 1e-12 * want_tau.amax().max(1.0), "{}: Y α̂", name);
+            for k in 0..p {
+                let expected = if k / 10 == body { want_ys[k] } else { 0.0 };
+                prop_assert!((ys[k] - expected).abs() <= 1e-12 * want_ys.amax().max(1.0), "{}: (Yᵀ s)[{}]", name, k);
+            }
         }
     }
 

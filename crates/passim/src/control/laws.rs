@@ -199,12 +199,24 @@ pub fn apbc<M: RobotModel>(
 {
     let (n, p) = (b.e.len(), b.ys.len());
     sliding(gamma, u, b);
-    model.regressor(&mut b.model, u.pose, u.v, &b.vr, &b.vr_dot, &mut b.y);
     b.alpha_hat.copy_from_slice(&z[..p]);
     b.tau_hat.copy_from_slice(&z[p..p + n]);
+    // τ = Y α̂ − K_d s − τ̂_p and Yᵀ s, by the model's own means (the closed forms form Y; a
+    // tree computes Y α̂ as inverse dynamics and Yᵀ s over the adapted bodies only).
+    model.adaptive_terms(
+        &mut b.model,
+        u.pose,
+        u.v,
+        &b.vr,
+        &b.vr_dot,
+        &b.alpha_hat,
+        &b.s,
+        adapt.parameters.then_some(adapt.gamma_alpha),
+        (&mut b.y, &mut b.yt),
+        &mut b.ys,
+        tau,
+    );
     if adapt.parameters {
-        b.y.transpose_to(&mut b.yt);
-        b.yt.mul_to(&b.s, &mut b.ys);
         for k in 0..p {
             z_dot[k] = -adapt.gamma_alpha.get(k).copied().unwrap_or(0.0) * b.ys[k];
         }
@@ -218,7 +230,6 @@ pub fn apbc<M: RobotModel>(
             0.0
         };
     }
-    b.y.mul_to(&b.alpha_hat, tau);
     for i in 0..n {
         tau[i] = tau[i] - kd1[i] * b.s[i] - b.tau_hat[i];
     }

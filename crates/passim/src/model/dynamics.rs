@@ -16,6 +16,7 @@ use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn, OMatrix, OVe
 use super::reduced::{UrdfRobot, UrdfWorkspace};
 use super::{ArmTrig, MobileManipulator, Vector4};
 use crate::model::params::N_ALPHA;
+use crate::model::spatial::N_BODY_PARAMS;
 use crate::{solve_spd, ModelError};
 
 /// A robot's reduced dynamics `D(q, α) v̇ + F(q, v, α) v + N(q, α) = τ` and its regressor,
@@ -83,6 +84,40 @@ where
         vr_dot: &OVector<f64, Self::N>,
         out: &mut OMatrix<f64, Self::N, Self::P>,
     );
+
+    /// The regressor terms of the adaptive law: `tau = Y α̂` and, when `adapted` is given,
+    /// `ys = Yᵀ s` with `Y = Y(q, v, v_r, v̇_r)`. `adapted` holds one gain per parameter
+    /// (missing ones count as zero): an implementation may leave zero the entries of `ys`
+    /// whose parameter block has no nonzero gain. `y` and `yt` are scratch.
+    ///
+    /// The default forms `Y` ([`Self::regressor`]) and multiplies; a robot with a recursive
+    /// implementation computes `Y α̂` as inverse dynamics with the parameters `α̂` and
+    /// `Yᵀ s` by a pass over the adapted bodies only.
+    #[allow(clippy::too_many_arguments)]
+    fn adaptive_terms(
+        &self,
+        ws: &mut Self::Workspace,
+        pose: &Self::Pose,
+        v: &OVector<f64, Self::N>,
+        vr: &OVector<f64, Self::N>,
+        vr_dot: &OVector<f64, Self::N>,
+        alpha_hat: &OVector<f64, Self::P>,
+        s: &OVector<f64, Self::N>,
+        adapted: Option<&[f64]>,
+        scratch: (&mut OMatrix<f64, Self::N, Self::P>, &mut OMatrix<f64, Self::P, Self::N>),
+        ys: &mut OVector<f64, Self::P>,
+        tau: &mut OVector<f64, Self::N>,
+    ) where
+        DefaultAllocator: Allocator<Self::P, Self::N>,
+    {
+        let (y, yt) = scratch;
+        self.regressor(ws, pose, v, vr, vr_dot, y);
+        if adapted.is_some() {
+            y.transpose_to(yt);
+            yt.mul_to(s, ys);
+        }
+        y.mul_to(alpha_hat, tau);
+    }
 
     /// `d = D(q, α)`.
     fn inertia(
@@ -207,16 +242,29 @@ pub struct UrdfModelWorkspace {
     robot: UrdfRobot,
     loaded: DVector<f64>,
     inner: UrdfWorkspace,
+    /// Per parameter block: adapted (a nonzero gain) in the last [`RobotModel::adaptive_terms`].
+    adapted: Vec<bool>,
 }
 
 impl UrdfModelWorkspace {
     /// The tree evaluated with parameters `alpha` (loaded only when they differ from the last).
+    ///
+    /// Block by block: an adaptive law's estimate changes only in its adapted bodies, and
+    /// a block loaded is the same inertia as [`UrdfRobot::set_parameters`] makes of it.
     fn with(&mut self, alpha: &DVector<f64>) -> (&UrdfRobot, &mut UrdfWorkspace) {
-        if self.loaded != *alpha {
-            // Same length (both from the same robot) and finite (validated input), so this
-            // cannot fail; a failure would leave the previous parameters.
-            if self.robot.set_parameters(alpha.as_slice()).is_ok() {
-                self.loaded.copy_from(alpha);
+        // Same length (both from the same robot, checked by the callers' dimensions).
+        for (b, (now, want)) in self
+            .loaded
+            .as_mut_slice()
+            .chunks_exact_mut(N_BODY_PARAMS)
+            .zip(alpha.as_slice().chunks_exact(N_BODY_PARAMS))
+            .enumerate()
+        {
+            if now != want {
+                let mut block = [0.0; N_BODY_PARAMS];
+                block.copy_from_slice(want);
+                self.robot.set_block_unchecked(b, &block);
+                now.copy_from_slice(want);
             }
         }
         (&self.robot, &mut self.inner)
@@ -269,6 +317,7 @@ impl RobotModel for UrdfRobot {
             robot: self.clone(),
             loaded: self.parameters(),
             inner: UrdfRobot::workspace(self),
+            adapted: vec![false; self.n_params() / N_BODY_PARAMS],
         }
     }
     fn empty_pose(&self) -> DVector<f64> {
@@ -312,6 +361,56 @@ impl RobotModel for UrdfRobot {
             vr.as_slice(),
             vr_dot.as_slice(),
         ));
+    }
+    fn adaptive_terms(
+        &self,
+        ws: &mut UrdfModelWorkspace,
+        pose: &DVector<f64>,
+        v: &DVector<f64>,
+        vr: &DVector<f64>,
+        vr_dot: &DVector<f64>,
+        alpha_hat: &DVector<f64>,
+        s: &DVector<f64>,
+        adapted: Option<&[f64]>,
+        _scratch: (&mut DMatrix<f64>, &mut DMatrix<f64>),
+        ys: &mut DVector<f64>,
+        tau: &mut DVector<f64>,
+    ) {
+        // Y α̂ = D(α̂) v̇_r + F(α̂) v_r + N(α̂): one modified Newton–Euler pass with the
+        // estimate loaded in the workspace's tree; Yᵀ s over the adapted bodies, from the
+        // same joint transforms and forward pass.
+        match adapted {
+            Some(gains) => {
+                for (b, flag) in ws.adapted.iter_mut().enumerate() {
+                    let block = gains.get(b * N_BODY_PARAMS..).unwrap_or(&[]);
+                    *flag = block.iter().take(N_BODY_PARAMS).any(|g| *g != 0.0);
+                }
+                let flags = std::mem::take(&mut ws.adapted);
+                let (robot, inner) = ws.with(alpha_hat);
+                robot.inverse_dynamics_and_regressor_transpose_mul(
+                    inner,
+                    pose.as_slice(),
+                    v.as_slice(),
+                    vr.as_slice(),
+                    vr_dot.as_slice(),
+                    s.as_slice(),
+                    &flags,
+                );
+                ws.adapted = flags;
+                tau.copy_from(&ws.inner.tau);
+                ys.copy_from(&ws.inner.yt_w);
+            }
+            None => {
+                let (robot, inner) = ws.with(alpha_hat);
+                tau.copy_from(robot.inverse_dynamics(
+                    inner,
+                    pose.as_slice(),
+                    v.as_slice(),
+                    vr.as_slice(),
+                    vr_dot.as_slice(),
+                ));
+            }
+        }
     }
     fn inertia(
         &self,

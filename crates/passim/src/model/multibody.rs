@@ -25,6 +25,7 @@ pub struct MultibodyWorkspace {
     world: Vec<Transform>,
     rel: Vec<Transform>,
     axes: Vec<Motion>,
+    u: Vec<Motion>,
     /// `M(q)` after [`crba`], symmetric, full coordinates.
     pub mass: DMatrix<f64>,
     /// Result of [`rnea`], full coordinates.
@@ -47,6 +48,7 @@ impl MultibodyWorkspace {
             world: vec![Transform::identity(); n],
             rel: vec![Transform::identity(); n],
             axes: vec![Motion::ZERO; n],
+            u: vec![Motion::ZERO; n],
             mass: DMatrix::zeros(n, n),
             tau: DVector::zeros(n),
             regressor: DMatrix::zeros(n, N_BODY_PARAMS * (n - ROOT_BODY)),
@@ -114,7 +116,31 @@ fn forward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: &
 pub fn rnea(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: &[f64], qdd_r: &[f64], gravity: bool) {
     forward_pass(mb, ws, qd, qd_r, qdd_r, gravity);
     // With q̇_r = q̇ (the bias h), B(I, v) v = v ×* I v: one inertia product instead of three.
-    let same = std::ptr::eq(qd, qd_r);
+    backward_pass(mb, ws, std::ptr::eq(qd, qd_r));
+}
+
+/// [`rnea`] (with gravity) into `ws.tau` and [`regressor_transpose_mul`] into `out`, at
+/// the same arguments, sharing one forward pass: the adaptive law's `Y α̂` and `Yᵀ s`
+/// when the tree carries the estimate `α̂`. Needs [`kinematics`] at `q`.
+#[allow(clippy::too_many_arguments)]
+pub fn rnea_and_regressor_transpose_mul(
+    mb: &Multibody,
+    ws: &mut MultibodyWorkspace,
+    qd: &[f64],
+    qd_r: &[f64],
+    qdd_r: &[f64],
+    u: &[f64],
+    adapted: &[bool],
+    out: &mut [f64],
+) {
+    forward_pass(mb, ws, qd, qd_r, qdd_r, true);
+    backward_pass(mb, ws, std::ptr::eq(qd, qd_r));
+    power_columns(mb, ws, u, adapted, out);
+}
+
+/// The body forces of the forward pass's motions and their sum down the tree into
+/// `ws.tau`; `same`: `q̇_r` is `q̇`.
+fn backward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, same: bool) {
     for (i, body) in mb.bodies.iter().enumerate() {
         let coriolis = if same {
             ws.v[i].cross_force(&body.inertia.mul_motion(&ws.v[i]))
@@ -173,6 +199,55 @@ pub fn regressor(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: 
                 ws.regressor[(b, base + k)] = axis.dot(c);
             }
             j = mb.bodies[b].parent;
+        }
+    }
+}
+
+/// `out = Yᵀ u` for the [`regressor`] `Y` at the same arguments, without forming `Y`, for
+/// the bodies `i ≥ ROOT_BODY` with `adapted[i − ROOT_BODY]` (their 10 entries at
+/// `10 (i − ROOT_BODY)`); the other bodies' entries are set to zero. Needs [`kinematics`]
+/// at `q`.
+///
+/// Column `k` of body `i` is the generalized force of the body force `f_k` (the `k`-th
+/// column of the body regressor) applied to body `i`, so its product with `u` is the power
+/// `u_iᵀ f_k`, where `u_i = J_i u` is body `i`'s spatial velocity at joint rates `u`: one
+/// forward pass for every `u_i`, then 10 dot products per adapted body (Featherstone 2008,
+/// §2.9's power pairing), against a pass over every ancestor for every column of `Y`.
+pub fn regressor_transpose_mul(
+    mb: &Multibody,
+    ws: &mut MultibodyWorkspace,
+    qd: &[f64],
+    qd_r: &[f64],
+    qdd_r: &[f64],
+    u: &[f64],
+    adapted: &[bool],
+    out: &mut [f64],
+) {
+    forward_pass(mb, ws, qd, qd_r, qdd_r, true);
+    power_columns(mb, ws, u, adapted, out);
+}
+
+/// The body velocities `u_i = J_i u` and, for the adapted bodies, the powers `u_iᵀ f_k` of
+/// their body-regressor columns at the forward pass's motions (see
+/// [`regressor_transpose_mul`]).
+fn power_columns(mb: &Multibody, ws: &mut MultibodyWorkspace, u: &[f64], adapted: &[bool], out: &mut [f64]) {
+    for (i, body) in mb.bodies.iter().enumerate() {
+        let up = match body.parent {
+            Some(p) => ws.x[i].apply_motion(&ws.u[p]),
+            None => Motion::ZERO,
+        };
+        ws.u[i] = up + body.motion_subspace().scale(u[i]);
+    }
+    let mut cols = [Force::ZERO; N_BODY_PARAMS];
+    for i in ROOT_BODY..mb.dof() {
+        let block = &mut out[N_BODY_PARAMS * (i - ROOT_BODY)..N_BODY_PARAMS * (i - ROOT_BODY + 1)];
+        if adapted.get(i - ROOT_BODY).copied().unwrap_or(false) {
+            body_regressor(&ws.a[i], &ws.v[i], &ws.vr[i], &mut cols);
+            for (o, c) in block.iter_mut().zip(&cols) {
+                *o = ws.u[i].dot(c);
+            }
+        } else {
+            block.fill(0.0);
         }
     }
 }

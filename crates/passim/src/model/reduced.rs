@@ -97,6 +97,8 @@ pub struct UrdfWorkspace {
     qdf: DVector<f64>,
     qdrf: DVector<f64>,
     qddrf: DVector<f64>,
+    /// `S w` for [`UrdfRobot::regressor_transpose_mul`]'s `w`.
+    uf: DVector<f64>,
     s: DMatrix<f64>,
     sdot: DMatrix<f64>,
     ms: DMatrix<f64>,
@@ -111,6 +113,8 @@ pub struct UrdfWorkspace {
     pub f: DMatrix<f64>,
     /// The last [`UrdfRobot::regressor`] (n × number of parameters).
     pub y: DMatrix<f64>,
+    /// The last [`UrdfRobot::regressor_transpose_mul`] (number of parameters).
+    pub yt_w: DVector<f64>,
 }
 
 /// A differential-drive mobile manipulator read from a URDF file (see
@@ -290,6 +294,7 @@ impl UrdfRobot {
             qdf: DVector::zeros(nf),
             qdrf: DVector::zeros(nf),
             qddrf: DVector::zeros(nf),
+            uf: DVector::zeros(nf),
             s,
             sdot: DMatrix::zeros(nf, n),
             ms: DMatrix::zeros(nf, n),
@@ -303,6 +308,7 @@ impl UrdfRobot {
             tau: zn,
             f: DMatrix::zeros(n, n),
             y: DMatrix::zeros(n, self.n_params()),
+            yt_w: DVector::zeros(self.n_params()),
         }
     }
 
@@ -556,6 +562,87 @@ impl UrdfRobot {
             }
         }
         &ws.y
+    }
+
+    /// `Yᵀ w` for the [`Self::regressor`] `Y(q, v, v_r, v̇_r)`, into `ws.yt_w`, without
+    /// forming `Y`: the entries of the bodies with `adapted[b]` (one flag per parameter
+    /// block of [`Self::parameters`], in order; missing flags count as `false`), zero for
+    /// the others. The adaptive law's `Yᵀ s` when it adapts a few bodies of many: TIAGo's
+    /// payload study adapts one body's 10 parameters of 130.
+    ///
+    /// `Y = Sᵀ Y_full`, so `Yᵀ w = Y_fullᵀ (S w)`: [`multibody::regressor_transpose_mul`]
+    /// at the full rates `S w`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn regressor_transpose_mul<'w>(
+        &self,
+        ws: &'w mut UrdfWorkspace,
+        q: &[f64],
+        v: &[f64],
+        vr: &[f64],
+        vr_dot: &[f64],
+        w: &[f64],
+        adapted: &[bool],
+    ) -> &'w DVector<f64> {
+        self.check_rates(v);
+        self.check_rates(vr);
+        self.check_rates(vr_dot);
+        self.check_rates(w);
+        self.set_state(ws, q);
+        self.lift_reference(ws, v, vr, vr_dot);
+        self.lift(&ws.s, w, &mut ws.uf);
+        multibody::regressor_transpose_mul(
+            &self.multibody,
+            &mut ws.mb,
+            ws.qdf.as_slice(),
+            ws.qdrf.as_slice(),
+            ws.qddrf.as_slice(),
+            ws.uf.as_slice(),
+            adapted,
+            ws.yt_w.as_mut_slice(),
+        );
+        &ws.yt_w
+    }
+
+    /// [`Self::inverse_dynamics`] `D a + F(q, v) w + N` into `ws.tau` and
+    /// [`Self::regressor_transpose_mul`] `Yᵀ u` (for `Y(q, v, w, a)`, adapted bodies only)
+    /// into `ws.yt_w`, from one joint-transform evaluation and one forward pass: the
+    /// adaptive law's `Y α̂` and `Yᵀ s` with this robot's parameters as the estimate `α̂`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn inverse_dynamics_and_regressor_transpose_mul(
+        &self,
+        ws: &mut UrdfWorkspace,
+        q: &[f64],
+        v: &[f64],
+        w: &[f64],
+        a: &[f64],
+        u: &[f64],
+        adapted: &[bool],
+    ) {
+        self.check_rates(v);
+        self.check_rates(w);
+        self.check_rates(a);
+        self.check_rates(u);
+        self.set_state(ws, q);
+        self.lift_reference(ws, v, w, a);
+        self.lift(&ws.s, u, &mut ws.uf);
+        multibody::rnea_and_regressor_transpose_mul(
+            &self.multibody,
+            &mut ws.mb,
+            ws.qdf.as_slice(),
+            ws.qdrf.as_slice(),
+            ws.qddrf.as_slice(),
+            ws.uf.as_slice(),
+            adapted,
+            ws.yt_w.as_mut_slice(),
+        );
+        self.project(&ws.s, &ws.mb.tau, ws.tau.as_mut_slice());
+    }
+
+    /// Sets the 10 inertial parameters of parameter block `block` (order of
+    /// [`Self::parameters`]) without checks: for a workspace's copy of the robot that
+    /// follows an estimate, validated where it was made.
+    pub(crate) fn set_block_unchecked(&mut self, block: usize, p: &[f64; N_BODY_PARAMS]) {
+        self.multibody.bodies[ROOT_BODY + block].inertia = Inertia::from_params(p);
     }
 
     /// Kinetic energy `½ vᵀ D v`.
