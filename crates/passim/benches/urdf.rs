@@ -1,7 +1,8 @@
 //! Benchmarks of the URDF path on TIAGo (12 reduced coordinates, 15 full): `D` and `h`,
 //! `D`, `h`, `N`, the forward dynamics, `D a + F w + N` (the PBC and computed-torque
 //! model term), the regressor `Y` (12 × 130), and the PBC and APBC torques of
-//! [`passim::laws`] (APBC: regressor, `Y α̂`, `Yᵀ s`). Run with `cargo bench -p passim --bench urdf`;
+//! [`passim::laws`] (APBC: `Y α̂` by one Newton–Euler pass, `Yᵀ s` over every body, and
+//! over one adapted body as in the payload study). Run with `cargo bench -p passim --bench urdf`;
 //! Pinocchio's crba + rnea on the same model: `python references/pinocchio_timing.py`.
 //! Also the closed loop of `scenarios/tiago.toml`: one RK4 step and a 30 s run.
 
@@ -75,7 +76,37 @@ fn tiago(c: &mut Criterion) {
             tau[0]
         })
     });
-    c.bench_function("tiago/apbc torque with regressor", |b| {
+    // As the payload study: only arm_7_link adapted (10 parameters of 130), so `Yᵀ s` is
+    // one body's 10 powers; `Y α̂` is one Newton–Euler pass with the estimate either way.
+    let arm_7 = robot
+        .parameter_names()
+        .iter()
+        .position(|n| n.starts_with("arm_7_link"))
+        .expect("TIAGo has arm_7_link");
+    let gamma_one: Vec<f64> = (0..nominal.len())
+        .map(|k| if (arm_7..arm_7 + 10).contains(&k) { 2.0 } else { 0.0 })
+        .collect();
+    let adapt_one = Adaptation {
+        gamma_alpha: &gamma_one,
+        ..adapt
+    };
+    c.bench_function("tiago/apbc torque, one body adapted", |b| {
+        b.iter(|| {
+            laws::apbc(
+                &robot,
+                &gains,
+                &gains,
+                &adapt_one,
+                black_box(&u),
+                &z,
+                &mut z_dot,
+                &mut buffers,
+                &mut tau,
+            );
+            tau[0]
+        })
+    });
+    c.bench_function("tiago/apbc torque, every body adapted", |b| {
         b.iter(|| {
             laws::apbc(
                 &robot,
