@@ -54,8 +54,6 @@ const LEGEND_ROW: u32 = 34;
 const REFERENCE: RGBColor = RGBColor(0, 0, 0);
 const EVENT: RGBColor = RGBColor(110, 110, 110);
 const NOTE: RGBColor = RGBColor(180, 20, 20);
-/// Controllers without a colour of their own.
-const OTHER: RGBColor = RGBColor(127, 127, 127);
 
 /// Dashes (on, off; px) of references and true values.
 const REFERENCE_DASH: (f64, f64) = (9.0, 7.0);
@@ -63,15 +61,11 @@ const REFERENCE_DASH: (f64, f64) = (9.0, 7.0);
 const DISTURBED_DASH: (f64, f64) = (22.0, 6.0);
 
 /// The colour of a controller (its `type`), the same in every figure of the tool, run
-/// and sweep figures alike (tab10 colours).
+/// and sweep figures alike, and in the page of `passim view` (tab10 colours:
+/// [`passim_view::controller_rgb`]).
 pub(crate) fn controller_color(controller: &str) -> RGBColor {
-    match controller {
-        "pid" => RGBColor(31, 119, 180),
-        "pbc" => RGBColor(44, 160, 44),
-        "apbc" => RGBColor(255, 127, 14),
-        "computed-torque" => RGBColor(148, 103, 189),
-        _ => OTHER,
-    }
+    let [r, g, b] = passim_view::controller_rgb(controller);
+    RGBColor(r, g, b)
 }
 
 /// How a line is drawn.

@@ -3,27 +3,22 @@
 //!
 //! The directory describes itself: `scenario.toml` gives the robot (the paper's models,
 //! or a URDF robot), the reference and the payloads; `summary.json` each run's
-//! controller and status; `RUN.csv` the states. The world pose of every body at every
-//! frame is computed here (forward kinematics of the library), so the page only places
-//! shapes. `docs/view.md` describes the page.
+//! controller and status; `RUN.csv` the states ([`input`]). The page is built from that
+//! description by [`passim_view`] (the same page `Result.view` writes in Python).
+//! `docs/view.md` describes the page.
 
-mod frames;
 mod input;
-mod meshes;
-mod page;
-mod paper;
-mod scene;
-mod tree;
 
-use std::path::PathBuf;
+use std::fs;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Result;
+use passim_view::ViewError;
+use serde_json::Value;
 
+use crate::manifest::MANIFEST;
 use crate::{output, usage};
-
-/// Allowed display rates (frames per second).
-pub const FPS_RANGE: std::ops::RangeInclusive<u32> = 1..=120;
 
 /// Arguments of `passim view`.
 #[derive(clap::Args)]
@@ -53,39 +48,35 @@ pub struct ViewArgs {
 
 /// Runs `passim view`.
 pub fn run_view(args: &ViewArgs) -> Result<()> {
-    if !FPS_RANGE.contains(&args.fps) {
-        return Err(usage(format!(
-            "--fps: expected a whole number from 1 to 120, got {}",
-            args.fps
-        )));
-    }
+    passim_view::check_fps(args.fps.into()).map_err(|e| usage(format!("--fps: {e}")))?;
     let start = Instant::now();
     let study = input::Study::read(&args.dir, args.urdf.as_deref())?;
     let runs = study.select(&args.runs)?;
     let out = match &args.out {
         Some(p) => p.clone(),
-        None => args.dir.join(page::DEFAULT_NAME),
+        None => args.dir.join(passim_view::DEFAULT_NAME),
     };
     crate::paths::check_out_file(&out, "html", args.force)?;
-    let robot = scene::Robot::new(&study, &args.mesh_paths)?;
+    let model = study.model();
+    let robot = passim_view::Robot::new(&model, &args.mesh_paths).map_err(|e| view_error(&args.dir, e))?;
     let tracks = runs
         .iter()
         .map(|r| input::read_run(&args.dir, r, &robot.columns()))
         .collect::<Result<Vec<_>>>()?;
-    let plan = frames::Plan::new(&tracks, args.fps).map_err(|e| usage(format!("{}: {e}", args.dir.display())))?;
-    let data = scene::Replay::new(&study, &robot, &runs, &tracks, &plan);
-    let html = page::html(&data);
-    output::write_atomic(&out, html.as_bytes())?;
-    let listed = page::record_in_manifest(&args.dir, &out)?;
+    let origin = args.dir.display().to_string();
+    let page = passim_view::page(&model, &robot, &runs, &tracks, args.fps, &origin)
+        .map_err(|e| view_error(&args.dir, e))?;
+    output::write_atomic(&out, page.html.as_bytes())?;
+    let listed = record_in_manifest(&args.dir, &out)?;
     eprintln!(
         "passim: wrote {}: {} run(s), {} frames at {:.0} frames/s, {} bodies, {}; {} KiB in {:.2} s{}",
         out.display(),
         runs.len(),
-        plan.times.len(),
-        1.0 / plan.interval,
+        page.frames,
+        1.0 / page.interval,
         robot.bodies.len(),
         robot.summary(),
-        html.len().div_ceil(1024),
+        page.html.len().div_ceil(1024),
         start.elapsed().as_secs_f64(),
         if listed {
             ""
@@ -95,3 +86,46 @@ pub fn run_view(args: &ViewArgs) -> Result<()> {
     );
     Ok(())
 }
+
+/// A usage error (exit code 2) of the page's: the frames' errors name the directory.
+fn view_error(dir: &Path, e: ViewError) -> anyhow::Error {
+    match e {
+        ViewError::NoRows | ViewError::TooManyFrames { .. } => usage(format!("{}: {e}", dir.display())),
+        e => usage(e.to_string()),
+    }
+}
+
+/// Lists `out` in the manifest of `dir` when it is a file of `dir` and `dir` has a
+/// manifest of passim's, so that a later `--force` over the directory removes it with the
+/// rest of the output. Whether it was listed.
+pub fn record_in_manifest(dir: &Path, out: &Path) -> Result<bool> {
+    let in_dir = match (fs::canonicalize(dir), out.parent().map(fs::canonicalize)) {
+        (Ok(d), Some(Ok(p))) => d == p,
+        _ => false,
+    };
+    let Some(name) = out.file_name().and_then(|n| n.to_str()) else {
+        return Ok(false);
+    };
+    let path = dir.join(MANIFEST);
+    let Ok(text) = fs::read_to_string(&path) else {
+        return Ok(false);
+    };
+    let Ok(mut manifest) = serde_json::from_str::<Value>(&text) else {
+        return Ok(false);
+    };
+    if !in_dir || manifest.get("written_by").and_then(Value::as_str) != Some("passim") {
+        return Ok(false);
+    }
+    let Some(files) = manifest.get_mut("files").and_then(Value::as_array_mut) else {
+        return Ok(false);
+    };
+    if !files.iter().any(|f| f.as_str() == Some(name)) {
+        files.push(Value::String(name.to_string()));
+        files.sort_by(|a, b| a.as_str().cmp(&b.as_str()));
+        let mut text = serde_json::to_string_pretty(&manifest)?;
+        text.push('\n');
+        output::write_atomic(&path, text.as_bytes())?;
+    }
+    Ok(true)
+}
+

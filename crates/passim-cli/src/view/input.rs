@@ -1,12 +1,14 @@
 //! What `passim view` reads from a study's output directory: the scenario (which robot,
 //! which reference, which payloads), each run's controller and status from
-//! `summary.json`, and the runs' CSVs.
+//! `summary.json`, and the runs' CSVs: the description of the runs the page of
+//! [`passim_view`] is built from.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use passim::{Scenario, UrdfScenario};
+use passim_view::{Run, Track};
 use serde_json::Value;
 
 use crate::columns::{self, Columns};
@@ -24,27 +26,10 @@ pub enum Model {
 pub struct Study {
     /// The directory.
     pub dir: PathBuf,
-    /// The scenario's name.
-    pub name: String,
     /// The robot and its study.
     pub model: Model,
     /// `summary.json`, when the directory has one.
     pub summary: Option<Value>,
-}
-
-/// One run to show.
-#[derive(Clone, Debug)]
-pub struct Run {
-    /// Its name (the CSV's stem).
-    pub name: String,
-    /// The controller's type (`pid`, `pbc`, `apbc`, `computed-torque`), from summary.json.
-    pub controller: String,
-    /// `completed`, `diverged`, or `unknown` without summary.json.
-    pub status: String,
-    /// When it diverged, and why.
-    pub diverged: Option<(f64, String)>,
-    /// Whether the scenario's payloads apply to it.
-    pub payload: bool,
 }
 
 impl Study {
@@ -86,10 +71,6 @@ impl Study {
             let sc = Scenario::from_toml(&text, &source).map_err(|e| usage(e.to_string()))?;
             Model::Paper(Box::new(sc))
         };
-        let name = match &model {
-            Model::Paper(sc) => sc.name.clone(),
-            Model::Urdf(sc, _) => sc.file.name.clone(),
-        };
         let summary_path = dir.join("summary.json");
         let summary = match fs::read_to_string(&summary_path) {
             Ok(text) => Some(
@@ -99,23 +80,24 @@ impl Study {
         };
         Ok(Self {
             dir: dir.to_path_buf(),
-            name,
             model,
             summary,
         })
     }
 
-    /// The names of the scenario's runs, in its order.
-    fn run_names(&self) -> Vec<String> {
+    /// The scenario as the page's description of the robot.
+    pub fn model(&self) -> passim_view::Model<'_> {
         match &self.model {
-            Model::Paper(sc) => sc.runs.iter().map(|r| r.name.clone()).collect(),
-            Model::Urdf(sc, _) => sc.file.runs.iter().map(|r| r.name.clone()).collect(),
+            Model::Paper(sc) => passim_view::Model::Paper(sc),
+            Model::Urdf(sc, urdf) => passim_view::Model::Urdf { scenario: sc, urdf },
         }
     }
 
-    /// The runs named by `wanted` (every run with a CSV when empty), each once.
+    /// The runs named by `wanted` (every run with a CSV when empty), each once: each
+    /// run's controller (`unknown` without summary.json) and status (`completed`,
+    /// `diverged`, or `unknown` without summary.json).
     pub fn select(&self, wanted: &[String]) -> Result<Vec<Run>> {
-        let all = self.run_names();
+        let all = self.model().run_names();
         let available: Vec<&String> = all
             .iter()
             .filter(|n| self.dir.join(format!("{n}.csv")).is_file())
@@ -165,17 +147,13 @@ impl Study {
         let diverged = entry
             .and_then(|e| e.get("diverged_at")?.as_f64())
             .map(|t| (t, text("reason").unwrap_or_default()));
-        let payload = match &self.model {
-            Model::Paper(_) => false,
-            Model::Urdf(sc, _) => sc.file.runs.iter().any(|r| r.name == name && r.payload),
-        };
-        Run {
-            name: name.to_string(),
-            controller: text("controller").unwrap_or_else(|| "unknown".into()),
-            status: text("status").unwrap_or_else(|| "unknown".into()),
+        Run::new(
+            &self.model(),
+            name,
+            &text("controller").unwrap_or_else(|| "unknown".into()),
+            &text("status").unwrap_or_else(|| "unknown".into()),
             diverged,
-            payload,
-        }
+        )
     }
 }
 
@@ -201,8 +179,10 @@ fn find_urdf(dir: &Path, relative: &str) -> Result<(PathBuf, PathBuf)> {
 }
 
 /// Reads run `run`'s CSV in `dir`: the time and `names` columns.
-pub fn read_run(dir: &Path, run: &Run, names: &[String]) -> Result<Columns> {
+pub fn read_run(dir: &Path, run: &Run, names: &[String]) -> Result<Track> {
     let path = dir.join(format!("{}.csv", run.name));
     let bytes = fs::read(&path).map_err(|e| usage(format!("{}: cannot read: {e}", path.display())))?;
-    columns::read_columns(&bytes, names).map_err(|e| usage(format!("{}: {e}", path.display())))
+    let Columns { t, rows } =
+        columns::read_columns(&bytes, names).map_err(|e| usage(format!("{}: {e}", path.display())))?;
+    Ok(Track { t, rows })
 }

@@ -1,7 +1,7 @@
 //! The frames of the page: a common clock for every run, at the display rate or at the
 //! CSV's row interval when that is coarser.
 
-use crate::columns::Columns;
+use crate::{Track, ViewError};
 
 /// When the frames are, for every run alike.
 #[derive(Clone, Debug, PartialEq)]
@@ -15,7 +15,7 @@ pub struct Plan {
 
 impl Plan {
     /// The frames for `tracks` at `fps` frames per second at most.
-    pub fn new(tracks: &[Columns], fps: u32) -> Result<Self, String> {
+    pub fn new(tracks: &[Track], fps: u32) -> Result<Self, ViewError> {
         let first = tracks
             .iter()
             .filter_map(|c| c.t.first())
@@ -27,7 +27,7 @@ impl Plan {
             .copied()
             .fold(f64::NEG_INFINITY, f64::max);
         if !first.is_finite() || !last.is_finite() {
-            return Err("no run has data rows".into());
+            return Err(ViewError::NoRows);
         }
         // The CSV's row interval: the smallest positive step of any run.
         let row = tracks
@@ -40,9 +40,7 @@ impl Plan {
         let span = last - first;
         let n = (span / interval + 1e-9).floor();
         if n > 1e7 {
-            return Err(format!(
-                "the runs last {span} s: more than 10^7 frames at {interval} s each"
-            ));
+            return Err(ViewError::TooManyFrames { span, interval });
         }
         let n = n as usize + 1;
         let mut times: Vec<f64> = (0..n).map(|k| first + interval * k as f64).collect();
@@ -54,7 +52,7 @@ impl Plan {
 
     /// For each frame, the row of `track` it shows: the last row at or before the frame's
     /// time (the first row before the track starts; the last once it has ended).
-    pub fn rows(&self, track: &Columns) -> Vec<usize> {
+    pub fn rows(&self, track: &Track) -> Vec<usize> {
         let tol = 1e-9 * self.interval;
         self.times
             .iter()
@@ -63,7 +61,7 @@ impl Plan {
     }
 
     /// How many frames fall within `track` (after them it holds its last row).
-    pub fn frames_within(&self, track: &Columns) -> usize {
+    pub fn frames_within(&self, track: &Track) -> usize {
         let end = track.t.last().copied().unwrap_or(f64::NEG_INFINITY);
         let tol = 1e-9 * self.interval;
         self.times.partition_point(|&t| t <= end + tol)
@@ -74,8 +72,8 @@ impl Plan {
 mod tests {
     use super::*;
 
-    fn track(n: usize, dt: f64) -> Columns {
-        Columns {
+    fn track(n: usize, dt: f64) -> Track {
+        Track {
             t: (0..n).map(|k| k as f64 * dt).collect(),
             rows: vec![Vec::new(); n],
         }

@@ -1,4 +1,4 @@
-//! A URDF robot as rigid bodies for `passim view`: one drawn body per body of the
+//! A URDF robot as rigid bodies for the page: one drawn body per body of the
 //! library's kinematic tree ([`passim::tree::Multibody`], links joined by fixed joints
 //! merged), carrying the `<visual>` boxes, cylinders, spheres and STL meshes of its links
 //! (placed by [`passim::UrdfRobot::link_frame`]); a link with none of these drawable is
@@ -8,16 +8,15 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
 use passim::nalgebra::SymmetricEigen;
 use passim::spatial::{Mat3, Transform, Vec3};
 use passim::tree::ROOT_BODY;
 use passim::urdf::rpy_matrix;
 use passim::UrdfScenario;
 
-use super::meshes::MeshStore;
-use super::scene::{Body, Geometry, PayloadMark, Pose, Shape};
-use crate::usage;
+use crate::meshes::MeshStore;
+use crate::scene::{Body, Geometry, PayloadMark, Pose, Shape};
+use crate::ViewError;
 
 /// Links lighter than this (kg) get no stand-in (sensors, antennas: their inertia is
 /// not a body's shape).
@@ -106,9 +105,11 @@ fn color(visual: &urdf_rs::Visual, robot: &urdf_rs::Robot) -> Option<[f64; 4]> {
 
 impl TreeRobot {
     /// The robot of `sc`, whose URDF is `urdf`; meshes are looked up with `mesh_paths`.
-    pub fn new(sc: &UrdfScenario, urdf: &Path, mesh_paths: &[PathBuf]) -> Result<Self> {
-        let description =
-            urdf_rs::read_file(urdf).map_err(|e| usage(format!("{}: cannot read the URDF: {e}", urdf.display())))?;
+    pub fn new(sc: &UrdfScenario, urdf: &Path, mesh_paths: &[PathBuf]) -> Result<Self, ViewError> {
+        let description = urdf_rs::read_file(urdf).map_err(|e| ViewError::Urdf {
+            path: urdf.to_path_buf(),
+            message: e.to_string(),
+        })?;
         let robot = sc.robot.clone();
         let mb = &robot.multibody;
         let urdf_dir = urdf.parent().unwrap_or(Path::new("."));
@@ -182,9 +183,11 @@ impl TreeRobot {
                     .coordinates()
                     .iter()
                     .position(|c| *c == b.joint)
-                    .ok_or_else(|| anyhow::anyhow!("joint `{}` is no coordinate of the robot", b.joint))
+                    .ok_or_else(|| ViewError::Joint {
+                        joint: b.joint.clone(),
+                    })
             })
-            .collect::<Result<Vec<_>>>()?;
+            .collect::<Result<Vec<_>, _>>()?;
         let payloads = sc
             .file
             .payloads

@@ -1,4 +1,4 @@
-//! The paper's robot (models `paper` and `rigid`) as rigid bodies for `passim view`: a
+//! The paper's robot (models `paper` and `rigid`) as rigid bodies for the page: a
 //! platform box on the axle, two wheels turning by their angles, and the two links
 //! between the points of [`passim::MobileManipulator::arm_points`] (the points the GIF
 //! of `passim animate` draws).
@@ -12,7 +12,7 @@ use passim::nalgebra::Vector5;
 use passim::spatial::{Mat3, Vec3};
 use passim::{MobileManipulator, Scenario};
 
-use super::scene::{Body, Geometry, Pose, Shape};
+use crate::scene::{Body, Geometry, Pose, Shape};
 
 /// The CSV columns of the joints, after `x`, `y`, `theta`.
 pub const JOINTS: [&str; 4] = ["theta_r", "theta_l", "theta_1", "theta_2"];
@@ -171,8 +171,8 @@ mod tests {
 
     fn robot(model: &str) -> PaperRobot {
         let text = match model {
-            "paper" => crate::PAPER_SCENARIO,
-            _ => include_str!("../../../../scenarios/paper-rigid.toml"),
+            "paper" => include_str!("../../../scenarios/paper.toml"),
+            _ => include_str!("../../../scenarios/paper-rigid.toml"),
         };
         let sc = Scenario::from_toml(text, model).unwrap();
         assert_eq!(sc.model.name.name(), model);

@@ -1,8 +1,8 @@
-//! Finding the mesh files a URDF's `<visual>` elements name, for `passim view`.
+//! Finding the mesh files a URDF's `<visual>` elements name, for the page.
 //!
 //! A `package://PKG/PATH` file is looked up as `ROOT/PKG/PATH` and `ROOT/PATH` for each
-//! `--mesh-path ROOT` in order; a `file://` or plain path as itself when absolute, else
-//! relative to the URDF's folder. Only STL is read (binary or ASCII, parsed in the page
+//! mesh path `ROOT` in order (`--mesh-path` of `passim view`, `mesh_paths` in Python); a
+//! `file://` or plain path as itself when absolute, else relative to the URDF's folder. Only STL is read (binary or ASCII, parsed in the page
 //! by three.js's STLLoader); a visual whose mesh is of another format or is not found is
 //! left out.
 

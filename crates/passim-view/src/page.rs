@@ -2,25 +2,20 @@
 //! the replay's data (JSON with base64 `Float32Array`s) and the page's script, so that it
 //! opens from `file://` with nothing fetched.
 
-use std::fs;
-use std::path::Path;
-
-use anyhow::Result;
 use base64::Engine as _;
 use serde_json::Value;
 
-use super::scene::Replay;
-use crate::manifest::MANIFEST;
+use crate::scene::Replay;
 
 /// The page's file name in the study's directory by default.
 pub const DEFAULT_NAME: &str = "view.html";
 
 const TEMPLATE: &str = include_str!("page.html");
 const SCRIPT: &str = include_str!("page.js");
-const THREE_MODULE: &str = include_str!("../../assets/three/three.module.js");
-const THREE_CORE: &str = include_str!("../../assets/three/three.core.js");
-const ORBIT_CONTROLS: &str = include_str!("../../assets/three/OrbitControls.js");
-const STL_LOADER: &str = include_str!("../../assets/three/STLLoader.js");
+const THREE_MODULE: &str = include_str!("../assets/three/three.module.js");
+const THREE_CORE: &str = include_str!("../assets/three/three.core.js");
+const ORBIT_CONTROLS: &str = include_str!("../assets/three/OrbitControls.js");
+const STL_LOADER: &str = include_str!("../assets/three/STLLoader.js");
 
 /// A JavaScript module as a `data:` URL.
 fn module_url(text: &str) -> String {
@@ -59,40 +54,6 @@ pub fn html(replay: &Replay) -> String {
         .replace("{{IMPORT_MAP}}", &import_map())
         .replace("{{DATA}}", &script_json(&replay.data))
         .replace("{{SCRIPT}}", SCRIPT)
-}
-
-/// Lists `out` in the manifest of `dir` when it is a file of `dir` and `dir` has a
-/// manifest of passim's, so that a later `--force` over the directory removes it with the
-/// rest of the output. Whether it was listed.
-pub fn record_in_manifest(dir: &Path, out: &Path) -> Result<bool> {
-    let in_dir = match (fs::canonicalize(dir), out.parent().map(fs::canonicalize)) {
-        (Ok(d), Some(Ok(p))) => d == p,
-        _ => false,
-    };
-    let Some(name) = out.file_name().and_then(|n| n.to_str()) else {
-        return Ok(false);
-    };
-    let path = dir.join(MANIFEST);
-    let Ok(text) = fs::read_to_string(&path) else {
-        return Ok(false);
-    };
-    let Ok(mut manifest) = serde_json::from_str::<Value>(&text) else {
-        return Ok(false);
-    };
-    if !in_dir || manifest.get("written_by").and_then(Value::as_str) != Some("passim") {
-        return Ok(false);
-    }
-    let Some(files) = manifest.get_mut("files").and_then(Value::as_array_mut) else {
-        return Ok(false);
-    };
-    if !files.iter().any(|f| f.as_str() == Some(name)) {
-        files.push(Value::String(name.to_string()));
-        files.sort_by(|a, b| a.as_str().cmp(&b.as_str()));
-        let mut text = serde_json::to_string_pretty(&manifest)?;
-        text.push('\n');
-        crate::output::write_atomic(&path, text.as_bytes())?;
-    }
-    Ok(true)
 }
 
 #[cfg(test)]

@@ -3,16 +3,13 @@
 //! shapes), with the end-effector trace, the reference robot (the ghost), the payloads
 //! and each run's status.
 
-use anyhow::Result;
 use base64::Engine as _;
 use passim::nalgebra::{Rotation3, UnitQuaternion};
 use passim::spatial::{Mat3, Vec3};
 use serde_json::{json, Value};
 
-use super::frames::Plan;
-use super::input::{Model, Run, Study};
-use super::{paper, tree};
-use crate::columns::Columns;
+use crate::frames::Plan;
+use crate::{paper, tree, Model, Run, Track, ViewError};
 
 /// The form of a shape, in its own frame (cylinders along their `z` axis, as in URDF).
 #[derive(Clone, Debug, PartialEq)]
@@ -101,9 +98,9 @@ pub struct Robot {
 }
 
 impl Robot {
-    /// The robot of `study`; `mesh_paths` are searched for `package://` meshes.
-    pub fn new(study: &Study, mesh_paths: &[std::path::PathBuf]) -> Result<Self> {
-        Ok(match &study.model {
+    /// The robot of `model`; `mesh_paths` are searched for `package://` meshes.
+    pub fn new(model: &Model<'_>, mesh_paths: &[std::path::PathBuf]) -> Result<Self, ViewError> {
+        Ok(match model {
             Model::Paper(sc) => {
                 let robot = paper::PaperRobot::new(sc);
                 Self {
@@ -116,7 +113,7 @@ impl Robot {
                     kinematics: Kinematics::Paper(robot),
                 }
             }
-            Model::Urdf(sc, urdf) => {
+            Model::Urdf { scenario: sc, urdf } => {
                 let drawn = tree::TreeRobot::new(sc, urdf, mesh_paths)?;
                 Self {
                     bodies: drawn.bodies.clone(),
@@ -197,14 +194,15 @@ fn push_pose(out: &mut Vec<f32>, (p, r): &Pose) {
 }
 
 fn color_hex(controller: &str) -> String {
-    let c = crate::plots::controller_color(controller);
-    format!("#{:02x}{:02x}{:02x}", c.0, c.1, c.2)
+    let [r, g, b] = crate::controller_rgb(controller);
+    format!("#{r:02x}{g:02x}{b:02x}")
 }
 
 impl Replay {
-    /// The data of the page for `runs` of `study`, read into `tracks`, at the frames of `plan`.
-    pub fn new(study: &Study, robot: &Robot, runs: &[Run], tracks: &[Columns], plan: &Plan) -> Self {
-        let base_ref = base_reference(study);
+    /// The data of the page for `runs` of `model` with their `tracks`, at the frames of
+    /// `plan`; the title names `origin`.
+    pub fn new(model: &Model<'_>, robot: &Robot, runs: &[Run], tracks: &[Track], plan: &Plan, origin: &str) -> Self {
+        let base_ref = base_reference(model);
         let mut reference = Vec::new();
         let mut runs_json = Vec::new();
         for (k, (run, track)) in runs.iter().zip(tracks).enumerate() {
@@ -246,7 +244,7 @@ impl Replay {
             .iter()
             .map(|m| base64::engine::general_purpose::STANDARD.encode(m))
             .collect();
-        let title = format!("passim view: {} ({})", study.name, study.dir.display());
+        let title = format!("passim view: {} ({origin})", model.name());
         Self {
             data: json!({
                 "title": title,
@@ -266,13 +264,13 @@ impl Replay {
 }
 
 /// The base's reference pose `(x_d, y_d, θ_d)` at `t`.
-fn base_reference(study: &Study) -> Box<dyn Fn(f64) -> (f64, f64, f64)> {
-    match &study.model {
+fn base_reference(model: &Model<'_>) -> Box<dyn Fn(f64) -> (f64, f64, f64)> {
+    match model {
         Model::Paper(sc) => {
             let (r, x0, y0) = (sc.reference.clone(), sc.initial.q[0], sc.initial.q[1]);
             Box::new(move |t| r.base_pose(t, x0, y0))
         }
-        Model::Urdf(sc, _) => {
+        Model::Urdf { scenario: sc, .. } => {
             let r = passim::Reference {
                 base: sc.reference.base,
                 theta_1: passim::Signal::default(),
