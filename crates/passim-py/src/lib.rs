@@ -10,6 +10,7 @@ mod controller;
 mod robot;
 mod study;
 mod urdf_study;
+mod view;
 
 use pyo3::prelude::*;
 

@@ -12,6 +12,7 @@ use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
 
 use crate::controller::PyController;
+use crate::view::{Options, Origin};
 use crate::ScenarioError;
 
 /// `(eta_d, v_d, a_d)` as NumPy arrays.
@@ -125,7 +126,15 @@ impl PyScenario {
             reason,
             steps: s.outcome.steps,
             data: data.unbind(),
+            origin: self.origin(),
         })
+    }
+
+    fn origin(&self) -> Origin {
+        Origin::Paper {
+            scenario: Arc::clone(&self.inner),
+            file: self.file.clone(),
+        }
     }
 }
 
@@ -211,6 +220,38 @@ impl PyScenario {
         .into_py_object(py)
     }
 
+    /// Simulates the runs `runs` (every run by default; each once, in the given order) on
+    /// `threads` worker threads and writes their 3-D replay to `path`: the page of
+    /// `passim view` for an output directory of the same runs.
+    #[pyo3(signature = (path, runs=None, fps=60, mesh_paths=None, force=false, threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn view(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        runs: Option<Vec<String>>,
+        fps: i64,
+        mesh_paths: Option<Vec<PathBuf>>,
+        force: bool,
+        threads: Option<usize>,
+    ) -> PyResult<()> {
+        let options = Options {
+            path,
+            fps,
+            mesh_paths: mesh_paths.unwrap_or_default(),
+            force,
+        };
+        crate::view::check(&options)?;
+        let indices = crate::view::selected(runs, &self.runs(), |n| self.index(n))?;
+        let pool = pool(threads)?;
+        let scenario = Arc::clone(&self.inner);
+        let all: Vec<Simulated> = py.detach(move || {
+            pool.install(|| indices.into_par_iter().map(|i| simulate(&scenario, i)).collect())
+        });
+        let results = all.into_iter().map(|s| self.result(py, s)).collect::<PyResult<Vec<_>>>()?;
+        crate::view::write(py, &self.origin(), &results.iter().collect::<Vec<_>>(), &options)
+    }
+
     fn __repr__(&self) -> String {
         format!("Scenario({:?}, runs={:?})", self.inner.name, self.runs())
     }
@@ -221,29 +262,32 @@ impl PyScenario {
 pub struct PyRunResult {
     /// The run's name.
     #[pyo3(get)]
-    name: String,
+    pub(crate) name: String,
     /// The controller's short name.
     #[pyo3(get)]
-    controller: String,
+    pub(crate) controller: String,
     /// `"completed"` or `"diverged"`.
     #[pyo3(get)]
-    status: String,
+    pub(crate) status: String,
     /// Time (s) of the divergence, `None` when completed.
     #[pyo3(get)]
-    diverged_at: Option<f64>,
+    pub(crate) diverged_at: Option<f64>,
     /// What diverged, `None` when completed.
     #[pyo3(get)]
-    reason: Option<String>,
+    pub(crate) reason: Option<String>,
     /// Integration steps taken.
     #[pyo3(get)]
     steps: usize,
     /// The output table: column name → 1-D array, the columns of the run's CSV.
     #[pyo3(get)]
-    data: Py<PyDict>,
+    pub(crate) data: Py<PyDict>,
+    /// The scenario it was simulated from.
+    origin: Origin,
 }
 
 impl PyRunResult {
     /// A result from its parts.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         name: String,
         controller: String,
@@ -252,6 +296,7 @@ impl PyRunResult {
         reason: Option<String>,
         steps: usize,
         data: Py<PyDict>,
+        origin: Origin,
     ) -> Self {
         Self {
             name,
@@ -261,6 +306,7 @@ impl PyRunResult {
             reason,
             steps,
             data,
+            origin,
         }
     }
 }
@@ -270,6 +316,26 @@ impl PyRunResult {
     /// The table as a `pandas.DataFrame` (needs pandas).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         dataframe(py, self.data.bind(py))
+    }
+
+    /// Writes the run's 3-D replay to `path` (ending in .html): the page of `passim view`
+    /// for an output directory of the same run, drawn from the columns of `data`.
+    #[pyo3(signature = (path, fps=60, mesh_paths=None, force=false))]
+    fn view(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        fps: i64,
+        mesh_paths: Option<Vec<PathBuf>>,
+        force: bool,
+    ) -> PyResult<()> {
+        let options = Options {
+            path,
+            fps,
+            mesh_paths: mesh_paths.unwrap_or_default(),
+            force,
+        };
+        crate::view::write(py, &self.origin, &[self], &options)
     }
 
     fn __repr__(&self) -> String {

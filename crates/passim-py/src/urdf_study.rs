@@ -4,7 +4,7 @@
 //! columns of a run's table are those of `passim run`'s CSV for the same file
 //! ([`passim::table::dyn_columns`]), named by joint.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use numpy::PyArray1;
@@ -17,6 +17,7 @@ use crate::arrays::{arg, out1, sample_times, state_dict, Arg, StateKind};
 use rayon::prelude::*;
 
 use crate::study::{pool, scenario_error, PyRunResult, Reference};
+use crate::view::{Options, Origin};
 
 /// Reads and validates the URDF scenario in `text` (the file at `path`).
 pub fn load(py: Python<'_>, path: &Path, text: &str) -> PyResult<PyUrdfScenario> {
@@ -25,9 +26,11 @@ pub fn load(py: Python<'_>, path: &Path, text: &str) -> PyResult<PyUrdfScenario>
     let scenario = py
         .detach(|| UrdfScenario::from_toml(text, &file, &dir))
         .map_err(scenario_error)?;
+    let urdf = UrdfScenario::urdf_path(&scenario.file, &dir);
     Ok(PyUrdfScenario {
         inner: Arc::new(scenario),
         file,
+        urdf,
     })
 }
 
@@ -36,6 +39,8 @@ pub fn load(py: Python<'_>, path: &Path, text: &str) -> PyResult<PyUrdfScenario>
 pub struct PyUrdfScenario {
     inner: Arc<UrdfScenario>,
     file: String,
+    /// The URDF file (meshes of relative paths are found from its folder).
+    urdf: PathBuf,
 }
 
 /// One simulated run.
@@ -103,7 +108,16 @@ impl PyUrdfScenario {
             reason,
             s.outcome.steps,
             data.unbind(),
+            self.origin(),
         ))
+    }
+
+    fn origin(&self) -> Origin {
+        Origin::Urdf {
+            scenario: Arc::clone(&self.inner),
+            file: self.file.clone(),
+            urdf: self.urdf.clone(),
+        }
     }
 }
 
@@ -200,6 +214,43 @@ impl PyUrdfScenario {
             inner,
             robot: Box::new(robot),
         })
+    }
+
+    /// Simulates the runs `runs` (every run by default; each once, in the given order) on
+    /// `threads` worker threads and writes their 3-D replay to `path`: the page of
+    /// `passim view` for an output directory of the same runs, the robot drawn from its
+    /// URDF (`mesh_paths` hold its `package://` meshes).
+    #[pyo3(signature = (path, runs=None, fps=60, mesh_paths=None, force=false, threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn view(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        runs: Option<Vec<String>>,
+        fps: i64,
+        mesh_paths: Option<Vec<PathBuf>>,
+        force: bool,
+        threads: Option<usize>,
+    ) -> PyResult<()> {
+        let options = Options {
+            path,
+            fps,
+            mesh_paths: mesh_paths.unwrap_or_default(),
+            force,
+        };
+        crate::view::check(&options)?;
+        let indices = crate::view::selected(runs, &self.runs(), |n| self.index(n))?;
+        let pool = pool(threads)?;
+        let scenario = Arc::clone(&self.inner);
+        let all: Result<Vec<Simulated>, String> = py.detach(move || {
+            pool.install(|| indices.into_par_iter().map(|i| simulate(&scenario, i)).collect())
+        });
+        let results = all
+            .map_err(PyValueError::new_err)?
+            .into_iter()
+            .map(|s| self.result(py, s))
+            .collect::<PyResult<Vec<_>>>()?;
+        crate::view::write(py, &self.origin(), &results.iter().collect::<Vec<_>>(), &options)
     }
 
     fn __repr__(&self) -> String {
