@@ -128,6 +128,20 @@ class Result:
     """Column → 1-D array: the columns and values of the run's CSV (``passim run``)."""
     def to_pandas(self) -> Any:
         """The table as a ``pandas.DataFrame``."""
+    def view(
+        self,
+        path: _Path,
+        fps: int = 60,
+        mesh_paths: Optional[Sequence[_Path]] = None,
+        force: bool = False,
+    ) -> None:
+        """Writes the run's 3-D replay to ``path`` (ending in ``.html``): one self-contained
+        page, the one ``passim view`` writes for an output directory of the same run but
+        for its title (which names the scenario file instead of the directory), drawn from
+        the columns of ``data``. ``fps``: frames per second, 1 to 120 (never more than the
+        table's rows); ``mesh_paths``: folders holding a URDF robot's ``package://`` meshes
+        (``--mesh-path``); an existing file is overwritten only with ``force=True``. Bad
+        arguments raise ``ValueError`` with the CLI's messages. ``docs/view.md``."""
 
 class Scenario:
     """The runs of a study file."""
@@ -151,13 +165,28 @@ class Scenario:
         """The reference at ``t``: ``(eta_d, v_d, a_d)``."""
     def controller(self, name: str) -> Controller:
         """The run's controller on the scenario's nominal model, at its initial state."""
+    def view(
+        self,
+        path: _Path,
+        runs: Optional[Sequence[str]] = None,
+        fps: int = 60,
+        mesh_paths: Optional[Sequence[_Path]] = None,
+        force: bool = False,
+        threads: Optional[int] = None,
+    ) -> None:
+        """Simulates the runs named (every run by default; each once, in the order given)
+        on ``threads`` worker threads and writes them in one 3-D replay page, as
+        ``Result.view`` (the page of ``passim view DIR --run …``). An unknown run or an
+        empty ``runs`` raises ``ValueError``; arguments are checked before simulating."""
 
 class UrdfScenario:
     """The runs of a study on a robot read from a URDF file (``[model] urdf = "…"``).
 
     Simulated by the library's general closed loop; ``simulate(name).data`` has the
     columns and values of ``passim run``'s CSV for the same file, named by joint.
-    Controllers with ``step`` are not yet available for URDF robots."""
+    ``controller(name)`` gives the run's controller as a ``UrdfController`` with ``step``
+    for your own loop; the keyword constructors (``Pid(...)``, …) are for the built-in
+    models only."""
 
     @property
     def name(self) -> str: ...
@@ -180,8 +209,47 @@ class UrdfScenario:
         """Simulates one run (GIL released)."""
     def simulate_all(self, threads: Optional[int] = None) -> List[Result]:
         """Simulates every run in parallel; results in the file's order."""
-    def controller(self, name: str) -> Controller:
-        """Raises ``ValueError``: controllers with ``step`` run on the built-in models only."""
+    def controller(self, name: str) -> UrdfController:
+        """The run's controller on the scenario's robot with its nominal (URDF)
+        parameters, at its initial state, as a sampled-data controller for your own loop;
+        ``ValueError`` for an unknown run."""
+    def view(
+        self,
+        path: _Path,
+        runs: Optional[Sequence[str]] = None,
+        fps: int = 60,
+        mesh_paths: Optional[Sequence[_Path]] = None,
+        force: bool = False,
+        threads: Optional[int] = None,
+    ) -> None:
+        """As ``Scenario.view``: the robot drawn from the scenario's URDF (relative to the
+        scenario file), its ``package://`` meshes looked up in ``mesh_paths``."""
+
+class UrdfController:
+    """A run's controller on a URDF robot (``UrdfScenario.controller(name)``), as a
+    sampled-data controller; arrays have one entry per coordinate
+    (``UrdfScenario.coordinates``)."""
+
+    @property
+    def name(self) -> str:
+        """``"pid"``, ``"pbc"``, ``"apbc"`` or ``"computed-torque"``."""
+    @property
+    def state(self) -> Dict[str, _Array]:
+        """``integral`` (PID), ``alpha_hat`` and ``tau_hat`` (adaptive); empty otherwise."""
+    def reset(self) -> None:
+        """Back to the initial internal state."""
+    def step(
+        self,
+        t: float,
+        q: _Vec,
+        v: _Vec,
+        eta_d: _Vec,
+        v_d: _Vec,
+        a_d: _Vec,
+        dt: float,
+    ) -> _Array:
+        """The torque from the state ``q`` = η, ``v`` and the reference at ``t``; the
+        internal state then advances over ``dt`` with its rate at ``t`` held."""
 
 def load_scenario(path: _Path) -> Union[Scenario, UrdfScenario]:
     """Reads and validates a scenario file (``ScenarioError`` when invalid); a file with
