@@ -64,8 +64,8 @@ pub fn run_view(args: &ViewArgs) -> Result<()> {
         .map(|r| input::read_run(&args.dir, r, &robot.columns()))
         .collect::<Result<Vec<_>>>()?;
     let origin = args.dir.display().to_string();
-    let page = passim_view::page(&model, &robot, &runs, &tracks, args.fps, &origin)
-        .map_err(|e| view_error(&args.dir, e))?;
+    let page =
+        passim_view::page(&model, &robot, &runs, &tracks, args.fps, &origin).map_err(|e| view_error(&args.dir, e))?;
     output::write_atomic(&out, page.html.as_bytes())?;
     let listed = record_in_manifest(&args.dir, &out)?;
     eprintln!(
@@ -128,4 +128,3 @@ pub fn record_in_manifest(dir: &Path, out: &Path) -> Result<bool> {
     }
     Ok(true)
 }
-

@@ -245,10 +245,12 @@ impl PyScenario {
         let indices = crate::view::selected(runs, &self.runs(), |n| self.index(n))?;
         let pool = pool(threads)?;
         let scenario = Arc::clone(&self.inner);
-        let all: Vec<Simulated> = py.detach(move || {
-            pool.install(|| indices.into_par_iter().map(|i| simulate(&scenario, i)).collect())
-        });
-        let results = all.into_iter().map(|s| self.result(py, s)).collect::<PyResult<Vec<_>>>()?;
+        let all: Vec<Simulated> =
+            py.detach(move || pool.install(|| indices.into_par_iter().map(|i| simulate(&scenario, i)).collect()));
+        let results = all
+            .into_iter()
+            .map(|s| self.result(py, s))
+            .collect::<PyResult<Vec<_>>>()?;
         crate::view::write(py, &self.origin(), &results.iter().collect::<Vec<_>>(), &options)
     }
 

@@ -242,9 +242,8 @@ impl PyUrdfScenario {
         let indices = crate::view::selected(runs, &self.runs(), |n| self.index(n))?;
         let pool = pool(threads)?;
         let scenario = Arc::clone(&self.inner);
-        let all: Result<Vec<Simulated>, String> = py.detach(move || {
-            pool.install(|| indices.into_par_iter().map(|i| simulate(&scenario, i)).collect())
-        });
+        let all: Result<Vec<Simulated>, String> =
+            py.detach(move || pool.install(|| indices.into_par_iter().map(|i| simulate(&scenario, i)).collect()));
         let results = all
             .map_err(PyValueError::new_err)?
             .into_iter()

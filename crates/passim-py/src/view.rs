@@ -106,9 +106,9 @@ pub(crate) fn selected(
 fn track(py: Python<'_>, result: &PyRunResult, names: &[String]) -> PyResult<Track> {
     let data = result.data.bind(py);
     let column = |name: &str| -> PyResult<Vec<f64>> {
-        let values = data.get_item(name)?.ok_or_else(|| {
-            PyValueError::new_err(format!("Result `{}`: `data` has no column `{name}`", result.name))
-        })?;
+        let values = data
+            .get_item(name)?
+            .ok_or_else(|| PyValueError::new_err(format!("Result `{}`: `data` has no column `{name}`", result.name)))?;
         let array: Arg<'_> = values.extract().map_err(|_| {
             PyValueError::new_err(format!(
                 "Result `{}`: `data[{name:?}]` is not a 1-D array of numbers",

@@ -301,7 +301,10 @@ mod tests {
         std::fs::write(dir.join("p.html"), b"x").unwrap();
         let err = |p: &str, force| check_page_file(&dir.join(p), force).unwrap_err().to_string();
         let at = |p: &str| dir.join(p).display().to_string();
-        assert_eq!(err("p.htm", true), format!("{}: expected a file name ending in .html", at("p.htm")));
+        assert_eq!(
+            err("p.htm", true),
+            format!("{}: expected a file name ending in .html", at("p.htm"))
+        );
         assert_eq!(err("d.html", true), format!("{}: is a directory", at("d.html")));
         assert_eq!(err("p.html", false), format!("{}: file exists", at("p.html")));
         assert!(check_page_file(&dir.join("p.html"), true).is_ok());
@@ -321,7 +324,15 @@ mod tests {
             t: vec![0.0, 0.5, 1.0],
             rows: vec![vec![0.0; width]; 3],
         };
-        let page = page(&model, &robot, std::slice::from_ref(&run), std::slice::from_ref(&track), 4, "here").unwrap();
+        let page = page(
+            &model,
+            &robot,
+            std::slice::from_ref(&run),
+            std::slice::from_ref(&track),
+            4,
+            "here",
+        )
+        .unwrap();
         // Frames every 0.25 s over 1 s.
         assert_eq!(page.frames, 5);
         approx::assert_relative_eq!(page.interval, 0.25, max_relative = 1e-12);

@@ -183,9 +183,7 @@ impl TreeRobot {
                     .coordinates()
                     .iter()
                     .position(|c| *c == b.joint)
-                    .ok_or_else(|| ViewError::Joint {
-                        joint: b.joint.clone(),
-                    })
+                    .ok_or_else(|| ViewError::Joint { joint: b.joint.clone() })
             })
             .collect::<Result<Vec<_>, _>>()?;
         let payloads = sc
