@@ -196,6 +196,7 @@ pub struct Track {
 }
 
 /// A written page and what it holds.
+#[derive(Clone, Debug)]
 pub struct Page {
     /// The HTML text.
     pub html: String,
@@ -333,15 +334,15 @@ mod tests {
             "here",
         )
         .unwrap();
-        // Frames every 0.25 s over 1 s.
-        assert_eq!(page.frames, 5);
-        approx::assert_relative_eq!(page.interval, 0.25, max_relative = 1e-12);
+        // Rows every 0.5 s are coarser than 4 frames/s: one frame per row.
+        assert_eq!(page.frames, 3);
+        approx::assert_relative_eq!(page.interval, 0.5, max_relative = 1e-12);
         assert!(page.html.contains("<title>passim view: paper (here)</title>"));
         let short = Track {
             t: track.t.clone(),
             rows: vec![vec![0.0; width - 1]; 3],
         };
-        let err = super::page(&model, &robot, &[run.clone()], &[short], 4, "here").unwrap_err();
+        let err = super::page(&model, &robot, std::slice::from_ref(&run), &[short], 4, "here").unwrap_err();
         assert!(matches!(err, ViewError::TrackShape { width: w, expected: e, .. } if w == width - 1 && e == width));
         let err = super::page(&model, &robot, &[run], &[], 4, "here").unwrap_err();
         assert!(matches!(err, ViewError::RunsAndTracks { runs: 1, tracks: 0 }));
