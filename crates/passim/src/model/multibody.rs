@@ -211,8 +211,9 @@ pub fn regressor(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: 
 /// Column `k` of body `i` is the generalized force of the body force `f_k` (the `k`-th
 /// column of the body regressor) applied to body `i`, so its product with `u` is the power
 /// `u_iᵀ f_k`, where `u_i = J_i u` is body `i`'s spatial velocity at joint rates `u`: one
-/// forward pass for every `u_i`, then 10 dot products per adapted body (Featherstone 2008,
-/// §2.9's power pairing), against a pass over every ancestor for every column of `Y`.
+/// forward pass for every `u_i`, then 10 dot products per adapted body (the scalar product
+/// of a motion and a force is a power; Featherstone 2008, ch. 2), against a pass over every
+/// ancestor for every column of `Y`.
 pub fn regressor_transpose_mul(
     mb: &Multibody,
     ws: &mut MultibodyWorkspace,
