@@ -97,12 +97,13 @@ pub use control::controller::{
 pub use control::robust::{Robust, RobustError};
 pub use model::dynamics::{RobotModel, UrdfModelWorkspace};
 pub use model::error::ModelError;
+pub use model::frames::{FrameKinematics, FrameWorkspace, Frames, CLOSED_FORM_FRAMES};
 pub use model::params::{parameter_range, Alpha, Geometry, Parameters, ALPHA_NAMES, N_ALPHA, PARAMETER_NAMES};
 pub use model::reduced::{JointLimits, Reduced, UrdfRobot, UrdfWorkspace, WheelGeometry};
 pub use model::skeleton::{BodyKind, Polyline, Skeleton, StickFigure};
 pub(crate) use model::solve_spd;
 pub use model::urdf::{UrdfError, UrdfOptions};
-pub use model::{dynamics, lint, multibody, prescan, reduced, spatial, tree, urdf};
+pub use model::{dynamics, frames, lint, multibody, prescan, reduced, spatial, tree, urdf};
 pub use model::{
     ArmTrig, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics, Regressor,
     Vector4, Vector5, MIN_PIVOT_RATIO,

@@ -12,6 +12,7 @@
 
 pub mod dynamics;
 pub(crate) mod error;
+pub mod frames;
 pub(crate) mod generated;
 pub mod lint;
 pub mod multibody;

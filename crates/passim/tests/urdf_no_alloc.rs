@@ -316,3 +316,28 @@ fn the_general_loop_with_dopri5_allocates_only_its_buffers() {
         );
     }
 }
+
+#[test]
+fn frame_kinematics_do_not_allocate() {
+    use passim::{Frames, MobileManipulator, ModelKind, Parameters};
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/tiago/tiago.urdf");
+    let robot = urdf::load(&path, &UrdfOptions::default()).unwrap();
+    let mut ws = robot.frame_workspace();
+    let q: Vec<f64> = (0..robot.nq()).map(|i| 0.1 * i as f64).collect();
+    let v: Vec<f64> = (0..robot.n()).map(|i| 0.05 * i as f64 - 0.3).collect();
+    let paper = MobileManipulator::new(ModelKind::Paper, Parameters::default().geometry());
+    let mut wp = paper.frame_workspace();
+    let (qp, vp) = ([0.1, 0.2, 0.3, 0.4, 0.5], [0.5, -0.4, 0.3, 0.2]);
+    let (count, acc) = allocations_during(|| {
+        let mut acc = 0.0;
+        for _ in 0..10 {
+            let f = robot.frame(&mut ws, &q, &v, "arm_tool_link").unwrap();
+            acc += f.position.x + f.jacobian[(0, 0)] + f.bias[0];
+            let f = paper.frame(&mut wp, &qp, &vp, "end_effector").unwrap();
+            acc += f.position.x + f.jacobian[(0, 0)] + f.bias[0];
+        }
+        acc
+    });
+    assert!(acc.is_finite());
+    assert_eq!(count, 0, "allocations during frame kinematics");
+}

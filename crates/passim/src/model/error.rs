@@ -43,4 +43,20 @@ pub enum ModelError {
         /// How many were given.
         got: usize,
     },
+    /// A rate vector with the wrong number of entries.
+    #[error("rates have {got} entries; the model needs {expected}")]
+    RatesLength {
+        /// How many the model needs.
+        expected: usize,
+        /// How many were given.
+        got: usize,
+    },
+    /// A frame name that is no frame of the robot.
+    #[error("unknown frame `{name}` (frames: {known})")]
+    UnknownFrame {
+        /// The name given.
+        name: String,
+        /// The first few frames the robot has, as text.
+        known: String,
+    },
 }

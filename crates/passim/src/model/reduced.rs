@@ -207,6 +207,12 @@ impl UrdfRobot {
         qf
     }
 
+    /// The body (full coordinate index) of each coordinate of `η`, in order: the right and
+    /// left wheels, then the other joints.
+    pub(crate) fn eta_bodies(&self) -> &[usize] {
+        &self.eta_body
+    }
+
     /// The joint names of `η`, in order.
     pub fn coordinates(&self) -> &[String] {
         &self.coordinates
