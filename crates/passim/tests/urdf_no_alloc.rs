@@ -1,7 +1,8 @@
 //! The URDF path's evaluations allocate nothing once the workspace exists: a counting
 //! global allocator around `dynamics`, `forward_dynamics`, `inverse_dynamics` and
-//! `regressor` on TIAGo, around the control laws, and around whole runs of the general
-//! closed loop (which allocates its buffers once, so a longer run allocates no more).
+//! `regressor` on TIAGo, around frame kinematics (TIAGo and `paper`), around the control
+//! laws, and around whole runs of the general closed loop (which allocates its buffers
+//! once, so a longer run allocates no more).
 #![allow(unsafe_code)]
 
 use std::path::PathBuf;
