@@ -6,6 +6,7 @@ mod columns;
 mod dynamics;
 mod filekind;
 mod init;
+mod kinematics;
 mod manifest;
 mod output;
 mod paths;
@@ -102,6 +103,38 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         tau: Option<String>,
         /// A parameter NAME=VALUE (m_p, m_1, m_2, I_p, I_1, I_2, I_2a, r, D, l1, l2, g); repeatable.
+        #[arg(
+            long = "param",
+            value_name = "NAME=VALUE",
+            allow_hyphen_values = true,
+            conflicts_with = "urdf"
+        )]
+        params: Vec<String>,
+        /// A differential-drive mobile manipulator's URDF file instead of --model (docs/model.md, URDF robots).
+        #[arg(long, value_name = "FILE")]
+        urdf: Option<PathBuf>,
+        /// With --urdf: the right and left wheel joints (default: the only two continuous joints on the root).
+        #[arg(long, value_name = "RIGHT,LEFT", requires = "urdf")]
+        wheels: Option<String>,
+        /// With --urdf: the wheel radius in m (default: the wheel centres' height above the root frame).
+        #[arg(long, value_name = "R", requires = "urdf", allow_hyphen_values = true)]
+        wheel_radius: Option<f64>,
+    },
+    /// Print one frame's position, rotation, reduced Jacobian and bias J̇η̇ at one state as JSON (docs/task-space.md).
+    Kinematics {
+        /// Model: paper or rigid.
+        #[arg(long, default_value = "paper", conflicts_with = "urdf")]
+        model: String,
+        /// The frame: a link of the URDF, or base, link1, link2, end_effector of --model.
+        #[arg(long, default_value = kinematics::DEFAULT_FRAME)]
+        frame: String,
+        /// Generalized coordinates x,y,θ,θ1,θ2 (with --urdf: x,y,θ, then η in the order of `coordinates`).
+        #[arg(long, allow_hyphen_values = true)]
+        q: String,
+        /// Reduced rates ωr,ωl,ω1,ω2 (with --urdf: one per entry of η).
+        #[arg(long, allow_hyphen_values = true)]
+        v: String,
+        /// A parameter NAME=VALUE (r, D, l1, l2 place the frames; the others are checked but unused); repeatable.
         #[arg(
             long = "param",
             value_name = "NAME=VALUE",
@@ -243,6 +276,29 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 }
                 None => dynamics::dynamics_json(&model, &q, &v, tau.as_deref(), &params)?,
             };
+            println!("{}", serde_json::to_string_pretty(&value)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Kinematics {
+            model,
+            frame,
+            q,
+            v,
+            params,
+            urdf,
+            wheels,
+            wheel_radius,
+        } => {
+            let value = kinematics::kinematics_json(&kinematics::KinematicsArgs {
+                model: &model,
+                urdf: urdf.as_deref(),
+                frame: &frame,
+                q: &q,
+                v: &v,
+                params: &params,
+                wheels: wheels.as_deref(),
+                wheel_radius,
+            })?;
             println!("{}", serde_json::to_string_pretty(&value)?);
             Ok(ExitCode::SUCCESS)
         }

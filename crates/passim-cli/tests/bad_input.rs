@@ -616,6 +616,74 @@ fn dynamics_refuses_bad_arguments() {
     }
 }
 
+#[test]
+fn kinematics_refuses_bad_arguments() {
+    let tiago = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/tiago/tiago.urdf");
+    let tiago = tiago.to_str().unwrap();
+    let (q15, v12) = (
+        format!("--q={}", ["0"; 15].join(",")),
+        format!("--v={}", ["0"; 12].join(",")),
+    );
+    let (good_q, good_v) = ("--q=0,0,5,0.3,0.2", "--v=1,-0.5,0.2,0.1");
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &[good_q, good_v, "--frame", "hand"],
+            &["--frame", "unknown frame `hand`", "base, link1, link2, end_effector"],
+        ),
+        (
+            &["--urdf", tiago, &q15, &v12, "--frame", "hand"],
+            &["--frame", "unknown frame `hand`", "base_footprint", "in all)"],
+        ),
+        (
+            &["--urdf", tiago, &q15, &v12],
+            &["--frame", "unknown frame `end_effector`"],
+        ),
+        (&["--q=1,2", good_v], &["--q", "expected 5", "(x,y,θ,θ1,θ2)", "got 2"]),
+        (&[good_q, "--v=1,2,3"], &["--v", "expected 4", "(ωr,ωl,ω1,ω2)", "got 3"]),
+        (
+            &["--urdf", tiago, "--q=0,0,0", &v12, "--frame", "arm_tool_link"],
+            &["--q", "expected 15", "wheel_right_joint", "got 3"],
+        ),
+        (
+            &["--urdf", tiago, &q15, "--v=0,0", "--frame", "arm_tool_link"],
+            &["--v", "expected 12", "arm_7_joint", "got 2"],
+        ),
+        (
+            &["--q=0,0,0,0,NaN", good_v],
+            &["--q: entry 5 of 5 (θ2)", "NaN", "finite"],
+        ),
+        (&[good_q, "--v=inf,0,0,0"], &["--v: entry 1 of 4 (ωr)", "inf", "finite"]),
+        (&[good_q, "--v=1,,0,0"], &["--v: entry 2 of 4 (ωl)", "not a number"]),
+        (
+            &[good_q, good_v, "--model", "flat"],
+            &["--model", "unknown model `flat`"],
+        ),
+        (
+            &[good_q, good_v, "--param", "l1=0"],
+            &["--param l1", "a finite number > 0"],
+        ),
+        (
+            &["--urdf", tiago, &q15, &v12, "--wheels", "wheel_right_joint"],
+            &["--wheels", "RIGHT,LEFT"],
+        ),
+        (
+            &["--urdf", "/nonexistent.urdf", &q15, &v12],
+            &["--urdf", "/nonexistent.urdf"],
+        ),
+        // finite inputs whose results overflow
+        (
+            &["--q=0,0,1e300,0,0", "--v=1e300,-1e300,1e300,1e300"],
+            &["--q, --v", "not finite"],
+        ),
+    ];
+    for (args, expected) in cases {
+        let mut all = vec!["kinematics"];
+        all.extend_from_slice(args);
+        let out = passim(&all);
+        assert_usage_error(&format!("{all:?}"), &out, expected);
+    }
+}
+
 fn matrix(v: &Value, key: &str, rows: usize, cols: usize) -> Vec<Vec<f64>> {
     let m = v[key].as_array().unwrap_or_else(|| panic!("{key} is not an array"));
     assert_eq!(m.len(), rows, "{key}: rows");
