@@ -5,8 +5,8 @@ use std::path::Path;
 
 use numpy::{PyArray1, PyArray2};
 use passim::{
-    Alpha, MobileManipulator, ModelKind, Parameters, UrdfOptions, UrdfRobot, Vector4, Vector5, ALPHA_NAMES,
-    PARAMETER_NAMES,
+    Alpha, FrameKinematics, Frames, MobileManipulator, ModelKind, Parameters, UrdfOptions, UrdfRobot, Vector4, Vector5,
+    ALPHA_NAMES, PARAMETER_NAMES,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -324,6 +324,44 @@ impl PyRobot {
                 Ok(out1(py, vdot.as_slice().to_vec()))
             }
         }
+    }
+
+    /// Names of the frames `frame` knows: every link of a URDF robot; `base`, `link1`,
+    /// `link2` and `end_effector` of the built-in models.
+    #[getter]
+    fn frames(&self) -> Vec<String> {
+        match &self.model {
+            Model::Builtin { kind, params } => MobileManipulator::new(*kind, params.geometry()).frame_names(),
+            Model::Urdf(r) => r.frame_names(),
+        }
+    }
+
+    /// The kinematics of frame `name` at configuration `q` and rates `v` (docs/task-space.md),
+    /// as a dict: `frame` (the name), `position` (3, m, world), `rotation` (3×3, the frame's
+    /// axes as columns), `jacobian` (6 × n, rows `[ṗ; ω]` in world-aligned axes at the
+    /// frame's origin, so that `[ṗ; ω] = jacobian @ v`) and `bias` (6, `J̇ v`: the frame's
+    /// acceleration `[p̈; ω̇]` when `v̇ = 0`). `ValueError` for an unknown frame.
+    fn frame<'py>(&self, py: Python<'py>, q: Arg<'py>, v: Arg<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
+        let (n, nq) = (self.n(), self.nq());
+        let (q, v) = (arg("q", &q, nq)?, arg("v", &v, n)?);
+        let f: FrameKinematics = match &self.model {
+            Model::Builtin { kind, params } => {
+                let robot = MobileManipulator::new(*kind, params.geometry());
+                let mut ws = robot.frame_workspace();
+                robot.frame(&mut ws, &q, &v, name).map_err(value_error)?.clone()
+            }
+            Model::Urdf(r) => {
+                let mut ws = r.frame_workspace();
+                r.frame(&mut ws, &q, &v, name).map_err(value_error)?.clone()
+            }
+        };
+        let d = PyDict::new(py);
+        d.set_item("frame", name)?;
+        d.set_item("position", out1(py, f.position.as_slice().to_vec()))?;
+        d.set_item("rotation", out2(py, 3, 3, |i, j| f.rotation[(i, j)]))?;
+        d.set_item("jacobian", out2(py, 6, n, |i, j| f.jacobian[(i, j)]))?;
+        d.set_item("bias", out1(py, f.bias.as_slice().to_vec()))?;
+        Ok(d)
     }
 
     fn __repr__(&self) -> String {

@@ -131,3 +131,37 @@ def test_a_xacro_file_raises_value_error(tmp_path):
     )
     with pytest.raises(ValueError, match=r"line 2: element `<xacro:include>` .* is xacro, not URDF"):
         passim.Robot.from_urdf(xacro)
+
+
+@pytest.mark.parametrize("robot", robots(), ids=lambda r: r.kind)
+def test_frame_jacobian_is_the_derivative_of_the_position(robot):
+    """[ṗ; ω] = J v: the position's central difference along q̇ = S v (S from J of the base)."""
+    name = "end_effector" if robot.kind != "urdf" else "arm_tool_link"
+    assert name in robot.frames
+    n = len(robot.coordinates)
+    q, v = random_state(robot)
+    f = robot.frame(q, v, name)
+    assert f["frame"] == name
+    assert f["position"].shape == (3,) and f["rotation"].shape == (3, 3)
+    assert f["jacobian"].shape == (6, n) and f["bias"].shape == (6,)
+    assert np.allclose(f["rotation"].T @ f["rotation"], np.eye(3), atol=1e-12)
+    # q̇ = S v: the base frame's twist gives ẋ, ẏ, θ̇; the other coordinates move at v
+    # (the built-in models' q has no wheel angles).
+    base = robot.frames[0] if robot.kind == "urdf" else "base"
+    twist = robot.frame(q, v, base)["jacobian"] @ v
+    skip = n + 3 - len(q)
+    qdot = np.concatenate([twist[:2], [twist[5]], v[skip:]])
+    h = 1e-6
+    hi = robot.frame(q + h * qdot, v, name)["position"]
+    lo = robot.frame(q - h * qdot, v, name)["position"]
+    assert np.allclose((hi - lo) / (2 * h), (f["jacobian"] @ v)[:3], atol=1e-7)
+
+
+def test_frame_refuses_bad_input():
+    robot = passim.Robot.paper()
+    with pytest.raises(ValueError, match="unknown frame `hand`"):
+        robot.frame(np.zeros(5), np.zeros(4), "hand")
+    with pytest.raises(ValueError, match="`v` has 3 entries"):
+        robot.frame(np.zeros(5), np.zeros(3), "base")
+    with pytest.raises(ValueError, match="finite"):
+        robot.frame(np.array([0, 0, np.nan, 0, 0]), np.zeros(4), "base")

@@ -60,6 +60,14 @@ class Robot:
         """``Y`` (n × len(alpha)) with ``Y α = D v̇_r + F v_r + N``."""
     def forward(self, q: _Vec, v: _Vec, tau: _Vec) -> _Array:
         """``v̇ = D⁻¹(τ − F v − N)``."""
+    @property
+    def frames(self) -> List[str]:
+        """Names ``frame`` knows: the URDF's links, or base, link1, link2, end_effector."""
+    def frame(self, q: _Vec, v: _Vec, name: str) -> Dict[str, Any]:
+        """Frame kinematics (docs/task-space.md): ``frame``, ``position`` (3), ``rotation``
+        (3×3, axes as columns), ``jacobian`` (6 × n, rows ``[ṗ; ω]``, world-aligned, so
+        ``[ṗ; ω] = jacobian @ v``) and ``bias`` (6, ``J̇ v``: ``[p̈; ω̇]`` when ``v̇ = 0``).
+        ``ValueError`` for an unknown frame."""
 
 class Controller:
     """A tracking controller of η (base class of the four laws)."""
