@@ -58,14 +58,14 @@ fn assert_same(printed: &Value, f: &FrameKinematics) {
     let bias = vector(&printed["bias"], 6);
     for i in 0..3 {
         assert_ulps_eq!(p[i], f.position[i], max_ulps = 1);
-        for j in 0..3 {
-            assert_ulps_eq!(rot[i][j], f.rotation[(i, j)], max_ulps = 1);
+        for (j, x) in rot[i].iter().enumerate() {
+            assert_ulps_eq!(*x, f.rotation[(i, j)], max_ulps = 1);
         }
     }
     for i in 0..6 {
         assert_ulps_eq!(bias[i], f.bias[i], max_ulps = 1);
-        for j in 0..n {
-            assert_ulps_eq!(jac[i][j], f.jacobian[(i, j)], max_ulps = 1);
+        for (j, x) in jac[i].iter().enumerate() {
+            assert_ulps_eq!(*x, f.jacobian[(i, j)], max_ulps = 1);
         }
     }
 }

@@ -200,12 +200,12 @@ fn evaluate<'w>(
         ds[0][k] = -sn * vx - cs * vy;
         ds[1][k] = cs * vx - sn * vy;
     }
-    for b in 0..3 {
-        ws.qdf[b] = s[b][0] * v[0] + s[b][1] * v[1];
+    for (qd, row) in ws.qdf.iter_mut().zip(&s) {
+        *qd = row[0] * v[0] + row[1] * v[1];
     }
     let theta_dot = ws.qdf[2];
-    for b in 0..2 {
-        ws.qddf[b] = theta_dot * (ds[b][0] * v[0] + ds[b][1] * v[1]);
+    for (qdd, row) in ws.qddf.iter_mut().zip(&ds) {
+        *qdd = theta_dot * (row[0] * v[0] + row[1] * v[1]);
     }
     // Forward pass: world transforms, body velocities and accelerations (body coordinates).
     for (i, b) in mb.bodies.iter().enumerate() {
@@ -495,9 +495,7 @@ mod tests {
             let [j1, j2, tip] = robot.arm_points(&Vector5::from_column_slice(&q));
             for (name, point) in [("link1", j1), ("link2", j2), ("end_effector", tip)] {
                 let f = robot.frame(&mut ws, &q, &v, name).unwrap();
-                for c in 0..3 {
-                    assert_abs_diff_eq!(f.position[c], point[c], epsilon = 1e-12);
-                }
+                assert_abs_diff_eq!(f.position, Vec3::from(point), epsilon = 1e-12);
             }
             // The base's velocity: ẋ, ẏ, θ̇ of S (paper eq. 8).
             let s = robot.s_matrix(&Vector5::from_column_slice(&q));
