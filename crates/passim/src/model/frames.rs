@@ -275,6 +275,10 @@ impl Frames for UrdfRobot {
         name: &str,
     ) -> Result<&'w FrameKinematics, ModelError> {
         check_lengths(self.nq(), self.n(), q, v)?;
+        if ws.qf.len() != self.multibody.dof() || ws.result.jacobian.ncols() != self.n() {
+            // A workspace made for another robot: made anew (the only allocation).
+            *ws = self.frame_workspace();
+        }
         let (block, rotation, origin) = self.link_frame(name).ok_or_else(|| unknown_frame(name, self.links()))?;
         let tree = Tree {
             multibody: &self.multibody,
@@ -561,6 +565,18 @@ mod tests {
             "{err}"
         );
         assert!(err.contains(&format!("({} in all)", tiago.links().count())), "{err}");
+    }
+
+    #[test]
+    fn a_workspace_of_another_robot_is_made_anew() {
+        let (tiago, rigid) = (&*TIAGO, &*PAPER_RIGID);
+        let mut ws = model(ModelKind::Rigid).frame_workspace();
+        let q = vec![0.1; rigid.nq()];
+        let v = vec![0.2; rigid.n()];
+        let a = rigid.frame(&mut ws, &q, &v, "link2").unwrap().clone();
+        assert_eq!(a, *rigid.frame(&mut rigid.frame_workspace(), &q, &v, "link2").unwrap());
+        let f = tiago.frame(&mut ws, &vec![0.0; tiago.nq()], &vec![0.0; tiago.n()], "arm_tool_link");
+        assert_eq!(f.unwrap().jacobian.ncols(), tiago.n());
     }
 
     #[test]
