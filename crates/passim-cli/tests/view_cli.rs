@@ -109,7 +109,7 @@ fn assert_offline(html: &str) {
     let map_end = map_start + html[map_start..].find("</script>").unwrap();
     let map: Value = serde_json::from_str(&html[map_start..map_end]).unwrap();
     let imports = map["imports"].as_object().unwrap();
-    assert_eq!(imports.len(), 4);
+    assert_eq!(imports.len(), 9);
     assert!(imports
         .values()
         .all(|u| u.as_str().unwrap().starts_with("data:text/javascript;base64,")));
@@ -338,7 +338,7 @@ fn tiago_meshes_are_embedded_when_found_and_the_urdf_can_be_given() {
     assert_ok(&out);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("1 of 24 mesh references found (1 STL file(s) embedded)"),
+        err.contains("1 of 24 mesh references found (1 mesh file(s) embedded)"),
         "{err}"
     );
     let data = page_data(&fs::read_to_string(dir.join("view.html")).unwrap());

@@ -80,7 +80,7 @@ def test_a_tiago_page_is_drawn_from_its_urdf_with_its_meshes(tmp_path):
     runs = ["apbc-payload", "pid-nominal"]
     sc.view(tmp_path / "mine.html", runs=runs, mesh_paths=[meshes])
     note = view(out, "--run", runs[0], "--run", runs[1], "--mesh-path", meshes, "--out", tmp_path / "cli.html")
-    assert "1 of 24 mesh references found (1 STL file(s) embedded)" in note
+    assert "1 of 24 mesh references found (1 mesh file(s) embedded)" in note
     assert_same_page(tmp_path / "mine.html", tmp_path / "cli.html", sc.name, path, out)
     # A result of the scenario alone; without mesh paths the arm link is its inertia's box.
     sc.simulate("pbc-payload").view(tmp_path / "one.html", fps=30)

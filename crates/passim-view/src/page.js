@@ -2,6 +2,8 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { STLLoader } from 'three/addons/loaders/STLLoader.js';
+import { ColladaLoader } from 'three/addons/loaders/ColladaLoader.js';
+import { OBJLoader } from 'three/addons/loaders/OBJLoader.js';
 
 const D = JSON.parse(document.getElementById('passim-data').textContent);
 const $ = (id) => document.getElementById(id);
@@ -20,8 +22,28 @@ const nFrames = D.frames;
 const nBodies = D.bodies.length;
 const reference = f32(D.reference);
 const runs = D.runs.map((r) => ({ ...r, poses: f32(r.poses), ee: f32(r.ee) }));
+// The meshes: STL as a geometry; COLLADA and OBJ as an object, whose materials are replaced
+// by the URDF's colour when drawn. Nothing is fetched: a texture a COLLADA file names is
+// replaced by an empty image (the URDF colour is drawn anyway).
+const BLANK = 'data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAQAAAC1HAwCAAAAC0lEQVR42mNkYAAAAAYAAjCB0C8AAAAASUVORK5CYII=';
+const offline = new THREE.LoadingManager();
+offline.setURLModifier(() => BLANK);
 const stl = new STLLoader();
-const meshes = D.meshes.map((m) => stl.parse(bytes(m).buffer));
+const text = (b64) => new TextDecoder().decode(bytes(b64));
+const meshes = D.meshes.map((m, i) => {
+  switch (D.mesh_formats[i]) {
+    case 'dae': {
+      const scene = new ColladaLoader(offline).parse(text(m), '').scene;
+      // The loader turns a Z-up file into three.js's Y-up by a rotation; this scene, like
+      // a URDF link frame, is Z-up, so a Z-up file is used as it is and a Y-up one turned up.
+      const zUp = Math.abs(scene.rotation.x + Math.PI / 2) < 1e-9;
+      scene.rotation.set(zUp ? 0 : Math.PI / 2, 0, 0);
+      return { object: scene };
+    }
+    case 'obj': return { object: new OBJLoader(offline).parse(text(m)) };
+    default: return { geometry: stl.parse(bytes(m).buffer) };
+  }
+});
 
 // The scene, z up.
 THREE.Object3D.DEFAULT_UP.set(0, 0, 1);
@@ -66,7 +88,7 @@ function geometryOf(s) {
     case 'box': return new THREE.BoxGeometry(...s.size);
     case 'sphere': return new THREE.SphereGeometry(s.radius, 24, 16);
     case 'cylinder': return new THREE.CylinderGeometry(s.radius, s.radius, s.length, 28).rotateX(Math.PI / 2);
-    case 'mesh': return meshes[s.mesh];
+    case 'mesh': return meshes[s.mesh].geometry;
     default: return null;
   }
 }
@@ -89,7 +111,15 @@ function makeRobot(color, ghost) {
           transparent: ghost || (s.color && s.color[3] < 1), opacity: ghost ? 0.22 : (s.color ? s.color[3] : 1),
           depthWrite: !ghost,
         });
-        obj = new THREE.Mesh(geometryOf(s), material);
+        if (s.type === 'mesh' && meshes[s.mesh].object) {
+          obj = meshes[s.mesh].object.clone();
+          obj.traverse((o) => { if (o.isMesh) o.material = material; });
+          const inner = new THREE.Group();
+          inner.add(obj);
+          obj = inner;
+        } else {
+          obj = new THREE.Mesh(geometryOf(s), material);
+        }
         if (s.type === 'mesh') obj.scale.set(...s.scale);
       }
       obj.position.set(s.pose[0], s.pose[1], s.pose[2]);

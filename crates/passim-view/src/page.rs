@@ -16,6 +16,11 @@ const THREE_MODULE: &str = include_str!("../assets/three/three.module.js");
 const THREE_CORE: &str = include_str!("../assets/three/three.core.js");
 const ORBIT_CONTROLS: &str = include_str!("../assets/three/OrbitControls.js");
 const STL_LOADER: &str = include_str!("../assets/three/STLLoader.js");
+const OBJ_LOADER: &str = include_str!("../assets/three/OBJLoader.js");
+const COLLADA_LOADER: &str = include_str!("../assets/three/ColladaLoader.js");
+const COLLADA_PARSER: &str = include_str!("../assets/three/collada/ColladaParser.js");
+const COLLADA_COMPOSER: &str = include_str!("../assets/three/collada/ColladaComposer.js");
+const TGA_LOADER: &str = include_str!("../assets/three/TGALoader.js");
 
 /// A JavaScript module as a `data:` URL.
 fn module_url(text: &str) -> String {
@@ -38,6 +43,19 @@ fn import_map() -> String {
             "three/core": module_url(THREE_CORE),
             "three/addons/controls/OrbitControls.js": module_url(ORBIT_CONTROLS),
             "three/addons/loaders/STLLoader.js": module_url(STL_LOADER),
+            "three/addons/loaders/OBJLoader.js": module_url(OBJ_LOADER),
+            // Relative imports cannot be resolved from a `data:` URL: named in full.
+            "three/addons/loaders/ColladaLoader.js": module_url(
+                &COLLADA_LOADER
+                    .replace("'../loaders/TGALoader.js'", "'three/addons/loaders/TGALoader.js'")
+                    .replace("'./collada/ColladaParser.js'", "'three/addons/loaders/collada/ColladaParser.js'")
+                    .replace("'./collada/ColladaComposer.js'", "'three/addons/loaders/collada/ColladaComposer.js'")
+            ),
+            "three/addons/loaders/collada/ColladaParser.js": module_url(COLLADA_PARSER),
+            "three/addons/loaders/collada/ColladaComposer.js": module_url(
+                &COLLADA_COMPOSER.replace("'./ColladaParser.js'", "'three/addons/loaders/collada/ColladaParser.js'")
+            ),
+            "three/addons/loaders/TGALoader.js": module_url(TGA_LOADER),
         }
     });
     script_json(&map)
@@ -70,5 +88,27 @@ mod tests {
             assert!(!addon.contains("from '."));
         }
         assert_eq!(script_json(&serde_json::json!("a</script>b")), "\"a<\\/script>b\"");
+    }
+
+    #[test]
+    fn no_embedded_module_has_a_relative_import() {
+        // A relative specifier cannot be resolved from a `data:` URL: each is named in full.
+        let map: Value = serde_json::from_str(&import_map().replace("<\\/", "</")).unwrap();
+        let imports = map["imports"].as_object().unwrap();
+        assert_eq!(imports.len(), 9);
+        for (name, url) in imports {
+            let b64 = url
+                .as_str()
+                .unwrap()
+                .strip_prefix("data:text/javascript;base64,")
+                .unwrap();
+            let text = String::from_utf8(base64::engine::general_purpose::STANDARD.decode(b64).unwrap()).unwrap();
+            for quote in ['\'', '"'] {
+                assert!(
+                    !text.contains(&format!("from {quote}.")),
+                    "{name} imports a relative path"
+                );
+            }
+        }
     }
 }

@@ -25,7 +25,7 @@ pub enum Geometry {
     },
     /// A sphere of this radius (m), centred.
     Sphere(f64),
-    /// Mesh `index` of [`Robot::meshes`] (STL), scaled per axis.
+    /// Mesh `index` of [`Robot::meshes`], scaled per axis.
     Mesh {
         /// Index into [`Robot::meshes`].
         index: usize,
@@ -84,8 +84,10 @@ enum Kinematics {
 pub struct Robot {
     /// Its bodies, the base first.
     pub bodies: Vec<Body>,
-    /// The STL files the shapes use.
+    /// The mesh files the shapes use.
     pub meshes: Vec<Vec<u8>>,
+    /// Their formats.
+    pub mesh_formats: Vec<crate::meshes::MeshFormat>,
     /// The payloads.
     pub payloads: Vec<PayloadMark>,
     /// Height of the ground (m).
@@ -106,6 +108,7 @@ impl Robot {
                 Self {
                     bodies: robot.bodies(),
                     meshes: Vec::new(),
+                    mesh_formats: Vec::new(),
                     payloads: Vec::new(),
                     ground: robot.ground(),
                     joints: paper::JOINTS.map(String::from).to_vec(),
@@ -118,6 +121,7 @@ impl Robot {
                 Self {
                     bodies: drawn.bodies.clone(),
                     meshes: drawn.meshes.clone(),
+                    mesh_formats: drawn.mesh_formats.clone(),
                     payloads: drawn.payloads.clone(),
                     ground: 0.0,
                     joints: sc.robot.coordinates().to_vec(),
@@ -254,6 +258,7 @@ impl Replay {
                 "frames": plan.times.len(),
                 "bodies": bodies,
                 "meshes": meshes,
+                "mesh_formats": robot.mesh_formats.iter().map(|f| f.name()).collect::<Vec<_>>(),
                 "payloads": payloads,
                 "reference": f32_base64(&reference),
                 "runs": runs_json,

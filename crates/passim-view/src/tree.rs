@@ -1,6 +1,6 @@
 //! A URDF robot as rigid bodies for the page: one drawn body per body of the
 //! library's kinematic tree ([`passim::tree::Multibody`], links joined by fixed joints
-//! merged), carrying the `<visual>` boxes, cylinders, spheres and STL meshes of its links
+//! merged), carrying the `<visual>` boxes, cylinders, spheres and meshes (STL, COLLADA, OBJ) of its links
 //! (placed by [`passim::UrdfRobot::link_frame`]); a link with none of these drawable is
 //! drawn as the box with its inertia (its *equivalent box*), and every movable joint's
 //! axis as a thin line. Poses come from the tree's joint transforms at each
@@ -14,7 +14,7 @@ use passim::tree::ROOT_BODY;
 use passim::urdf::rpy_matrix;
 use passim::UrdfScenario;
 
-use crate::meshes::MeshStore;
+use crate::meshes::{MeshFormat, MeshStore};
 use crate::scene::{Body, Geometry, PayloadMark, Pose, Shape};
 use crate::ViewError;
 
@@ -32,8 +32,10 @@ const PAYLOAD_DENSITY: f64 = 7800.0;
 pub struct TreeRobot {
     /// The drawn bodies, in the tree's order from the root's rigid group.
     pub bodies: Vec<Body>,
-    /// The STL files used.
+    /// The mesh files used.
     pub meshes: Vec<Vec<u8>>,
+    /// Their formats.
+    pub mesh_formats: Vec<MeshFormat>,
     /// The payloads.
     pub payloads: Vec<PayloadMark>,
     /// What was drawn how.
@@ -202,7 +204,7 @@ impl TreeRobot {
             .collect();
         let tip = end_effector(&robot);
         let note = format!(
-            "{} of {} mesh references found ({} STL file(s) embedded), {} link(s) drawn as their inertia's box",
+            "{} of {} mesh references found ({} mesh file(s) embedded), {} link(s) drawn as their inertia's box",
             store.found,
             store.found + store.missing,
             store.bytes.len(),
@@ -211,6 +213,7 @@ impl TreeRobot {
         Ok(Self {
             bodies,
             meshes: store.bytes,
+            mesh_formats: store.formats,
             payloads,
             note,
             robot,
