@@ -160,7 +160,7 @@ proptest! {
             robot.set_pose(&q[..3], &dv(&q[3..]), &mut pose);
             let (mut y, mut yt) = (DMatrix::zeros(n, p), DMatrix::zeros(p, n));
             let (mut ys, mut tau) = (DVector::zeros(p), DVector::zeros(n));
-            robot.adaptive_terms(&mut ws, &pose, &v, &vr, &ar, &alpha_hat, &s, Some(&gains), (&mut y, &mut yt), &mut ys, &mut tau);
+            robot.adaptive_terms(&mut ws, &pose, &v, &vr, &ar, &alpha_hat, &s, Some(&gains), &mut y, &mut yt, &mut ys, &mut tau);
             // The reference: the regressor formed, then multiplied.
             let y_formed = robot.regressor(&mut robot.workspace(), &q, v.as_slice(), vr.as_slice(), ar.as_slice()).clone();
             let want_tau = &y_formed * &alpha_hat;

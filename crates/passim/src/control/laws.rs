@@ -212,7 +212,8 @@ pub fn apbc<M: RobotModel>(
         &b.alpha_hat,
         &b.s,
         adapt.parameters.then_some(adapt.gamma_alpha),
-        (&mut b.y, &mut b.yt),
+        &mut b.y,
+        &mut b.yt,
         &mut b.ys,
         tau,
     );

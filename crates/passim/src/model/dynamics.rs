@@ -88,7 +88,7 @@ where
     /// The regressor terms of the adaptive law: `tau = Y α̂` and, when `adapted` is given,
     /// `ys = Yᵀ s` with `Y = Y(q, v, v_r, v̇_r)`. `adapted` holds one gain per parameter
     /// (missing ones count as zero): an implementation may leave zero the entries of `ys`
-    /// whose parameter block has no nonzero gain. `y` and `yt` are scratch.
+    /// whose parameter block has no nonzero gain. `y` and `yt` are scratch (`Y` and `Yᵀ`).
     ///
     /// The default forms `Y` ([`Self::regressor`]) and multiplies; a robot with a recursive
     /// implementation computes `Y α̂` as inverse dynamics with the parameters `α̂` and
@@ -104,13 +104,13 @@ where
         alpha_hat: &OVector<f64, Self::P>,
         s: &OVector<f64, Self::N>,
         adapted: Option<&[f64]>,
-        scratch: (&mut OMatrix<f64, Self::N, Self::P>, &mut OMatrix<f64, Self::P, Self::N>),
+        y: &mut OMatrix<f64, Self::N, Self::P>,
+        yt: &mut OMatrix<f64, Self::P, Self::N>,
         ys: &mut OVector<f64, Self::P>,
         tau: &mut OVector<f64, Self::N>,
     ) where
         DefaultAllocator: Allocator<Self::P, Self::N>,
     {
-        let (y, yt) = scratch;
         self.regressor(ws, pose, v, vr, vr_dot, y);
         if adapted.is_some() {
             y.transpose_to(yt);
@@ -372,7 +372,8 @@ impl RobotModel for UrdfRobot {
         alpha_hat: &DVector<f64>,
         s: &DVector<f64>,
         adapted: Option<&[f64]>,
-        _scratch: (&mut DMatrix<f64>, &mut DMatrix<f64>),
+        _y: &mut DMatrix<f64>,
+        _yt: &mut DMatrix<f64>,
         ys: &mut DVector<f64>,
         tau: &mut DVector<f64>,
     ) {

@@ -214,6 +214,7 @@ pub fn regressor(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: 
 /// forward pass for every `u_i`, then 10 dot products per adapted body (the scalar product
 /// of a motion and a force is a power; Featherstone 2008, ch. 2), against a pass over every
 /// ancestor for every column of `Y`.
+#[allow(clippy::too_many_arguments)]
 pub fn regressor_transpose_mul(
     mb: &Multibody,
     ws: &mut MultibodyWorkspace,
