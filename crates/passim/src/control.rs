@@ -1,7 +1,9 @@
 //! Controllers: the four control laws written once over [`crate::RobotModel`]
-//! ([`laws`]) and the paper's controllers built on them ([`controller`]).
+//! ([`laws`]) and the paper's controllers built on them ([`controller`]); the RBF network
+//! of the neural controllers ([`rbf`]).
 
 pub(crate) mod controller;
 pub mod laws;
+pub(crate) mod rbf;
 pub(crate) mod robust;
 pub(crate) mod sampled;
