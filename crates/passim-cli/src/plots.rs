@@ -1376,6 +1376,7 @@ mod tests {
                 s: Some(e),
                 alpha_hat: Some(alpha * (1.0 + scale)),
                 tau_hat: Some(Vector4::from_element(scale)),
+                ..Diagnostics::default()
             },
             lyapunov: Some((-t).exp() * scale),
             effort: 0.0,

@@ -4,6 +4,7 @@
 
 pub(crate) mod controller;
 pub mod laws;
+pub(crate) mod neural;
 pub(crate) mod rbf;
 pub(crate) mod robust;
 pub(crate) mod sampled;

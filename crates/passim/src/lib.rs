@@ -98,6 +98,7 @@ pub use control::rbf::{
     reference_ranges, weight_norm, NetworkInput, NetworkRobust, Placement, RbfError, RbfInput, RbfNetwork, RbfSpec,
     ReferenceRange, MAX_RBF_CENTRES,
 };
+pub use control::neural::{AdaptiveNeural, Neural};
 pub use control::robust::{Robust, RobustError};
 pub use model::dynamics::{RobotModel, UrdfModelWorkspace};
 pub use model::error::ModelError;

@@ -7,6 +7,7 @@ pub(crate) mod friction;
 pub(crate) mod general;
 pub(crate) mod inputs;
 pub mod integrate;
+pub(crate) mod on_general;
 pub(crate) mod lanes;
 pub(crate) mod reference;
 pub(crate) mod sensors;

@@ -51,6 +51,10 @@ pub struct Diagnostics {
     pub alpha_hat: Option<Alpha>,
     /// The disturbance estimate `τ̂_p`, where adapted.
     pub tau_hat: Option<Vector4>,
+    /// `‖Ŵ‖_F`, for the neural controllers.
+    pub rbf_weight_norm: Option<f64>,
+    /// The network's torque `Ŵᵀ φ(x)`, for the neural controllers.
+    pub rbf_tau: Option<Vector4>,
 }
 
 /// A tracking controller with internal state.
@@ -73,6 +77,19 @@ pub trait Controller {
     /// Does nothing unless overridden.
     #[inline]
     fn project(&self, _z: &mut [f64]) {}
+    /// This controller on the general loop ([`crate::DynSimulation`]), for a run whose
+    /// reference is `reference` (on a robot of `geometry`) over `horizon` seconds, where the fixed-size loop cannot
+    /// hold its state (the neural controllers, [`crate::AdaptiveNeural`] and
+    /// [`crate::Neural`]); [`crate::Simulation::run`] then runs it there. `None` unless
+    /// overridden.
+    fn general(
+        &self,
+        _reference: &crate::Reference,
+        _geometry: &crate::Geometry,
+        _horizon: f64,
+    ) -> Option<crate::DynController> {
+        None
+    }
 }
 
 fn check(name: &str, values: &[f64], min: f64, strict: bool) -> Result<(), GainError> {
@@ -348,6 +365,7 @@ impl Controller for AdaptivePassivity {
             s: Some(u.sliding(&self.gamma)),
             alpha_hat: Some(Alpha::from_column_slice(&z[..N_ALPHA])),
             tau_hat: Some(Vector4::from_column_slice(&z[N_ALPHA..N_ALPHA + 4])),
+            ..Diagnostics::default()
         }
     }
     #[inline]
@@ -431,6 +449,10 @@ pub enum AnyController {
     Apbc(AdaptivePassivity),
     /// `type = "computed-torque"`.
     ComputedTorque(ComputedTorque),
+    /// `type = "apbc-rbf"`.
+    ApbcRbf(crate::AdaptiveNeural),
+    /// `type = "rbf"`.
+    Rbf(crate::Neural),
 }
 
 impl AnyController {
@@ -441,6 +463,17 @@ impl AnyController {
             Self::Pbc(c) => c.validate(),
             Self::Apbc(c) => c.validate(n_alpha),
             Self::ComputedTorque(c) => c.validate(),
+            Self::ApbcRbf(c) => c.validate(n_alpha),
+            Self::Rbf(c) => c.validate(),
+        }
+    }
+
+    /// The network of a neural controller.
+    pub fn network(&self) -> Option<&crate::RbfSpec> {
+        match self {
+            Self::ApbcRbf(c) => Some(&c.network),
+            Self::Rbf(c) => Some(&c.network),
+            _ => None,
         }
     }
 }
@@ -452,6 +485,8 @@ macro_rules! dispatch {
             AnyController::Pbc($c) => $e,
             AnyController::Apbc($c) => $e,
             AnyController::ComputedTorque($c) => $e,
+            AnyController::ApbcRbf($c) => $e,
+            AnyController::Rbf($c) => $e,
         }
     };
 }
@@ -480,4 +515,52 @@ impl Controller for AnyController {
     fn project(&self, z: &mut [f64]) {
         dispatch!(self, c => c.project(z))
     }
+    fn general(
+        &self,
+        reference: &crate::Reference,
+        geometry: &crate::Geometry,
+        horizon: f64,
+    ) -> Option<crate::DynController> {
+        dispatch!(self, c => c.general(reference, geometry, horizon))
+    }
 }
+
+/// The neural controllers on the fixed-size loop: none of these is evaluated there
+/// ([`Controller::general`] hands the run to the general loop, which holds the weights), so
+/// on it they have no state and no torque.
+macro_rules! general_only {
+    ($t:ty, $name:literal, $variant:ident) => {
+        impl Controller for $t {
+            fn name(&self) -> &'static str {
+                $name
+            }
+            fn n_states(&self) -> usize {
+                0
+            }
+            fn initial_state(&self, _: &Alpha, _: &mut [f64]) {}
+            fn control(&self, _: &ControlInput<'_>, _: &[f64], _: &mut [f64]) -> Vector4 {
+                Vector4::zeros()
+            }
+            fn diagnostics(&self, _: &ControlInput<'_>, _: &[f64]) -> Diagnostics {
+                Diagnostics::default()
+            }
+            fn lyapunov(&self, _: &ControlInput<'_>, _: &[f64], _: &Alpha, _: &Vector4) -> Option<f64> {
+                None
+            }
+            fn general(
+                &self,
+                reference: &crate::Reference,
+                geometry: &crate::Geometry,
+                horizon: f64,
+            ) -> Option<crate::DynController> {
+                Some(crate::DynController::from_paper_on(
+                    &AnyController::$variant(self.clone()),
+                    Some((reference, geometry, horizon)),
+                ))
+            }
+        }
+    };
+}
+
+general_only!(crate::AdaptiveNeural, "apbc-rbf", ApbcRbf);
+general_only!(crate::Neural, "rbf", Rbf);

@@ -73,6 +73,8 @@ where
     pub alpha_hat: VectorP<M>,
     /// `τ̂_p` (copied from the controller state).
     pub tau_hat: VectorN<M>,
+    /// The network's torque `Ŵᵀ φ(x)` ([`network`]).
+    pub tau_nn: VectorN<M>,
 }
 
 impl<M: RobotModel> LawBuffers<M>
@@ -98,6 +100,7 @@ where
             ys: OVector::zeros_generic(p, Const::<1>),
             alpha_hat: OVector::zeros_generic(p, Const::<1>),
             tau_hat: vn(),
+            tau_nn: vn(),
         }
     }
 }
@@ -282,6 +285,30 @@ pub fn project_estimate(robust: &crate::Robust, z: &mut [f64]) {
             z[k] = z[k].max(lower[k]).min(upper[k]);
         }
     }
+}
+
+/// The RBF network `net` at the state of `u` and the sliding quantities in `b` (from
+/// [`sliding`]): its torque `Ŵᵀ φ(x)` into `b.tau_nn`, the weight rates into `w_dot` (`w`
+/// the weights, [`crate::RbfNetwork::n_weights`] entries each).
+#[inline]
+pub fn network<M: RobotModel>(
+    net: &crate::RbfNetwork,
+    u: &Tracking<'_, M>,
+    w: &[f64],
+    w_dot: &mut [f64],
+    b: &mut LawBuffers<M>,
+) where
+    DefaultAllocator:
+        Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+{
+    let input = crate::NetworkInput {
+        eta: u.eta.as_slice(),
+        v: u.v.as_slice(),
+        vr: b.vr.as_slice(),
+        e: b.e.as_slice(),
+        s: b.s.as_slice(),
+    };
+    net.evaluate(&input, w, w_dot, b.tau_nn.as_mut_slice());
 }
 
 /// Computed torque: `τ = D̂(v̇_d − kd ė − kp e) + F̂ v + N̂` with the nominal `α`.

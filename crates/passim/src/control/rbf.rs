@@ -163,12 +163,14 @@ pub enum RbfError {
         allowed: String,
     },
     /// A list that must not be empty, or must not repeat an entry.
-    #[error("`network.{key}` is not allowed: {reason}")]
+    #[error("`network.{key}` = {value} is not allowed: expected {allowed}")]
     List {
         /// The key under `network`.
         key: String,
-        /// What is wrong.
-        reason: String,
+        /// The offending list or entry, as text.
+        value: String,
+        /// What is allowed.
+        allowed: String,
     },
     /// A joint name the robot does not have.
     #[error("`network.joints` names `{name}`, which is not a coordinate of the robot; expected one of: {allowed}")]
@@ -178,6 +180,22 @@ pub enum RbfError {
         /// The robot's coordinates.
         allowed: String,
     },
+}
+
+impl RbfError {
+    /// The key under `network`, the value as text and the allowed range, for messages that
+    /// name the file and the key's full path.
+    pub fn parts(&self) -> (String, String, String) {
+        match self {
+            Self::OutOfRange { key, value, allowed } => (key.clone(), value.to_string(), allowed.clone()),
+            Self::List { key, value, allowed } => (key.clone(), value.clone(), allowed.clone()),
+            Self::UnknownJoint { name, allowed } => (
+                "joints".into(),
+                format!("{name:?}"),
+                format!("names of the robot's coordinates: {allowed}"),
+            ),
+        }
+    }
 }
 
 impl RbfSpec {
@@ -207,14 +225,16 @@ impl RbfSpec {
         if self.inputs.is_empty() {
             return Err(RbfError::List {
                 key: "inputs".into(),
-                reason: "the list is empty (the network needs at least one of eta, v, vr, e, s)".into(),
+                value: "[]".into(),
+                allowed: "a non-empty list of eta, v, vr, e, s (an empty input has no grid)".into(),
             });
         }
         for (k, a) in self.inputs.iter().enumerate() {
             if self.inputs[..k].contains(a) {
                 return Err(RbfError::List {
                     key: "inputs".into(),
-                    reason: format!("`{}` is given twice", a.name()),
+                    value: format!("{:?}", a.name()),
+                    allowed: "each of eta, v, vr, e, s at most once".into(),
                 });
             }
         }
@@ -270,7 +290,8 @@ impl RbfSpec {
             if joints.is_empty() {
                 return Err(RbfError::List {
                     key: "joints".into(),
-                    reason: "the list is empty (leave it out for every coordinate)".into(),
+                    value: "[]".into(),
+                    allowed: "a non-empty list of coordinate names (leave it out for every coordinate)".into(),
                 });
             }
             for (k, j) in joints.iter().enumerate() {
@@ -283,7 +304,8 @@ impl RbfSpec {
                 if joints[..k].contains(j) {
                     return Err(RbfError::List {
                         key: "joints".into(),
-                        reason: format!("`{j}` is given twice"),
+                        value: format!("{j:?}"),
+                        allowed: "each coordinate at most once".into(),
                     });
                 }
             }

@@ -23,6 +23,10 @@ use crate::control::laws::{self, Adaptation, LawBuffers, Tracking, VectorN, Vect
 use crate::sim::simulate::{Bounded, DivergenceReason, Method, Outcome, SimulationSettings, Status};
 use crate::{AnyController, BaseReference, Harmonic, InitialState, Plant, Reference, RobotModel, Signal};
 
+/// Instants at which a reference is sampled for the range of a network's inputs
+/// ([`crate::reference_ranges`]) over the horizon.
+pub const REFERENCE_RANGE_SAMPLES: usize = 2000;
+
 /// A closed loop whose parts do not fit together: a list of the wrong length.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
@@ -97,6 +101,36 @@ pub enum DynController {
         /// Derivative gains.
         kd: Vec<f64>,
     },
+    /// Adaptive passivity-based control plus an RBF network (`apbc-rbf`):
+    /// `τ = Y α̂ + Ŵᵀ φ(x) − kd1 s − τ̂_p`; internal state `[α̂, τ̂_p, Ŵ]`.
+    ApbcRbf {
+        /// `γ` of `s = ė + γ e`.
+        gamma: Vec<f64>,
+        /// Damping `kd1`.
+        kd1: Vec<f64>,
+        /// `Γ_α`, one per parameter (zero: that parameter is not adapted).
+        gamma_alpha: Vec<f64>,
+        /// `Γ_d`, one per coordinate.
+        gamma_d: Vec<f64>,
+        /// Adapt `α̂`.
+        adapt_parameters: bool,
+        /// Adapt `τ̂_p`.
+        adapt_disturbance: bool,
+        /// Robust modification of the `α̂`, `τ̂_p` law (none: the pure integrators).
+        robust: Option<crate::Robust>,
+        /// The network, built for the run ([`crate::RbfNetwork::new`]).
+        network: crate::RbfNetwork,
+    },
+    /// The RBF network alone, without a model (`rbf`): `τ = Ŵᵀ φ(x) − kd1 s`; internal
+    /// state `Ŵ`.
+    Rbf {
+        /// `γ` of `s = ė + γ e`.
+        gamma: Vec<f64>,
+        /// Damping `kd1`.
+        kd1: Vec<f64>,
+        /// The network, built for the run ([`crate::RbfNetwork::new`]).
+        network: crate::RbfNetwork,
+    },
 }
 
 impl DynController {
@@ -129,6 +163,44 @@ impl DynController {
                 kp: c.kp.to_vec(),
                 kd: c.kd.to_vec(),
             },
+            AnyController::ApbcRbf(_) | AnyController::Rbf(_) => Self::from_paper_on(c, None),
+        }
+    }
+
+    /// The paper's controller `c` for a run whose reference is `reference` (on a robot of
+    /// `geometry`) over `horizon` seconds: [`Self::from_paper`], with an RBF network's
+    /// centres over the reference's range ([`crate::reference_ranges`]). Without a
+    /// reference, over `[−1, 1]` for every input taken from the reference.
+    pub fn from_paper_on(c: &AnyController, reference: Option<(&Reference, &crate::Geometry, f64)>) -> Self {
+        let names: Vec<String> = crate::table::COORDINATES.map(String::from).to_vec();
+        let ranges = reference.map_or_else(Vec::new, |(r, geometry, horizon)| {
+            let wheels = r.wheel_rates(geometry);
+            crate::reference_ranges(4, horizon, REFERENCE_RANGE_SAMPLES, |t, eta, v| {
+                let s = r.sample(t, wheels);
+                eta.copy_from_slice(s.eta.as_slice());
+                v.copy_from_slice(s.v.as_slice());
+            })
+        });
+        let network = |spec: &crate::RbfSpec| crate::RbfNetwork::new(spec, &names, &ranges);
+        match c {
+            AnyController::ApbcRbf(c) => Self::ApbcRbf {
+                gamma: c.gamma.to_vec(),
+                kd1: c.kd1.to_vec(),
+                gamma_alpha: (0..crate::N_ALPHA)
+                    .map(|k| c.gamma_alpha.get(k).copied().unwrap_or(0.0))
+                    .collect(),
+                gamma_d: c.gamma_d.to_vec(),
+                adapt_parameters: c.adapt_parameters,
+                adapt_disturbance: c.adapt_disturbance,
+                robust: c.robust.clone(),
+                network: network(&c.network),
+            },
+            AnyController::Rbf(c) => Self::Rbf {
+                gamma: c.gamma.to_vec(),
+                kd1: c.kd1.to_vec(),
+                network: network(&c.network),
+            },
+            _ => Self::from_paper(c),
         }
     }
 
@@ -139,6 +211,16 @@ impl DynController {
             Self::Pbc { .. } => "pbc",
             Self::Apbc { .. } => "apbc",
             Self::ComputedTorque { .. } => "computed-torque",
+            Self::ApbcRbf { .. } => "apbc-rbf",
+            Self::Rbf { .. } => "rbf",
+        }
+    }
+
+    /// The RBF network, for the neural controllers.
+    pub fn network(&self) -> Option<&crate::RbfNetwork> {
+        match self {
+            Self::ApbcRbf { network, .. } | Self::Rbf { network, .. } => Some(network),
+            _ => None,
         }
     }
 
@@ -147,6 +229,8 @@ impl DynController {
         match self {
             Self::Pid { .. } => n,
             Self::Apbc { .. } => p + n,
+            Self::ApbcRbf { network, .. } => p + n + network.n_weights(),
+            Self::Rbf { network, .. } => network.n_weights(),
             Self::Pbc { .. } | Self::ComputedTorque { .. } => 0,
         }
     }
@@ -162,11 +246,18 @@ impl DynController {
                 length("ki", ki.len(), n)?;
                 length("kd", kd.len(), n)
             }
-            Self::Pbc { gamma, kd1 } => {
+            Self::Pbc { gamma, kd1 } | Self::Rbf { gamma, kd1, .. } => {
                 length("gamma", gamma.len(), n)?;
                 length("kd1", kd1.len(), n)
             }
             Self::Apbc {
+                gamma,
+                kd1,
+                gamma_alpha,
+                gamma_d,
+                ..
+            }
+            | Self::ApbcRbf {
                 gamma,
                 kd1,
                 gamma_alpha,
@@ -187,28 +278,44 @@ impl DynController {
 
     /// Whether the controller exposes the sliding variable `s`.
     pub fn has_sliding(&self) -> bool {
-        matches!(self, Self::Pbc { .. } | Self::Apbc { .. })
+        matches!(
+            self,
+            Self::Pbc { .. } | Self::Apbc { .. } | Self::ApbcRbf { .. } | Self::Rbf { .. }
+        )
     }
 
     pub(crate) fn initial_state(&self, nominal: &[f64], z: &mut [f64]) {
         z.fill(0.0);
-        if let Self::Apbc { .. } = self {
+        if let Self::Apbc { .. } | Self::ApbcRbf { .. } = self {
             z[..nominal.len()].copy_from_slice(nominal);
         }
     }
 
     /// Moves the internal state `z` back into its admissible set after an integrator
-    /// step: the box of a `projection` robust adaptation ([`laws::project_estimate`]);
+    /// step: the box of a `projection` robust adaptation ([`laws::project_estimate`]), and
+    /// the ball `‖Ŵ‖_F ≤ W_max` of a network's projection ([`crate::RbfNetwork::project`]);
     /// nothing for any other controller.
     pub fn project(&self, z: &mut [f64]) {
-        if let Self::Apbc { robust: Some(r), .. } = self {
+        if let Self::Apbc { robust: Some(r), .. } | Self::ApbcRbf { robust: Some(r), .. } = self {
             laws::project_estimate(r, z);
+        }
+        if let Some(net) = self.network() {
+            let nw = net.n_weights();
+            let len = z.len();
+            net.project(&mut z[len - nw..]);
         }
     }
 
     fn adaptation(&self) -> Option<Adaptation<'_>> {
         match self {
             Self::Apbc {
+                gamma_alpha,
+                gamma_d,
+                adapt_parameters,
+                adapt_disturbance,
+                ..
+            }
+            | Self::ApbcRbf {
                 gamma_alpha,
                 gamma_d,
                 adapt_parameters,
@@ -251,6 +358,29 @@ impl DynController {
                 }
             }
             Self::ComputedTorque { kp, kd } => laws::computed_torque(model, kp, kd, nominal, u, b, tau),
+            Self::ApbcRbf {
+                gamma,
+                kd1,
+                robust,
+                network,
+                ..
+            } => {
+                let adapt = self.adaptation().expect("apbc-rbf adapts");
+                let pn = b.ys.len() + b.e.len();
+                laws::apbc(model, gamma, kd1, &adapt, u, z, z_dot, b, tau);
+                if let Some(r) = robust {
+                    laws::robust_rates(r, &adapt, nominal.as_slice(), b.s.as_slice(), z, z_dot);
+                }
+                laws::network(network, u, &z[pn..], &mut z_dot[pn..], b);
+                *tau += &b.tau_nn;
+            }
+            Self::Rbf { gamma, kd1, network } => {
+                laws::sliding(gamma, u, b);
+                laws::network(network, u, z, z_dot, b);
+                for i in 0..tau.len() {
+                    tau[i] = b.tau_nn[i] - kd1[i] * b.s[i];
+                }
+            }
         }
     }
 
@@ -270,10 +400,18 @@ impl DynController {
             Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
     {
         let (gamma, kd1) = match self {
-            Self::Pbc { gamma, kd1 } | Self::Apbc { gamma, kd1, .. } => (gamma, kd1),
+            Self::Pbc { gamma, kd1 }
+            | Self::Apbc { gamma, kd1, .. }
+            | Self::ApbcRbf { gamma, kd1, .. }
+            | Self::Rbf { gamma, kd1, .. } => (gamma, kd1),
             _ => return None,
         };
         laws::sliding(gamma, u, b);
+        // With a network, the Lyapunov function has the term ½ tr(W̃ᵀ Γ_W⁻¹ W̃) of weights
+        // W* that are not known: none is reported (the sliding quantities are left in `b`).
+        if self.network().is_some() {
+            return None;
+        }
         let base = laws::lyapunov_base(model, gamma, kd1, alpha, u, b);
         Some(match self.adaptation() {
             Some(adapt) => laws::lyapunov_adaptive(base, &adapt, z, alpha.as_slice(), dist.as_slice()),
@@ -461,6 +599,11 @@ pub struct DynRecord {
     pub alpha_hat: Option<DVector<f64>>,
     /// `τ̂_p` (adaptive controller).
     pub tau_hat: Option<DVector<f64>>,
+    /// `‖Ŵ‖_F` (neural controllers).
+    pub rbf_weight_norm: Option<f64>,
+    /// The network's torque `Ŵᵀ φ(x)` per coordinate (neural controllers; 0 where a
+    /// coordinate has no network), the one applied (held over a sample).
+    pub rbf_tau: Option<DVector<f64>>,
     /// The Lyapunov function (passivity-based controllers).
     pub lyapunov: Option<f64>,
     /// `∫₀ᵗ ‖τ‖² dt`.
@@ -470,7 +613,8 @@ pub struct DynRecord {
 impl DynRecord {
     fn new(n: usize, p: usize, c: &DynController, limited: bool) -> Self {
         let z = |k| DVector::zeros(k);
-        let adaptive = matches!(c, DynController::Apbc { .. });
+        let adaptive = matches!(c, DynController::Apbc { .. } | DynController::ApbcRbf { .. });
+        let neural = c.network().is_some();
         Self {
             t: 0.0,
             q: z(n + 3),
@@ -485,7 +629,9 @@ impl DynRecord {
             s: c.has_sliding().then(|| z(n)),
             alpha_hat: adaptive.then(|| z(p)),
             tau_hat: adaptive.then(|| z(n)),
-            lyapunov: c.has_sliding().then_some(0.0),
+            rbf_weight_norm: neural.then_some(0.0),
+            rbf_tau: neural.then(|| z(n)),
+            lyapunov: (c.has_sliding() && !neural).then_some(0.0),
             effort: 0.0,
         }
     }
@@ -497,6 +643,7 @@ impl DynRecord {
         self.t.is_finite()
             && self.effort.is_finite()
             && self.lyapunov.is_none_or(f64::is_finite)
+            && self.rbf_weight_norm.is_none_or(f64::is_finite)
             && [
                 &self.q,
                 &self.eta,
@@ -513,6 +660,7 @@ impl DynRecord {
             && opt(&self.s)
             && opt(&self.alpha_hat)
             && opt(&self.tau_hat)
+            && opt(&self.rbf_tau)
     }
 
     /// Tracking error `e_i = η_i − η_d,i` of coordinate `i`.
@@ -949,6 +1097,15 @@ where
         }
         if let Some(a) = r.tau_hat.as_mut() {
             a.copy_from_slice(&z[p..p + n]);
+        }
+        if let Some(net) = self.controller.network() {
+            let nw = net.n_weights();
+            r.rbf_weight_norm = Some(crate::weight_norm(&z[z.len() - nw..]));
+        }
+        if let Some(a) = r.rbf_tau.as_mut() {
+            // The network's torque of the last controller evaluation: this instant's, or
+            // the sample's held over it.
+            a.copy_from_slice(w.law.tau_nn.as_slice());
         }
         r.lyapunov = lyapunov;
         r.effort = x[2 + 2 * n];

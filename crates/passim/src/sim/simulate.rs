@@ -272,6 +272,8 @@ impl Record {
             && d.s.is_none_or(|v| v.iter().all(|x| x.is_finite()))
             && d.alpha_hat.is_none_or(|v| v.iter().all(|x| x.is_finite()))
             && d.tau_hat.is_none_or(|v| v.iter().all(|x| x.is_finite()))
+            && d.rbf_weight_norm.is_none_or(f64::is_finite)
+            && d.rbf_tau.is_none_or(|v| v.iter().all(|x| x.is_finite()))
     }
 
     /// Tracking error `e = η − η_d`.
@@ -610,8 +612,14 @@ impl<'a, C: Controller> Simulation<'a, C> {
 
     /// Runs to the horizon (or the first fault), sending every output record to
     /// `observer`. Allocates nothing itself.
+    /// A controller the fixed-size loop cannot hold ([`Controller::general`]: the neural
+    /// controllers) runs on the general loop, with the same records.
     pub fn run<O: Observer>(&self, observer: &mut O) -> Result<Outcome, TooManyHarmonics> {
         let inputs = TimeInputs::new(self.plant, self.reference)?;
+        let geometry = &self.plant.robot.geometry;
+        if let Some(c) = self.controller.general(self.reference, geometry, self.settings.horizon) {
+            return Ok(self.run_on_general(&c, observer));
+        }
         Ok(match self.settings.method {
             Method::Rk4 => self.run_rk4(&inputs, observer),
             Method::Dopri5(s) => self.run_dopri5(&inputs, &s, observer),

@@ -228,7 +228,7 @@ impl FigureKind {
     /// every type.
     pub fn controllers(self) -> Option<&'static [&'static str]> {
         match self {
-            Self::Alpha | Self::DisturbanceEstimate => Some(&["apbc"]),
+            Self::Alpha | Self::DisturbanceEstimate => Some(&["apbc", "apbc-rbf"]),
             Self::Lyapunov => Some(&["pbc", "apbc"]),
             _ => None,
         }
@@ -1033,10 +1033,19 @@ impl Scenario {
         }
         // Robust adaptation and the realism sections.
         for (i, r) in self.runs.iter().enumerate() {
-            let AnyController::Apbc(c) = &r.controller else {
-                continue;
+            if let Some(net) = r.controller.network() {
+                let names: Vec<String> = crate::table::COORDINATES.map(String::from).to_vec();
+                if let Err(e) = net.validate(&names, sim.divergence_bound) {
+                    let (key, value, allowed) = e.parts();
+                    return Err(bad(&format!("run[{i}].controller.network.{key}"), value, &allowed));
+                }
+            }
+            let robust = match &r.controller {
+                AnyController::Apbc(c) => &c.robust,
+                AnyController::ApbcRbf(c) => &c.robust,
+                _ => continue,
             };
-            let Some(robust) = &c.robust else { continue };
+            let Some(robust) = robust else { continue };
             let alpha0 = self.model.params.alpha();
             let key = |k: &str| format!("run[{i}].controller.robust.{k}");
             match robust.validate(&alpha0.as_slice()[..n_alpha], sim.divergence_bound) {

@@ -91,11 +91,18 @@ pub fn closed_loop_modes(controller: &DynController, d: &DMatrix<f64>) -> Vec<St
             generalised("kd", kd, false);
             generalised("kp", kp, true);
         }
-        DynController::Pbc { gamma, kd1 } => {
+        DynController::Pbc { gamma, kd1 } | DynController::Rbf { gamma, kd1, .. } => {
             generalised("kd1", kd1, false);
             diagonal("gamma", gamma, false);
         }
         DynController::Apbc {
+            gamma,
+            kd1,
+            gamma_d,
+            adapt_disturbance,
+            ..
+        }
+        | DynController::ApbcRbf {
             gamma,
             kd1,
             gamma_d,

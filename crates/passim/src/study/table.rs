@@ -5,7 +5,8 @@
 //! The columns are `t`, `η`, `η_d`, `e = η − η_d`, `τ`, the base pose `x, y, θ`, `v`,
 //! `v_d`, `τ_dist`, the command `τ_cmd` when the actuators are limited (`τ` is then the
 //! torque the plant receives), then what the controller exposes (`s`, `α̂`, `τ̂_p`, the Lyapunov
-//! function) and the accumulated effort. [`dyn_columns`] and [`dyn_try_values`] are the
+//! function, the neural controllers' `‖Ŵ‖_F` as `rbf_weight_norm` and their network torque
+//! per coordinate as `rbf_tau_<coordinate>`) and the accumulated effort. [`dyn_columns`] and [`dyn_try_values`] are the
 //! same table for a run of any robot ([`crate::DynRecord`]), named by its joints.
 
 use crate::{Record, ALPHA_NAMES};
@@ -41,6 +42,12 @@ pub fn columns(first: Option<&Record>) -> Vec<String> {
     if first.is_some_and(|r| r.diagnostics.tau_hat.is_some()) {
         h.extend(JOINTS.iter().map(|j| format!("tau_hat_{j}")));
     }
+    if first.is_some_and(|r| r.diagnostics.rbf_weight_norm.is_some()) {
+        h.push("rbf_weight_norm".into());
+    }
+    if first.is_some_and(|r| r.diagnostics.rbf_tau.is_some()) {
+        h.extend(JOINTS.iter().map(|j| format!("rbf_tau_{j}")));
+    }
     if first.is_some_and(|r| r.lyapunov.is_some()) {
         h.push("lyapunov".into());
     }
@@ -72,6 +79,12 @@ pub fn try_values<E>(r: &Record, mut field: impl FnMut(f64) -> Result<(), E>) ->
         field(*v)?;
     }
     for v in r.diagnostics.tau_hat.iter().flat_map(|a| a.iter()) {
+        field(*v)?;
+    }
+    if let Some(w) = r.diagnostics.rbf_weight_norm {
+        field(w)?;
+    }
+    for v in r.diagnostics.rbf_tau.iter().flat_map(|a| a.iter()) {
         field(*v)?;
     }
     if let Some(l) = r.lyapunov {
@@ -119,6 +132,12 @@ pub fn dyn_columns(coordinates: &[String], parameters: &[String], first: Option<
     if first.is_some_and(|r| r.tau_hat.is_some()) {
         h.extend(each("tau_hat_", ""));
     }
+    if first.is_some_and(|r| r.rbf_weight_norm.is_some()) {
+        h.push("rbf_weight_norm".into());
+    }
+    if first.is_some_and(|r| r.rbf_tau.is_some()) {
+        h.extend(each("rbf_tau_", ""));
+    }
     if first.is_some_and(|r| r.lyapunov.is_some()) {
         h.push("lyapunov".into());
     }
@@ -150,6 +169,12 @@ pub fn dyn_try_values<E>(r: &crate::DynRecord, mut field: impl FnMut(f64) -> Res
         .flatten()
         .flat_map(|s| s.iter())
     {
+        field(*v)?;
+    }
+    if let Some(w) = r.rbf_weight_norm {
+        field(w)?;
+    }
+    for v in r.rbf_tau.iter().flat_map(|a| a.iter()) {
         field(*v)?;
     }
     if let Some(l) = r.lyapunov {
