@@ -7,7 +7,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use passim::{Scenario, Status};
+use passim::{Record, Scenario, Status};
 use serde_json::{json, Map, Value};
 
 use crate::study::RunResult;
@@ -145,6 +145,21 @@ pub fn status_text(status: &Status) -> String {
     }
 }
 
+/// A neural controller's `‖Ŵ‖_F` over `window` from its output records: the value at the
+/// last record in the window and the largest; `None` for other controllers, or when no
+/// record falls in the window.
+pub fn weight_norms(records: &[Record], window: &passim::Window) -> Option<(f64, f64)> {
+    let inside = |t: f64| t >= window.start && (t < window.end || (window.closed && t <= window.end));
+    let norms = records
+        .iter()
+        .filter(|r| inside(r.t))
+        .filter_map(|r| r.diagnostics.rbf_weight_norm);
+    norms.fold(None, |acc, w| match acc {
+        None => Some((w, w)),
+        Some((_, max)) => Some((w, if w > max { w } else { max })),
+    })
+}
+
 /// The `summary.json` value.
 pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
     let coords = ["theta_r", "theta_l", "theta_1", "theta_2"];
@@ -160,10 +175,14 @@ pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
                     }
                     Value::Object(m)
                 };
-                windows.insert(
-                    w.window.clone(),
-                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered}),
-                );
+                let mut entry =
+                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered});
+                let spec = scenario.metrics.windows.iter().find(|s| s.name == w.window);
+                if let Some((end, max)) = spec.and_then(|s| weight_norms(&r.records, s)) {
+                    entry["rbf_weight_norm_end"] = finite_or_null(end);
+                    entry["rbf_weight_norm_max"] = finite_or_null(max);
+                }
+                windows.insert(w.window.clone(), entry);
             }
             let (status, t_div, reason) = match r.outcome.status {
                 Status::Completed => ("completed", Value::Null, Value::Null),

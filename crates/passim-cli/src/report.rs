@@ -27,13 +27,26 @@ pub fn summary_table(scenario: &Scenario, runs: &[RunResult]) -> String {
         .collect();
     let columns = ["theta_r", "theta_l", "theta_1", "theta_2"].map(String::from);
     // A name longer than 18 overflows its cell, as it always has in this table.
-    rms_table(
+    let mut table = rms_table(
         &format!("scenario {} (model {})", scenario.name, scenario.model.name.name()),
         "[rad]",
         (18, &columns),
         &windows,
         &rows,
-    )
+    );
+    // The neural controllers' ‖Ŵ‖_F at the end of each window (nothing without one).
+    for r in runs {
+        let ends: Vec<String> = scenario
+            .metrics
+            .windows
+            .iter()
+            .filter_map(|w| crate::output::weight_norms(&r.records, w).map(|(end, _)| format!("{} {}", w.name, e3(end))))
+            .collect();
+        if !ends.is_empty() {
+            let _ = writeln!(table, "‖Ŵ‖_F of {} at the end of each window: {}", r.name, ends.join(", "));
+        }
+    }
+    table
 }
 
 /// One run of [`rms_table`]: its name, its RMS errors per window in the table's column
@@ -262,6 +275,7 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
             }
         }
     }
+    network_norms(&mut s, scenario, runs);
     realism(&mut s, scenario, runs);
     if let Some(rep) = &scenario.report {
         claims(&mut s, scenario, rep, runs);
@@ -279,6 +293,36 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
         }
     }
     s
+}
+
+/// The `## Network weights` section (nothing without a neural controller): `‖Ŵ‖_F` at the end
+/// of each window and its largest value in it, per run with a network.
+fn network_norms(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
+    let neural: Vec<&RunResult> = runs
+        .iter()
+        .filter(|r| r.records.first().is_some_and(|x| x.diagnostics.rbf_weight_norm.is_some()))
+        .collect();
+    if neural.is_empty() {
+        return;
+    }
+    let windows = &scenario.metrics.windows;
+    let head: Vec<String> = windows.iter().map(|w| format!("{} s: end / max", w.name)).collect();
+    let _ = writeln!(
+        s,
+        "\n## Network weights ‖Ŵ‖_F\n\n| run | {} |\n|---|{}",
+        head.join(" | "),
+        "---|".repeat(windows.len())
+    );
+    for r in neural {
+        let cells: Vec<String> = windows
+            .iter()
+            .map(|w| match crate::output::weight_norms(&r.records, w) {
+                Some((end, max)) => format!("{} / {}", e3(end), e3(max)),
+                None => NO_DATA.to_string(),
+            })
+            .collect();
+        let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
+    }
 }
 
 /// The `## Warnings` section of a report (empty without warnings): what the scenario's
