@@ -256,6 +256,31 @@ const SCENARIOS: &[(&str, &[&str])] = &[
         &["`run[0].controller.type`", "`lqr`", "`pid`, `pbc`, `apbc`"],
     ),
     ("model-unknown.toml", &["`model.name`", "`flat`", "`paper` or `rigid`"]),
+    // the neural controllers' network
+    (
+        "rbf-grid-empty.toml",
+        &["`run[1].controller.network.centres`", "= 0", "at least 1", "empty grid"],
+    ),
+    (
+        "rbf-inputs-empty.toml",
+        &["`run[1].controller.network.inputs`", "non-empty list"],
+    ),
+    (
+        "rbf-width-negative.toml",
+        &["`run[1].controller.network.width_factor`", "= -1", "> 0"],
+    ),
+    (
+        "rbf-joint-unknown.toml",
+        &["`run[1].controller.network.joints`", "\"elbow\"", "theta_r, theta_l, theta_1, theta_2"],
+    ),
+    (
+        "rbf-w-max-zero.toml",
+        &["`run[1].controller.network.robust.w_max`", "= 0", "> 0"],
+    ),
+    (
+        "rbf-network-unknown-key.toml",
+        &["line 98", "`run[1].controller.network.centers`", "unknown field", "`centres`"],
+    ),
     (
         "integrator-unknown.toml",
         &["`simulation.integrator`", "`euler`", "`rk4` or `dopri5`"],
