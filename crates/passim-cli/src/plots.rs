@@ -70,6 +70,8 @@ pub(crate) fn controller_color(controller: &str) -> RGBColor {
         "pbc" => RGBColor(44, 160, 44),
         "apbc" => RGBColor(255, 127, 14),
         "computed-torque" => RGBColor(148, 103, 189),
+        "apbc-rbf" => RGBColor(214, 39, 40),
+        "rbf" => RGBColor(140, 86, 75),
         _ => OTHER,
     }
 }
@@ -169,7 +171,7 @@ pub fn figure_bytes(scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResult],
 fn figure_size(scenario: &Scenario, kind: FigureKind) -> (u32, u32) {
     match kind {
         FigureKind::Path => SIZE_PATH,
-        FigureKind::Lyapunov => SIZE_ONE,
+        FigureKind::Lyapunov | FigureKind::RbfWeights => SIZE_ONE,
         FigureKind::Alpha if alpha_grid(scenario).1 > 2 => SIZE_ALPHA,
         _ => SIZE_TIME,
     }
@@ -347,6 +349,14 @@ fn draw_on(root: &Area, scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResu
                 ..PanelOptions::default()
             };
             time_panel(&body, "V(t)", "V (log scale)", win, &series, &events, opts)?;
+        }
+        FigureKind::RbfWeights => {
+            let series = per_run(&|x: &Record| x.diagnostics.rbf_weight_norm.unwrap_or(f64::NAN));
+            let opts = PanelOptions {
+                log: true,
+                ..PanelOptions::default()
+            };
+            time_panel(&body, "‖Ŵ‖_F(t)", "‖Ŵ‖_F (log scale)", win, &series, &events, opts)?;
         }
         FigureKind::Path => path_panel(&body, scenario, runs, win)?,
     }
@@ -1209,7 +1219,7 @@ fn legend_entries(scenario: &Scenario, kind: FigureKind, runs: &[&RunResult], (t
                 v.push(e(Swatch::Line(REFERENCE_STYLE), "−τ_d (the disturbance, negated)"));
             }
         }
-        FigureKind::Errors | FigureKind::LogErrors | FigureKind::Lyapunov => {}
+        FigureKind::Errors | FigureKind::LogErrors | FigureKind::Lyapunov | FigureKind::RbfWeights => {}
         FigureKind::Alpha => {
             let both = runs.iter().any(|r| r.perturbation) && runs.iter().any(|r| !r.perturbation);
             if runs.iter().any(|r| r.perturbation) {

@@ -221,6 +221,9 @@ pub enum FigureKind {
     /// The Lyapunov function `V(t)` on a logarithmic scale (runs with `type = "pbc"` or
     /// `"apbc"` only).
     Lyapunov,
+    /// The network's weight norm `‖Ŵ‖_F(t)` on a logarithmic scale (runs with
+    /// `type = "apbc-rbf"` or `"rbf"` only).
+    RbfWeights,
 }
 
 impl FigureKind {
@@ -230,6 +233,7 @@ impl FigureKind {
         match self {
             Self::Alpha | Self::DisturbanceEstimate => Some(&["apbc", "apbc-rbf"]),
             Self::Lyapunov => Some(&["pbc", "apbc"]),
+            Self::RbfWeights => Some(&["apbc-rbf", "rbf"]),
             _ => None,
         }
     }
@@ -472,6 +476,7 @@ pub(crate) fn kind_name(kind: FigureKind) -> &'static str {
         FigureKind::Alpha => "alpha",
         FigureKind::DisturbanceEstimate => "disturbance-estimate",
         FigureKind::Lyapunov => "lyapunov",
+        FigureKind::RbfWeights => "rbf-weights",
     }
 }
 
@@ -1197,6 +1202,12 @@ impl Scenario {
             FigureKind::DisturbanceEstimate,
             "disturbance estimates τ̂_p against the disturbance τ_d",
             of(FigureKind::DisturbanceEstimate),
+        );
+        push(
+            "rbf-weights.png",
+            FigureKind::RbfWeights,
+            "network weights ‖Ŵ‖_F",
+            of(FigureKind::RbfWeights),
         );
         out
     }
