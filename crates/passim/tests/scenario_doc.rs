@@ -166,6 +166,18 @@ name = "apbc-projection"
 controller = { type = "apbc", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], robust = { kind = "projection", lower = [6.0, 6.0, 1.0, 0.6, 0.06, 0.06], upper = [24.0, 24.0, 4.0, 2.4, 0.24, 0.24] } }
 
 [[run]]
+name = "apbc-rbf"
+controller = { type = "apbc-rbf", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], adapt_parameters = true, adapt_disturbance = true, robust = { kind = "sigma", sigma = 0.05 }, network = { inputs = ["eta", "v", "vr", "e", "s"], placement = "latin-hypercube", centres = 3, samples = 20, seed = 3, width_factor = 1.5, margin = 0.2, min_span = 0.3, error_range = 0.05, gamma_w = 10.0, robust = { kind = "dead-zone", width = 0.01 }, joints = ["theta_1", "theta_2"] } }
+
+[[run]]
+name = "rbf"
+controller = { type = "rbf", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], network = { inputs = ["v"], placement = "grid", centres = 4, robust = { kind = "projection", w_max = 10.0 } } }
+
+[[run]]
+name = "rbf-emod"
+controller = { type = "rbf", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], network = { inputs = ["v", "vr"], robust = { kind = "e-mod", sigma = 0.01 } } }
+
+[[run]]
 name = "ct"
 disturbance = true
 controller = { type = "computed-torque", kp = [100.0, 100.0, 100.0, 100.0], kd = [20.0, 20.0, 20.0, 20.0] }
@@ -190,6 +202,12 @@ kind = "torques"
 runs = ["apbc"]
 title = "torques"
 time = [0.0, 1.0]
+
+[[figure]]
+file = "rbf-weights.png"
+kind = "rbf-weights"
+runs = ["apbc-rbf", "rbf"]
+title = "weights"
 
 [[figure]]
 file = "path.png"
