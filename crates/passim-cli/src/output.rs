@@ -145,19 +145,21 @@ pub fn status_text(status: &Status) -> String {
     }
 }
 
-/// A neural controller's `‖Ŵ‖_F` over `window` from its output records: the value at the
-/// last record in the window and the largest; `None` for other controllers, or when no
-/// record falls in the window.
-pub fn weight_norms(records: &[Record], window: &passim::Window) -> Option<(f64, f64)> {
+/// A neural controller's `‖Ŵ‖_F` over `window` from its output records (`points`: each
+/// record's time and `‖Ŵ‖_F`, of any robot): the value at the last record in the window and
+/// the largest; `None` for other controllers, or when no record falls in the window.
+pub fn weight_norms(points: impl Iterator<Item = (f64, Option<f64>)>, window: &passim::Window) -> Option<(f64, f64)> {
     let inside = |t: f64| t >= window.start && (t < window.end || (window.closed && t <= window.end));
-    let norms = records
-        .iter()
-        .filter(|r| inside(r.t))
-        .filter_map(|r| r.diagnostics.rbf_weight_norm);
+    let norms = points.filter(|(t, _)| inside(*t)).filter_map(|(_, w)| w);
     norms.fold(None, |acc, w| match acc {
         None => Some((w, w)),
         Some((_, max)) => Some((w, if w > max { w } else { max })),
     })
+}
+
+/// The time and `‖Ŵ‖_F` of each record of a paper-model run.
+pub fn paper_norms(records: &[Record]) -> impl Iterator<Item = (f64, Option<f64>)> + '_ {
+    records.iter().map(|r| (r.t, r.diagnostics.rbf_weight_norm))
 }
 
 /// The `summary.json` value.
@@ -178,7 +180,7 @@ pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
                 let mut entry =
                     json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered});
                 let spec = scenario.metrics.windows.iter().find(|s| s.name == w.window);
-                if let Some((end, max)) = spec.and_then(|s| weight_norms(&r.records, s)) {
+                if let Some((end, max)) = spec.and_then(|s| weight_norms(paper_norms(&r.records), s)) {
                     entry["rbf_weight_norm_end"] = finite_or_null(end);
                     entry["rbf_weight_norm_max"] = finite_or_null(max);
                 }

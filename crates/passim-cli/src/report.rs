@@ -40,7 +40,7 @@ pub fn summary_table(scenario: &Scenario, runs: &[RunResult]) -> String {
             .metrics
             .windows
             .iter()
-            .filter_map(|w| crate::output::weight_norms(&r.records, w).map(|(end, _)| format!("{} {}", w.name, e3(end))))
+            .filter_map(|w| crate::output::weight_norms(crate::output::paper_norms(&r.records), w).map(|(end, _)| format!("{} {}", w.name, e3(end))))
             .collect();
         if !ends.is_empty() {
             let _ = writeln!(table, "‖Ŵ‖_F of {} at the end of each window: {}", r.name, ends.join(", "));
@@ -316,7 +316,7 @@ fn network_norms(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
     for r in neural {
         let cells: Vec<String> = windows
             .iter()
-            .map(|w| match crate::output::weight_norms(&r.records, w) {
+            .map(|w| match crate::output::weight_norms(crate::output::paper_norms(&r.records), w) {
                 Some((end, max)) => format!("{} / {}", e3(end), e3(max)),
                 None => NO_DATA.to_string(),
             })

@@ -183,10 +183,15 @@ pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
         .map(|r| {
             let mut windows = Map::new();
             for w in &r.windows {
-                windows.insert(
-                    w.window.clone(),
-                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered}),
-                );
+                let mut entry =
+                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered});
+                let spec = sc.file.metrics.windows.iter().find(|s| s.name == w.window);
+                let norms = r.records.iter().map(|x| (x.t, x.rbf_weight_norm));
+                if let Some((end, max)) = spec.and_then(|s| crate::output::weight_norms(norms, s)) {
+                    entry["rbf_weight_norm_end"] = finite_or_null(end);
+                    entry["rbf_weight_norm_max"] = finite_or_null(max);
+                }
+                windows.insert(w.window.clone(), entry);
             }
             let (status, t_div, reason) = match r.outcome.status {
                 Status::Completed => ("completed", Value::Null, Value::Null),
@@ -300,13 +305,31 @@ pub fn summary_table(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> String {
         })
         .collect();
     let name_w = runs.iter().map(|r| r.name.chars().count()).max().unwrap_or(0).max(18);
-    crate::report::rms_table(
+    let mut table = crate::report::rms_table(
         &format!("scenario {} (robot {})", sc.file.name, sc.file.model.urdf),
         "[rad or m]",
         (name_w, &columns),
         &windows,
         &rows,
-    )
+    );
+    // The neural controllers' ‖Ŵ‖_F at the end of each window (nothing without one).
+    for r in runs {
+        let ends: Vec<String> = sc
+            .file
+            .metrics
+            .windows
+            .iter()
+            .filter_map(|w| {
+                let norms = r.records.iter().map(|x| (x.t, x.rbf_weight_norm));
+                crate::output::weight_norms(norms, w).map(|(end, _)| format!("{} {}", w.name, e3(end)))
+            })
+            .collect();
+        if !ends.is_empty() {
+            use std::fmt::Write as _;
+            let _ = writeln!(table, "‖Ŵ‖_F of {} at the end of each window: {}", r.name, ends.join(", "));
+        }
+    }
+    table
 }
 
 fn e3(v: f64) -> String {

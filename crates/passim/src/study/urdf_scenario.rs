@@ -305,6 +305,64 @@ pub struct UrdfComputedTorque {
     pub kd: PerName,
 }
 
+/// `controller = { type = "apbc-rbf", … }`: the keys of `apbc` and a `network`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfApbcRbf {
+    /// `γ` by joint.
+    pub gamma: PerName,
+    /// `kd1` by joint.
+    pub kd1: PerName,
+    /// `Γ_α` for each adapted body's 10 parameters, as `apbc`'s.
+    pub gamma_alpha: PerName,
+    /// The bodies whose parameters adapt; default: every body.
+    #[serde(default)]
+    pub adapt_bodies: Option<Vec<String>>,
+    /// `Γ_d` by joint.
+    pub gamma_d: PerName,
+    /// Adapt `α̂`.
+    #[serde(default = "yes")]
+    pub adapt_parameters: bool,
+    /// Adapt `τ̂_p`.
+    #[serde(default = "yes")]
+    pub adapt_disturbance: bool,
+    /// Robust modification of the `α̂`, `τ̂_p` law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<crate::UrdfRobust>,
+    /// The RBF network (`joints` by joint name).
+    #[serde(default)]
+    pub network: crate::RbfSpec,
+}
+
+impl UrdfApbcRbf {
+    /// The `apbc` part.
+    fn apbc(&self) -> UrdfApbc {
+        UrdfApbc {
+            gamma: self.gamma.clone(),
+            kd1: self.kd1.clone(),
+            gamma_alpha: self.gamma_alpha.clone(),
+            adapt_bodies: self.adapt_bodies.clone(),
+            gamma_d: self.gamma_d.clone(),
+            adapt_parameters: self.adapt_parameters,
+            adapt_disturbance: self.adapt_disturbance,
+            robust: self.robust.clone(),
+        }
+    }
+}
+
+/// `controller = { type = "rbf", … }`: the network alone.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfRbf {
+    /// `γ` by joint.
+    pub gamma: PerName,
+    /// `kd1` by joint.
+    pub kd1: PerName,
+    /// The RBF network (`joints` by joint name).
+    #[serde(default)]
+    pub network: crate::RbfSpec,
+}
+
 /// A run's controller, by `type`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case")]
@@ -318,6 +376,10 @@ pub enum UrdfControllerSpec {
     Apbc(UrdfApbc),
     /// `type = "computed-torque"`.
     ComputedTorque(UrdfComputedTorque),
+    /// `type = "apbc-rbf"`.
+    ApbcRbf(UrdfApbcRbf),
+    /// `type = "rbf"`.
+    Rbf(UrdfRbf),
 }
 
 /// `[[run]]` of a URDF scenario.
@@ -758,8 +820,21 @@ impl UrdfScenario {
                     "a non-empty name of letters, digits, '-', '_' and '.' (it names output files)",
                 ));
             }
-            let c = resolve_controller(&run.controller, &robot, &names, &bodies, source, r)?;
-            let c = with_robust(c, &run.controller, &robot, sim.divergence_bound, source, r)?;
+            // A neural controller: its apbc or pbc part, then its network.
+            let base = run.controller.without_network();
+            let c = resolve_controller(&base, &robot, &names, &bodies, source, r)?;
+            let c = with_robust(c, &base, &robot, sim.divergence_bound, source, r)?;
+            let wheel_rates = crate::RobotModel::wheel_rates(&robot, reference.base.speed, reference.base.yaw_rate);
+            let c = with_network(
+                c,
+                &run.controller,
+                &names,
+                &reference,
+                wheel_rates,
+                (sim.horizon, sim.divergence_bound),
+                source,
+                r,
+            )?;
             controllers.push(c);
         }
         check_urdf_figures(&file, source)?;
@@ -963,8 +1038,88 @@ impl UrdfControllerSpec {
             Self::Pbc(_) => "pbc",
             Self::Apbc(_) => "apbc",
             Self::ComputedTorque(_) => "computed-torque",
+            Self::ApbcRbf(_) => "apbc-rbf",
+            Self::Rbf(_) => "rbf",
         }
     }
+
+    /// The controller without its network: `apbc` for `apbc-rbf`, `pbc` for `rbf`, the
+    /// others as they are.
+    fn without_network(&self) -> std::borrow::Cow<'_, Self> {
+        match self {
+            Self::ApbcRbf(c) => std::borrow::Cow::Owned(Self::Apbc(c.apbc())),
+            Self::Rbf(c) => std::borrow::Cow::Owned(Self::Pbc(UrdfPbc {
+                gamma: c.gamma.clone(),
+                kd1: c.kd1.clone(),
+            })),
+            _ => std::borrow::Cow::Borrowed(self),
+        }
+    }
+
+    /// The network of a neural controller.
+    pub fn network(&self) -> Option<&crate::RbfSpec> {
+        match self {
+            Self::ApbcRbf(c) => Some(&c.network),
+            Self::Rbf(c) => Some(&c.network),
+            _ => None,
+        }
+    }
+}
+
+/// Run `r`'s controller `c` (resolved without its network) with the network of `spec`, its
+/// centres over the range of `reference` over `horizon` seconds (`wheel_rates` of its base
+/// path); other controllers as they are.
+#[allow(clippy::too_many_arguments)]
+fn with_network(
+    c: DynController,
+    spec: &UrdfControllerSpec,
+    names: &[String],
+    reference: &DynReference,
+    wheel_rates: [f64; 2],
+    (horizon, divergence_bound): (f64, f64),
+    source: &str,
+    r: usize,
+) -> Result<DynController, ScenarioError> {
+    let Some(net) = spec.network() else {
+        return Ok(c);
+    };
+    if let Err(e) = net.validate(names, divergence_bound) {
+        let (key, value, allowed) = e.parts();
+        return Err(ScenarioError::Invalid {
+            file: source.to_string(),
+            key: format!("run[{r}].controller.network.{key}"),
+            value,
+            allowed,
+        });
+    }
+    let n = names.len();
+    let mut a = vec![0.0; n];
+    let ranges = crate::reference_ranges(n, horizon, crate::sim::general::REFERENCE_RANGE_SAMPLES, |t, eta, v| {
+        reference.sample_into(t, wheel_rates, eta, v, &mut a)
+    });
+    let network = crate::RbfNetwork::new(net, names, &ranges);
+    Ok(match c {
+        DynController::Apbc {
+            gamma,
+            kd1,
+            gamma_alpha,
+            gamma_d,
+            adapt_parameters,
+            adapt_disturbance,
+            robust,
+        } => DynController::ApbcRbf {
+            gamma,
+            kd1,
+            gamma_alpha,
+            gamma_d,
+            adapt_parameters,
+            adapt_disturbance,
+            robust,
+            network,
+        },
+        DynController::Pbc { gamma, kd1 } => DynController::Rbf { gamma, kd1, network },
+        other => other,
+    })
 }
 
 /// Resolves the gains of run `r`'s controller by joint and body.
@@ -995,6 +1150,14 @@ fn resolve_controller(
         UrdfControllerSpec::ComputedTorque(c) => DynController::ComputedTorque {
             kp: gains(&c.kp, "kp", true)?,
             kd: gains(&c.kd, "kd", true)?,
+        },
+        // The caller resolves a neural controller's apbc or pbc part (`without_network`).
+        UrdfControllerSpec::ApbcRbf(c) => {
+            return resolve_controller(&UrdfControllerSpec::Apbc(c.apbc()), robot, names, bodies, source, r)
+        }
+        UrdfControllerSpec::Rbf(c) => DynController::Pbc {
+            gamma: gains(&c.gamma, "gamma", true)?,
+            kd1: gains(&c.kd1, "kd1", true)?,
         },
         UrdfControllerSpec::Apbc(c) => {
             let param_names: Vec<String> = BODY_PARAM_NAMES.iter().map(|s| s.to_string()).collect();
