@@ -331,6 +331,7 @@ fn value(kind: FigureKind, r: &passim::DynRecord, j: usize) -> Option<f64> {
         FigureKind::Tracking => Some(r.eta[j]),
         FigureKind::DisturbanceEstimate => r.tau_hat.as_ref().map(|t| t[j]),
         FigureKind::Lyapunov => r.lyapunov.map(log),
+        FigureKind::RbfWeights => r.rbf_weight_norm.map(log),
         _ => None,
     }
 }
@@ -352,7 +353,7 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
         return draw_framed(sc, f, runs, path);
     }
     let names = sc.robot.coordinates();
-    let single = f.kind == FigureKind::Lyapunov;
+    let single = matches!(f.kind, FigureKind::Lyapunov | FigureKind::RbfWeights);
     let n = if single { 1 } else { names.len() };
     let cols = if single { 1 } else { 4 };
     let rows = n.div_ceil(cols);
@@ -362,7 +363,10 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
         (1900, 140 + 330 * rows as u32)
     };
     let (t0, t1) = f.time.map_or((0.0, sc.file.simulation.horizon), |[a, b]| (a, b));
-    let log = matches!(f.kind, FigureKind::LogErrors | FigureKind::Lyapunov);
+    let log = matches!(
+        f.kind,
+        FigureKind::LogErrors | FigureKind::Lyapunov | FigureKind::RbfWeights
+    );
     let dashed = matches!(f.kind, FigureKind::Tracking | FigureKind::DisturbanceEstimate);
     write_figure(path, size, |root| {
         let (title, rest) = root.split_vertically(60);
@@ -416,6 +420,7 @@ pub fn draw(sc: &UrdfScenario, f: &Figure, runs: &[UrdfRunResult], path: &Path) 
             let (pos, force) = if prismatic { ("m", "N") } else { ("rad", "N·m") };
             let caption = match f.kind {
                 FigureKind::Lyapunov => "V (log scale)".to_string(),
+                FigureKind::RbfWeights => "‖Ŵ‖_F (log scale)".to_string(),
                 FigureKind::LogErrors => format!("|e| of {} [{pos}] (log scale)", names[j]),
                 FigureKind::Tracking if j < 2 => format!("{} rate [rad/s]", names[j]),
                 FigureKind::Tracking | FigureKind::Errors => format!("{} [{pos}]", names[j]),
