@@ -117,5 +117,27 @@ fn test_models(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, dynamics, controllers, steps_and_runs, test_models);
+/// The neural controllers against APBC: the runs of `scenarios/neural.toml` with exact
+/// measurements over 10 s (10 000 RK4 steps at 1 ms, a metrics observer): `apbc` on the
+/// fixed-size loop, `apbc-rbf` and `rbf` on the general loop (their 104 weights are
+/// controller state).
+fn neural_runs(c: &mut Criterion) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/neural.toml");
+    let mut sc = Scenario::from_toml(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    sc.simulation.horizon = 10.0;
+    let mut group = c.benchmark_group("neural 10 s run");
+    group.sample_size(10);
+    for name in ["apbc", "apbc-rbf", "rbf"] {
+        let i = sc.run_index(name).unwrap();
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut m = passim::MetricsObserver::new(&sc.metrics.windows);
+                sc.simulate(black_box(i), &mut m).steps
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, dynamics, controllers, steps_and_runs, test_models, neural_runs);
 criterion_main!(benches);

@@ -957,6 +957,14 @@ damping = 0.01
         run.as_table_mut().unwrap()["name"] = Value::String(format!("apbc-{}", runs.len()));
         runs.push(run);
     }
+    // The neural controllers (runs 12 and 13).
+    for run in [
+        r#"r = { name = "apbc-rbf", controller = { type = "apbc-rbf", gamma = 5.0, kd1 = 2.0, gamma_d = 1.0, adapt_bodies = ["arm_7_link"], gamma_alpha = 0.01, adapt_parameters = true, adapt_disturbance = true, robust = { kind = "sigma", sigma = 0.05 }, network = { inputs = ["v"], centres = 2, joints = ["arm_1_joint"] } } }"#,
+        r#"r = { name = "rbf", controller = { type = "rbf", gamma = 5.0, kd1 = 2.0, network = { inputs = ["v"], centres = 2, joints = ["arm_1_joint"] } } }"#,
+    ] {
+        let r: toml::Table = run.parse().unwrap();
+        runs.push(r["r"].clone());
+    }
     Value::Table(t)
 }
 
@@ -1022,6 +1030,16 @@ fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
             vec![k("run"), Seg::Index(11), k("controller"), k("robust")],
             "run[].controller.robust",
             None,
+        ),
+        (
+            vec![k("run"), Seg::Index(12), k("controller")],
+            "run[].controller",
+            Some("apbc-rbf"),
+        ),
+        (
+            vec![k("run"), Seg::Index(13), k("controller")],
+            "run[].controller",
+            Some("rbf"),
         ),
     ];
     let mut problems = Vec::new();
