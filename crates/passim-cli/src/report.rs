@@ -40,10 +40,18 @@ pub fn summary_table(scenario: &Scenario, runs: &[RunResult]) -> String {
             .metrics
             .windows
             .iter()
-            .filter_map(|w| crate::output::weight_norms(crate::output::paper_norms(&r.records), w).map(|(end, _)| format!("{} {}", w.name, e3(end))))
+            .filter_map(|w| {
+                crate::output::weight_norms(crate::output::paper_norms(&r.records), w)
+                    .map(|(end, _)| format!("{} {}", w.name, e3(end)))
+            })
             .collect();
         if !ends.is_empty() {
-            let _ = writeln!(table, "‖Ŵ‖_F of {} at the end of each window: {}", r.name, ends.join(", "));
+            let _ = writeln!(
+                table,
+                "‖Ŵ‖_F of {} at the end of each window: {}",
+                r.name,
+                ends.join(", ")
+            );
         }
     }
     table
@@ -300,7 +308,11 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
 fn network_norms(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
     let neural: Vec<&RunResult> = runs
         .iter()
-        .filter(|r| r.records.first().is_some_and(|x| x.diagnostics.rbf_weight_norm.is_some()))
+        .filter(|r| {
+            r.records
+                .first()
+                .is_some_and(|x| x.diagnostics.rbf_weight_norm.is_some())
+        })
         .collect();
     if neural.is_empty() {
         return;
@@ -316,10 +328,12 @@ fn network_norms(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
     for r in neural {
         let cells: Vec<String> = windows
             .iter()
-            .map(|w| match crate::output::weight_norms(crate::output::paper_norms(&r.records), w) {
-                Some((end, max)) => format!("{} / {}", e3(end), e3(max)),
-                None => NO_DATA.to_string(),
-            })
+            .map(
+                |w| match crate::output::weight_norms(crate::output::paper_norms(&r.records), w) {
+                    Some((end, max)) => format!("{} / {}", e3(end), e3(max)),
+                    None => NO_DATA.to_string(),
+                },
+            )
             .collect();
         let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
     }

@@ -326,7 +326,12 @@ pub fn summary_table(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> String {
             .collect();
         if !ends.is_empty() {
             use std::fmt::Write as _;
-            let _ = writeln!(table, "‖Ŵ‖_F of {} at the end of each window: {}", r.name, ends.join(", "));
+            let _ = writeln!(
+                table,
+                "‖Ŵ‖_F of {} at the end of each window: {}",
+                r.name,
+                ends.join(", ")
+            );
         }
     }
     table

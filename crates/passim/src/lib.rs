@@ -94,11 +94,11 @@ pub use control::controller::{
     AdaptivePassivity, AnyController, ComputedTorque, ControlInput, Controller, Diagnostics, GainError, PassivityBased,
     Pid, MAX_CONTROLLER_STATES,
 };
+pub use control::neural::{AdaptiveNeural, Neural};
 pub use control::rbf::{
     reference_ranges, weight_norm, NetworkInput, NetworkRobust, Placement, RbfError, RbfInput, RbfNetwork, RbfSpec,
     ReferenceRange, MAX_RBF_CENTRES,
 };
-pub use control::neural::{AdaptiveNeural, Neural};
 pub use control::robust::{Robust, RobustError};
 pub use model::dynamics::{RobotModel, UrdfModelWorkspace};
 pub use model::error::ModelError;

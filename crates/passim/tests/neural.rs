@@ -54,7 +54,15 @@ fn neural_records_carry_the_weight_norm_and_the_network_torque() {
     let sc = neural(1.0);
     let (recs, _) = records(&sc, "apbc-rbf");
     let cols = passim::table::columns(recs.first());
-    for c in ["rbf_weight_norm", "rbf_tau_r", "rbf_tau_l", "rbf_tau_1", "rbf_tau_2", "alpha_hat_m_p", "tau_hat_2"] {
+    for c in [
+        "rbf_weight_norm",
+        "rbf_tau_r",
+        "rbf_tau_l",
+        "rbf_tau_1",
+        "rbf_tau_2",
+        "alpha_hat_m_p",
+        "tau_hat_2",
+    ] {
         assert!(cols.contains(&c.to_string()), "{c} in {cols:?}");
     }
     assert!(!cols.contains(&"lyapunov".to_string()));

@@ -202,10 +202,7 @@ impl RbfSpec {
     /// The number of centres of one coordinate's network (without the bias).
     pub fn n_centres(&self) -> usize {
         match self.placement {
-            Placement::Grid => self
-                .centres
-                .checked_pow(self.inputs.len() as u32)
-                .unwrap_or(usize::MAX),
+            Placement::Grid => self.centres.checked_pow(self.inputs.len() as u32).unwrap_or(usize::MAX),
             Placement::LatinHypercube => self.samples,
         }
     }
@@ -271,7 +268,9 @@ impl RbfSpec {
             }
         }
         match &self.robust {
-            Some(NetworkRobust::Sigma { sigma } | NetworkRobust::EMod { sigma }) if !(sigma.is_finite() && *sigma >= 0.0) => {
+            Some(NetworkRobust::Sigma { sigma } | NetworkRobust::EMod { sigma })
+                if !(sigma.is_finite() && *sigma >= 0.0) =>
+            {
                 return out("robust.sigma", *sigma, "a finite number >= 0");
             }
             Some(NetworkRobust::DeadZone { width }) if !(width.is_finite() && *width > 0.0 && *width < bound) => {
@@ -626,7 +625,10 @@ mod tests {
     }
 
     fn range(lo: f64, hi: f64) -> ReferenceRange {
-        ReferenceRange { eta: [lo, hi], v: [lo, hi] }
+        ReferenceRange {
+            eta: [lo, hi],
+            v: [lo, hi],
+        }
     }
 
     #[test]
@@ -686,7 +688,13 @@ mod tests {
         let mut tau = [9.0; 2];
         let z = [0.0, 0.5];
         let s = [0.0, 0.3];
-        let u = NetworkInput { eta: &z, v: &z, vr: &z, e: &z, s: &s };
+        let u = NetworkInput {
+            eta: &z,
+            v: &z,
+            vr: &z,
+            e: &z,
+            s: &s,
+        };
         net.evaluate(&u, &w, &mut w_dot, &mut tau);
         // The one centre is at the range's middle, 0.5 = v: φ = 1, bias 1.
         assert_eq!(tau, [0.0, 0.75]);
