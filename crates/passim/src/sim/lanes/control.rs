@@ -118,7 +118,8 @@ impl<const L: usize> LaneLaw<L> {
                     kp: lanes4(|i| g(i).kp),
                     kd: lanes4(|i| g(i).kd),
                 }
-            } // The neural controllers run on the scalar (general) loop only.
+            }
+            // The neural controllers run on the scalar (general) loop only.
             A::ApbcRbf(_) | A::Rbf(_) => return None,
         })
     }
