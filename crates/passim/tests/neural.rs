@@ -131,3 +131,44 @@ fn neural_controllers_run_on_the_general_loop_not_the_lanes() {
         );
     }
 }
+
+/// `scenarios/tiago-neural.toml` with its horizon cut to `horizon` and `edit` applied to the
+/// text.
+fn tiago(horizon: f64, edit: impl Fn(String) -> String) -> Result<passim::UrdfScenario, passim::ScenarioError> {
+    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/tiago-neural.toml"));
+    let text = edit(std::fs::read_to_string(path).unwrap()).replace("horizon = 60.0", &format!("horizon = {horizon}"));
+    passim::UrdfScenario::from_toml(&text, "tiago-neural.toml", path.parent().unwrap())
+}
+
+#[test]
+fn a_urdf_robot_takes_the_network_on_named_joints() {
+    let sc = tiago(0.5, |t| t).unwrap();
+    let i = sc.run_index("apbc-rbf").unwrap();
+    let net = sc.controllers[i].network().expect("a network");
+    let names = sc.robot.coordinates();
+    let joints: Vec<&str> = net.joints().iter().map(|&j| names[j].as_str()).collect();
+    assert_eq!(joints, ["arm_1_joint", "arm_2_joint", "arm_3_joint", "arm_4_joint"]);
+    let mut recs: Vec<passim::DynRecord> = Vec::new();
+    let outcome = sc.simulate(i, &mut |r: &passim::DynRecord| recs.push(r.clone())).unwrap();
+    assert_eq!(outcome.status, Status::Completed);
+    let last = recs.last().unwrap();
+    assert!(last.rbf_weight_norm.unwrap() > 0.0);
+    let tau = last.rbf_tau.as_ref().unwrap();
+    // The network's torque is zero on the joints without a network.
+    for (j, name) in names.iter().enumerate() {
+        if !joints.contains(&name.as_str()) {
+            assert_eq!(tau[j], 0.0, "{name}");
+        }
+    }
+    let cols = passim::table::dyn_columns(names, &sc.robot.parameter_names(), Some(last));
+    assert!(cols.contains(&"rbf_tau_arm_1_joint".to_string()) && cols.contains(&"rbf_weight_norm".to_string()));
+}
+
+#[test]
+fn a_urdf_network_on_an_unknown_joint_is_refused_by_name() {
+    let e = tiago(0.5, |t| t.replacen("\"arm_4_joint\"] }", "\"elbow_joint\"] }", 1))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("run[2].controller.network.joints") && e.contains("elbow_joint"), "{e}");
+    assert!(e.contains("arm_1_joint"), "{e}");
+}
