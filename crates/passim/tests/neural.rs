@@ -132,12 +132,27 @@ fn neural_controllers_run_on_the_general_loop_not_the_lanes() {
     }
 }
 
-/// `scenarios/tiago-neural.toml` with its horizon cut to `horizon` and `edit` applied to the
-/// text.
+/// `scenarios/tiago-neural.toml` with `edit` applied to its text and its horizon cut to
+/// `horizon`.
 fn tiago(horizon: f64, edit: impl Fn(String) -> String) -> Result<passim::UrdfScenario, passim::ScenarioError> {
-    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/tiago-neural.toml"));
-    let text = edit(std::fs::read_to_string(path).unwrap()).replace("horizon = 60.0", &format!("horizon = {horizon}"));
-    passim::UrdfScenario::from_toml(&text, "tiago-neural.toml", path.parent().unwrap())
+    let path = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/tiago-neural.toml"
+    ));
+    let mut t: toml::Table = edit(std::fs::read_to_string(path).unwrap()).parse().unwrap();
+    // The horizon cut short, with one window, the payload at its middle and no figures.
+    t["simulation"]["horizon"] = toml::Value::Float(horizon);
+    let window: toml::Table = format!("w = [{{ name = \"all\", start = 0.0, end = {horizon:?}, closed = true }}]")
+        .parse()
+        .unwrap();
+    t["metrics"]["windows"] = window["w"].clone();
+    t["payload"][0]["start"] = toml::Value::Float(0.5 * horizon);
+    t.remove("figure");
+    passim::UrdfScenario::from_toml(
+        &toml::to_string(&t).unwrap(),
+        "tiago-neural.toml",
+        path.parent().unwrap(),
+    )
 }
 
 #[test]
@@ -149,7 +164,9 @@ fn a_urdf_robot_takes_the_network_on_named_joints() {
     let joints: Vec<&str> = net.joints().iter().map(|&j| names[j].as_str()).collect();
     assert_eq!(joints, ["arm_1_joint", "arm_2_joint", "arm_3_joint", "arm_4_joint"]);
     let mut recs: Vec<passim::DynRecord> = Vec::new();
-    let outcome = sc.simulate(i, &mut |r: &passim::DynRecord| recs.push(r.clone())).unwrap();
+    let outcome = sc
+        .simulate(i, &mut |r: &passim::DynRecord| recs.push(r.clone()))
+        .unwrap();
     assert_eq!(outcome.status, Status::Completed);
     let last = recs.last().unwrap();
     assert!(last.rbf_weight_norm.unwrap() > 0.0);
@@ -169,6 +186,9 @@ fn a_urdf_network_on_an_unknown_joint_is_refused_by_name() {
     let e = tiago(0.5, |t| t.replacen("\"arm_4_joint\"] }", "\"elbow_joint\"] }", 1))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("run[2].controller.network.joints") && e.contains("elbow_joint"), "{e}");
+    assert!(
+        e.contains("run[2].controller.network.joints") && e.contains("elbow_joint"),
+        "{e}"
+    );
     assert!(e.contains("arm_1_joint"), "{e}");
 }
