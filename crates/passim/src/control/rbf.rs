@@ -477,6 +477,8 @@ impl RbfNetwork {
                             p
                         })
                         .collect();
+                    // Centre by centre, input by input (the order of the draws).
+                    #[allow(clippy::needless_range_loop)]
                     for j in 0..m {
                         for (a, b) in bounds.iter().enumerate() {
                             let u = (perms[a][j] as f64 + rng.next_f64()) / m as f64;
@@ -571,11 +573,8 @@ impl RbfNetwork {
             None => {}
             Some(NetworkRobust::Sigma { sigma }) => leak(*sigma, w_dot),
             Some(NetworkRobust::EMod { sigma }) => leak(*sigma * s_norm(), w_dot),
-            Some(NetworkRobust::DeadZone { width }) => {
-                if s_norm() <= *width {
-                    w_dot.fill(0.0);
-                }
-            }
+            Some(NetworkRobust::DeadZone { width }) if s_norm() <= *width => w_dot.fill(0.0),
+            Some(NetworkRobust::DeadZone { .. }) => {}
             Some(NetworkRobust::Projection { w_max }) => {
                 let n2 = norm_squared(w);
                 let outward: f64 = w.iter().zip(w_dot.iter()).map(|(a, b)| a * b).sum();
