@@ -414,6 +414,15 @@ impl RbfNetwork {
     /// reference has the ranges `ranges` (one per coordinate, [`reference_ranges`]).
     pub fn new(spec: &RbfSpec, names: &[String], ranges: &[ReferenceRange]) -> Self {
         let joints = spec.joint_indices(names);
+        // Each input once (validation refuses repeats; this keeps an unvalidated spec from
+        // overrunning the five inputs there are).
+        let mut inputs: Vec<RbfInput> = Vec::with_capacity(5);
+        for a in &spec.inputs {
+            if !inputs.contains(a) {
+                inputs.push(*a);
+            }
+        }
+        let spec = &RbfSpec { inputs, ..spec.clone() };
         let d = spec.inputs.len();
         let m = spec.n_centres();
         let mut centres = Vec::with_capacity(joints.len() * m * d);
