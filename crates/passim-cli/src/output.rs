@@ -7,7 +7,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use passim::{Scenario, Status};
+use passim::{Record, Scenario, Status};
 use serde_json::{json, Map, Value};
 
 use crate::study::RunResult;
@@ -145,6 +145,23 @@ pub fn status_text(status: &Status) -> String {
     }
 }
 
+/// A neural controller's `‖Ŵ‖_F` over `window` from its output records (`points`: each
+/// record's time and `‖Ŵ‖_F`, of any robot): the value at the last record in the window and
+/// the largest; `None` for other controllers, or when no record falls in the window.
+pub fn weight_norms(points: impl Iterator<Item = (f64, Option<f64>)>, window: &passim::Window) -> Option<(f64, f64)> {
+    let inside = |t: f64| t >= window.start && (t < window.end || (window.closed && t <= window.end));
+    let norms = points.filter(|(t, _)| inside(*t)).filter_map(|(_, w)| w);
+    norms.fold(None, |acc, w| match acc {
+        None => Some((w, w)),
+        Some((_, max)) => Some((w, if w > max { w } else { max })),
+    })
+}
+
+/// The time and `‖Ŵ‖_F` of each record of a paper-model run.
+pub fn paper_norms(records: &[Record]) -> impl Iterator<Item = (f64, Option<f64>)> + '_ {
+    records.iter().map(|r| (r.t, r.diagnostics.rbf_weight_norm))
+}
+
 /// The `summary.json` value.
 pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
     let coords = ["theta_r", "theta_l", "theta_1", "theta_2"];
@@ -160,10 +177,14 @@ pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
                     }
                     Value::Object(m)
                 };
-                windows.insert(
-                    w.window.clone(),
-                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered}),
-                );
+                let mut entry =
+                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered});
+                let spec = scenario.metrics.windows.iter().find(|s| s.name == w.window);
+                if let Some((end, max)) = spec.and_then(|s| weight_norms(paper_norms(&r.records), s)) {
+                    entry["rbf_weight_norm_end"] = finite_or_null(end);
+                    entry["rbf_weight_norm_max"] = finite_or_null(max);
+                }
+                windows.insert(w.window.clone(), entry);
             }
             let (status, t_div, reason) = match r.outcome.status {
                 Status::Completed => ("completed", Value::Null, Value::Null),

@@ -280,6 +280,8 @@ pub fn controller_rgb(controller: &str) -> [u8; 3] {
         "pbc" => [44, 160, 44],
         "apbc" => [255, 127, 14],
         "computed-torque" => [148, 103, 189],
+        "apbc-rbf" => [214, 39, 40],
+        "rbf" => [140, 86, 75],
         _ => [127, 127, 127],
     }
 }

@@ -8,6 +8,7 @@ pub(crate) mod general;
 pub(crate) mod inputs;
 pub mod integrate;
 pub(crate) mod lanes;
+pub(crate) mod on_general;
 pub(crate) mod reference;
 pub(crate) mod sensors;
 pub(crate) mod signal;

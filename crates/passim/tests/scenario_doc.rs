@@ -166,6 +166,18 @@ name = "apbc-projection"
 controller = { type = "apbc", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], robust = { kind = "projection", lower = [6.0, 6.0, 1.0, 0.6, 0.06, 0.06], upper = [24.0, 24.0, 4.0, 2.4, 0.24, 0.24] } }
 
 [[run]]
+name = "apbc-rbf"
+controller = { type = "apbc-rbf", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], adapt_parameters = true, adapt_disturbance = true, robust = { kind = "sigma", sigma = 0.05 }, network = { inputs = ["eta", "v", "vr", "e", "s"], placement = "latin-hypercube", centres = 3, samples = 20, seed = 3, width_factor = 1.5, margin = 0.2, min_span = 0.3, error_range = 0.05, gamma_w = 10.0, robust = { kind = "dead-zone", width = 0.01 }, joints = ["theta_1", "theta_2"] } }
+
+[[run]]
+name = "rbf"
+controller = { type = "rbf", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], network = { inputs = ["v"], placement = "grid", centres = 4, robust = { kind = "projection", w_max = 10.0 } } }
+
+[[run]]
+name = "rbf-emod"
+controller = { type = "rbf", gamma = [6.0, 6.0, 6.0, 6.0], kd1 = [20.0, 20.0, 20.0, 20.0], network = { inputs = ["v", "vr"], robust = { kind = "e-mod", sigma = 0.01 } } }
+
+[[run]]
 name = "ct"
 disturbance = true
 controller = { type = "computed-torque", kp = [100.0, 100.0, 100.0, 100.0], kd = [20.0, 20.0, 20.0, 20.0] }
@@ -190,6 +202,12 @@ kind = "torques"
 runs = ["apbc"]
 title = "torques"
 time = [0.0, 1.0]
+
+[[figure]]
+file = "rbf-weights.png"
+kind = "rbf-weights"
+runs = ["apbc-rbf", "rbf"]
+title = "weights"
 
 [[figure]]
 file = "path.png"
@@ -939,6 +957,14 @@ damping = 0.01
         run.as_table_mut().unwrap()["name"] = Value::String(format!("apbc-{}", runs.len()));
         runs.push(run);
     }
+    // The neural controllers (runs 12 and 13).
+    for run in [
+        r#"r = { name = "apbc-rbf", controller = { type = "apbc-rbf", gamma = 5.0, kd1 = 2.0, gamma_d = 1.0, adapt_bodies = ["arm_7_link"], gamma_alpha = 0.01, adapt_parameters = true, adapt_disturbance = true, robust = { kind = "sigma", sigma = 0.05 }, network = { inputs = ["v"], centres = 2, joints = ["arm_1_joint"] } } }"#,
+        r#"r = { name = "rbf", controller = { type = "rbf", gamma = 5.0, kd1 = 2.0, network = { inputs = ["v"], centres = 2, joints = ["arm_1_joint"] } } }"#,
+    ] {
+        let r: toml::Table = run.parse().unwrap();
+        runs.push(r["r"].clone());
+    }
     Value::Table(t)
 }
 
@@ -1004,6 +1030,16 @@ fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
             vec![k("run"), Seg::Index(11), k("controller"), k("robust")],
             "run[].controller.robust",
             None,
+        ),
+        (
+            vec![k("run"), Seg::Index(12), k("controller")],
+            "run[].controller",
+            Some("apbc-rbf"),
+        ),
+        (
+            vec![k("run"), Seg::Index(13), k("controller")],
+            "run[].controller",
+            Some("rbf"),
         ),
     ];
     let mut problems = Vec::new();

@@ -221,6 +221,9 @@ pub enum FigureKind {
     /// The Lyapunov function `V(t)` on a logarithmic scale (runs with `type = "pbc"` or
     /// `"apbc"` only).
     Lyapunov,
+    /// The network's weight norm `‖Ŵ‖_F(t)` on a logarithmic scale (runs with
+    /// `type = "apbc-rbf"` or `"rbf"` only).
+    RbfWeights,
 }
 
 impl FigureKind {
@@ -228,8 +231,9 @@ impl FigureKind {
     /// every type.
     pub fn controllers(self) -> Option<&'static [&'static str]> {
         match self {
-            Self::Alpha | Self::DisturbanceEstimate => Some(&["apbc"]),
+            Self::Alpha | Self::DisturbanceEstimate => Some(&["apbc", "apbc-rbf"]),
             Self::Lyapunov => Some(&["pbc", "apbc"]),
+            Self::RbfWeights => Some(&["apbc-rbf", "rbf"]),
             _ => None,
         }
     }
@@ -472,6 +476,7 @@ pub(crate) fn kind_name(kind: FigureKind) -> &'static str {
         FigureKind::Alpha => "alpha",
         FigureKind::DisturbanceEstimate => "disturbance-estimate",
         FigureKind::Lyapunov => "lyapunov",
+        FigureKind::RbfWeights => "rbf-weights",
     }
 }
 
@@ -1033,10 +1038,19 @@ impl Scenario {
         }
         // Robust adaptation and the realism sections.
         for (i, r) in self.runs.iter().enumerate() {
-            let AnyController::Apbc(c) = &r.controller else {
-                continue;
+            if let Some(net) = r.controller.network() {
+                let names: Vec<String> = crate::table::COORDINATES.map(String::from).to_vec();
+                if let Err(e) = net.validate(&names, sim.divergence_bound) {
+                    let (key, value, allowed) = e.parts();
+                    return Err(bad(&format!("run[{i}].controller.network.{key}"), value, &allowed));
+                }
+            }
+            let robust = match &r.controller {
+                AnyController::Apbc(c) => &c.robust,
+                AnyController::ApbcRbf(c) => &c.robust,
+                _ => continue,
             };
-            let Some(robust) = &c.robust else { continue };
+            let Some(robust) = robust else { continue };
             let alpha0 = self.model.params.alpha();
             let key = |k: &str| format!("run[{i}].controller.robust.{k}");
             match robust.validate(&alpha0.as_slice()[..n_alpha], sim.divergence_bound) {
@@ -1188,6 +1202,12 @@ impl Scenario {
             FigureKind::DisturbanceEstimate,
             "disturbance estimates τ̂_p against the disturbance τ_d",
             of(FigureKind::DisturbanceEstimate),
+        );
+        push(
+            "rbf-weights.png",
+            FigureKind::RbfWeights,
+            "network weights ‖Ŵ‖_F",
+            of(FigureKind::RbfWeights),
         );
         out
     }
