@@ -123,6 +123,9 @@ pub use sim::simulate::{
     State, Status, StepPoint, STATE_DIM,
 };
 pub use sim::stops::JointStops;
+pub use sim::task_reference::{
+    CircleReference, HarmonicReference, LineReference, TaskReference, TaskReferenceError, TaskSample, WaypointReference,
+};
 pub use study::drift::DriftObserver;
 pub use study::joint_limits::{JointLimitObserver, LimitKind, LimitViolation, LimitedQuantity};
 pub use study::limits_section::{LimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};

@@ -13,4 +13,5 @@ pub(crate) mod sensors;
 pub(crate) mod signal;
 pub(crate) mod simulate;
 pub(crate) mod stops;
+pub(crate) mod task_reference;
 pub(crate) mod time_inputs;
