@@ -5,3 +5,4 @@ pub(crate) mod controller;
 pub mod laws;
 pub(crate) mod robust;
 pub(crate) mod sampled;
+pub mod task;

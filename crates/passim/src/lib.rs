@@ -139,6 +139,8 @@ pub use study::settling::{Settling, SettlingObserver};
 pub use study::starter::{
     relative_path, starter_scenario, StarterError, StarterOptions, STARTER_OUTPUT_INTERVAL, STARTER_STEPS,
 };
+pub use study::task_scenario::{TaskSection, UrdfTaskPbc};
+pub use control::task::{TaskBuffers, TaskGains, TASK_DIFFERENCE_STEP};
 pub use study::stiffness::{closed_loop_modes, stiff_gain_warnings, StiffMode, HELD_REAL_STABILITY_BOUND};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};

@@ -12,6 +12,7 @@ pub(crate) mod starter;
 pub(crate) mod stiffness;
 pub(crate) mod sweep;
 pub(crate) mod sweep_run;
+pub(crate) mod task_scenario;
 pub mod table;
 pub(crate) mod urdf_realism;
 pub(crate) mod urdf_scenario;

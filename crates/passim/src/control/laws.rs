@@ -73,6 +73,9 @@ where
     pub alpha_hat: VectorP<M>,
     /// `τ̂_p` (copied from the controller state).
     pub tau_hat: VectorN<M>,
+    /// The task-space law's buffers ([`crate::control::task::task_pbc`]; `None` unless made
+    /// for it).
+    pub task: Option<Box<crate::control::task::TaskBuffers>>,
 }
 
 impl<M: RobotModel> LawBuffers<M>
@@ -98,6 +101,7 @@ where
             ys: OVector::zeros_generic(p, Const::<1>),
             alpha_hat: OVector::zeros_generic(p, Const::<1>),
             tau_hat: vn(),
+            task: None,
         }
     }
 }

@@ -61,6 +61,31 @@ where
     /// The pose at `q = [x, y, θ, …]` and reduced coordinates `η`, written into `pose`.
     fn set_pose(&self, q: &[f64], eta: &OVector<f64, Self::N>, pose: &mut Self::Pose);
 
+    /// The configuration `q = [x, y, θ, η…]` a pose holds, for task-space control; `None`
+    /// (the default) for a model whose pose does not hold the base's position.
+    fn pose_coordinates<'p>(&self, pose: &'p Self::Pose) -> Option<&'p [f64]> {
+        let _ = pose;
+        None
+    }
+    /// Buffers for [`Self::task_frame`]; `None` (the default) for a model without
+    /// task-space control.
+    fn task_frame_workspace(&self) -> Option<crate::FrameWorkspace> {
+        None
+    }
+    /// The kinematics of frame `name` at `q` (as [`Self::pose_coordinates`] gives it) and
+    /// rates `v` ([`crate::Frames::frame`]), for task-space control; `None` (the default)
+    /// for a model without it.
+    fn task_frame<'w>(
+        &self,
+        ws: &'w mut crate::FrameWorkspace,
+        q: &[f64],
+        v: &[f64],
+        name: &str,
+    ) -> Option<Result<&'w crate::FrameKinematics, ModelError>> {
+        let _ = (ws, q, v, name);
+        None
+    }
+
     /// `out = D a + F(q, v) w + N` (the model part of the PBC and computed-torque laws).
     #[allow(clippy::too_many_arguments)]
     fn inverse_dynamics(
@@ -330,6 +355,21 @@ impl RobotModel for UrdfRobot {
         for (k, e) in eta.iter().enumerate() {
             pose[3 + k] = *e;
         }
+    }
+    fn pose_coordinates<'p>(&self, pose: &'p DVector<f64>) -> Option<&'p [f64]> {
+        Some(pose.as_slice())
+    }
+    fn task_frame_workspace(&self) -> Option<crate::FrameWorkspace> {
+        Some(crate::Frames::frame_workspace(self))
+    }
+    fn task_frame<'w>(
+        &self,
+        ws: &'w mut crate::FrameWorkspace,
+        q: &[f64],
+        v: &[f64],
+        name: &str,
+    ) -> Option<Result<&'w crate::FrameKinematics, ModelError>> {
+        Some(crate::Frames::frame(self, ws, q, v, name))
     }
     fn inverse_dynamics(
         &self,

@@ -41,6 +41,9 @@ pub enum LoopError {
     /// between samples on the RK4 step grid only.
     #[error("a sample period (sampled-data control) needs RK4; the adaptive integrator (dopri5) runs continuous-time controllers only")]
     SampledDopri5,
+    /// A task-space controller whose frame the model cannot evaluate.
+    #[error("task-space control: {0}")]
+    Task(String),
 }
 
 pub(crate) fn length(what: &'static str, entries: usize, needed: usize) -> Result<(), LoopError> {
@@ -97,6 +100,17 @@ pub enum DynController {
         /// Derivative gains.
         kd: Vec<f64>,
     },
+    /// Task-space Slotine–Li PBC of a frame's position with the nominal model
+    /// ([`crate::control::task::task_pbc`]); the reference of the coordinates is the
+    /// null-space (secondary) reference.
+    TaskPbc {
+        /// The frame, its reference and the task gains.
+        task: crate::control::task::TaskGains,
+        /// The null-space `γ` of `v_0 = v_d − γ (η − η_d)`.
+        gamma: Vec<f64>,
+        /// Damping `kd1`.
+        kd1: Vec<f64>,
+    },
 }
 
 impl DynController {
@@ -139,6 +153,7 @@ impl DynController {
             Self::Pbc { .. } => "pbc",
             Self::Apbc { .. } => "apbc",
             Self::ComputedTorque { .. } => "computed-torque",
+            Self::TaskPbc { .. } => "task-pbc",
         }
     }
 
@@ -147,7 +162,7 @@ impl DynController {
         match self {
             Self::Pid { .. } => n,
             Self::Apbc { .. } => p + n,
-            Self::Pbc { .. } | Self::ComputedTorque { .. } => 0,
+            Self::Pbc { .. } | Self::ComputedTorque { .. } | Self::TaskPbc { .. } => 0,
         }
     }
 
@@ -181,6 +196,10 @@ impl DynController {
             Self::ComputedTorque { kp, kd } => {
                 length("kp", kp.len(), n)?;
                 length("kd", kd.len(), n)
+            }
+            Self::TaskPbc { gamma, kd1, .. } => {
+                length("gamma", gamma.len(), n)?;
+                length("kd1", kd1.len(), n)
             }
         }
     }
@@ -251,6 +270,13 @@ impl DynController {
                 }
             }
             Self::ComputedTorque { kp, kd } => laws::computed_torque(model, kp, kd, nominal, u, b, tau),
+            Self::TaskPbc { task, gamma, kd1 } => {
+                // Checked before the run (`DynSimulation::check`); a failure here leaves a
+                // non-finite torque, which the loop reports.
+                if crate::control::task::task_pbc(model, task, gamma, kd1, nominal, u, b, tau).is_err() {
+                    tau.fill(f64::NAN);
+                }
+            }
         }
     }
 
@@ -465,6 +491,9 @@ pub struct DynRecord {
     pub lyapunov: Option<f64>,
     /// `∫₀ᵗ ‖τ‖² dt`.
     pub effort: f64,
+    /// The task-space controller's frame: its position and its reference
+    /// `[x, y, z, x_d, y_d, z_d]` (m, world; `None` for the other controllers).
+    pub task: Option<[f64; 6]>,
 }
 
 impl DynRecord {
@@ -487,6 +516,7 @@ impl DynRecord {
             tau_hat: adaptive.then(|| z(n)),
             lyapunov: c.has_sliding().then_some(0.0),
             effort: 0.0,
+            task: matches!(c, DynController::TaskPbc { .. }).then_some([0.0; 6]),
         }
     }
 
@@ -567,6 +597,8 @@ where
     a_d: VectorN<M>,
     dist: VectorN<M>,
     alpha: VectorP<M>,
+    /// The time of the sample (s).
+    time: f64,
 }
 
 /// Every buffer of one run, made once.
@@ -674,6 +706,16 @@ where
         if matches!(self.settings.method, Method::Dopri5(_)) && self.settings.sample_period.is_some() {
             return Err(LoopError::SampledDopri5);
         }
+        if let DynController::TaskPbc { task, .. } = self.controller {
+            let robot = &self.plant.robot;
+            let mut ws = robot.task_frame_workspace().ok_or_else(|| LoopError::Task(crate::ModelError::NoFrames.to_string()))?;
+            let q = vec![0.0; n + 3];
+            match robot.task_frame(&mut ws, &q, &q[3..], &task.frame) {
+                Some(Ok(_)) => {}
+                Some(Err(e)) => return Err(LoopError::Task(e.to_string())),
+                None => return Err(LoopError::Task(crate::ModelError::NoFrames.to_string())),
+            }
+        }
         Ok(())
     }
 
@@ -684,7 +726,13 @@ where
         Work {
             pose: robot.empty_pose(),
             plant: robot.workspace(),
-            law: LawBuffers::new(robot),
+            law: {
+                let mut law = LawBuffers::new(robot);
+                if let DynController::TaskPbc { .. } = self.controller {
+                    law.task = crate::control::task::TaskBuffers::new(robot).map(Box::new);
+                }
+                law
+            },
             eta: vn(),
             v: vn(),
             tau: vn(),
@@ -697,6 +745,7 @@ where
                 a_d: vn(),
                 dist: vn(),
                 alpha: OVector::zeros_generic(pd, Const::<1>),
+                time: 0.0,
             },
             z_dot: vec![0.0; self.nz()],
             held_tau: vn(),
@@ -725,6 +774,7 @@ where
 
     /// The time-dependent inputs at `t` into `s`.
     fn inputs(&self, t: f64, wheel_rates: [f64; 2], s: &mut Sample<M>) {
+        s.time = t;
         self.reference.sample_into(
             t,
             wheel_rates,
@@ -775,6 +825,9 @@ where
     fn control(&self, x: &[f64], w: &mut Work<M>) {
         let ctrl = 3 + 2 * self.n();
         let s = &w.sample;
+        if let Some(tb) = w.law.task.as_deref_mut() {
+            tb.time = s.time;
+        }
         let u = Tracking {
             pose: &w.pose,
             eta: &w.eta,
@@ -952,6 +1005,10 @@ where
         }
         r.lyapunov = lyapunov;
         r.effort = x[2 + 2 * n];
+        if let (Some(rt), Some(tb)) = (r.task.as_mut(), w.law.task.as_deref()) {
+            let (p, d) = (tb.position, tb.reference.position);
+            *rt = [p[0], p[1], p[2], d[0], d[1], d[2]];
+        }
     }
 
     /// The tracking error at the state `x` and the reference in `w.sample` into `w.error`.

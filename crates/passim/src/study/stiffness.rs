@@ -112,6 +112,11 @@ pub fn closed_loop_modes(controller: &DynController, d: &DMatrix<f64>) -> Vec<St
             diagonal("kd", kd, false);
             diagonal("kp", kp, true);
         }
+        // The damping `kd1 s` acts as with PBC; the task gain's mode depends on `J`.
+        DynController::TaskPbc { kd1, gamma, .. } => {
+            generalised("kd1", kd1, false);
+            diagonal("gamma", gamma, false);
+        }
     }
     out.extend(plain);
     out

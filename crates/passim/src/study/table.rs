@@ -123,7 +123,19 @@ pub fn dyn_columns(coordinates: &[String], parameters: &[String], first: Option<
         h.push("lyapunov".into());
     }
     h.push("effort".into());
+    if first.is_some_and(|r| r.task.is_some()) {
+        h.extend(TASK_COLUMNS.map(String::from));
+    }
     h
+}
+
+/// The task-space columns of a run with a task-space controller, after `effort`: the
+/// frame's position, its reference (m, world) and the distance between them.
+pub const TASK_COLUMNS: [&str; 7] = ["task_x", "task_y", "task_z", "task_x_d", "task_y_d", "task_z_d", "task_error"];
+
+/// The distance `‖p − p_d‖` (m) of a task record `[x, y, z, x_d, y_d, z_d]`.
+pub fn task_error(task: &[f64; 6]) -> f64 {
+    ((task[0] - task[3]).powi(2) + (task[1] - task[4]).powi(2) + (task[2] - task[5]).powi(2)).sqrt()
 }
 
 /// Sends the values of `r`, in the order of [`dyn_columns`], to `field`; stops at the
@@ -155,7 +167,14 @@ pub fn dyn_try_values<E>(r: &crate::DynRecord, mut field: impl FnMut(f64) -> Res
     if let Some(l) = r.lyapunov {
         field(l)?;
     }
-    field(r.effort)
+    field(r.effort)?;
+    if let Some(task) = &r.task {
+        for v in task {
+            field(*v)?;
+        }
+        field(task_error(task))?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -318,6 +318,8 @@ pub enum UrdfControllerSpec {
     Apbc(UrdfApbc),
     /// `type = "computed-torque"`.
     ComputedTorque(UrdfComputedTorque),
+    /// `type = "task-pbc"` (with `[task]`).
+    TaskPbc(crate::study::task_scenario::UrdfTaskPbc),
 }
 
 /// `[[run]]` of a URDF scenario.
@@ -428,6 +430,9 @@ pub struct UrdfScenarioFile {
     /// Figures (TOML `[[figure]]`); none: the default figures.
     #[serde(default, rename = "figure", skip_serializing_if = "Vec::is_empty")]
     pub figures: Vec<FigureSpec>,
+    /// `[task]`: the frame of the task-space controllers and its reference.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<crate::study::task_scenario::TaskSection>,
     /// What the report compares.
     #[serde(default)]
     pub report: Option<UrdfReportSection>,
@@ -742,6 +747,9 @@ impl UrdfScenario {
         if file.runs.is_empty() {
             return Err(bad("run", "none".into(), "at least one [[run]]"));
         }
+        if let Some(task) = &file.task {
+            task.validate(&robot, source)?;
+        }
         let mut controllers = Vec::new();
         for (r, run) in file.runs.iter().enumerate() {
             if file.runs[..r].iter().any(|o| o.name == run.name) {
@@ -758,7 +766,7 @@ impl UrdfScenario {
                     "a non-empty name of letters, digits, '-', '_' and '.' (it names output files)",
                 ));
             }
-            let c = resolve_controller(&run.controller, &robot, &names, &bodies, source, r)?;
+            let c = resolve_controller(&run.controller, &robot, &names, &bodies, source, r, file.task.as_ref())?;
             let c = with_robust(c, &run.controller, &robot, sim.divergence_bound, source, r)?;
             controllers.push(c);
         }
@@ -963,6 +971,7 @@ impl UrdfControllerSpec {
             Self::Pbc(_) => "pbc",
             Self::Apbc(_) => "apbc",
             Self::ComputedTorque(_) => "computed-torque",
+            Self::TaskPbc(_) => "task-pbc",
         }
     }
 }
@@ -975,6 +984,7 @@ fn resolve_controller(
     bodies: &[String],
     source: &str,
     r: usize,
+    task: Option<&crate::study::task_scenario::TaskSection>,
 ) -> Result<DynController, ScenarioError> {
     let key = |k: &str| format!("run[{r}].controller.{k}");
     let gains = |p: &PerName, k: &str, strict: bool| -> Result<Vec<f64>, ScenarioError> {
@@ -996,6 +1006,10 @@ fn resolve_controller(
             kp: gains(&c.kp, "kp", true)?,
             kd: gains(&c.kd, "kd", true)?,
         },
+        UrdfControllerSpec::TaskPbc(c) => {
+            let (gamma, kd1) = (gains(&c.gamma, "gamma", true)?, gains(&c.kd1, "kd1", true)?);
+            crate::study::task_scenario::resolve(c, task, gamma, kd1, source, r)?
+        }
         UrdfControllerSpec::Apbc(c) => {
             let param_names: Vec<String> = BODY_PARAM_NAMES.iter().map(|s| s.to_string()).collect();
             let per_param = c.gamma_alpha.resolve(&param_names, source, &key("gamma_alpha"), None)?;
