@@ -168,6 +168,22 @@ pub fn peak_torques(run: &UrdfRunResult, n: usize) -> Vec<f64> {
     peak
 }
 
+/// The RMS and the largest task-space position error `‖p − p_d‖` (m) over the output
+/// records of window `name` (a run with a task-space controller; `None` otherwise, NaN for
+/// a window without records).
+pub fn task_window(sc: &UrdfScenario, r: &UrdfRunResult, name: &str) -> Option<(f64, f64)> {
+    let w = sc.file.metrics.windows.iter().find(|w| w.name == name)?;
+    r.records.first()?.task?;
+    let (mut sum, mut max, mut k) = (0.0f64, f64::NAN, 0usize);
+    for rec in r.records.iter().filter(|x| w.contains(x.t)) {
+        let e = rec.task.map_or(f64::NAN, |t| passim::table::task_error(&t));
+        sum += e * e;
+        max = if k == 0 { e } else { max.max(e) };
+        k += 1;
+    }
+    Some((if k == 0 { f64::NAN } else { (sum / k as f64).sqrt() }, max))
+}
+
 /// The `summary.json` value.
 pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
     let names = sc.robot.coordinates();
@@ -183,10 +199,12 @@ pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
         .map(|r| {
             let mut windows = Map::new();
             for w in &r.windows {
-                windows.insert(
-                    w.window.clone(),
-                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered}),
-                );
+                let mut entry =
+                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered});
+                if let Some((rms, max)) = task_window(sc, r, &w.window) {
+                    entry["task"] = json!({"rms_position": finite_or_null(rms), "max_position": finite_or_null(max)});
+                }
+                windows.insert(w.window.clone(), entry);
             }
             let (status, t_div, reason) = match r.outcome.status {
                 Status::Completed => ("completed", Value::Null, Value::Null),
@@ -481,6 +499,37 @@ fn realism_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResult]) {
     }
 }
 
+/// The task-space table of `report.md`: the RMS and largest position error of the frame
+/// per window, for the runs with a task-space controller (nothing without one).
+fn task_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResult], wnames: &[&str]) {
+    let task_runs: Vec<&UrdfRunResult> = runs
+        .iter()
+        .filter(|r| task_window(sc, r, wnames[0]).is_some())
+        .collect();
+    let Some(task) = &sc.file.task else { return };
+    if task_runs.is_empty() {
+        return;
+    }
+    let _ = writeln!(s, "\n## Task space: `{}`\n", task.frame);
+    let _ = writeln!(
+        s,
+        "Position error ‖p − p_d‖ (m) over the output records of each window.\n"
+    );
+    let _ = write!(s, "| run |");
+    for w in wnames {
+        let _ = write!(s, " RMS [{w}] | max [{w}] |");
+    }
+    let _ = writeln!(s, "\n|---|{}", "---:|---:|".repeat(wnames.len()));
+    for r in task_runs {
+        let _ = write!(s, "| {} |", r.name);
+        for w in wnames {
+            let (rms, max) = task_window(sc, r, w).unwrap_or((f64::NAN, f64::NAN));
+            let _ = write!(s, " {} | {} |", e3(rms), e3(max));
+        }
+        let _ = writeln!(s);
+    }
+}
+
 /// The `report.md` text.
 pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[String]) -> String {
     let names = sc.robot.coordinates();
@@ -534,6 +583,7 @@ pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[Str
         }
         let _ = writeln!(s, " {} |", e3(r.effort));
     }
+    task_markdown(&mut s, sc, runs, &wnames);
     if let Some(rep) = &sc.file.report {
         let _ = writeln!(s, "\n## Does adaptation keep the error small after the payload?\n");
         let find = |n: &str| runs.iter().find(|r| r.name == n);

@@ -95,6 +95,7 @@ pub use control::controller::{
     Pid, MAX_CONTROLLER_STATES,
 };
 pub use control::robust::{Robust, RobustError};
+pub use control::task::{TaskBuffers, TaskGains, TASK_DIFFERENCE_STEP};
 pub use model::dynamics::{RobotModel, UrdfModelWorkspace};
 pub use model::error::ModelError;
 pub use model::frames::{FrameKinematics, FrameWorkspace, Frames, CLOSED_FORM_FRAMES};
@@ -139,11 +140,10 @@ pub use study::settling::{Settling, SettlingObserver};
 pub use study::starter::{
     relative_path, starter_scenario, StarterError, StarterOptions, STARTER_OUTPUT_INTERVAL, STARTER_STEPS,
 };
-pub use study::task_scenario::{TaskSection, UrdfTaskPbc};
-pub use control::task::{TaskBuffers, TaskGains, TASK_DIFFERENCE_STEP};
 pub use study::stiffness::{closed_loop_modes, stiff_gain_warnings, StiffMode, HELD_REAL_STABILITY_BOUND};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};
+pub use study::task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc};
 pub use study::urdf_realism::{
     stiff_friction, UrdfActuatorSection, UrdfEntry, UrdfFrictionSection, UrdfRobust, UrdfSensorSection, UrdfValues,
     RK4_REAL_STABILITY_BOUND,

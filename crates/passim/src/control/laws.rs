@@ -201,8 +201,29 @@ pub fn apbc<M: RobotModel>(
     DefaultAllocator:
         Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
 {
-    let (n, p) = (b.e.len(), b.ys.len());
     sliding(gamma, u, b);
+    apbc_terms(model, kd1, adapt, u, z, z_dot, b, tau);
+}
+
+/// The adaptive law of [`apbc`] for the sliding quantities `v_r`, `v̇_r` and `s` already in
+/// `b` (from [`sliding`], or from the task-space reference of
+/// [`crate::control::task::task_apbc`]).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn apbc_terms<M: RobotModel>(
+    model: &M,
+    kd1: &[f64],
+    adapt: &Adaptation<'_>,
+    u: &Tracking<'_, M>,
+    z: &[f64],
+    z_dot: &mut [f64],
+    b: &mut LawBuffers<M>,
+    tau: &mut VectorN<M>,
+) where
+    DefaultAllocator:
+        Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+{
+    let (n, p) = (b.e.len(), b.ys.len());
     b.alpha_hat.copy_from_slice(&z[..p]);
     b.tau_hat.copy_from_slice(&z[p..p + n]);
     // τ = Y α̂ − K_d s − τ̂_p and Yᵀ s, by the model's own means (the closed forms form Y; a

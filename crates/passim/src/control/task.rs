@@ -135,24 +135,20 @@ where
     Ok((f.position, d))
 }
 
-/// Task-space Slotine–Li PBC (module documentation, `docs/model.md` §12):
-/// `τ = D̂ v̇_r + F̂ v_r + N̂ − kd1 s` with the task-space `v_r`; `gamma` is the null-space
-/// gain of `v_0 = v_d − γ (η − η_d)`. Leaves `e = η − η_d`, `v_r`, `v̇_r` and `s` in `b`
-/// and the frame's position and reference in `b.task`.
+/// The task-space sliding quantities (module documentation): `e = η − η_d`, `ė`, the
+/// task-space `v_r`, its derivative `v̇_r` and `s = v − v_r` into `b`, the frame's
+/// position and reference into `b.task`; `gamma` is the null-space gain of
+/// `v_0 = v_d − γ (η − η_d)`.
 ///
 /// # Errors
 /// [`ModelError::NoFrames`] for a model without frame kinematics (or without
 /// [`LawBuffers::task`]), [`ModelError::UnknownFrame`] for a frame it does not have.
-#[allow(clippy::too_many_arguments)]
-pub fn task_pbc<M: RobotModel>(
+pub fn task_sliding<M: RobotModel>(
     model: &M,
     task: &TaskGains,
     gamma: &[f64],
-    kd1: &[f64],
-    nominal: &VectorP<M>,
     u: &Tracking<'_, M>,
     b: &mut LawBuffers<M>,
-    tau: &mut VectorN<M>,
 ) -> Result<(), ModelError>
 where
     DefaultAllocator:
@@ -207,9 +203,61 @@ where
         b.vr_dot[i] = (tb.vr_plus[i] - tb.vr_minus[i]) / (2.0 * h);
         b.s[i] = u.v[i] - tb.vr[i];
     }
+    Ok(())
+}
+
+/// Task-space Slotine–Li PBC (module documentation, `docs/model.md` §12):
+/// `τ = D̂ v̇_r + F̂ v_r + N̂ − kd1 s` with the task-space `v_r` of [`task_sliding`].
+///
+/// # Errors
+/// As [`task_sliding`].
+#[allow(clippy::too_many_arguments)]
+pub fn task_pbc<M: RobotModel>(
+    model: &M,
+    task: &TaskGains,
+    gamma: &[f64],
+    kd1: &[f64],
+    nominal: &VectorP<M>,
+    u: &Tracking<'_, M>,
+    b: &mut LawBuffers<M>,
+    tau: &mut VectorN<M>,
+) -> Result<(), ModelError>
+where
+    DefaultAllocator:
+        Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+{
+    task_sliding(model, task, gamma, u, b)?;
     model.inverse_dynamics(&mut b.model, u.pose, nominal, u.v, &b.vr, &b.vr_dot, tau);
     for i in 0..tau.len() {
         tau[i] -= kd1[i] * b.s[i];
     }
+    Ok(())
+}
+
+/// Task-space adaptive PBC: the adaptive law of [`crate::laws::apbc`]
+/// (`τ = Y α̂ − kd1 s − τ̂_p`, `α̂̇ = −Γ_α Yᵀ s`, `τ̂̇_p = Γ_d s`) with the task-space `v_r`
+/// of [`task_sliding`].
+///
+/// # Errors
+/// As [`task_sliding`].
+#[allow(clippy::too_many_arguments)]
+pub fn task_apbc<M: RobotModel>(
+    model: &M,
+    task: &TaskGains,
+    gamma: &[f64],
+    kd1: &[f64],
+    adapt: &crate::laws::Adaptation<'_>,
+    u: &Tracking<'_, M>,
+    z: &[f64],
+    z_dot: &mut [f64],
+    b: &mut LawBuffers<M>,
+    tau: &mut VectorN<M>,
+) -> Result<(), ModelError>
+where
+    DefaultAllocator:
+        Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+{
+    task_sliding(model, task, gamma, u, b)?;
+    crate::laws::apbc_terms(model, kd1, adapt, u, z, z_dot, b, tau);
     Ok(())
 }

@@ -111,6 +111,24 @@ pub enum DynController {
         /// Damping `kd1`.
         kd1: Vec<f64>,
     },
+    /// Task-space adaptive PBC ([`crate::control::task::task_apbc`]); internal state
+    /// `[α̂, τ̂_p]` as [`Self::Apbc`].
+    TaskApbc {
+        /// The frame, its reference and the task gains.
+        task: crate::control::task::TaskGains,
+        /// The null-space `γ`.
+        gamma: Vec<f64>,
+        /// Damping `kd1`.
+        kd1: Vec<f64>,
+        /// `Γ_α`, one per parameter (zero: that parameter is not adapted).
+        gamma_alpha: Vec<f64>,
+        /// `Γ_d`, one per coordinate.
+        gamma_d: Vec<f64>,
+        /// Adapt `α̂`.
+        adapt_parameters: bool,
+        /// Adapt `τ̂_p`.
+        adapt_disturbance: bool,
+    },
 }
 
 impl DynController {
@@ -154,6 +172,7 @@ impl DynController {
             Self::Apbc { .. } => "apbc",
             Self::ComputedTorque { .. } => "computed-torque",
             Self::TaskPbc { .. } => "task-pbc",
+            Self::TaskApbc { .. } => "task-apbc",
         }
     }
 
@@ -161,7 +180,7 @@ impl DynController {
     pub fn n_states(&self, n: usize, p: usize) -> usize {
         match self {
             Self::Pid { .. } => n,
-            Self::Apbc { .. } => p + n,
+            Self::Apbc { .. } | Self::TaskApbc { .. } => p + n,
             Self::Pbc { .. } | Self::ComputedTorque { .. } | Self::TaskPbc { .. } => 0,
         }
     }
@@ -201,6 +220,18 @@ impl DynController {
                 length("gamma", gamma.len(), n)?;
                 length("kd1", kd1.len(), n)
             }
+            Self::TaskApbc {
+                gamma,
+                kd1,
+                gamma_alpha,
+                gamma_d,
+                ..
+            } => {
+                length("gamma", gamma.len(), n)?;
+                length("kd1", kd1.len(), n)?;
+                length("gamma_alpha", gamma_alpha.len(), p)?;
+                length("gamma_d", gamma_d.len(), n)
+            }
         }
     }
 
@@ -211,7 +242,7 @@ impl DynController {
 
     pub(crate) fn initial_state(&self, nominal: &[f64], z: &mut [f64]) {
         z.fill(0.0);
-        if let Self::Apbc { .. } = self {
+        if let Self::Apbc { .. } | Self::TaskApbc { .. } = self {
             z[..nominal.len()].copy_from_slice(nominal);
         }
     }
@@ -228,6 +259,13 @@ impl DynController {
     fn adaptation(&self) -> Option<Adaptation<'_>> {
         match self {
             Self::Apbc {
+                gamma_alpha,
+                gamma_d,
+                adapt_parameters,
+                adapt_disturbance,
+                ..
+            }
+            | Self::TaskApbc {
                 gamma_alpha,
                 gamma_d,
                 adapt_parameters,
@@ -274,6 +312,12 @@ impl DynController {
                 // Checked before the run (`DynSimulation::check`); a failure here leaves a
                 // non-finite torque, which the loop reports.
                 if crate::control::task::task_pbc(model, task, gamma, kd1, nominal, u, b, tau).is_err() {
+                    tau.fill(f64::NAN);
+                }
+            }
+            Self::TaskApbc { task, gamma, kd1, .. } => {
+                let adapt = self.adaptation().expect("task-apbc adapts");
+                if crate::control::task::task_apbc(model, task, gamma, kd1, &adapt, u, z, z_dot, b, tau).is_err() {
                     tau.fill(f64::NAN);
                 }
             }
@@ -499,7 +543,7 @@ pub struct DynRecord {
 impl DynRecord {
     fn new(n: usize, p: usize, c: &DynController, limited: bool) -> Self {
         let z = |k| DVector::zeros(k);
-        let adaptive = matches!(c, DynController::Apbc { .. });
+        let adaptive = matches!(c, DynController::Apbc { .. } | DynController::TaskApbc { .. });
         Self {
             t: 0.0,
             q: z(n + 3),
@@ -516,7 +560,7 @@ impl DynRecord {
             tau_hat: adaptive.then(|| z(n)),
             lyapunov: c.has_sliding().then_some(0.0),
             effort: 0.0,
-            task: matches!(c, DynController::TaskPbc { .. }).then_some([0.0; 6]),
+            task: matches!(c, DynController::TaskPbc { .. } | DynController::TaskApbc { .. }).then_some([0.0; 6]),
         }
     }
 
@@ -706,9 +750,11 @@ where
         if matches!(self.settings.method, Method::Dopri5(_)) && self.settings.sample_period.is_some() {
             return Err(LoopError::SampledDopri5);
         }
-        if let DynController::TaskPbc { task, .. } = self.controller {
+        if let DynController::TaskPbc { task, .. } | DynController::TaskApbc { task, .. } = self.controller {
             let robot = &self.plant.robot;
-            let mut ws = robot.task_frame_workspace().ok_or_else(|| LoopError::Task(crate::ModelError::NoFrames.to_string()))?;
+            let mut ws = robot
+                .task_frame_workspace()
+                .ok_or_else(|| LoopError::Task(crate::ModelError::NoFrames.to_string()))?;
             let q = vec![0.0; n + 3];
             match robot.task_frame(&mut ws, &q, &q[3..], &task.frame) {
                 Some(Ok(_)) => {}
@@ -728,7 +774,7 @@ where
             plant: robot.workspace(),
             law: {
                 let mut law = LawBuffers::new(robot);
-                if let DynController::TaskPbc { .. } = self.controller {
+                if let DynController::TaskPbc { .. } | DynController::TaskApbc { .. } = self.controller {
                     law.task = crate::control::task::TaskBuffers::new(robot).map(Box::new);
                 }
                 law

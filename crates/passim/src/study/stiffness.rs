@@ -117,6 +117,19 @@ pub fn closed_loop_modes(controller: &DynController, d: &DMatrix<f64>) -> Vec<St
             generalised("kd1", kd1, false);
             diagonal("gamma", gamma, false);
         }
+        DynController::TaskApbc {
+            kd1,
+            gamma,
+            gamma_d,
+            adapt_disturbance,
+            ..
+        } => {
+            generalised("kd1", kd1, false);
+            if *adapt_disturbance {
+                generalised("gamma_d", gamma_d, true);
+            }
+            diagonal("gamma", gamma, false);
+        }
     }
     out.extend(plain);
     out

@@ -131,7 +131,15 @@ pub fn dyn_columns(coordinates: &[String], parameters: &[String], first: Option<
 
 /// The task-space columns of a run with a task-space controller, after `effort`: the
 /// frame's position, its reference (m, world) and the distance between them.
-pub const TASK_COLUMNS: [&str; 7] = ["task_x", "task_y", "task_z", "task_x_d", "task_y_d", "task_z_d", "task_error"];
+pub const TASK_COLUMNS: [&str; 7] = [
+    "task_x",
+    "task_y",
+    "task_z",
+    "task_x_d",
+    "task_y_d",
+    "task_z_d",
+    "task_error",
+];
 
 /// The distance `‖p − p_d‖` (m) of a task record `[x, y, z, x_d, y_d, z_d]`.
 pub fn task_error(task: &[f64; 6]) -> f64 {

@@ -129,3 +129,94 @@ pub(crate) fn resolve(
         kd1,
     })
 }
+
+/// `controller = { type = "task-apbc", … }`: task-space adaptive PBC of `[task]`'s frame,
+/// with the adaptive law of `type = "apbc"` (its keys) and the task gains of `task-pbc`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfTaskApbc {
+    /// `Λ` (1/s) of `ẋ_r = ẋ_d − Λ e_x`.
+    pub lambda: f64,
+    /// The damping `λ` (m) of the damped least-squares inverse.
+    pub damping: f64,
+    /// The null-space `γ` by joint.
+    pub gamma: PerName,
+    /// `kd1` by joint.
+    pub kd1: PerName,
+    /// `Γ_α` for each adapted body's 10 parameters (as `apbc`).
+    pub gamma_alpha: PerName,
+    /// The bodies whose parameters adapt; default: every body.
+    #[serde(default)]
+    pub adapt_bodies: Option<Vec<String>>,
+    /// `Γ_d` by joint.
+    pub gamma_d: PerName,
+    /// Adapt `α̂`.
+    #[serde(default = "yes")]
+    pub adapt_parameters: bool,
+    /// Adapt `τ̂_p`.
+    #[serde(default = "yes")]
+    pub adapt_disturbance: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl UrdfTaskApbc {
+    /// The joint-space `apbc` controller with the same keys (without a robust modification).
+    pub(crate) fn as_apbc(&self) -> crate::UrdfApbc {
+        crate::UrdfApbc {
+            gamma: self.gamma.clone(),
+            kd1: self.kd1.clone(),
+            gamma_alpha: self.gamma_alpha.clone(),
+            adapt_bodies: self.adapt_bodies.clone(),
+            gamma_d: self.gamma_d.clone(),
+            adapt_parameters: self.adapt_parameters,
+            adapt_disturbance: self.adapt_disturbance,
+            robust: None,
+        }
+    }
+
+    /// Run `r`'s `task-apbc` controller from its resolved `apbc` counterpart `apbc` and the
+    /// scenario's `[task]`.
+    ///
+    /// # Errors
+    /// [`ScenarioError::Invalid`] for a missing `[task]` or bad numbers.
+    pub(crate) fn resolve(
+        &self,
+        apbc: DynController,
+        task: Option<&TaskSection>,
+        source: &str,
+        r: usize,
+    ) -> Result<DynController, ScenarioError> {
+        let spec = UrdfTaskPbc {
+            lambda: self.lambda,
+            damping: self.damping,
+            ..UrdfTaskPbc::default()
+        };
+        let DynController::Apbc {
+            gamma,
+            kd1,
+            gamma_alpha,
+            gamma_d,
+            adapt_parameters,
+            adapt_disturbance,
+            ..
+        } = apbc
+        else {
+            return Ok(apbc);
+        };
+        let DynController::TaskPbc { task, gamma, kd1 } = resolve(&spec, task, gamma, kd1, source, r)? else {
+            unreachable!("resolve makes a task-pbc controller")
+        };
+        Ok(DynController::TaskApbc {
+            task,
+            gamma,
+            kd1,
+            gamma_alpha,
+            gamma_d,
+            adapt_parameters,
+            adapt_disturbance,
+        })
+    }
+}

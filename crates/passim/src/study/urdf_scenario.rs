@@ -320,6 +320,8 @@ pub enum UrdfControllerSpec {
     ComputedTorque(UrdfComputedTorque),
     /// `type = "task-pbc"` (with `[task]`).
     TaskPbc(crate::study::task_scenario::UrdfTaskPbc),
+    /// `type = "task-apbc"` (with `[task]`).
+    TaskApbc(crate::study::task_scenario::UrdfTaskApbc),
 }
 
 /// `[[run]]` of a URDF scenario.
@@ -972,6 +974,7 @@ impl UrdfControllerSpec {
             Self::Apbc(_) => "apbc",
             Self::ComputedTorque(_) => "computed-torque",
             Self::TaskPbc(_) => "task-pbc",
+            Self::TaskApbc(_) => "task-apbc",
         }
     }
 }
@@ -1009,6 +1012,11 @@ fn resolve_controller(
         UrdfControllerSpec::TaskPbc(c) => {
             let (gamma, kd1) = (gains(&c.gamma, "gamma", true)?, gains(&c.kd1, "kd1", true)?);
             crate::study::task_scenario::resolve(c, task, gamma, kd1, source, r)?
+        }
+        UrdfControllerSpec::TaskApbc(c) => {
+            let apbc = UrdfControllerSpec::Apbc(c.as_apbc());
+            let apbc = resolve_controller(&apbc, robot, names, bodies, source, r, None)?;
+            c.resolve(apbc, task, source, r)?
         }
         UrdfControllerSpec::Apbc(c) => {
             let param_names: Vec<String> = BODY_PARAM_NAMES.iter().map(|s| s.to_string()).collect();
