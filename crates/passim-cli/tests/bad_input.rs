@@ -886,3 +886,68 @@ fn every_bad_urdf_is_refused_by_dynamics_run_and_check() {
         }
     }
 }
+
+/// `scenarios/tiago-reach.toml` with one defect of its task-space parts: each gets one
+/// `error:` line naming the key, exit code 2.
+#[test]
+fn bad_task_space_scenarios_are_refused() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let reach = fs::read_to_string(root.join("scenarios/tiago-reach.toml")).unwrap();
+    let urdf = root.join("robots/tiago/tiago.urdf");
+    let reach = reach.replace(
+        "urdf = \"../robots/tiago/tiago.urdf\"",
+        &format!("urdf = {:?}", urdf.to_str().unwrap()),
+    );
+    let without_task = {
+        let start = reach.find("[task]").unwrap();
+        let end = reach.find("# The payload").unwrap();
+        format!("{}{}", &reach[..start], &reach[end..])
+    };
+    let cases: Vec<(&str, String, &[&str])> = vec![
+        (
+            "frame-unknown",
+            reach.replace("frame = \"arm_tool_link\"", "frame = \"gripper_tip\""),
+            &["`task.frame`", "gripper_tip", "unknown frame", "base_footprint"],
+        ),
+        (
+            "damping-zero",
+            reach.replacen("damping = 0.001", "damping = 0.0", 1),
+            &["`run[0].controller.damping` = 0", "a finite number > 0"],
+        ),
+        (
+            "lambda-negative",
+            reach.replacen("lambda = 5.0", "lambda = -1.0", 1),
+            &["`run[0].controller.lambda` = -1", "a finite number > 0"],
+        ),
+        (
+            "kd1-zero",
+            reach.replacen("arm_7_joint = 0.0016 } }", "arm_7_joint = 0.0 } }", 1),
+            &["`run[0].controller.kd1.arm_7_joint` = 0", "a finite number > 0"],
+        ),
+        (
+            "radius-zero",
+            reach.replace("radius = 0.15", "radius = 0.0"),
+            &["`task.reference`", "`radius` = 0", "positive"],
+        ),
+        (
+            "normal-zero",
+            reach.replace("normal = [0.0, 1.0, 0.0]", "normal = [0.0, 0.0, 0.0]"),
+            &["`task.reference`", "`normal`", "nonzero"],
+        ),
+        (
+            "reference-unknown-type",
+            reach.replace("type = \"circle\"", "type = \"spiral\""),
+            &["spiral", "circle"],
+        ),
+        ("task-missing", without_task, &["`task`", "missing", "task-pbc"]),
+    ];
+    let tmp = TempDir::new("bad-input", "task-space");
+    for (name, text, expected) in cases {
+        let scenario = tmp.path().join(format!("{name}.toml"));
+        fs::write(&scenario, text).unwrap();
+        let out_dir = tmp.path().join(name);
+        let out = passim(&["run", scenario.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        assert_usage_error(name, &out, expected);
+        assert!(!out_dir.exists(), "{name}: output directory created");
+    }
+}
