@@ -17,6 +17,9 @@
 //! no term of `d(J⁺_λ)/dt` is dropped). Then `τ = D v̇_r + F v_r + N − kd1 s`,
 //! `s = v − v_r`, with the nominal model.
 
+// The loops index several vectors and gains in step, coordinate by coordinate.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::allocator::Allocator;
 use nalgebra::{DVector, DefaultAllocator, Dim, Matrix3};
 

@@ -8,7 +8,7 @@ use crate::study::urdf_scenario::PerName;
 use crate::{DynController, Frames, ScenarioError, TaskReference, UrdfRobot};
 
 /// `[task]`: which frame follows which reference.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TaskSection {
     /// The frame: a link of the URDF.
@@ -16,15 +16,6 @@ pub struct TaskSection {
     /// Its reference position in the world (`type = "circle"`, `"line"`, `"waypoints"` or
     /// `"harmonics"`).
     pub reference: TaskReference,
-}
-
-impl Default for TaskSection {
-    fn default() -> Self {
-        Self {
-            frame: String::new(),
-            reference: TaskReference::default(),
-        }
-    }
 }
 
 impl TaskSection {
@@ -54,7 +45,7 @@ impl TaskSection {
 
 /// `controller = { type = "task-pbc", … }`: task-space Slotine–Li PBC of `[task]`'s frame.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(deny_unknown_fields)]
 pub struct UrdfTaskPbc {
     /// `Λ` (1/s) of `ẋ_r = ẋ_d − Λ e_x`.
     pub lambda: f64,
