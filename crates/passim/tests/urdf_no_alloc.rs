@@ -220,7 +220,13 @@ fn run_allocations_with(
     }
     let mut sum = Sum(0.0);
     let (count, outcome) = allocations_during(|| sim.run(&mut sum));
-    assert_eq!(outcome.unwrap().status, Status::Completed, "{}", controller.name());
+    let outcome = outcome.unwrap();
+    assert_eq!(
+        outcome.status,
+        Status::Completed,
+        "{} {outcome:?} {sample_period:?} {realism}",
+        controller.name()
+    );
     assert!(sum.0.is_finite());
     count
 }
@@ -230,6 +236,26 @@ fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/tiago/tiago.urdf");
     let robot = urdf::load(&path, &UrdfOptions::default()).unwrap();
     let (n, p) = (robot.n(), robot.n_params());
+    // The task-space controllers' task: TIAGo's tool point on a circle through its start
+    // (the runs start at η = 0.1).
+    let p0 = {
+        let mut fw = passim::Frames::frame_workspace(&robot);
+        let mut q0 = vec![0.1; robot.nq()];
+        q0[..3].fill(0.0);
+        passim::Frames::frame(&robot, &mut fw, &q0, &vec![0.0; robot.n()], "arm_tool_link")
+            .unwrap()
+            .position
+    };
+    let task = || passim::TaskGains {
+        frame: "arm_tool_link".into(),
+        reference: passim::TaskReference::Circle(passim::CircleReference {
+            centre: [p0[0], p0[1], p0[2] - 0.1],
+            radius: 0.1,
+            ..passim::CircleReference::default()
+        }),
+        lambda: 5.0,
+        damping: 0.01,
+    };
     // Gains scaled by each joint's inertia (TIAGo's wrist is 1e4 times lighter than its
     // torso: one gain for all would make the loop too stiff for a 1-ms step).
     let mut ws = robot.workspace();
@@ -271,6 +297,20 @@ fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
         DynController::ComputedTorque {
             kp: vec![25.0; n],
             kd: vec![10.0; n],
+        },
+        DynController::TaskPbc {
+            task: task(),
+            gamma: vec![5.0; n],
+            kd1: g(10.0),
+        },
+        DynController::TaskApbc {
+            task: task(),
+            gamma: vec![5.0; n],
+            kd1: g(10.0),
+            gamma_alpha: (0..p).map(|k| if k >= p - 10 { 1e-3 } else { 0.0 }).collect(),
+            gamma_d: vec![1.0; n],
+            adapt_parameters: true,
+            adapt_disturbance: true,
         },
     ];
     for c in &controllers {
