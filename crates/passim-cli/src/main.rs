@@ -16,6 +16,7 @@ mod report;
 mod staging;
 mod study;
 mod sweep;
+mod task_plots;
 mod urdf_plots;
 mod urdf_study;
 mod urdf_sweep;

@@ -835,6 +835,13 @@ pub fn run_study(sc: &UrdfScenario, source: &str, dir: &Path, out: &Path, args: 
             dir.record(&f);
             figures.push(f);
         }
+        let task = crate::task_plots::task_runs(&results);
+        if !task.is_empty() {
+            let f = crate::task_plots::TASK_FIGURE;
+            crate::task_plots::draw_task(sc, &results, &task, &out.join(f)).with_context(|| format!("figure {f}"))?;
+            dir.record(f);
+            figures.push(f.to_string());
+        }
     }
     dir.write("report.md", report_markdown(sc, &results, &figures).as_bytes())?;
     dir.finish()?;

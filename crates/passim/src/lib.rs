@@ -95,7 +95,7 @@ pub use control::controller::{
     Pid, MAX_CONTROLLER_STATES,
 };
 pub use control::robust::{Robust, RobustError};
-pub use control::task::{TaskBuffers, TaskGains, TASK_DIFFERENCE_STEP};
+pub use control::task::{task_apbc, task_pbc, task_sliding, TaskBuffers, TaskGains, TASK_DIFFERENCE_STEP};
 pub use model::dynamics::{RobotModel, UrdfModelWorkspace};
 pub use model::error::ModelError;
 pub use model::frames::{FrameKinematics, FrameWorkspace, Frames, CLOSED_FORM_FRAMES};

@@ -73,7 +73,7 @@ where
     pub alpha_hat: VectorP<M>,
     /// `τ̂_p` (copied from the controller state).
     pub tau_hat: VectorN<M>,
-    /// The task-space law's buffers ([`crate::control::task::task_pbc`]; `None` unless made
+    /// The task-space law's buffers ([`crate::task_pbc`]; `None` unless made
     /// for it).
     pub task: Option<Box<crate::control::task::TaskBuffers>>,
 }
@@ -207,7 +207,7 @@ pub fn apbc<M: RobotModel>(
 
 /// The adaptive law of [`apbc`] for the sliding quantities `v_r`, `v̇_r` and `s` already in
 /// `b` (from [`sliding`], or from the task-space reference of
-/// [`crate::control::task::task_apbc`]).
+/// [`crate::task_apbc`]).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn apbc_terms<M: RobotModel>(

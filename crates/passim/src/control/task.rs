@@ -1,5 +1,5 @@
 //! Task-space Slotine–Li passivity-based control of a frame's position on the reduced
-//! dynamics ([`task_pbc`]; `docs/model.md` §12 for the derivation and the stability
+//! dynamics ([`task_pbc`]; `docs/model.md` §9 for the derivation and the stability
 //! argument).
 //!
 //! The reference joint velocity is
@@ -209,7 +209,7 @@ where
     Ok(())
 }
 
-/// Task-space Slotine–Li PBC (module documentation, `docs/model.md` §12):
+/// Task-space Slotine–Li PBC (module documentation, `docs/model.md` §9):
 /// `τ = D̂ v̇_r + F̂ v_r + N̂ − kd1 s` with the task-space `v_r` of [`task_sliding`].
 ///
 /// # Errors

@@ -101,7 +101,7 @@ pub enum DynController {
         kd: Vec<f64>,
     },
     /// Task-space Slotine–Li PBC of a frame's position with the nominal model
-    /// ([`crate::control::task::task_pbc`]); the reference of the coordinates is the
+    /// ([`crate::task_pbc`]); the reference of the coordinates is the
     /// null-space (secondary) reference.
     TaskPbc {
         /// The frame, its reference and the task gains.
@@ -111,7 +111,7 @@ pub enum DynController {
         /// Damping `kd1`.
         kd1: Vec<f64>,
     },
-    /// Task-space adaptive PBC ([`crate::control::task::task_apbc`]); internal state
+    /// Task-space adaptive PBC ([`crate::task_apbc`]); internal state
     /// `[α̂, τ̂_p]` as [`Self::Apbc`].
     TaskApbc {
         /// The frame, its reference and the task gains.
