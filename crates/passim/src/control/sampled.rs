@@ -44,8 +44,19 @@ where
     /// its initial state.
     ///
     /// # Errors
-    /// [`LoopError::Length`] where a gain list or `nominal` does not fit the model.
+    /// [`LoopError::Length`] where a gain list or `nominal` does not fit the model;
+    /// [`LoopError::Task`] for a task-space controller (they run in the closed loop,
+    /// [`crate::DynSimulation`], only: a sample here has no time for their reference).
     pub fn new(model: &M, controller: DynController, nominal: VectorP<M>) -> Result<Self, LoopError> {
+        if matches!(
+            controller,
+            DynController::TaskPbc { .. } | DynController::TaskApbc { .. }
+        ) {
+            return Err(LoopError::Task(format!(
+                "`{}` runs in the closed loop only, not as a sampled controller of a user's own loop",
+                controller.name()
+            )));
+        }
         let (n, p) = (model.n(), model.p());
         controller.check_lengths(n.value(), p.value())?;
         length("nominal parameters", nominal.len(), p.value())?;
