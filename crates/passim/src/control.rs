@@ -8,3 +8,4 @@ pub(crate) mod neural;
 pub(crate) mod rbf;
 pub(crate) mod robust;
 pub(crate) mod sampled;
+pub mod task;

@@ -100,6 +100,7 @@ pub use control::rbf::{
     ReferenceRange, MAX_RBF_CENTRES,
 };
 pub use control::robust::{Robust, RobustError};
+pub use control::task::{task_apbc, task_pbc, task_sliding, TaskBuffers, TaskGains, TASK_DIFFERENCE_STEP};
 pub use model::dynamics::{RobotModel, UrdfModelWorkspace};
 pub use model::error::ModelError;
 pub use model::frames::{FrameKinematics, FrameWorkspace, Frames, CLOSED_FORM_FRAMES};
@@ -128,6 +129,9 @@ pub use sim::simulate::{
     State, Status, StepPoint, STATE_DIM,
 };
 pub use sim::stops::JointStops;
+pub use sim::task_reference::{
+    CircleReference, HarmonicReference, LineReference, TaskReference, TaskReferenceError, TaskSample, WaypointReference,
+};
 pub use study::drift::DriftObserver;
 pub use study::joint_limits::{JointLimitObserver, LimitKind, LimitViolation, LimitedQuantity};
 pub use study::limits_section::{LimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
@@ -144,6 +148,7 @@ pub use study::starter::{
 pub use study::stiffness::{closed_loop_modes, stiff_gain_warnings, StiffMode, HELD_REAL_STABILITY_BOUND};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};
+pub use study::task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc};
 pub use study::urdf_realism::{
     stiff_friction, UrdfActuatorSection, UrdfEntry, UrdfFrictionSection, UrdfRobust, UrdfSensorSection, UrdfValues,
     RK4_REAL_STABILITY_BOUND,

@@ -45,6 +45,9 @@ pub enum LoopError {
     /// between samples on the RK4 step grid only.
     #[error("a sample period (sampled-data control) needs RK4; the adaptive integrator (dopri5) runs continuous-time controllers only")]
     SampledDopri5,
+    /// A task-space controller whose frame the model cannot evaluate.
+    #[error("task-space control: {0}")]
+    Task(String),
 }
 
 pub(crate) fn length(what: &'static str, entries: usize, needed: usize) -> Result<(), LoopError> {
@@ -131,6 +134,35 @@ pub enum DynController {
         /// The network, built for the run ([`crate::RbfNetwork::new`]).
         network: crate::RbfNetwork,
     },
+    /// Task-space Slotine–Li PBC of a frame's position with the nominal model
+    /// ([`crate::task_pbc`]); the reference of the coordinates is the
+    /// null-space (secondary) reference.
+    TaskPbc {
+        /// The frame, its reference and the task gains.
+        task: crate::control::task::TaskGains,
+        /// The null-space `γ` of `v_0 = v_d − γ (η − η_d)`.
+        gamma: Vec<f64>,
+        /// Damping `kd1`.
+        kd1: Vec<f64>,
+    },
+    /// Task-space adaptive PBC ([`crate::task_apbc`]); internal state
+    /// `[α̂, τ̂_p]` as [`Self::Apbc`].
+    TaskApbc {
+        /// The frame, its reference and the task gains.
+        task: crate::control::task::TaskGains,
+        /// The null-space `γ`.
+        gamma: Vec<f64>,
+        /// Damping `kd1`.
+        kd1: Vec<f64>,
+        /// `Γ_α`, one per parameter (zero: that parameter is not adapted).
+        gamma_alpha: Vec<f64>,
+        /// `Γ_d`, one per coordinate.
+        gamma_d: Vec<f64>,
+        /// Adapt `α̂`.
+        adapt_parameters: bool,
+        /// Adapt `τ̂_p`.
+        adapt_disturbance: bool,
+    },
 }
 
 impl DynController {
@@ -213,6 +245,8 @@ impl DynController {
             Self::ComputedTorque { .. } => "computed-torque",
             Self::ApbcRbf { .. } => "apbc-rbf",
             Self::Rbf { .. } => "rbf",
+            Self::TaskPbc { .. } => "task-pbc",
+            Self::TaskApbc { .. } => "task-apbc",
         }
     }
 
@@ -228,10 +262,10 @@ impl DynController {
     pub fn n_states(&self, n: usize, p: usize) -> usize {
         match self {
             Self::Pid { .. } => n,
-            Self::Apbc { .. } => p + n,
+            Self::Apbc { .. } | Self::TaskApbc { .. } => p + n,
             Self::ApbcRbf { network, .. } => p + n + network.n_weights(),
             Self::Rbf { network, .. } => network.n_weights(),
-            Self::Pbc { .. } | Self::ComputedTorque { .. } => 0,
+            Self::Pbc { .. } | Self::ComputedTorque { .. } | Self::TaskPbc { .. } => 0,
         }
     }
 
@@ -273,6 +307,22 @@ impl DynController {
                 length("kp", kp.len(), n)?;
                 length("kd", kd.len(), n)
             }
+            Self::TaskPbc { gamma, kd1, .. } => {
+                length("gamma", gamma.len(), n)?;
+                length("kd1", kd1.len(), n)
+            }
+            Self::TaskApbc {
+                gamma,
+                kd1,
+                gamma_alpha,
+                gamma_d,
+                ..
+            } => {
+                length("gamma", gamma.len(), n)?;
+                length("kd1", kd1.len(), n)?;
+                length("gamma_alpha", gamma_alpha.len(), p)?;
+                length("gamma_d", gamma_d.len(), n)
+            }
         }
     }
 
@@ -286,7 +336,7 @@ impl DynController {
 
     pub(crate) fn initial_state(&self, nominal: &[f64], z: &mut [f64]) {
         z.fill(0.0);
-        if let Self::Apbc { .. } | Self::ApbcRbf { .. } = self {
+        if let Self::Apbc { .. } | Self::ApbcRbf { .. } | Self::TaskApbc { .. } = self {
             z[..nominal.len()].copy_from_slice(nominal);
         }
     }
@@ -316,6 +366,13 @@ impl DynController {
                 ..
             }
             | Self::ApbcRbf {
+                gamma_alpha,
+                gamma_d,
+                adapt_parameters,
+                adapt_disturbance,
+                ..
+            }
+            | Self::TaskApbc {
                 gamma_alpha,
                 gamma_d,
                 adapt_parameters,
@@ -379,6 +436,19 @@ impl DynController {
                 laws::network(network, u, z, z_dot, b);
                 for i in 0..tau.len() {
                     tau[i] = b.tau_nn[i] - kd1[i] * b.s[i];
+                }
+            }
+            Self::TaskPbc { task, gamma, kd1 } => {
+                // Checked before the run (`DynSimulation::check`); a failure here leaves a
+                // non-finite torque, which the loop reports.
+                if crate::control::task::task_pbc(model, task, gamma, kd1, nominal, u, b, tau).is_err() {
+                    tau.fill(f64::NAN);
+                }
+            }
+            Self::TaskApbc { task, gamma, kd1, .. } => {
+                let adapt = self.adaptation().expect("task-apbc adapts");
+                if crate::control::task::task_apbc(model, task, gamma, kd1, &adapt, u, z, z_dot, b, tau).is_err() {
+                    tau.fill(f64::NAN);
                 }
             }
         }
@@ -608,12 +678,18 @@ pub struct DynRecord {
     pub lyapunov: Option<f64>,
     /// `∫₀ᵗ ‖τ‖² dt`.
     pub effort: f64,
+    /// The task-space controller's frame: its position and its reference
+    /// `[x, y, z, x_d, y_d, z_d]` (m, world; `None` for the other controllers).
+    pub task: Option<[f64; 6]>,
 }
 
 impl DynRecord {
     fn new(n: usize, p: usize, c: &DynController, limited: bool) -> Self {
         let z = |k| DVector::zeros(k);
-        let adaptive = matches!(c, DynController::Apbc { .. } | DynController::ApbcRbf { .. });
+        let adaptive = matches!(
+            c,
+            DynController::Apbc { .. } | DynController::ApbcRbf { .. } | DynController::TaskApbc { .. }
+        );
         let neural = c.network().is_some();
         Self {
             t: 0.0,
@@ -633,6 +709,7 @@ impl DynRecord {
             rbf_tau: neural.then(|| z(n)),
             lyapunov: (c.has_sliding() && !neural).then_some(0.0),
             effort: 0.0,
+            task: matches!(c, DynController::TaskPbc { .. } | DynController::TaskApbc { .. }).then_some([0.0; 6]),
         }
     }
 
@@ -715,6 +792,8 @@ where
     a_d: VectorN<M>,
     dist: VectorN<M>,
     alpha: VectorP<M>,
+    /// The time of the sample (s).
+    time: f64,
 }
 
 /// Every buffer of one run, made once.
@@ -822,6 +901,18 @@ where
         if matches!(self.settings.method, Method::Dopri5(_)) && self.settings.sample_period.is_some() {
             return Err(LoopError::SampledDopri5);
         }
+        if let DynController::TaskPbc { task, .. } | DynController::TaskApbc { task, .. } = self.controller {
+            let robot = &self.plant.robot;
+            let mut ws = robot
+                .task_frame_workspace()
+                .ok_or_else(|| LoopError::Task(crate::ModelError::NoFrames.to_string()))?;
+            let q = vec![0.0; n + 3];
+            match robot.task_frame(&mut ws, &q, &q[3..], &task.frame) {
+                Some(Ok(_)) => {}
+                Some(Err(e)) => return Err(LoopError::Task(e.to_string())),
+                None => return Err(LoopError::Task(crate::ModelError::NoFrames.to_string())),
+            }
+        }
         Ok(())
     }
 
@@ -832,7 +923,13 @@ where
         Work {
             pose: robot.empty_pose(),
             plant: robot.workspace(),
-            law: LawBuffers::new(robot),
+            law: {
+                let mut law = LawBuffers::new(robot);
+                if let DynController::TaskPbc { .. } | DynController::TaskApbc { .. } = self.controller {
+                    law.task = crate::control::task::TaskBuffers::new(robot).map(Box::new);
+                }
+                law
+            },
             eta: vn(),
             v: vn(),
             tau: vn(),
@@ -845,6 +942,7 @@ where
                 a_d: vn(),
                 dist: vn(),
                 alpha: OVector::zeros_generic(pd, Const::<1>),
+                time: 0.0,
             },
             z_dot: vec![0.0; self.nz()],
             held_tau: vn(),
@@ -873,6 +971,7 @@ where
 
     /// The time-dependent inputs at `t` into `s`.
     fn inputs(&self, t: f64, wheel_rates: [f64; 2], s: &mut Sample<M>) {
+        s.time = t;
         self.reference.sample_into(
             t,
             wheel_rates,
@@ -923,6 +1022,9 @@ where
     fn control(&self, x: &[f64], w: &mut Work<M>) {
         let ctrl = 3 + 2 * self.n();
         let s = &w.sample;
+        if let Some(tb) = w.law.task.as_deref_mut() {
+            tb.time = s.time;
+        }
         let u = Tracking {
             pose: &w.pose,
             eta: &w.eta,
@@ -1109,6 +1211,10 @@ where
         }
         r.lyapunov = lyapunov;
         r.effort = x[2 + 2 * n];
+        if let (Some(rt), Some(tb)) = (r.task.as_mut(), w.law.task.as_deref()) {
+            let (p, d) = (tb.position, tb.reference.position);
+            *rt = [p[0], p[1], p[2], d[0], d[1], d[2]];
+        }
     }
 
     /// The tracking error at the state `x` and the reference in `w.sample` into `w.error`.

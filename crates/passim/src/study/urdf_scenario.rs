@@ -380,6 +380,10 @@ pub enum UrdfControllerSpec {
     ApbcRbf(UrdfApbcRbf),
     /// `type = "rbf"`.
     Rbf(UrdfRbf),
+    /// `type = "task-pbc"` (with `[task]`).
+    TaskPbc(crate::study::task_scenario::UrdfTaskPbc),
+    /// `type = "task-apbc"` (with `[task]`).
+    TaskApbc(crate::study::task_scenario::UrdfTaskApbc),
 }
 
 /// `[[run]]` of a URDF scenario.
@@ -490,6 +494,9 @@ pub struct UrdfScenarioFile {
     /// Figures (TOML `[[figure]]`); none: the default figures.
     #[serde(default, rename = "figure", skip_serializing_if = "Vec::is_empty")]
     pub figures: Vec<FigureSpec>,
+    /// `[task]`: the frame of the task-space controllers and its reference.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<crate::study::task_scenario::TaskSection>,
     /// What the report compares.
     #[serde(default)]
     pub report: Option<UrdfReportSection>,
@@ -804,6 +811,9 @@ impl UrdfScenario {
         if file.runs.is_empty() {
             return Err(bad("run", "none".into(), "at least one [[run]]"));
         }
+        if let Some(task) = &file.task {
+            task.validate(&robot, source)?;
+        }
         let mut controllers = Vec::new();
         for (r, run) in file.runs.iter().enumerate() {
             if file.runs[..r].iter().any(|o| o.name == run.name) {
@@ -822,7 +832,7 @@ impl UrdfScenario {
             }
             // A neural controller: its apbc or pbc part, then its network.
             let base = run.controller.without_network();
-            let c = resolve_controller(&base, &robot, &names, &bodies, source, r)?;
+            let c = resolve_controller(&base, &robot, &names, &bodies, source, r, file.task.as_ref())?;
             let c = with_robust(c, &base, &robot, sim.divergence_bound, source, r)?;
             let wheel_rates = crate::RobotModel::wheel_rates(&robot, reference.base.speed, reference.base.yaw_rate);
             let c = with_network(
@@ -1040,6 +1050,8 @@ impl UrdfControllerSpec {
             Self::ComputedTorque(_) => "computed-torque",
             Self::ApbcRbf(_) => "apbc-rbf",
             Self::Rbf(_) => "rbf",
+            Self::TaskPbc(_) => "task-pbc",
+            Self::TaskApbc(_) => "task-apbc",
         }
     }
 
@@ -1130,6 +1142,7 @@ fn resolve_controller(
     bodies: &[String],
     source: &str,
     r: usize,
+    task: Option<&crate::study::task_scenario::TaskSection>,
 ) -> Result<DynController, ScenarioError> {
     let key = |k: &str| format!("run[{r}].controller.{k}");
     let gains = |p: &PerName, k: &str, strict: bool| -> Result<Vec<f64>, ScenarioError> {
@@ -1153,12 +1166,29 @@ fn resolve_controller(
         },
         // The caller resolves a neural controller's apbc or pbc part (`without_network`).
         UrdfControllerSpec::ApbcRbf(c) => {
-            return resolve_controller(&UrdfControllerSpec::Apbc(c.apbc()), robot, names, bodies, source, r)
+            return resolve_controller(
+                &UrdfControllerSpec::Apbc(c.apbc()),
+                robot,
+                names,
+                bodies,
+                source,
+                r,
+                None,
+            )
         }
         UrdfControllerSpec::Rbf(c) => DynController::Pbc {
             gamma: gains(&c.gamma, "gamma", true)?,
             kd1: gains(&c.kd1, "kd1", true)?,
         },
+        UrdfControllerSpec::TaskPbc(c) => {
+            let (gamma, kd1) = (gains(&c.gamma, "gamma", true)?, gains(&c.kd1, "kd1", true)?);
+            crate::study::task_scenario::resolve(c, task, gamma, kd1, source, r)?
+        }
+        UrdfControllerSpec::TaskApbc(c) => {
+            let apbc = UrdfControllerSpec::Apbc(c.as_apbc());
+            let apbc = resolve_controller(&apbc, robot, names, bodies, source, r, None)?;
+            c.resolve(apbc, task, source, r)?
+        }
         UrdfControllerSpec::Apbc(c) => {
             let param_names: Vec<String> = BODY_PARAM_NAMES.iter().map(|s| s.to_string()).collect();
             let per_param = c.gamma_alpha.resolve(&param_names, source, &key("gamma_alpha"), None)?;
