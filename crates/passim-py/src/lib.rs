@@ -7,6 +7,7 @@
 
 mod arrays;
 mod controller;
+mod neural;
 mod robot;
 mod study;
 mod urdf_study;
@@ -32,6 +33,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<study::PyRunResult>()?;
     m.add_class::<urdf_study::PyUrdfScenario>()?;
     m.add_class::<urdf_study::PyUrdfController>()?;
+    m.add_class::<neural::PyNeuralController>()?;
     m.add_class::<controller::PyController>()?;
     m.add_class::<controller::PyPid>()?;
     m.add_class::<controller::PyPassivityBased>()?;

@@ -212,6 +212,20 @@ impl PyScenario {
     /// parameters, at its initial state.
     fn controller(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
         let spec = &self.inner.runs[self.index(name)?];
+        // A controller that runs on the general loop (the neural ones): the library's
+        // sampled controller on the paper's model, its network over the run's reference.
+        let geometry = self.inner.model.params.geometry();
+        if let Some(law) = passim::Controller::general(
+            &spec.controller,
+            &self.inner.reference,
+            &geometry,
+            self.inner.simulation.horizon,
+        ) {
+            let robot = self.inner.robot();
+            let inner = passim::SampledController::new(&robot, law, self.inner.model.params.alpha())
+                .map_err(|e| PyValueError::new_err(format!("{}: run `{name}`: {e}", self.file)))?;
+            return Ok(Py::new(py, crate::neural::PyNeuralController { inner, robot })?.into_any());
+        }
         PyController::new(
             spec.controller.clone(),
             self.inner.robot(),

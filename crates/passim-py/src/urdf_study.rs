@@ -270,7 +270,8 @@ pub struct PyUrdfController {
 
 #[pymethods]
 impl PyUrdfController {
-    /// The controller's short name: `pid`, `pbc`, `apbc` or `computed-torque`.
+    /// The controller's short name: `pid`, `pbc`, `apbc`, `computed-torque`, `apbc-rbf`
+    /// or `rbf`.
     #[getter]
     fn name(&self) -> &'static str {
         self.inner.controller().name()
@@ -283,15 +284,22 @@ impl PyUrdfController {
     }
 
     /// The internal state: `integral` (PID), `alpha_hat` and `tau_hat` (adaptive
-    /// passivity-based); empty for the laws without state.
+    /// passivity-based), and `weights` (`Ŵ`, flattened) for the neural controllers; empty
+    /// for the laws without state.
     #[getter]
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let n_alpha = self.robot.parameter_names().len();
         let kind = match self.inner.controller() {
             DynController::Pid { .. } => StateKind::Integral,
             DynController::Apbc { .. } => StateKind::Adaptive,
+            c @ (DynController::ApbcRbf { .. } | DynController::Rbf { .. }) => {
+                let d = PyDict::new(py);
+                crate::neural::neural_state(&d, c, self.inner.state(), n_alpha, self.robot.n())?;
+                return Ok(d);
+            }
             _ => StateKind::None,
         };
-        state_dict(py, kind, self.inner.state(), self.robot.parameter_names().len())
+        state_dict(py, kind, self.inner.state(), n_alpha)
     }
 
     /// One sample at time `t` (s): `q` = η and `v` its rates (measured), the reference

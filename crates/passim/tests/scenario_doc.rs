@@ -913,6 +913,16 @@ velocity_filter = 0.002
 enforce = true
 stiffness = { "*" = 1.0e4, arm_5_joint = 100.0, arm_6_joint = 100.0, arm_7_joint = 100.0 }
 damping = 0.01
+[task]
+frame = "arm_tool_link"
+[task.reference]
+type = "circle"
+centre = [0.69313, -0.02549, 0.57568]
+normal = [0.0, 1.0, 0.0]
+start = [0.0, 0.0, 1.0]
+radius = 0.15
+period = 8.0
+phase = 0.0
 "#
     .parse()
     .unwrap();
@@ -961,6 +971,14 @@ damping = 0.01
     for run in [
         r#"r = { name = "apbc-rbf", controller = { type = "apbc-rbf", gamma = 5.0, kd1 = 2.0, gamma_d = 1.0, adapt_bodies = ["arm_7_link"], gamma_alpha = 0.01, adapt_parameters = true, adapt_disturbance = true, robust = { kind = "sigma", sigma = 0.05 }, network = { inputs = ["v"], centres = 2, joints = ["arm_1_joint"] } } }"#,
         r#"r = { name = "rbf", controller = { type = "rbf", gamma = 5.0, kd1 = 2.0, network = { inputs = ["v"], centres = 2, joints = ["arm_1_joint"] } } }"#,
+    ] {
+        let r: toml::Table = run.parse().unwrap();
+        runs.push(r["r"].clone());
+    }
+    // The task-space controllers (runs 14 and 15), on the `[task]` above.
+    for run in [
+        r#"r = { name = "task-pbc", controller = { type = "task-pbc", lambda = 5.0, damping = 0.001, gamma = 5.0, kd1 = 2.0 } }"#,
+        r#"r = { name = "task-apbc", controller = { type = "task-apbc", lambda = 5.0, damping = 0.001, gamma = 5.0, kd1 = 2.0, gamma_d = 1.0, adapt_bodies = ["arm_7_link"], gamma_alpha = 0.01, adapt_parameters = true, adapt_disturbance = true } }"#,
     ] {
         let r: toml::Table = run.parse().unwrap();
         runs.push(r["r"].clone());
@@ -1040,6 +1058,17 @@ fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
             vec![k("run"), Seg::Index(13), k("controller")],
             "run[].controller",
             Some("rbf"),
+        ),
+        (vec![k("task")], "task", None),
+        (
+            vec![k("run"), Seg::Index(14), k("controller")],
+            "run[].controller",
+            Some("task-pbc"),
+        ),
+        (
+            vec![k("run"), Seg::Index(15), k("controller")],
+            "run[].controller",
+            Some("task-apbc"),
         ),
     ];
     let mut problems = Vec::new();

@@ -171,8 +171,9 @@ class Scenario:
         """Simulates every run in parallel; results in the file's order."""
     def reference(self, t: float) -> Tuple[_Array, _Array, _Array]:
         """The reference at ``t``: ``(eta_d, v_d, a_d)``."""
-    def controller(self, name: str) -> Controller:
-        """The run's controller on the scenario's nominal model, at its initial state."""
+    def controller(self, name: str) -> Union[Controller, NeuralController]:
+        """The run's controller on the scenario's nominal model, at its initial state: a
+        ``NeuralController`` for ``apbc-rbf`` and ``rbf`` runs."""
     def view(
         self,
         path: _Path,
@@ -240,10 +241,11 @@ class UrdfController:
 
     @property
     def name(self) -> str:
-        """``"pid"``, ``"pbc"``, ``"apbc"`` or ``"computed-torque"``."""
+        """``"pid"``, ``"pbc"``, ``"apbc"``, ``"computed-torque"``, ``"apbc-rbf"`` or ``"rbf"``."""
     @property
     def state(self) -> Dict[str, _Array]:
-        """``integral`` (PID), ``alpha_hat`` and ``tau_hat`` (adaptive); empty otherwise."""
+        """``integral`` (PID), ``alpha_hat`` and ``tau_hat`` (adaptive), ``weights``
+        (neural: ``Ŵ`` flattened); empty otherwise."""
     def reset(self) -> None:
         """Back to the initial internal state."""
     def step(
@@ -258,6 +260,33 @@ class UrdfController:
     ) -> _Array:
         """The torque from the state ``q`` = η, ``v`` and the reference at ``t``; the
         internal state then advances over ``dt`` with its rate at ``t`` held."""
+
+class NeuralController:
+    """A neural controller of a paper scenario (``Scenario.controller(name)`` of an
+    ``apbc-rbf`` or ``rbf`` run): its network's centres over the run's reference, at its
+    initial state (``α̂`` nominal, ``τ̂_p = 0``, ``Ŵ = 0``); 4 entries per array."""
+
+    @property
+    def name(self) -> str:
+        """``"apbc-rbf"`` or ``"rbf"``."""
+    @property
+    def state(self) -> Dict[str, _Array]:
+        """``alpha_hat`` and ``tau_hat`` (``apbc-rbf``) and ``weights`` (``Ŵ`` flattened)."""
+    def reset(self) -> None:
+        """Back to the initial internal state."""
+    def step(
+        self,
+        t: float,
+        q: _Vec,
+        v: _Vec,
+        eta_d: _Vec,
+        v_d: _Vec,
+        a_d: _Vec,
+        dt: float,
+    ) -> _Array:
+        """The torque from the state ``q`` = η, ``v`` and the reference at ``t``; the
+        internal state then advances over ``dt`` with its rate at ``t`` held (and back
+        into the ``‖Ŵ‖_F ≤ W_max`` ball of a projection)."""
 
 def load_scenario(path: _Path) -> Union[Scenario, UrdfScenario]:
     """Reads and validates a scenario file (``ScenarioError`` when invalid); a file with
