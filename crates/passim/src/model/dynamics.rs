@@ -441,16 +441,7 @@ impl RobotModel for UrdfRobot {
                 tau.copy_from(&ws.inner.tau);
                 ys.copy_from(&ws.inner.yt_w);
             }
-            None => {
-                let (robot, inner) = ws.with(alpha_hat);
-                tau.copy_from(robot.inverse_dynamics(
-                    inner,
-                    pose.as_slice(),
-                    v.as_slice(),
-                    vr.as_slice(),
-                    vr_dot.as_slice(),
-                ));
-            }
+            None => RobotModel::inverse_dynamics(self, ws, pose, alpha_hat, v, vr, vr_dot, tau),
         }
     }
     fn inertia(

@@ -589,13 +589,7 @@ impl UrdfRobot {
         w: &[f64],
         adapted: &[bool],
     ) -> &'w DVector<f64> {
-        self.check_rates(v);
-        self.check_rates(vr);
-        self.check_rates(vr_dot);
-        self.check_rates(w);
-        self.set_state(ws, q);
-        self.lift_reference(ws, v, vr, vr_dot);
-        self.lift(&ws.s, w, &mut ws.uf);
+        self.set_adaptive_state(ws, q, v, vr, vr_dot, w);
         multibody::regressor_transpose_mul(
             &self.multibody,
             &mut ws.mb,
@@ -624,13 +618,7 @@ impl UrdfRobot {
         u: &[f64],
         adapted: &[bool],
     ) {
-        self.check_rates(v);
-        self.check_rates(w);
-        self.check_rates(a);
-        self.check_rates(u);
-        self.set_state(ws, q);
-        self.lift_reference(ws, v, w, a);
-        self.lift(&ws.s, u, &mut ws.uf);
+        self.set_adaptive_state(ws, q, v, w, a, u);
         multibody::rnea_and_regressor_transpose_mul(
             &self.multibody,
             &mut ws.mb,
@@ -642,6 +630,17 @@ impl UrdfRobot {
             ws.yt_w.as_mut_slice(),
         );
         self.project(&ws.s, &ws.mb.tau, ws.tau.as_mut_slice());
+    }
+
+    /// The joint transforms at `q` and the full-coordinate rates of the adaptive products:
+    /// `q̇ = S v`, `q̇_r = S w`, `q̈_r = S a + Ṡ w` and `S u` (into `ws.uf`).
+    fn set_adaptive_state(&self, ws: &mut UrdfWorkspace, q: &[f64], v: &[f64], w: &[f64], a: &[f64], u: &[f64]) {
+        for rates in [v, w, a, u] {
+            self.check_rates(rates);
+        }
+        self.set_state(ws, q);
+        self.lift_reference(ws, v, w, a);
+        self.lift(&ws.s, u, &mut ws.uf);
     }
 
     /// Sets the 10 inertial parameters of parameter block `block` (order of
