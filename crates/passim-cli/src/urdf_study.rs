@@ -141,20 +141,7 @@ pub fn status_text(sc: &UrdfScenario, status: &Status) -> String {
 }
 
 pub(crate) fn reason_text(sc: &UrdfScenario, reason: &passim::DivergenceReason) -> String {
-    let names = sc.robot.coordinates();
-    match reason {
-        passim::DivergenceReason::Bound { quantity, value, bound } => {
-            let what = match quantity {
-                passim::Bounded::Rate(i) => format!("rate of {}", names.get(*i).map_or("?", String::as_str)),
-                passim::Bounded::TrackingError(i) => {
-                    format!("tracking error of {}", names.get(*i).map_or("?", String::as_str))
-                }
-                _ => quantity.to_string(),
-            };
-            format!("{what} = {value:.4e} exceeded the divergence bound {bound}")
-        }
-        other => other.to_string(),
-    }
+    reason.describe(sc.robot.coordinates())
 }
 
 /// Largest `|τ_i|` of a run per joint.

@@ -12,12 +12,9 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use indicatif::ParallelProgressIterator;
-use passim::{
-    DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, Status, Sweep, UrdfScenario, UrdfScenarioFile,
-    UrdfSweepLayout, UrdfSweepPlan,
-};
+use passim::{Sweep, UrdfScenario, UrdfScenarioFile, UrdfSweepLayout, UrdfSweepPlan};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
@@ -204,41 +201,9 @@ impl Kind for Loaded {
     }
 }
 
-/// The metrics of one run; the records themselves are not kept.
-struct SampleObserver {
-    metrics: DynMetricsObserver,
-}
-
-impl DynObserver for SampleObserver {
-    fn observe(&mut self, _: &DynRecord) {}
-    fn observe_step(&mut self, p: &DynStepPoint<'_>) {
-        self.metrics.observe_step(p);
-    }
-}
-
 /// Runs one simulation of the sweep: run `pos` of `plan` on the sample's scenario `sc`.
 fn simulate(plan: &UrdfSweepPlan, sample: u64, values: &[f64], sc: &UrdfScenario, pos: usize) -> Result<Row> {
-    let l = &plan.layout;
-    let index = l.runs[pos];
-    let mut obs = SampleObserver {
-        metrics: DynMetricsObserver::new(&sc.file.metrics.windows, l.n()),
-    };
-    let outcome = sc
-        .simulate(index, &mut obs)
-        .with_context(|| format!("sample {sample}, run {}", l.run_name(pos)))?;
-    let stats = obs.metrics.stats();
-    Ok(Row {
-        sample,
-        run: pos,
-        values: values.to_vec(),
-        diverged: match outcome.status {
-            Status::Completed => None,
-            Status::Diverged { t, reason } => Some((t, crate::urdf_study::reason_text(sc, &reason))),
-        },
-        success: l.succeeded(&outcome.status, &stats),
-        metrics: l.metric_values(&stats),
-        effort: obs.metrics.effort(),
-    })
+    Ok(plan.simulate_run(sample, values, sc, pos)?)
 }
 
 /// `passim sweep` on a sweep whose base scenario is a URDF scenario.

@@ -369,7 +369,8 @@ fn dataframe<'py>(py: Python<'py>, data: &Bound<'py, PyDict>) -> PyResult<Bound<
 /// Runs the sweep file at `path` (its `scenario` is relative to it) and returns the
 /// samples table, one row per (sample, run): the columns of `samples.csv` of
 /// `passim sweep`, each a 1-D array (a dict; `pandas=True` gives a DataFrame). `shard =
-/// (k, n)` runs samples `k-1, k-1+n, …` only.
+/// (k, n)` runs samples `k-1, k-1+n, …` only. The base scenario may be one of the paper's
+/// models or a URDF robot, as for `passim sweep`.
 #[pyfunction]
 #[pyo3(signature = (path, threads=None, shard=None, pandas=false))]
 pub fn sweep<'py>(
@@ -390,7 +391,8 @@ pub fn sweep<'py>(
     let sweep_name = path.display().to_string();
     let sweep_text = read(&path)?;
     let sweep = Sweep::from_toml(&sweep_text, &sweep_name).map_err(scenario_error)?;
-    let base_path = path.parent().unwrap_or_else(|| Path::new("")).join(&sweep.scenario);
+    let base_dir = path.parent().unwrap_or_else(|| Path::new(""));
+    let base_path = base_dir.join(&sweep.scenario);
     let base_name = base_path.display().to_string();
     let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
         ScenarioError::new_err(format!(
@@ -398,96 +400,155 @@ pub fn sweep<'py>(
             sweep.scenario
         ))
     })?;
-    let base = Scenario::from_toml(&base_text, &base_name).map_err(scenario_error)?;
-    let plan = SweepPlan::new(sweep, &sweep_name, base, &base_name).map_err(scenario_error)?;
-    let total = plan.total_samples();
-    let samples: Vec<u64> = match shard {
-        None => (0..total).collect(),
-        Some((k, n)) => (k - 1..total).step_by(n as usize).collect(),
+    let samples_of = |total: u64| -> Vec<u64> {
+        match shard {
+            None => (0..total).collect(),
+            Some((k, n)) => (k - 1..total).step_by(n as usize).collect(),
+        }
     };
-    let width = passim::LaneWidth::from_env().map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let rows = py
-        .detach(|| -> Result<Vec<SweepRow>, passim::SweepError> {
-            pool.install(|| {
-                let built = samples
-                    .par_iter()
-                    .map(|&k| plan.scenario(k))
-                    .collect::<Result<Vec<_>, _>>()?;
-                // As `passim sweep`: the runs of one base run in batches of the kernel's lanes
-                // (each run's result is the scalar loop's, bit for bit), rows in sample then
-                // run order.
-                let batches = passim::sweep_batches(built.len(), plan.runs.len(), width);
-                let mut rows: Vec<SweepRow> = batches
-                    .par_iter()
-                    .flat_map_iter(|batch| passim::simulate_sweep_batch(&plan, &built, &samples, batch, width))
-                    .collect();
-                rows.sort_by_key(|r| (r.sample, r.run));
-                Ok(rows)
+    let table = if passim::UrdfScenario::is_urdf_scenario(&base_text) {
+        let dir = base_path.parent().unwrap_or_else(|| Path::new("."));
+        let base = py
+            .detach(|| passim::UrdfScenario::from_toml(&base_text, &base_name, dir))
+            .map_err(scenario_error)?;
+        let plan = passim::UrdfSweepPlan::new(sweep, &sweep_name, base, &base_name, dir).map_err(scenario_error)?;
+        let samples = samples_of(plan.total_samples());
+        // As `passim sweep` on a URDF scenario: every (sample, run) pair in parallel, rows
+        // in sample then run order.
+        let rows = py
+            .detach(|| -> Result<Vec<SweepRow>, passim::SweepError> {
+                pool.install(|| {
+                    let built = samples
+                        .par_iter()
+                        .map(|&k| plan.scenario(k))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    let nruns = plan.layout.runs.len();
+                    let pairs: Vec<(usize, usize)> =
+                        (0..built.len()).flat_map(|i| (0..nruns).map(move |r| (i, r))).collect();
+                    pairs
+                        .par_iter()
+                        .map(|&(i, pos)| plan.simulate_run(samples[i], &built[i].0, &built[i].1, pos))
+                        .collect()
+                })
             })
-        })
-        .map_err(scenario_error)?;
-    let table = PyDict::new(py);
-    let np = py.import("numpy")?;
-    let strings =
-        |v: Vec<String>| -> PyResult<Bound<'py, PyAny>> { np.call_method1("asarray", (PyList::new(py, v)?,)) };
-    let floats = |v: Vec<f64>| PyArray1::from_vec(py, v).into_any();
-    let run_spec = |r: &SweepRow| &plan.base.runs[plan.runs[r.run]];
-    table.set_item(
-        "sample",
-        PyArray1::from_vec(py, rows.iter().map(|r| r.sample).collect()),
-    )?;
-    table.set_item("run", strings(rows.iter().map(|r| run_spec(r).name.clone()).collect())?)?;
-    table.set_item(
-        "controller",
-        strings(rows.iter().map(|r| run_spec(r).controller.name().to_string()).collect())?,
-    )?;
-    for (j, v) in plan.sweep.vary.iter().enumerate() {
-        table.set_item(&v.key, floats(rows.iter().map(|r| r.values[j]).collect()))?;
-    }
-    let status = |r: &SweepRow| if r.diverged.is_some() { "diverged" } else { "completed" };
-    table.set_item("status", strings(rows.iter().map(|r| status(r).to_string()).collect())?)?;
-    table.set_item(
-        "diverged_at",
-        floats(
-            rows.iter()
-                .map(|r| r.diverged.as_ref().map_or(f64::NAN, |d| d.0))
-                .collect(),
-        ),
-    )?;
-    table.set_item(
-        "reason",
-        strings(
-            rows.iter()
-                .map(|r| r.diverged.as_ref().map_or(String::new(), |d| d.1.clone()))
-                .collect(),
-        )?,
-    )?;
-    table.set_item(
-        "success",
-        np.call_method1("asarray", (rows.iter().map(|r| r.success).collect::<Vec<_>>(),))?,
-    )?;
-    let mut j = 0;
-    for w in &plan.base.metrics.windows {
-        for kind in ["rms", "max"] {
-            for c in passim::table::COORDINATES {
-                table.set_item(
-                    format!("{kind}_{}_{c}", w.name),
-                    floats(rows.iter().map(|r| r.metrics[j]).collect()),
-                )?;
-                j += 1;
+            .map_err(scenario_error)?;
+        let l = &plan.layout;
+        SamplesTable {
+            run_name: &|pos| l.run_name(pos).to_string(),
+            controller: &|pos| l.run_controller(pos).to_string(),
+            vary: l.sweep.vary.iter().map(|v| v.key.clone()).collect(),
+            metrics: l.metric_columns(),
+        }
+        .build(py, &rows)?
+    } else {
+        let base = Scenario::from_toml(&base_text, &base_name).map_err(scenario_error)?;
+        let plan = SweepPlan::new(sweep, &sweep_name, base, &base_name).map_err(scenario_error)?;
+        let samples = samples_of(plan.total_samples());
+        let width = passim::LaneWidth::from_env().map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let rows = py
+            .detach(|| -> Result<Vec<SweepRow>, passim::SweepError> {
+                pool.install(|| {
+                    let built = samples
+                        .par_iter()
+                        .map(|&k| plan.scenario(k))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    // As `passim sweep`: the runs of one base run in batches of the kernel's
+                    // lanes (each run's result is the scalar loop's, bit for bit), rows in
+                    // sample then run order.
+                    let batches = passim::sweep_batches(built.len(), plan.runs.len(), width);
+                    let mut rows: Vec<SweepRow> = batches
+                        .par_iter()
+                        .flat_map_iter(|batch| passim::simulate_sweep_batch(&plan, &built, &samples, batch, width))
+                        .collect();
+                    rows.sort_by_key(|r| (r.sample, r.run));
+                    Ok(rows)
+                })
+            })
+            .map_err(scenario_error)?;
+        let mut metrics = Vec::new();
+        for w in &plan.base.metrics.windows {
+            for kind in ["rms", "max"] {
+                for c in passim::table::COORDINATES {
+                    metrics.push(format!("{kind}_{}_{c}", w.name));
+                }
             }
         }
-    }
-    if plan.tracks_drift() {
-        for name in ["alpha_hat_drift", "alpha_hat_max", "tau_hat_max"] {
-            table.set_item(name, floats(rows.iter().map(|r| r.metrics[j]).collect()))?;
-            j += 1;
+        if plan.tracks_drift() {
+            metrics.extend(["alpha_hat_drift", "alpha_hat_max", "tau_hat_max"].map(String::from));
         }
-    }
-    table.set_item("effort", floats(rows.iter().map(|r| r.effort).collect()))?;
+        let run_spec = |pos: usize| &plan.base.runs[plan.runs[pos]];
+        SamplesTable {
+            run_name: &|pos| run_spec(pos).name.clone(),
+            controller: &|pos| run_spec(pos).controller.name().to_string(),
+            vary: plan.sweep.vary.iter().map(|v| v.key.clone()).collect(),
+            metrics,
+        }
+        .build(py, &rows)?
+    };
     if pandas {
         dataframe(py, &table)
     } else {
         Ok(table.into_any())
+    }
+}
+
+/// The columns of `samples.csv` for the rows of one sweep, whatever its robot.
+struct SamplesTable<'a> {
+    /// The name of the run at a position among the simulated runs.
+    run_name: &'a dyn Fn(usize) -> String,
+    /// Its controller's name.
+    controller: &'a dyn Fn(usize) -> String,
+    /// The varied keys, one column each.
+    vary: Vec<String>,
+    /// The metric columns, in the order of [`SweepRow::metrics`].
+    metrics: Vec<String>,
+}
+
+impl SamplesTable<'_> {
+    fn build<'py>(&self, py: Python<'py>, rows: &[SweepRow]) -> PyResult<Bound<'py, PyDict>> {
+        let table = PyDict::new(py);
+        let np = py.import("numpy")?;
+        let strings =
+            |v: Vec<String>| -> PyResult<Bound<'py, PyAny>> { np.call_method1("asarray", (PyList::new(py, v)?,)) };
+        let floats = |v: Vec<f64>| PyArray1::from_vec(py, v).into_any();
+        table.set_item(
+            "sample",
+            PyArray1::from_vec(py, rows.iter().map(|r| r.sample).collect()),
+        )?;
+        table.set_item("run", strings(rows.iter().map(|r| (self.run_name)(r.run)).collect())?)?;
+        table.set_item(
+            "controller",
+            strings(rows.iter().map(|r| (self.controller)(r.run)).collect())?,
+        )?;
+        for (j, key) in self.vary.iter().enumerate() {
+            table.set_item(key, floats(rows.iter().map(|r| r.values[j]).collect()))?;
+        }
+        let status = |r: &SweepRow| if r.diverged.is_some() { "diverged" } else { "completed" };
+        table.set_item("status", strings(rows.iter().map(|r| status(r).to_string()).collect())?)?;
+        table.set_item(
+            "diverged_at",
+            floats(
+                rows.iter()
+                    .map(|r| r.diverged.as_ref().map_or(f64::NAN, |d| d.0))
+                    .collect(),
+            ),
+        )?;
+        table.set_item(
+            "reason",
+            strings(
+                rows.iter()
+                    .map(|r| r.diverged.as_ref().map_or(String::new(), |d| d.1.clone()))
+                    .collect(),
+            )?,
+        )?;
+        table.set_item(
+            "success",
+            np.call_method1("asarray", (rows.iter().map(|r| r.success).collect::<Vec<_>>(),))?,
+        )?;
+        for (j, name) in self.metrics.iter().enumerate() {
+            table.set_item(name, floats(rows.iter().map(|r| r.metrics[j]).collect()))?;
+        }
+        table.set_item("effort", floats(rows.iter().map(|r| r.effort).collect()))?;
+        Ok(table)
     }
 }

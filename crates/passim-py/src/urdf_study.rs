@@ -98,7 +98,11 @@ impl PyUrdfScenario {
         }
         let (status, diverged_at, reason) = match s.outcome.status {
             Status::Completed => ("completed", None, None),
-            Status::Diverged { t, reason } => ("diverged", Some(t), Some(reason.to_string())),
+            Status::Diverged { t, reason } => (
+                "diverged",
+                Some(t),
+                Some(reason.describe(self.inner.robot.coordinates())),
+            ),
         };
         Ok(PyRunResult::new(
             self.inner.file.runs[s.index].name.clone(),

@@ -145,3 +145,75 @@ def test_a_run_named_by_name_is_the_run_of_its_index(tmp_path):
     path.write_text(SWEEP + gain.format("pbc-disturbed"))
     with pytest.raises(ValueError, match="which this sweep does not simulate"):
         passim.sweep(path)
+
+
+URDF_SWEEP = """
+name = "tiny-tiago"
+scenario = "tiago-short.toml"
+runs = ["pbc-payload", "apbc-payload"]
+samples = 1
+seed = 3
+threshold = 0.05
+success_window = "20-30"
+
+[[vary]]
+key = "payload[0].mass"
+distribution = "grid"
+values = [0.5, 3.0]
+
+[[vary]]
+key = "run[apbc-payload].controller.gamma_alpha.m"
+distribution = "log-uniform"
+min = 1.0
+max = 100.0
+"""
+
+
+def test_a_urdf_sweep_gives_the_samples_csv_of_the_cli(tmp_path):
+    """passim.sweep takes a sweep over a URDF scenario as `passim sweep` does: the same
+    columns (metrics named by joint) and the same values, bit for bit."""
+    import csv
+    import math
+    import subprocess
+
+    from conftest import passim_binary
+    from test_urdf_scenario import short_tiago
+
+    short_tiago(tmp_path, horizon=0.3, payload_at=0.15)
+    path = tmp_path / "tiny-tiago.toml"
+    path.write_text(URDF_SWEEP)
+    table = passim.sweep(path, threads=2)
+    assert table["sample"].tolist() == [0, 0, 1, 1]
+    assert table["run"].tolist() == ["pbc-payload", "apbc-payload"] * 2
+    assert table["payload[0].mass"].tolist() == [0.5, 0.5, 3.0, 3.0]
+    # The run named by name is written by its index, as in samples.csv.
+    assert "run[6].controller.gamma_alpha.m" in table
+    assert "rms_20-30_arm_7_joint" in table and "max_5-10_wheel_right_joint" in table
+    out = tmp_path / "out"
+    run = subprocess.run([str(passim_binary()), "sweep", str(path), "--out", str(out), "--no-plots", "--threads", "1"],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    with open(out / "samples.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    assert list(table) == header
+    assert len(body) == 4
+    for j, column in enumerate(header):
+        for k, row in enumerate(body):
+            mine, cli = table[column][k], row[j]
+            if isinstance(mine, (float, np.floating)):
+                same = (math.isnan(mine) and cli == "") or (cli != "" and float(cli) == mine)
+            else:
+                same = str(mine).lower() == cli.lower() or str(mine) == cli
+            assert same, f"{column}[{k}]: {mine!r} vs {cli!r}"
+    assert passim.sweep(path, shard=(2, 2))["sample"].tolist() == [1, 1]
+
+
+def test_a_bad_urdf_sweep_key_names_the_keys_there(tmp_path):
+    from test_urdf_scenario import short_tiago
+
+    short_tiago(tmp_path)
+    path = tmp_path / "bad.toml"
+    path.write_text(URDF_SWEEP.replace('key = "payload[0].mass"', 'key = "payload[0].weight"'))
+    with pytest.raises(passim.ScenarioError, match=r"bad\.toml.*payload\[0\]\.weight"):
+        passim.sweep(path)

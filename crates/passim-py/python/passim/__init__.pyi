@@ -301,4 +301,5 @@ def sweep(
     """Runs a sweep file; the samples table (columns of ``samples.csv``) as a dict of
     1-D arrays, or a DataFrame with ``pandas=True``. The samples run in the SIMD lanes of
     the batched kernel as in ``passim sweep`` (``PASSIM_SIMD`` = scalar, 2, 4 or 8 picks
-    the width; another value raises ``ValueError``); the numbers are the scalar loop's."""
+    the width; another value raises ``ValueError``); the numbers are the scalar loop's.
+    A sweep over a URDF scenario gives its ``samples.csv`` columns, named by joint."""

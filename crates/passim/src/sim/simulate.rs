@@ -209,6 +209,25 @@ impl std::fmt::Display for DivergenceReason {
     }
 }
 
+impl DivergenceReason {
+    /// The reason in words with the coordinate a bound names by its name in `coordinates`
+    /// (`η` order: a URDF robot's joints), as `passim run` reports it: "rate of arm_3_joint
+    /// = 1.2e3 exceeded the divergence bound 1000". Other reasons are their `Display`.
+    pub fn describe(&self, coordinates: &[String]) -> String {
+        match self {
+            Self::Bound { quantity, value, bound } => {
+                let name = |i: usize| coordinates.get(i).map_or("?", String::as_str);
+                let what = match quantity {
+                    Bounded::Rate(i) => format!("rate of {}", name(*i)),
+                    Bounded::TrackingError(i) => format!("tracking error of {}", name(*i)),
+                };
+                format!("{what} = {value:.4e} exceeded the divergence bound {bound}")
+            }
+            other => other.to_string(),
+        }
+    }
+}
+
 /// How a run ended. A diverged run is an outcome, not an error.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Status {

@@ -21,7 +21,8 @@ use std::path::{Path, PathBuf};
 
 use crate::study::sweep::{base_toml, check_vary_keys, invalid_sample, resolve_run_keys, sample_file, window_and_runs};
 use crate::{
-    DynWindowStats, ScenarioError, Status, Sweep, SweepError, UrdfModelSection, UrdfScenario, UrdfScenarioFile,
+    DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, DynWindowStats, ScenarioError, Status, Sweep, SweepError,
+    SweepRow, UrdfModelSection, UrdfScenario, UrdfScenarioFile,
 };
 
 /// What the rows of a URDF sweep hold: the sweep, the base scenario's file and the robot's
@@ -221,5 +222,50 @@ impl UrdfSweepPlan {
             _ => false,
         };
         built.map_err(|e| invalid_sample(&self.layout.file, k, vary, values, &e, culprit))
+    }
+
+    /// Simulates run `pos` (a position in [`UrdfSweepLayout::runs`]) of sample `sample`,
+    /// whose values are `values` and scenario `sc` ([`Self::scenario`]), keeping its
+    /// metrics only: one row of `samples.csv`, the same for `passim sweep` and Python.
+    ///
+    /// # Errors
+    /// A run the loop refuses to start ([`SweepError::Sample`] naming the run and why).
+    pub fn simulate_run(
+        &self,
+        sample: u64,
+        values: &[f64],
+        sc: &UrdfScenario,
+        pos: usize,
+    ) -> Result<SweepRow, SweepError> {
+        let l = &self.layout;
+        let mut obs = MetricsOnly(DynMetricsObserver::new(&sc.file.metrics.windows, l.n()));
+        let outcome = sc.simulate(l.runs[pos], &mut obs).map_err(|e| SweepError::Sample {
+            file: l.file.clone(),
+            sample,
+            message: format!("run {}: {e}", l.run_name(pos)),
+        })?;
+        let stats = obs.0.stats();
+        Ok(SweepRow {
+            sample,
+            run: pos,
+            values: values.to_vec(),
+            diverged: match outcome.status {
+                Status::Completed => None,
+                Status::Diverged { t, reason } => Some((t, reason.describe(sc.robot.coordinates()))),
+            },
+            success: l.succeeded(&outcome.status, &stats),
+            metrics: l.metric_values(&stats),
+            effort: obs.0.effort(),
+        })
+    }
+}
+
+/// The metrics of one run; the records themselves are not kept.
+struct MetricsOnly(DynMetricsObserver);
+
+impl DynObserver for MetricsOnly {
+    fn observe(&mut self, _: &DynRecord) {}
+    fn observe_step(&mut self, p: &DynStepPoint<'_>) {
+        self.0.observe_step(p);
     }
 }
