@@ -1,20 +1,48 @@
-//! `passim.Pid`, `passim.PassivityBased`, `passim.AdaptivePassivity`,
-//! `passim.ComputedTorque`: the library's controllers as sampled-data controllers for a
-//! user's own loop. Each owns its internal state `z` (the PID integral, `α̂` and `τ̂_p`).
+//! `passim.Controller` and its keyword laws `passim.Pid`, `passim.PassivityBased`,
+//! `passim.AdaptivePassivity`, `passim.ComputedTorque`: the library's controllers as
+//! sampled-data controllers for a user's own loop, on any robot (the closed-form models
+//! and URDF robots). Each owns its internal state (the PID integral, `α̂`, `τ̂_p`, `Ŵ`).
 
 use numpy::PyArray1;
 use passim::{
-    AdaptivePassivity, Alpha, AnyController, ArmTrig, ComputedTorque, ControlInput, Controller, MobileManipulator,
-    PassivityBased, Pid, ReferenceSample, Vector4, Vector5, MAX_CONTROLLER_STATES, N_ALPHA,
+    AdaptivePassivity, Alpha, AnyController, ArmTrig, ComputedTorque, ControlInput, Controller, DynController,
+    MobileManipulator, PassivityBased, Pid, ReferenceSample, SampledController, UrdfRobot, Vector4, Vector5,
+    MAX_CONTROLLER_STATES, N_ALPHA,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arrays::{arg, out1, sample_times, state_dict, vector, Arg, StateKind};
-use crate::robot::PyRobot;
+use crate::robot::{Model, PyRobot};
 
-/// A tracking controller of the reduced coordinates `η` (base class of the four laws).
+/// The law behind a `Controller` and the model it runs on.
+// One per Python object: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Debug)]
+enum Law {
+    /// One of the four fixed-size laws on a closed-form model (`paper`, `rigid`): the
+    /// arithmetic of the paper's loop.
+    Fixed {
+        law: AnyController,
+        robot: MobileManipulator,
+        nominal: Alpha,
+        z: Vec<f64>,
+    },
+    /// A general-loop law (the neural ones) on a closed-form model.
+    Closed {
+        inner: Box<SampledController<MobileManipulator>>,
+        robot: MobileManipulator,
+    },
+    /// Any law on a URDF robot.
+    Tree {
+        inner: Box<SampledController<UrdfRobot>>,
+        robot: Box<UrdfRobot>,
+    },
+}
+
+/// A tracking controller of the reduced coordinates `η`, on any robot (the base class of
+/// the keyword laws; `Scenario.controller(name)` returns one for every run).
 ///
 /// `step(t, q, v, eta_d, v_d, a_d, dt)` is one sample of a sampled-data controller: it
 /// computes the torque from the state and reference at `t`, advances the internal state
@@ -23,44 +51,117 @@ use crate::robot::PyRobot;
 #[pyclass(name = "Controller", module = "passim", subclass)]
 #[derive(Clone, Debug)]
 pub struct PyController {
-    law: AnyController,
-    robot: MobileManipulator,
-    nominal: Alpha,
-    z: Vec<f64>,
+    law: Law,
 }
 
 impl PyController {
-    /// A controller with `law` on `robot` with nominal parameters `nominal`, at its
-    /// initial state.
+    /// A fixed-size `law` on the closed-form `robot` with nominal parameters `nominal`, at
+    /// its initial state.
     pub fn new(law: AnyController, robot: MobileManipulator, nominal: Alpha) -> Self {
         let mut c = Self {
-            law,
-            robot,
-            nominal,
-            z: Vec::new(),
+            law: Law::Fixed {
+                law,
+                robot,
+                nominal,
+                z: Vec::new(),
+            },
         };
         c.reset();
         c
     }
 
-    /// The Python object of `law`'s own class (`Pid`, …).
-    pub fn into_py_object(self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        let init = PyClassInitializer::from(self.clone());
-        Ok(match &self.law {
-            AnyController::Pid(_) => Py::new(py, init.add_subclass(PyPid))?.into_any(),
-            AnyController::Pbc(_) => Py::new(py, init.add_subclass(PyPassivityBased))?.into_any(),
-            AnyController::Apbc(_) => Py::new(py, init.add_subclass(PyAdaptivePassivity))?.into_any(),
-            AnyController::ComputedTorque(_) => Py::new(py, init.add_subclass(PyComputedTorque))?.into_any(),
-            _ => return Err(PyValueError::new_err("this controller type has no Python class yet")),
+    /// A general-loop `law` on the closed-form `robot`, knowing `nominal`.
+    ///
+    /// # Errors
+    /// The library's refusal (a gain list that does not fit, a task-space law).
+    pub fn closed(law: DynController, robot: MobileManipulator, nominal: Alpha) -> Result<Self, passim::LoopError> {
+        let inner = SampledController::new(&robot, law, nominal)?;
+        Ok(Self {
+            law: Law::Closed {
+                inner: Box::new(inner),
+                robot,
+            },
         })
     }
 
-    fn on(law: AnyController, robot: Option<PyRef<'_, PyRobot>>) -> PyResult<Self> {
+    /// `law` on the URDF `robot` with its nominal (URDF) parameters.
+    ///
+    /// # Errors
+    /// As [`Self::closed`].
+    pub fn tree(law: DynController, robot: UrdfRobot) -> Result<Self, passim::LoopError> {
+        let inner = SampledController::new(&robot, law, robot.parameters())?;
+        Ok(Self {
+            law: Law::Tree {
+                inner: Box::new(inner),
+                robot: Box::new(robot),
+            },
+        })
+    }
+
+    /// The Python object of the law's own class (`Pid`, …; `Controller` for the laws
+    /// without a keyword class).
+    pub fn into_py_object(self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        #[derive(Clone, Copy)]
+        enum Class {
+            Pid,
+            Pbc,
+            Apbc,
+            ComputedTorque,
+            Other,
+        }
+        let class = match &self.law {
+            Law::Fixed { law, .. } => match law {
+                AnyController::Pid(_) => Class::Pid,
+                AnyController::Pbc(_) => Class::Pbc,
+                AnyController::Apbc(_) => Class::Apbc,
+                AnyController::ComputedTorque(_) => Class::ComputedTorque,
+                _ => Class::Other,
+            },
+            Law::Closed { inner, .. } => class_of(inner.controller()),
+            Law::Tree { inner, .. } => class_of(inner.controller()),
+        };
+        fn class_of(c: &DynController) -> Class {
+            match c {
+                DynController::Pid { .. } => Class::Pid,
+                DynController::Pbc { .. } => Class::Pbc,
+                DynController::Apbc { .. } => Class::Apbc,
+                DynController::ComputedTorque { .. } => Class::ComputedTorque,
+                _ => Class::Other,
+            }
+        }
+        let init = PyClassInitializer::from(self);
+        Ok(match class {
+            Class::Pid => Py::new(py, init.add_subclass(PyPid))?.into_any(),
+            Class::Pbc => Py::new(py, init.add_subclass(PyPassivityBased))?.into_any(),
+            Class::Apbc => Py::new(py, init.add_subclass(PyAdaptivePassivity))?.into_any(),
+            Class::ComputedTorque => Py::new(py, init.add_subclass(PyComputedTorque))?.into_any(),
+            Class::Other => Py::new(py, init)?.into_any(),
+        })
+    }
+
+    /// A keyword law on `robot` (the paper's model when none): `fixed` builds it for the
+    /// closed-form models (four gains each), `general` for a URDF robot (one gain per
+    /// coordinate, `n` of them, and `n_alpha` adaptation gains).
+    fn on(
+        robot: Option<PyRef<'_, PyRobot>>,
+        fixed: impl FnOnce() -> PyResult<AnyController>,
+        general: impl FnOnce(usize, usize) -> PyResult<DynController>,
+    ) -> PyResult<Self> {
         let robot = robot.map_or_else(PyRobot::paper, |r| (*r).clone());
-        let (model, nominal, kind) = robot.builtin("a controller")?;
-        law.validate(kind.n_alpha())
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok(Self::new(law, model, nominal))
+        match robot.model {
+            Model::Urdf(urdf) => {
+                let law = general(urdf.n(), urdf.parameter_names().len())?;
+                law.check_gains().map_err(|e| PyValueError::new_err(e.to_string()))?;
+                Self::tree(law, *urdf).map_err(|e| PyValueError::new_err(e.to_string()))
+            }
+            Model::Builtin { .. } => {
+                let (model, nominal, kind) = robot.builtin("a controller")?;
+                let law = fixed()?;
+                law.validate(kind.n_alpha())
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                Ok(Self::new(law, model, nominal))
+            }
+        }
     }
 }
 
@@ -69,37 +170,89 @@ fn gains(name: &str, values: Vec<f64>) -> PyResult<[f64; 4]> {
     Ok([v[0], v[1], v[2], v[3]])
 }
 
+/// `values` as one gain per coordinate of a robot with `n` of them (`vector`'s check:
+/// the length and finite numbers).
+fn per_coordinate(name: &str, values: Vec<f64>, n: usize) -> PyResult<Vec<f64>> {
+    vector(name, &values, n)
+}
+
 #[pymethods]
 impl PyController {
-    /// The controller's short name: `pid`, `pbc`, `apbc` or `computed-torque`.
+    /// The controller's short name: `pid`, `pbc`, `apbc`, `computed-torque`, `apbc-rbf`
+    /// or `rbf`.
     #[getter]
     fn name(&self) -> &'static str {
-        self.law.name()
+        match &self.law {
+            Law::Fixed { law, .. } => law.name(),
+            Law::Closed { inner, .. } => inner.controller().name(),
+            Law::Tree { inner, .. } => inner.controller().name(),
+        }
+    }
+
+    /// The robot's coordinates (the entries of `q`, `v` and the torque), as
+    /// `Robot.coordinates`.
+    #[getter]
+    fn coordinates(&self) -> Vec<String> {
+        match &self.law {
+            Law::Tree { robot, .. } => robot.coordinates().to_vec(),
+            Law::Fixed { .. } | Law::Closed { .. } => {
+                passim::table::COORDINATES.iter().map(|c| c.to_string()).collect()
+            }
+        }
     }
 
     /// Back to the initial internal state (zero integral, `α̂` = the nominal parameters,
-    /// `τ̂_p` = 0).
+    /// `τ̂_p` = 0, `Ŵ` = 0).
     fn reset(&mut self) {
-        let n = self.law.n_states();
-        self.z = vec![0.0; n];
-        self.law.initial_state(&self.nominal, &mut self.z);
+        match &mut self.law {
+            Law::Fixed { law, nominal, z, .. } => {
+                *z = vec![0.0; law.n_states()];
+                law.initial_state(nominal, z);
+            }
+            Law::Closed { inner, .. } => inner.reset(),
+            Law::Tree { inner, .. } => inner.reset(),
+        }
     }
 
     /// The internal state: `integral` (PID, `∫(η_d − η) dt`), `alpha_hat` and `tau_hat`
-    /// (adaptive passivity-based); empty for the laws without state.
+    /// (adaptive passivity-based), and `weights` (`Ŵ`, flattened) for the neural laws;
+    /// empty for the laws without state.
     #[getter]
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (kind, len) = match &self.law {
-            AnyController::Pid(_) => (StateKind::Integral, 4),
-            AnyController::Apbc(_) => (StateKind::Adaptive, N_ALPHA + 4),
-            _ => (StateKind::None, 0),
+        let (controller, z, n_alpha, n) = match &self.law {
+            Law::Fixed { law, z, .. } => {
+                let (kind, len) = match law {
+                    AnyController::Pid(_) => (StateKind::Integral, 4),
+                    AnyController::Apbc(_) => (StateKind::Adaptive, N_ALPHA + 4),
+                    _ => (StateKind::None, 0),
+                };
+                return state_dict(py, kind, &z[..len], N_ALPHA);
+            }
+            Law::Closed { inner, .. } => (inner.controller(), inner.state(), N_ALPHA, 4),
+            Law::Tree { inner, robot } => (
+                inner.controller(),
+                inner.state(),
+                robot.parameter_names().len(),
+                robot.n(),
+            ),
         };
-        state_dict(py, kind, &self.z[..len], N_ALPHA)
+        let kind = match controller {
+            DynController::Pid { .. } => StateKind::Integral,
+            DynController::Apbc { .. } => StateKind::Adaptive,
+            c @ (DynController::ApbcRbf { .. } | DynController::Rbf { .. }) => {
+                let d = PyDict::new(py);
+                crate::neural::neural_state(&d, c, z, n_alpha, n)?;
+                return Ok(d);
+            }
+            _ => StateKind::None,
+        };
+        state_dict(py, kind, z, n_alpha)
     }
 
     /// One sample: the torque at time `t` for reduced coordinates `q` (= η, the names of
-    /// `robot.coordinates`), rates `v` and the reference `eta_d`, `v_d`, `a_d`; then the
-    /// internal state advances over `dt` (s) with its rate at `t` held.
+    /// `coordinates`), rates `v` and the reference `eta_d`, `v_d`, `a_d`; then the
+    /// internal state advances over `dt` (s) with its rate at `t` held (and back into a
+    /// projection's set).
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
@@ -113,34 +266,60 @@ impl PyController {
         dt: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (t, dt) = sample_times(t, dt)?;
-        let v4 = |name: &str, a: &Arg<'py>| arg(name, a, 4).map(|x| Vector4::from_column_slice(&x));
-        let eta = v4("q", &q)?;
-        let input = ControlInput {
-            t,
-            // The laws see the base pose only through the wheel angles of η.
-            q: Vector5::new(0.0, 0.0, 0.0, eta[2], eta[3]),
-            eta,
-            v: v4("v", &v)?,
-            trig: ArmTrig::new(eta[2], eta[3]),
-            reference: ReferenceSample {
-                eta: v4("eta_d", &eta_d)?,
-                v: v4("v_d", &v_d)?,
-                a: v4("a_d", &a_d)?,
-            },
-            robot: &self.robot,
-            nominal: &self.nominal,
+        let sampled = |n: usize| -> PyResult<[Vec<f64>; 5]> {
+            Ok([
+                arg("q", &q, n)?,
+                arg("v", &v, n)?,
+                arg("eta_d", &eta_d, n)?,
+                arg("v_d", &v_d, n)?,
+                arg("a_d", &a_d, n)?,
+            ])
         };
-        let n = self.law.n_states();
-        let mut z_dot = [0.0; MAX_CONTROLLER_STATES];
-        let tau = self.law.control(&input, &self.z, &mut z_dot[..n]);
-        for (z, zd) in self.z.iter_mut().zip(&z_dot[..n]) {
-            *z += dt * zd;
-        }
-        Ok(out1(py, tau.as_slice().to_vec()))
+        let tau = match &mut self.law {
+            Law::Fixed { law, robot, nominal, z } => {
+                let v4 = |name: &str, a: &Arg<'py>| arg(name, a, 4).map(|x| Vector4::from_column_slice(&x));
+                let eta = v4("q", &q)?;
+                let input = ControlInput {
+                    t,
+                    // The laws see the base pose only through the wheel angles of η.
+                    q: Vector5::new(0.0, 0.0, 0.0, eta[2], eta[3]),
+                    eta,
+                    v: v4("v", &v)?,
+                    trig: ArmTrig::new(eta[2], eta[3]),
+                    reference: ReferenceSample {
+                        eta: v4("eta_d", &eta_d)?,
+                        v: v4("v_d", &v_d)?,
+                        a: v4("a_d", &a_d)?,
+                    },
+                    robot,
+                    nominal,
+                };
+                let n = law.n_states();
+                let mut z_dot = [0.0; MAX_CONTROLLER_STATES];
+                let tau = law.control(&input, z, &mut z_dot[..n]);
+                for (z, zd) in z.iter_mut().zip(&z_dot[..n]) {
+                    *z += dt * zd;
+                }
+                tau.as_slice().to_vec()
+            }
+            Law::Closed { inner, robot } => {
+                let [q, v, eta_d, v_d, a_d] = sampled(4)?;
+                inner.step(robot, &q, &v, &eta_d, &v_d, &a_d, dt).to_vec()
+            }
+            Law::Tree { inner, robot } => {
+                let [q, v, eta_d, v_d, a_d] = sampled(robot.n())?;
+                inner.step(&**robot, &q, &v, &eta_d, &v_d, &a_d, dt).to_vec()
+            }
+        };
+        Ok(out1(py, tau))
     }
 
     fn __repr__(&self) -> String {
-        format!("{:?}", self.law)
+        match &self.law {
+            Law::Fixed { law, .. } => format!("{law:?}"),
+            Law::Closed { inner, .. } => format!("{:?}", inner.controller()),
+            Law::Tree { inner, .. } => format!("{:?}", inner.controller()),
+        }
     }
 }
 
@@ -158,12 +337,24 @@ impl PyPid {
         kd: Vec<f64>,
         robot: Option<PyRef<'_, PyRobot>>,
     ) -> PyResult<PyClassInitializer<Self>> {
-        let law = AnyController::Pid(Pid {
-            kp: gains("kp", kp)?,
-            ki: gains("ki", ki)?,
-            kd: gains("kd", kd)?,
-        });
-        Ok(PyClassInitializer::from(PyController::on(law, robot)?).add_subclass(Self))
+        let c = PyController::on(
+            robot,
+            || {
+                Ok(AnyController::Pid(Pid {
+                    kp: gains("kp", kp.clone())?,
+                    ki: gains("ki", ki.clone())?,
+                    kd: gains("kd", kd.clone())?,
+                }))
+            },
+            |n, _| {
+                Ok(DynController::Pid {
+                    kp: per_coordinate("kp", kp.clone(), n)?,
+                    ki: per_coordinate("ki", ki.clone(), n)?,
+                    kd: per_coordinate("kd", kd.clone(), n)?,
+                })
+            },
+        )?;
+        Ok(PyClassInitializer::from(c).add_subclass(Self))
     }
 }
 
@@ -177,11 +368,22 @@ impl PyPassivityBased {
     #[new]
     #[pyo3(signature = (*, gamma, kd1, robot=None))]
     fn new(gamma: Vec<f64>, kd1: Vec<f64>, robot: Option<PyRef<'_, PyRobot>>) -> PyResult<PyClassInitializer<Self>> {
-        let law = AnyController::Pbc(PassivityBased {
-            gamma: gains("gamma", gamma)?,
-            kd1: gains("kd1", kd1)?,
-        });
-        Ok(PyClassInitializer::from(PyController::on(law, robot)?).add_subclass(Self))
+        let c = PyController::on(
+            robot,
+            || {
+                Ok(AnyController::Pbc(PassivityBased {
+                    gamma: gains("gamma", gamma.clone())?,
+                    kd1: gains("kd1", kd1.clone())?,
+                }))
+            },
+            |n, _| {
+                Ok(DynController::Pbc {
+                    gamma: per_coordinate("gamma", gamma.clone(), n)?,
+                    kd1: per_coordinate("kd1", kd1.clone(), n)?,
+                })
+            },
+        )?;
+        Ok(PyClassInitializer::from(c).add_subclass(Self))
     }
 }
 
@@ -204,16 +406,32 @@ impl PyAdaptivePassivity {
         adapt_disturbance: bool,
         robot: Option<PyRef<'_, PyRobot>>,
     ) -> PyResult<PyClassInitializer<Self>> {
-        let law = AnyController::Apbc(AdaptivePassivity {
-            gamma: gains("gamma", gamma)?,
-            kd1: gains("kd1", kd1)?,
-            gamma_alpha,
-            gamma_d: gains("gamma_d", gamma_d)?,
-            adapt_parameters,
-            adapt_disturbance,
-            robust: None,
-        });
-        Ok(PyClassInitializer::from(PyController::on(law, robot)?).add_subclass(Self))
+        let c = PyController::on(
+            robot,
+            || {
+                Ok(AnyController::Apbc(AdaptivePassivity {
+                    gamma: gains("gamma", gamma.clone())?,
+                    kd1: gains("kd1", kd1.clone())?,
+                    gamma_alpha: gamma_alpha.clone(),
+                    gamma_d: gains("gamma_d", gamma_d.clone())?,
+                    adapt_parameters,
+                    adapt_disturbance,
+                    robust: None,
+                }))
+            },
+            |n, n_alpha| {
+                Ok(DynController::Apbc {
+                    gamma: per_coordinate("gamma", gamma.clone(), n)?,
+                    kd1: per_coordinate("kd1", kd1.clone(), n)?,
+                    gamma_alpha: per_coordinate("gamma_alpha", gamma_alpha.clone(), n_alpha)?,
+                    gamma_d: per_coordinate("gamma_d", gamma_d.clone(), n)?,
+                    adapt_parameters,
+                    adapt_disturbance,
+                    robust: None,
+                })
+            },
+        )?;
+        Ok(PyClassInitializer::from(c).add_subclass(Self))
     }
 }
 
@@ -227,10 +445,21 @@ impl PyComputedTorque {
     #[new]
     #[pyo3(signature = (*, kp, kd, robot=None))]
     fn new(kp: Vec<f64>, kd: Vec<f64>, robot: Option<PyRef<'_, PyRobot>>) -> PyResult<PyClassInitializer<Self>> {
-        let law = AnyController::ComputedTorque(ComputedTorque {
-            kp: gains("kp", kp)?,
-            kd: gains("kd", kd)?,
-        });
-        Ok(PyClassInitializer::from(PyController::on(law, robot)?).add_subclass(Self))
+        let c = PyController::on(
+            robot,
+            || {
+                Ok(AnyController::ComputedTorque(ComputedTorque {
+                    kp: gains("kp", kp.clone())?,
+                    kd: gains("kd", kd.clone())?,
+                }))
+            },
+            |n, _| {
+                Ok(DynController::ComputedTorque {
+                    kp: per_coordinate("kp", kp.clone(), n)?,
+                    kd: per_coordinate("kd", kd.clone(), n)?,
+                })
+            },
+        )?;
+        Ok(PyClassInitializer::from(c).add_subclass(Self))
     }
 }

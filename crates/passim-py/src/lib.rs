@@ -32,9 +32,11 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<study::PyScenario>()?;
     m.add_class::<study::PyRunResult>()?;
     m.add_class::<urdf_study::PyUrdfScenario>()?;
-    m.add_class::<urdf_study::PyUrdfController>()?;
-    m.add_class::<neural::PyNeuralController>()?;
     m.add_class::<controller::PyController>()?;
+    // One controller class for every robot; the names of the earlier per-kind classes
+    // stay as aliases so that `isinstance` checks written against them keep working.
+    m.add("UrdfController", m.getattr("Controller")?)?;
+    m.add("NeuralController", m.getattr("Controller")?)?;
     m.add_class::<controller::PyPid>()?;
     m.add_class::<controller::PyPassivityBased>()?;
     m.add_class::<controller::PyAdaptivePassivity>()?;

@@ -221,10 +221,9 @@ impl PyScenario {
             &geometry,
             self.inner.simulation.horizon,
         ) {
-            let robot = self.inner.robot();
-            let inner = passim::SampledController::new(&robot, law, self.inner.model.params.alpha())
-                .map_err(|e| PyValueError::new_err(format!("{}: run `{name}`: {e}", self.file)))?;
-            return Ok(Py::new(py, crate::neural::PyNeuralController { inner, robot })?.into_any());
+            return PyController::closed(law, self.inner.robot(), self.inner.model.params.alpha())
+                .map_err(|e| PyValueError::new_err(format!("{}: run `{name}`: {e}", self.file)))?
+                .into_py_object(py);
         }
         PyController::new(
             spec.controller.clone(),

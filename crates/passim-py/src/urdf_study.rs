@@ -8,12 +8,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use numpy::PyArray1;
-use passim::{DynController, DynRecord, Outcome, RobotModel, SampledController, Status, UrdfRobot, UrdfScenario};
+use passim::{DynRecord, Outcome, RobotModel, Status, UrdfScenario};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::{arg, out1, sample_times, state_dict, Arg, StateKind};
 use rayon::prelude::*;
 
 use crate::study::{pool, scenario_error, PyRunResult, Reference};
@@ -208,16 +207,13 @@ impl PyUrdfScenario {
     }
 
     /// The controller of the run called `name`, on the scenario's robot with its nominal
-    /// (URDF) parameters, at its initial state, for a user's own loop.
-    fn controller(&self, name: &str) -> PyResult<PyUrdfController> {
+    /// (URDF) parameters, at its initial state, for a user's own loop: a
+    /// `passim.Controller` (`Pid`, … for the keyword laws), as for the paper's scenarios.
+    fn controller(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
         let index = self.index(name)?;
-        let robot = self.inner.robot.clone();
-        let inner = SampledController::new(&robot, self.inner.controllers[index].clone(), robot.parameters())
-            .map_err(|e| PyValueError::new_err(format!("{}: run `{name}`: {e}", self.file)))?;
-        Ok(PyUrdfController {
-            inner,
-            robot: Box::new(robot),
-        })
+        crate::controller::PyController::tree(self.inner.controllers[index].clone(), self.inner.robot.clone())
+            .map_err(|e| PyValueError::new_err(format!("{}: run `{name}`: {e}", self.file)))?
+            .into_py_object(py)
     }
 
     /// Simulates the runs `runs` (every run by default; each once, in the given order) on
@@ -258,77 +254,5 @@ impl PyUrdfScenario {
 
     fn __repr__(&self) -> String {
         format!("UrdfScenario({:?}, runs={:?})", self.inner.file.name, self.runs())
-    }
-}
-
-/// A run's controller on a URDF robot, as a sampled-data controller for a user's own loop
-/// (`UrdfScenario.controller(name)`): `step(t, q, v, eta_d, v_d, a_d, dt)` computes the
-/// torque from the state and reference at `t`, advances the internal state over `dt` with
-/// its rate at `t` held, and returns the torque, to be held over `dt` by the caller.
-/// Arrays have one entry per coordinate (`UrdfScenario.coordinates`).
-#[pyclass(name = "UrdfController", module = "passim")]
-pub struct PyUrdfController {
-    inner: SampledController<UrdfRobot>,
-    robot: Box<UrdfRobot>,
-}
-
-#[pymethods]
-impl PyUrdfController {
-    /// The controller's short name: `pid`, `pbc`, `apbc`, `computed-torque`, `apbc-rbf`
-    /// or `rbf`.
-    #[getter]
-    fn name(&self) -> &'static str {
-        self.inner.controller().name()
-    }
-
-    /// Back to the initial internal state (zero integral, `α̂` = the nominal parameters,
-    /// `τ̂_p` = 0).
-    fn reset(&mut self) {
-        self.inner.reset();
-    }
-
-    /// The internal state: `integral` (PID), `alpha_hat` and `tau_hat` (adaptive
-    /// passivity-based), and `weights` (`Ŵ`, flattened) for the neural controllers; empty
-    /// for the laws without state.
-    #[getter]
-    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let n_alpha = self.robot.parameter_names().len();
-        let kind = match self.inner.controller() {
-            DynController::Pid { .. } => StateKind::Integral,
-            DynController::Apbc { .. } => StateKind::Adaptive,
-            c @ (DynController::ApbcRbf { .. } | DynController::Rbf { .. }) => {
-                let d = PyDict::new(py);
-                crate::neural::neural_state(&d, c, self.inner.state(), n_alpha, self.robot.n())?;
-                return Ok(d);
-            }
-            _ => StateKind::None,
-        };
-        state_dict(py, kind, self.inner.state(), n_alpha)
-    }
-
-    /// One sample at time `t` (s): `q` = η and `v` its rates (measured), the reference
-    /// `eta_d`, `v_d`, `a_d`; the internal state then advances over `dt` (s).
-    #[allow(clippy::too_many_arguments)]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        t: f64,
-        q: Arg<'py>,
-        v: Arg<'py>,
-        eta_d: Arg<'py>,
-        v_d: Arg<'py>,
-        a_d: Arg<'py>,
-        dt: f64,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (_, dt) = sample_times(t, dt)?;
-        let n = self.robot.n();
-        let (q, v) = (arg("q", &q, n)?, arg("v", &v, n)?);
-        let (eta_d, v_d, a_d) = (arg("eta_d", &eta_d, n)?, arg("v_d", &v_d, n)?, arg("a_d", &a_d, n)?);
-        let tau = self.inner.step(&self.robot, &q, &v, &eta_d, &v_d, &a_d, dt);
-        Ok(out1(py, tau.to_vec()))
-    }
-
-    fn __repr__(&self) -> String {
-        format!("UrdfController({:?})", self.inner.controller())
     }
 }

@@ -191,3 +191,48 @@ def test_urdf_reference_and_sample_period_match_the_run(tmp_path):
     assert passim.load_scenario(path).sample_period == 0.002
     with pytest.raises(ValueError):
         sc.reference(float("nan"))
+
+
+def test_keyword_controllers_run_on_a_urdf_robot(tmp_path):
+    """`passim.Pid(..., robot=...)` and the other keyword laws take any Robot: on
+    robots/paper-rigid.urdf (the `rigid` model as a file) they give the torques of the same
+    laws on `Robot.rigid()` (closed forms) and of the URDF scenario's runs with the same
+    gains; one gain per coordinate, `gamma_alpha` one per parameter (10 per body)."""
+    path = tmp_path / "rigid-urdf.toml"
+    path.write_text(RIGID_URDF_SCENARIO.format(urdf=(ROOT / "robots" / "paper-rigid.urdf").as_posix()))
+    scenario = passim.load_scenario(path)
+    urdf = passim.Robot.from_urdf(ROOT / "robots" / "paper-rigid.urdf")
+    rigid = passim.Robot.rigid()
+    k4 = [35.0] * 4
+    laws = {
+        "pid": lambda robot: passim.Pid(kp=k4, ki=[25.0] * 4, kd=[5.0] * 4, robot=robot),
+        "pbc": lambda robot: passim.PassivityBased(gamma=[6.0] * 4, kd1=[20.0] * 4, robot=robot),
+    }
+    rng = np.random.default_rng(11)
+    for name, make in laws.items():
+        on_urdf, on_rigid, from_run = make(urdf), make(rigid), scenario.controller(name)
+        assert isinstance(on_urdf, passim.Controller) and type(on_urdf) is type(on_rigid) is type(from_run)
+        assert on_urdf.name == name and on_urdf.coordinates == urdf.coordinates
+        for _ in range(10):
+            eta, v, eta_d, v_d, a_d = (rng.uniform(-1.5, 1.5, 4) for _ in range(5))
+            a = on_urdf.step(0.0, eta, v, eta_d, v_d, a_d, 0.001)
+            np.testing.assert_array_equal(a, from_run.step(0.0, eta, v, eta_d, v_d, a_d, 0.001))
+            b = on_rigid.step(0.0, eta, v, eta_d, v_d, a_d, 0.001)
+            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())
+    p = len(urdf.parameters)
+    apbc = passim.AdaptivePassivity(gamma=[6.0] * 4, kd1=[20.0] * 4, gamma_alpha=[0.5] * p, gamma_d=[50.0] * 4,
+                                    robot=urdf)
+    run = scenario.controller("apbc")
+    assert type(apbc) is type(run) is passim.AdaptivePassivity
+    eta, v, eta_d, v_d, a_d = (rng.uniform(-1.0, 1.0, 4) for _ in range(5))
+    np.testing.assert_array_equal(apbc.step(0.0, eta, v, eta_d, v_d, a_d, 0.01), run.step(0.0, eta, v, eta_d, v_d, a_d, 0.01))
+    np.testing.assert_array_equal(apbc.state["alpha_hat"], run.state["alpha_hat"])
+    assert apbc.state["alpha_hat"].shape == (p,)
+    # The earlier per-kind class names are the one class.
+    assert passim.UrdfController is passim.Controller is passim.NeuralController
+    with pytest.raises(ValueError, match=r"`gamma_alpha` has 4 entries; expected %d" % p):
+        passim.AdaptivePassivity(gamma=[6.0] * 4, kd1=[20.0] * 4, gamma_alpha=[0.5] * 4, gamma_d=[50.0] * 4, robot=urdf)
+    with pytest.raises(ValueError, match=r"`kp` has 3 entries; expected 4"):
+        passim.Pid(kp=[1.0] * 3, ki=[0.0] * 4, kd=[1.0] * 4, robot=urdf)
+    with pytest.raises(ValueError, match=r"gain `kd1\[2\]` = -1 is not allowed: expected a finite number > 0"):
+        passim.PassivityBased(gamma=[6.0] * 4, kd1=[20.0, 20.0, -1.0, 20.0], robot=urdf)

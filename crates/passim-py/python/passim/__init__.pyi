@@ -70,14 +70,22 @@ class Robot:
         ``ValueError`` for an unknown frame."""
 
 class Controller:
-    """A tracking controller of η (base class of the four laws)."""
+    """A tracking controller of η on any robot: the built-in models and URDF robots (the
+    base class of the four keyword laws; ``Scenario.controller(name)`` and
+    ``UrdfScenario.controller(name)`` return one for every run, ``Controller`` itself for
+    the laws without a keyword class, e.g. the neural ``apbc-rbf`` and ``rbf``). Arrays
+    have one entry per coordinate (``coordinates``)."""
 
     @property
     def name(self) -> str:
-        """``pid``, ``pbc``, ``apbc`` or ``computed-torque``."""
+        """``pid``, ``pbc``, ``apbc``, ``computed-torque``, ``apbc-rbf`` or ``rbf``."""
+    @property
+    def coordinates(self) -> List[str]:
+        """The robot's coordinates η (as ``Robot.coordinates``)."""
     @property
     def state(self) -> Dict[str, _Array]:
-        """``integral`` (PID), ``alpha_hat`` and ``tau_hat`` (adaptive); else empty."""
+        """``integral`` (PID), ``alpha_hat`` and ``tau_hat`` (adaptive), ``weights``
+        (neural: ``Ŵ`` flattened); else empty."""
     def reset(self) -> None:
         """Back to the initial internal state."""
     def step(
@@ -87,12 +95,20 @@ class Controller:
 
         Returns the torque at ``t`` for η = ``q``, rates ``v`` and the reference
         ``eta_d, v_d, a_d``, and advances the internal state over ``dt`` with its rate at
-        ``t`` held (zero-order hold, as ``[simulation] sample_period``); the caller holds
-        the torque over ``dt``.
+        ``t`` held (zero-order hold, as ``[simulation] sample_period``; and back into a
+        projection's set); the caller holds the torque over ``dt``.
         """
 
+UrdfController = Controller
+"""The name of ``Controller`` in earlier versions (URDF robots' controllers)."""
+NeuralController = Controller
+"""The name of ``Controller`` in earlier versions (the paper's neural controllers)."""
+
 class Pid(Controller):
-    """``τ = kp(η_d − η) + ki ∫(η_d − η) dt + kd(v_d − v)``."""
+    """``τ = kp(η_d − η) + ki ∫(η_d − η) dt + kd(v_d − v)``. Every keyword law takes any
+    ``robot`` (default ``Robot.paper()``): one gain per coordinate (4 on the built-in
+    models), ``gamma_alpha`` one per entry of ``robot.alpha_names`` (10 per
+    body of a URDF robot)."""
 
     def __init__(self, *, kp: _Vec, ki: _Vec, kd: _Vec, robot: Optional[Robot] = None) -> None: ...
 
@@ -171,9 +187,10 @@ class Scenario:
         """Simulates every run in parallel; results in the file's order."""
     def reference(self, t: float) -> Tuple[_Array, _Array, _Array]:
         """The reference at ``t``: ``(eta_d, v_d, a_d)``."""
-    def controller(self, name: str) -> Union[Controller, NeuralController]:
-        """The run's controller on the scenario's nominal model, at its initial state: a
-        ``NeuralController`` for ``apbc-rbf`` and ``rbf`` runs."""
+    def controller(self, name: str) -> Controller:
+        """The run's controller on the scenario's nominal model, at its initial state (a
+        ``Controller``: ``Pid``, … for the keyword laws; the neural ``apbc-rbf`` and
+        ``rbf`` run as the library's general-loop controller)."""
     def view(
         self,
         path: _Path,
@@ -193,9 +210,9 @@ class UrdfScenario:
 
     Simulated by the library's general closed loop; ``simulate(name).data`` has the
     columns and values of ``passim run``'s CSV for the same file, named by joint.
-    ``controller(name)`` gives the run's controller as a ``UrdfController`` with ``step``
-    for your own loop; the keyword constructors (``Pid(...)``, …) are for the built-in
-    models only."""
+    ``controller(name)`` gives the run's controller (a ``Controller``) with ``step`` for
+    your own loop; the keyword constructors (``Pid(..., robot=...)``, …) take its robot
+    too."""
 
     @property
     def name(self) -> str: ...
@@ -218,7 +235,7 @@ class UrdfScenario:
         """Simulates one run (GIL released)."""
     def simulate_all(self, threads: Optional[int] = None) -> List[Result]:
         """Simulates every run in parallel; results in the file's order."""
-    def controller(self, name: str) -> UrdfController:
+    def controller(self, name: str) -> Controller:
         """The run's controller on the scenario's robot with its nominal (URDF)
         parameters, at its initial state, as a sampled-data controller for your own loop;
         ``ValueError`` for an unknown run."""
@@ -233,60 +250,6 @@ class UrdfScenario:
     ) -> None:
         """As ``Scenario.view``: the robot drawn from the scenario's URDF (relative to the
         scenario file), its ``package://`` meshes looked up in ``mesh_paths``."""
-
-class UrdfController:
-    """A run's controller on a URDF robot (``UrdfScenario.controller(name)``), as a
-    sampled-data controller; arrays have one entry per coordinate
-    (``UrdfScenario.coordinates``)."""
-
-    @property
-    def name(self) -> str:
-        """``"pid"``, ``"pbc"``, ``"apbc"``, ``"computed-torque"``, ``"apbc-rbf"`` or ``"rbf"``."""
-    @property
-    def state(self) -> Dict[str, _Array]:
-        """``integral`` (PID), ``alpha_hat`` and ``tau_hat`` (adaptive), ``weights``
-        (neural: ``Ŵ`` flattened); empty otherwise."""
-    def reset(self) -> None:
-        """Back to the initial internal state."""
-    def step(
-        self,
-        t: float,
-        q: _Vec,
-        v: _Vec,
-        eta_d: _Vec,
-        v_d: _Vec,
-        a_d: _Vec,
-        dt: float,
-    ) -> _Array:
-        """The torque from the state ``q`` = η, ``v`` and the reference at ``t``; the
-        internal state then advances over ``dt`` with its rate at ``t`` held."""
-
-class NeuralController:
-    """A neural controller of a paper scenario (``Scenario.controller(name)`` of an
-    ``apbc-rbf`` or ``rbf`` run): its network's centres over the run's reference, at its
-    initial state (``α̂`` nominal, ``τ̂_p = 0``, ``Ŵ = 0``); 4 entries per array."""
-
-    @property
-    def name(self) -> str:
-        """``"apbc-rbf"`` or ``"rbf"``."""
-    @property
-    def state(self) -> Dict[str, _Array]:
-        """``alpha_hat`` and ``tau_hat`` (``apbc-rbf``) and ``weights`` (``Ŵ`` flattened)."""
-    def reset(self) -> None:
-        """Back to the initial internal state."""
-    def step(
-        self,
-        t: float,
-        q: _Vec,
-        v: _Vec,
-        eta_d: _Vec,
-        v_d: _Vec,
-        a_d: _Vec,
-        dt: float,
-    ) -> _Array:
-        """The torque from the state ``q`` = η, ``v`` and the reference at ``t``; the
-        internal state then advances over ``dt`` with its rate at ``t`` held (and back
-        into the ``‖Ŵ‖_F ≤ W_max`` ball of a projection)."""
 
 def load_scenario(path: _Path) -> Union[Scenario, UrdfScenario]:
     """Reads and validates a scenario file (``ScenarioError`` when invalid); a file with

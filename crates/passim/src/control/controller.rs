@@ -92,7 +92,7 @@ pub trait Controller {
     }
 }
 
-fn check(name: &str, values: &[f64], min: f64, strict: bool) -> Result<(), GainError> {
+pub(crate) fn check(name: &str, values: &[f64], min: f64, strict: bool) -> Result<(), GainError> {
     for (i, &v) in values.iter().enumerate() {
         let ok = v.is_finite() && if strict { v > min } else { v >= min };
         if !ok {

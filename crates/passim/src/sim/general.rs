@@ -269,6 +269,45 @@ impl DynController {
         }
     }
 
+    /// Checks the signs of the gains of the four classic laws as their fixed-size forms do
+    /// ([`crate::Pid::validate`], …): `kp, kd, γ, kd1 > 0`, `ki, Γ_α, Γ_d ≥ 0`, every gain
+    /// finite. The other laws' gains are checked where they are read (their scenario
+    /// sections).
+    ///
+    /// # Errors
+    /// [`crate::GainError::OutOfRange`] naming the gain and its index.
+    pub fn check_gains(&self) -> Result<(), crate::GainError> {
+        use crate::control::controller::check;
+        match self {
+            Self::Pid { kp, ki, kd } => {
+                check("kp", kp, 0.0, true)?;
+                check("ki", ki, 0.0, false)?;
+                check("kd", kd, 0.0, true)
+            }
+            Self::Pbc { gamma, kd1 } => {
+                check("gamma", gamma, 0.0, true)?;
+                check("kd1", kd1, 0.0, true)
+            }
+            Self::Apbc {
+                gamma,
+                kd1,
+                gamma_alpha,
+                gamma_d,
+                ..
+            } => {
+                check("gamma", gamma, 0.0, true)?;
+                check("kd1", kd1, 0.0, true)?;
+                check("gamma_alpha", gamma_alpha, 0.0, false)?;
+                check("gamma_d", gamma_d, 0.0, false)
+            }
+            Self::ComputedTorque { kp, kd } => {
+                check("kp", kp, 0.0, true)?;
+                check("kd", kd, 0.0, true)
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// Checks that every gain list has one entry per coordinate (`Γ_α`: per parameter).
     ///
     /// # Errors
