@@ -976,3 +976,50 @@ fn bad_task_space_scenarios_are_refused() {
         assert!(!out_dir.exists(), "{name}: output directory created");
     }
 }
+
+/// `scenarios/tiago.toml` with a bad `[perturbation]` (the paper's time-varying plant
+/// parameters on a URDF robot): one `error:` line naming the key, exit code 2.
+#[test]
+fn bad_urdf_perturbations_are_refused() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let urdf = root.join("robots/tiago/tiago.urdf");
+    let tiago = fs::read_to_string(root.join("scenarios/tiago.toml")).unwrap().replace(
+        "urdf = \"../robots/tiago/tiago.urdf\"",
+        &format!("urdf = {:?}", urdf.to_str().unwrap()),
+    );
+    // The first run applies the perturbation.
+    let applied = tiago.replacen(
+        "name = \"pid-nominal\"",
+        "name = \"pid-nominal\"\nperturbation = true",
+        1,
+    );
+    assert_ne!(applied, tiago);
+    let with = |section: &str| format!("{applied}\n{section}\n");
+    let cases: Vec<(&str, String, &[&str])> = vec![
+        (
+            "body-unknown",
+            with("[perturbation]\nbodies = { gripper = { m = [{ amplitude = 0.1, frequency = 1.0 }] } }"),
+            &["`perturbation.bodies.gripper`", "arm_7_link"],
+        ),
+        (
+            "parameter-unknown",
+            with("[perturbation]\nbodies = { arm_7_link = { mass = [{ amplitude = 0.1, frequency = 1.0 }] } }"),
+            &["`perturbation.bodies.arm_7_link.mass`", "mcx", "Izz"],
+        ),
+        (
+            "start-off-step",
+            with("[perturbation]\nstart = 1.0005\nbodies = { arm_7_link = { m = [{ amplitude = 0.1, frequency = 1.0 }] } }"),
+            &["`perturbation.start` = 1.0005", "a multiple of the step"],
+        ),
+        ("empty", applied.clone(), &["`run.perturbation` = true", "at least one harmonic"]),
+    ];
+    let tmp = TempDir::new("bad-input", "urdf-perturbation");
+    for (name, text, expected) in cases {
+        let scenario = tmp.path().join(format!("{name}.toml"));
+        fs::write(&scenario, text).unwrap();
+        let out_dir = tmp.path().join(name);
+        let out = passim(&["run", scenario.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        assert_usage_error(name, &out, expected);
+        assert!(!out_dir.exists(), "{name}: output directory created");
+    }
+}

@@ -155,8 +155,8 @@ pub use study::urdf_realism::{
 };
 pub use study::urdf_scenario::{
     urdf_hash, Payload, PerName, UrdfApbc, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection,
-    UrdfInitialSection, UrdfModelSection, UrdfPbc, UrdfPid, UrdfPlantSection, UrdfReferenceSection, UrdfReportSection,
-    UrdfRunSpec, UrdfScenario, UrdfScenarioFile,
+    UrdfInitialSection, UrdfModelSection, UrdfPbc, UrdfPerturbationSection, UrdfPid, UrdfPlantSection,
+    UrdfReferenceSection, UrdfReportSection, UrdfRunSpec, UrdfScenario, UrdfScenarioFile,
 };
 pub use study::urdf_sweep::{UrdfSweepLayout, UrdfSweepPlan};
 

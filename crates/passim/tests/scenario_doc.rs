@@ -888,6 +888,9 @@ rate = 0.0
 start = 10.0
 scale = 1.0
 joints = { arm_2_joint = [{ amplitude = 2.0, frequency = 3.0, phase = 0.0, wave = "sin" }] }
+[perturbation]
+start = 10.0
+bodies = { arm_7_link = { m = [{ amplitude = 0.05, frequency = 1.0, phase = 0.0, wave = "sin" }] } }
 [[figure]]
 file = "f.png"
 kind = "errors"
@@ -942,7 +945,7 @@ phase = 0.0
         .as_table_mut()
         .unwrap()
         .insert("payload".into(), Value::Boolean(true));
-    for key in ["actuators", "friction", "sensors"] {
+    for key in ["actuators", "friction", "sensors", "perturbation"] {
         runs[0].as_table_mut().unwrap().insert(key.into(), Value::Boolean(true));
     }
     let apbc = runs[2]["controller"].as_table_mut().unwrap();
@@ -1002,6 +1005,7 @@ fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
         (vec![k("reference")], "reference", None),
         (vec![k("disturbance")], "disturbance", None),
         (vec![k("payload"), Seg::Index(0)], "payload[]", None),
+        (vec![k("perturbation")], "perturbation", None),
         (vec![k("run"), Seg::Index(0)], "run[]", None),
         (
             vec![k("run"), Seg::Index(0), k("controller")],

@@ -26,9 +26,9 @@ use crate::study::scenario::{
     check_figures, default_settle_dwell, is_multiple, parse_message, IntegratorName, MetricsSection, SimulationSection,
 };
 use crate::{
-    BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation, FigureSpec, Harmonic,
-    JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal, SimulationSettings,
-    UrdfOptions, UrdfRobot,
+    AlphaPerturbation, BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation,
+    FigureSpec, Harmonic, JointDisturbance, LoopError, Method, Outcome, ParameterStep, ScenarioError, Signal,
+    SimulationSettings, UrdfOptions, UrdfRobot,
 };
 
 /// A value per name (joint, or parameter of a body): one number for all, an array in
@@ -246,6 +246,25 @@ pub struct Payload {
     pub start: f64,
 }
 
+/// `[perturbation]`: time-varying plant parameters from `start` on (the paper's eqs.
+/// 52–53 on any robot): a body's parameter (by its name in [`BODY_PARAM_NAMES`]) becomes
+/// its plant value plus the sum of its harmonics, in runs with `perturbation = true`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UrdfPerturbationSection {
+    /// Switch-on time (s).
+    pub start: f64,
+    /// Harmonics by body and parameter name (kg, kg·m, kg·m²).
+    pub bodies: BTreeMap<String, BTreeMap<String, Vec<Harmonic>>>,
+}
+
+impl UrdfPerturbationSection {
+    /// Whether the section is absent (nothing to write back).
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
 /// `controller = { type = "pid", … }`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -398,6 +417,9 @@ pub struct UrdfRunSpec {
     /// Attach every `[[payload]]`.
     #[serde(default)]
     pub payload: bool,
+    /// Apply `[perturbation]`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub perturbation: bool,
     /// Apply `[actuators]`.
     #[serde(default)]
     pub actuators: bool,
@@ -471,6 +493,9 @@ pub struct UrdfScenarioFile {
     /// Payloads (TOML `[[payload]]`).
     #[serde(default, rename = "payload")]
     pub payloads: Vec<Payload>,
+    /// Time-varying plant parameters.
+    #[serde(default, skip_serializing_if = "UrdfPerturbationSection::is_default")]
+    pub perturbation: UrdfPerturbationSection,
     /// Actuator limits.
     #[serde(default)]
     pub actuators: crate::UrdfActuatorSection,
@@ -522,6 +547,8 @@ pub struct UrdfScenario {
     pub disturbance: JointDisturbance,
     /// The payloads as parameter steps.
     pub payload_steps: Vec<ParameterStep>,
+    /// The perturbation, one list of harmonics per parameter (`[perturbation]`).
+    pub perturbation: AlphaPerturbation,
     /// Each run's controller.
     pub controllers: Vec<DynController>,
     /// The actuator limits by coordinate (`None` where no run uses them).
@@ -807,6 +834,50 @@ impl UrdfScenario {
             payload_steps.push(ParameterStep { start: p.start, delta });
         }
 
+        // Perturbation.
+        let q = &file.perturbation;
+        let with_perturbation = file.runs.iter().any(|r| r.perturbation);
+        step_time("perturbation.start", q.start, with_perturbation)?;
+        let mut alpha_channels = vec![Vec::new(); robot.n_params()];
+        for (link, params) in &q.bodies {
+            let b = body_index(&format!("perturbation.bodies.{link}"), link)?;
+            for (param, hs) in params {
+                let key = format!("perturbation.bodies.{link}.{param}");
+                let k = BODY_PARAM_NAMES.iter().position(|p| p == param).ok_or_else(|| {
+                    let known: Vec<String> = BODY_PARAM_NAMES.iter().map(|p| p.to_string()).collect();
+                    unknown_name(source, &key, param, &known)
+                })?;
+                for (h, x) in hs.iter().enumerate() {
+                    finite(format!("{key}[{h}].amplitude"), x.amplitude)?;
+                    finite(format!("{key}[{h}].frequency"), x.frequency)?;
+                    finite(format!("{key}[{h}].phase"), x.phase)?;
+                }
+                alpha_channels[b * N_BODY_PARAMS + k] = hs.clone();
+            }
+        }
+        if with_perturbation && alpha_channels.iter().all(Vec::is_empty) {
+            return Err(bad(
+                "run.perturbation",
+                "true".into(),
+                "false, or a [perturbation] with at least one harmonic",
+            ));
+        }
+        let perturbation = AlphaPerturbation {
+            start: q.start,
+            channels: alpha_channels,
+        };
+        // As the paper's scenarios: every run's oscillators in one table of the loop.
+        let harmonics = file.reference.joints.values().map(|s| s.harmonics.len()).sum::<usize>()
+            + disturbance.channels.iter().map(Vec::len).sum::<usize>()
+            + perturbation.channels.iter().map(Vec::len).sum::<usize>();
+        if harmonics > crate::MAX_HARMONICS {
+            return Err(bad(
+                "reference, disturbance, perturbation",
+                format!("{harmonics} harmonics"),
+                &format!("at most {} harmonics in all", crate::MAX_HARMONICS),
+            ));
+        }
+
         // Runs.
         if file.runs.is_empty() {
             return Err(bad("run", "none".into(), "at least one [[run]]"));
@@ -909,6 +980,7 @@ impl UrdfScenario {
             initial,
             disturbance,
             payload_steps,
+            perturbation,
             controllers,
             actuators: realism.actuators,
             friction: realism.friction,
@@ -925,7 +997,7 @@ impl UrdfScenario {
             robot: self.robot.clone(),
             alpha: self.plant_alpha.clone(),
             disturbance: run.disturbance.then(|| self.disturbance.clone()),
-            perturbation: None,
+            perturbation: run.perturbation.then(|| self.perturbation.clone()),
             steps: if run.payload {
                 self.payload_steps.clone()
             } else {
