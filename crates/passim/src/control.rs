@@ -8,4 +8,6 @@ pub(crate) mod neural;
 pub(crate) mod rbf;
 pub(crate) mod robust;
 pub(crate) mod sampled;
+pub mod orientation;
+pub mod resolved_rate;
 pub mod task;

@@ -13,6 +13,8 @@ pub(crate) mod stiffness;
 pub(crate) mod sweep;
 pub(crate) mod sweep_run;
 pub mod table;
+pub(crate) mod task_kinematic;
+pub(crate) mod task_orientation;
 pub(crate) mod task_scenario;
 pub(crate) mod urdf_realism;
 pub(crate) mod urdf_scenario;

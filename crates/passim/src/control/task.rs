@@ -43,6 +43,9 @@ pub struct TaskGains {
     pub lambda: f64,
     /// The damping `λ` (m) of `J⁺_λ = Jᵀ (J Jᵀ + λ² I)⁻¹`.
     pub damping: f64,
+    /// The frame's orientation as a task too (a 6-D task, [`crate::control::orientation`]);
+    /// `None`: its position only.
+    pub orientation: Option<crate::control::orientation::OrientationTask>,
 }
 
 /// Buffers of [`task_pbc`], made once ([`TaskBuffers::new`]) and kept in
@@ -64,6 +67,9 @@ pub struct TaskBuffers {
     pub position: Vec3,
     /// Its reference at the last sample.
     pub reference: TaskSample,
+    /// The rotation error `e_R = log(R R_dᵀ)^∨` (rad, world) at the last sample (zero
+    /// without an orientation task).
+    pub orientation_error: Vec3,
 }
 
 impl TaskBuffers {
@@ -89,14 +95,15 @@ impl TaskBuffers {
             time: 0.0,
             position: Vec3::zeros(),
             reference: TaskSample::default(),
+            orientation_error: Vec3::zeros(),
         })
     }
 }
 
-/// `v_r(t, q)` into `out` for the joint-space part `v0`; returns the frame's position and
-/// the reference at `t`.
+/// `v_r(t, q)` into `out` for the joint-space part `v0`; returns the frame's position, the
+/// reference at `t` and the rotation error (zero without an orientation task).
 #[allow(clippy::too_many_arguments)]
-fn reference_rate<M: RobotModel>(
+pub(crate) fn reference_rate<M: RobotModel>(
     model: &M,
     task: &TaskGains,
     frames: &mut FrameWorkspace,
@@ -105,7 +112,7 @@ fn reference_rate<M: RobotModel>(
     v: &[f64],
     v0: &DVector<f64>,
     out: &mut DVector<f64>,
-) -> Result<(Vec3, TaskSample), ModelError>
+) -> Result<(Vec3, TaskSample, Vec3), ModelError>
 where
     DefaultAllocator: Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P>,
 {
@@ -113,6 +120,20 @@ where
         .task_frame(frames, q, v, &task.frame)
         .ok_or(ModelError::NoFrames)??;
     let d = task.reference.sample(t);
+    if let Some(o) = &task.orientation {
+        let (v0, out) = (v0.as_slice(), out.as_mut_slice());
+        let e_r = crate::control::orientation::reference_rate_pose(
+            f,
+            o,
+            &d.velocity,
+            &d.position,
+            task.lambda,
+            task.damping,
+            v0,
+            out,
+        );
+        return Ok((f.position, d, e_r));
+    }
     let j = &f.jacobian;
     let n = v0.len();
     // r = ẋ_d − Λ e_x − J v_0.
@@ -135,7 +156,7 @@ where
     for k in 0..n {
         out[k] = v0[k] + (0..3).map(|i| j[(i, k)] * y[i]).sum::<f64>();
     }
-    Ok((f.position, d))
+    Ok((f.position, d, Vec3::zeros()))
 }
 
 /// The task-space sliding quantities (module documentation): `e = η − η_d`, `ė`, the
@@ -175,9 +196,11 @@ where
     tb.qdot[2] = model.heading(0.0, v[0], v[1]);
     tb.qdot[3..].copy_from_slice(v);
     let t = tb.time;
-    let (position, reference) = reference_rate(model, task, &mut tb.frames, t, q, v, &tb.v0, &mut tb.vr)?;
+    let (position, reference, orientation_error) =
+        reference_rate(model, task, &mut tb.frames, t, q, v, &tb.v0, &mut tb.vr)?;
     tb.position = position;
     tb.reference = reference;
+    tb.orientation_error = orientation_error;
     // v̇_r: the central difference along (t, q, v_0) → (t ± h, q ± h q̇, v_0 ± h v̇_0).
     let h = TASK_DIFFERENCE_STEP;
     let TaskBuffers {
@@ -207,6 +230,36 @@ where
         b.s[i] = u.v[i] - tb.vr[i];
     }
     Ok(())
+}
+
+/// The commanded rates `v_r(t, q)` of (T3) alone (no derivative), with
+/// `v_0 = v_d − γ (η − η_d)`, into the buffers' `v_r`, which it returns; the frame's
+/// position, reference and rotation error into the buffers (the kinematic baseline,
+/// [`crate::control::resolved_rate`]).
+///
+/// # Errors
+/// As [`task_sliding`].
+pub(crate) fn commanded_rates<'b, M: RobotModel>(
+    model: &M,
+    task: &TaskGains,
+    gamma: &[f64],
+    u: &Tracking<'_, M>,
+    tb: &'b mut TaskBuffers,
+) -> Result<&'b DVector<f64>, ModelError>
+where
+    DefaultAllocator:
+        Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
+{
+    let q = model.pose_coordinates(u.pose).ok_or(ModelError::NoFrames)?;
+    for i in 0..u.v.len() {
+        tb.v0[i] = u.v_d[i] - gamma[i] * (u.eta[i] - u.eta_d[i]);
+    }
+    let (position, reference, orientation_error) =
+        reference_rate(model, task, &mut tb.frames, tb.time, q, u.v.as_slice(), &tb.v0, &mut tb.vr)?;
+    tb.position = position;
+    tb.reference = reference;
+    tb.orientation_error = orientation_error;
+    Ok(&tb.vr)
 }
 
 /// Task-space Slotine–Li PBC (module documentation, `docs/model.md` §9):

@@ -163,6 +163,21 @@ pub enum DynController {
         /// Adapt `τ̂_p`.
         adapt_disturbance: bool,
     },
+    /// The kinematic resolved-rate baseline ([`crate::task_kinematic`]): commanded rates
+    /// from the task, integrated to `η_c` (internal state, `n` entries), tracked by a
+    /// joint-space PD without a dynamic model.
+    TaskKinematic {
+        /// The frame, its reference and the task gains.
+        task: crate::control::task::TaskGains,
+        /// The null-space `γ` of `η̇_null = v_d − γ (η − η_d)`.
+        gamma: Vec<f64>,
+        /// `K_p` of the joint-space PD.
+        kp: Vec<f64>,
+        /// `K_d` of the joint-space PD.
+        kd: Vec<f64>,
+        /// Add the nominal model's gravity torque.
+        gravity: bool,
+    },
 }
 
 impl DynController {
@@ -247,6 +262,15 @@ impl DynController {
             Self::Rbf { .. } => "rbf",
             Self::TaskPbc { .. } => "task-pbc",
             Self::TaskApbc { .. } => "task-apbc",
+            Self::TaskKinematic { .. } => "task-kinematic",
+        }
+    }
+
+    /// The task of a task-space controller (`task-pbc`, `task-apbc`, `task-kinematic`).
+    pub fn task(&self) -> Option<&crate::control::task::TaskGains> {
+        match self {
+            Self::TaskPbc { task, .. } | Self::TaskApbc { task, .. } | Self::TaskKinematic { task, .. } => Some(task),
+            _ => None,
         }
     }
 
@@ -261,7 +285,7 @@ impl DynController {
     /// Number of internal states for `n` coordinates and `p` parameters.
     pub fn n_states(&self, n: usize, p: usize) -> usize {
         match self {
-            Self::Pid { .. } => n,
+            Self::Pid { .. } | Self::TaskKinematic { .. } => n,
             Self::Apbc { .. } | Self::TaskApbc { .. } => p + n,
             Self::ApbcRbf { network, .. } => p + n + network.n_weights(),
             Self::Rbf { network, .. } => network.n_weights(),
@@ -322,6 +346,11 @@ impl DynController {
                 length("kd1", kd1.len(), n)?;
                 length("gamma_alpha", gamma_alpha.len(), p)?;
                 length("gamma_d", gamma_d.len(), n)
+            }
+            Self::TaskKinematic { gamma, kp, kd, .. } => {
+                length("gamma", gamma.len(), n)?;
+                length("kp", kp.len(), n)?;
+                length("kd", kd.len(), n)
             }
         }
     }
@@ -448,6 +477,23 @@ impl DynController {
             Self::TaskApbc { task, gamma, kd1, .. } => {
                 let adapt = self.adaptation().expect("task-apbc adapts");
                 if crate::control::task::task_apbc(model, task, gamma, kd1, &adapt, u, z, z_dot, b, tau).is_err() {
+                    tau.fill(f64::NAN);
+                }
+            }
+            Self::TaskKinematic {
+                task,
+                gamma,
+                kp,
+                kd,
+                gravity,
+            } => {
+                let pd = crate::control::resolved_rate::KinematicPd {
+                    kp,
+                    kd,
+                    gravity: *gravity,
+                };
+                let r = crate::control::resolved_rate::task_kinematic(model, task, gamma, &pd, nominal, u, z, z_dot, b, tau);
+                if r.is_err() {
                     tau.fill(f64::NAN);
                 }
             }
@@ -681,6 +727,9 @@ pub struct DynRecord {
     /// The task-space controller's frame: its position and its reference
     /// `[x, y, z, x_d, y_d, z_d]` (m, world; `None` for the other controllers).
     pub task: Option<[f64; 6]>,
+    /// The rotation error `e_R = log(R R_dᵀ)^∨` (rad, world) of a task-space controller
+    /// with an orientation task (`None` otherwise).
+    pub task_orientation: Option<[f64; 3]>,
 }
 
 impl DynRecord {
@@ -709,7 +758,8 @@ impl DynRecord {
             rbf_tau: neural.then(|| z(n)),
             lyapunov: (c.has_sliding() && !neural).then_some(0.0),
             effort: 0.0,
-            task: matches!(c, DynController::TaskPbc { .. } | DynController::TaskApbc { .. }).then_some([0.0; 6]),
+            task: c.task().is_some().then_some([0.0; 6]),
+            task_orientation: c.task().is_some_and(|t| t.orientation.is_some()).then_some([0.0; 3]),
         }
     }
 
@@ -901,7 +951,7 @@ where
         if matches!(self.settings.method, Method::Dopri5(_)) && self.settings.sample_period.is_some() {
             return Err(LoopError::SampledDopri5);
         }
-        if let DynController::TaskPbc { task, .. } | DynController::TaskApbc { task, .. } = self.controller {
+        if let Some(task) = self.controller.task() {
             let robot = &self.plant.robot;
             let mut ws = robot
                 .task_frame_workspace()
@@ -925,7 +975,7 @@ where
             plant: robot.workspace(),
             law: {
                 let mut law = LawBuffers::new(robot);
-                if let DynController::TaskPbc { .. } | DynController::TaskApbc { .. } = self.controller {
+                if self.controller.task().is_some() {
                     law.task = crate::control::task::TaskBuffers::new(robot).map(Box::new);
                 }
                 law
@@ -966,6 +1016,10 @@ where
         let ctrl = 3 + 2 * n;
         self.controller
             .initial_state(self.nominal.as_slice(), &mut x.as_mut_slice()[ctrl..]);
+        if let DynController::TaskKinematic { .. } = self.controller {
+            // The commanded coordinates start at the initial ones.
+            x.as_mut_slice()[ctrl..ctrl + n].copy_from_slice(&self.initial.eta);
+        }
         x
     }
 
@@ -1214,6 +1268,10 @@ where
         if let (Some(rt), Some(tb)) = (r.task.as_mut(), w.law.task.as_deref()) {
             let (p, d) = (tb.position, tb.reference.position);
             *rt = [p[0], p[1], p[2], d[0], d[1], d[2]];
+        }
+        if let (Some(ro), Some(tb)) = (r.task_orientation.as_mut(), w.law.task.as_deref()) {
+            let e = tb.orientation_error;
+            *ro = [e[0], e[1], e[2]];
         }
     }
 

@@ -137,6 +137,12 @@ pub fn closed_loop_modes(controller: &DynController, d: &DMatrix<f64>) -> Vec<St
             }
             diagonal("gamma", gamma, false);
         }
+        // The joint-space PD acts on the plant as PID's kp, kd.
+        DynController::TaskKinematic { kp, kd, gamma, .. } => {
+            generalised("kd", kd, false);
+            generalised("kp", kp, true);
+            diagonal("gamma", gamma, false);
+        }
     }
     out.extend(plain);
     out

@@ -16,6 +16,10 @@ pub struct TaskSection {
     /// Its reference position in the world (`type = "circle"`, `"line"`, `"waypoints"` or
     /// `"harmonics"`).
     pub reference: TaskReference,
+    /// Its reference orientation (`"fixed"`, `{ rpy = … }` or `{ rows = … }`), tracked by
+    /// the controllers with `lambda_orientation`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<crate::study::task_orientation::OrientationSpec>,
 }
 
 impl TaskSection {
@@ -34,6 +38,9 @@ impl TaskSection {
                 allowed: format!("a link of the robot ({e})"),
             });
         }
+        if let Some(o) = &self.orientation {
+            o.validate(source)?;
+        }
         self.reference.validate().map_err(|e| ScenarioError::Invalid {
             file: source.to_string(),
             key: "task.reference".into(),
@@ -51,6 +58,9 @@ pub struct UrdfTaskPbc {
     pub lambda: f64,
     /// The damping `λ` (m) of the damped least-squares inverse.
     pub damping: f64,
+    /// `Λ_R` (1/s) of `ω_r = −Λ_R e_R`: track `[task] orientation` too (6-D task).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda_orientation: Option<f64>,
     /// The null-space `γ` by joint.
     pub gamma: PerName,
     /// `kd1` by joint.
@@ -62,6 +72,7 @@ impl Default for UrdfTaskPbc {
         Self {
             lambda: 1.0,
             damping: 0.01,
+            lambda_orientation: None,
             gamma: PerName::All(1.0),
             kd1: PerName::All(1.0),
         }
@@ -115,6 +126,7 @@ pub(crate) fn resolve(
             reference: task.reference.clone(),
             lambda: spec.lambda,
             damping: spec.damping,
+            orientation: crate::study::task_orientation::orientation_task(task, spec.lambda_orientation, source, &key)?,
         },
         gamma,
         kd1,
@@ -130,6 +142,9 @@ pub struct UrdfTaskApbc {
     pub lambda: f64,
     /// The damping `λ` (m) of the damped least-squares inverse.
     pub damping: f64,
+    /// `Λ_R` (1/s) of `ω_r = −Λ_R e_R`: track `[task] orientation` too (6-D task).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda_orientation: Option<f64>,
     /// The null-space `γ` by joint.
     pub gamma: PerName,
     /// `kd1` by joint.
@@ -183,6 +198,7 @@ impl UrdfTaskApbc {
         let spec = UrdfTaskPbc {
             lambda: self.lambda,
             damping: self.damping,
+            lambda_orientation: self.lambda_orientation,
             ..UrdfTaskPbc::default()
         };
         let DynController::Apbc {

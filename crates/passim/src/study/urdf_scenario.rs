@@ -384,6 +384,8 @@ pub enum UrdfControllerSpec {
     TaskPbc(crate::study::task_scenario::UrdfTaskPbc),
     /// `type = "task-apbc"` (with `[task]`).
     TaskApbc(crate::study::task_scenario::UrdfTaskApbc),
+    /// `type = "task-kinematic"` (with `[task]`): the kinematic resolved-rate baseline.
+    TaskKinematic(crate::study::task_kinematic::UrdfTaskKinematic),
 }
 
 /// `[[run]]` of a URDF scenario.
@@ -814,6 +816,14 @@ impl UrdfScenario {
         if let Some(task) = &file.task {
             task.validate(&robot, source)?;
         }
+        // `[task] orientation = "fixed"`: the frame's rotation at the initial state.
+        let q0: Vec<f64> = file.initial.base.iter().chain(&eta0).copied().collect();
+        let task = match &file.task {
+            Some(t) => Some(crate::study::task_orientation::with_initial_orientation(
+                t, &robot, &q0, source,
+            )?),
+            None => None,
+        };
         let mut controllers = Vec::new();
         for (r, run) in file.runs.iter().enumerate() {
             if file.runs[..r].iter().any(|o| o.name == run.name) {
@@ -832,7 +842,7 @@ impl UrdfScenario {
             }
             // A neural controller: its apbc or pbc part, then its network.
             let base = run.controller.without_network();
-            let c = resolve_controller(&base, &robot, &names, &bodies, source, r, file.task.as_ref())?;
+            let c = resolve_controller(&base, &robot, &names, &bodies, source, r, task.as_ref())?;
             let c = with_robust(c, &base, &robot, sim.divergence_bound, source, r)?;
             let wheel_rates = crate::RobotModel::wheel_rates(&robot, reference.base.speed, reference.base.yaw_rate);
             let c = with_network(
@@ -1052,6 +1062,7 @@ impl UrdfControllerSpec {
             Self::Rbf(_) => "rbf",
             Self::TaskPbc(_) => "task-pbc",
             Self::TaskApbc(_) => "task-apbc",
+            Self::TaskKinematic(_) => "task-kinematic",
         }
     }
 
@@ -1183,6 +1194,10 @@ fn resolve_controller(
         UrdfControllerSpec::TaskPbc(c) => {
             let (gamma, kd1) = (gains(&c.gamma, "gamma", true)?, gains(&c.kd1, "kd1", true)?);
             crate::study::task_scenario::resolve(c, task, gamma, kd1, source, r)?
+        }
+        UrdfControllerSpec::TaskKinematic(c) => {
+            let pd = (gains(&c.gamma, "gamma", true)?, gains(&c.kp, "kp", true)?, gains(&c.kd, "kd", true)?);
+            c.resolve(task, pd, source, r)?
         }
         UrdfControllerSpec::TaskApbc(c) => {
             let apbc = UrdfControllerSpec::Apbc(c.as_apbc());
