@@ -184,6 +184,24 @@ pub fn task_window(sc: &UrdfScenario, r: &UrdfRunResult, name: &str) -> Option<(
     Some((if k == 0 { f64::NAN } else { (sum / k as f64).sqrt() }, max))
 }
 
+/// The RMS and the largest orientation error `‖e_R‖` (rad) over the output records of
+/// window `name` (a run with an orientation task; `None` otherwise, NaN for a window
+/// without records).
+pub fn task_orientation_window(sc: &UrdfScenario, r: &UrdfRunResult, name: &str) -> Option<(f64, f64)> {
+    let w = sc.file.metrics.windows.iter().find(|w| w.name == name)?;
+    r.records.first()?.task_orientation?;
+    let (mut sum, mut max, mut k) = (0.0f64, f64::NAN, 0usize);
+    for rec in r.records.iter().filter(|x| w.contains(x.t)) {
+        let e = rec
+            .task_orientation
+            .map_or(f64::NAN, |e| passim::table::task_orientation_error(&e));
+        sum += e * e;
+        max = if k == 0 { e } else { max.max(e) };
+        k += 1;
+    }
+    Some((if k == 0 { f64::NAN } else { (sum / k as f64).sqrt() }, max))
+}
+
 /// The `summary.json` value.
 pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
     let names = sc.robot.coordinates();
@@ -209,6 +227,10 @@ pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
                 }
                 if let Some((rms, max)) = task_window(sc, r, &w.window) {
                     entry["task"] = json!({"rms_position": finite_or_null(rms), "max_position": finite_or_null(max)});
+                    if let Some((rms, max)) = task_orientation_window(sc, r, &w.window) {
+                        entry["task"]["rms_orientation"] = finite_or_null(rms);
+                        entry["task"]["max_orientation"] = finite_or_null(max);
+                    }
                 }
                 windows.insert(w.window.clone(), entry);
             }
@@ -553,6 +575,31 @@ fn task_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResult], wnam
         let _ = write!(s, "| {} |", r.name);
         for w in wnames {
             let (rms, max) = task_window(sc, r, w).unwrap_or((f64::NAN, f64::NAN));
+            let _ = write!(s, " {} | {} |", e3(rms), e3(max));
+        }
+        let _ = writeln!(s);
+    }
+    let oriented: Vec<&UrdfRunResult> = runs
+        .iter()
+        .filter(|r| task_orientation_window(sc, r, wnames[0]).is_some())
+        .collect();
+    if oriented.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\nOrientation error ‖e_R‖ = ‖log(R R_dᵀ)^∨‖ (rad) over the output records of each window \
+         (the runs with an orientation task).\n"
+    );
+    let _ = write!(s, "| run |");
+    for w in wnames {
+        let _ = write!(s, " RMS [{w}] | max [{w}] |");
+    }
+    let _ = writeln!(s, "\n|---|{}", "---:|---:|".repeat(wnames.len()));
+    for r in oriented {
+        let _ = write!(s, "| {} |", r.name);
+        for w in wnames {
+            let (rms, max) = task_orientation_window(sc, r, w).unwrap_or((f64::NAN, f64::NAN));
             let _ = write!(s, " {} | {} |", e3(rms), e3(max));
         }
         let _ = writeln!(s);

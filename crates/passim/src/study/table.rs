@@ -145,7 +145,19 @@ pub fn dyn_columns(coordinates: &[String], parameters: &[String], first: Option<
     if first.is_some_and(|r| r.task.is_some()) {
         h.extend(TASK_COLUMNS.map(String::from));
     }
+    if first.is_some_and(|r| r.task_orientation.is_some()) {
+        h.extend(TASK_ORIENTATION_COLUMNS.map(String::from));
+    }
     h
+}
+
+/// The orientation columns of a run with an orientation task, after [`TASK_COLUMNS`]: the
+/// rotation error `e_R = log(R R_dᵀ)^∨` (rad, world axes) and its norm (the angle).
+pub const TASK_ORIENTATION_COLUMNS: [&str; 4] = ["task_rx", "task_ry", "task_rz", "task_orientation_error"];
+
+/// The angle `‖e_R‖` (rad) of a rotation error `[e_x, e_y, e_z]`.
+pub fn task_orientation_error(e: &[f64; 3]) -> f64 {
+    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
 }
 
 /// The task-space columns of a run with a task-space controller, after `effort`: the
@@ -206,6 +218,12 @@ pub fn dyn_try_values<E>(r: &crate::DynRecord, mut field: impl FnMut(f64) -> Res
             field(*v)?;
         }
         field(task_error(task))?;
+    }
+    if let Some(e) = &r.task_orientation {
+        for v in e {
+            field(*v)?;
+        }
+        field(task_orientation_error(e))?;
     }
     Ok(())
 }
