@@ -965,6 +965,68 @@ fn bad_task_space_scenarios_are_refused() {
             &["spiral", "circle"],
         ),
         ("task-missing", without_task, &["`task`", "missing", "task-pbc"]),
+        // The kinematic baseline (run 4) and the orientation tasks.
+        (
+            "kinematic-kp-negative",
+            reach.replacen("arm_7_joint = 0.04 }", "arm_7_joint = -0.04 }", 1),
+            &["`run[4].controller.kp.arm_7_joint` = -0.04", "a finite number > 0"],
+        ),
+        (
+            "kinematic-kd-zero",
+            reach.replacen("arm_7_joint = 0.0016 } }\n\n[[run]]\nname = \"task-kinematic-payload\"", "arm_7_joint = 0.0 } }\n\n[[run]]\nname = \"task-kinematic-payload\"", 1),
+            &["`run[4].controller.kd.arm_7_joint` = 0", "a finite number > 0"],
+        ),
+        (
+            "kinematic-damping-negative",
+            reach.replacen("\"task-kinematic\", lambda = 5.0, damping = 0.001", "\"task-kinematic\", lambda = 5.0, damping = -0.001", 1),
+            &["`run[4].controller.damping` = -0.001", "a finite number > 0"],
+        ),
+        (
+            "kinematic-gravity-not-boolean",
+            reach.replacen("\"task-kinematic\", lambda = 5.0,", "\"task-kinematic\", gravity = 1.0, lambda = 5.0,", 1),
+            &["gravity", "bool"],
+        ),
+        (
+            "lambda-orientation-negative",
+            reach.replacen("lambda_orientation = 5.0", "lambda_orientation = -5.0", 1),
+            &["`run[6].controller.lambda_orientation` = -5", "a finite number > 0"],
+        ),
+        (
+            "orientation-missing",
+            reach.replace("orientation = \"fixed\"\n", ""),
+            &["`task.orientation`", "missing", "run[6].controller.lambda_orientation"],
+        ),
+        (
+            "orientation-unknown-mode",
+            reach.replace("orientation = \"fixed\"", "orientation = \"upright\""),
+            &["unknown orientation mode \"upright\"", "\"fixed\"", "rpy", "rows"],
+        ),
+        (
+            "orientation-unknown-key",
+            reach.replace("orientation = \"fixed\"", "orientation = { quaternion = [1.0, 0.0, 0.0, 0.0] }"),
+            &["quaternion", "rpy", "rows"],
+        ),
+        (
+            "orientation-rpy-and-rows",
+            reach.replace(
+                "orientation = \"fixed\"",
+                "orientation = { rpy = [0.0, 0.0, 0.0], rows = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] }",
+            ),
+            &["exactly one of `rpy` and `rows`"],
+        ),
+        (
+            "orientation-rows-not-rotation",
+            reach.replace(
+                "orientation = \"fixed\"",
+                "orientation = { rows = [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]] }",
+            ),
+            &["`task.orientation.rows`", "a rotation", "determinant +1"],
+        ),
+        (
+            "orientation-rpy-nan",
+            reach.replace("orientation = \"fixed\"", "orientation = { rpy = [nan, 0.0, 0.0] }"),
+            &["`task.orientation.rpy[0]` = NaN", "a finite angle"],
+        ),
     ];
     let tmp = TempDir::new("bad-input", "task-space");
     for (name, text, expected) in cases {
