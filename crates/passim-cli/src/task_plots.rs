@@ -44,16 +44,26 @@ pub fn draw_task(sc: &UrdfScenario, runs: &[UrdfRunResult], idx: &[usize], path:
                 (FAMILY, 30),
             )
             .map_err(de)?;
-        let (legend, rest) = rest.split_vertically(44);
-        let mut x = 20;
-        for (k, &i) in idx.iter().enumerate() {
+        // The entries in rows of at most the figure's width (one row of 44 px, 40 px more
+        // for each further row).
+        let mut places = Vec::with_capacity(idx.len());
+        let (mut x, mut y) = (20, 0);
+        for &i in idx {
+            let w = 70 + 11 * runs[i].name.chars().count() as i32;
+            if x > 20 && x + w > 1880 {
+                (x, y) = (20, y + 40);
+            }
+            places.push((x, y));
+            x += w;
+        }
+        let (legend, rest) = rest.split_vertically(44 + y.max(0) as u32);
+        for (k, (&i, &(x, y))) in idx.iter().zip(&places).enumerate() {
             legend
-                .draw(&PathElement::new(vec![(x, 22), (x + 40, 22)], color(k).stroke_width(3)))
+                .draw(&PathElement::new(vec![(x, y + 22), (x + 40, y + 22)], color(k).stroke_width(3)))
                 .map_err(de)?;
             legend
-                .draw(&Text::new(runs[i].name.clone(), (x + 48, 12), (FAMILY, 20)))
+                .draw(&Text::new(runs[i].name.clone(), (x + 48, y + 12), (FAMILY, 20)))
                 .map_err(de)?;
-            x += 70 + 11 * runs[i].name.chars().count() as i32;
         }
         let (top, bottom) = rest.split_vertically(700);
         let views = top.split_evenly((1, 2));

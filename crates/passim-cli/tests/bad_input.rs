@@ -989,12 +989,12 @@ fn bad_task_space_scenarios_are_refused() {
         (
             "lambda-orientation-negative",
             reach.replacen("lambda_orientation = 5.0", "lambda_orientation = -5.0", 1),
-            &["`run[6].controller.lambda_orientation` = -5", "a finite number > 0"],
+            &["`run[8].controller.lambda_orientation` = -5", "a finite number > 0"],
         ),
         (
             "orientation-missing",
             reach.replace("orientation = \"fixed\"\n", ""),
-            &["`task.orientation`", "missing", "run[6].controller.lambda_orientation"],
+            &["`task.orientation`", "missing", "run[8].controller.lambda_orientation"],
         ),
         (
             "orientation-unknown-mode",

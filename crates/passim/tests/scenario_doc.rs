@@ -915,6 +915,7 @@ stiffness = { "*" = 1.0e4, arm_5_joint = 100.0, arm_6_joint = 100.0, arm_7_joint
 damping = 0.01
 [task]
 frame = "arm_tool_link"
+orientation = "fixed"
 [task.reference]
 type = "circle"
 centre = [0.69313, -0.02549, 0.57568]
@@ -975,10 +976,11 @@ phase = 0.0
         let r: toml::Table = run.parse().unwrap();
         runs.push(r["r"].clone());
     }
-    // The task-space controllers (runs 14 and 15), on the `[task]` above.
+    // The task-space controllers (runs 14 to 16), on the `[task]` above.
     for run in [
-        r#"r = { name = "task-pbc", controller = { type = "task-pbc", lambda = 5.0, damping = 0.001, gamma = 5.0, kd1 = 2.0 } }"#,
-        r#"r = { name = "task-apbc", controller = { type = "task-apbc", lambda = 5.0, damping = 0.001, gamma = 5.0, kd1 = 2.0, gamma_d = 1.0, adapt_bodies = ["arm_7_link"], gamma_alpha = 0.01, adapt_parameters = true, adapt_disturbance = true } }"#,
+        r#"r = { name = "task-pbc", controller = { type = "task-pbc", lambda = 5.0, lambda_orientation = 5.0, damping = 0.001, gamma = 5.0, kd1 = 2.0 } }"#,
+        r#"r = { name = "task-apbc", controller = { type = "task-apbc", lambda = 5.0, lambda_orientation = 5.0, damping = 0.001, gamma = 5.0, kd1 = 2.0, gamma_d = 1.0, adapt_bodies = ["arm_7_link"], gamma_alpha = 0.01, adapt_parameters = true, adapt_disturbance = true } }"#,
+        r#"r = { name = "task-kinematic", controller = { type = "task-kinematic", lambda = 5.0, lambda_orientation = 5.0, damping = 0.001, gamma = 5.0, kp = 100.0, kd = 10.0, gravity = true } }"#,
     ] {
         let r: toml::Table = run.parse().unwrap();
         runs.push(r["r"].clone());
@@ -1069,6 +1071,11 @@ fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
             vec![k("run"), Seg::Index(15), k("controller")],
             "run[].controller",
             Some("task-apbc"),
+        ),
+        (
+            vec![k("run"), Seg::Index(16), k("controller")],
+            "run[].controller",
+            Some("task-kinematic"),
         ),
     ];
     let mut problems = Vec::new();
