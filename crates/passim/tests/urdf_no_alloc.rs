@@ -255,6 +255,15 @@ fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
         }),
         lambda: 5.0,
         damping: 0.01,
+        orientation: None,
+    };
+    // The same task holding a constant orientation too (a 6-D task).
+    let oriented = || passim::TaskGains {
+        orientation: Some(passim::OrientationTask {
+            rotation: passim::rpy_rotation([0.0, 0.3, 0.0]),
+            lambda: 2.0,
+        }),
+        ..task()
     };
     // Gains scaled by each joint's inertia (TIAGo's wrist is 1e4 times lighter than its
     // torso: one gain for all would make the loop too stiff for a 1-ms step).
@@ -311,6 +320,18 @@ fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
             gamma_d: vec![1.0; n],
             adapt_parameters: true,
             adapt_disturbance: true,
+        },
+        DynController::TaskPbc {
+            task: oriented(),
+            gamma: vec![5.0; n],
+            kd1: g(10.0),
+        },
+        DynController::TaskKinematic {
+            task: oriented(),
+            gamma: vec![5.0; n],
+            kp: g(50.0),
+            kd: g(10.0),
+            gravity: true,
         },
     ];
     for c in &controllers {
