@@ -65,3 +65,51 @@ fn adaptive_task_pbc_records_its_estimates() {
     assert!(last.alpha_hat.is_some() && last.tau_hat.is_some() && last.task.is_some());
     assert!(last.is_finite());
 }
+
+#[test]
+fn the_orientation_run_records_its_rotation_error_and_holds_the_tool() {
+    let sc = reach(6.0);
+    let task = sc.file.task.as_ref().unwrap();
+    let rec = records(&sc, "task-pbc-orientation");
+    let mut ws = sc.robot.frame_workspace();
+    // `orientation = "fixed"`: the reference is the tool's rotation at the first record.
+    let r0 = sc
+        .robot
+        .frame(&mut ws, rec[0].q.as_slice(), rec[0].v.as_slice(), &task.frame)
+        .unwrap()
+        .rotation;
+    for r in &rec {
+        let e = r.task_orientation.expect("orientation record");
+        let f = sc
+            .robot
+            .frame(&mut ws, r.q.as_slice(), r.v.as_slice(), &task.frame)
+            .unwrap();
+        let want = passim::rotation_error(&f.rotation, &r0);
+        for k in 0..3 {
+            assert_abs_diff_eq!(e[k], want[k], epsilon = 1e-12);
+        }
+    }
+    let late = |f: &dyn Fn(&DynRecord) -> f64| rec.iter().filter(|r| r.t >= 5.0).map(f).fold(0.0, f64::max);
+    // The study measures 7.9e-7 rad and 4.1e-6 m at most over 5–10 s (docs/task-space.md).
+    let angle = late(&|r| passim::table::task_orientation_error(&r.task_orientation.unwrap()));
+    let position = late(&|r| passim::table::task_error(&r.task.unwrap()));
+    assert!(angle < 1e-5, "late orientation error {angle} rad");
+    assert!(position < 1e-4, "late position error {position} m");
+    // The position-only runs of the same scenario record no orientation.
+    let plain = records(&sc, "task-pbc-nominal");
+    assert!(plain.iter().all(|r| r.task_orientation.is_none()));
+}
+
+#[test]
+fn the_kinematic_baseline_tracks_to_its_larger_residual() {
+    let sc = reach(6.0);
+    let rec = records(&sc, "task-kinematic-nominal");
+    assert!(rec.iter().all(|r| r.task.is_some() && r.task_orientation.is_none() && r.s.is_none()));
+    let late = rec
+        .iter()
+        .filter(|r| r.t >= 5.0)
+        .map(|r| passim::table::task_error(&r.task.unwrap()))
+        .fold(0.0, f64::max);
+    // The study measures 2.0e-3 m at most over 5–10 s, task-pbc 2.5e-6 m (docs/task-space.md).
+    assert!(late < 5e-3 && late > 1e-4, "late task error {late} m");
+}
