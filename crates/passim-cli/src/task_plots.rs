@@ -59,7 +59,10 @@ pub fn draw_task(sc: &UrdfScenario, runs: &[UrdfRunResult], idx: &[usize], path:
         let (legend, rest) = rest.split_vertically(44 + y.max(0) as u32);
         for (k, (&i, &(x, y))) in idx.iter().zip(&places).enumerate() {
             legend
-                .draw(&PathElement::new(vec![(x, y + 22), (x + 40, y + 22)], color(k).stroke_width(3)))
+                .draw(&PathElement::new(
+                    vec![(x, y + 22), (x + 40, y + 22)],
+                    color(k).stroke_width(3),
+                ))
                 .map_err(de)?;
             legend
                 .draw(&Text::new(runs[i].name.clone(), (x + 48, y + 12), (FAMILY, 20)))

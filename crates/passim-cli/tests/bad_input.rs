@@ -973,17 +973,29 @@ fn bad_task_space_scenarios_are_refused() {
         ),
         (
             "kinematic-kd-zero",
-            reach.replacen("arm_7_joint = 0.0016 } }\n\n[[run]]\nname = \"task-kinematic-payload\"", "arm_7_joint = 0.0 } }\n\n[[run]]\nname = \"task-kinematic-payload\"", 1),
+            reach.replacen(
+                "arm_7_joint = 0.0016 } }\n\n[[run]]\nname = \"task-kinematic-payload\"",
+                "arm_7_joint = 0.0 } }\n\n[[run]]\nname = \"task-kinematic-payload\"",
+                1,
+            ),
             &["`run[4].controller.kd.arm_7_joint` = 0", "a finite number > 0"],
         ),
         (
             "kinematic-damping-negative",
-            reach.replacen("\"task-kinematic\", lambda = 5.0, damping = 0.001", "\"task-kinematic\", lambda = 5.0, damping = -0.001", 1),
+            reach.replacen(
+                "\"task-kinematic\", lambda = 5.0, damping = 0.001",
+                "\"task-kinematic\", lambda = 5.0, damping = -0.001",
+                1,
+            ),
             &["`run[4].controller.damping` = -0.001", "a finite number > 0"],
         ),
         (
             "kinematic-gravity-not-boolean",
-            reach.replacen("\"task-kinematic\", lambda = 5.0,", "\"task-kinematic\", gravity = 1.0, lambda = 5.0,", 1),
+            reach.replacen(
+                "\"task-kinematic\", lambda = 5.0,",
+                "\"task-kinematic\", gravity = 1.0, lambda = 5.0,",
+                1,
+            ),
             &["gravity", "bool"],
         ),
         (
@@ -1003,7 +1015,10 @@ fn bad_task_space_scenarios_are_refused() {
         ),
         (
             "orientation-unknown-key",
-            reach.replace("orientation = \"fixed\"", "orientation = { quaternion = [1.0, 0.0, 0.0, 0.0] }"),
+            reach.replace(
+                "orientation = \"fixed\"",
+                "orientation = { quaternion = [1.0, 0.0, 0.0, 0.0] }",
+            ),
             &["quaternion", "rpy", "rows"],
         ),
         (

@@ -21,9 +21,9 @@ fn task_outputs_show_the_orientation_only_for_the_runs_that_track_it() {
     t["model"]["urdf"] = toml::Value::String(urdf.display().to_string());
     t["simulation"]["horizon"] = 0.5.into();
     t["payload"][0]["start"] = 0.25.into();
-    t["metrics"]["windows"] = toml::from_str::<toml::Table>(r#"w = [{ name = "all", start = 0.0, end = 0.5, closed = true }]"#)
-        .unwrap()["w"]
-        .clone();
+    t["metrics"]["windows"] =
+        toml::from_str::<toml::Table>(r#"w = [{ name = "all", start = 0.0, end = 0.5, closed = true }]"#).unwrap()["w"]
+            .clone();
     let keep = ["task-pbc-nominal", "task-kinematic-nominal", "task-pbc-orientation"];
     let runs: Vec<toml::Value> = t["run"]
         .as_array()
@@ -48,11 +48,24 @@ fn task_outputs_show_the_orientation_only_for_the_runs_that_track_it() {
         let csv = fs::read_to_string(out.join(format!("{run}.csv"))).unwrap();
         csv.lines().next().unwrap().split(',').map(String::from).collect()
     };
-    let position = ["task_x", "task_y", "task_z", "task_x_d", "task_y_d", "task_z_d", "task_error"];
+    let position = [
+        "task_x",
+        "task_y",
+        "task_z",
+        "task_x_d",
+        "task_y_d",
+        "task_z_d",
+        "task_error",
+    ];
     let orientation = ["task_rx", "task_ry", "task_rz", "task_orientation_error"];
     for run in keep {
         let h = header(run);
-        let tail: Vec<&str> = h.iter().map(String::as_str).skip_while(|c| *c != "effort").skip(1).collect();
+        let tail: Vec<&str> = h
+            .iter()
+            .map(String::as_str)
+            .skip_while(|c| *c != "effort")
+            .skip(1)
+            .collect();
         let mut want: Vec<&str> = position.to_vec();
         if run == "task-pbc-orientation" {
             want.extend(orientation);
@@ -67,7 +80,12 @@ fn task_outputs_show_the_orientation_only_for_the_runs_that_track_it() {
         let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
         let e = [v[col("task_rx")], v[col("task_ry")], v[col("task_rz")]];
         let norm = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
-        approx::assert_relative_eq!(v[col("task_orientation_error")], norm, max_relative = 1e-12, epsilon = 1e-300);
+        approx::assert_relative_eq!(
+            v[col("task_orientation_error")],
+            norm,
+            max_relative = 1e-12,
+            epsilon = 1e-300
+        );
     }
 
     let summary: Value = serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -77,8 +95,14 @@ fn task_outputs_show_the_orientation_only_for_the_runs_that_track_it() {
         let mut keys: Vec<&str> = task.keys().map(String::as_str).collect();
         keys.sort_unstable();
         if name == "task-pbc-orientation" {
-            assert_eq!(keys, ["max_orientation", "max_position", "rms_orientation", "rms_position"]);
-            let (rms, max) = (task["rms_orientation"].as_f64().unwrap(), task["max_orientation"].as_f64().unwrap());
+            assert_eq!(
+                keys,
+                ["max_orientation", "max_position", "rms_orientation", "rms_position"]
+            );
+            let (rms, max) = (
+                task["rms_orientation"].as_f64().unwrap(),
+                task["max_orientation"].as_f64().unwrap(),
+            );
             assert!(rms > 0.0 && rms <= max && max < 0.1, "{name}: {rms} rad, {max} rad");
         } else {
             assert_eq!(keys, ["max_position", "rms_position"], "{name}");

@@ -5,9 +5,9 @@
 pub(crate) mod controller;
 pub mod laws;
 pub(crate) mod neural;
+pub mod orientation;
 pub(crate) mod rbf;
+pub mod resolved_rate;
 pub(crate) mod robust;
 pub(crate) mod sampled;
-pub mod orientation;
-pub mod resolved_rate;
 pub mod task;

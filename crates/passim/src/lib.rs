@@ -95,13 +95,13 @@ pub use control::controller::{
     Pid, MAX_CONTROLLER_STATES,
 };
 pub use control::neural::{AdaptiveNeural, Neural};
+pub use control::orientation::{left_jacobian_inverse, rotation_error, rotation_log, rpy_rotation, OrientationTask};
 pub use control::rbf::{
     reference_ranges, weight_norm, NetworkInput, NetworkRobust, Placement, RbfError, RbfInput, RbfNetwork, RbfSpec,
     ReferenceRange, MAX_RBF_CENTRES,
 };
-pub use control::robust::{Robust, RobustError};
-pub use control::orientation::{left_jacobian_inverse, rotation_error, rotation_log, rpy_rotation, OrientationTask};
 pub use control::resolved_rate::{task_kinematic, KinematicPd};
+pub use control::robust::{Robust, RobustError};
 pub use control::task::{task_apbc, task_pbc, task_sliding, TaskBuffers, TaskGains, TASK_DIFFERENCE_STEP};
 pub use model::dynamics::{RobotModel, UrdfModelWorkspace};
 pub use model::error::ModelError;
@@ -150,9 +150,9 @@ pub use study::starter::{
 pub use study::stiffness::{closed_loop_modes, stiff_gain_warnings, StiffMode, HELD_REAL_STABILITY_BOUND};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};
-pub use study::task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc};
 pub use study::task_kinematic::UrdfTaskKinematic;
 pub use study::task_orientation::{OrientationSpec, ROTATION_TOLERANCE};
+pub use study::task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc};
 pub use study::urdf_realism::{
     stiff_friction, UrdfActuatorSection, UrdfEntry, UrdfFrictionSection, UrdfRobust, UrdfSensorSection, UrdfValues,
     RK4_REAL_STABILITY_BOUND,

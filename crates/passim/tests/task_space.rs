@@ -104,7 +104,9 @@ fn the_orientation_run_records_its_rotation_error_and_holds_the_tool() {
 fn the_kinematic_baseline_tracks_to_its_larger_residual() {
     let sc = reach(6.0);
     let rec = records(&sc, "task-kinematic-nominal");
-    assert!(rec.iter().all(|r| r.task.is_some() && r.task_orientation.is_none() && r.s.is_none()));
+    assert!(rec
+        .iter()
+        .all(|r| r.task.is_some() && r.task_orientation.is_none() && r.s.is_none()));
     let late = rec
         .iter()
         .filter(|r| r.t >= 5.0)

@@ -41,9 +41,7 @@ pub fn rotation_log(r: &Mat3) -> Vec3 {
     // Near π: the axis from the symmetric part (R + Rᵀ)/2 − c I = (1 − c) a aᵀ, its
     // largest diagonal entry's column, signed by w (w · a = 2 sin θ ≥ 0).
     let b = (r + r.transpose()) * 0.5 - Mat3::identity() * c;
-    let k = (0..3)
-        .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
-        .unwrap_or(0);
+    let k = (0..3).max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)])).unwrap_or(0);
     let mut a = b.column(k) / (b[(k, k)] * (1.0 - c)).max(f64::MIN_POSITIVE).sqrt();
     a /= a.norm();
     if a.dot(&w) < 0.0 {
@@ -142,7 +140,7 @@ mod tests {
     proptest! {
         /// `log` inverts `exp` for angles up to just below π.
         #[test]
-        fn log_inverts_exp(axis in vec3(), angle in 0.0..3.14f64) {
+        fn log_inverts_exp(axis in vec3(), angle in 0.0..(std::f64::consts::PI - 1e-3)) {
             prop_assume!(axis.norm() > 1e-3);
             let phi = axis.normalize() * angle;
             let back = rotation_log(&exp(&phi));

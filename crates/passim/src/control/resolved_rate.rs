@@ -153,7 +153,13 @@ mod tests {
         let mut ws = robot.frame_workspace();
         let f = robot.frame(&mut ws, &q, v.as_slice(), "arm_tool_link").unwrap().clone();
         let r_d = crate::control::orientation::rpy_rotation([0.1, 0.2, -0.3]);
-        for orientation in [None, Some(OrientationTask { rotation: r_d, lambda: 2.0 })] {
+        for orientation in [
+            None,
+            Some(OrientationTask {
+                rotation: r_d,
+                lambda: 2.0,
+            }),
+        ] {
             let t = 1.3;
             let task = task(orientation.clone());
             let mut b = LawBuffers::new(robot);
@@ -166,8 +172,19 @@ mod tests {
                 kd: &kd,
                 gravity: false,
             };
-            task_kinematic(robot, &task, &gamma, &pd, &robot.parameters(), &u, &z, &mut z_dot, &mut b, &mut tau)
-                .unwrap();
+            task_kinematic(
+                robot,
+                &task,
+                &gamma,
+                &pd,
+                &robot.parameters(),
+                &u,
+                &z,
+                &mut z_dot,
+                &mut b,
+                &mut tau,
+            )
+            .unwrap();
             let d = task.reference.sample(t);
             let jv = &f.jacobian * DVector::from_column_slice(&z_dot);
             let want = d.velocity - (f.position - d.position) * task.lambda;
@@ -191,12 +208,32 @@ mod tests {
             // Gravity compensation adds the torque at rest.
             let pd = KinematicPd { gravity: true, ..pd };
             let mut tau_g = DVector::zeros(n);
-            task_kinematic(robot, &task, &gamma, &pd, &robot.parameters(), &u, &z, &mut z_dot, &mut b, &mut tau_g)
-                .unwrap();
+            task_kinematic(
+                robot,
+                &task,
+                &gamma,
+                &pd,
+                &robot.parameters(),
+                &u,
+                &z,
+                &mut z_dot,
+                &mut b,
+                &mut tau_g,
+            )
+            .unwrap();
             let zero = DVector::zeros(n);
             let mut rest = DVector::zeros(n);
             let mut mws = crate::RobotModel::workspace(robot);
-            crate::RobotModel::inverse_dynamics(robot, &mut mws, &pose, &robot.parameters(), &zero, &zero, &zero, &mut rest);
+            crate::RobotModel::inverse_dynamics(
+                robot,
+                &mut mws,
+                &pose,
+                &robot.parameters(),
+                &zero,
+                &zero,
+                &zero,
+                &mut rest,
+            );
             assert!(rest.norm() > 1.0, "TIAGo's arm has a gravity torque");
             for i in 0..n {
                 assert_abs_diff_eq!(tau_g[i] - tau[i], rest[i], epsilon = 1e-9);

@@ -254,8 +254,16 @@ where
     for i in 0..u.v.len() {
         tb.v0[i] = u.v_d[i] - gamma[i] * (u.eta[i] - u.eta_d[i]);
     }
-    let (position, reference, orientation_error) =
-        reference_rate(model, task, &mut tb.frames, tb.time, q, u.v.as_slice(), &tb.v0, &mut tb.vr)?;
+    let (position, reference, orientation_error) = reference_rate(
+        model,
+        task,
+        &mut tb.frames,
+        tb.time,
+        q,
+        u.v.as_slice(),
+        &tb.v0,
+        &mut tb.vr,
+    )?;
     tb.position = position;
     tb.reference = reference;
     tb.orientation_error = orientation_error;

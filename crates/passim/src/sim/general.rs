@@ -492,7 +492,9 @@ impl DynController {
                     kd,
                     gravity: *gravity,
                 };
-                let r = crate::control::resolved_rate::task_kinematic(model, task, gamma, &pd, nominal, u, z, z_dot, b, tau);
+                let r = crate::control::resolved_rate::task_kinematic(
+                    model, task, gamma, &pd, nominal, u, z, z_dot, b, tau,
+                );
                 if r.is_err() {
                     tau.fill(f64::NAN);
                 }

@@ -58,7 +58,8 @@ impl UrdfTaskKinematic {
             value: "missing".into(),
             allowed: format!("a [task] section (the frame and its reference) for {key}.type = \"task-kinematic\""),
         })?;
-        let orientation = crate::study::task_orientation::orientation_task(task, self.lambda_orientation, source, &key)?;
+        let orientation =
+            crate::study::task_orientation::orientation_task(task, self.lambda_orientation, source, &key)?;
         Ok(DynController::TaskKinematic {
             task: TaskGains {
                 frame: task.frame.clone(),

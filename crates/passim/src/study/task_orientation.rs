@@ -107,7 +107,11 @@ impl OrientationSpec {
             },
             Self::Rows(rows) => {
                 if let Some((i, k)) = (0..9).map(|x| (x / 3, x % 3)).find(|&(i, k)| !rows[i][k].is_finite()) {
-                    return Err(bad(&format!("rows[{i}][{k}]"), rows[i][k].to_string(), "a finite number"));
+                    return Err(bad(
+                        &format!("rows[{i}][{k}]"),
+                        rows[i][k].to_string(),
+                        "a finite number",
+                    ));
                 }
                 let m = rows_matrix(rows);
                 let off = (m.transpose() * m - Mat3::identity()).abs().max();
@@ -166,7 +170,9 @@ pub(crate) fn with_initial_orientation(
                 allowed: format!("a link of the robot ({e})"),
             })?;
         let r = f.rotation;
-        out.orientation = Some(OrientationSpec::Rows(std::array::from_fn(|i| std::array::from_fn(|k| r[(i, k)]))));
+        out.orientation = Some(OrientationSpec::Rows(std::array::from_fn(|i| {
+            std::array::from_fn(|k| r[(i, k)])
+        })));
     }
     Ok(out)
 }

@@ -1196,7 +1196,11 @@ fn resolve_controller(
             crate::study::task_scenario::resolve(c, task, gamma, kd1, source, r)?
         }
         UrdfControllerSpec::TaskKinematic(c) => {
-            let pd = (gains(&c.gamma, "gamma", true)?, gains(&c.kp, "kp", true)?, gains(&c.kd, "kd", true)?);
+            let pd = (
+                gains(&c.gamma, "gamma", true)?,
+                gains(&c.kp, "kp", true)?,
+                gains(&c.kd, "kd", true)?,
+            );
             c.resolve(task, pd, source, r)?
         }
         UrdfControllerSpec::TaskApbc(c) => {
