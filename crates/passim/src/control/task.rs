@@ -43,7 +43,7 @@ pub struct TaskGains {
     pub lambda: f64,
     /// The damping `λ` (m) of `J⁺_λ = Jᵀ (J Jᵀ + λ² I)⁻¹`.
     pub damping: f64,
-    /// The frame's orientation as a task too (a 6-D task, [`crate::control::orientation`]);
+    /// The frame's orientation as a task too (a 6-D task, [`crate::OrientationTask`]);
     /// `None`: its position only.
     pub orientation: Option<crate::control::orientation::OrientationTask>,
 }

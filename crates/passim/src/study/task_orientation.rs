@@ -128,7 +128,7 @@ impl OrientationSpec {
     }
 
     /// `R_d`; `None` for [`Self::Fixed`] (it needs the initial state:
-    /// [`with_initial_orientation`]).
+    /// the scenario replaces it by the rotation at the initial state).
     pub fn rotation(&self) -> Option<Mat3> {
         match self {
             Self::Fixed => None,
