@@ -211,3 +211,59 @@ pub(crate) fn orientation_task(
     };
     Ok(Some(OrientationTask { rotation, lambda }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_abs_diff_eq;
+
+    #[derive(Debug, Deserialize, Serialize, PartialEq)]
+    struct Holder {
+        orientation: OrientationSpec,
+    }
+
+    fn parse(text: &str) -> Result<OrientationSpec, String> {
+        toml::from_str::<Holder>(text)
+            .map(|h| h.orientation)
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn every_form_parses_and_writes_back() {
+        let c = std::f64::consts::FRAC_1_SQRT_2;
+        for (text, want) in [
+            ("orientation = \"fixed\"", OrientationSpec::Fixed),
+            ("orientation = { rpy = [0.1, 0.2, 0.3] }", OrientationSpec::Rpy([0.1, 0.2, 0.3])),
+            (
+                "orientation = { rows = [[0.7071067811865476, -0.7071067811865476, 0.0], [0.7071067811865476, 0.7071067811865476, 0.0], [0.0, 0.0, 1.0]] }",
+                OrientationSpec::Rows([[c, -c, 0.0], [c, c, 0.0], [0.0, 0.0, 1.0]]),
+            ),
+        ] {
+            let spec = parse(text).unwrap();
+            assert_eq!(spec, want);
+            let back = toml::to_string(&Holder { orientation: spec.clone() }).unwrap();
+            assert_eq!(parse(&back).unwrap(), spec, "{back}");
+        }
+        let e = parse("orientation = \"upright\"").unwrap_err();
+        assert!(e.contains("unknown orientation mode \"upright\""), "{e}");
+    }
+
+    #[test]
+    fn rows_near_a_rotation_are_orthonormalised() {
+        // A 45° turn about z written to four digits is 1e-4 off a rotation: refused.
+        let rough = OrientationSpec::Rows([[0.7071, -0.7071, 0.0], [0.7071, 0.7071, 0.0], [0.0, 0.0, 1.0]]);
+        assert!(rough.validate("t.toml").is_err());
+        let r = rpy_rotation([0.3, -0.2, 1.0]);
+        let near = OrientationSpec::Rows(std::array::from_fn(|i| std::array::from_fn(|k| r[(i, k)] + 1e-8)));
+        near.validate("t.toml").unwrap();
+        let m = near.rotation().unwrap();
+        assert_abs_diff_eq!(m.transpose() * m, Mat3::identity(), epsilon = 1e-14);
+        assert_abs_diff_eq!(m, r, epsilon = 1e-7);
+        assert_eq!(OrientationSpec::Fixed.rotation(), None);
+        assert_abs_diff_eq!(
+            OrientationSpec::Rpy([0.3, -0.2, 1.0]).rotation().unwrap(),
+            r,
+            epsilon = 0.0
+        );
+    }
+}
