@@ -250,8 +250,9 @@ mod tests {
 
     #[test]
     fn rows_near_a_rotation_are_orthonormalised() {
-        // A 45° turn about z written to four digits is 1e-4 off a rotation: refused.
-        let rough = OrientationSpec::Rows([[0.7071, -0.7071, 0.0], [0.7071, 0.7071, 0.0], [0.0, 0.0, 1.0]]);
+        // A 45° turn about z rounded to four digits is 1e-5 off a rotation: refused.
+        let d = (0.5f64.sqrt() * 1e4).floor() / 1e4;
+        let rough = OrientationSpec::Rows([[d, -d, 0.0], [d, d, 0.0], [0.0, 0.0, 1.0]]);
         assert!(rough.validate("t.toml").is_err());
         let r = rpy_rotation([0.3, -0.2, 1.0]);
         let near = OrientationSpec::Rows(std::array::from_fn(|i| std::array::from_fn(|k| r[(i, k)] + 1e-8)));
