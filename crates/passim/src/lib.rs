@@ -95,6 +95,7 @@ pub use control::controller::{
     Pid, MAX_CONTROLLER_STATES,
 };
 pub use control::neural::{AdaptiveNeural, Neural};
+pub use control::paper_task::{PaperTaskApbc, PaperTaskPbc};
 pub use control::rbf::{
     reference_ranges, weight_norm, NetworkInput, NetworkRobust, Placement, RbfError, RbfInput, RbfNetwork, RbfSpec,
     ReferenceRange, MAX_RBF_CENTRES,

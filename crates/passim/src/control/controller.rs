@@ -55,6 +55,9 @@ pub struct Diagnostics {
     pub rbf_weight_norm: Option<f64>,
     /// The network's torque `Ŵᵀ φ(x)`, for the neural controllers.
     pub rbf_tau: Option<Vector4>,
+    /// The task-space controllers' frame: its position and its reference (m, world),
+    /// `[x, y, z, x_d, y_d, z_d]`.
+    pub task: Option<[f64; 6]>,
 }
 
 /// A tracking controller with internal state.
@@ -453,6 +456,10 @@ pub enum AnyController {
     ApbcRbf(crate::AdaptiveNeural),
     /// `type = "rbf"`.
     Rbf(crate::Neural),
+    /// `type = "task-pbc"` (with the scenario's `[task]`).
+    TaskPbc(crate::PaperTaskPbc),
+    /// `type = "task-apbc"` (with the scenario's `[task]`).
+    TaskApbc(crate::PaperTaskApbc),
 }
 
 impl AnyController {
@@ -465,6 +472,8 @@ impl AnyController {
             Self::ComputedTorque(c) => c.validate(),
             Self::ApbcRbf(c) => c.validate(n_alpha),
             Self::Rbf(c) => c.validate(),
+            Self::TaskPbc(c) => c.validate(),
+            Self::TaskApbc(c) => c.validate(n_alpha),
         }
     }
 
@@ -487,6 +496,8 @@ macro_rules! dispatch {
             AnyController::ComputedTorque($c) => $e,
             AnyController::ApbcRbf($c) => $e,
             AnyController::Rbf($c) => $e,
+            AnyController::TaskPbc($c) => $e,
+            AnyController::TaskApbc($c) => $e,
         }
     };
 }
@@ -525,7 +536,7 @@ impl Controller for AnyController {
     }
 }
 
-/// The neural controllers on the fixed-size loop: none of these is evaluated there
+/// The neural and task-space controllers on the fixed-size loop: none of these is evaluated there
 /// ([`Controller::general`] hands the run to the general loop, which holds the weights), so
 /// on it they have no state and no torque.
 macro_rules! general_only {
@@ -564,3 +575,5 @@ macro_rules! general_only {
 
 general_only!(crate::AdaptiveNeural, "apbc-rbf", ApbcRbf);
 general_only!(crate::Neural, "rbf", Rbf);
+general_only!(crate::PaperTaskPbc, "task-pbc", TaskPbc);
+general_only!(crate::PaperTaskApbc, "task-apbc", TaskApbc);

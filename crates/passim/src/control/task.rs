@@ -60,6 +60,10 @@ pub struct TaskBuffers {
     vr_minus: DVector<f64>,
     /// The time of the sample (s), set by the loop before the law.
     pub time: f64,
+    /// The configuration `q = [x, y, θ, η…]` of the sample, set by the loop before the law
+    /// for a model whose pose does not hold it ([`RobotModel::pose_coordinates`] `None`:
+    /// the paper's closed-form models).
+    pub configuration: Vec<f64>,
     /// The frame's position at the last sample (m, world).
     pub position: Vec3,
     /// Its reference at the last sample.
@@ -87,6 +91,7 @@ impl TaskBuffers {
             vr_plus: z(),
             vr_minus: z(),
             time: 0.0,
+            configuration: vec![0.0; n + 3],
             position: Vec3::zeros(),
             reference: TaskSample::default(),
         })
@@ -158,7 +163,9 @@ where
         Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
 {
     let tb = b.task.as_deref_mut().ok_or(ModelError::NoFrames)?;
-    let q = model.pose_coordinates(u.pose).ok_or(ModelError::NoFrames)?;
+    if let Some(q) = model.pose_coordinates(u.pose) {
+        tb.configuration.copy_from_slice(q);
+    }
     let n = u.v.len();
     let v = u.v.as_slice();
     for i in 0..n {
@@ -169,13 +176,22 @@ where
         tb.v0_dot[i] = u.a_d[i] - gamma[i] * b.e_dot[i];
     }
     // q̇ = S(q) v in the coordinates [x, y, θ, η…].
-    let [xd, yd] = model.base_velocity(q[2], v[0], v[1]);
+    let [xd, yd] = model.base_velocity(tb.configuration[2], v[0], v[1]);
     tb.qdot[0] = xd;
     tb.qdot[1] = yd;
     tb.qdot[2] = model.heading(0.0, v[0], v[1]);
     tb.qdot[3..].copy_from_slice(v);
     let t = tb.time;
-    let (position, reference) = reference_rate(model, task, &mut tb.frames, t, q, v, &tb.v0, &mut tb.vr)?;
+    let (position, reference) = reference_rate(
+        model,
+        task,
+        &mut tb.frames,
+        t,
+        &tb.configuration,
+        v,
+        &tb.v0,
+        &mut tb.vr,
+    )?;
     tb.position = position;
     tb.reference = reference;
     // v̇_r: the central difference along (t, q, v_0) → (t ± h, q ± h q̇, v_0 ± h v̇_0).
@@ -183,6 +199,7 @@ where
     let TaskBuffers {
         frames,
         q: qs,
+        configuration: q,
         qdot,
         v0,
         v0_dot,

@@ -215,6 +215,26 @@ impl RobotModel for MobileManipulator {
     fn set_pose(&self, _q: &[f64], eta: &Vector4, pose: &mut ArmTrig) {
         *pose = ArmTrig::new(eta[2], eta[3]);
     }
+    fn task_frame_workspace(&self) -> Option<crate::FrameWorkspace> {
+        Some(crate::Frames::frame_workspace(self))
+    }
+    /// `q = [x, y, θ, θr, θl, θ1, θ2]` (the task law's `[x, y, θ, η…]`); the frames are
+    /// [`crate::Frames::frame`]'s at `[x, y, θ, θ1, θ2]` (none depends on the wheel angles).
+    fn task_frame<'w>(
+        &self,
+        ws: &'w mut crate::FrameWorkspace,
+        q: &[f64],
+        v: &[f64],
+        name: &str,
+    ) -> Option<Result<&'w crate::FrameKinematics, ModelError>> {
+        if q.len() != 7 {
+            return Some(Err(ModelError::ConfigurationLength {
+                expected: 7,
+                got: q.len(),
+            }));
+        }
+        Some(crate::Frames::frame(self, ws, &[q[0], q[1], q[2], q[5], q[6]], v, name))
+    }
     #[inline]
     fn inverse_dynamics(
         &self,

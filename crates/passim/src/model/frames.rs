@@ -131,6 +131,33 @@ pub trait Frames {
         v: &[f64],
         name: &str,
     ) -> Result<&'w FrameKinematics, ModelError>;
+
+    /// An upper bound `R` (m) on the distance from the planar root's origin (at height 0)
+    /// to frame `name`'s origin over every configuration, so that the frame's height is
+    /// always within `[−R, R]`: the sum, along the chain from the root to the frame, of
+    /// each joint's offset from its parent's frame, of each prismatic joint's travel (the
+    /// larger magnitude of its declared limits; infinite without limits) and of the frame's
+    /// offset in its body. Revolute joints count as unlimited.
+    ///
+    /// # Errors
+    /// [`ModelError::UnknownFrame`] for a name that is no frame of the robot.
+    fn frame_reach(&self, name: &str) -> Result<f64, ModelError>;
+}
+
+/// The bound of [`Frames::frame_reach`] for the point `origin` of body `body` of `mb`;
+/// `travel(b)` is the travel of body `b`'s prismatic joint.
+fn chain_reach(mb: &Multibody, body: usize, origin: &Vec3, travel: impl Fn(usize) -> f64) -> f64 {
+    let mut reach = origin.norm();
+    let mut b = body;
+    while b > ROOT_BODY {
+        let link = &mb.bodies[b];
+        reach += link.x_tree.r.norm();
+        if link.kind == JointKind::Prismatic {
+            reach += travel(b);
+        }
+        b = link.parent.unwrap_or(ROOT_BODY);
+    }
+    reach
 }
 
 /// The error for an unknown frame: the name and the first few known ones.
@@ -287,6 +314,19 @@ impl Frames for UrdfRobot {
         };
         Ok(evaluate(&tree, ws, q, v, block + ROOT_BODY, rotation, origin))
     }
+
+    fn frame_reach(&self, name: &str) -> Result<f64, ModelError> {
+        let (block, _, origin) = self.link_frame(name).ok_or_else(|| unknown_frame(name, self.links()))?;
+        Ok(chain_reach(&self.multibody, block + ROOT_BODY, origin, |b| {
+            self.eta_bodies()
+                .iter()
+                .position(|&e| e == b)
+                .map_or(f64::INFINITY, |k| {
+                    let l = &self.limits()[k];
+                    l.lower.abs().max(l.upper.abs())
+                })
+        }))
+    }
 }
 
 /// The frame names of the closed-form models, in the order of [`Frames::frame_names`].
@@ -393,6 +433,16 @@ impl Frames for MobileManipulator {
         // Keep the tree for the next call.
         ws.chain = Some(chain);
         Ok(&ws.result)
+    }
+
+    fn frame_reach(&self, name: &str) -> Result<f64, ModelError> {
+        let Some(k) = CLOSED_FORM_FRAMES.iter().position(|f| *f == name) else {
+            return Err(unknown_frame(name, CLOSED_FORM_FRAMES.into_iter()));
+        };
+        let chain = closed_form_chain(self);
+        let site = &chain.sites[k];
+        // No prismatic joint: the chain's offsets only.
+        Ok(chain_reach(&chain.multibody, site.body, &site.origin, |_| f64::INFINITY))
     }
 }
 

@@ -196,6 +196,23 @@ impl DynController {
                 kd: c.kd.to_vec(),
             },
             AnyController::ApbcRbf(_) | AnyController::Rbf(_) => Self::from_paper_on(c, None),
+            AnyController::TaskPbc(c) => Self::TaskPbc {
+                task: crate::control::paper_task::gains(c.task.as_ref(), c.lambda, c.damping),
+                gamma: c.gamma.to_vec(),
+                kd1: c.kd1.to_vec(),
+            },
+            AnyController::TaskApbc(c) => Self::TaskApbc {
+                task: crate::control::paper_task::gains(c.task.as_ref(), c.lambda, c.damping),
+                gamma: c.gamma.to_vec(),
+                kd1: c.kd1.to_vec(),
+                // As `apbc`: entries beyond `gamma_alpha` are not adapted.
+                gamma_alpha: (0..crate::N_ALPHA)
+                    .map(|k| c.gamma_alpha.get(k).copied().unwrap_or(0.0))
+                    .collect(),
+                gamma_d: c.gamma_d.to_vec(),
+                adapt_parameters: c.adapt_parameters,
+                adapt_disturbance: c.adapt_disturbance,
+            },
         }
     }
 
@@ -1014,6 +1031,11 @@ where
             w.v[k] = x[2 + n + k];
         }
         robot.set_pose(&[x[0], x[1], theta], &w.eta, &mut w.pose);
+        if let Some(tb) = w.law.task.as_deref_mut() {
+            // The task law's q = [x, y, θ, η…] (the paper models' pose holds only the arm).
+            tb.configuration[..3].copy_from_slice(&[x[0], x[1], theta]);
+            tb.configuration[3..].copy_from_slice(w.eta.as_slice());
+        }
         theta
     }
 

@@ -41,6 +41,7 @@ impl<O: Observer> DynObserver for Paper<'_, O> {
                 tau_hat: r.tau_hat.as_ref().map(|a| v4(a.as_slice())),
                 rbf_weight_norm: r.rbf_weight_norm,
                 rbf_tau: r.rbf_tau.as_ref().map(|a| v4(a.as_slice())),
+                task: r.task,
             },
             lyapunov: r.lyapunov,
             effort: r.effort,

@@ -363,6 +363,10 @@ pub struct Scenario {
     /// The claims the report checks.
     #[serde(default)]
     pub report: Option<ReportSection>,
+    /// `[task]`: the frame of the task-space controllers (`task-pbc`, `task-apbc`) and its
+    /// reference in the world (`docs/task-space.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<crate::TaskSection>,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -692,6 +696,16 @@ impl Scenario {
             message: parse_message(text, &e),
         })?;
         sc.validate(file)?;
+        let mut sc = sc;
+        // The task-space controllers carry the scenario's `[task]` into the general loop.
+        let task = sc.task.clone();
+        for r in &mut sc.runs {
+            match &mut r.controller {
+                AnyController::TaskPbc(c) => c.task.clone_from(&task),
+                AnyController::TaskApbc(c) => c.task.clone_from(&task),
+                _ => {}
+            }
+        }
         Ok(sc)
     }
 
@@ -1142,6 +1156,38 @@ impl Scenario {
             .map(|r| (r.name.as_str(), r.controller.name()))
             .collect();
         check_figures(&self.figures, &runs, sim.horizon, &bad)?;
+        self.validate_task(file)
+    }
+
+    /// `[task]` and the task-space controllers: a `[task]` for every `task-pbc` or
+    /// `task-apbc` run, its frame and reach ([`crate::TaskSection::check_on`]) and, with
+    /// `damping = 0`, a regular initial configuration ([`crate::TaskSection::check_singular`]).
+    fn validate_task(&self, file: &str) -> Result<(), ScenarioError> {
+        let robot = self.robot();
+        let (q, v) = (self.initial.q, [0.0; 4]);
+        if let Some(task) = &self.task {
+            task.check_on(&robot, &q, &v, self.simulation.horizon, file)?;
+        }
+        for (i, r) in self.runs.iter().enumerate() {
+            let damping = match &r.controller {
+                AnyController::TaskPbc(c) => c.damping,
+                AnyController::TaskApbc(c) => c.damping,
+                _ => continue,
+            };
+            let key = format!("run[{i}].controller");
+            let Some(task) = &self.task else {
+                return Err(ScenarioError::Invalid {
+                    file: file.to_string(),
+                    key: "task".into(),
+                    value: "missing".into(),
+                    allowed: format!(
+                        "a [task] section (the frame and its reference) for {key}.type = \"{}\"",
+                        r.controller.name()
+                    ),
+                });
+            };
+            task.check_singular(&robot, &q, &v, damping, file, &key)?;
+        }
         Ok(())
     }
 

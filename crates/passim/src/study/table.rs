@@ -6,7 +6,8 @@
 //! `v_d`, `τ_dist`, the command `τ_cmd` when the actuators are limited (`τ` is then the
 //! torque the plant receives), then what the controller exposes (`s`, `α̂`, `τ̂_p`, the Lyapunov
 //! function, the neural controllers' `‖Ŵ‖_F` as `rbf_weight_norm` and their network torque
-//! per coordinate as `rbf_tau_<coordinate>`) and the accumulated effort. [`dyn_columns`] and [`dyn_try_values`] are the
+//! per coordinate as `rbf_tau_<coordinate>`) and the accumulated effort, then the
+//! task-space controllers' [`TASK_COLUMNS`]. [`dyn_columns`] and [`dyn_try_values`] are the
 //! same table for a run of any robot ([`crate::DynRecord`]), named by its joints.
 
 use crate::{Record, ALPHA_NAMES};
@@ -52,6 +53,9 @@ pub fn columns(first: Option<&Record>) -> Vec<String> {
         h.push("lyapunov".into());
     }
     h.push("effort".into());
+    if first.is_some_and(|r| r.diagnostics.task.is_some()) {
+        h.extend(TASK_COLUMNS.map(String::from));
+    }
     h
 }
 
@@ -90,7 +94,14 @@ pub fn try_values<E>(r: &Record, mut field: impl FnMut(f64) -> Result<(), E>) ->
     if let Some(l) = r.lyapunov {
         field(l)?;
     }
-    field(r.effort)
+    field(r.effort)?;
+    if let Some(t) = &r.diagnostics.task {
+        for v in t {
+            field(*v)?;
+        }
+        field(task_error(t))?;
+    }
+    Ok(())
 }
 
 /// The values of `r`, in the order of [`columns`].

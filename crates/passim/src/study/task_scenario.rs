@@ -43,6 +43,122 @@ impl TaskSection {
     }
 }
 
+/// How many intervals of `[0, horizon]` [`TaskSection::check_reach`] samples the
+/// reference at (1001 points).
+pub const REACH_SAMPLES: usize = 1000;
+
+/// The smallest singular value (m per unit rate) of the position Jacobian at the initial
+/// state that `damping = 0` (the plain pseudo-inverse) accepts
+/// ([`TaskSection::check_singular`]).
+pub const SINGULAR_TOLERANCE: f64 = 1e-6;
+
+impl TaskSection {
+    /// Checks `[task]` for a robot of either kind at its initial configuration `q`
+    /// ([`Frames::frame`]'s convention; `v` zero rates of the right length): the frame
+    /// (refused with the robot's known names), the reference's numbers, and the reach
+    /// ([`Self::check_reach`]) over `[0, horizon]`.
+    ///
+    /// # Errors
+    /// [`ScenarioError::Invalid`] naming the key of file `source`.
+    pub fn check_on<R: Frames>(
+        &self,
+        robot: &R,
+        q: &[f64],
+        v: &[f64],
+        horizon: f64,
+        source: &str,
+    ) -> Result<(), ScenarioError> {
+        let mut ws = robot.frame_workspace();
+        if let Err(e) = robot.frame(&mut ws, q, v, &self.frame) {
+            return Err(ScenarioError::Invalid {
+                file: source.to_string(),
+                key: "task.frame".into(),
+                value: format!("\"{}\"", self.frame),
+                allowed: format!("a frame of the robot ({e})"),
+            });
+        }
+        self.reference.validate().map_err(|e| ScenarioError::Invalid {
+            file: source.to_string(),
+            key: "task.reference".into(),
+            value: "see the message".into(),
+            allowed: e.to_string(),
+        })?;
+        self.check_reach(robot, horizon, source)
+    }
+
+    /// A sound, conservative reach check: the base is planar at height 0, so the frame's
+    /// height is always within `±R`, `R` the summed distances along the chain from the
+    /// planar root to the frame ([`Frames::frame_reach`]). A reference whose height
+    /// leaves that range at one of [`REACH_SAMPLES`] + 1 evenly spaced times of
+    /// `[0, horizon]` can never be reached and is refused (a reference inside the range
+    /// may still be out of reach: nothing else is checked).
+    ///
+    /// # Errors
+    /// [`ScenarioError::Invalid`] for `task.reference`, with the time, the height and `R`.
+    pub fn check_reach<R: Frames>(&self, robot: &R, horizon: f64, source: &str) -> Result<(), ScenarioError> {
+        let Ok(reach) = robot.frame_reach(&self.frame) else {
+            return Ok(());
+        };
+        for k in 0..=REACH_SAMPLES {
+            let t = horizon * k as f64 / REACH_SAMPLES as f64;
+            let z = self.reference.sample(t).position[2];
+            if !(z.abs() <= reach) {
+                return Err(ScenarioError::Invalid {
+                    file: source.to_string(),
+                    key: "task.reference".into(),
+                    value: format!("a height of {z} m at t = {t} s"),
+                    allowed: format!(
+                        "heights within ±{reach} m, the summed distances along the chain from the base \
+                         (at height 0) to `{}`: beyond them the frame can never reach",
+                        self.frame
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// With `damping = 0` (the plain pseudo-inverse `Jᵀ(JJᵀ)⁻¹`), refuses an initial
+    /// configuration `q` at which the frame's position Jacobian is rank-deficient: its
+    /// smallest singular value below [`SINGULAR_TOLERANCE`]. `key` is the controller's key.
+    ///
+    /// # Errors
+    /// [`ScenarioError::Invalid`] for `{key}.damping`, naming the frame and `σ_min`.
+    pub fn check_singular<R: Frames>(
+        &self,
+        robot: &R,
+        q: &[f64],
+        v: &[f64],
+        damping: f64,
+        source: &str,
+        key: &str,
+    ) -> Result<(), ScenarioError> {
+        if damping != 0.0 {
+            return Ok(());
+        }
+        let mut ws = robot.frame_workspace();
+        let Ok(f) = robot.frame(&mut ws, q, v, &self.frame) else {
+            return Ok(());
+        };
+        let j = f.jacobian.rows(0, 3);
+        let jjt = j * j.transpose();
+        let smallest = jjt.symmetric_eigenvalues().min().max(0.0).sqrt();
+        if smallest < SINGULAR_TOLERANCE {
+            return Err(ScenarioError::Invalid {
+                file: source.to_string(),
+                key: format!("{key}.damping"),
+                value: "0".into(),
+                allowed: format!(
+                    "a damping > 0: the position Jacobian of `{}` at the initial state is singular \
+                     (smallest singular value {smallest:e}, below {SINGULAR_TOLERANCE:e})",
+                    self.frame
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
 /// `controller = { type = "task-pbc", … }`: task-space Slotine–Li PBC of `[task]`'s frame.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -69,18 +185,19 @@ impl Default for UrdfTaskPbc {
 }
 
 impl UrdfTaskPbc {
-    /// Checks `lambda` and `damping` (positive, finite); `key` is the controller's key.
+    /// Checks `lambda` (positive, finite) and `damping` (finite, ≥ 0; 0 is checked against
+    /// the initial state by [`TaskSection::check_singular`]); `key` is the controller's key.
     ///
     /// # Errors
     /// [`ScenarioError::Invalid`] naming the key of file `source`.
     pub fn validate(&self, source: &str, key: &str) -> Result<(), ScenarioError> {
-        for (k, v) in [("lambda", self.lambda), ("damping", self.damping)] {
-            if !(v.is_finite() && v > 0.0) {
+        for (k, v, zero) in [("lambda", self.lambda, false), ("damping", self.damping, true)] {
+            if !(v.is_finite() && (v > 0.0 || zero && v == 0.0)) {
                 return Err(ScenarioError::Invalid {
                     file: source.to_string(),
                     key: format!("{key}.{k}"),
                     value: v.to_string(),
-                    allowed: "a finite number > 0".into(),
+                    allowed: if zero { "a finite number ≥ 0" } else { "a finite number > 0" }.into(),
                 });
             }
         }

@@ -813,6 +813,7 @@ impl UrdfScenario {
         }
         if let Some(task) = &file.task {
             task.validate(&robot, source)?;
+            task.check_reach(&robot, sim.horizon, source)?;
         }
         let mut controllers = Vec::new();
         for (r, run) in file.runs.iter().enumerate() {
@@ -833,6 +834,13 @@ impl UrdfScenario {
             // A neural controller: its apbc or pbc part, then its network.
             let base = run.controller.without_network();
             let c = resolve_controller(&base, &robot, &names, &bodies, source, r, file.task.as_ref())?;
+            if let (Some(task), DynController::TaskPbc { task: g, .. } | DynController::TaskApbc { task: g, .. }) =
+                (&file.task, &c)
+            {
+                let q0: Vec<f64> = initial.base.iter().chain(initial.eta.iter()).copied().collect();
+                let v0 = vec![0.0; initial.eta.len()];
+                task.check_singular(&robot, &q0, &v0, g.damping, source, &format!("run[{r}].controller"))?;
+            }
             let c = with_robust(c, &base, &robot, sim.divergence_bound, source, r)?;
             let wheel_rates = crate::RobotModel::wheel_rates(&robot, reference.base.speed, reference.base.yaw_rate);
             let c = with_network(

@@ -119,8 +119,8 @@ impl<const L: usize> LaneLaw<L> {
                     kd: lanes4(|i| g(i).kd),
                 }
             }
-            // The neural controllers run on the scalar (general) loop only.
-            A::ApbcRbf(_) | A::Rbf(_) => return None,
+            // The neural and task-space controllers run on the scalar (general) loop only.
+            A::ApbcRbf(_) | A::Rbf(_) | A::TaskPbc(_) | A::TaskApbc(_) => return None,
         })
     }
 
