@@ -452,6 +452,14 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions, warni
         for f in fig_results {
             figures.push(f?);
         }
+        let task = output::paper_task_runs(&results);
+        if let (false, Some(t)) = (task.is_empty(), &sc.task) {
+            let f = task_plots::TASK_FIGURE;
+            task_plots::draw_task(&sc.name, &t.frame, sc.simulation.horizon, &task, &out.join(f))
+                .with_context(|| format!("figure {f}"))?;
+            dir.record(f);
+            figures.push(f.to_string());
+        }
     }
     let mut report = report::report_markdown(sc, &results, &figures);
     report.push_str(&report::warnings_markdown(warnings));

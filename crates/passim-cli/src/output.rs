@@ -162,9 +162,19 @@ pub fn paper_norms(records: &[Record]) -> impl Iterator<Item = (f64, Option<f64>
     records.iter().map(|r| (r.t, r.diagnostics.rbf_weight_norm))
 }
 
+/// The runs of a paper-model study with a task-space controller
+/// ([`crate::task_plots::task_runs`]).
+pub fn paper_task_runs(runs: &[RunResult]) -> Vec<crate::task_plots::TaskRun> {
+    crate::task_plots::task_runs(
+        runs.iter()
+            .map(|r| (r.name.as_str(), r.records.iter().map(|x| (x.t, x.diagnostics.task)))),
+    )
+}
+
 /// The `summary.json` value.
 pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
     let coords = ["theta_r", "theta_l", "theta_1", "theta_2"];
+    let task = paper_task_runs(runs);
     let runs_json: Vec<Value> = runs
         .iter()
         .map(|r| {
@@ -183,6 +193,10 @@ pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
                 if let Some((end, max)) = spec.and_then(|s| weight_norms(paper_norms(&r.records), s)) {
                     entry["rbf_weight_norm_end"] = finite_or_null(end);
                     entry["rbf_weight_norm_max"] = finite_or_null(max);
+                }
+                if let (Some(t), Some(spec)) = (task.iter().find(|t| t.name == r.name), spec) {
+                    let (rms, max) = crate::task_plots::task_window(t, spec);
+                    entry["task"] = json!({"rms_position": finite_or_null(rms), "max_position": finite_or_null(max)});
                 }
                 windows.insert(w.window.clone(), entry);
             }

@@ -284,6 +284,11 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
         }
     }
     network_norms(&mut s, scenario, runs);
+    if let Some(task) = &scenario.task {
+        let windows: Vec<&passim::Window> = scenario.metrics.windows.iter().collect();
+        let task_runs = crate::output::paper_task_runs(runs);
+        crate::task_plots::task_markdown(&mut s, &task.frame, &task_runs, &windows, e3);
+    }
     realism(&mut s, scenario, runs);
     if let Some(rep) = &scenario.report {
         claims(&mut s, scenario, rep, runs);

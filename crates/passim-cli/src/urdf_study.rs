@@ -168,20 +168,9 @@ pub fn peak_torques(run: &UrdfRunResult, n: usize) -> Vec<f64> {
     peak
 }
 
-/// The RMS and the largest task-space position error `‖p − p_d‖` (m) over the output
-/// records of window `name` (a run with a task-space controller; `None` otherwise, NaN for
-/// a window without records).
-pub fn task_window(sc: &UrdfScenario, r: &UrdfRunResult, name: &str) -> Option<(f64, f64)> {
-    let w = sc.file.metrics.windows.iter().find(|w| w.name == name)?;
-    r.records.first()?.task?;
-    let (mut sum, mut max, mut k) = (0.0f64, f64::NAN, 0usize);
-    for rec in r.records.iter().filter(|x| w.contains(x.t)) {
-        let e = rec.task.map_or(f64::NAN, |t| passim::table::task_error(&t));
-        sum += e * e;
-        max = if k == 0 { e } else { max.max(e) };
-        k += 1;
-    }
-    Some((if k == 0 { f64::NAN } else { (sum / k as f64).sqrt() }, max))
+/// The runs of `runs` with a task-space controller ([`crate::task_plots::task_runs`]).
+pub fn urdf_task_runs(runs: &[UrdfRunResult]) -> Vec<crate::task_plots::TaskRun> {
+    crate::task_plots::task_runs(runs.iter().map(|r| (r.name.as_str(), r.records.iter().map(|x| (x.t, x.task)))))
 }
 
 /// The `summary.json` value.
@@ -194,6 +183,7 @@ pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
         }
         Value::Object(m)
     };
+    let task = urdf_task_runs(runs);
     let runs_json: Vec<Value> = runs
         .iter()
         .map(|r| {
@@ -207,7 +197,8 @@ pub fn summary_json(sc: &UrdfScenario, runs: &[UrdfRunResult]) -> Value {
                     entry["rbf_weight_norm_end"] = finite_or_null(end);
                     entry["rbf_weight_norm_max"] = finite_or_null(max);
                 }
-                if let Some((rms, max)) = task_window(sc, r, &w.window) {
+                if let (Some(t), Some(spec)) = (task.iter().find(|t| t.name == r.name), spec) {
+                    let (rms, max) = crate::task_plots::task_window(t, spec);
                     entry["task"] = json!({"rms_position": finite_or_null(rms), "max_position": finite_or_null(max)});
                 }
                 windows.insert(w.window.clone(), entry);
@@ -528,37 +519,6 @@ fn realism_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResult]) {
     }
 }
 
-/// The task-space table of `report.md`: the RMS and largest position error of the frame
-/// per window, for the runs with a task-space controller (nothing without one).
-fn task_markdown(s: &mut String, sc: &UrdfScenario, runs: &[UrdfRunResult], wnames: &[&str]) {
-    let task_runs: Vec<&UrdfRunResult> = runs
-        .iter()
-        .filter(|r| task_window(sc, r, wnames[0]).is_some())
-        .collect();
-    let Some(task) = &sc.file.task else { return };
-    if task_runs.is_empty() {
-        return;
-    }
-    let _ = writeln!(s, "\n## Task space: `{}`\n", task.frame);
-    let _ = writeln!(
-        s,
-        "Position error ‖p − p_d‖ (m) over the output records of each window.\n"
-    );
-    let _ = write!(s, "| run |");
-    for w in wnames {
-        let _ = write!(s, " RMS [{w}] | max [{w}] |");
-    }
-    let _ = writeln!(s, "\n|---|{}", "---:|---:|".repeat(wnames.len()));
-    for r in task_runs {
-        let _ = write!(s, "| {} |", r.name);
-        for w in wnames {
-            let (rms, max) = task_window(sc, r, w).unwrap_or((f64::NAN, f64::NAN));
-            let _ = write!(s, " {} | {} |", e3(rms), e3(max));
-        }
-        let _ = writeln!(s);
-    }
-}
-
 /// The `report.md` text.
 pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[String]) -> String {
     let names = sc.robot.coordinates();
@@ -612,7 +572,13 @@ pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[Str
         }
         let _ = writeln!(s, " {} |", e3(r.effort));
     }
-    task_markdown(&mut s, sc, runs, &wnames);
+    if let Some(task) = &sc.file.task {
+        let windows: Vec<&passim::Window> = wnames
+            .iter()
+            .filter_map(|n| sc.file.metrics.windows.iter().find(|w| &w.name == n))
+            .collect();
+        crate::task_plots::task_markdown(&mut s, &task.frame, &urdf_task_runs(runs), &windows, e3);
+    }
     if let Some(rep) = &sc.file.report {
         let _ = writeln!(s, "\n## Does adaptation keep the error small after the payload?\n");
         let find = |n: &str| runs.iter().find(|r| r.name == n);
@@ -864,10 +830,12 @@ pub fn run_study(sc: &UrdfScenario, source: &str, dir: &Path, out: &Path, args: 
             dir.record(&f);
             figures.push(f);
         }
-        let task = crate::task_plots::task_runs(&results);
+        let task = urdf_task_runs(&results);
         if !task.is_empty() {
             let f = crate::task_plots::TASK_FIGURE;
-            crate::task_plots::draw_task(sc, &results, &task, &out.join(f)).with_context(|| format!("figure {f}"))?;
+            let frame = sc.file.task.as_ref().map_or("frame", |t| t.frame.as_str());
+            crate::task_plots::draw_task(&sc.file.name, frame, sc.file.simulation.horizon, &task, &out.join(f))
+                .with_context(|| format!("figure {f}"))?;
             dir.record(f);
             figures.push(f.to_string());
         }
