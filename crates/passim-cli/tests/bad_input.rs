@@ -2,7 +2,8 @@
 //! the argument) and the key with its allowed range, and exit code 2; never a panic.
 //!
 //! The scenario corpus lives in `tests/bad-inputs/`: each file is `scenarios/paper.toml`
-//! with one defect (described in its first line). [`SCENARIOS`] lists every file with
+//! (`scenarios/paper-reach.toml` for the `task-*` files) with one defect (described in its
+//! first line). [`SCENARIOS`] lists every file with
 //! the words its error must contain.
 
 use std::fs;
@@ -350,6 +351,24 @@ const SCENARIOS: &[(&str, &[&str])] = &[
         "report-tolerance-zero.toml",
         &["`report.settle_tolerance` = 0", "a finite number > 0"],
     ),
+    // the task-space controllers on the paper model (scenarios/paper-reach.toml)
+    (
+        "task-frame-unknown.toml",
+        &["`task.frame`", "gripper", "unknown frame", "base, link1, link2, end_effector"],
+    ),
+    (
+        "task-reach-height.toml",
+        &["`task.reference`", "a height of 2.1 m at t = 0 s", "±1.5 m", "never reach"],
+    ),
+    (
+        "task-singular-damping-zero.toml",
+        &["`run[0].controller.damping` = 0", "end_effector", "singular", "smallest singular value 0e0", "below 1e-6"],
+    ),
+    (
+        "task-damping-negative.toml",
+        &["`run[0].controller.damping` = -1", "a finite number ≥ 0"],
+    ),
+    ("task-missing.toml", &["`task`", "missing", "task-pbc"]),
 ];
 
 #[test]
@@ -935,9 +954,14 @@ fn bad_task_space_scenarios_are_refused() {
             &["`task.frame`", "gripper_tip", "unknown frame", "base_footprint"],
         ),
         (
-            "damping-zero",
-            reach.replacen("damping = 0.001", "damping = 0.0", 1),
-            &["`run[0].controller.damping` = 0", "a finite number > 0"],
+            "damping-negative",
+            reach.replacen("damping = 0.001", "damping = -0.001", 1),
+            &["`run[0].controller.damping` = -0.001", "a finite number ≥ 0"],
+        ),
+        (
+            "reach-height",
+            reach.replace("centre = [0.69313, -0.02549, 0.57568]", "centre = [0.69313, -0.02549, 5.0]"),
+            &["`task.reference`", "a height of 5.15 m at t = 0 s", "the summed distances", "arm_tool_link", "never reach"],
         ),
         (
             "lambda-negative",

@@ -182,6 +182,26 @@ name = "ct"
 disturbance = true
 controller = { type = "computed-torque", kp = [100.0, 100.0, 100.0, 100.0], kd = [20.0, 20.0, 20.0, 20.0] }
 
+[[run]]
+name = "task-pbc"
+controller = { type = "task-pbc", lambda = 5.0, damping = 0.001, gamma = [5.0, 5.0, 5.0, 5.0], kd1 = [20.0, 20.0, 20.0, 20.0] }
+
+[[run]]
+name = "task-apbc"
+controller = { type = "task-apbc", lambda = 5.0, damping = 0.001, gamma = [5.0, 5.0, 5.0, 5.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], adapt_parameters = true, adapt_disturbance = true }
+
+[task]
+frame = "end_effector"
+
+[task.reference]
+type = "circle"
+centre = [0.4, -0.3, 0.9]
+normal = [0.0, 1.0, 0.0]
+start = [0.0, 0.0, 1.0]
+radius = 0.1
+period = 8.0
+phase = 0.0
+
 [[figure]]
 file = "tracking.png"
 kind = "tracking"

@@ -1,6 +1,7 @@
 //! Task-space PBC on TIAGo (`scenarios/tiago-reach.toml`, shortened): the frame's
 //! recorded position is the kinematics' at the recorded state, its recorded reference is
 //! the reference's, and the nominal run's error decays to the damping's small residual.
+//! The same on the paper robot (`scenarios/paper-reach.toml`).
 
 use std::path::PathBuf;
 
@@ -64,4 +65,65 @@ fn adaptive_task_pbc_records_its_estimates() {
     let last = rec.last().unwrap();
     assert!(last.alpha_hat.is_some() && last.tau_hat.is_some() && last.task.is_some());
     assert!(last.is_finite());
+}
+
+/// `scenarios/paper-reach.toml` shortened to `horizon` seconds.
+fn paper_reach(horizon: f64) -> passim::Scenario {
+    let text = std::fs::read_to_string(repo().join("scenarios/paper-reach.toml")).unwrap();
+    let mut t: toml::Table = toml::from_str(&text).unwrap();
+    t["simulation"]["horizon"] = toml::Value::Float(horizon);
+    t["metrics"]["windows"] = toml::Value::Array(Vec::new());
+    t["perturbation"]["start"] = toml::Value::Float(horizon / 2.0);
+    passim::Scenario::from_toml(&toml::to_string(&t).unwrap(), "t.toml").unwrap()
+}
+
+/// The paper robot (closed-form model, on the general loop): the recorded frame position is
+/// the closed-form kinematics' at the recorded `q = [x, y, θ, θ1, θ2]`, the recorded
+/// reference is the circle's, the CSV carries the task columns, and the nominal run's error
+/// is small after the start-up.
+#[test]
+fn paper_task_pbc_tracks_the_circle() {
+    let sc = paper_reach(6.0);
+    let task = sc.task.as_ref().unwrap();
+    let index = sc.run_index("task-pbc-nominal").unwrap();
+    let mut rec = Vec::new();
+    let outcome = sc.simulate(index, &mut |r: &passim::Record| rec.push(r.clone()));
+    assert_eq!(outcome.status, passim::Status::Completed);
+    let robot = sc.robot();
+    let mut ws = robot.frame_workspace();
+    for r in &rec {
+        let t = r.diagnostics.task.expect("task record");
+        let f = robot.frame(&mut ws, r.q.as_slice(), r.v.as_slice(), &task.frame).unwrap();
+        let d = task.reference.sample(r.t);
+        for k in 0..3 {
+            assert_abs_diff_eq!(t[k], f.position[k], epsilon = 1e-12);
+            assert_abs_diff_eq!(t[3 + k], d.position[k], epsilon = 1e-12);
+        }
+    }
+    let columns = passim::table::columns(rec.first());
+    assert_eq!(&columns[columns.len() - 7..], &passim::table::TASK_COLUMNS.map(String::from));
+    assert_eq!(passim::table::values(&rec[0]).len(), columns.len());
+    let worst = rec
+        .iter()
+        .filter(|r| r.t >= 5.0)
+        .map(|r| passim::table::task_error(&r.diagnostics.task.unwrap()))
+        .fold(0.0, f64::max);
+    // The study measures at most 4.2e-5 m over 5–10 s (docs/task-space.md).
+    assert!(worst < 1e-4, "late task error {worst} m");
+    // The base drove: the arm alone keeps the end effector on a sphere about joint 2.
+    let last = rec.last().unwrap();
+    assert!(last.q[0].abs() > 1e-2, "base x {}", last.q[0]);
+}
+
+/// The adaptive task-space controller on the paper model records its estimates.
+#[test]
+fn paper_task_apbc_records_its_estimates() {
+    let sc = paper_reach(1.0);
+    let index = sc.run_index("task-apbc-m2").unwrap();
+    let mut last = None;
+    let outcome = sc.simulate(index, &mut |r: &passim::Record| last = Some(r.clone()));
+    assert_eq!(outcome.status, passim::Status::Completed);
+    let last = last.unwrap();
+    assert!(last.diagnostics.alpha_hat.is_some() && last.diagnostics.tau_hat.is_some());
+    assert!(last.diagnostics.task.is_some_and(|t| t.iter().all(|v| v.is_finite())));
 }

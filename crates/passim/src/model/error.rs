@@ -59,8 +59,8 @@ pub enum ModelError {
         /// The first few frames the robot has, as text.
         known: String,
     },
-    /// Task-space control on a model without frame kinematics in its pose (the closed-form
-    /// models' pose has no base position), or without the task buffers.
+    /// Task-space control on a model without frame kinematics
+    /// ([`crate::RobotModel::task_frame`] `None`), or without the task buffers.
     #[error("this model has no frame kinematics for task-space control")]
     NoFrames,
 }
