@@ -127,3 +127,42 @@ fn paper_task_apbc_records_its_estimates() {
     assert!(last.diagnostics.alpha_hat.is_some() && last.diagnostics.tau_hat.is_some());
     assert!(last.diagnostics.task.is_some_and(|t| t.iter().all(|v| v.is_finite())));
 }
+
+/// A paper task-space controller as a sampled controller of a user's own loop
+/// (`SampledController::step_task`): at every output record of the closed loop, the same
+/// torque from the same state, time and base pose.
+#[test]
+fn a_sampled_paper_task_controller_matches_the_closed_loop() {
+    let sc = paper_reach(1.0);
+    for name in ["task-pbc-nominal", "task-apbc-nominal"] {
+        let index = sc.run_index(name).unwrap();
+        let mut rec = Vec::new();
+        let outcome = sc.simulate(index, &mut |r: &passim::Record| rec.push(r.clone()));
+        assert_eq!(outcome.status, passim::Status::Completed);
+        let robot = sc.robot();
+        let dc = passim::DynController::from_paper(&sc.runs[index].controller);
+        let mut c = passim::SampledController::new(&robot, dc, sc.model.params.alpha()).unwrap();
+        assert!(c.is_task());
+        let wheels = sc.reference.wheel_rates(&robot.geometry);
+        // The adaptive law's state changes between records: compare the first record only
+        // for task-apbc, every record for task-pbc.
+        let records = if name == "task-pbc-nominal" { &rec[..] } else { &rec[..1] };
+        for r in records {
+            let d = sc.reference.sample(r.t, wheels);
+            let tau = c.step_task(
+                &robot,
+                r.t,
+                [r.q[0], r.q[1], r.q[2]],
+                r.eta.as_slice(),
+                r.v.as_slice(),
+                d.eta.as_slice(),
+                d.v.as_slice(),
+                d.a.as_slice(),
+                0.0,
+            );
+            for k in 0..4 {
+                assert_abs_diff_eq!(tau[k], r.tau[k], epsilon = 1e-9 * (1.0 + r.tau[k].abs()));
+            }
+        }
+    }
+}

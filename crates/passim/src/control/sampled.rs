@@ -45,18 +45,22 @@ where
     ///
     /// # Errors
     /// [`LoopError::Length`] where a gain list or `nominal` does not fit the model;
-    /// [`LoopError::Task`] for a task-space controller (they run in the closed loop,
-    /// [`crate::DynSimulation`], only: a sample here has no time for their reference).
+    /// [`LoopError::Task`] for a task-space controller on a model without frames or with
+    /// a frame it does not have.
     pub fn new(model: &M, controller: DynController, nominal: VectorP<M>) -> Result<Self, LoopError> {
-        if matches!(
-            controller,
-            DynController::TaskPbc { .. } | DynController::TaskApbc { .. }
-        ) {
-            return Err(LoopError::Task(format!(
-                "`{}` runs in the closed loop only, not as a sampled controller of a user's own loop",
-                controller.name()
-            )));
-        }
+        let task = if let DynController::TaskPbc { task, .. } | DynController::TaskApbc { task, .. } = &controller {
+            let no_frames = || LoopError::Task(crate::ModelError::NoFrames.to_string());
+            let mut ws = model.task_frame_workspace().ok_or_else(no_frames)?;
+            let q = vec![0.0; model.n().value() + 3];
+            match model.task_frame(&mut ws, &q, &q[3..], &task.frame) {
+                Some(Ok(_)) => {}
+                Some(Err(e)) => return Err(LoopError::Task(e.to_string())),
+                None => return Err(no_frames()),
+            }
+            crate::control::task::TaskBuffers::new(model).map(Box::new)
+        } else {
+            None
+        };
         let (n, p) = (model.n(), model.p());
         controller.check_lengths(n.value(), p.value())?;
         length("nominal parameters", nominal.len(), p.value())?;
@@ -67,7 +71,11 @@ where
             nominal,
             z: vec![0.0; states],
             z_dot: vec![0.0; states],
-            law: LawBuffers::new(model),
+            law: {
+                let mut law = LawBuffers::new(model);
+                law.task = task;
+                law
+            },
             pose: model.empty_pose(),
             eta: vn(),
             v: vn(),
@@ -97,14 +105,40 @@ where
         &self.z
     }
 
+    /// Whether the controller is a task-space one, whose samples need the time and the
+    /// base pose ([`Self::step_task`]).
+    pub fn is_task(&self) -> bool {
+        self.law.task.is_some()
+    }
+
     /// One sample at the measured `eta`, `v` and the reference `eta_d`, `v_d`, `a_d` (each
     /// of `n` entries; checked by the caller): returns the torque, and advances the
     /// internal state over `dt` with its rate at this sample held (`z += dt ż`, then back
-    /// into a projection's box).
+    /// into a projection's box). A task-space controller is evaluated at `t = 0` with the
+    /// base at the origin: give it the time and the base pose with [`Self::step_task`].
     #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
         model: &M,
+        eta: &[f64],
+        v: &[f64],
+        eta_d: &[f64],
+        v_d: &[f64],
+        a_d: &[f64],
+        dt: f64,
+    ) -> &[f64] {
+        self.step_task(model, 0.0, [0.0; 3], eta, v, eta_d, v_d, a_d, dt)
+    }
+
+    /// [`Self::step`] at time `t` (s) with the root frame's measured pose `base = [x, y,
+    /// θ]` (world): what a task-space controller needs for its frame and its reference
+    /// (the other controllers do not depend on either).
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_task(
+        &mut self,
+        model: &M,
+        t: f64,
+        base: [f64; 3],
         eta: &[f64],
         v: &[f64],
         eta_d: &[f64],
@@ -117,7 +151,14 @@ where
         self.eta_d.as_mut_slice().copy_from_slice(eta_d);
         self.v_d.as_mut_slice().copy_from_slice(v_d);
         self.a_d.as_mut_slice().copy_from_slice(a_d);
-        model.set_pose(&[0.0, 0.0, 0.0], &self.eta, &mut self.pose);
+        if let Some(tb) = self.law.task.as_deref_mut() {
+            tb.time = t;
+            tb.configuration[..3].copy_from_slice(&base);
+            tb.configuration[3..].copy_from_slice(eta);
+            model.set_pose(&base, &self.eta, &mut self.pose);
+        } else {
+            model.set_pose(&[0.0, 0.0, 0.0], &self.eta, &mut self.pose);
+        }
         let u = Tracking {
             pose: &self.pose,
             eta: &self.eta,
