@@ -170,7 +170,10 @@ pub fn peak_torques(run: &UrdfRunResult, n: usize) -> Vec<f64> {
 
 /// The runs of `runs` with a task-space controller ([`crate::task_plots::task_runs`]).
 pub fn urdf_task_runs(runs: &[UrdfRunResult]) -> Vec<crate::task_plots::TaskRun> {
-    crate::task_plots::task_runs(runs.iter().map(|r| (r.name.as_str(), r.records.iter().map(|x| (x.t, x.task)))))
+    crate::task_plots::task_runs(
+        runs.iter()
+            .map(|r| (r.name.as_str(), r.records.iter().map(|x| (x.t, x.task)))),
+    )
 }
 
 /// The `summary.json` value.

@@ -960,8 +960,17 @@ fn bad_task_space_scenarios_are_refused() {
         ),
         (
             "reach-height",
-            reach.replace("centre = [0.69313, -0.02549, 0.57568]", "centre = [0.69313, -0.02549, 5.0]"),
-            &["`task.reference`", "a height of 5.15 m at t = 0 s", "the summed distances", "arm_tool_link", "never reach"],
+            reach.replace(
+                "centre = [0.69313, -0.02549, 0.57568]",
+                "centre = [0.69313, -0.02549, 5.0]",
+            ),
+            &[
+                "`task.reference`",
+                "a height of 5.15 m at t = 0 s",
+                "the summed distances",
+                "arm_tool_link",
+                "never reach",
+            ],
         ),
         (
             "lambda-negative",

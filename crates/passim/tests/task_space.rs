@@ -93,7 +93,9 @@ fn paper_task_pbc_tracks_the_circle() {
     let mut ws = robot.frame_workspace();
     for r in &rec {
         let t = r.diagnostics.task.expect("task record");
-        let f = robot.frame(&mut ws, r.q.as_slice(), r.v.as_slice(), &task.frame).unwrap();
+        let f = robot
+            .frame(&mut ws, r.q.as_slice(), r.v.as_slice(), &task.frame)
+            .unwrap();
         let d = task.reference.sample(r.t);
         for k in 0..3 {
             assert_abs_diff_eq!(t[k], f.position[k], epsilon = 1e-12);
@@ -101,7 +103,10 @@ fn paper_task_pbc_tracks_the_circle() {
         }
     }
     let columns = passim::table::columns(rec.first());
-    assert_eq!(&columns[columns.len() - 7..], &passim::table::TASK_COLUMNS.map(String::from));
+    assert_eq!(
+        &columns[columns.len() - 7..],
+        &passim::table::TASK_COLUMNS.map(String::from)
+    );
     assert_eq!(passim::table::values(&rec[0]).len(), columns.len());
     let worst = rec
         .iter()
@@ -146,7 +151,11 @@ fn a_sampled_paper_task_controller_matches_the_closed_loop() {
         let wheels = sc.reference.wheel_rates(&robot.geometry);
         // The adaptive law's state changes between records: compare the first record only
         // for task-apbc, every record for task-pbc.
-        let records = if name == "task-pbc-nominal" { &rec[..] } else { &rec[..1] };
+        let records = if name == "task-pbc-nominal" {
+            &rec[..]
+        } else {
+            &rec[..1]
+        };
         for r in records {
             let d = sc.reference.sample(r.t, wheels);
             let tau = c.step_task(

@@ -182,16 +182,8 @@ where
     tb.qdot[2] = model.heading(0.0, v[0], v[1]);
     tb.qdot[3..].copy_from_slice(v);
     let t = tb.time;
-    let (position, reference) = reference_rate(
-        model,
-        task,
-        &mut tb.frames,
-        t,
-        &tb.configuration,
-        v,
-        &tb.v0,
-        &mut tb.vr,
-    )?;
+    let (position, reference) =
+        reference_rate(model, task, &mut tb.frames, t, &tb.configuration, v, &tb.v0, &mut tb.vr)?;
     tb.position = position;
     tb.reference = reference;
     // v̇_r: the central difference along (t, q, v_0) → (t ± h, q ± h q̇, v_0 ± h v̇_0).

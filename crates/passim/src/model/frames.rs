@@ -442,7 +442,9 @@ impl Frames for MobileManipulator {
         let chain = closed_form_chain(self);
         let site = &chain.sites[k];
         // No prismatic joint: the chain's offsets only.
-        Ok(chain_reach(&chain.multibody, site.body, &site.origin, |_| f64::INFINITY))
+        Ok(chain_reach(&chain.multibody, site.body, &site.origin, |_| {
+            f64::INFINITY
+        }))
     }
 }
 

@@ -197,7 +197,12 @@ impl UrdfTaskPbc {
                     file: source.to_string(),
                     key: format!("{key}.{k}"),
                     value: v.to_string(),
-                    allowed: if zero { "a finite number ≥ 0" } else { "a finite number > 0" }.into(),
+                    allowed: if zero {
+                        "a finite number ≥ 0"
+                    } else {
+                        "a finite number > 0"
+                    }
+                    .into(),
                 });
             }
         }
