@@ -10,6 +10,7 @@ mod controller;
 mod neural;
 mod robot;
 mod study;
+mod task;
 mod urdf_study;
 mod view;
 
@@ -34,6 +35,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<urdf_study::PyUrdfScenario>()?;
     m.add_class::<urdf_study::PyUrdfController>()?;
     m.add_class::<neural::PyNeuralController>()?;
+    m.add_class::<task::PyTaskController>()?;
     m.add_class::<controller::PyController>()?;
     m.add_class::<controller::PyPid>()?;
     m.add_class::<controller::PyPassivityBased>()?;

@@ -212,8 +212,9 @@ impl PyScenario {
     /// parameters, at its initial state.
     fn controller(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
         let spec = &self.inner.runs[self.index(name)?];
-        // A controller that runs on the general loop (the neural ones): the library's
-        // sampled controller on the paper's model, its network over the run's reference.
+        // A controller that runs on the general loop (the neural and task-space ones): the
+        // library's sampled controller on the paper's model, a network over the run's
+        // reference.
         let geometry = self.inner.model.params.geometry();
         if let Some(law) = passim::Controller::general(
             &spec.controller,
@@ -224,6 +225,9 @@ impl PyScenario {
             let robot = self.inner.robot();
             let inner = passim::SampledController::new(&robot, law, self.inner.model.params.alpha())
                 .map_err(|e| PyValueError::new_err(format!("{}: run `{name}`: {e}", self.file)))?;
+            if inner.is_task() {
+                return Ok(Py::new(py, crate::task::PyTaskController { inner, robot })?.into_any());
+            }
             return Ok(Py::new(py, crate::neural::PyNeuralController { inner, robot })?.into_any());
         }
         PyController::new(

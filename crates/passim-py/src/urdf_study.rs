@@ -291,7 +291,7 @@ impl PyUrdfController {
         let n_alpha = self.robot.parameter_names().len();
         let kind = match self.inner.controller() {
             DynController::Pid { .. } => StateKind::Integral,
-            DynController::Apbc { .. } => StateKind::Adaptive,
+            DynController::Apbc { .. } | DynController::TaskApbc { .. } => StateKind::Adaptive,
             c @ (DynController::ApbcRbf { .. } | DynController::Rbf { .. }) => {
                 let d = PyDict::new(py);
                 crate::neural::neural_state(&d, c, self.inner.state(), n_alpha, self.robot.n())?;
@@ -303,7 +303,10 @@ impl PyUrdfController {
     }
 
     /// One sample at time `t` (s): `q` = η and `v` its rates (measured), the reference
-    /// `eta_d`, `v_d`, `a_d`; the internal state then advances over `dt` (s).
+    /// `eta_d`, `v_d`, `a_d`; the internal state then advances over `dt` (s). A
+    /// task-space controller (`task-pbc`, `task-apbc`) also needs the root frame's pose
+    /// `base = [x, y, θ]` (world); the other controllers ignore it.
+    #[pyo3(signature = (t, q, v, eta_d, v_d, a_d, dt, base=None))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
@@ -315,12 +318,25 @@ impl PyUrdfController {
         v_d: Arg<'py>,
         a_d: Arg<'py>,
         dt: f64,
+        base: Option<Arg<'py>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (_, dt) = sample_times(t, dt)?;
+        let (t, dt) = sample_times(t, dt)?;
         let n = self.robot.n();
         let (q, v) = (arg("q", &q, n)?, arg("v", &v, n)?);
         let (eta_d, v_d, a_d) = (arg("eta_d", &eta_d, n)?, arg("v_d", &v_d, n)?, arg("a_d", &a_d, n)?);
-        let tau = self.inner.step(&self.robot, &q, &v, &eta_d, &v_d, &a_d, dt);
+        let base = match (&base, self.inner.is_task()) {
+            (Some(b), _) => crate::task::base_pose(b)?,
+            (None, false) => [0.0; 3],
+            (None, true) => {
+                return Err(PyValueError::new_err(format!(
+                    "`{}` needs the base pose: step(..., base=[x, y, theta])",
+                    self.inner.controller().name()
+                )))
+            }
+        };
+        let tau = self
+            .inner
+            .step_task(&self.robot, t, base, &q, &v, &eta_d, &v_d, &a_d, dt);
         Ok(out1(py, tau.to_vec()))
     }
 

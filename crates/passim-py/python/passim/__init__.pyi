@@ -171,9 +171,10 @@ class Scenario:
         """Simulates every run in parallel; results in the file's order."""
     def reference(self, t: float) -> Tuple[_Array, _Array, _Array]:
         """The reference at ``t``: ``(eta_d, v_d, a_d)``."""
-    def controller(self, name: str) -> Union[Controller, NeuralController]:
+    def controller(self, name: str) -> Union[Controller, NeuralController, TaskController]:
         """The run's controller on the scenario's nominal model, at its initial state: a
-        ``NeuralController`` for ``apbc-rbf`` and ``rbf`` runs."""
+        ``NeuralController`` for ``apbc-rbf`` and ``rbf`` runs, a ``TaskController`` for
+        ``task-pbc`` and ``task-apbc`` runs."""
     def view(
         self,
         path: _Path,
@@ -241,7 +242,8 @@ class UrdfController:
 
     @property
     def name(self) -> str:
-        """``"pid"``, ``"pbc"``, ``"apbc"``, ``"computed-torque"``, ``"apbc-rbf"`` or ``"rbf"``."""
+        """``"pid"``, ``"pbc"``, ``"apbc"``, ``"computed-torque"``, ``"apbc-rbf"``, ``"rbf"``,
+        ``"task-pbc"`` or ``"task-apbc"``."""
     @property
     def state(self) -> Dict[str, _Array]:
         """``integral`` (PID), ``alpha_hat`` and ``tau_hat`` (adaptive), ``weights``
@@ -257,9 +259,43 @@ class UrdfController:
         v_d: _Vec,
         a_d: _Vec,
         dt: float,
+        base: Optional[_Vec] = None,
     ) -> _Array:
         """The torque from the state ``q`` = η, ``v`` and the reference at ``t``; the
-        internal state then advances over ``dt`` with its rate at ``t`` held."""
+        internal state then advances over ``dt`` with its rate at ``t`` held. A task-space
+        controller needs the root frame's pose ``base = [x, y, θ]`` (``ValueError``
+        without it); the others ignore it."""
+
+class TaskController:
+    """A task-space controller of a paper scenario (``Scenario.controller(name)`` of a
+    ``task-pbc`` or ``task-apbc`` run), at its initial state (``α̂`` nominal,
+    ``τ̂_p = 0``); 4 entries per array, ``base`` 3."""
+
+    @property
+    def name(self) -> str:
+        """``"task-pbc"`` or ``"task-apbc"``."""
+    @property
+    def frame(self) -> str:
+        """The frame whose position follows the scenario's ``[task]`` reference."""
+    @property
+    def state(self) -> Dict[str, _Array]:
+        """``alpha_hat`` and ``tau_hat`` (``task-apbc``); empty for ``task-pbc``."""
+    def reset(self) -> None:
+        """Back to the initial internal state."""
+    def step(
+        self,
+        t: float,
+        base: _Vec,
+        q: _Vec,
+        v: _Vec,
+        eta_d: _Vec,
+        v_d: _Vec,
+        a_d: _Vec,
+        dt: float,
+    ) -> _Array:
+        """The torque at time ``t`` (the task reference's) from the base pose
+        ``base = [x, y, θ]``, the state ``q`` = η, ``v`` and the joint-space (null-space)
+        reference; the internal state then advances over ``dt`` with its rate held."""
 
 class NeuralController:
     """A neural controller of a paper scenario (``Scenario.controller(name)`` of an

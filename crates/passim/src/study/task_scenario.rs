@@ -102,7 +102,7 @@ impl TaskSection {
         for k in 0..=REACH_SAMPLES {
             let t = horizon * k as f64 / REACH_SAMPLES as f64;
             let z = self.reference.sample(t).position[2];
-            if !(z.abs() <= reach) {
+            if z.is_nan() || z.abs() > reach {
                 return Err(ScenarioError::Invalid {
                     file: source.to_string(),
                     key: "task.reference".into(),
