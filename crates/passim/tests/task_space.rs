@@ -87,7 +87,7 @@ fn paper_task_pbc_tracks_the_circle() {
     let task = sc.task.as_ref().unwrap();
     let index = sc.run_index("task-pbc-nominal").unwrap();
     let mut rec = Vec::new();
-    let outcome = sc.simulate(index, &mut |r: &passim::Record| rec.push(r.clone()));
+    let outcome = sc.simulate(index, &mut |r: &passim::Record| rec.push(*r));
     assert_eq!(outcome.status, passim::Status::Completed);
     let robot = sc.robot();
     let mut ws = robot.frame_workspace();
@@ -126,7 +126,7 @@ fn paper_task_apbc_records_its_estimates() {
     let sc = paper_reach(1.0);
     let index = sc.run_index("task-apbc-m2").unwrap();
     let mut last = None;
-    let outcome = sc.simulate(index, &mut |r: &passim::Record| last = Some(r.clone()));
+    let outcome = sc.simulate(index, &mut |r: &passim::Record| last = Some(*r));
     assert_eq!(outcome.status, passim::Status::Completed);
     let last = last.unwrap();
     assert!(last.diagnostics.alpha_hat.is_some() && last.diagnostics.tau_hat.is_some());
@@ -142,7 +142,7 @@ fn a_sampled_paper_task_controller_matches_the_closed_loop() {
     for name in ["task-pbc-nominal", "task-apbc-nominal"] {
         let index = sc.run_index(name).unwrap();
         let mut rec = Vec::new();
-        let outcome = sc.simulate(index, &mut |r: &passim::Record| rec.push(r.clone()));
+        let outcome = sc.simulate(index, &mut |r: &passim::Record| rec.push(*r));
         assert_eq!(outcome.status, passim::Status::Completed);
         let robot = sc.robot();
         let dc = passim::DynController::from_paper(&sc.runs[index].controller);
@@ -169,8 +169,8 @@ fn a_sampled_paper_task_controller_matches_the_closed_loop() {
                 d.a.as_slice(),
                 0.0,
             );
-            for k in 0..4 {
-                assert_abs_diff_eq!(tau[k], r.tau[k], epsilon = 1e-9 * (1.0 + r.tau[k].abs()));
+            for (sampled, closed) in tau.iter().zip(r.tau.iter()) {
+                assert_abs_diff_eq!(*sampled, *closed, epsilon = 1e-9 * (1.0 + closed.abs()));
             }
         }
     }
