@@ -643,6 +643,27 @@ mod tests {
         assert_abs_diff_eq!(f.position, Vec3::new(0.0, 0.0, 1.0 - 0.8), epsilon = 1e-15);
     }
 
+    /// The closed-form bounds: `2 l1 + l2` (`paper`) and `l1 + l2` (`rigid`) for the end
+    /// effector, reached by `rigid` with link 2 straight up; an unknown frame is an error.
+    #[test]
+    fn closed_form_reach_is_the_summed_link_lengths() {
+        let (paper, rigid) = (model(ModelKind::Paper), model(ModelKind::Rigid));
+        let g = paper.geometry;
+        assert_abs_diff_eq!(
+            paper.frame_reach("end_effector").unwrap(),
+            2.0 * g.l1 + g.l2,
+            epsilon = 1e-15
+        );
+        assert_abs_diff_eq!(paper.frame_reach("link2").unwrap(), 2.0 * g.l1, epsilon = 1e-15);
+        assert_abs_diff_eq!(rigid.frame_reach("end_effector").unwrap(), g.l1 + g.l2, epsilon = 1e-15);
+        assert_abs_diff_eq!(rigid.frame_reach("base").unwrap(), 0.0, epsilon = 1e-15);
+        let mut ws = rigid.frame_workspace();
+        let up = [0.0, 0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2];
+        let z = rigid.frame(&mut ws, &up, &[0.0; 4], "end_effector").unwrap().position.z;
+        assert_abs_diff_eq!(z, g.l1 + g.l2, epsilon = 1e-12);
+        assert!(matches!(rigid.frame_reach("tip"), Err(ModelError::UnknownFrame { .. })));
+    }
+
     fn tiago_state() -> impl Strategy<Value = (Vec<f64>, Vec<f64>)> {
         let n = TIAGO.n();
         (
@@ -663,6 +684,35 @@ mod tests {
         ) {
             let robot = model(if rigid { ModelKind::Rigid } else { ModelKind::Paper });
             check_derivatives(&robot, &closed_form_columns(&robot), &q, &v, CLOSED_FORM_FRAMES[frame]);
+        }
+
+        /// The reach bound holds: within the declared limits of the prismatic joints
+        /// (TIAGo's torso), no frame's height exceeds `frame_reach`.
+        #[test]
+        fn frames_stay_within_their_reach((q, v) in tiago_state(), arm in prop::array::uniform5(-3.0f64..3.0)) {
+            let robot = &*TIAGO;
+            let mut q = q;
+            for (k, &b) in robot.eta_bodies().iter().enumerate() {
+                let l = &robot.limits()[k];
+                if robot.multibody.bodies[b].kind == JointKind::Prismatic {
+                    q[3 + k] = q[3 + k].clamp(l.lower, l.upper);
+                }
+            }
+            let mut ws = robot.frame_workspace();
+            for name in robot.frame_names() {
+                let z = robot.frame(&mut ws, &q, &v, &name).unwrap().position.z;
+                let reach = robot.frame_reach(&name).unwrap();
+                prop_assert!(z.abs() <= reach + 1e-12, "{name}: z = {z}, reach {reach}");
+            }
+            for kind in [ModelKind::Paper, ModelKind::Rigid] {
+                let robot = model(kind);
+                let mut ws = robot.frame_workspace();
+                for name in CLOSED_FORM_FRAMES {
+                    let z = robot.frame(&mut ws, &arm, &[0.0; 4], name).unwrap().position.z;
+                    let reach = robot.frame_reach(name).unwrap();
+                    prop_assert!(z.abs() <= reach + 1e-12, "{kind:?} {name}: z = {z}, reach {reach}");
+                }
+            }
         }
 
         #[test]
