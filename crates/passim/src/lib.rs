@@ -149,7 +149,7 @@ pub use study::starter::{
 pub use study::stiffness::{closed_loop_modes, stiff_gain_warnings, StiffMode, HELD_REAL_STABILITY_BOUND};
 pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
 pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};
-pub use study::task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc};
+pub use study::task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc, REACH_SAMPLES, SINGULAR_TOLERANCE};
 pub use study::urdf_realism::{
     stiff_friction, UrdfActuatorSection, UrdfEntry, UrdfFrictionSection, UrdfRobust, UrdfSensorSection, UrdfValues,
     RK4_REAL_STABILITY_BOUND,
