@@ -238,7 +238,12 @@ impl PyController {
         };
         let kind = match controller {
             DynController::Pid { .. } => StateKind::Integral,
-            DynController::Apbc { .. } => StateKind::Adaptive,
+            DynController::Apbc { .. } | DynController::TaskApbc { .. } => StateKind::Adaptive,
+            DynController::TaskKinematic { .. } => {
+                let d = PyDict::new(py);
+                d.set_item("eta_c", out1(py, z.to_vec()))?;
+                return Ok(d);
+            }
             c @ (DynController::ApbcRbf { .. } | DynController::Rbf { .. }) => {
                 let d = PyDict::new(py);
                 crate::neural::neural_state(&d, c, z, n_alpha, n)?;
@@ -249,10 +254,24 @@ impl PyController {
         state_dict(py, kind, z, n_alpha)
     }
 
+    /// The frame a task-space controller tracks (`task-pbc`, `task-apbc`,
+    /// `task-kinematic`); `None` for the joint-space laws.
+    #[getter]
+    fn frame(&self) -> Option<String> {
+        match &self.law {
+            Law::Fixed { .. } => None,
+            Law::Closed { inner, .. } => inner.controller().task().map(|t| t.frame.clone()),
+            Law::Tree { inner, .. } => inner.controller().task().map(|t| t.frame.clone()),
+        }
+    }
+
     /// One sample: the torque at time `t` for reduced coordinates `q` (= η, the names of
     /// `coordinates`), rates `v` and the reference `eta_d`, `v_d`, `a_d`; then the
     /// internal state advances over `dt` (s) with its rate at `t` held (and back into a
-    /// projection's set).
+    /// projection's set). A task-space controller (`frame` is not `None`) also needs the
+    /// root frame's measured pose `base = [x, y, θ]` (m, m, rad; world) for its frame and
+    /// its reference at `t`; the other laws ignore it.
+    #[pyo3(signature = (t, q, v, eta_d, v_d, a_d, dt, base=None))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
@@ -264,8 +283,23 @@ impl PyController {
         v_d: Arg<'py>,
         a_d: Arg<'py>,
         dt: f64,
+        base: Option<Arg<'py>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (t, dt) = sample_times(t, dt)?;
+        let is_task = self.frame().is_some();
+        let base = match &base {
+            Some(b) => {
+                let b = arg("base", b, 3)?;
+                [b[0], b[1], b[2]]
+            }
+            None if is_task => {
+                return Err(PyValueError::new_err(format!(
+                    "`{}` needs the base pose: step(..., base=[x, y, theta])",
+                    self.name()
+                )))
+            }
+            None => [0.0; 3],
+        };
         let sampled = |n: usize| -> PyResult<[Vec<f64>; 5]> {
             Ok([
                 arg("q", &q, n)?,
@@ -304,11 +338,13 @@ impl PyController {
             }
             Law::Closed { inner, robot } => {
                 let [q, v, eta_d, v_d, a_d] = sampled(4)?;
-                inner.step(robot, &q, &v, &eta_d, &v_d, &a_d, dt).to_vec()
+                inner.step_task(robot, t, base, &q, &v, &eta_d, &v_d, &a_d, dt).to_vec()
             }
             Law::Tree { inner, robot } => {
                 let [q, v, eta_d, v_d, a_d] = sampled(robot.n())?;
-                inner.step(&**robot, &q, &v, &eta_d, &v_d, &a_d, dt).to_vec()
+                inner
+                    .step_task(&**robot, t, base, &q, &v, &eta_d, &v_d, &a_d, dt)
+                    .to_vec()
             }
         };
         Ok(out1(py, tau))

@@ -37,6 +37,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // stay as aliases so that `isinstance` checks written against them keep working.
     m.add("UrdfController", m.getattr("Controller")?)?;
     m.add("NeuralController", m.getattr("Controller")?)?;
+    m.add("TaskController", m.getattr("Controller")?)?;
     m.add_class::<controller::PyPid>()?;
     m.add_class::<controller::PyPassivityBased>()?;
     m.add_class::<controller::PyAdaptivePassivity>()?;

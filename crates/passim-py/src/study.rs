@@ -212,8 +212,9 @@ impl PyScenario {
     /// parameters, at its initial state.
     fn controller(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
         let spec = &self.inner.runs[self.index(name)?];
-        // A controller that runs on the general loop (the neural ones): the library's
-        // sampled controller on the paper's model, its network over the run's reference.
+        // A controller that runs on the general loop (the neural and task-space ones): the
+        // library's sampled controller on the paper's model, a network over the run's
+        // reference.
         let geometry = self.inner.model.params.geometry();
         if let Some(law) = passim::Controller::general(
             &spec.controller,

@@ -96,6 +96,7 @@ pub use control::controller::{
 };
 pub use control::neural::{AdaptiveNeural, Neural};
 pub use control::orientation::{left_jacobian_inverse, rotation_error, rotation_log, rpy_rotation, OrientationTask};
+pub use control::paper_task::{PaperTaskApbc, PaperTaskPbc};
 pub use control::rbf::{
     reference_ranges, weight_norm, NetworkInput, NetworkRobust, Placement, RbfError, RbfInput, RbfNetwork, RbfSpec,
     ReferenceRange, MAX_RBF_CENTRES,
@@ -152,7 +153,7 @@ pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, V
 pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};
 pub use study::task_kinematic::UrdfTaskKinematic;
 pub use study::task_orientation::{OrientationSpec, ROTATION_TOLERANCE};
-pub use study::task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc};
+pub use study::task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc, REACH_SAMPLES, SINGULAR_TOLERANCE};
 pub use study::urdf_realism::{
     stiff_friction, UrdfActuatorSection, UrdfEntry, UrdfFrictionSection, UrdfRobust, UrdfSensorSection, UrdfValues,
     RK4_REAL_STABILITY_BOUND,

@@ -83,26 +83,44 @@ class Controller:
     def coordinates(self) -> List[str]:
         """The robot's coordinates η (as ``Robot.coordinates``)."""
     @property
+    def frame(self) -> Optional[str]:
+        """The frame a task-space controller (``task-pbc``, ``task-apbc``,
+        ``task-kinematic``) tracks; ``None`` for the joint-space laws."""
+    @property
     def state(self) -> Dict[str, _Array]:
-        """``integral`` (PID), ``alpha_hat`` and ``tau_hat`` (adaptive), ``weights``
-        (neural: ``Ŵ`` flattened); else empty."""
+        """``integral`` (PID), ``alpha_hat`` and ``tau_hat`` (adaptive, also
+        ``task-apbc``), ``weights`` (neural: ``Ŵ`` flattened), ``eta_c`` (the commanded
+        coordinates of ``task-kinematic``); else empty."""
     def reset(self) -> None:
         """Back to the initial internal state."""
     def step(
-        self, t: float, q: _Vec, v: _Vec, eta_d: _Vec, v_d: _Vec, a_d: _Vec, dt: float
+        self,
+        t: float,
+        q: _Vec,
+        v: _Vec,
+        eta_d: _Vec,
+        v_d: _Vec,
+        a_d: _Vec,
+        dt: float,
+        base: Optional[_Vec] = None,
     ) -> _Array:
         """One sample of the sampled-data controller.
 
         Returns the torque at ``t`` for η = ``q``, rates ``v`` and the reference
         ``eta_d, v_d, a_d``, and advances the internal state over ``dt`` with its rate at
         ``t`` held (zero-order hold, as ``[simulation] sample_period``; and back into a
-        projection's set); the caller holds the torque over ``dt``.
+        projection's set); the caller holds the torque over ``dt``. A task-space
+        controller also needs the root frame's measured pose ``base = [x, y, θ]`` (its
+        frame and its reference at ``t``; ``ValueError`` without it); the others ignore
+        it.
         """
 
 UrdfController = Controller
 """The name of ``Controller`` in earlier versions (URDF robots' controllers)."""
 NeuralController = Controller
 """The name of ``Controller`` in earlier versions (the paper's neural controllers)."""
+TaskController = Controller
+"""The name of ``Controller`` in earlier versions (the paper's task-space controllers)."""
 
 class Pid(Controller):
     """``τ = kp(η_d − η) + ki ∫(η_d − η) dt + kd(v_d − v)``. Every keyword law takes any

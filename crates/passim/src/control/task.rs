@@ -63,6 +63,10 @@ pub struct TaskBuffers {
     vr_minus: DVector<f64>,
     /// The time of the sample (s), set by the loop before the law.
     pub time: f64,
+    /// The configuration `q = [x, y, θ, η…]` of the sample, set by the loop before the law
+    /// for a model whose pose does not hold it ([`RobotModel::pose_coordinates`] `None`:
+    /// the paper's closed-form models).
+    pub configuration: Vec<f64>,
     /// The frame's position at the last sample (m, world).
     pub position: Vec3,
     /// Its reference at the last sample.
@@ -93,6 +97,7 @@ impl TaskBuffers {
             vr_plus: z(),
             vr_minus: z(),
             time: 0.0,
+            configuration: vec![0.0; n + 3],
             position: Vec3::zeros(),
             reference: TaskSample::default(),
             orientation_error: Vec3::zeros(),
@@ -179,7 +184,9 @@ where
         Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
 {
     let tb = b.task.as_deref_mut().ok_or(ModelError::NoFrames)?;
-    let q = model.pose_coordinates(u.pose).ok_or(ModelError::NoFrames)?;
+    if let Some(q) = model.pose_coordinates(u.pose) {
+        tb.configuration.copy_from_slice(q);
+    }
     let n = u.v.len();
     let v = u.v.as_slice();
     for i in 0..n {
@@ -190,14 +197,14 @@ where
         tb.v0_dot[i] = u.a_d[i] - gamma[i] * b.e_dot[i];
     }
     // q̇ = S(q) v in the coordinates [x, y, θ, η…].
-    let [xd, yd] = model.base_velocity(q[2], v[0], v[1]);
+    let [xd, yd] = model.base_velocity(tb.configuration[2], v[0], v[1]);
     tb.qdot[0] = xd;
     tb.qdot[1] = yd;
     tb.qdot[2] = model.heading(0.0, v[0], v[1]);
     tb.qdot[3..].copy_from_slice(v);
     let t = tb.time;
     let (position, reference, orientation_error) =
-        reference_rate(model, task, &mut tb.frames, t, q, v, &tb.v0, &mut tb.vr)?;
+        reference_rate(model, task, &mut tb.frames, t, &tb.configuration, v, &tb.v0, &mut tb.vr)?;
     tb.position = position;
     tb.reference = reference;
     tb.orientation_error = orientation_error;
@@ -206,6 +213,7 @@ where
     let TaskBuffers {
         frames,
         q: qs,
+        configuration: q,
         qdot,
         v0,
         v0_dot,
@@ -250,7 +258,10 @@ where
     DefaultAllocator:
         Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
 {
-    let q = model.pose_coordinates(u.pose).ok_or(ModelError::NoFrames)?;
+    // As task_sliding: the configuration from the pose, or as the loop set it.
+    if let Some(q) = model.pose_coordinates(u.pose) {
+        tb.configuration.copy_from_slice(q);
+    }
     for i in 0..u.v.len() {
         tb.v0[i] = u.v_d[i] - gamma[i] * (u.eta[i] - u.eta_d[i]);
     }
@@ -259,7 +270,7 @@ where
         task,
         &mut tb.frames,
         tb.time,
-        q,
+        &tb.configuration,
         u.v.as_slice(),
         &tb.v0,
         &mut tb.vr,
