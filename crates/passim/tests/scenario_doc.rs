@@ -515,6 +515,25 @@ fn scenario_schema() -> Schema {
             walk(&v, &mut Vec::new(), &parse_scenario, &mut schema);
         }
     }
+    // `[task] orientation` parses in a paper scenario and is refused when the scenario is
+    // validated (orientation tasks are built for URDF robots only): walked unloaded.
+    let oriented = MAXIMAL.replacen(
+        "frame = \"end_effector\"\n",
+        "frame = \"end_effector\"\norientation = \"fixed\"\n",
+        1,
+    );
+    assert_ne!(oriented, MAXIMAL);
+    let e = Scenario::from_toml(&oriented, "oriented.toml").unwrap_err().to_string();
+    assert!(
+        e.contains("`task.orientation`") && e.contains("URDF robots only"),
+        "{e}"
+    );
+    walk(
+        &Value::Table(oriented.parse().unwrap()),
+        &mut Vec::new(),
+        &parse_scenario,
+        &mut schema,
+    );
     schema
 }
 
