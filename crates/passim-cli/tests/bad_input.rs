@@ -1020,7 +1020,7 @@ fn bad_task_space_scenarios_are_refused() {
                 "\"task-kinematic\", lambda = 5.0, damping = -0.001",
                 1,
             ),
-            &["`run[4].controller.damping` = -0.001", "a finite number > 0"],
+            &["`run[4].controller.damping` = -0.001", "a finite number ≥ 0"],
         ),
         (
             "kinematic-gravity-not-boolean",
