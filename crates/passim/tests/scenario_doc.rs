@@ -188,7 +188,7 @@ controller = { type = "task-pbc", lambda = 5.0, damping = 0.001, gamma = [5.0, 5
 
 [[run]]
 name = "task-apbc"
-controller = { type = "task-apbc", lambda = 5.0, damping = 0.001, gamma = [5.0, 5.0, 5.0, 5.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], adapt_parameters = true, adapt_disturbance = true }
+controller = { type = "task-apbc", lambda = 5.0, damping = 0.001, gamma = [5.0, 5.0, 5.0, 5.0], kd1 = [20.0, 20.0, 20.0, 20.0], gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5], gamma_d = [50.0, 50.0, 50.0, 50.0], adapt_parameters = true, adapt_disturbance = true, robust = { kind = "sigma", sigma = 0.05 } }
 
 [task]
 frame = "end_effector"
@@ -1021,7 +1021,7 @@ phase = 0.0
     // The task-space controllers (runs 14 to 16), on the `[task]` above.
     for run in [
         r#"r = { name = "task-pbc", controller = { type = "task-pbc", lambda = 5.0, lambda_orientation = 5.0, damping = 0.001, gamma = 5.0, kd1 = 2.0 } }"#,
-        r#"r = { name = "task-apbc", controller = { type = "task-apbc", lambda = 5.0, lambda_orientation = 5.0, damping = 0.001, gamma = 5.0, kd1 = 2.0, gamma_d = 1.0, adapt_bodies = ["arm_7_link"], gamma_alpha = 0.01, adapt_parameters = true, adapt_disturbance = true } }"#,
+        r#"r = { name = "task-apbc", controller = { type = "task-apbc", lambda = 5.0, lambda_orientation = 5.0, damping = 0.001, gamma = 5.0, kd1 = 2.0, gamma_d = 1.0, adapt_bodies = ["arm_7_link"], gamma_alpha = 0.01, adapt_parameters = true, adapt_disturbance = true, robust = { kind = "e-mod", sigma = 0.05 } } }"#,
         r#"r = { name = "task-kinematic", controller = { type = "task-kinematic", lambda = 5.0, lambda_orientation = 5.0, damping = 0.001, gamma = 5.0, kp = 100.0, kd = 10.0, gravity = true } }"#,
     ] {
         let r: toml::Table = run.parse().unwrap();

@@ -225,3 +225,114 @@ fn a_sampled_paper_task_controller_matches_the_closed_loop() {
         }
     }
 }
+
+/// `task-apbc` takes `apbc`'s robust modifications (the same rates, with the task-space
+/// `s`): with a `projection` box around the nominal parameters every recorded `α̂` stays
+/// inside it, where the pure law leaves it; σ-modification changes the estimates.
+#[test]
+fn task_apbc_takes_the_robust_modifications() {
+    let with_robust = |robust: Option<&str>| {
+        let text = std::fs::read_to_string(repo().join("scenarios/paper-reach.toml")).unwrap();
+        let mut t: toml::Table = toml::from_str(&text).unwrap();
+        t["simulation"]["horizon"] = toml::Value::Float(4.0);
+        t["metrics"]["windows"] = toml::Value::Array(Vec::new());
+        t["perturbation"]["start"] = toml::Value::Float(2.0);
+        if let Some(r) = robust {
+            let r: toml::Table = format!("r = {r}").parse().unwrap();
+            let run = t["run"]
+                .as_array_mut()
+                .unwrap()
+                .iter_mut()
+                .find(|r| r["name"].as_str() == Some("task-apbc-m2"))
+                .unwrap();
+            run["controller"]
+                .as_table_mut()
+                .unwrap()
+                .insert("robust".into(), r["r"].clone());
+        }
+        let sc = passim::Scenario::from_toml(&toml::to_string(&t).unwrap(), "t.toml").unwrap();
+        let index = sc.run_index("task-apbc-m2").unwrap();
+        let mut alpha = Vec::new();
+        let outcome = sc.simulate(index, &mut |r: &passim::Record| {
+            alpha.push(r.diagnostics.alpha_hat.unwrap())
+        });
+        assert_eq!(outcome.status, passim::Status::Completed);
+        (sc.model.params.alpha(), alpha)
+    };
+    let (nominal, pure) = with_robust(None);
+    let n = 6;
+    let (lower, upper): (Vec<f64>, Vec<f64>) = (0..n).map(|k| (nominal[k] * 0.999, nominal[k] * 1.001)).unzip();
+    let outside = |a: &[f64]| (0..n).any(|k| a[k] < lower[k] || a[k] > upper[k]);
+    assert!(
+        pure.iter().any(|a| outside(a.as_slice())),
+        "the pure law stays in the box: the test cannot fail"
+    );
+    let boxed = format!("{{ kind = \"projection\", lower = {lower:?}, upper = {upper:?} }}");
+    let (_, projected) = with_robust(Some(&boxed));
+    assert!(
+        projected.iter().all(|a| !outside(a.as_slice())),
+        "an estimate left the projection's box"
+    );
+    let (_, sigma) = with_robust(Some("{ kind = \"sigma\", sigma = 0.5 }"));
+    assert_eq!(sigma.len(), pure.len());
+    assert!(sigma.iter().zip(&pure).any(|(s, p)| (0..n).any(|k| s[k] != p[k])));
+}
+
+/// A URDF `task-apbc` run takes `robust` as `apbc` does (by parameter name), and a bad
+/// one is refused with its key.
+#[test]
+fn urdf_task_apbc_takes_robust_by_parameter_name() {
+    let load = |robust: &str| {
+        let text = std::fs::read_to_string(repo().join("scenarios/tiago-reach.toml")).unwrap();
+        let mut t: toml::Table = toml::from_str(&text).unwrap();
+        t["simulation"]["horizon"] = toml::Value::Float(0.2);
+        t["metrics"]["windows"] = toml::Value::Array(Vec::new());
+        t["payload"][0]["start"] = toml::Value::Float(0.1);
+        let r: toml::Table = format!("r = {robust}").parse().unwrap();
+        let runs = t["run"].as_array_mut().unwrap();
+        let index = runs
+            .iter()
+            .position(|r| r["name"].as_str() == Some("task-apbc-payload"))
+            .unwrap();
+        runs[index]["controller"]
+            .as_table_mut()
+            .unwrap()
+            .insert("robust".into(), r["r"].clone());
+        UrdfScenario::from_toml(&toml::to_string(&t).unwrap(), "t.toml", &repo().join("scenarios"))
+            .map(|sc| (sc, index))
+    };
+    let (sc, index) = load(r#"{ kind = "projection", lower = { "*" = -1.0, "arm_7_link.m" = 0.01 }, upper = { "*" = 1.0, "arm_7_link.m" = 3.0 } }"#).unwrap();
+    assert!(matches!(
+        &sc.controllers[index],
+        passim::DynController::TaskApbc { robust: Some(_), .. }
+    ));
+    let rec = records(&sc, "task-apbc-payload");
+    // The box holds the adapted body's parameters (adapt_bodies = ["arm_7_link"]).
+    let names = sc.robot.parameter_names();
+    let adapted: Vec<usize> = (0..names.len())
+        .filter(|&k| names[k].starts_with("arm_7_link."))
+        .collect();
+    assert_eq!(adapted.len(), 10);
+    for r in &rec {
+        let a = r.alpha_hat.as_ref().unwrap();
+        for &k in &adapted {
+            let (lo, hi) = if names[k] == "arm_7_link.m" {
+                (0.01, 3.0)
+            } else {
+                (-1.0, 1.0)
+            };
+            assert!(
+                (lo..=hi).contains(&a[k]),
+                "t = {}: {} = {} outside [{lo}, {hi}]",
+                r.t,
+                names[k],
+                a[k]
+            );
+        }
+    }
+    let e = load(r#"{ kind = "sigma", sigma = -0.1 }"#)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains(&format!("run[{index}].controller.robust.sigma")), "{e}");
+}

@@ -320,6 +320,7 @@ fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
             gamma_d: vec![1.0; n],
             adapt_parameters: true,
             adapt_disturbance: true,
+            robust: Some(passim::Robust::EMod { sigma: 0.1 }),
         },
         DynController::TaskPbc {
             task: oriented(),

@@ -41,8 +41,8 @@ impl PaperTaskPbc {
 }
 
 /// `type = "task-apbc"` of a paper scenario: task-space adaptive PBC of `[task]`'s frame,
-/// the adaptive law of `type = "apbc"` (its keys, without `robust`) with the task gains of
-/// `task-pbc`.
+/// the adaptive law of `type = "apbc"` (its keys, `robust` included) with the task gains
+/// of `task-pbc`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PaperTaskApbc {
@@ -64,6 +64,9 @@ pub struct PaperTaskApbc {
     /// Adapt `τ̂_p`.
     #[serde(default = "yes")]
     pub adapt_disturbance: bool,
+    /// Robust modification of the adaptive law, as `apbc`'s (none: the pure integrators).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<crate::Robust>,
     /// The scenario's `[task]` (as [`PaperTaskPbc::task`]).
     #[serde(skip)]
     pub task: Option<TaskSection>,

@@ -162,6 +162,8 @@ pub enum DynController {
         adapt_parameters: bool,
         /// Adapt `τ̂_p`.
         adapt_disturbance: bool,
+        /// Robust modification of the adaptive law (none: the pure integrators).
+        robust: Option<crate::Robust>,
     },
     /// The kinematic resolved-rate baseline ([`crate::task_kinematic`]): commanded rates
     /// from the task, integrated to `η_c` (internal state, `n` entries), tracked by a
@@ -227,6 +229,7 @@ impl DynController {
                 gamma_d: c.gamma_d.to_vec(),
                 adapt_parameters: c.adapt_parameters,
                 adapt_disturbance: c.adapt_disturbance,
+                robust: c.robust.clone(),
             },
         }
     }
@@ -431,7 +434,10 @@ impl DynController {
     /// the ball `‖Ŵ‖_F ≤ W_max` of a network's projection ([`crate::RbfNetwork::project`]);
     /// nothing for any other controller.
     pub fn project(&self, z: &mut [f64]) {
-        if let Self::Apbc { robust: Some(r), .. } | Self::ApbcRbf { robust: Some(r), .. } = self {
+        if let Self::Apbc { robust: Some(r), .. }
+        | Self::ApbcRbf { robust: Some(r), .. }
+        | Self::TaskApbc { robust: Some(r), .. } = self
+        {
             laws::project_estimate(r, z);
         }
         if let Some(net) = self.network() {
@@ -530,10 +536,19 @@ impl DynController {
                     tau.fill(f64::NAN);
                 }
             }
-            Self::TaskApbc { task, gamma, kd1, .. } => {
+            Self::TaskApbc {
+                task,
+                gamma,
+                kd1,
+                robust,
+                ..
+            } => {
                 let adapt = self.adaptation().expect("task-apbc adapts");
                 if crate::control::task::task_apbc(model, task, gamma, kd1, &adapt, u, z, z_dot, b, tau).is_err() {
                     tau.fill(f64::NAN);
+                } else if let Some(r) = robust {
+                    // As apbc: the rates of the estimates only, with the task-space s.
+                    laws::robust_rates(r, &adapt, nominal.as_slice(), b.s.as_slice(), z, z_dot);
                 }
             }
             Self::TaskKinematic {

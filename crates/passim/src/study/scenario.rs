@@ -1062,6 +1062,7 @@ impl Scenario {
             let robust = match &r.controller {
                 AnyController::Apbc(c) => &c.robust,
                 AnyController::ApbcRbf(c) => &c.robust,
+                AnyController::TaskApbc(c) => &c.robust,
                 _ => continue,
             };
             let Some(robust) = robust else { continue };

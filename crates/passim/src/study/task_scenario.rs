@@ -284,6 +284,9 @@ pub struct UrdfTaskApbc {
     /// Adapt `τ̂_p`.
     #[serde(default = "yes")]
     pub adapt_disturbance: bool,
+    /// Robust modification of the adaptive law, as `apbc`'s (none: the pure integrators).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<crate::UrdfRobust>,
 }
 
 fn yes() -> bool {
@@ -291,7 +294,8 @@ fn yes() -> bool {
 }
 
 impl UrdfTaskApbc {
-    /// The joint-space `apbc` controller with the same keys (without a robust modification).
+    /// The joint-space `apbc` controller with the same keys (its robust modification is
+    /// resolved with the run, as `apbc`'s).
     pub(crate) fn as_apbc(&self) -> crate::UrdfApbc {
         crate::UrdfApbc {
             gamma: self.gamma.clone(),
@@ -330,7 +334,7 @@ impl UrdfTaskApbc {
             gamma_d,
             adapt_parameters,
             adapt_disturbance,
-            ..
+            robust,
         } = apbc
         else {
             return Ok(apbc);
@@ -346,6 +350,7 @@ impl UrdfTaskApbc {
             gamma_d,
             adapt_parameters,
             adapt_disturbance,
+            robust,
         })
     }
 }

@@ -1365,29 +1365,32 @@ fn with_robust(
     source: &str,
     r: usize,
 ) -> Result<DynController, ScenarioError> {
-    let (UrdfControllerSpec::Apbc(spec), DynController::Apbc { .. }) = (spec, &c) else {
+    let robust = match spec {
+        UrdfControllerSpec::Apbc(s) => s.robust.as_ref(),
+        UrdfControllerSpec::TaskApbc(s) => s.robust.as_ref(),
+        _ => None,
+    };
+    let Some(robust) = robust else {
         return Ok(c);
     };
-    let Some(robust) = &spec.robust else {
-        return Ok(c);
-    };
-    let DynController::Apbc {
-        gamma,
-        kd1,
+    let (DynController::Apbc {
         gamma_alpha,
-        gamma_d,
         adapt_parameters,
-        adapt_disturbance,
         ..
-    } = c
+    }
+    | DynController::TaskApbc {
+        gamma_alpha,
+        adapt_parameters,
+        ..
+    }) = &c
     else {
         return Ok(c);
     };
     // The adapted parameters: those with a gain, when the parameters adapt at all.
     let adapted: Vec<usize> = (0..gamma_alpha.len())
-        .filter(|&k| adapt_parameters && gamma_alpha[k] > 0.0)
+        .filter(|&k| *adapt_parameters && gamma_alpha[k] > 0.0)
         .collect();
-    let robust = crate::study::urdf_realism::resolve_robust(
+    let resolved = crate::study::urdf_realism::resolve_robust(
         robust,
         &adapted,
         &robot.parameter_names(),
@@ -1396,15 +1399,11 @@ fn with_robust(
         source,
         &format!("run[{r}].controller.robust"),
     )?;
-    Ok(DynController::Apbc {
-        gamma,
-        kd1,
-        gamma_alpha,
-        gamma_d,
-        adapt_parameters,
-        adapt_disturbance,
-        robust: Some(robust),
-    })
+    let mut c = c;
+    if let DynController::Apbc { robust, .. } | DynController::TaskApbc { robust, .. } = &mut c {
+        *robust = Some(resolved);
+    }
+    Ok(c)
 }
 
 fn check_gains(v: &[f64], names: &[String], source: &str, key: &str, strict: bool) -> Result<(), ScenarioError> {
