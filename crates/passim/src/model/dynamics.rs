@@ -144,6 +144,12 @@ where
         y.mul_to(alpha_hat, tau);
     }
 
+    /// Lets the next evaluation in `to` at exactly the pose last evaluated in `from` take
+    /// `from`'s pose-dependent quantities instead of computing them again (URDF robots: the
+    /// joint transforms and `S`; the same bits either way). Both are workspaces of this
+    /// model. Does nothing by default.
+    fn share_pose(&self, _from: &Self::Workspace, _to: &mut Self::Workspace) {}
+
     /// `d = D(q, α)`.
     fn inertia(
         &self,
@@ -443,6 +449,9 @@ impl RobotModel for UrdfRobot {
             }
             None => RobotModel::inverse_dynamics(self, ws, pose, alpha_hat, v, vr, vr_dot, tau),
         }
+    }
+    fn share_pose(&self, from: &UrdfModelWorkspace, to: &mut UrdfModelWorkspace) {
+        self.share_kinematics(&from.inner, &mut to.inner);
     }
     fn inertia(
         &self,

@@ -56,6 +56,13 @@ impl MultibodyWorkspace {
     }
 }
 
+impl MultibodyWorkspace {
+    /// The joint transforms of [`kinematics`] as `from` holds them (a workspace of the same tree).
+    pub(crate) fn copy_transforms(&mut self, from: &MultibodyWorkspace) {
+        self.x.copy_from_slice(&from.x);
+    }
+}
+
 /// The joint transforms at `q` (full coordinates): must precede [`crba`], [`rnea`],
 /// [`regressor`].
 pub fn kinematics(mb: &Multibody, ws: &mut MultibodyWorkspace, q: &[f64]) {
@@ -76,12 +83,12 @@ pub fn crba(mb: &Multibody, ws: &mut MultibodyWorkspace) {
         }
         let s = mb.bodies[i].motion_subspace();
         let mut f = ws.ic[i].mul_motion(&s);
-        ws.mass[(i, i)] = s.dot(&f);
+        ws.mass[(i, i)] = mb.bodies[i].subspace_dot(&f);
         let mut j = i;
         while let Some(p) = mb.bodies[j].parent {
             f = ws.x[j].inv_apply_force(&f);
             j = p;
-            let hij = mb.bodies[j].motion_subspace().dot(&f);
+            let hij = mb.bodies[j].subspace_dot(&f);
             ws.mass[(i, j)] = hij;
             ws.mass[(j, i)] = hij;
         }
@@ -151,7 +158,7 @@ fn backward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, same: bool) {
     }
     for i in (0..mb.dof()).rev() {
         let body = &mb.bodies[i];
-        ws.tau[i] = body.motion_subspace().dot(&ws.f[i]);
+        ws.tau[i] = body.subspace_dot(&ws.f[i]);
         if let Some(p) = body.parent {
             let fp = ws.x[i].inv_apply_force(&ws.f[i]);
             ws.f[p] += fp;

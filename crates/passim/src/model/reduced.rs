@@ -102,7 +102,15 @@ pub struct UrdfWorkspace {
     s: DMatrix<f64>,
     sdot: DMatrix<f64>,
     ms: DMatrix<f64>,
+    /// `Dᵀ` copied for [`cholesky_solve`] (row `i` of `D` contiguous), then its factor.
     chol: DMatrix<f64>,
+    /// The `q` of the joint transforms in `mb` and of `s`, `sdot` (meaningful once `kin_set`).
+    kin_q: Vec<f64>,
+    /// `kin_q` holds a `q` evaluated in this workspace.
+    kin_set: bool,
+    /// The next evaluation at exactly `kin_q` may take the transforms and `S` as they are
+    /// (put there by [`UrdfRobot::share_kinematics`]).
+    kin_shared: bool,
     /// The last [`UrdfRobot::dynamics`].
     pub reduced: Reduced,
     /// The last [`UrdfRobot::forward_dynamics`].
@@ -305,6 +313,9 @@ impl UrdfRobot {
             sdot: DMatrix::zeros(nf, n),
             ms: DMatrix::zeros(nf, n),
             chol: DMatrix::zeros(n, n),
+            kin_q: vec![0.0; self.nq()],
+            kin_set: false,
+            kin_shared: false,
             reduced: Reduced {
                 d: DMatrix::zeros(n, n),
                 h: zn.clone(),
@@ -328,6 +339,11 @@ impl UrdfRobot {
     /// `q = [x, y, θ, η…]` into the full coordinates, and `S`, `Ṡ`'s shape at `θ`.
     fn set_state(&self, ws: &mut UrdfWorkspace, q: &[f64]) {
         assert_eq!(q.len(), self.nq(), "q must have n + 3 entries");
+        let shared = std::mem::take(&mut ws.kin_shared);
+        if shared && same_bits(q, &ws.kin_q) {
+            // The same function of the same `q` evaluated in another workspace of this robot.
+            return;
+        }
         ws.qf[0] = q[0];
         ws.qf[1] = q[1];
         ws.qf[2] = q[2];
@@ -345,6 +361,34 @@ impl UrdfRobot {
             ws.sdot[(0, k)] = -sn * vx - cs * vy;
             ws.sdot[(1, k)] = cs * vx - sn * vy;
         }
+        ws.kin_q.copy_from_slice(q);
+        ws.kin_set = true;
+    }
+
+    /// Lets the next evaluation in `to` take the joint transforms and `S` that the last
+    /// evaluation in `from` made, if it is at exactly the same `q` (same bits): the plant
+    /// evaluated at the pose where the controller has just evaluated its model. Both
+    /// workspaces must be of this robot's tree (the inertias may differ: the transforms
+    /// and `S` depend on the geometry and `q` only). Copies the transforms only if `to`
+    /// does not hold the same `q` already.
+    pub(crate) fn share_kinematics(&self, from: &UrdfWorkspace, to: &mut UrdfWorkspace) {
+        if !from.kin_set {
+            return;
+        }
+        if !(to.kin_set && same_bits(&from.kin_q, &to.kin_q)) {
+            to.mb.copy_transforms(&from.mb);
+            for k in 0..2 {
+                for b in 0..3 {
+                    to.s[(b, k)] = from.s[(b, k)];
+                }
+                for b in 0..2 {
+                    to.sdot[(b, k)] = from.sdot[(b, k)];
+                }
+            }
+            to.kin_q.copy_from_slice(&from.kin_q);
+            to.kin_set = true;
+        }
+        to.kin_shared = true;
     }
 
     /// `θ̇` at rates `v`.
@@ -413,26 +457,46 @@ impl UrdfRobot {
         self.set_state(ws, q);
         let mb = &self.multibody;
         multibody::crba(mb, &mut ws.mb);
-        // D = Sᵀ (M S).
+        // D = Sᵀ (M S), column by column on the column-major storage.
         let nf = mb.dof();
-        for (l, &il) in self.eta_body.iter().enumerate() {
-            for i in 0..nf {
-                let mut x = ws.mb.mass[(i, il)];
-                if l < 2 {
-                    x += ws.mb.mass[(i, 0)] * ws.s[(0, l)]
-                        + ws.mb.mass[(i, 1)] * ws.s[(1, l)]
-                        + ws.mb.mass[(i, 2)] * ws.s[(2, l)];
+        let mass = ws.mb.mass.as_slice();
+        let (m0, rest) = mass.split_at(nf);
+        let (m1, rest) = rest.split_at(nf);
+        let m2 = &rest[..nf];
+        for (l, (&il, ms)) in self
+            .eta_body
+            .iter()
+            .zip(ws.ms.as_mut_slice().chunks_exact_mut(nf))
+            .enumerate()
+        {
+            let mil = &mass[il * nf..(il + 1) * nf];
+            if l < 2 {
+                let (s0, s1, s2) = (ws.s[(0, l)], ws.s[(1, l)], ws.s[(2, l)]);
+                for i in 0..nf {
+                    ms[i] = mil[i] + (m0[i] * s0 + m1[i] * s1 + m2[i] * s2);
                 }
-                ws.ms[(i, l)] = x;
+            } else {
+                ms[..nf].copy_from_slice(mil);
             }
         }
-        for l in 0..self.n() {
-            for (k, &ik) in self.eta_body.iter().enumerate() {
-                let mut x = ws.ms[(ik, l)];
-                if k < 2 {
-                    x += ws.s[(0, k)] * ws.ms[(0, l)] + ws.s[(1, k)] * ws.ms[(1, l)] + ws.s[(2, k)] * ws.ms[(2, l)];
-                }
-                ws.reduced.d[(k, l)] = x;
+        let n = self.n();
+        let (sk, sk1) = (
+            [ws.s[(0, 0)], ws.s[(1, 0)], ws.s[(2, 0)]],
+            [ws.s[(0, 1)], ws.s[(1, 1)], ws.s[(2, 1)]],
+        );
+        for (ms, d) in ws
+            .ms
+            .as_slice()
+            .chunks_exact(nf)
+            .zip(ws.reduced.d.as_mut_slice().chunks_exact_mut(n))
+        {
+            for (k, (&ik, dk)) in self.eta_body.iter().zip(d.iter_mut()).enumerate() {
+                let x = ms[ik];
+                *dk = match k {
+                    0 => x + (sk[0] * ms[0] + sk[1] * ms[1] + sk[2] * ms[2]),
+                    1 => x + (sk1[0] * ms[0] + sk1[1] * ms[1] + sk1[2] * ms[2]),
+                    _ => x,
+                };
             }
         }
         // h = Sᵀ rnea(S v, S v, Ṡ v).
@@ -468,7 +532,7 @@ impl UrdfRobot {
         for (x, (t, h)) in ws.vdot.iter_mut().zip(tau.iter().zip(ws.reduced.h.iter())) {
             *x = t - h;
         }
-        ws.chol.copy_from(&ws.reduced.d);
+        ws.chol.tr_copy_from(&ws.reduced.d);
         cholesky_solve(&mut ws.chol, &mut ws.vdot)?;
         Ok(&ws.vdot)
     }
@@ -669,48 +733,61 @@ impl UrdfRobot {
     }
 }
 
-/// Solves `A x = b` in place (`a` overwritten by its Cholesky factor, `b` by `x`),
-/// refusing a matrix whose squared pivots' ratio is below [`MIN_PIVOT_RATIO`].
-fn cholesky_solve(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> Result<(), ModelError> {
-    let n = a.nrows();
+/// `a` and `b` have the same entries, bit for bit.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// Solves `A x = b` in place, `at` holding `Aᵀ` (so that row `i` of `A` is contiguous in
+/// its column-major storage) and overwritten by the transposed Cholesky factor, `b` by `x`;
+/// refuses a matrix whose squared pivots' ratio is below [`MIN_PIVOT_RATIO`]. Reads the
+/// lower triangle of `A` only.
+fn cholesky_solve(at: &mut DMatrix<f64>, b: &mut DVector<f64>) -> Result<(), ModelError> {
+    let n = at.nrows();
+    // l[i * n + k] = L(i, k): row-major.
+    let l = at.as_mut_slice();
     let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
     for j in 0..n {
-        let mut d = a[(j, j)];
-        for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+        let (head, tail) = l.split_at_mut((j + 1) * n);
+        let row_j = &mut head[j * n..];
+        let mut d = row_j[j];
+        for x in &row_j[..j] {
+            d -= x * x;
         }
         if !(d > 0.0 && d.is_finite()) {
             return Err(ModelError::SingularInertia { rcond: 0.0 });
         }
         lo = lo.min(d);
         hi = hi.max(d);
-        let l = d.sqrt();
-        a[(j, j)] = l;
-        for i in j + 1..n {
-            let mut x = a[(i, j)];
-            for k in 0..j {
-                x -= a[(i, k)] * a[(j, k)];
+        let p = d.sqrt();
+        row_j[j] = p;
+        let row_j = &head[j * n..j * n + j];
+        for row_i in tail.chunks_exact_mut(n) {
+            let mut x = row_i[j];
+            for (a, c) in row_i[..j].iter().zip(row_j) {
+                x -= a * c;
             }
-            a[(i, j)] = x / l;
+            row_i[j] = x / p;
         }
     }
     let rcond = lo / hi;
     if rcond.is_nan() || rcond < MIN_PIVOT_RATIO {
         return Err(ModelError::SingularInertia { rcond });
     }
-    for i in 0..n {
+    let b = b.as_mut_slice();
+    for (i, row_i) in l.chunks_exact(n).enumerate() {
         let mut x = b[i];
-        for k in 0..i {
-            x -= a[(i, k)] * b[k];
+        for (a, y) in row_i[..i].iter().zip(&b[..i]) {
+            x -= a * y;
         }
-        b[i] = x / a[(i, i)];
+        b[i] = x / row_i[i];
     }
     for i in (0..n).rev() {
         let mut x = b[i];
         for k in i + 1..n {
-            x -= a[(k, i)] * b[k];
+            x -= l[k * n + i] * b[k];
         }
-        b[i] = x / a[(i, i)];
+        b[i] = x / l[i * n + i];
     }
     Ok(())
 }

@@ -21,6 +21,23 @@ pub fn skew(a: &Vec3) -> Mat3 {
     Mat3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
 }
 
+/// `(a×)(b×)`, the product `skew(a) * skew(b)` with its products by the zeros of the two
+/// cross-product matrices left out: each entry is the same sum of the same nonzero terms.
+#[inline]
+pub fn skew_mul(a: &Vec3, b: &Vec3) -> Mat3 {
+    Mat3::new(
+        (-a.z) * b.z + a.y * (-b.y),
+        a.y * b.x,
+        (-a.z) * (-b.x),
+        (-a.x) * (-b.y),
+        a.z * (-b.z) + (-a.x) * b.x,
+        a.z * b.y,
+        a.x * b.z,
+        (-a.y) * (-b.z),
+        (-a.y) * b.y + a.x * (-b.x),
+    )
+}
+
 /// A spatial motion vector `[ω; v]` (velocity, acceleration, joint axis).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Motion {
@@ -326,9 +343,8 @@ impl Inertia {
     #[inline]
     pub fn to_parent(&self, x: &Transform) -> Inertia {
         let y = x.e.tr_mul(&self.h);
-        let rx = skew(&x.r);
-        let yx = skew(&y);
-        let ibar = x.e.tr_mul(&(self.ibar * x.e)) - rx * yx - yx * rx - rx * rx * self.m;
+        let ibar =
+            x.e.tr_mul(&(self.ibar * x.e)) - skew_mul(&x.r, &y) - skew_mul(&y, &x.r) - skew_mul(&x.r, &x.r) * self.m;
         Inertia {
             m: self.m,
             h: y + x.r * self.m,
@@ -421,6 +437,29 @@ mod tests {
 
     fn m(a: [f64; 6]) -> Motion {
         Motion::new(Vec3::new(a[0], a[1], a[2]), Vec3::new(a[3], a[4], a[5]))
+    }
+
+    #[test]
+    fn the_written_out_skew_product_is_the_matrix_product_bit_for_bit() {
+        let vs = [
+            Vec3::new(0.3, -1.7, 0.25),
+            Vec3::new(0.0, 2.5, -0.0),
+            Vec3::new(-1e-3, 0.0, 4.0),
+            Vec3::new(1.0 / 3.0, std::f64::consts::PI, -7.1),
+        ];
+        for a in &vs {
+            for b in &vs {
+                let (got, want) = (skew_mul(a, b), skew(a) * skew(b));
+                for i in 0..9 {
+                    assert!(
+                        got[i].to_bits() == want[i].to_bits() || (got[i] == 0.0 && want[i] == 0.0),
+                        "{a:?} {b:?}: entry {i}: {} vs {}",
+                        got[i],
+                        want[i]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

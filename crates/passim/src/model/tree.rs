@@ -2,7 +2,7 @@
 //! movable joints of the URDF, each joint carrying one rigid body (its child link merged
 //! with every link attached to it by fixed joints).
 
-use super::spatial::{Inertia, Motion, Transform, Vec3};
+use super::spatial::{Force, Inertia, Mat3, Motion, Transform, Vec3};
 
 /// The type of a one-degree-of-freedom joint.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,9 +42,57 @@ impl Body {
         }
     }
 
+    /// `S_iᵀ f`, the joint's share of the body force `f` (body frame).
+    #[inline]
+    pub fn subspace_dot(&self, f: &Force) -> f64 {
+        if self.kind == JointKind::Revolute && self.axis == Vec3::z() {
+            // The other five products are with exact zeros.
+            f.ang.z
+        } else {
+            self.motion_subspace().dot(f)
+        }
+    }
+
     /// The transform from the parent body's frame to this body's at joint coordinate `q`.
+    ///
+    /// `X_J(q) X_tree`, with the joint transform's known zeros left out of the product for
+    /// a revolute joint about its frame's `z` axis (every joint of the shipped robots) and
+    /// for a prismatic joint: the same entries as the general product, term for term.
     #[inline]
     pub fn transform(&self, q: f64) -> Transform {
+        match self.kind {
+            JointKind::Revolute if self.axis == Vec3::z() => {
+                // Rodrigues' rotation about z (`Transform::rotation`) has E = [c s 0; −s c 0;
+                // 0 0 c + (1 − c)] and r = 0; E X_tree.e then has two terms per entry in
+                // rows 0 and 1 and one in row 2, and r is X_tree.r.
+                let (s, c) = q.sin_cos();
+                let x = &self.x_tree.e;
+                let c22 = c + (1.0 - c);
+                let e = Mat3::new(
+                    c * x[(0, 0)] + s * x[(1, 0)],
+                    c * x[(0, 1)] + s * x[(1, 1)],
+                    c * x[(0, 2)] + s * x[(1, 2)],
+                    -s * x[(0, 0)] + c * x[(1, 0)],
+                    -s * x[(0, 1)] + c * x[(1, 1)],
+                    -s * x[(0, 2)] + c * x[(1, 2)],
+                    c22 * x[(2, 0)],
+                    c22 * x[(2, 1)],
+                    c22 * x[(2, 2)],
+                );
+                Transform { e, r: self.x_tree.r }
+            }
+            JointKind::Revolute => Transform::rotation(&self.axis, q).compose(&self.x_tree),
+            // E = 1 X_tree.e = X_tree.e.
+            JointKind::Prismatic => Transform {
+                e: self.x_tree.e,
+                r: self.x_tree.r + self.x_tree.e.tr_mul(&(self.axis * q)),
+            },
+        }
+    }
+
+    /// [`Self::transform`] as the general product `X_J(q) X_tree` (for tests).
+    #[cfg(test)]
+    fn transform_product(&self, q: f64) -> Transform {
         let joint = match self.kind {
             JointKind::Revolute => Transform::rotation(&self.axis, q),
             JointKind::Prismatic => Transform::translation(&(self.axis * q)),
@@ -100,5 +148,70 @@ impl Multibody {
     /// Number of coordinates (bodies).
     pub fn dof(&self) -> usize {
         self.bodies.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `a` and `b` equal entry by entry, bit for bit, or both zero (of either sign).
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a == 0.0 && b == 0.0)
+    }
+
+    #[test]
+    fn the_written_out_joint_transforms_are_the_general_product_bit_for_bit() {
+        // Fixed parts with exact zeros (axis-aligned URDF origins) and general ones.
+        let fixed = [
+            Transform::identity(),
+            Transform::rotation(&Vec3::x(), std::f64::consts::FRAC_PI_2)
+                .compose(&Transform::translation(&Vec3::new(0.1, 0.0, -0.2))),
+            Transform::rotation(&Vec3::new(0.0, 0.6, 0.8), 0.7)
+                .compose(&Transform::translation(&Vec3::new(0.3, -0.2, 1.1))),
+            Transform::rotation(&Vec3::new(0.48, -0.6, 0.64), -2.9)
+                .compose(&Transform::translation(&Vec3::new(-0.05, 0.4, 0.0))),
+        ];
+        let axes = [Vec3::z(), Vec3::x(), Vec3::new(0.0, 0.6, 0.8)];
+        for x_tree in fixed {
+            for axis in axes {
+                for kind in [JointKind::Revolute, JointKind::Prismatic] {
+                    let body = Body {
+                        joint: "j".to_string(),
+                        link: "l".to_string(),
+                        parent: None,
+                        x_tree,
+                        kind,
+                        axis,
+                        inertia: Inertia::zero(),
+                    };
+                    for k in -40..=40 {
+                        let q = 0.173 * f64::from(k) + 1e-3 * f64::from(k * k % 7);
+                        let (a, b) = (body.transform(q), body.transform_product(q));
+                        for i in 0..9 {
+                            assert!(
+                                same(a.e[i], b.e[i]),
+                                "{kind:?} {axis:?} q = {q}: E[{i}] {} vs {}",
+                                a.e[i],
+                                b.e[i]
+                            );
+                        }
+                        for i in 0..3 {
+                            assert!(
+                                same(a.r[i], b.r[i]),
+                                "{kind:?} {axis:?} q = {q}: r[{i}] {} vs {}",
+                                a.r[i],
+                                b.r[i]
+                            );
+                        }
+                        let f = Force {
+                            ang: Vec3::new(0.3 * q, -1.1, 2.0 - q),
+                            lin: Vec3::new(q, 0.5, -0.25),
+                        };
+                        assert!(same(body.subspace_dot(&f), body.motion_subspace().dot(&f)));
+                    }
+                }
+            }
+        }
     }
 }

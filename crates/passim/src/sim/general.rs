@@ -1127,7 +1127,11 @@ where
                 w.total[k] += s.torque(k, w.eta[k], w.v[k]);
             }
         }
-        // Stage 3: the plant's derivative.
+        // Stage 3: the plant's derivative (at the pose where the controller has just
+        // evaluated its model, whose joint transforms it may take).
+        if !held {
+            robot.share_pose(&w.law.model, &mut w.plant);
+        }
         robot
             .forward_dynamics(&mut w.plant, &w.pose, &w.sample.alpha, &w.v, &w.total, &mut w.vdot)
             .map_err(|_| RhsFault::Singular)?;
