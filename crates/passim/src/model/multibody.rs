@@ -104,16 +104,14 @@ fn forward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: &
     );
     for (i, body) in mb.bodies.iter().enumerate() {
         let x = &ws.x[i];
-        let s = body.motion_subspace();
         let (vp, vrp, ap) = match body.parent {
             Some(p) => (ws.v[p], ws.vr[p], ws.a[p]),
             None => (Motion::ZERO, Motion::ZERO, a0),
         };
-        let v = x.apply_motion(&vp) + s.scale(qd[i]);
-        let sr = s.scale(qd_r[i]);
+        let v = body.add_subspace(&x.apply_motion(&vp), qd[i]);
         ws.v[i] = v;
-        ws.vr[i] = x.apply_motion(&vrp) + sr;
-        ws.a[i] = x.apply_motion(&ap) + s.scale(qdd_r[i]) + v.cross_motion(&sr);
+        ws.vr[i] = body.add_subspace(&x.apply_motion(&vrp), qd_r[i]);
+        ws.a[i] = body.add_subspace(&x.apply_motion(&ap), qdd_r[i]) + body.cross_subspace(&v, qd_r[i]);
     }
 }
 
@@ -149,6 +147,11 @@ pub fn rnea_and_regressor_transpose_mul(
 /// `ws.tau`; `same`: `q̇_r` is `q̇`.
 fn backward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, same: bool) {
     for (i, body) in mb.bodies.iter().enumerate() {
+        if body.inertia.is_zero() {
+            // The massless carriages of the planar root: every product is zero.
+            ws.f[i] = Force::ZERO;
+            continue;
+        }
         let coriolis = if same {
             ws.v[i].cross_force(&body.inertia.mul_motion(&ws.v[i]))
         } else {
@@ -193,17 +196,18 @@ pub fn regressor(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: 
         ws.axes[j] = m;
     }
     let mut cols = [Force::ZERO; N_BODY_PARAMS];
-    for i in ROOT_BODY..mb.dof() {
+    let nf = mb.dof();
+    // Column-major: body i's block is 10 contiguous columns of nf entries.
+    for (i, block) in (ROOT_BODY..nf).zip(ws.regressor.as_mut_slice().chunks_exact_mut(N_BODY_PARAMS * nf)) {
         body_regressor(&ws.a[i], &ws.v[i], &ws.vr[i], &mut cols);
         for c in cols.iter_mut() {
             *c = ws.rel[i].inv_apply_force(c);
         }
-        let base = N_BODY_PARAMS * (i - ROOT_BODY);
         let mut j = Some(i);
         while let Some(b) = j {
             let axis = ws.axes[b];
-            for (k, c) in cols.iter().enumerate() {
-                ws.regressor[(b, base + k)] = axis.dot(c);
+            for (column, c) in block.chunks_exact_mut(nf).zip(&cols) {
+                column[b] = axis.dot(c);
             }
             j = mb.bodies[b].parent;
         }
@@ -245,7 +249,7 @@ fn power_columns(mb: &Multibody, ws: &mut MultibodyWorkspace, u: &[f64], adapted
             Some(p) => ws.x[i].apply_motion(&ws.u[p]),
             None => Motion::ZERO,
         };
-        ws.u[i] = up + body.motion_subspace().scale(u[i]);
+        ws.u[i] = body.add_subspace(&up, u[i]);
     }
     let mut cols = [Force::ZERO; N_BODY_PARAMS];
     for i in ROOT_BODY..mb.dof() {

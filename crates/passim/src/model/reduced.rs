@@ -621,14 +621,24 @@ impl UrdfRobot {
             ws.qdrf.as_slice(),
             ws.qddrf.as_slice(),
         );
-        let yf = &ws.mb.regressor;
-        for c in 0..yf.ncols() {
-            for (k, &i) in self.eta_body.iter().enumerate() {
-                let mut x = yf[(i, c)];
-                if k < 2 {
-                    x += ws.s[(0, k)] * yf[(0, c)] + ws.s[(1, k)] * yf[(1, c)] + ws.s[(2, k)] * yf[(2, c)];
-                }
-                ws.y[(k, c)] = x;
+        // Y = Sᵀ Y_full, column by column on the column-major storage.
+        let (nf, n) = (self.multibody.dof(), self.n());
+        let s0 = [ws.s[(0, 0)], ws.s[(1, 0)], ws.s[(2, 0)]];
+        let s1 = [ws.s[(0, 1)], ws.s[(1, 1)], ws.s[(2, 1)]];
+        for (yf, y) in ws
+            .mb
+            .regressor
+            .as_slice()
+            .chunks_exact(nf)
+            .zip(ws.y.as_mut_slice().chunks_exact_mut(n))
+        {
+            for (k, (&i, yk)) in self.eta_body.iter().zip(y.iter_mut()).enumerate() {
+                let x = yf[i];
+                *yk = match k {
+                    0 => x + (s0[0] * yf[0] + s0[1] * yf[1] + s0[2] * yf[2]),
+                    1 => x + (s1[0] * yf[0] + s1[1] * yf[1] + s1[2] * yf[2]),
+                    _ => x,
+                };
             }
         }
         &ws.y

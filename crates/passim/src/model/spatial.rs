@@ -286,6 +286,12 @@ impl Inertia {
         }
     }
 
+    /// No mass, no first moment, no rotational inertia (every entry zero).
+    #[inline]
+    pub fn is_zero(&self) -> bool {
+        self.m == 0.0 && self.h == Vec3::zeros() && self.ibar == Mat3::zeros()
+    }
+
     /// Mass `m` with centre `com` and rotational inertia `i_com` about the centre
     /// (`Ī = I_c + m (cᵀc 1 − c cᵀ)`, the parallel-axis theorem).
     pub fn from_com(m: f64, com: &Vec3, i_com: &Mat3) -> Self {

@@ -42,10 +42,43 @@ impl Body {
         }
     }
 
+    /// A revolute joint about its frame's `z` axis (`S_i = e_z`): every joint of the shipped
+    /// robots, whose products with `S_i` are written out without the zeros.
+    #[inline]
+    fn about_z(&self) -> bool {
+        self.kind == JointKind::Revolute && self.axis == Vec3::z()
+    }
+
+    /// `m + S_i q̇` (body frame).
+    #[inline]
+    pub fn add_subspace(&self, m: &Motion, qd: f64) -> Motion {
+        if self.about_z() {
+            let mut out = *m;
+            out.ang.z += qd;
+            out
+        } else {
+            *m + self.motion_subspace().scale(qd)
+        }
+    }
+
+    /// `m × (S_i q̇)`, the motion cross product (body frame).
+    #[inline]
+    pub fn cross_subspace(&self, m: &Motion, qd: f64) -> Motion {
+        if self.about_z() {
+            // a × (q e_z) = (a_y q, −a_x q, 0) for both parts.
+            Motion {
+                ang: Vec3::new(m.ang.y * qd, -(m.ang.x * qd), 0.0),
+                lin: Vec3::new(m.lin.y * qd, -(m.lin.x * qd), 0.0),
+            }
+        } else {
+            m.cross_motion(&self.motion_subspace().scale(qd))
+        }
+    }
+
     /// `S_iᵀ f`, the joint's share of the body force `f` (body frame).
     #[inline]
     pub fn subspace_dot(&self, f: &Force) -> f64 {
-        if self.kind == JointKind::Revolute && self.axis == Vec3::z() {
+        if self.about_z() {
             // The other five products are with exact zeros.
             f.ang.z
         } else {
@@ -209,6 +242,14 @@ mod tests {
                             lin: Vec3::new(q, 0.5, -0.25),
                         };
                         assert!(same(body.subspace_dot(&f), body.motion_subspace().dot(&f)));
+                        let m = Motion::new(Vec3::new(-0.7, 0.2 * q, 1.3), Vec3::new(0.4, -q, 0.9));
+                        let (qd, sm) = (0.37 - 0.1 * q, body.motion_subspace());
+                        let (a, b) = (body.add_subspace(&m, qd), m + sm.scale(qd));
+                        let (c, d) = (body.cross_subspace(&m, qd), m.cross_motion(&sm.scale(qd)));
+                        for i in 0..3 {
+                            assert!(same(a.ang[i], b.ang[i]) && same(a.lin[i], b.lin[i]), "m + S q̇ at {q}");
+                            assert!(same(c.ang[i], d.ang[i]) && same(c.lin[i], d.lin[i]), "m × S q̇ at {q}");
+                        }
                     }
                 }
             }
