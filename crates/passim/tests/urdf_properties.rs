@@ -3,12 +3,14 @@
 //! `D` symmetric positive definite; `Ḋ − 2F` skew-symmetric (`Ḋ` by central differences
 //! along the motion); `Y α = D v̇_r + F v_r + N` (with `D`, `F`, `N` formed separately);
 //! `Yᵀ w` and `Y α̂` of the adaptive law without forming `Y` equal to the formed product;
-//! results independent of the base pose `(x, y, θ)`; energy conserved with zero torque.
+//! results independent of the base pose `(x, y, θ)`; energy conserved with zero torque;
+//! the joint transforms shared between two workspaces (`RobotModel::share_pose`) give the
+//! same bits as computed anew.
 
 use std::path::PathBuf;
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
-use passim::{urdf, UrdfOptions, UrdfRobot, UrdfWorkspace};
+use passim::{urdf, RobotModel, UrdfOptions, UrdfRobot, UrdfWorkspace};
 use proptest::collection::vec;
 use proptest::prelude::*;
 
@@ -195,6 +197,46 @@ proptest! {
             let s1 = robot.s_matrix(&mut ws, &q).clone();
             let s2 = robot.s_matrix(&mut ws, &moved).clone();
             prop_assert!((s1.row(2) - s2.row(2)).amax() == 0.0);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// The plant's forward dynamics after `share_pose` from a workspace that evaluated the
+    /// model (other parameters) at the same pose are those of a fresh workspace, to the bit;
+    /// after a share from another pose, too (the transforms are then computed anew).
+    #[test]
+    fn shared_joint_transforms_give_the_same_bits(u in samples(), u2 in samples()) {
+        for name in ROBOTS {
+            let robot = load(name);
+            let (q, v) = state(&robot, &u);
+            let (q2, v2) = state(&robot, &u2);
+            let (q, q2) = (DVector::from_vec(q), DVector::from_vec(q2));
+            let (v, v2) = (DVector::from_vec(v), DVector::from_vec(v2));
+            let n = robot.n();
+            let alpha = robot.parameters();
+            let estimate = alpha.map(|a| 1.1 * a);
+            let tau = DVector::from_fn(n, |k, _| 0.3 - 0.05 * k as f64);
+            let fresh = |q: &DVector<f64>, v: &DVector<f64>| {
+                let mut ws = RobotModel::workspace(&robot);
+                let mut vdot = DVector::zeros(n);
+                RobotModel::forward_dynamics(&robot, &mut ws, q, &alpha, v, &tau, &mut vdot).unwrap();
+                vdot
+            };
+            let mut law = RobotModel::workspace(&robot);
+            let mut plant = RobotModel::workspace(&robot);
+            let mut out = DVector::zeros(n);
+            for (qe, qp, vp) in [(&q, &q, &v), (&q, &q2, &v2), (&q2, &q2, &v2)] {
+                RobotModel::inverse_dynamics(&robot, &mut law, qe, &estimate, &v, &v2, &v, &mut out);
+                robot.share_pose(&law, &mut plant);
+                let mut vdot = DVector::zeros(n);
+                RobotModel::forward_dynamics(&robot, &mut plant, qp, &alpha, vp, &tau, &mut vdot).unwrap();
+                let want = fresh(qp, vp);
+                let bits = |x: &DVector<f64>| x.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
+                prop_assert_eq!(bits(&vdot), bits(&want), "{}", name);
+            }
         }
     }
 }
