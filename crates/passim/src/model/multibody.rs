@@ -178,7 +178,7 @@ fn backward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, same: bool) {
 /// transforms (and positions stay of the robot's size whatever the base pose).
 pub fn regressor(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: &[f64], qdd_r: &[f64]) {
     forward_pass(mb, ws, qd, qd_r, qdd_r, true);
-    ws.regressor.fill(0.0);
+    ws.regressor.as_mut_slice().fill(0.0);
     // rel[i]: root coordinates → body i coordinates; axes[j]: joint j's axis in root coordinates.
     ws.rel[ROOT_BODY] = Transform::identity();
     ws.axes[ROOT_BODY] = mb.bodies[ROOT_BODY].motion_subspace();
@@ -205,9 +205,11 @@ pub fn regressor(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: 
         }
         let mut j = Some(i);
         while let Some(b) = j {
-            let axis = ws.axes[b];
+            let (w, l) = (ws.axes[b].ang, ws.axes[b].lin);
             for (column, c) in block.chunks_exact_mut(nf).zip(&cols) {
-                column[b] = axis.dot(c);
+                // The power axis · c, written out.
+                column[b] =
+                    w.x * c.ang.x + w.y * c.ang.y + w.z * c.ang.z + (l.x * c.lin.x + l.y * c.lin.y + l.z * c.lin.z);
             }
             j = mb.bodies[b].parent;
         }

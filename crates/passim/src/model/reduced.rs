@@ -632,13 +632,12 @@ impl UrdfRobot {
             .chunks_exact(nf)
             .zip(ws.y.as_mut_slice().chunks_exact_mut(n))
         {
-            for (k, (&i, yk)) in self.eta_body.iter().zip(y.iter_mut()).enumerate() {
-                let x = yf[i];
-                *yk = match k {
-                    0 => x + (s0[0] * yf[0] + s0[1] * yf[1] + s0[2] * yf[2]),
-                    1 => x + (s1[0] * yf[0] + s1[1] * yf[1] + s1[2] * yf[2]),
-                    _ => x,
-                };
+            let (wheels, joints) = y.split_at_mut(2);
+            let e = &self.eta_body;
+            wheels[0] = yf[e[0]] + (s0[0] * yf[0] + s0[1] * yf[1] + s0[2] * yf[2]);
+            wheels[1] = yf[e[1]] + (s1[0] * yf[0] + s1[1] * yf[1] + s1[2] * yf[2]);
+            for (yk, &i) in joints.iter_mut().zip(&e[2..]) {
+                *yk = yf[i];
             }
         }
         &ws.y
