@@ -56,6 +56,13 @@ impl MultibodyWorkspace {
     }
 }
 
+impl MultibodyWorkspace {
+    /// The joint transforms of [`kinematics`] as `from` holds them (a workspace of the same tree).
+    pub(crate) fn copy_transforms(&mut self, from: &MultibodyWorkspace) {
+        self.x.copy_from_slice(&from.x);
+    }
+}
+
 /// The joint transforms at `q` (full coordinates): must precede [`crba`], [`rnea`],
 /// [`regressor`].
 pub fn kinematics(mb: &Multibody, ws: &mut MultibodyWorkspace, q: &[f64]) {
@@ -76,12 +83,12 @@ pub fn crba(mb: &Multibody, ws: &mut MultibodyWorkspace) {
         }
         let s = mb.bodies[i].motion_subspace();
         let mut f = ws.ic[i].mul_motion(&s);
-        ws.mass[(i, i)] = s.dot(&f);
+        ws.mass[(i, i)] = mb.bodies[i].subspace_dot(&f);
         let mut j = i;
         while let Some(p) = mb.bodies[j].parent {
             f = ws.x[j].inv_apply_force(&f);
             j = p;
-            let hij = mb.bodies[j].motion_subspace().dot(&f);
+            let hij = mb.bodies[j].subspace_dot(&f);
             ws.mass[(i, j)] = hij;
             ws.mass[(j, i)] = hij;
         }
@@ -97,16 +104,14 @@ fn forward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: &
     );
     for (i, body) in mb.bodies.iter().enumerate() {
         let x = &ws.x[i];
-        let s = body.motion_subspace();
         let (vp, vrp, ap) = match body.parent {
             Some(p) => (ws.v[p], ws.vr[p], ws.a[p]),
             None => (Motion::ZERO, Motion::ZERO, a0),
         };
-        let v = x.apply_motion(&vp) + s.scale(qd[i]);
-        let sr = s.scale(qd_r[i]);
+        let v = body.add_subspace(&x.apply_motion(&vp), qd[i]);
         ws.v[i] = v;
-        ws.vr[i] = x.apply_motion(&vrp) + sr;
-        ws.a[i] = x.apply_motion(&ap) + s.scale(qdd_r[i]) + v.cross_motion(&sr);
+        ws.vr[i] = body.add_subspace(&x.apply_motion(&vrp), qd_r[i]);
+        ws.a[i] = body.add_subspace(&x.apply_motion(&ap), qdd_r[i]) + body.cross_subspace(&v, qd_r[i]);
     }
 }
 
@@ -142,6 +147,11 @@ pub fn rnea_and_regressor_transpose_mul(
 /// `ws.tau`; `same`: `q̇_r` is `q̇`.
 fn backward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, same: bool) {
     for (i, body) in mb.bodies.iter().enumerate() {
+        if body.inertia.is_zero() {
+            // The massless carriages of the planar root: every product is zero.
+            ws.f[i] = Force::ZERO;
+            continue;
+        }
         let coriolis = if same {
             ws.v[i].cross_force(&body.inertia.mul_motion(&ws.v[i]))
         } else {
@@ -151,7 +161,7 @@ fn backward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, same: bool) {
     }
     for i in (0..mb.dof()).rev() {
         let body = &mb.bodies[i];
-        ws.tau[i] = body.motion_subspace().dot(&ws.f[i]);
+        ws.tau[i] = body.subspace_dot(&ws.f[i]);
         if let Some(p) = body.parent {
             let fp = ws.x[i].inv_apply_force(&ws.f[i]);
             ws.f[p] += fp;
@@ -168,7 +178,7 @@ fn backward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, same: bool) {
 /// transforms (and positions stay of the robot's size whatever the base pose).
 pub fn regressor(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: &[f64], qdd_r: &[f64]) {
     forward_pass(mb, ws, qd, qd_r, qdd_r, true);
-    ws.regressor.fill(0.0);
+    ws.regressor.as_mut_slice().fill(0.0);
     // rel[i]: root coordinates → body i coordinates; axes[j]: joint j's axis in root coordinates.
     ws.rel[ROOT_BODY] = Transform::identity();
     ws.axes[ROOT_BODY] = mb.bodies[ROOT_BODY].motion_subspace();
@@ -186,17 +196,20 @@ pub fn regressor(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: 
         ws.axes[j] = m;
     }
     let mut cols = [Force::ZERO; N_BODY_PARAMS];
-    for i in ROOT_BODY..mb.dof() {
+    let nf = mb.dof();
+    // Column-major: body i's block is 10 contiguous columns of nf entries.
+    for (i, block) in (ROOT_BODY..nf).zip(ws.regressor.as_mut_slice().chunks_exact_mut(N_BODY_PARAMS * nf)) {
         body_regressor(&ws.a[i], &ws.v[i], &ws.vr[i], &mut cols);
         for c in cols.iter_mut() {
             *c = ws.rel[i].inv_apply_force(c);
         }
-        let base = N_BODY_PARAMS * (i - ROOT_BODY);
         let mut j = Some(i);
         while let Some(b) = j {
-            let axis = ws.axes[b];
-            for (k, c) in cols.iter().enumerate() {
-                ws.regressor[(b, base + k)] = axis.dot(c);
+            let (w, l) = (ws.axes[b].ang, ws.axes[b].lin);
+            for (column, c) in block.chunks_exact_mut(nf).zip(&cols) {
+                // The power axis · c, written out.
+                column[b] =
+                    w.x * c.ang.x + w.y * c.ang.y + w.z * c.ang.z + (l.x * c.lin.x + l.y * c.lin.y + l.z * c.lin.z);
             }
             j = mb.bodies[b].parent;
         }
@@ -238,7 +251,7 @@ fn power_columns(mb: &Multibody, ws: &mut MultibodyWorkspace, u: &[f64], adapted
             Some(p) => ws.x[i].apply_motion(&ws.u[p]),
             None => Motion::ZERO,
         };
-        ws.u[i] = up + body.motion_subspace().scale(u[i]);
+        ws.u[i] = body.add_subspace(&up, u[i]);
     }
     let mut cols = [Force::ZERO; N_BODY_PARAMS];
     for i in ROOT_BODY..mb.dof() {
