@@ -220,3 +220,72 @@ fn a_run_by_name_is_the_run_by_index() {
         .to_string();
     assert!(e.contains("which this sweep does not simulate"), "{e}");
 }
+
+/// The neural and task-space runs' per-joint gains are keys by joint name too (the
+/// expanded file writes them as tables of every joint), and the expanded file is the
+/// same scenario.
+#[test]
+fn neural_and_task_space_gains_are_keys_by_joint_name() {
+    for (file, window, keys) in [
+        (
+            "tiago-reach.toml",
+            "15-20",
+            vec![
+                (
+                    "run[task-pbc-nominal].controller.kd1.arm_7_joint",
+                    "task-pbc-nominal",
+                    "arm_7_joint",
+                ),
+                (
+                    "run[task-apbc-payload].controller.gamma_d.arm_2_joint",
+                    "task-apbc-payload",
+                    "arm_2_joint",
+                ),
+                (
+                    "run[task-kinematic-nominal].controller.kp.arm_1_joint",
+                    "task-kinematic-nominal",
+                    "arm_1_joint",
+                ),
+            ],
+        ),
+        (
+            "tiago-neural.toml",
+            "40-60",
+            vec![
+                ("run[apbc-rbf].controller.kd1.arm_3_joint", "apbc-rbf", "arm_3_joint"),
+                ("run[rbf].controller.gamma.arm_4_joint", "rbf", "arm_4_joint"),
+            ],
+        ),
+    ] {
+        let base = UrdfScenario::load(&scenarios().join(file)).unwrap();
+        let text = toml::to_string(&base.expanded_file()).unwrap();
+        let back = UrdfScenario::from_toml(&text, "expanded.toml", &scenarios()).unwrap();
+        assert_eq!(back.controllers, base.controllers, "{file}");
+        for (key, run, name) in keys {
+            let text = format!(
+                "scenario = \"{file}\"\nsamples = 1\nseed = 1\nthreshold = 0.05\nsuccess_window = \"{window}\"\n{}",
+                grid(key, 0.123)
+            );
+            let sweep = Sweep::from_toml(&text, "s.toml").unwrap();
+            let plan = UrdfSweepPlan::new(sweep, "s.toml", base.clone(), file, &scenarios())
+                .unwrap_or_else(|e| panic!("{key}: {e}"));
+            let (_, sc) = plan.scenario(0).unwrap();
+            let r = sc.run_index(run).unwrap();
+            let j = joint(&sc, name);
+            let gains = |c: &DynController| -> Vec<f64> {
+                match (key.rsplit('.').nth(1).unwrap(), c) {
+                    ("kd1", DynController::TaskPbc { kd1, .. } | DynController::ApbcRbf { kd1, .. }) => kd1.clone(),
+                    ("gamma_d", DynController::TaskApbc { gamma_d, .. }) => gamma_d.clone(),
+                    ("kp", DynController::TaskKinematic { kp, .. }) => kp.clone(),
+                    ("gamma", DynController::Rbf { gamma, .. }) => gamma.clone(),
+                    (k, c) => panic!("{key}: {k} of {c:?}"),
+                }
+            };
+            let (new, old) = (gains(&sc.controllers[r]), gains(&base.controllers[r]));
+            assert_eq!(new[j], 0.123, "{key}");
+            for k in (0..new.len()).filter(|&k| k != j) {
+                assert_eq!(new[k], old[k], "{key}: another joint changed");
+            }
+        }
+    }
+}

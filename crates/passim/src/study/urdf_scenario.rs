@@ -1083,6 +1083,12 @@ impl UrdfScenario {
             PerName::Named(names.iter().cloned().zip(values).collect::<BTreeMap<_, _>>())
         };
         let joints = |values: &[f64]| by_name(names, values.to_vec());
+        // `Γ_α` as a table of the 10 parameter names (as written where it does not resolve).
+        let params: Vec<String> = BODY_PARAM_NAMES.iter().map(|p| p.to_string()).collect();
+        let per_parameter = |g: &PerName| match g.resolve(&params, &self.source, "gamma_alpha", None) {
+            Ok(per_param) => by_name(&params, per_param),
+            Err(_) => g.clone(),
+        };
         let mut f = self.file.clone();
         f.model.gravity = Some(f.model.gravity.unwrap_or(UrdfOptions::default().gravity));
         for body in self.robot.bodies() {
@@ -1114,10 +1120,44 @@ impl UrdfScenario {
                     s.gamma = joints(gamma);
                     s.kd1 = joints(kd1);
                     s.gamma_d = joints(gamma_d);
-                    let params: Vec<String> = BODY_PARAM_NAMES.iter().map(|p| p.to_string()).collect();
-                    if let Ok(per_param) = s.gamma_alpha.resolve(&params, &self.source, "gamma_alpha", None) {
-                        s.gamma_alpha = by_name(&params, per_param);
-                    }
+                    s.gamma_alpha = per_parameter(&s.gamma_alpha);
+                }
+                // The neural and task-space laws: their per-joint gains by name too, so
+                // that a sweep key names one joint's gain of any run.
+                (
+                    UrdfControllerSpec::ApbcRbf(s),
+                    DynController::ApbcRbf {
+                        gamma, kd1, gamma_d, ..
+                    },
+                ) => {
+                    s.gamma = joints(gamma);
+                    s.kd1 = joints(kd1);
+                    s.gamma_d = joints(gamma_d);
+                    s.gamma_alpha = per_parameter(&s.gamma_alpha);
+                }
+                (UrdfControllerSpec::Rbf(s), DynController::Rbf { gamma, kd1, .. }) => {
+                    s.gamma = joints(gamma);
+                    s.kd1 = joints(kd1);
+                }
+                (UrdfControllerSpec::TaskPbc(s), DynController::TaskPbc { gamma, kd1, .. }) => {
+                    s.gamma = joints(gamma);
+                    s.kd1 = joints(kd1);
+                }
+                (
+                    UrdfControllerSpec::TaskApbc(s),
+                    DynController::TaskApbc {
+                        gamma, kd1, gamma_d, ..
+                    },
+                ) => {
+                    s.gamma = joints(gamma);
+                    s.kd1 = joints(kd1);
+                    s.gamma_d = joints(gamma_d);
+                    s.gamma_alpha = per_parameter(&s.gamma_alpha);
+                }
+                (UrdfControllerSpec::TaskKinematic(s), DynController::TaskKinematic { gamma, kp, kd, .. }) => {
+                    s.gamma = joints(gamma);
+                    s.kp = joints(kp);
+                    s.kd = joints(kd);
                 }
                 // A scenario whose fields were changed after loading so that a run's
                 // controller no longer fits its spec: that spec stays as written.
