@@ -38,8 +38,6 @@ use crate::manifest::OutputDir;
 use crate::usage;
 use outdir::{sig, Kind, Row, RunSummary, Texts};
 
-/// Names of the coordinates in column names, in `η` order.
-const COORDS: [&str; 4] = ["theta_r", "theta_l", "theta_1", "theta_2"];
 /// The coordinates as text for readers: the wheels as R and L (θl reads as θ1).
 const COORD_LABELS: [&str; 4] = ["θ_R", "θ_L", "θ1", "θ2"];
 
@@ -127,27 +125,6 @@ fn run_controller(plan: &SweepPlan, pos: usize) -> &'static str {
     plan.base.runs[plan.runs[pos]].controller.name()
 }
 
-/// The drift columns, after the windows' (see [`passim::DriftObserver`]): the slope of
-/// `‖α̂(t)‖` over the last metric window, the largest `‖α̂‖` and `‖τ̂_p‖` (empty for runs
-/// without estimates).
-const DRIFT_COLUMNS: [&str; 3] = ["alpha_hat_drift", "alpha_hat_max", "tau_hat_max"];
-
-/// The metric columns (after the fixed ones), in row order.
-fn metric_columns(plan: &SweepPlan) -> Vec<String> {
-    let mut cols = Vec::new();
-    for w in &plan.base.metrics.windows {
-        for kind in ["rms", "max"] {
-            for c in COORDS {
-                cols.push(format!("{kind}_{}_{c}", w.name));
-            }
-        }
-    }
-    if plan.tracks_drift() {
-        cols.extend(DRIFT_COLUMNS.map(String::from));
-    }
-    cols
-}
-
 impl Kind for Loaded {
     const ERROR_UNIT: &'static str = " [rad]";
 
@@ -181,7 +158,7 @@ impl Kind for Loaded {
     }
 
     fn metric_columns(&self) -> Vec<String> {
-        metric_columns(&self.plan)
+        self.plan.metric_columns()
     }
 
     /// Per metric window the row has the RMS of the four coordinates, then their max |e|.
@@ -242,7 +219,7 @@ impl Kind for Loaded {
             ));
         }
         if plan.tracks_drift() {
-            let k = metric_columns(plan).len() - DRIFT_COLUMNS.len();
+            let k = plan.metric_columns().len() - passim::DRIFT_COLUMNS.len();
             s.push_str(&format!(
                 "\n## Drift of the adaptive estimates: p5 / median / p95 / max\n\nThe drift is the \
                  least-squares slope of ‖α̂(t)‖ over the last metric window (`{}`), per second.\n\n\

@@ -465,17 +465,7 @@ pub fn sweep<'py>(
                 })
             })
             .map_err(scenario_error)?;
-        let mut metrics = Vec::new();
-        for w in &plan.base.metrics.windows {
-            for kind in ["rms", "max"] {
-                for c in passim::table::COORDINATES {
-                    metrics.push(format!("{kind}_{}_{c}", w.name));
-                }
-            }
-        }
-        if plan.tracks_drift() {
-            metrics.extend(["alpha_hat_drift", "alpha_hat_max", "tau_hat_max"].map(String::from));
-        }
+        let metrics = plan.metric_columns();
         let run_spec = |pos: usize| &plan.base.runs[plan.runs[pos]];
         SamplesTable {
             run_name: &|pos| run_spec(pos).name.clone(),

@@ -149,7 +149,9 @@ pub use study::starter::{
     relative_path, starter_scenario, StarterError, StarterOptions, STARTER_OUTPUT_INTERVAL, STARTER_STEPS,
 };
 pub use study::stiffness::{closed_loop_modes, stiff_gain_warnings, StiffMode, HELD_REAL_STABILITY_BOUND};
-pub use study::sweep::{Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, MAX_SWEEP_SAMPLES};
+pub use study::sweep::{
+    Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, DRIFT_COLUMNS, MAX_SWEEP_SAMPLES,
+};
 pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};
 pub use study::task_kinematic::UrdfTaskKinematic;
 pub use study::task_orientation::{OrientationSpec, ROTATION_TOLERANCE};

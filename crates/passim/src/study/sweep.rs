@@ -87,6 +87,10 @@ pub enum SweepError {
     },
 }
 
+/// The drift columns of a sweep whose runs have sensors ([`SweepPlan::tracks_drift`]):
+/// the drift of `‖α̂‖`, the largest `‖α̂‖` and the largest `‖τ̂_p‖`.
+pub const DRIFT_COLUMNS: [&str; 3] = ["alpha_hat_drift", "alpha_hat_max", "tau_hat_max"];
+
 /// The distribution of one varied number.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Distribution {
@@ -1023,6 +1027,25 @@ impl SweepPlan {
     /// scenario has sensors (noise and quantization make the estimates drift).
     pub fn tracks_drift(&self) -> bool {
         self.base.runs.iter().any(|r| r.sensors)
+    }
+
+    /// The metric columns of a row of `samples.csv`, in the order of
+    /// [`crate::SweepRow::metrics`]: per metric window `rms_<window>_<coordinate>` of the
+    /// four coordinates, then `max_<window>_<coordinate>`; then, with drift
+    /// ([`Self::tracks_drift`]), [`DRIFT_COLUMNS`].
+    pub fn metric_columns(&self) -> Vec<String> {
+        let mut cols = Vec::new();
+        for w in &self.base.metrics.windows {
+            for kind in ["rms", "max"] {
+                for c in crate::table::COORDINATES {
+                    cols.push(format!("{kind}_{}_{c}", w.name));
+                }
+            }
+        }
+        if self.tracks_drift() {
+            cols.extend(DRIFT_COLUMNS.map(String::from));
+        }
+        cols
     }
 
     /// Whether a run succeeded: it completed, and every coordinate's RMS error over the
