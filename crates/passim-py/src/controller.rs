@@ -101,41 +101,14 @@ impl PyController {
     /// The Python object of the law's own class (`Pid`, …; `Controller` for the laws
     /// without a keyword class).
     pub fn into_py_object(self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        #[derive(Clone, Copy)]
-        enum Class {
-            Pid,
-            Pbc,
-            Apbc,
-            ComputedTorque,
-            Other,
-        }
-        let class = match &self.law {
-            Law::Fixed { law, .. } => match law {
-                AnyController::Pid(_) => Class::Pid,
-                AnyController::Pbc(_) => Class::Pbc,
-                AnyController::Apbc(_) => Class::Apbc,
-                AnyController::ComputedTorque(_) => Class::ComputedTorque,
-                _ => Class::Other,
-            },
-            Law::Closed { inner, .. } => class_of(inner.controller()),
-            Law::Tree { inner, .. } => class_of(inner.controller()),
-        };
-        fn class_of(c: &DynController) -> Class {
-            match c {
-                DynController::Pid { .. } => Class::Pid,
-                DynController::Pbc { .. } => Class::Pbc,
-                DynController::Apbc { .. } => Class::Apbc,
-                DynController::ComputedTorque { .. } => Class::ComputedTorque,
-                _ => Class::Other,
-            }
-        }
+        let name = self.name();
         let init = PyClassInitializer::from(self);
-        Ok(match class {
-            Class::Pid => Py::new(py, init.add_subclass(PyPid))?.into_any(),
-            Class::Pbc => Py::new(py, init.add_subclass(PyPassivityBased))?.into_any(),
-            Class::Apbc => Py::new(py, init.add_subclass(PyAdaptivePassivity))?.into_any(),
-            Class::ComputedTorque => Py::new(py, init.add_subclass(PyComputedTorque))?.into_any(),
-            Class::Other => Py::new(py, init)?.into_any(),
+        Ok(match name {
+            "pid" => Py::new(py, init.add_subclass(PyPid))?.into_any(),
+            "pbc" => Py::new(py, init.add_subclass(PyPassivityBased))?.into_any(),
+            "apbc" => Py::new(py, init.add_subclass(PyAdaptivePassivity))?.into_any(),
+            "computed-torque" => Py::new(py, init.add_subclass(PyComputedTorque))?.into_any(),
+            _ => Py::new(py, init)?.into_any(),
         })
     }
 
