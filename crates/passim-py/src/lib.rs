@@ -10,7 +10,6 @@ mod controller;
 mod neural;
 mod robot;
 mod study;
-mod urdf_study;
 mod view;
 
 use pyo3::prelude::*;
@@ -31,10 +30,11 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<study::PyScenario>()?;
     m.add_class::<study::PyRunResult>()?;
-    m.add_class::<urdf_study::PyUrdfScenario>()?;
     m.add_class::<controller::PyController>()?;
-    // One controller class for every robot; the names of the earlier per-kind classes
-    // stay as aliases so that `isinstance` checks written against them keep working.
+    // One scenario class and one controller class for every robot; the names of the
+    // earlier per-kind classes stay as aliases so that `isinstance` checks written
+    // against them keep working.
+    m.add("UrdfScenario", m.getattr("Scenario")?)?;
     m.add("UrdfController", m.getattr("Controller")?)?;
     m.add("NeuralController", m.getattr("Controller")?)?;
     m.add("TaskController", m.getattr("Controller")?)?;

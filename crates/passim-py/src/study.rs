@@ -1,11 +1,14 @@
 //! `passim.load_scenario`, `passim.Scenario`, `passim.Result` and `passim.sweep`: the
-//! library's studies, simulated with the GIL released.
+//! library's studies, simulated with the GIL released. One `Scenario` class serves every
+//! robot: the paper's models (`[model] name = …`) and robots read from a URDF file
+//! (`[model] urdf = …`); the columns of a run's table are those of `passim run`'s CSV for
+//! the same file ([`passim::table`]).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use numpy::PyArray1;
-use passim::{Controller, Outcome, Record, Scenario, Status, Sweep, SweepPlan, SweepRow};
+use passim::{Controller, Outcome, Record, RobotModel, Scenario, Status, Sweep, SweepPlan, SweepRow, UrdfScenario};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -43,98 +46,183 @@ pub(crate) fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
 }
 
 /// Reads and validates the scenario file at `path`; `ScenarioError` names the file, the
-/// key and the allowed range. A file with `[model] urdf = "…"` gives a `UrdfScenario`.
+/// key and the allowed range. Every scenario file gives a `Scenario`, whatever its robot.
 #[pyfunction]
-pub fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyAny>> {
+pub fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<PyScenario> {
     let text = read(&path)?;
-    if passim::UrdfScenario::is_urdf_scenario(&text) {
-        return Ok(Py::new(py, crate::urdf_study::load(py, &path, &text)?)?.into_any());
-    }
     let file = path.display().to_string();
-    let scenario = py
-        .detach(|| Scenario::from_toml(&text, &file))
-        .map_err(scenario_error)?;
-    Ok(Py::new(
-        py,
-        PyScenario {
-            inner: Arc::new(scenario),
+    let origin = if UrdfScenario::is_urdf_scenario(&text) {
+        let dir = path.parent().unwrap_or_else(|| Path::new(".")).to_path_buf();
+        let scenario = py
+            .detach(|| UrdfScenario::from_toml(&text, &file, &dir))
+            .map_err(scenario_error)?;
+        let urdf = UrdfScenario::urdf_path(&scenario.file, &dir);
+        Origin::Urdf {
+            scenario: Arc::new(scenario),
             file,
-        },
-    )?
-    .into_any())
+            urdf,
+        }
+    } else {
+        let scenario = py
+            .detach(|| Scenario::from_toml(&text, &file))
+            .map_err(scenario_error)?;
+        Origin::Paper {
+            scenario: Arc::new(scenario),
+            file,
+        }
+    };
+    Ok(PyScenario { origin })
 }
 
 /// A scenario: the robot, reference, disturbance, integration settings and runs of a
-/// study (`passim.load_scenario(path)`).
+/// study (`passim.load_scenario(path)`), on one of the paper's models or on a robot read
+/// from a URDF file.
 #[pyclass(name = "Scenario", module = "passim", frozen)]
 pub struct PyScenario {
-    inner: Arc<Scenario>,
-    file: String,
+    /// The scenario with its file (and URDF file).
+    origin: Origin,
 }
 
-/// One simulated run: what the library's records hold.
+/// One simulated run: its outcome and its output table, tabulated off the GIL.
 struct Simulated {
     index: usize,
     outcome: Outcome,
-    records: Vec<Record>,
+    columns: Vec<String>,
+    values: Vec<Vec<f64>>,
 }
 
-fn simulate(scenario: &Scenario, index: usize) -> Simulated {
-    let expected = (scenario.simulation.horizon / scenario.simulation.output_interval) as usize + 1;
-    let mut records = Vec::with_capacity(expected);
-    let outcome = scenario.simulate(index, &mut |r: &Record| records.push(*r));
-    Simulated {
-        index,
-        outcome,
-        records,
+/// The output table of `records`: `columns` names, one value list per column, the values
+/// in the order `row` gives them for each record.
+fn tabulate<R>(
+    records: &[R],
+    columns: Vec<String>,
+    row: impl Fn(&R, &mut dyn FnMut(f64) -> Result<(), ()>) -> Result<(), ()>,
+) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut values: Vec<Vec<f64>> = vec![Vec::with_capacity(records.len()); columns.len()];
+    for r in records {
+        let mut k = 0;
+        let _ = row(r, &mut |v| {
+            if let Some(c) = values.get_mut(k) {
+                c.push(v);
+            }
+            k += 1;
+            Ok(())
+        });
     }
+    (columns, values)
 }
 
-impl PyScenario {
+/// The study behind a `Scenario`: what its methods ask of either robot kind.
+impl Origin {
+    fn run_names(&self) -> Vec<String> {
+        match self {
+            Origin::Paper { scenario, .. } => scenario.runs.iter().map(|r| r.name.clone()).collect(),
+            Origin::Urdf { scenario, .. } => scenario.file.runs.iter().map(|r| r.name.clone()).collect(),
+        }
+    }
+
     fn index(&self, name: &str) -> PyResult<usize> {
-        self.inner.run_index(name).ok_or_else(|| {
-            let names: Vec<&str> = self.inner.runs.iter().map(|r| r.name.as_str()).collect();
-            PyValueError::new_err(format!("{}: no run `{name}` (runs: {})", self.file, names.join(", ")))
+        let index = match self {
+            Origin::Paper { scenario, .. } => scenario.run_index(name),
+            Origin::Urdf { scenario, .. } => scenario.run_index(name),
+        };
+        index.ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "{}: no run `{name}` (runs: {})",
+                self.file(),
+                self.run_names().join(", ")
+            ))
         })
     }
 
+    /// Simulates run `index` and tabulates its records (no Python object is touched).
+    fn simulate(&self, index: usize) -> Result<Simulated, String> {
+        let (outcome, (columns, values)) = match self {
+            Origin::Paper { scenario, .. } => {
+                let sim = &scenario.simulation;
+                let mut records: Vec<Record> = Vec::with_capacity((sim.horizon / sim.output_interval) as usize + 1);
+                let outcome = scenario.simulate(index, &mut |r: &Record| records.push(*r));
+                let columns = passim::table::columns(records.first());
+                (
+                    outcome,
+                    tabulate(&records, columns, |r, f| passim::table::try_values(r, f)),
+                )
+            }
+            Origin::Urdf { scenario, .. } => {
+                let sim = &scenario.file.simulation;
+                let mut records = Vec::with_capacity((sim.horizon / sim.output_interval) as usize + 1);
+                let outcome = scenario
+                    .simulate(index, &mut |r: &passim::DynRecord| records.push(r.clone()))
+                    .map_err(|e| format!("{}: run {}: {e}", scenario.source, scenario.file.runs[index].name))?;
+                let robot = &scenario.robot;
+                let columns =
+                    passim::table::dyn_columns(robot.coordinates(), &robot.parameter_names(), records.first());
+                (
+                    outcome,
+                    tabulate(&records, columns, |r, f| passim::table::dyn_try_values(r, f)),
+                )
+            }
+        };
+        Ok(Simulated {
+            index,
+            outcome,
+            columns,
+            values,
+        })
+    }
+
+    /// Simulates the runs `indices` on `pool`, results in the order given.
+    fn simulate_many(&self, py: Python<'_>, pool: rayon::ThreadPool, indices: Vec<usize>) -> PyResult<Vec<Simulated>> {
+        py.detach(|| {
+            pool.install(|| {
+                indices
+                    .into_par_iter()
+                    .map(|i| self.simulate(i))
+                    .collect::<Result<Vec<_>, String>>()
+            })
+        })
+        .map_err(PyValueError::new_err)
+    }
+
     fn result(&self, py: Python<'_>, s: Simulated) -> PyResult<PyRunResult> {
-        let columns = passim::table::columns(s.records.first());
-        let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(s.records.len()); columns.len()];
-        for r in &s.records {
-            let mut k = 0;
-            let _ = passim::table::try_values::<()>(r, |v| {
-                cols[k].push(v);
-                k += 1;
-                Ok(())
-            });
-        }
         let data = PyDict::new(py);
-        for (name, values) in columns.iter().zip(cols) {
+        for (name, values) in s.columns.iter().zip(s.values) {
             data.set_item(name, PyArray1::from_vec(py, values))?;
         }
-        let spec = &self.inner.runs[s.index];
         let (status, diverged_at, reason) = match s.outcome.status {
             Status::Completed => ("completed", None, None),
-            Status::Diverged { t, reason } => ("diverged", Some(t), Some(reason.to_string())),
+            Status::Diverged { t, reason } => {
+                let text = match self {
+                    Origin::Paper { .. } => reason.to_string(),
+                    Origin::Urdf { scenario, .. } => reason.describe(scenario.robot.coordinates()),
+                };
+                ("diverged", Some(t), Some(text))
+            }
+        };
+        let (name, controller) = match self {
+            Origin::Paper { scenario, .. } => {
+                let spec = &scenario.runs[s.index];
+                (spec.name.clone(), spec.controller.name())
+            }
+            Origin::Urdf { scenario, .. } => (
+                scenario.file.runs[s.index].name.clone(),
+                scenario.controllers[s.index].name(),
+            ),
         };
         Ok(PyRunResult {
-            name: spec.name.clone(),
-            controller: spec.controller.name().to_string(),
+            name,
+            controller: controller.to_string(),
             status: status.to_string(),
             diverged_at,
             reason,
             steps: s.outcome.steps,
             data: data.unbind(),
-            origin: self.origin(),
+            origin: self.clone(),
         })
     }
 
-    fn origin(&self) -> Origin {
-        Origin::Paper {
-            scenario: Arc::clone(&self.inner),
-            file: self.file.clone(),
-        }
+    fn results(&self, py: Python<'_>, all: Vec<Simulated>) -> PyResult<Vec<PyRunResult>> {
+        all.into_iter().map(|s| self.result(py, s)).collect()
     }
 }
 
@@ -143,39 +231,87 @@ impl PyScenario {
     /// The scenario's name.
     #[getter]
     fn name(&self) -> &str {
-        &self.inner.name
+        match &self.origin {
+            Origin::Paper { scenario, .. } => &scenario.name,
+            Origin::Urdf { scenario, .. } => &scenario.file.name,
+        }
     }
 
     /// The names of the runs, in the file's order.
     #[getter]
     fn runs(&self) -> Vec<String> {
-        self.inner.runs.iter().map(|r| r.name.clone()).collect()
+        self.origin.run_names()
     }
 
-    /// The scenario's model with its nominal parameters.
+    /// The names of the reduced coordinates η, in order, as the columns of a run's table
+    /// name them: `theta_r, theta_l, theta_1, theta_2` for the paper's models; the right
+    /// and left wheel joints, then every other movable joint, for a URDF robot.
+    #[getter]
+    fn coordinates(&self) -> Vec<String> {
+        match &self.origin {
+            Origin::Paper { .. } => passim::table::COORDINATES.map(String::from).to_vec(),
+            Origin::Urdf { scenario, .. } => scenario.robot.coordinates().to_vec(),
+        }
+    }
+
+    /// The scenario's robot with its nominal parameters (a URDF robot's from its file).
     #[getter]
     fn robot(&self) -> crate::robot::PyRobot {
-        crate::robot::PyRobot {
-            model: crate::robot::Model::Builtin {
-                kind: self.inner.model.name,
-                params: self.inner.model.params,
+        let model = match &self.origin {
+            Origin::Paper { scenario, .. } => crate::robot::Model::Builtin {
+                kind: scenario.model.name,
+                params: scenario.model.params,
             },
-        }
+            Origin::Urdf { scenario, .. } => crate::robot::Model::Urdf(Box::new(scenario.robot.clone())),
+        };
+        crate::robot::PyRobot { model }
     }
 
     /// The controller sampling period (s) of `[simulation] sample_period`; 0 for
     /// continuous-time control.
     #[getter]
     fn sample_period(&self) -> f64 {
-        self.inner.simulation.sample_period
+        match &self.origin {
+            Origin::Paper { scenario, .. } => scenario.simulation.sample_period,
+            Origin::Urdf { scenario, .. } => scenario.file.simulation.sample_period,
+        }
+    }
+
+    /// The reference at time `t` (s): `(eta_d, v_d, a_d)`, the desired coordinates, rates
+    /// and accelerations in the order of `coordinates` (the wheels at the constant rates
+    /// of the base's path).
+    fn reference<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Reference<'py>> {
+        let t = crate::arrays::scalar("t", t)?;
+        let (eta, v, a) = match &self.origin {
+            Origin::Paper { scenario, .. } => {
+                let rates = scenario.reference.wheel_rates(&scenario.model.params.geometry());
+                let r = scenario.reference.sample(t, rates);
+                let list = |v: passim::Vector4| v.as_slice().to_vec();
+                (list(r.eta), list(r.v), list(r.a))
+            }
+            Origin::Urdf { scenario, .. } => {
+                let n = scenario.robot.n();
+                let base = &scenario.reference.base;
+                let rates = scenario.robot.wheel_rates(base.speed, base.yaw_rate);
+                let (mut eta, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                scenario.reference.sample_into(t, rates, &mut eta, &mut v, &mut a);
+                (eta, v, a)
+            }
+        };
+        Ok((
+            PyArray1::from_vec(py, eta),
+            PyArray1::from_vec(py, v),
+            PyArray1::from_vec(py, a),
+        ))
     }
 
     /// Simulates the run called `name` (the GIL is released meanwhile).
     fn simulate(&self, py: Python<'_>, name: &str) -> PyResult<PyRunResult> {
-        let index = self.index(name)?;
-        let scenario = Arc::clone(&self.inner);
-        let s = py.detach(move || simulate(&scenario, index));
-        self.result(py, s)
+        let index = self.origin.index(name)?;
+        let s = py
+            .detach(|| self.origin.simulate(index))
+            .map_err(PyValueError::new_err)?;
+        self.origin.result(py, s)
     }
 
     /// Simulates every run, on `threads` worker threads (default: all cores); results in
@@ -183,60 +319,47 @@ impl PyScenario {
     #[pyo3(signature = (threads=None))]
     fn simulate_all(&self, py: Python<'_>, threads: Option<usize>) -> PyResult<Vec<PyRunResult>> {
         let pool = pool(threads)?;
-        let scenario = Arc::clone(&self.inner);
-        let all: Vec<Simulated> = py.detach(move || {
-            pool.install(|| {
-                (0..scenario.runs.len())
-                    .into_par_iter()
-                    .map(|i| simulate(&scenario, i))
-                    .collect()
-            })
-        });
-        all.into_iter().map(|s| self.result(py, s)).collect()
+        let all = self.origin.simulate_many(py, pool, (0..self.runs().len()).collect())?;
+        self.origin.results(py, all)
     }
 
-    /// The reference at time `t` (s): `(eta_d, v_d, a_d)`, the desired reduced
-    /// coordinates, rates and accelerations.
-    fn reference<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Reference<'py>> {
-        let t = crate::arrays::scalar("t", t)?;
-        let geometry = self.inner.model.params.geometry();
-        let r = self
-            .inner
-            .reference
-            .sample(t, self.inner.reference.wheel_rates(&geometry));
-        let out = |v: passim::Vector4| PyArray1::from_vec(py, v.as_slice().to_vec());
-        Ok((out(r.eta), out(r.v), out(r.a)))
-    }
-
-    /// The controller of the run called `name`, on the scenario's model with its nominal
-    /// parameters, at its initial state.
+    /// The controller of the run called `name`, on the scenario's robot with its nominal
+    /// parameters, at its initial state, for a user's own loop: a `passim.Controller`
+    /// (`Pid`, … for the keyword laws).
     fn controller(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
-        let spec = &self.inner.runs[self.index(name)?];
-        // A controller that runs on the general loop (the neural and task-space ones): the
-        // library's sampled controller on the paper's model, a network over the run's
-        // reference.
-        let geometry = self.inner.model.params.geometry();
-        if let Some(law) = passim::Controller::general(
-            &spec.controller,
-            &self.inner.reference,
-            &geometry,
-            self.inner.simulation.horizon,
-        ) {
-            return PyController::closed(law, self.inner.robot(), self.inner.model.params.alpha())
-                .map_err(|e| PyValueError::new_err(format!("{}: run `{name}`: {e}", self.file)))?
-                .into_py_object(py);
+        let index = self.origin.index(name)?;
+        let refused = |e: String| PyValueError::new_err(format!("{}: run `{name}`: {e}", self.origin.file()));
+        match &self.origin {
+            Origin::Paper { scenario, .. } => {
+                let spec = &scenario.runs[index];
+                let alpha = scenario.model.params.alpha();
+                // A controller that runs on the general loop (the neural and task-space
+                // ones): the library's sampled controller on the paper's model.
+                let geometry = scenario.model.params.geometry();
+                match Controller::general(
+                    &spec.controller,
+                    &scenario.reference,
+                    &geometry,
+                    scenario.simulation.horizon,
+                ) {
+                    Some(law) => PyController::closed(law, scenario.robot(), alpha)
+                        .map_err(|e| refused(e.to_string()))?
+                        .into_py_object(py),
+                    None => PyController::new(spec.controller.clone(), scenario.robot(), alpha).into_py_object(py),
+                }
+            }
+            Origin::Urdf { scenario, .. } => {
+                PyController::tree(scenario.controllers[index].clone(), scenario.robot.clone())
+                    .map_err(|e| refused(e.to_string()))?
+                    .into_py_object(py)
+            }
         }
-        PyController::new(
-            spec.controller.clone(),
-            self.inner.robot(),
-            self.inner.model.params.alpha(),
-        )
-        .into_py_object(py)
     }
 
     /// Simulates the runs `runs` (every run by default; each once, in the given order) on
     /// `threads` worker threads and writes their 3-D replay to `path`: the page of
-    /// `passim view` for an output directory of the same runs.
+    /// `passim view` for an output directory of the same runs (a URDF robot drawn from its
+    /// file, `mesh_paths` holding its `package://` meshes).
     #[pyo3(signature = (path, runs=None, fps=60, mesh_paths=None, force=false, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn view(
@@ -256,20 +379,15 @@ impl PyScenario {
             force,
         };
         crate::view::check(&options)?;
-        let indices = crate::view::selected(runs, &self.runs(), |n| self.index(n))?;
+        let indices = crate::view::selected(runs, &self.runs(), |n| self.origin.index(n))?;
         let pool = pool(threads)?;
-        let scenario = Arc::clone(&self.inner);
-        let all: Vec<Simulated> =
-            py.detach(move || pool.install(|| indices.into_par_iter().map(|i| simulate(&scenario, i)).collect()));
-        let results = all
-            .into_iter()
-            .map(|s| self.result(py, s))
-            .collect::<PyResult<Vec<_>>>()?;
-        crate::view::write(py, &self.origin(), &results.iter().collect::<Vec<_>>(), &options)
+        let all = self.origin.simulate_many(py, pool, indices)?;
+        let results = self.origin.results(py, all)?;
+        crate::view::write(py, &self.origin, &results.iter().collect::<Vec<_>>(), &options)
     }
 
     fn __repr__(&self) -> String {
-        format!("Scenario({:?}, runs={:?})", self.inner.name, self.runs())
+        format!("Scenario({:?}, runs={:?})", self.name(), self.runs())
     }
 }
 
@@ -299,32 +417,6 @@ pub struct PyRunResult {
     pub(crate) data: Py<PyDict>,
     /// The scenario it was simulated from.
     origin: Origin,
-}
-
-impl PyRunResult {
-    /// A result from its parts.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn new(
-        name: String,
-        controller: String,
-        status: String,
-        diverged_at: Option<f64>,
-        reason: Option<String>,
-        steps: usize,
-        data: Py<PyDict>,
-        origin: Origin,
-    ) -> Self {
-        Self {
-            name,
-            controller,
-            status,
-            diverged_at,
-            reason,
-            steps,
-            data,
-            origin,
-        }
-    }
 }
 
 #[pymethods]

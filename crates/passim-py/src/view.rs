@@ -1,4 +1,4 @@
-//! `Result.view(path)`, `Scenario.view(path)` and `UrdfScenario.view(path)`: the page of
+//! `Result.view(path)` and `Scenario.view(path)`: the page of
 //! `passim view`, built by [`passim_view`] from runs simulated in Python instead of an
 //! output directory's CSVs (the same page for the same runs).
 
@@ -42,7 +42,7 @@ impl Origin {
         }
     }
 
-    fn file(&self) -> &str {
+    pub(crate) fn file(&self) -> &str {
         match self {
             Origin::Paper { file, .. } | Origin::Urdf { file, .. } => file,
         }

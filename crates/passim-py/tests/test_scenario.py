@@ -30,10 +30,15 @@ def test_simulate_equals_the_cli_csv_bit_for_bit(short_scenario, tmp_path):
     assert run.returncode in (0, 3), run.stderr
     sc = passim.load_scenario(short_scenario)
     assert len(sc.runs) == 6
+    # One class for every robot: the coordinates name the table's columns, as a URDF
+    # scenario's do.
+    assert type(sc) is passim.Scenario and passim.UrdfScenario is passim.Scenario
+    assert sc.coordinates == ["theta_r", "theta_l", "theta_1", "theta_2"]
     for name in sc.runs:
         header, body = read_csv(out / f"{name}.csv")
         result = sc.simulate(name)
         assert list(result.data) == header, name
+        assert header[1:5] == sc.coordinates and header[5:9] == [f"{c}_d" for c in sc.coordinates]
         assert len(body) == len(result.data["t"]) == 201, name
         for j, column in enumerate(header):
             mine = result.data[column]

@@ -1,5 +1,5 @@
 """URDF scenarios from Python: `load_scenario` on a file with `[model] urdf = "…"` gives a
-`UrdfScenario` whose runs equal `passim run`'s CSV for the same file, bit for bit."""
+`Scenario` (the one class of every robot) whose runs equal `passim run`'s CSV for the same file, bit for bit."""
 
 import csv
 import math
@@ -38,7 +38,7 @@ def short_tiago(tmp_path, horizon=0.3, payload_at=0.15):
 def test_urdf_scenario_runs_equal_the_cli_csv(tmp_path):
     path = short_tiago(tmp_path)
     sc = passim.load_scenario(path)
-    assert isinstance(sc, passim.UrdfScenario)
+    assert type(sc) is passim.Scenario and isinstance(sc, passim.UrdfScenario)
     assert sc.coordinates[:2] == ["wheel_right_joint", "wheel_left_joint"] and len(sc.coordinates) == 12
     out = tmp_path / "out"
     run = subprocess.run(

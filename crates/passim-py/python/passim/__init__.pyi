@@ -71,8 +71,8 @@ class Robot:
 
 class Controller:
     """A tracking controller of η on any robot: the built-in models and URDF robots (the
-    base class of the four keyword laws; ``Scenario.controller(name)`` and
-    ``UrdfScenario.controller(name)`` return one for every run, ``Controller`` itself for
+    base class of the four keyword laws; ``Scenario.controller(name)`` returns one for
+    every run, ``Controller`` itself for
     the laws without a keyword class, e.g. the neural ``apbc-rbf`` and ``rbf``). Arrays
     have one entry per coordinate (``coordinates``)."""
 
@@ -186,7 +186,13 @@ class Result:
         arguments raise ``ValueError`` with the CLI's messages. ``docs/view.md``."""
 
 class Scenario:
-    """The runs of a study file."""
+    """The runs of a study file, on one of the paper's models (``[model] name = …``) or on
+    a robot read from a URDF file (``[model] urdf = "…"``).
+
+    ``simulate(name).data`` has the columns and values of ``passim run``'s CSV for the
+    same file (named by joint for a URDF robot). ``controller(name)`` gives the run's
+    controller (a ``Controller``) with ``step`` for your own loop; the keyword
+    constructors (``Pid(..., robot=...)``, …) take its robot too."""
 
     @property
     def name(self) -> str: ...
@@ -194,8 +200,14 @@ class Scenario:
     def runs(self) -> List[str]:
         """Run names, in the file's order."""
     @property
+    def coordinates(self) -> List[str]:
+        """Names of η as the table's columns name them: ``theta_r, theta_l, theta_1,
+        theta_2`` for the paper's models; the right and left wheel joints, then every
+        other movable joint, for a URDF robot."""
+    @property
     def robot(self) -> Robot:
-        """The scenario's model with its nominal parameters."""
+        """The scenario's robot with its nominal parameters (a URDF robot's from its
+        file)."""
     @property
     def sample_period(self) -> float:
         """``[simulation] sample_period`` (s); 0 for continuous-time control."""
@@ -204,11 +216,12 @@ class Scenario:
     def simulate_all(self, threads: Optional[int] = None) -> List[Result]:
         """Simulates every run in parallel; results in the file's order."""
     def reference(self, t: float) -> Tuple[_Array, _Array, _Array]:
-        """The reference at ``t``: ``(eta_d, v_d, a_d)``."""
+        """The reference at ``t``: ``(eta_d, v_d, a_d)``, one entry per coordinate (the
+        wheels at the constant rates of the base's path)."""
     def controller(self, name: str) -> Controller:
-        """The run's controller on the scenario's nominal model, at its initial state (a
-        ``Controller``: ``Pid``, … for the keyword laws; the neural ``apbc-rbf`` and
-        ``rbf`` run as the library's general-loop controller)."""
+        """The run's controller on the scenario's nominal robot, at its initial state (a
+        ``Controller``: ``Pid``, … for the keyword laws; the neural and task-space laws
+        as the library's general-loop controller); ``ValueError`` for an unknown run."""
     def view(
         self,
         path: _Path,
@@ -220,58 +233,17 @@ class Scenario:
     ) -> None:
         """Simulates the runs named (every run by default; each once, in the order given)
         on ``threads`` worker threads and writes them in one 3-D replay page, as
-        ``Result.view`` (the page of ``passim view DIR --run …``). An unknown run or an
-        empty ``runs`` raises ``ValueError``; arguments are checked before simulating."""
+        ``Result.view`` (the page of ``passim view DIR --run …``). A URDF robot is drawn
+        from the scenario's URDF (relative to the scenario file), its ``package://``
+        meshes looked up in ``mesh_paths``. An unknown run or an empty ``runs`` raises
+        ``ValueError``; arguments are checked before simulating."""
 
-class UrdfScenario:
-    """The runs of a study on a robot read from a URDF file (``[model] urdf = "…"``).
+UrdfScenario = Scenario
+"""The earlier name of ``Scenario`` for URDF robots, kept as an alias."""
 
-    Simulated by the library's general closed loop; ``simulate(name).data`` has the
-    columns and values of ``passim run``'s CSV for the same file, named by joint.
-    ``controller(name)`` gives the run's controller (a ``Controller``) with ``step`` for
-    your own loop; the keyword constructors (``Pid(..., robot=...)``, …) take its robot
-    too."""
-
-    @property
-    def name(self) -> str: ...
-    @property
-    def runs(self) -> List[str]:
-        """Run names, in the file's order."""
-    @property
-    def coordinates(self) -> List[str]:
-        """Names of η: the right and left wheel joints, then every other movable joint."""
-    @property
-    def robot(self) -> Robot:
-        """The scenario's robot with its nominal (URDF) parameters."""
-    @property
-    def sample_period(self) -> float:
-        """``[simulation] sample_period`` (s); 0 for continuous-time control."""
-    def reference(self, t: float) -> Tuple[_Array, _Array, _Array]:
-        """The reference at ``t``: ``(eta_d, v_d, a_d)``, one entry per coordinate (the
-        wheels at the constant rates of the base's path)."""
-    def simulate(self, name: str) -> Result:
-        """Simulates one run (GIL released)."""
-    def simulate_all(self, threads: Optional[int] = None) -> List[Result]:
-        """Simulates every run in parallel; results in the file's order."""
-    def controller(self, name: str) -> Controller:
-        """The run's controller on the scenario's robot with its nominal (URDF)
-        parameters, at its initial state, as a sampled-data controller for your own loop;
-        ``ValueError`` for an unknown run."""
-    def view(
-        self,
-        path: _Path,
-        runs: Optional[Sequence[str]] = None,
-        fps: int = 60,
-        mesh_paths: Optional[Sequence[_Path]] = None,
-        force: bool = False,
-        threads: Optional[int] = None,
-    ) -> None:
-        """As ``Scenario.view``: the robot drawn from the scenario's URDF (relative to the
-        scenario file), its ``package://`` meshes looked up in ``mesh_paths``."""
-
-def load_scenario(path: _Path) -> Union[Scenario, UrdfScenario]:
-    """Reads and validates a scenario file (``ScenarioError`` when invalid); a file with
-    ``[model] urdf = "…"`` gives a ``UrdfScenario``."""
+def load_scenario(path: _Path) -> Scenario:
+    """Reads and validates a scenario file (``ScenarioError`` when invalid), whatever its
+    robot."""
 
 def sweep(
     path: _Path,
