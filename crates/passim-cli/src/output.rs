@@ -204,6 +204,18 @@ pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
                 Status::Completed => ("completed", Value::Null, Value::Null),
                 Status::Diverged { t, reason } => ("diverged", json!(t), json!(reason.to_string())),
             };
+            // As a URDF study's: each coordinate's settling time (null: not settled), for
+            // a completed run of a scenario with a settling band.
+            let settling_time = match (&r.settling, r.outcome.status) {
+                (Some(s), Status::Completed) => Value::Object(
+                    coords
+                        .iter()
+                        .zip(s)
+                        .map(|(c, s)| (c.to_string(), finite_or_null(s.time().unwrap_or(f64::NAN))))
+                        .collect(),
+                ),
+                _ => Value::Null,
+            };
             json!({
                 "name": r.name,
                 "controller": r.controller,
@@ -214,6 +226,7 @@ pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
                 "reason": reason,
                 "steps": r.outcome.steps,
                 "effort": finite_or_null(r.effort),
+                "settling_time": settling_time,
                 "windows": Value::Object(windows),
             })
         })
