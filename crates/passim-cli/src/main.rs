@@ -4,6 +4,7 @@ mod animate;
 mod check;
 mod columns;
 mod dynamics;
+mod figure_study;
 mod filekind;
 mod init;
 mod kinematics;
@@ -17,7 +18,6 @@ mod staging;
 mod study;
 mod sweep;
 mod task_plots;
-mod urdf_plots;
 mod urdf_study;
 mod urdf_sweep;
 mod view;
@@ -426,32 +426,7 @@ fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions, warni
     dir.write("summary.json", text.as_bytes())?;
     let mut figures = Vec::new();
     if !args.no_plots {
-        let specs = sc.figures_to_draw();
-        // Drawn in parallel, written by the writer thread like the CSVs.
-        let figure_files = dir.files();
-        let fig_results: Vec<Result<String>> = pool.install(|| {
-            use rayon::prelude::*;
-            specs
-                .par_iter()
-                .map(|f| {
-                    let runs: Vec<&study::RunResult> = f
-                        .runs
-                        .iter()
-                        .filter_map(|name| results.iter().find(|r| &r.name == name))
-                        .collect();
-                    let path = out.join(&f.file);
-                    let bytes =
-                        plots::figure_bytes(sc, f, &runs, &path).with_context(|| format!("figure {}", f.file))?;
-                    figure_files.send(&f.file, Ok(bytes));
-                    Ok(f.file.clone())
-                })
-                .collect()
-        });
-        drop(figure_files);
-        // The first error in the scenario's order of figures, whatever the threads.
-        for f in fig_results {
-            figures.push(f?);
-        }
+        figures = plots::draw_figures(&pool, sc, &sc.figures_to_draw(), &results, &dir)?;
         let task = output::paper_task_runs(&results);
         if let (false, Some(t)) = (task.is_empty(), &sc.task) {
             let f = task_plots::TASK_FIGURE;

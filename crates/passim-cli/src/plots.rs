@@ -1,33 +1,32 @@
 //! Figures of a study, drawn with plotters as SVG (see `render`: a `.png` is the SVG
-//! rasterised, anti-aliased, with the embedded font).
+//! rasterised, anti-aliased, with the embedded font), for either robot kind: the paper
+//! model and a URDF robot are drawn by the same code from what [`FigureStudy`] says of
+//! them (coordinate names and units, parameters, switch-on times).
 //!
 //! Every figure has the same frame: the title, a legend strip under it (with a line of
-//! notes for runs that stopped early), then the panels. Time plots are 2×2 panels, one
-//! per coordinate (or one per parameter for `alpha`, one panel for `lyapunov`), with one
-//! line per run; the path is one top-view panel with equal scales on both axes. A run is
-//! drawn in its controller's colour ([`controller_color`]), solid without disturbance
-//! and with long dashes when disturbed or perturbed, in every figure; references and
-//! true values are black short dashes. Ranges come from the data shown (non-finite
-//! values skipped) and are never degenerate; a run without data gives an empty panel
-//! with a note. In torque panels a start-up peak that would flatten everything else is
-//! left off scale, and the panel says so with the peak's value and time.
+//! notes for runs that stopped early), then the panels. Time plots have one panel per
+//! coordinate ([`grid`]: the paper's four in 2×2, a URDF robot's by joint name), one per
+//! parameter for `alpha`, one panel for `lyapunov`, with one line per run; the path is one
+//! top-view panel with equal scales on both axes. A run is drawn in its controller's
+//! colour ([`controller_color`]), solid without disturbance and with long dashes when
+//! disturbed, perturbed or with a payload, in every figure; references and true values are
+//! black short dashes, a URDF effort limit grey short dashes. Ranges come from the data
+//! shown (non-finite values skipped) and are never degenerate; a run without data gives an
+//! empty panel with a note. In torque panels a start-up peak that would flatten everything
+//! else is left off scale, and the panel says so with the peak's value and time.
 
 use std::path::Path;
 
-use anyhow::Result;
-use passim::{FigureKind, FigureSpec, Record, Scenario, Status, ALPHA_NAMES};
+use anyhow::{Context, Result};
+use passim::{FigureKind, FigureSpec, Status};
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+use crate::figure_study::{FigureRun, FigureStudy, Sample};
 use crate::render::{de, Area, FAMILY};
-use crate::study::RunResult;
 
-/// Size of the time-plot figures (px).
-const SIZE_TIME: (u32, u32) = (1600, 1000);
-/// Size of the parameter figure (px): up to 4 panels a row.
-const SIZE_ALPHA: (u32, u32) = (1900, 1000);
 /// Size of the one-panel figures (px).
 const SIZE_ONE: (u32, u32) = (1400, 850);
 /// Size of the path figure (px): nearly square, for the equal-aspect top view.
@@ -70,7 +69,7 @@ pub(crate) fn controller_color(controller: &str) -> RGBColor {
 
 /// How a line is drawn.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct LineStyle {
+struct LineStyle {
     /// Colour.
     pub color: RGBColor,
     /// Dash pattern (on, off; px), `None` for a solid line.
@@ -78,36 +77,25 @@ pub(crate) struct LineStyle {
 }
 
 /// The line of a run: its controller's colour; solid when nominal, long dashes when the
-/// run is disturbed or perturbed.
-pub(crate) fn run_style(r: &RunResult) -> LineStyle {
-    controller_style(r.controller, r.disturbance || r.perturbation)
+/// run is disturbed, perturbed or carries a payload.
+fn run_style(r: &impl FigureRun) -> LineStyle {
+    LineStyle {
+        color: controller_color(r.controller()),
+        dash: (r.disturbed() || r.varied()).then_some(DISTURBED_DASH),
+    }
 }
 
 /// The lines of the runs of one figure: each run's [`run_style`], except that a run whose
 /// style an earlier run of the figure already has (several runs of one controller, such as
 /// the variants of a robust-adaptation study) gets a shade of its colour (darker, lighter,
 /// …) and its own dash pattern, so that every run of a figure can be told apart.
-pub(crate) fn figure_run_styles(runs: &[&RunResult]) -> Vec<LineStyle> {
-    distinct_styles(runs.iter().map(|r| run_style(r)))
-}
-
-/// The line of a run of any robot: its controller's colour; solid when nominal, long
-/// dashes when `changed` (disturbed, perturbed, or with a payload).
-pub(crate) fn controller_style(controller: &str, changed: bool) -> LineStyle {
-    LineStyle {
-        color: controller_color(controller),
-        dash: changed.then_some(DISTURBED_DASH),
-    }
-}
-
-/// [`figure_run_styles`] from the runs' own styles: a style an earlier run already has
-/// gets a shade and a dash pattern of its own.
-pub(crate) fn distinct_styles(bases: impl Iterator<Item = LineStyle>) -> Vec<LineStyle> {
+fn figure_run_styles(runs: &[&impl FigureRun]) -> Vec<LineStyle> {
     const SHADES: [f64; 4] = [-0.45, 0.45, -0.7, 0.7];
     const DASHES: [Option<(f64, f64)>; 4] = [Some((14.0, 4.0)), Some((5.0, 4.0)), None, Some((30.0, 10.0))];
     let mut seen: Vec<LineStyle> = Vec::new();
-    bases
-        .map(|base| {
+    runs.iter()
+        .map(|r| {
+            let base = run_style(*r);
             let repeat = seen.iter().filter(|s| **s == base).count();
             seen.push(base);
             if repeat == 0 {
@@ -128,51 +116,76 @@ pub(crate) fn distinct_styles(bases: impl Iterator<Item = LineStyle>) -> Vec<Lin
         .collect()
 }
 
-pub(crate) const REFERENCE_STYLE: LineStyle = LineStyle {
+const REFERENCE_STYLE: LineStyle = LineStyle {
     color: REFERENCE,
     dash: Some(REFERENCE_DASH),
 };
 
-/// The coordinates of `η`: symbol and what it is. The wheels are written R and L
-/// (a lower-case l reads as a 1 next to θ1).
-const COORDS: [(&str, &str); 4] = [
-    ("θ_R", "right wheel"),
-    ("θ_L", "left wheel"),
-    ("θ1", "joint 1"),
-    ("θ2", "joint 2"),
-];
-const ERRORS: [&str; 4] = ["e_R", "e_L", "e_1", "e_2"];
-const TORQUES: [&str; 4] = ["τ_R", "τ_L", "τ1", "τ2"];
-
 /// Draws `spec` from `runs` into `path` (`.svg` or `.png`).
 #[cfg(test)]
-pub fn draw_figure(scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResult], path: &Path) -> Result<()> {
-    crate::render::write_figure(path, figure_size(scenario, spec.kind), |root| {
-        draw_on(root, scenario, spec, runs)
+pub fn draw_figure<S: FigureStudy>(study: &S, spec: &FigureSpec, runs: &[&S::Run], path: &Path) -> Result<()> {
+    crate::render::write_figure(path, figure_size(study, spec.kind, runs), |root| {
+        draw_on(root, study, spec, runs)
     })
 }
 
 /// The bytes of `spec` drawn from `runs`, in the format of `path`'s extension (`.svg` or
 /// `.png`), for the output directory's writer thread.
-pub fn figure_bytes(scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResult], path: &Path) -> Result<Vec<u8>> {
-    crate::render::figure_bytes(path, figure_size(scenario, spec.kind), |root| {
-        draw_on(root, scenario, spec, runs)
+pub fn figure_bytes<S: FigureStudy>(study: &S, spec: &FigureSpec, runs: &[&S::Run], path: &Path) -> Result<Vec<u8>> {
+    crate::render::figure_bytes(path, figure_size(study, spec.kind, runs), |root| {
+        draw_on(root, study, spec, runs)
     })
 }
 
-fn figure_size(scenario: &Scenario, kind: FigureKind) -> (u32, u32) {
-    match kind {
-        FigureKind::Path => SIZE_PATH,
-        FigureKind::Lyapunov | FigureKind::RbfWeights => SIZE_ONE,
-        FigureKind::Alpha if alpha_grid(scenario).1 > 2 => SIZE_ALPHA,
-        _ => SIZE_TIME,
-    }
+/// Draws the figures `specs` of `study` from its `results` in parallel on `pool`, each
+/// written by `dir`'s writer thread; returns their files in the order of `specs` (or the
+/// first error in that order, whatever the threads).
+pub fn draw_figures<S: FigureStudy>(
+    pool: &rayon::ThreadPool,
+    study: &S,
+    specs: &[FigureSpec],
+    results: &[S::Run],
+    dir: &crate::manifest::OutputDir,
+) -> Result<Vec<String>> {
+    use rayon::prelude::*;
+    let files = dir.files();
+    let drawn: Vec<Result<String>> = pool.install(|| {
+        specs
+            .par_iter()
+            .map(|f| {
+                let runs: Vec<&S::Run> = f
+                    .runs
+                    .iter()
+                    .filter_map(|name| results.iter().find(|r| r.name() == name))
+                    .collect();
+                let bytes =
+                    figure_bytes(study, f, &runs, &dir.join(&f.file)).with_context(|| format!("figure {}", f.file))?;
+                files.send(&f.file, Ok(bytes));
+                Ok(f.file.clone())
+            })
+            .collect()
+    });
+    drawn.into_iter().collect()
 }
 
-/// Rows and columns of the parameter panels.
-fn alpha_grid(scenario: &Scenario) -> (usize, usize) {
-    let n = scenario.model.name.n_alpha();
-    (2, n.div_ceil(2))
+fn figure_size<S: FigureStudy>(study: &S, kind: FigureKind, runs: &[&S::Run]) -> (u32, u32) {
+    let (rows, cols) = match kind {
+        FigureKind::Path => return SIZE_PATH,
+        FigureKind::Lyapunov | FigureKind::RbfWeights => return SIZE_ONE,
+        FigureKind::Alpha => grid(study.parameters(runs).len()),
+        _ => grid(study.coordinates()),
+    };
+    (
+        if cols > 2 { 1900 } else { 1600 },
+        if rows <= 2 { 1000 } else { 200 + 400 * rows as u32 },
+    )
+}
+
+/// Rows and columns of `n` panels: two rows up to ten panels (the paper's four in 2×2),
+/// at most five a row.
+fn grid(n: usize) -> (usize, usize) {
+    let rows = n.div_ceil(5).max(n.min(2)).max(1);
+    (rows, n.div_ceil(rows).max(1))
 }
 
 fn font(size: u32) -> TextStyle<'static> {
@@ -181,7 +194,7 @@ fn font(size: u32) -> TextStyle<'static> {
 
 /// The frame of every figure: the title, under it the legend strip (`legend`, then the
 /// `notes` on runs that stopped early); returns the area left for the panels.
-pub(crate) fn framed<'a>(root: &Area<'a>, title: &str, legend: &[Entry], notes: &[String]) -> Result<Area<'a>> {
+fn framed<'a>(root: &Area<'a>, title: &str, legend: &[Entry], notes: &[String]) -> Result<Area<'a>> {
     let (head, body) = root.split_vertically(TITLE_SIZE + 26);
     let (w, h) = head.dim_in_pixel();
     let title_style = font(TITLE_SIZE).pos(Pos::new(HPos::Center, VPos::Center));
@@ -194,44 +207,55 @@ pub(crate) fn framed<'a>(root: &Area<'a>, title: &str, legend: &[Entry], notes: 
     Ok(body)
 }
 
-fn draw_on(root: &Area, scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResult]) -> Result<()> {
-    let (t0, t1) = time_window(scenario, spec);
-    let notes = run_notes(runs);
-    let legend = legend_entries(scenario, spec.kind, runs, (t0, t1));
+/// The style of an effort limit: grey short dashes.
+const LIMIT_STYLE: LineStyle = LineStyle {
+    color: EVENT,
+    dash: Some(REFERENCE_DASH),
+};
+
+fn draw_on<S: FigureStudy>(root: &Area, study: &S, spec: &FigureSpec, runs: &[&S::Run]) -> Result<()> {
+    let win = time_window(study.horizon(), spec);
+    let notes = run_notes(study, runs);
+    let legend = legend_entries(study, spec.kind, runs, win);
     let body = framed(root, &spec.title, &legend, &notes)?;
-    let events = events(scenario, runs, (t0, t1));
-    let win = (t0, t1);
+    let events = study.events(runs, win);
     let styles = figure_run_styles(runs);
-    let per_run = |f: &dyn Fn(&Record) -> f64| -> Vec<Series> {
+    let per_run = |f: &dyn Fn(&<S::Run as FigureRun>::Rec) -> f64| -> Vec<Series> {
         runs.iter()
             .enumerate()
             .map(|(k, r)| {
                 // Earlier runs wider, so that overlapping lines stay visible.
                 let width = 2 + (runs.len() - 1 - k).min(1) as u32;
-                Series::new(styles[k], time_segments(&r.records, win, f)).width(width)
+                Series::new(styles[k], time_segments(r.records(), win, f)).width(width)
             })
             .collect()
     };
+    // The true values of the runs of each kind (`varied`: perturbed or with a payload;
+    // else disturbed), from the first run of the kind.
+    let truths = |varied: bool| -> Vec<&S::Run> {
+        let kind = |r: &S::Run| if varied { r.varied() } else { r.disturbed() };
+        [true, false]
+            .iter()
+            .filter_map(|&p| runs.iter().find(|r| kind(r) == p).copied())
+            .collect()
+    };
+    let n = study.coordinates();
+    let panels = body.split_evenly(grid(n));
+    let coordinates = panels.iter().enumerate().take(n);
     match spec.kind {
         FigureKind::Tracking => {
             let reference = longest(runs);
-            for (i, panel) in body.split_evenly((2, 2)).iter().enumerate() {
-                let (sym, what) = COORDS[i];
-                // The wheel angles are near-straight ramps (to hundreds of rad): their
-                // rates show how they are tracked.
+            for (i, panel) in coordinates {
+                // The wheel angles are near-straight ramps: their rates show how they are
+                // tracked.
                 let wheel = i < 2;
-                let value = move |x: &Record| if wheel { x.v[i] } else { x.eta[i] };
-                let desired = move |x: &Record| if wheel { x.v_d[i] } else { x.eta_d[i] };
+                let value = move |x: &<S::Run as FigureRun>::Rec| if wheel { x.v()[i] } else { x.eta()[i] };
+                let desired = move |x: &<S::Run as FigureRun>::Rec| if wheel { x.v_d()[i] } else { x.eta_d()[i] };
                 let mut series = per_run(&value);
                 if let Some(r) = reference {
-                    series.push(Series::new(REFERENCE_STYLE, time_segments(&r.records, win, desired)));
+                    series.push(Series::new(REFERENCE_STYLE, time_segments(r.records(), win, desired)));
                 }
-                let (caption, unit) = if wheel {
-                    let side = &sym[sym.len() - 1..];
-                    (format!("ω_{side} = dθ_{side}/dt - {what} rate"), "rate [rad/s]")
-                } else {
-                    (format!("{sym} - {what}"), "angle [rad]")
-                };
+                let (caption, unit) = study.label(spec.kind, i);
                 // The wheels spin up from rest: that start would flatten the rest.
                 let opts = PanelOptions {
                     clip_transient: wheel,
@@ -243,17 +267,9 @@ fn draw_on(root: &Area, scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResu
         }
         FigureKind::Errors | FigureKind::LogErrors => {
             let log = spec.kind == FigureKind::LogErrors;
-            for (i, panel) in body.split_evenly((2, 2)).iter().enumerate() {
-                let series = per_run(&|x: &Record| x.error()[i]);
-                let (sym, what) = COORDS[i];
-                let (caption, unit) = if log {
-                    (
-                        format!("|{}| = |{sym} − {sym},d|  ({what})", ERRORS[i]),
-                        "|error| [rad] (log)",
-                    )
-                } else {
-                    (format!("{} = {sym} − {sym},d  ({what})", ERRORS[i]), "error [rad]")
-                };
+            for (i, panel) in coordinates {
+                let series = per_run(&|x| x.eta()[i] - x.eta_d()[i]);
+                let (caption, unit) = study.label(spec.kind, i);
                 let opts = PanelOptions {
                     log,
                     ..PanelOptions::default()
@@ -262,80 +278,66 @@ fn draw_on(root: &Area, scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResu
             }
         }
         FigureKind::Torques => {
-            let disturbed = runs.iter().find(|r| r.disturbance).copied();
-            for (i, panel) in body.split_evenly((2, 2)).iter().enumerate() {
-                let mut series = per_run(&|x: &Record| x.tau[i]);
+            let disturbed = runs.iter().find(|r| r.disturbed()).copied();
+            for (i, panel) in coordinates {
+                let mut series = per_run(&|x| x.tau()[i]);
                 if let Some(r) = disturbed {
                     series.push(Series::new(
                         REFERENCE_STYLE,
-                        time_segments(&r.records, win, |x| -x.tau_dist[i]),
+                        time_segments(r.records(), win, |x| -x.tau_dist()[i]),
                     ));
                 }
-                let caption = format!("{} - {}", TORQUES[i], COORDS[i].1);
+                // The effort limit, when the torques come near it (not a flat line far away).
+                let peak = series.iter().flat_map(|s| s.points()).fold(0.0f64, |m, p| m.max(p.1.abs()));
+                if let Some(limit) = study.effort_limit(i).filter(|l| peak > 0.5 * l) {
+                    for l in [limit, -limit] {
+                        series.push(Series::new(LIMIT_STYLE, vec![vec![(win.0, l), (win.1, l)]]));
+                    }
+                }
+                let (caption, unit) = study.label(spec.kind, i);
                 let opts = PanelOptions {
                     clip_transient: true,
-                    unit: "N·m",
+                    unit: study.torque_unit(i),
                     log: false,
                 };
-                time_panel(panel, &caption, "torque [N·m]", win, &series, &events, opts)?;
+                time_panel(panel, &caption, unit, win, &series, &events, opts)?;
             }
         }
         FigureKind::Alpha => {
-            let (rows, cols) = alpha_grid(scenario);
-            let n = scenario.model.name.n_alpha();
-            // The true α of each kind of run (with and without the perturbation).
-            let truths: Vec<&RunResult> = [true, false]
-                .iter()
-                .filter_map(|&p| runs.iter().find(|r| r.perturbation == p).copied())
-                .collect();
-            for (k, panel) in body.split_evenly((rows, cols)).iter().enumerate().take(n) {
-                let mut series = per_run(&|x: &Record| x.diagnostics.alpha_hat.map_or(f64::NAN, |a| a[k]));
+            let params = study.parameters(runs);
+            if params.is_empty() {
+                let caption = "no parameter adapts in these runs";
+                return time_panel(&body, caption, "", win, &[], &events, PanelOptions::default());
+            }
+            let truths = truths(true);
+            for (panel, (k, caption, unit)) in body.split_evenly(grid(params.len())).iter().zip(&params) {
+                let k = *k;
+                let mut series = per_run(&|x| x.alpha_hat().map_or(f64::NAN, |a| a[k]));
                 for r in &truths {
                     series.push(Series::new(
-                        truth_style(r),
-                        time_segments(&r.records, win, |x| x.alpha[k]),
+                        truth_line(r.varied()),
+                        time_segments(r.records(), win, |x| x.alpha()[k]),
                     ));
                 }
-                let caption = format!("{} - estimate and true value", ALPHA_NAMES[k]);
-                time_panel(
-                    panel,
-                    &caption,
-                    alpha_unit(k),
-                    win,
-                    &series,
-                    &events,
-                    PanelOptions::default(),
-                )?;
+                time_panel(panel, caption, unit, win, &series, &events, PanelOptions::default())?;
             }
         }
         FigureKind::DisturbanceEstimate => {
-            let truths: Vec<&RunResult> = [true, false]
-                .iter()
-                .filter_map(|&d| runs.iter().find(|r| r.disturbance == d).copied())
-                .collect();
-            for (i, panel) in body.split_evenly((2, 2)).iter().enumerate() {
-                let mut series = per_run(&|x: &Record| x.diagnostics.tau_hat.map_or(f64::NAN, |a| a[i]));
+            let truths = truths(false);
+            for (i, panel) in coordinates {
+                let mut series = per_run(&|x| x.tau_hat().map_or(f64::NAN, |a| a[i]));
                 for r in &truths {
-                    let style = LineStyle {
-                        color: if r.disturbance { REFERENCE } else { EVENT },
-                        dash: Some(REFERENCE_DASH),
-                    };
-                    series.push(Series::new(style, time_segments(&r.records, win, |x| x.tau_dist[i])));
+                    series.push(Series::new(
+                        truth_line(r.disturbed()),
+                        time_segments(r.records(), win, |x| x.tau_dist()[i]),
+                    ));
                 }
-                let caption = format!("{} - {}: τ̂_p and τ_d", TORQUES[i], COORDS[i].1);
-                time_panel(
-                    panel,
-                    &caption,
-                    "torque [N·m]",
-                    win,
-                    &series,
-                    &events,
-                    PanelOptions::default(),
-                )?;
+                let (caption, unit) = study.label(spec.kind, i);
+                time_panel(panel, &caption, unit, win, &series, &events, PanelOptions::default())?;
             }
         }
         FigureKind::Lyapunov => {
-            let series = per_run(&|x: &Record| x.lyapunov.unwrap_or(f64::NAN));
+            let series = per_run(&|x| x.lyapunov().unwrap_or(f64::NAN));
             let opts = PanelOptions {
                 log: true,
                 ..PanelOptions::default()
@@ -343,35 +345,21 @@ fn draw_on(root: &Area, scenario: &Scenario, spec: &FigureSpec, runs: &[&RunResu
             time_panel(&body, "V(t)", "V (log scale)", win, &series, &events, opts)?;
         }
         FigureKind::RbfWeights => {
-            let series = per_run(&|x: &Record| x.diagnostics.rbf_weight_norm.unwrap_or(f64::NAN));
+            let series = per_run(&|x| x.rbf_weight_norm().unwrap_or(f64::NAN));
             let opts = PanelOptions {
                 log: true,
                 ..PanelOptions::default()
             };
             time_panel(&body, "‖Ŵ‖_F(t)", "‖Ŵ‖_F (log scale)", win, &series, &events, opts)?;
         }
-        FigureKind::Path => path_panel(&body, scenario, runs, win)?,
+        FigureKind::Path => path_panel(&body, study, runs, win)?,
     }
     Ok(())
 }
 
-/// The unit of parameter `k` of `α` (masses, then inertias).
-fn alpha_unit(k: usize) -> &'static str {
-    if k < 3 {
-        "mass [kg]"
-    } else {
-        "inertia [kg·m²]"
-    }
-}
-
-/// The true-value line of a run's parameters: black with the perturbation, grey without.
-fn truth_style(r: &RunResult) -> LineStyle {
-    truth_line(r.perturbation)
-}
-
-/// A true-value line: black for a run whose parameters change (perturbation, payload),
-/// grey for one whose do not.
-pub(crate) fn truth_line(changed: bool) -> LineStyle {
+/// A true-value line: black for a run whose parameters change (perturbation, payload) or
+/// that is disturbed, grey for one whose do not.
+fn truth_line(changed: bool) -> LineStyle {
     LineStyle {
         color: if changed { REFERENCE } else { EVENT },
         dash: Some(REFERENCE_DASH),
@@ -379,20 +367,18 @@ pub(crate) fn truth_line(changed: bool) -> LineStyle {
 }
 
 /// The run with the most records (whose reference covers the most time).
-fn longest<'a>(runs: &[&'a RunResult]) -> Option<&'a RunResult> {
-    runs.iter()
-        .copied()
-        .fold(None, |best: Option<&RunResult>, r| match best {
-            Some(b) if b.records.len() >= r.records.len() => Some(b),
-            _ => Some(r),
-        })
+fn longest<'a, R: FigureRun>(runs: &[&'a R]) -> Option<&'a R> {
+    runs.iter().copied().fold(None, |best: Option<&R>, r| match best {
+        Some(b) if b.records().len() >= r.records().len() => Some(b),
+        _ => Some(r),
+    })
 }
 
 /// The time axis: `spec.time`, or the whole horizon.
-fn time_window(scenario: &Scenario, spec: &FigureSpec) -> (f64, f64) {
+fn time_window(horizon: f64, spec: &FigureSpec) -> (f64, f64) {
     let (a, b) = match spec.time {
         Some([a, b]) => (a, b),
-        None => (0.0, scenario.simulation.horizon),
+        None => (0.0, horizon),
     };
     if a.is_finite() && b.is_finite() && b > a {
         (a, b)
@@ -402,21 +388,21 @@ fn time_window(scenario: &Scenario, spec: &FigureSpec) -> (f64, f64) {
 }
 
 /// A line of a panel, split into finite pieces.
-pub(crate) struct Series {
+struct Series {
     style: LineStyle,
     width: u32,
     segments: Vec<Vec<(f64, f64)>>,
 }
 
 impl Series {
-    pub(crate) fn new(style: LineStyle, segments: Vec<Vec<(f64, f64)>>) -> Self {
+    fn new(style: LineStyle, segments: Vec<Vec<(f64, f64)>>) -> Self {
         Series {
             style,
             width: 2,
             segments,
         }
     }
-    pub(crate) fn width(mut self, width: u32) -> Self {
+    fn width(mut self, width: u32) -> Self {
         self.width = width;
         self
     }
@@ -442,26 +428,8 @@ fn split_finite(points: impl Iterator<Item = (f64, f64)>) -> Vec<Vec<(f64, f64)>
     out
 }
 
-/// An output record of either loop: what a time plot needs of it.
-pub(crate) trait Timed {
-    /// Time (s).
-    fn time(&self) -> f64;
-}
-
-impl Timed for Record {
-    fn time(&self) -> f64 {
-        self.t
-    }
-}
-
-impl Timed for passim::DynRecord {
-    fn time(&self) -> f64 {
-        self.t
-    }
-}
-
 /// `(t, f(record))` for the records inside the window.
-pub(crate) fn time_segments<R: Timed>(
+fn time_segments<R: Sample>(
     records: &[R],
     (t0, t1): (f64, f64),
     f: impl Fn(&R) -> f64,
@@ -470,8 +438,8 @@ pub(crate) fn time_segments<R: Timed>(
     split_finite(
         records
             .iter()
-            .filter(|r| r.time() >= t0 - tol && r.time() <= t1 + tol)
-            .map(|r| (r.time().clamp(t0, t1), f(r))),
+            .filter(|r| r.t() >= t0 - tol && r.t() <= t1 + tol)
+            .map(|r| (r.t().clamp(t0, t1), f(r))),
     )
 }
 
@@ -481,30 +449,6 @@ pub(crate) struct Event {
     pub t: f64,
     /// What happens then.
     pub label: &'static str,
-}
-
-/// The switch-on times of the disturbance and the perturbation, for the runs that have them.
-fn events(scenario: &Scenario, runs: &[&RunResult], (t0, t1): (f64, f64)) -> Vec<Event> {
-    let mut out: Vec<Event> = Vec::new();
-    if runs.iter().any(|r| r.disturbance) {
-        out.push(Event {
-            t: scenario.disturbance.start,
-            label: "disturbance on",
-        });
-    }
-    if runs.iter().any(|r| r.perturbation) {
-        let t = scenario.perturbation.start;
-        if !out.iter().any(|e| (e.t - t).abs() <= 1e-9 * t.abs().max(1.0)) {
-            let label = if out.is_empty() {
-                "disturbance on"
-            } else {
-                "perturbation on"
-            };
-            out.push(Event { t, label });
-        }
-    }
-    out.retain(|e| e.t.is_finite() && e.t >= t0 && e.t <= t1);
-    out
 }
 
 /// A y-range covering `values` with a small margin; never empty or degenerate.
@@ -564,7 +508,7 @@ fn tick_formatter(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
 
 /// Options of a time panel.
 #[derive(Clone, Copy, Default)]
-pub(crate) struct PanelOptions {
+struct PanelOptions {
     /// Leave an initial peak off scale when it dwarfs the rest (noted in the panel).
     clip_transient: bool,
     /// Unit of the values, for the off-scale note.
@@ -844,7 +788,7 @@ fn dash_pieces(px: &[(i32, i32)], on: f64, off: f64) -> Vec<Vec<(i32, i32)>> {
 }
 
 /// One time panel: caption, axes, the series, the event markers; a note when empty.
-pub(crate) fn time_panel(
+fn time_panel(
     area: &Area,
     caption: &str,
     y_desc: &str,
@@ -948,108 +892,50 @@ pub(crate) fn time_panel(
     }
     Ok(())
 }
-/// The top view: reference path, each run's base path, the start and the switch-on points.
-fn path_panel(area: &Area, scenario: &Scenario, runs: &[&RunResult], (t0, t1): (f64, f64)) -> Result<()> {
-    let (x0, y0) = (scenario.initial.q[0], scenario.initial.q[1]);
-    let view = PathView::new(
-        &scenario.reference.base,
-        (x0, y0),
-        (t0, t1),
-        runs.iter().zip(figure_run_styles(runs)).map(|(r, style)| RunPath {
-            style,
-            points: r.records.iter().map(|x| (x.t, x.q[0], x.q[1])).collect(),
-            switch_on: switch_time(scenario, r),
-        }),
-    );
-    draw_path(area, &view)
-}
-
-/// A run of a path figure: its line, its base's `(t, x, y)` at each record, and when its
-/// disturbance (perturbation, payload) switched on.
-pub(crate) struct RunPath {
-    /// The run's line.
-    pub style: LineStyle,
-    /// `(t, x, y)` of the base at each record.
-    pub points: Vec<(f64, f64, f64)>,
-    /// When the run's disturbance, perturbation or payload switched on.
-    pub switch_on: Option<f64>,
-}
-
-/// What a path figure draws, for either robot: the reference over the window (at most
-/// one lap of a circle), each run's path and switch-on point, the start.
-pub(crate) struct PathView {
-    t0: f64,
-    reference: Vec<Vec<(f64, f64)>>,
-    styles: Vec<LineStyle>,
-    paths: Vec<Vec<Vec<(f64, f64)>>>,
-    start: Option<(f64, f64)>,
-    switch_on: Vec<Option<(f64, f64)>>,
-}
-
-impl PathView {
-    /// The view of `runs` against the base reference `base` from `(x0, y0)` over `[t0, t1]`.
-    pub(crate) fn new(
-        base: &passim::BaseReference,
-        (x0, y0): (f64, f64),
-        (t0, t1): (f64, f64),
-        runs: impl Iterator<Item = RunPath>,
-    ) -> Self {
-        // The reference over the window, but at most one lap of a circle: laps drawn over
-        // each other would merge their dashes into a solid line.
-        const SAMPLES: usize = 2000;
-        let yaw = base.yaw_rate.abs();
-        let t_ref = if yaw > 1e-12 {
-            t1.min(t0 + 2.0 * std::f64::consts::PI / yaw)
-        } else {
-            t1
-        };
-        let reference = split_finite((0..=SAMPLES).map(|k| {
-            let t = t0 + (t_ref - t0) * k as f64 / SAMPLES as f64;
-            let (x, y, _) = base.pose(t, x0, y0);
-            (x, y)
-        }));
-        let tol = 1e-9 * (t1 - t0);
-        let start = {
-            let (x, y, _) = base.pose(t0, x0, y0);
-            Some((x, y)).filter(|p| p.0.is_finite() && p.1.is_finite())
-        };
-        let (mut styles, mut paths, mut switch_on) = (Vec::new(), Vec::new(), Vec::new());
-        for r in runs {
-            styles.push(r.style);
-            paths.push(split_finite(
-                r.points
+/// The top view, with equal scales on both axes: the reference over the window (at most
+/// one lap of a circle), each run's base path, the start and the switch-on points.
+fn path_panel<S: FigureStudy>(area: &Area, study: &S, runs: &[&S::Run], (t0, t1): (f64, f64)) -> Result<()> {
+    let (base, (x0, y0)) = study.base();
+    // The reference over the window, but at most one lap of a circle: laps drawn over
+    // each other would merge their dashes into a solid line.
+    const SAMPLES: usize = 2000;
+    let yaw = base.yaw_rate.abs();
+    let t_ref = if yaw > 1e-12 {
+        t1.min(t0 + 2.0 * std::f64::consts::PI / yaw)
+    } else {
+        t1
+    };
+    let reference = split_finite((0..=SAMPLES).map(|k| {
+        let t = t0 + (t_ref - t0) * k as f64 / SAMPLES as f64;
+        let (x, y, _) = base.pose(t, x0, y0);
+        (x, y)
+    }));
+    let tol = 1e-9 * (t1 - t0);
+    let start = {
+        let (x, y, _) = base.pose(t0, x0, y0);
+        Some((x, y)).filter(|p| p.0.is_finite() && p.1.is_finite())
+    };
+    let styles = figure_run_styles(runs);
+    let paths: Vec<Vec<Vec<(f64, f64)>>> = runs
+        .iter()
+        .map(|r| {
+            split_finite(
+                r.records()
                     .iter()
-                    .filter(|x| x.0 >= t0 - tol && x.0 <= t1 + tol)
-                    .map(|x| (x.1, x.2)),
-            ));
-            // Where the run's disturbance (or perturbation) switched on.
-            switch_on.push(r.switch_on.filter(|ts| *ts >= t0 && *ts <= t1).and_then(|ts| {
-                let p = r.points.iter().find(|x| x.0 >= ts - tol)?;
-                Some((p.1, p.2)).filter(|p| p.0.is_finite() && p.1.is_finite())
-            }));
-        }
-        Self {
-            t0,
-            reference,
-            styles,
-            paths,
-            start,
-            switch_on,
-        }
-    }
-}
-
-/// Draws a [`PathView`] with equal scales on both axes.
-pub(crate) fn draw_path(area: &Area, view: &PathView) -> Result<()> {
-    let PathView {
-        t0,
-        reference,
-        styles,
-        paths,
-        start,
-        switch_on,
-    } = view;
-    let (t0, start) = (*t0, *start);
+                    .filter(|x| x.t() >= t0 - tol && x.t() <= t1 + tol)
+                    .map(|x| (x.q()[0], x.q()[1])),
+            )
+        })
+        .collect();
+    // Where each run's disturbance (perturbation, payload) switched on.
+    let switch_on: Vec<Option<(f64, f64)>> = runs
+        .iter()
+        .map(|r| {
+            let ts = study.switch_on(r).map(|s| s.0).filter(|ts| *ts >= t0 && *ts <= t1)?;
+            let p = r.records().iter().find(|x| x.t() >= ts - tol)?;
+            Some((p.q()[0], p.q()[1])).filter(|p| p.0.is_finite() && p.1.is_finite())
+        })
+        .collect();
     let all = reference
         .iter()
         .flatten()
@@ -1097,14 +983,14 @@ pub(crate) fn draw_path(area: &Area, view: &PathView) -> Result<()> {
         .light_line_style(RGBColor(242, 242, 242))
         .draw()
         .map_err(de)?;
-    for (style, segs) in styles.iter().zip(paths) {
+    for (style, segs) in styles.iter().zip(&paths) {
         let style = *style;
         for seg in segs {
             draw_line(area, &to_pixels(&chart, area, seg), style, 2)?;
         }
     }
     // The reference over the runs, so it stays visible where it is tracked closely.
-    for seg in reference {
+    for seg in &reference {
         draw_line(area, &to_pixels(&chart, area, seg), REFERENCE_STYLE, 2)?;
     }
     if let Some(p) = start {
@@ -1159,18 +1045,6 @@ pub(crate) fn draw_path(area: &Area, view: &PathView) -> Result<()> {
     Ok(())
 }
 
-/// When the run's disturbance, or else its perturbation, switches on.
-fn switch_time(scenario: &Scenario, r: &RunResult) -> Option<f64> {
-    if r.disturbance {
-        Some(scenario.disturbance.start)
-    } else if r.perturbation {
-        Some(scenario.perturbation.start)
-    } else {
-        None
-    }
-    .filter(|t| t.is_finite())
-}
-
 /// What a legend entry shows beside its label.
 #[derive(Clone, Copy)]
 enum Swatch {
@@ -1180,7 +1054,7 @@ enum Swatch {
 }
 
 /// An entry of a figure's legend.
-pub(crate) struct Entry {
+struct Entry {
     swatch: Swatch,
     label: String,
 }
@@ -1188,94 +1062,89 @@ pub(crate) struct Entry {
 /// Radius of the path's start ring (px).
 const START_RADIUS: i32 = 13;
 
-fn legend_entries(scenario: &Scenario, kind: FigureKind, runs: &[&RunResult], (t0, t1): (f64, f64)) -> Vec<Entry> {
-    let e = |swatch, label: &str| Entry {
-        swatch,
-        label: label.to_string(),
-    };
+fn legend_entries<S: FigureStudy>(study: &S, kind: FigureKind, runs: &[&S::Run], (t0, t1): (f64, f64)) -> Vec<Entry> {
     let mut v: Vec<Entry> = runs
         .iter()
         .zip(figure_run_styles(runs))
-        .map(|(r, style)| e(Swatch::Line(style), &r.name))
+        .map(|(r, style)| line_entry(style, r.name()))
         .collect();
-    let truth = |color| {
-        Swatch::Line(LineStyle {
-            color,
-            dash: Some(REFERENCE_DASH),
-        })
-    };
+    let both = |of: fn(&S::Run) -> bool| (runs.iter().any(|r| of(r)), runs.iter().any(|r| !of(r)));
     match kind {
-        FigureKind::Tracking => v.push(e(Swatch::Line(REFERENCE_STYLE), "reference")),
+        FigureKind::Tracking => v.push(line_entry(REFERENCE_STYLE, "reference")),
         FigureKind::Torques => {
-            if runs.iter().any(|r| r.disturbance) {
-                v.push(e(Swatch::Line(REFERENCE_STYLE), "−τ_d (the disturbance, negated)"));
+            if runs.iter().any(|r| r.disturbed()) {
+                v.push(line_entry(REFERENCE_STYLE, "−τ_d (the disturbance, negated)"));
+            }
+            if (0..study.coordinates()).any(|i| study.effort_limit(i).is_some()) {
+                v.push(line_entry(LIMIT_STYLE, "± URDF effort limit (where |τ| comes near it)"));
             }
         }
         FigureKind::Errors | FigureKind::LogErrors | FigureKind::Lyapunov | FigureKind::RbfWeights => {}
         FigureKind::Alpha => {
-            let both = runs.iter().any(|r| r.perturbation) && runs.iter().any(|r| !r.perturbation);
-            if runs.iter().any(|r| r.perturbation) {
-                v.push(e(truth(REFERENCE), if both { "true α (perturbed)" } else { "true α" }));
+            let (varied, unvaried) = both(|r| r.varied());
+            let [label_varied, label_unvaried] = study.truth_labels();
+            if varied {
+                v.push(line_entry(truth_line(true), if unvaried { label_varied } else { "true α" }));
             }
-            if runs.iter().any(|r| !r.perturbation) {
-                v.push(e(truth(EVENT), if both { "true α (nominal)" } else { "true α" }));
+            if unvaried {
+                v.push(line_entry(truth_line(false), if varied { label_unvaried } else { "true α" }));
             }
         }
         FigureKind::DisturbanceEstimate => {
-            if runs.iter().any(|r| r.disturbance) {
-                v.push(e(truth(REFERENCE), "disturbance τ_d"));
+            let (disturbed, undisturbed) = both(|r| r.disturbed());
+            if disturbed {
+                v.push(line_entry(truth_line(true), "disturbance τ_d"));
             }
-            if runs.iter().any(|r| !r.disturbance) {
-                v.push(e(truth(EVENT), "τ_d = 0 (undisturbed runs)"));
+            if undisturbed {
+                v.push(line_entry(truth_line(false), "τ_d = 0 (undisturbed runs)"));
             }
         }
         FigureKind::Path => {
             let tol = 1e-9 * (t1 - t0);
-            let marked = |r: &&&RunResult| {
-                switch_time(scenario, r)
-                    .is_some_and(|ts| ts >= t0 && ts <= t1 && r.records.last().is_some_and(|x| x.t >= ts - tol))
+            let marked = runs.iter().find_map(|r| {
+                let (ts, label) = study.switch_on(r)?;
+                let shown = ts >= t0 && ts <= t1 && r.records().last().is_some_and(|x| x.t() >= ts - tol);
+                shown.then_some(label)
+            });
+            v.insert(0, line_entry(REFERENCE_STYLE, "reference"));
+            let start = if t0 <= 0.0 {
+                "start"
+            } else {
+                "reference at window start"
             };
-            path_entries(&mut v, t0, runs.iter().any(|r| marked(&r)).then_some("disturbance on"));
+            v.push(Entry {
+                swatch: Swatch::Ring(BLACK),
+                label: start.into(),
+            });
+            if let Some(label) = marked {
+                v.push(Entry {
+                    swatch: Swatch::Cross(EVENT),
+                    label: label.into(),
+                });
+            }
         }
     }
     v
 }
 
 /// A legend entry: a run's (or a reference's) line and its label.
-pub(crate) fn line_entry(style: LineStyle, label: &str) -> Entry {
+fn line_entry(style: LineStyle, label: &str) -> Entry {
     Entry {
         swatch: Swatch::Line(style),
         label: label.to_string(),
     }
 }
 
-/// The legend of a path figure around the runs' entries `v`: the reference first, then
-/// the start ring, and the switch-on cross labelled `marked` when some run has one.
-pub(crate) fn path_entries(v: &mut Vec<Entry>, t0: f64, marked: Option<&str>) {
-    v.insert(0, line_entry(REFERENCE_STYLE, "reference"));
-    let start = if t0 <= 0.0 {
-        "start"
-    } else {
-        "reference at window start"
-    };
-    v.push(Entry {
-        swatch: Swatch::Ring(BLACK),
-        label: start.into(),
-    });
-    if let Some(label) = marked {
-        v.push(Entry {
-            swatch: Swatch::Cross(EVENT),
-            label: label.into(),
-        });
-    }
-}
-
 /// Notes on runs that have no data or stopped before the horizon.
-fn run_notes(runs: &[&RunResult]) -> Vec<String> {
+fn run_notes<S: FigureStudy>(study: &S, runs: &[&S::Run]) -> Vec<String> {
     runs.iter()
-        .filter_map(|r| match (&r.outcome.status, r.records.is_empty()) {
-            (Status::Diverged { t, reason }, _) => Some(format!("{}: stopped at t = {t:.3} s ({reason})", r.name)),
-            (Status::Completed, true) => Some(format!("{}: no records", r.name)),
+        .filter_map(|r| match (r.status(), r.records().is_empty()) {
+            (Status::Diverged { t, reason }, _) => Some(format!(
+                "{}: stopped at t = {t:.3} s ({})",
+                r.name(),
+                study.reason(reason)
+            )),
+            (Status::Completed, true) => Some(format!("{}: no records", r.name())),
             _ => None,
         })
         .collect()

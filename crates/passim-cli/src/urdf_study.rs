@@ -1,6 +1,6 @@
 //! `passim run` on a URDF scenario (`[model] urdf = "…"`): the runs in parallel, one CSV
 //! per run (columns of [`passim::table::dyn_columns`], named by joint), `summary.json`,
-//! `report.md` and the figures of [`crate::urdf_plots`].
+//! `report.md` and the figures of [`figures_to_draw`], drawn by [`crate::plots`].
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -10,13 +10,13 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use passim::{
-    DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, DynWindowStats, Outcome, Settling, SettlingObserver,
-    Status, UrdfScenario,
+    DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, DynWindowStats, FigureKind, FigureSpec, Outcome, Settling,
+    SettlingObserver, Status, UrdfScenario,
 };
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
-use crate::{manifest, output, urdf_plots, StudyOptions, UsageError, SCENARIO_COPY};
+use crate::{manifest, output, StudyOptions, UsageError, SCENARIO_COPY};
 
 /// Everything one run of a URDF scenario produced.
 #[derive(Clone, Debug)]
@@ -765,6 +765,69 @@ pub fn scenario_copy(source: &str, urdf: &str, hash: &str) -> Result<String> {
     Ok(doc.to_string())
 }
 
+/// The figures of the study: its `[[figure]]` entries, or without any the errors and
+/// torques of the runs without and with the payload (a group without runs gives none), the
+/// base's path and, with APBC runs, their parameter estimates.
+pub fn figures_to_draw(sc: &UrdfScenario) -> Vec<FigureSpec> {
+    if !sc.file.figures.is_empty() {
+        return sc.file.figures.clone();
+    }
+    let name = &sc.file.name;
+    let figure = |file: String, kind, title: String, runs: Vec<String>| FigureSpec {
+        file,
+        kind,
+        runs,
+        title: format!("{name}: {title}"),
+        time: None,
+    };
+    let runs = |keep: &dyn Fn(usize) -> bool| -> Vec<String> {
+        (0..sc.file.runs.len())
+            .filter(|&i| keep(i))
+            .map(|i| sc.file.runs[i].name.clone())
+            .collect()
+    };
+    let mut out = Vec::new();
+    for (label, payload) in [("nominal", false), ("payload", true)] {
+        let group = runs(&|i| sc.file.runs[i].payload == payload);
+        if group.is_empty() {
+            continue;
+        }
+        let what = match (payload, sc.file.payloads.first()) {
+            (false, _) => "no payload".to_string(),
+            (true, Some(p)) => format!("{} kg payload on {} from t = {} s", p.mass, p.link, p.start),
+            (true, None) => "payload".into(),
+        };
+        out.push(figure(
+            format!("errors-{label}.png"),
+            FigureKind::Errors,
+            format!("tracking errors e = η − η_d, {what}"),
+            group.clone(),
+        ));
+        out.push(figure(
+            format!("torques-{label}.png"),
+            FigureKind::Torques,
+            format!("torques against the URDF effort limits, {what}"),
+            group,
+        ));
+    }
+    out.push(figure(
+        "path.png".into(),
+        FigureKind::Path,
+        "base path (top view)".into(),
+        runs(&|_| true),
+    ));
+    let adaptive = runs(&|i| sc.controllers[i].name() == "apbc");
+    if !adaptive.is_empty() {
+        out.push(figure(
+            "alpha.png".into(),
+            FigureKind::Alpha,
+            "APBC's parameter estimates α̂ and the true values".into(),
+            adaptive,
+        ));
+    }
+    out
+}
+
 /// Runs the URDF study `sc` (file text `source`, in directory `dir`) into `out`.
 pub fn run_study(sc: &UrdfScenario, source: &str, dir: &Path, out: &Path, args: &StudyOptions) -> Result<ExitCode> {
     if args.threads == Some(0) {
@@ -826,22 +889,7 @@ pub fn run_study(sc: &UrdfScenario, source: &str, dir: &Path, out: &Path, args: 
     dir.write(URDF_COPY, &urdf_bytes)?;
     let mut figures = Vec::new();
     if !args.no_plots {
-        let specs = urdf_plots::figures(sc, &results);
-        let drawn: Vec<Result<String>> = pool.install(|| {
-            specs
-                .par_iter()
-                .map(|f| {
-                    urdf_plots::draw(sc, f, &results, &out.join(&f.file))
-                        .with_context(|| format!("figure {}", f.file))?;
-                    Ok(f.file.clone())
-                })
-                .collect()
-        });
-        for f in drawn {
-            let f = f?;
-            dir.record(&f);
-            figures.push(f);
-        }
+        figures = crate::plots::draw_figures(&pool, sc, &figures_to_draw(sc), &results, &dir)?;
         let task = urdf_task_runs(&results);
         if !task.is_empty() {
             let f = crate::task_plots::TASK_FIGURE;
