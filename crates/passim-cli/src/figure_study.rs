@@ -310,7 +310,10 @@ impl FigureStudy for UrdfScenario {
         match kind {
             FigureKind::Tracking if i < 2 => (format!("{name} rate"), "rate [rad/s]"),
             FigureKind::Tracking => (name.clone(), if p { "position [m]" } else { "angle [rad]" }),
-            FigureKind::LogErrors => (name.clone(), if p { "|error| [m] (log)" } else { "|error| [rad] (log)" }),
+            FigureKind::LogErrors => (
+                name.clone(),
+                if p { "|error| [m] (log)" } else { "|error| [rad] (log)" },
+            ),
             FigureKind::Errors => (name.clone(), if p { "error [m]" } else { "error [rad]" }),
             FigureKind::DisturbanceEstimate => (
                 format!("{name}: τ̂_p and τ_d"),
@@ -363,9 +366,14 @@ impl FigureStudy for UrdfScenario {
     }
     fn events(&self, runs: &[&UrdfRunResult], (t0, t1): (f64, f64)) -> Vec<Event> {
         [
-            (runs.iter().any(|r| r.payload).then(|| payload_at(self)).flatten(), "payload on"),
             (
-                runs.iter().any(|r| r.disturbance).then_some(self.file.disturbance.start),
+                runs.iter().any(|r| r.payload).then(|| payload_at(self)).flatten(),
+                "payload on",
+            ),
+            (
+                runs.iter()
+                    .any(|r| r.disturbance)
+                    .then_some(self.file.disturbance.start),
                 "disturbance on",
             ),
         ]

@@ -288,7 +288,10 @@ fn draw_on<S: FigureStudy>(root: &Area, study: &S, spec: &FigureSpec, runs: &[&S
                     ));
                 }
                 // The effort limit, when the torques come near it (not a flat line far away).
-                let peak = series.iter().flat_map(|s| s.points()).fold(0.0f64, |m, p| m.max(p.1.abs()));
+                let peak = series
+                    .iter()
+                    .flat_map(|s| s.points())
+                    .fold(0.0f64, |m, p| m.max(p.1.abs()));
                 if let Some(limit) = study.effort_limit(i).filter(|l| peak > 0.5 * l) {
                     for l in [limit, -limit] {
                         series.push(Series::new(LIMIT_STYLE, vec![vec![(win.0, l), (win.1, l)]]));
@@ -429,11 +432,7 @@ fn split_finite(points: impl Iterator<Item = (f64, f64)>) -> Vec<Vec<(f64, f64)>
 }
 
 /// `(t, f(record))` for the records inside the window.
-fn time_segments<R: Sample>(
-    records: &[R],
-    (t0, t1): (f64, f64),
-    f: impl Fn(&R) -> f64,
-) -> Vec<Vec<(f64, f64)>> {
+fn time_segments<R: Sample>(records: &[R], (t0, t1): (f64, f64), f: impl Fn(&R) -> f64) -> Vec<Vec<(f64, f64)>> {
     let tol = 1e-9 * (t1 - t0);
     split_finite(
         records
@@ -1084,10 +1083,16 @@ fn legend_entries<S: FigureStudy>(study: &S, kind: FigureKind, runs: &[&S::Run],
             let (varied, unvaried) = both(|r| r.varied());
             let [label_varied, label_unvaried] = study.truth_labels();
             if varied {
-                v.push(line_entry(truth_line(true), if unvaried { label_varied } else { "true α" }));
+                v.push(line_entry(
+                    truth_line(true),
+                    if unvaried { label_varied } else { "true α" },
+                ));
             }
             if unvaried {
-                v.push(line_entry(truth_line(false), if varied { label_unvaried } else { "true α" }));
+                v.push(line_entry(
+                    truth_line(false),
+                    if varied { label_unvaried } else { "true α" },
+                ));
             }
         }
         FigureKind::DisturbanceEstimate => {
@@ -1216,7 +1221,8 @@ fn draw_legend(area: &Area, entries: &[Entry], rows: &[(std::ops::Range<usize>, 
 mod tests {
     use super::*;
     use crate::render::draw_svg;
-    use passim::{Alpha, Diagnostics, DivergenceReason, Outcome, Vector4, Vector5};
+    use crate::study::RunResult;
+    use passim::{Alpha, Diagnostics, DivergenceReason, Outcome, Record, Scenario, Vector4, Vector5, ALPHA_NAMES};
     use std::fs;
     use std::path::PathBuf;
 
@@ -1312,7 +1318,7 @@ mod tests {
     /// The SVG text of a figure (no rasterising: fast in debug builds).
     fn render(kind: FigureKind, runs: &[&RunResult], time: Option<[f64; 2]>) -> String {
         let sc = scenario();
-        draw_svg(figure_size(&sc, kind), |root| {
+        draw_svg(figure_size(&sc, kind, runs), |root| {
             draw_on(root, &sc, &spec(kind, time), runs)
         })
         .expect("draws")
@@ -1561,6 +1567,21 @@ mod tests {
                 render(kind, &runs, None);
             }
         }
+    }
+
+    #[test]
+    fn panels_are_laid_out_by_their_number() {
+        // The paper's 4 coordinates in 2×2, its 6 and 7 parameters in two rows, TIAGo's
+        // 12 joints in 3 rows of 4, at most 5 a row.
+        for (n, rows_cols) in [(0, (1, 1)), (1, (1, 1)), (2, (2, 1)), (4, (2, 2)), (6, (2, 3))] {
+            assert_eq!(grid(n), rows_cols, "{n} panels");
+        }
+        for (n, rows_cols) in [(7, (2, 4)), (10, (2, 5)), (12, (3, 4)), (21, (5, 5))] {
+            assert_eq!(grid(n), rows_cols, "{n} panels");
+        }
+        let sc = scenario();
+        assert_eq!(figure_size(&sc, FigureKind::Errors, &[]), (1600, 1000));
+        assert_eq!(figure_size(&sc, FigureKind::Alpha, &[]), (1900, 1000));
     }
 
     #[test]

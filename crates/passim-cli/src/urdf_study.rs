@@ -10,8 +10,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use passim::{
-    DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, DynWindowStats, FigureKind, FigureSpec, Outcome, Settling,
-    SettlingObserver, Status, UrdfScenario,
+    DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, DynWindowStats, FigureKind, FigureSpec, Outcome,
+    Settling, SettlingObserver, Status, UrdfScenario,
 };
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};

@@ -641,18 +641,35 @@ time = [0.0, 0.15]
         let svg = fs::read_to_string(out.join(f)).unwrap();
         assert!(svg.starts_with("<svg") || svg.contains("<svg"), "{f}");
     }
-    // Panels are titled by joint; the tracking figure shows the wheels' rates.
+    // Panels are titled by joint, one per coordinate, with the joint's unit (the prismatic
+    // torso in m); the tracking figure shows the wheels' rates against the reference.
     let track = fs::read_to_string(out.join("track.svg")).unwrap();
     for t in [
-        "wheel_right_joint rate [rad/s]",
-        "torso_lift_joint [m]",
-        "arm_7_joint [rad]",
-        "dashed: reference",
+        "\nwheel_right_joint rate\n",
+        "rate [rad/s]",
+        "\ntorso_lift_joint\n",
+        "position [m]",
+        "\narm_7_joint\n",
+        "angle [rad]",
+        "\nreference\n",
     ] {
         assert!(track.contains(t), "track.svg has no {t:?}");
     }
+    assert_eq!(track.matches("\nt [s]\n").count(), 12, "one panel per coordinate");
     let logerr = fs::read_to_string(out.join("logerr.svg")).unwrap();
-    assert!(logerr.contains("|e| of arm_3_joint [rad] (log scale)"), "logerr.svg");
+    assert!(
+        logerr.contains("\narm_3_joint\n")
+            && logerr.contains("|error| [rad] (log)")
+            && logerr.contains("|error| [m] (log)"),
+        "logerr.svg"
+    );
+    let tau = fs::read_to_string(out.join("tau.svg")).unwrap();
+    assert!(
+        tau.contains("force [N]") && tau.contains("URDF effort limit"),
+        "tau.svg"
+    );
+    let dist = fs::read_to_string(out.join("dist.svg")).unwrap();
+    assert!(dist.contains("\narm_1_joint: τ̂_p and τ_d\n"), "dist.svg");
     let v = fs::read_to_string(out.join("v.svg")).unwrap();
     assert!(v.contains("V (log scale)") && !v.contains("arm_1_joint"), "v.svg");
     // α̂: one panel per adapted parameter (arm_7_link's 10), the true values with and
