@@ -287,12 +287,7 @@ fn payload_at(sc: &UrdfScenario) -> Option<f64> {
 
 /// Whether coordinate `i` of `sc`'s robot is a prismatic joint (in m and N).
 fn prismatic(sc: &UrdfScenario, i: usize) -> bool {
-    let name = &sc.robot.coordinates()[i];
-    sc.robot
-        .multibody
-        .bodies
-        .iter()
-        .any(|b| &b.joint == name && b.kind == passim::tree::JointKind::Prismatic)
+    crate::urdf_study::prismatic(sc, &sc.robot.coordinates()[i])
 }
 
 impl FigureStudy for UrdfScenario {

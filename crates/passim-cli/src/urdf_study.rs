@@ -687,7 +687,7 @@ pub fn report_markdown(sc: &UrdfScenario, runs: &[UrdfRunResult], figures: &[Str
 }
 
 /// Whether coordinate `name` of `sc`'s robot is a prismatic joint (its limits in m).
-fn prismatic(sc: &UrdfScenario, name: &str) -> bool {
+pub(crate) fn prismatic(sc: &UrdfScenario, name: &str) -> bool {
     sc.robot
         .multibody
         .bodies
