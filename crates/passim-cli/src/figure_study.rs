@@ -43,6 +43,30 @@ pub(crate) trait Sample {
     fn rbf_weight_norm(&self) -> Option<f64>;
 }
 
+/// [`Sample`] for a record type, its estimates under `self` or under `self.$d`.
+macro_rules! sample {
+    ($t:ty $(, $d:ident)?) => {
+        impl Sample for $t {
+            fn t(&self) -> f64 {
+                self.t
+            }
+            slices!(q, eta, eta_d, v, v_d, tau, tau_dist, alpha);
+            fn alpha_hat(&self) -> Option<&[f64]> {
+                self$(.$d)?.alpha_hat.as_ref().map(|a| a.as_slice())
+            }
+            fn tau_hat(&self) -> Option<&[f64]> {
+                self$(.$d)?.tau_hat.as_ref().map(|a| a.as_slice())
+            }
+            fn lyapunov(&self) -> Option<f64> {
+                self.lyapunov
+            }
+            fn rbf_weight_norm(&self) -> Option<f64> {
+                self$(.$d)?.rbf_weight_norm
+            }
+        }
+    };
+}
+
 /// The slices both records keep under the same names.
 macro_rules! slices {
     ($($f:ident),*) => {
@@ -52,43 +76,8 @@ macro_rules! slices {
     };
 }
 
-impl Sample for Record {
-    slices!(q, eta, eta_d, v, v_d, tau, tau_dist, alpha);
-    fn t(&self) -> f64 {
-        self.t
-    }
-    fn alpha_hat(&self) -> Option<&[f64]> {
-        self.diagnostics.alpha_hat.as_ref().map(|a| a.as_slice())
-    }
-    fn tau_hat(&self) -> Option<&[f64]> {
-        self.diagnostics.tau_hat.as_ref().map(|a| a.as_slice())
-    }
-    fn lyapunov(&self) -> Option<f64> {
-        self.lyapunov
-    }
-    fn rbf_weight_norm(&self) -> Option<f64> {
-        self.diagnostics.rbf_weight_norm
-    }
-}
-
-impl Sample for DynRecord {
-    slices!(q, eta, eta_d, v, v_d, tau, tau_dist, alpha);
-    fn t(&self) -> f64 {
-        self.t
-    }
-    fn alpha_hat(&self) -> Option<&[f64]> {
-        self.alpha_hat.as_ref().map(|a| a.as_slice())
-    }
-    fn tau_hat(&self) -> Option<&[f64]> {
-        self.tau_hat.as_ref().map(|a| a.as_slice())
-    }
-    fn lyapunov(&self) -> Option<f64> {
-        self.lyapunov
-    }
-    fn rbf_weight_norm(&self) -> Option<f64> {
-        self.rbf_weight_norm
-    }
-}
+sample!(Record, diagnostics);
+sample!(DynRecord);
 
 /// A run of a study, as a figure draws it.
 pub(crate) trait FigureRun: Sync {
@@ -139,27 +128,35 @@ pub(crate) trait FigureStudy: Sync {
     fn reason(&self, reason: &DivergenceReason) -> String;
 }
 
-impl FigureRun for RunResult {
-    type Rec = Record;
-    fn name(&self) -> &str {
-        &self.name
-    }
-    fn controller(&self) -> &'static str {
-        self.controller
-    }
-    fn disturbed(&self) -> bool {
-        self.disturbance
-    }
-    fn varied(&self) -> bool {
-        self.perturbation
-    }
-    fn records(&self) -> &[Record] {
-        &self.records
-    }
-    fn status(&self) -> &Status {
-        &self.outcome.status
-    }
+/// [`FigureRun`] for a run result type: its records of type `$rec`, `varied` its field `$varied`.
+macro_rules! figure_run {
+    ($t:ty, $rec:ty, $varied:ident) => {
+        impl FigureRun for $t {
+            type Rec = $rec;
+            fn name(&self) -> &str {
+                &self.name
+            }
+            fn controller(&self) -> &'static str {
+                self.controller
+            }
+            fn disturbed(&self) -> bool {
+                self.disturbance
+            }
+            fn varied(&self) -> bool {
+                self.$varied
+            }
+            fn records(&self) -> &[$rec] {
+                &self.records
+            }
+            fn status(&self) -> &Status {
+                &self.outcome.status
+            }
+        }
+    };
 }
+
+figure_run!(RunResult, Record, perturbation);
+figure_run!(UrdfRunResult, DynRecord, payload);
 
 /// The coordinates of the paper model's `η`: symbol and what it is. The wheels are
 /// written R and L (a lower-case l reads as a 1 next to θ1).
@@ -255,28 +252,6 @@ impl FigureStudy for Scenario {
     }
     fn reason(&self, reason: &DivergenceReason) -> String {
         reason.to_string()
-    }
-}
-
-impl FigureRun for UrdfRunResult {
-    type Rec = DynRecord;
-    fn name(&self) -> &str {
-        &self.name
-    }
-    fn controller(&self) -> &'static str {
-        self.controller
-    }
-    fn disturbed(&self) -> bool {
-        self.disturbance
-    }
-    fn varied(&self) -> bool {
-        self.payload
-    }
-    fn records(&self) -> &[DynRecord] {
-        &self.records
-    }
-    fn status(&self) -> &Status {
-        &self.outcome.status
     }
 }
 
