@@ -334,23 +334,25 @@ impl FigureStudy for UrdfScenario {
     fn truth_labels(&self) -> [&'static str; 2] {
         ["true α (payload)", "true α (no payload)"]
     }
+    /// The payload's and the disturbance's switch-on, one marker where they coincide.
     fn events(&self, runs: &[&UrdfRunResult], (t0, t1): (f64, f64)) -> Vec<Event> {
-        [
-            (
-                runs.iter().any(|r| r.payload).then(|| payload_at(self)).flatten(),
-                "payload on",
-            ),
-            (
-                runs.iter()
-                    .any(|r| r.disturbance)
-                    .then_some(self.file.disturbance.start),
-                "disturbance on",
-            ),
-        ]
-        .into_iter()
-        .filter_map(|(t, label)| Some(Event { t: t?, label }))
-        .filter(|e| e.t.is_finite() && e.t >= t0 && e.t <= t1)
-        .collect()
+        let payload = runs.iter().any(|r| r.payload).then(|| payload_at(self)).flatten();
+        let disturbance = runs
+            .iter()
+            .any(|r| r.disturbance)
+            .then_some(self.file.disturbance.start);
+        let events = match (payload, disturbance) {
+            (Some(p), Some(d)) if (p - d).abs() <= 1e-9 * p.abs().max(1.0) => vec![(p, "payload, disturbance on")],
+            (p, d) => [(p, "payload on"), (d, "disturbance on")]
+                .into_iter()
+                .filter_map(|(t, label)| Some((t?, label)))
+                .collect(),
+        };
+        events
+            .into_iter()
+            .map(|(t, label)| Event { t, label })
+            .filter(|e| e.t.is_finite() && e.t >= t0 && e.t <= t1)
+            .collect()
     }
     fn switch_on(&self, r: &UrdfRunResult) -> Option<(f64, &'static str)> {
         if r.payload {

@@ -175,10 +175,12 @@ fn figure_size<S: FigureStudy>(study: &S, kind: FigureKind, runs: &[&S::Run]) ->
         FigureKind::Alpha => grid(study.parameters(runs).len()),
         _ => grid(study.coordinates()),
     };
-    (
-        if cols > 2 { 1900 } else { 1600 },
-        if rows <= 2 { 1000 } else { 200 + 400 * rows as u32 },
-    )
+    let width = match cols {
+        0..=2 => 1600,
+        3 | 4 => 1900,
+        _ => 2400,
+    };
+    (width, if rows <= 2 { 1000 } else { 200 + 400 * rows as u32 })
 }
 
 /// Rows and columns of `n` panels: two rows up to ten panels (the paper's four in 2×2),
