@@ -375,10 +375,10 @@ fn realism(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
              | run | θ_R saturated / limited | θ_L | θ1 | θ2 |\n|---|---|---|---|---|"
         );
         for r in limited {
-            let limit = match &scenario.actuators.limit {
-                Some(passim::EffortLimits::PerCoordinate(v)) => v.clone(),
-                _ => Vec::new(),
-            };
+            let limit = scenario
+                .run_index(&r.name)
+                .and_then(|i| scenario.plant(&scenario.runs[i]).actuators)
+                .map_or_else(Vec::new, |a| a.limit);
             let mut sat = SaturationObserver::new(&limit);
             for x in &r.records {
                 sat.observe(x);

@@ -139,7 +139,10 @@ pub use study::drift::DriftObserver;
 pub use study::joint_limits::{JointLimitObserver, LimitKind, LimitViolation, LimitedQuantity};
 pub use study::limits_section::{LimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
 pub use study::metrics::{DynMetricsObserver, DynWindowStats, MetricsObserver, Window, WindowStats};
-pub use study::realism::{ActuatorSection, EffortLimits, FrictionSection, LimitSource, SensorSection};
+pub use study::realism::{
+    stiff_friction, ActuatorSection, CoordinateEntry, FrictionSection, PerCoordinate, SensorSection,
+    RK4_REAL_STABILITY_BOUND,
+};
 pub use study::scenario::{
     FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
     RunSpec, Scenario, ScenarioError, SimulationSection, FIGURE_EXTENSIONS,
@@ -156,10 +159,6 @@ pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, S
 pub use study::task_kinematic::UrdfTaskKinematic;
 pub use study::task_orientation::{OrientationSpec, ROTATION_TOLERANCE};
 pub use study::task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc, REACH_SAMPLES, SINGULAR_TOLERANCE};
-pub use study::urdf_realism::{
-    stiff_friction, UrdfActuatorSection, UrdfEntry, UrdfFrictionSection, UrdfRobust, UrdfSensorSection, UrdfValues,
-    RK4_REAL_STABILITY_BOUND,
-};
 pub use study::urdf_scenario::{
     urdf_hash, Payload, PerName, UrdfApbc, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection,
     UrdfInitialSection, UrdfModelSection, UrdfPbc, UrdfPerturbationSection, UrdfPid, UrdfPlantSection,

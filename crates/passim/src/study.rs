@@ -16,6 +16,5 @@ pub mod table;
 pub(crate) mod task_kinematic;
 pub(crate) mod task_orientation;
 pub(crate) mod task_scenario;
-pub(crate) mod urdf_realism;
 pub(crate) mod urdf_scenario;
 pub(crate) mod urdf_sweep;

@@ -13,8 +13,8 @@
 use std::path::PathBuf;
 
 use passim::{
-    urdf, DynController, DynInitial, DynPlant, DynRecord, DynReference, DynSimulation, JointDisturbance, Record,
-    Scenario, Status, UrdfOptions, UrdfScenario,
+    urdf, DynController, DynInitial, DynPlant, DynRecord, DynReference, DynSimulation, JointDisturbance, PerCoordinate,
+    PerName, Record, Scenario, Status, UrdfOptions, UrdfScenario,
 };
 
 fn repo() -> PathBuf {
@@ -514,8 +514,8 @@ fn stiff_friction_is_warned_about_in_both_loops() {
     // The same check for the paper's loop: θ2 shows an inertia near 0.1 kg·m².
     let mut sc = realistic_paper_rigid(1.0);
     assert!(sc.warnings("p.toml").is_empty(), "{:?}", sc.warnings("p.toml"));
-    sc.friction.coulomb = vec![0.0, 0.0, 0.0, 5.0];
-    sc.friction.smoothing = 0.001;
+    sc.friction.coulomb = Some(PerCoordinate::Values(PerName::List(vec![0.0, 0.0, 0.0, 5.0])));
+    sc.friction.smoothing = PerName::All(0.001);
     let w = sc.warnings("p.toml");
     assert_eq!(w.len(), 1, "{w:?}");
     assert!(w[0].contains("`θ2`"), "{w:?}");

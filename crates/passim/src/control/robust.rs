@@ -14,11 +14,14 @@
 
 use serde::{Deserialize, Serialize};
 
-/// `robust = { kind = …, … }` of an `apbc` controller.
+/// `robust = { kind = …, … }` of an `apbc` controller, its projection bounds `B` one number
+/// per adapted parameter (`Vec<f64>`, what the controllers run with), or in a URDF scenario
+/// a [`crate::PerName`] by parameter name (`"<body>.<parameter>"`, `"*"` for the rest),
+/// resolved to numbers when the scenario loads.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 #[non_exhaustive]
-pub enum Robust {
+pub enum Robust<B = Vec<f64>> {
     /// `kind = "sigma"`: σ-modification (leakage towards `α₀` and 0).
     Sigma {
         /// Leakage `σ` (1/s per unit gain, ≥ 0).
@@ -38,9 +41,9 @@ pub enum Robust {
     /// adapted parameter).
     Projection {
         /// Lower bounds of `α̂`.
-        lower: Vec<f64>,
+        lower: B,
         /// Upper bounds of `α̂`.
-        upper: Vec<f64>,
+        upper: B,
     },
 }
 
@@ -70,7 +73,7 @@ pub enum RobustError {
     },
 }
 
-impl Robust {
+impl<B> Robust<B> {
     /// The `kind` as written in scenario files.
     pub fn kind(&self) -> &'static str {
         match self {
@@ -80,7 +83,9 @@ impl Robust {
             Self::Projection { .. } => "projection",
         }
     }
+}
 
+impl Robust {
     /// Checks the numbers for a model with `n_alpha` parameters whose estimate starts at
     /// `alpha0`, in runs that stop when an error or rate exceeds `bound`: `σ ≥ 0`;
     /// `0 < width <` `bound` (a wider dead zone never adapts); a non-empty box

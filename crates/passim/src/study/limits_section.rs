@@ -5,7 +5,7 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use crate::study::urdf_realism::RK4_REAL_STABILITY_BOUND;
+use crate::RK4_REAL_STABILITY_BOUND;
 use crate::study::urdf_scenario::PerName;
 use crate::{JointLimits, JointStops, ScenarioError};
 

@@ -12,7 +12,7 @@ use std::collections::BTreeSet;
 use serde::{Deserialize, Serialize};
 
 use crate::sim::integrate::Dopri5Settings;
-use crate::study::realism::{ActuatorSection, FrictionSection, RealismCheck, SensorSection};
+use crate::study::realism::{self, ActuatorSection, FrictionSection, SensorSection, Used};
 use crate::{
     AnyController, Controller, InitialState, Method, MobileManipulator, ModelKind, ParameterPerturbation, Parameters,
     Plant, Reference, SimulationSettings, TorqueDisturbance, Window,
@@ -1092,22 +1092,14 @@ impl Scenario {
                 }
             }
         }
-        RealismCheck {
+        self.realism(
             file,
-            actuators: &self.actuators,
-            friction: &self.friction,
-            sensors: &self.sensors,
-            used: [
-                self.runs.iter().any(|r| r.actuators),
-                self.runs.iter().any(|r| r.friction),
-                self.runs.iter().any(|r| r.sensors),
-            ],
-            n: 4,
-            model: self.model.name.name(),
-            sample_period: sim.sample_period,
-            horizon: sim.horizon,
-        }
-        .validate()?;
+            Used {
+                actuators: self.runs.iter().any(|r| r.actuators),
+                friction: self.runs.iter().any(|r| r.friction),
+                sensors: self.runs.iter().any(|r| r.sensors),
+            },
+        )?;
         if let Some(rep) = &self.report {
             for (key, name) in [
                 ("report.pid_nominal", &rep.pid_nominal),
@@ -1274,20 +1266,43 @@ impl Scenario {
         MobileManipulator::new(self.model.name, self.model.params.geometry())
     }
 
-    /// The plant of run `run`.
+    /// The realism sections resolved by coordinate for the runs `used` switches on (`file`
+    /// names the scenario in messages).
+    fn realism(&self, file: &str, used: Used) -> Result<realism::Resolved, ScenarioError> {
+        let names = crate::study::table::COORDINATES.map(String::from);
+        let coordinates = realism::Coordinates {
+            file,
+            names: &names,
+            robot: realism::Robot::Model(self.model.name.name()),
+        };
+        let sim = &self.simulation;
+        realism::resolve(
+            &self.actuators,
+            &self.friction,
+            &self.sensors,
+            used,
+            &coordinates,
+            (sim.sample_period, sim.horizon),
+        )
+    }
+
+    /// The plant of run `run` (without the realism sections where they do not validate:
+    /// every loaded scenario's do).
     pub fn plant(&self, run: &RunSpec) -> Plant {
+        let used = Used {
+            actuators: run.actuators,
+            friction: run.friction,
+            sensors: run.sensors,
+        };
+        let realism = self.realism("", used).unwrap_or_default();
         Plant {
             robot: self.robot(),
             alpha: self.model.params.alpha().component_mul(&self.plant.factors()),
             disturbance: run.disturbance.then(|| self.disturbance.clone()),
             perturbation: run.perturbation.then(|| self.perturbation.clone()),
-            actuators: if run.actuators {
-                self.actuators.actuators()
-            } else {
-                None
-            },
-            friction: run.friction.then(|| self.friction.friction()),
-            sensors: run.sensors.then(|| self.sensors.sensors(4)),
+            actuators: realism.actuators,
+            friction: realism.friction,
+            sensors: realism.sensors,
         }
     }
 
@@ -1338,13 +1353,13 @@ impl Scenario {
         let eta = [i.wheels[0], i.wheels[1], i.q[3], i.q[4]];
         let names: Vec<String> = ["θr", "θl", "θ1", "θ2"].map(String::from).to_vec();
         let inertia = |plant: &Plant| {
-            crate::study::urdf_realism::inertia_at(&plant.robot, &[i.q[0], i.q[1], i.q[2]], &eta, &plant.alpha)
+            realism::inertia_at(&plant.robot, &[i.q[0], i.q[1], i.q[2]], &eta, &plant.alpha)
         };
         let mut out = Vec::new();
         if let Some(run) = self.runs.iter().find(|r| r.friction) {
             let plant = self.plant(run);
             if let Some(friction) = &plant.friction {
-                out.extend(crate::study::urdf_realism::stiff_friction_warnings(
+                out.extend(realism::stiff_friction_warnings(
                     friction,
                     &inertia(&plant),
                     self.simulation.step,

@@ -26,7 +26,7 @@
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
-use crate::study::urdf_realism::RK4_REAL_STABILITY_BOUND;
+use crate::RK4_REAL_STABILITY_BOUND;
 use crate::DynController;
 
 /// Forward Euler's stability bound on the negative real axis, `|T λ| < 2`: the bound of a

@@ -286,7 +286,7 @@ pub struct UrdfTaskApbc {
     pub adapt_disturbance: bool,
     /// Robust modification of the adaptive law, as `apbc`'s (none: the pure integrators).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub robust: Option<crate::UrdfRobust>,
+    pub robust: Option<crate::Robust<PerName>>,
 }
 
 fn yes() -> bool {

@@ -311,7 +311,7 @@ pub struct UrdfApbc {
     pub adapt_disturbance: bool,
     /// Robust modification of the adaptive law (none: the pure integrators).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub robust: Option<crate::UrdfRobust>,
+    pub robust: Option<crate::Robust<PerName>>,
 }
 
 /// `controller = { type = "computed-torque", … }`.
@@ -347,7 +347,7 @@ pub struct UrdfApbcRbf {
     pub adapt_disturbance: bool,
     /// Robust modification of the `α̂`, `τ̂_p` law.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub robust: Option<crate::UrdfRobust>,
+    pub robust: Option<crate::Robust<PerName>>,
     /// The RBF network (`joints` by joint name).
     #[serde(default)]
     pub network: crate::RbfSpec,
@@ -500,13 +500,13 @@ pub struct UrdfScenarioFile {
     pub perturbation: UrdfPerturbationSection,
     /// Actuator limits.
     #[serde(default)]
-    pub actuators: crate::UrdfActuatorSection,
+    pub actuators: crate::ActuatorSection,
     /// Friction in the plant.
     #[serde(default)]
-    pub friction: crate::UrdfFrictionSection,
+    pub friction: crate::FrictionSection,
     /// What the controllers measure.
     #[serde(default)]
-    pub sensors: crate::UrdfSensorSection,
+    pub sensors: crate::SensorSection,
     /// The URDF's joint limits as stops in the plant.
     #[serde(default, skip_serializing_if = "crate::LimitsSection::is_default")]
     pub limits: crate::LimitsSection,
@@ -969,7 +969,7 @@ impl UrdfScenario {
         }
         let (realism, mut warnings) = resolve_realism(&file, &robot, &names, &plant_alpha, &initial, source)?;
         let stops = file.limits.validate(&names, robot.limits(), source)?;
-        let d = crate::study::urdf_realism::inertia_at(&robot, &initial.base, &initial.eta, &plant_alpha);
+        let d = crate::study::realism::inertia_at(&robot, &initial.base, &initial.eta, &plant_alpha);
         // The adaptive integrator picks its own step: nothing to check it against.
         let rk4 = sim.integrator == IntegratorName::Rk4;
         if let Some(s) = stops.as_ref().filter(|_| rk4) {
@@ -1368,22 +1368,25 @@ fn resolve_realism(
     plant_alpha: &DVector<f64>,
     initial: &DynInitial,
     source: &str,
-) -> Result<(crate::study::urdf_realism::Resolved, Vec<String>), ScenarioError> {
-    use crate::study::urdf_realism as realism;
+) -> Result<(crate::study::realism::Resolved, Vec<String>), ScenarioError> {
+    use crate::study::realism;
     let used = realism::Used {
         actuators: file.runs.iter().any(|r| r.actuators),
         friction: file.runs.iter().any(|r| r.friction),
         sensors: file.runs.iter().any(|r| r.sensors),
     };
     let sim = &file.simulation;
+    let coordinates = realism::Coordinates {
+        file: source,
+        names,
+        robot: realism::Robot::Urdf(robot.limits()),
+    };
     let resolved = realism::resolve(
         &file.actuators,
         &file.friction,
         &file.sensors,
         used,
-        robot,
-        names,
-        source,
+        &coordinates,
         (sim.sample_period, sim.horizon),
     )?;
     let warnings = match &resolved.friction {
@@ -1430,7 +1433,7 @@ fn with_robust(
     let adapted: Vec<usize> = (0..gamma_alpha.len())
         .filter(|&k| *adapt_parameters && gamma_alpha[k] > 0.0)
         .collect();
-    let resolved = crate::study::urdf_realism::resolve_robust(
+    let resolved = crate::study::realism::resolve_robust(
         robust,
         &adapted,
         &robot.parameter_names(),
