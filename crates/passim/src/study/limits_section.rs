@@ -5,8 +5,8 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use crate::RK4_REAL_STABILITY_BOUND;
 use crate::study::urdf_scenario::PerName;
+use crate::RK4_REAL_STABILITY_BOUND;
 use crate::{JointLimits, JointStops, ScenarioError};
 
 /// Default stop stiffness (N·m/rad or N/m).

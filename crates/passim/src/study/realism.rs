@@ -338,9 +338,8 @@ impl Coordinates<'_> {
         (strict, unit): (bool, &str),
     ) -> Result<Vec<f64>, ScenarioError> {
         let names = self.names;
-        let from_urdf = |i: usize| {
-            urdf(i).map_err(|allowed| self.bad(&format!("{key}.{}", names[i]), "\"urdf\"".into(), allowed))
-        };
+        let from_urdf =
+            |i: usize| urdf(i).map_err(|allowed| self.bad(&format!("{key}.{}", names[i]), "\"urdf\"".into(), allowed));
         let (v, form) = match p {
             PerCoordinate::Urdf => match self.robot {
                 Robot::Model(_) => return Err(self.bad(key, "\"urdf\"".into(), urdf(0).err().unwrap_or_default())),
@@ -377,7 +376,7 @@ impl Coordinates<'_> {
     /// The URDF's `pick` of coordinate `i` where a value says `"urdf"`: `what` (`"limit
     /// effort"`, `"dynamics damping"`, …) must be finite and `> 0` (`strict`) or `≥ 0`; a
     /// built-in model has none (`allowed`: what to write instead).
-    fn from_urdf<'b>(
+    fn urdf_value<'b>(
         &'b self,
         what: &'static str,
         pick: fn(&JointLimits) -> f64,
@@ -389,8 +388,8 @@ impl Coordinates<'_> {
                 Robot::Urdf(limits) => limits,
                 Robot::Model(model) => {
                     return Err(format!(
-                        "{allowed}: \"urdf\" takes each joint's <{what}> and needs a URDF robot; model `{model}` has none"
-                    ))
+                    "{allowed}: \"urdf\" takes each joint's <{what}> and needs a URDF robot; model `{model}` has none"
+                ))
                 }
             };
             let x = pick(&limits[i]);
@@ -437,7 +436,7 @@ pub(crate) fn resolve(
             return Err(c.bad("actuators.limit", "missing".into(), allowed.into()));
         };
         let unit = c.unit("N·m", "N");
-        let effort = c.from_urdf(
+        let effort = c.urdf_value(
             "limit effort",
             |l| l.effort,
             true,
@@ -466,7 +465,7 @@ pub(crate) fn resolve(
         let law = |v: &Option<PerCoordinate>, key: &str, what, pick, unit: String| match v {
             Some(v) => {
                 let allowed = format!("a list per coordinate ({unit}, >= 0)");
-                c.per_coordinate(v, key, &c.from_urdf(what, pick, false, allowed), (false, &unit))
+                c.per_coordinate(v, key, &c.urdf_value(what, pick, false, allowed), (false, &unit))
             }
             None => Ok(vec![0.0; n]),
         };

@@ -1352,9 +1352,7 @@ impl Scenario {
         let i = self.initial_state();
         let eta = [i.wheels[0], i.wheels[1], i.q[3], i.q[4]];
         let names: Vec<String> = ["θr", "θl", "θ1", "θ2"].map(String::from).to_vec();
-        let inertia = |plant: &Plant| {
-            realism::inertia_at(&plant.robot, &[i.q[0], i.q[1], i.q[2]], &eta, &plant.alpha)
-        };
+        let inertia = |plant: &Plant| realism::inertia_at(&plant.robot, &[i.q[0], i.q[1], i.q[2]], &eta, &plant.alpha);
         let mut out = Vec::new();
         if let Some(run) = self.runs.iter().find(|r| r.friction) {
             let plant = self.plant(run);

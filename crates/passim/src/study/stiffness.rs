@@ -26,8 +26,8 @@
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
-use crate::RK4_REAL_STABILITY_BOUND;
 use crate::DynController;
+use crate::RK4_REAL_STABILITY_BOUND;
 
 /// Forward Euler's stability bound on the negative real axis, `|T λ| < 2`: the bound of a
 /// damping term whose torque is held over a sample period `T`.
