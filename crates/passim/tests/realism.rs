@@ -418,6 +418,51 @@ fn every_validation_error_names_the_file_the_key_and_the_range() {
     }
 }
 
+#[test]
+fn paper_values_by_coordinate_name_or_one_number_are_the_arrays() {
+    let arrays = "[simulation]\nsample_period = 0.002\n\
+        [actuators]\nlimit = [6.0, 6.0, 40.0, 20.0]\nrate_limit = [100.0, 100.0, 100.0, 100.0]\n\
+        [friction]\nviscous = [0.1, 0.1, 0.2, 0.3]\ncoulomb = [0.1, 0.1, 0.1, 0.1]\nsmoothing = 0.02\n\
+        [sensors]\nnoise_eta = [1e-4, 1e-4, 1e-4, 1e-4]\ncounts_per_rev = [4096.0, 4096.0, 8192.0, 8192.0]\n";
+    let named = "[simulation]\nsample_period = 0.002\n\
+        [actuators]\nlimit = { \"*\" = 6.0, theta_1 = 40.0, theta_2 = 20.0 }\nrate_limit = 100.0\n\
+        [friction]\nviscous = { theta_r = 0.1, theta_l = 0.1, theta_1 = 0.2, theta_2 = 0.3 }\ncoulomb = 0.1\n\
+        smoothing = [0.02, 0.02, 0.02, 0.02]\n\
+        [sensors]\nnoise_eta = { \"*\" = 1e-4 }\ncounts_per_rev = { \"*\" = 8192.0, theta_r = 4096.0, theta_l = 4096.0 }\n";
+    let plant = |text: &str| {
+        let mut sc = paper_with(text, 0.1).unwrap();
+        switch_on(&mut sc, true, true, true);
+        sc.validate("paper.toml").unwrap();
+        sc.plant(&sc.runs[0])
+    };
+    let (a, b) = (plant(arrays), plant(named));
+    assert!(a.actuators.is_some() && a.friction.is_some() && a.sensors.is_some());
+    assert_eq!(a.actuators, b.actuators);
+    assert_eq!(a.friction, b.friction);
+    assert_eq!(a.sensors, b.sensors);
+    assert_eq!(b.actuators.unwrap().limit, LIMITS.to_vec());
+    // A name the model does not have, "urdf" without a URDF, a coordinate left out.
+    for (over, expected) in [
+        (
+            "[actuators]\nlimit = { theta_3 = 1.0 }\n",
+            "drift.toml: `actuators.limit.theta_3` = `theta_3` is not allowed: expected one of theta_r, theta_l, \
+             theta_1, theta_2",
+        ),
+        (
+            "[friction]\ncoulomb = { \"*\" = 0.1, theta_2 = \"urdf\" }\n",
+            "drift.toml: `friction.coulomb.theta_2` = \"urdf\" is not allowed: expected a list per coordinate (N·m, \
+             >= 0): \"urdf\" takes each joint's <dynamics friction> and needs a URDF robot; model `paper` has none",
+        ),
+        (
+            "[sensors]\nnoise_v = { theta_r = 0.1 }\n",
+            "drift.toml: `sensors.noise_v.theta_l` = missing is not allowed: expected a number for every name (or \
+             \"*\" for the rest): theta_r, theta_l, theta_1, theta_2",
+        ),
+    ] {
+        assert_eq!(error_of(&with(over)), expected, "{over}");
+    }
+}
+
 fn robust_error(robust: &str) -> String {
     let mut base: toml::Table = paper_text().parse().unwrap();
     let runs = base["run"].as_array_mut().unwrap();

@@ -767,12 +767,26 @@ fn the_examples_of_scenario_md_are_real() {
     let md = doc_parts().0;
     let blocks = toml_blocks(&md);
     let paper: toml::Table = repo_file("scenarios/paper.toml").parse().unwrap();
-    let mut complete = 0;
+    let tiago: toml::Table = repo_file("scenarios/tiago.toml").parse().unwrap();
+    let dir = std::path::PathBuf::from(format!("{}/../../scenarios", env!("CARGO_MANIFEST_DIR")));
+    let (mut complete, mut urdf) = (0, 0);
     for (i, block) in blocks.iter().enumerate() {
         let label = format!("docs/scenario.md, TOML block {}", i + 1);
         if block.lines().next() == Some("# complete scenario") {
             complete += 1;
             if let Err(e) = Scenario::from_toml(block, &label) {
+                panic!("{e}\n{block}");
+            }
+        } else if block.lines().next() == Some("# urdf fragment") {
+            // The URDF examples of the sections both robot kinds share: into tiago.toml.
+            urdf += 1;
+            let mut merged = tiago.clone();
+            merge(
+                &mut merged,
+                &block.parse().unwrap_or_else(|e| panic!("{label}: {e}\n{block}")),
+                true,
+            );
+            if let Err(e) = UrdfScenario::from_toml(&toml::to_string(&merged).unwrap(), &label, &dir) {
                 panic!("{e}\n{block}");
             }
         } else {
@@ -786,8 +800,8 @@ fn the_examples_of_scenario_md_are_real() {
         }
     }
     assert!(
-        complete >= 1,
-        "docs/scenario.md has no block starting with `# complete scenario`"
+        complete >= 1 && urdf >= 3,
+        "docs/scenario.md has no block starting with `# complete scenario`, or fewer than 3 `# urdf fragment`"
     );
     assert!(
         blocks.len() >= 10,
@@ -1034,7 +1048,15 @@ phase = 0.0
 fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
     let root = maximal_urdf();
     parse_urdf_file(&toml::to_string(&root).unwrap()).unwrap();
-    let secs = sections(&doc_parts().1);
+    // The URDF section, and the sections both robot kinds share (documented once, in the
+    // paper's part).
+    let shared = ["actuators", "friction", "sensors"];
+    let mut secs = sections(&doc_parts().1);
+    secs.extend(
+        sections(&doc_parts().0)
+            .into_iter()
+            .filter(|s| s.tables.iter().any(|t| shared.contains(&t.path.as_str()))),
+    );
     // The tables of the URDF schema (the others are maps by joint or body name, or the
     // paper's own tables, documented in their sections).
     let k = |s: &str| Seg::Key(s.into());

@@ -329,7 +329,7 @@ impl Coordinates<'_> {
     }
 
     /// `p` for every coordinate, checked, with `"urdf"` entries from `urdf` (the value of
-    /// coordinate `i`, or what is allowed instead); `missing` where `p` is absent.
+    /// coordinate `i`, or what is allowed instead).
     fn per_coordinate(
         &self,
         p: &PerCoordinate,
@@ -387,9 +387,8 @@ impl Coordinates<'_> {
             let limits = match self.robot {
                 Robot::Urdf(limits) => limits,
                 Robot::Model(model) => {
-                    return Err(format!(
-                    "{allowed}: \"urdf\" takes each joint's <{what}> and needs a URDF robot; model `{model}` has none"
-                ))
+                    let takes = format!("\"urdf\" takes each joint's <{what}> and needs a URDF robot");
+                    return Err(format!("{allowed}: {takes}; model `{model}` has none"));
                 }
             };
             let x = pick(&limits[i]);
