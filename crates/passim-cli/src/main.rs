@@ -19,7 +19,6 @@ mod sweep;
 mod task_plots;
 mod urdf_plots;
 mod urdf_study;
-mod urdf_sweep;
 mod view;
 
 use std::fs;

@@ -17,9 +17,12 @@
 //! whatever the thread count, and `passim merge` of the shards of a sweep writes exactly
 //! the `samples.csv` of the whole sweep.
 //!
-//! The files and the merge are [`outdir`]'s, shared with sweeps over a URDF robot
-//! (`crate::urdf_sweep`); this module has what is the paper model's: the columns of the
-//! four coordinates and of the estimates' drift, and the batched simulation of the samples.
+//! One path for every robot: the base scenario may be one of the paper's models or a URDF
+//! robot, and the library's [`passim::SweepPlan`] builds and simulates the samples of
+//! either (the paper's runs in the batched kernel's lanes, a URDF robot's on its loop). The
+//! files and the merge are [`outdir`]'s; this module has the loading, the simulation and
+//! the few texts that are the robot's (the tables per coordinate, the units, what
+//! `sweep.json` records of a URDF robot so that `passim merge` needs no URDF file).
 
 pub(crate) mod outdir;
 pub(crate) mod plots;
@@ -30,13 +33,13 @@ use std::time::Instant;
 
 use crate::output::plural;
 use anyhow::{Context, Result};
-use passim::{Controller, Scenario, Sweep, SweepPlan};
+use passim::{Scenario, Sweep, SweepBase, SweepLayout, SweepPlan, SweepScenario, UrdfScenario};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use crate::manifest::OutputDir;
 use crate::usage;
-use outdir::{sig, Kind, Row, RunSummary, Texts};
+use outdir::{sig, Row, RunSummary, Texts};
 
 /// The coordinates as text for readers: the wheels as R and L (θl reads as θ1).
 const COORD_LABELS: [&str; 4] = ["θ_R", "θ_L", "θ1", "θ2"];
@@ -97,134 +100,130 @@ pub(crate) fn parse_shard(s: &str) -> Result<(u64, u64)> {
     Ok((k, n))
 }
 
-/// A loaded sweep: the plan and the texts it came from.
-struct Loaded {
-    plan: SweepPlan,
+/// A loaded sweep: its layout, the texts it came from and, over a URDF robot, the hash of
+/// the URDF file.
+pub(crate) struct Loaded {
+    layout: SweepLayout,
     texts: Texts,
+    /// FNV-1a of the URDF file's bytes.
+    urdf_hash: Option<String>,
 }
 
-fn load(sweep_text: String, sweep_name: &str, base_text: String, base_name: &str) -> Result<Loaded> {
-    let sweep = Sweep::from_toml(&sweep_text, sweep_name).map_err(|e| usage(e.to_string()))?;
-    let base = Scenario::from_toml(&base_text, base_name).map_err(|e| usage(e.to_string()))?;
-    let plan = SweepPlan::new(sweep, sweep_name, base, base_name).map_err(|e| usage(e.to_string()))?;
-    Ok(Loaded {
-        plan,
-        texts: Texts {
-            sweep_text,
-            base_text,
-            sweep_file: outdir::file_name(sweep_name),
-        },
-    })
-}
-
-fn run_name(plan: &SweepPlan, pos: usize) -> &str {
-    &plan.base.runs[plan.runs[pos]].name
-}
-
-fn run_controller(plan: &SweepPlan, pos: usize) -> &'static str {
-    plan.base.runs[plan.runs[pos]].controller.name()
-}
-
-impl Kind for Loaded {
-    const ERROR_UNIT: &'static str = " [rad]";
-
-    fn sweep(&self) -> &Sweep {
-        &self.plan.sweep
+impl Loaded {
+    /// The unit of the errors in the headline table's header (nothing where the
+    /// coordinates' units differ: a URDF robot's prismatic joints are in m).
+    fn error_unit(&self) -> &'static str {
+        match self.layout.base {
+            SweepBase::Paper(_) => " [rad]",
+            SweepBase::Urdf { .. } => "",
+        }
     }
 
-    fn texts(&self) -> &Texts {
-        &self.texts
-    }
-
-    fn scenario_name(&self) -> &str {
-        &self.plan.base.name
-    }
-
-    fn runs(&self) -> usize {
-        self.plan.runs.len()
-    }
-
-    fn run_name(&self, pos: usize) -> &str {
-        run_name(&self.plan, pos)
-    }
-
-    fn run_controller(&self, pos: usize) -> &'static str {
-        run_controller(&self.plan, pos)
-    }
-
-    fn run_disturbed(&self, pos: usize) -> bool {
-        let r = &self.plan.base.runs[self.plan.runs[pos]];
-        r.disturbance || r.perturbation
-    }
-
-    fn metric_columns(&self) -> Vec<String> {
-        self.plan.metric_columns()
-    }
-
-    /// Per metric window the row has the RMS of the four coordinates, then their max |e|.
-    fn success_rms<'a>(&self, metrics: &'a [f64]) -> &'a [f64] {
-        let base = self.plan.window * 8;
-        &metrics[base..base + 4]
-    }
-
+    /// The fields of `summary.json` that say what the model and the errors are.
     fn summary_fields(&self) -> Vec<(&'static str, Value)> {
-        vec![
-            ("model", json!(self.plan.base.model.name.name())),
-            (
-                "worst_rms",
-                json!("the largest of the four coordinates' RMS errors over success_window"),
-            ),
-            ("units", json!({"error": "rad", "effort": "N^2 m^2 s"})),
-        ]
+        let model = ("model", json!(self.layout.base.model()));
+        match &self.layout.base {
+            SweepBase::Paper(_) => vec![
+                model,
+                (
+                    "worst_rms",
+                    json!("the largest of the four coordinates' RMS errors over success_window"),
+                ),
+                ("units", json!({"error": "rad", "effort": "N^2 m^2 s"})),
+            ],
+            SweepBase::Urdf { coordinates, .. } => vec![
+                model,
+                ("coordinates", json!(coordinates)),
+                (
+                    "worst_rms",
+                    json!("the largest of the coordinates' RMS errors over success_window"),
+                ),
+                (
+                    "units",
+                    json!({"error": "rad or m (prismatic joints)", "effort": "(N m)^2 s"}),
+                ),
+            ],
+        }
     }
 
+    /// The fields of `sweep.json` beyond the common ones: of a URDF robot, what `passim
+    /// merge` checks and needs without the URDF file.
     fn meta_fields(&self) -> Vec<(&'static str, Value)> {
-        Vec::new()
+        match &self.layout.base {
+            SweepBase::Paper(_) => Vec::new(),
+            SweepBase::Urdf { file, coordinates } => vec![
+                ("model", json!(file.model.urdf)),
+                ("urdf_hash", json!(self.urdf_hash)),
+                ("coordinates", json!(coordinates)),
+            ],
+        }
     }
 
+    /// The sentences of `summary.md` after the number of samples: what success is.
     fn md_success(&self) -> String {
-        let sw = &self.plan.sweep;
+        let sw = &self.layout.sweep;
         let w = &sw.success_window;
-        format!(
-            " A sample succeeds for a run when the run completed and every coordinate's RMS error \
-             over window `{w}` is below {} rad. Quantiles are over the completed samples; \
-             \"worst RMS\" is the largest of the four coordinates' RMS errors over `{w}` (rad).\n\n",
-            sw.threshold
-        )
+        match &self.layout.base {
+            SweepBase::Paper(_) => format!(
+                " A sample succeeds for a run when the run completed and every coordinate's RMS error \
+                 over window `{w}` is below {} rad. Quantiles are over the completed samples; \
+                 \"worst RMS\" is the largest of the four coordinates' RMS errors over `{w}` (rad).\n\n",
+                sw.threshold
+            ),
+            SweepBase::Urdf { file, coordinates } => format!(
+                " Robot `{}` ({} coordinates). A sample succeeds for a run when the run completed and every \
+                 coordinate's RMS error over window `{w}` is below {} (rad, or m for a prismatic joint). Quantiles \
+                 are over the completed samples; \"worst RMS\" is the largest of the coordinates' RMS errors over `{w}`.\n\n",
+                file.model.urdf,
+                coordinates.len(),
+                sw.threshold
+            ),
+        }
     }
 
-    /// Per run: the RMS error of each coordinate and the effort; the drift of the
-    /// estimates where the sweep records it.
+    /// The tables of `summary.md` after the headline table: the RMS error of each
+    /// coordinate per run (the paper's four coordinates a line per run, a robot's many
+    /// joints a line per joint) and the effort; the drift of the estimates where the sweep
+    /// records it.
     fn md_tables(&self, runs: &[RunSummary]) -> String {
-        let plan = &self.plan;
-        let w = &plan.sweep.success_window;
+        let l = &self.layout;
+        let w = &l.sweep.success_window;
+        let coordinates = l.base.coordinates();
+        let base = l.window * 2 * coordinates.len();
+        let cell = |r: &RunSummary, c: usize| {
+            let q = &r.metrics[base + c].1;
+            format!("{} / {}", sig(q[1]), sig(q[2]))
+        };
+        let effort = |r: &RunSummary| sig(r.metrics.last().expect("effort").1[1]);
+        let SweepBase::Paper(sc) = &l.base else {
+            let mut s = format!(
+                "\n## RMS error per joint over `{w}`: median / p95\n\n| joint | {} |\n|---|{}\n",
+                runs.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(" | "),
+                "---:|".repeat(runs.len())
+            );
+            for (c, joint) in coordinates.iter().enumerate() {
+                let cells: Vec<String> = runs.iter().map(|r| cell(r, c)).collect();
+                s.push_str(&format!("| {joint} | {} |\n", cells.join(" | ")));
+            }
+            let efforts: Vec<String> = runs.iter().map(effort).collect();
+            s.push_str(&format!("| effort median [(N·m)²s] | {} |\n", efforts.join(" | ")));
+            return s;
+        };
         let mut s = format!(
             "\n## RMS error per coordinate over `{w}` (rad): median / p95\n\n| run | {} | effort median [N²m²s] |\n|---|---:|---:|---:|---:|---:|\n",
             COORD_LABELS.join(" | ")
         );
-        let base = plan.window * 8;
         for r in runs {
-            let cells: Vec<String> = (0..4)
-                .map(|c| {
-                    let q = &r.metrics[base + c].1;
-                    format!("{} / {}", sig(q[1]), sig(q[2]))
-                })
-                .collect();
-            let effort = &r.metrics.last().expect("effort").1;
-            s.push_str(&format!(
-                "| {} | {} | {} |\n",
-                r.name,
-                cells.join(" | "),
-                sig(effort[1])
-            ));
+            let cells: Vec<String> = (0..4).map(|c| cell(r, c)).collect();
+            s.push_str(&format!("| {} | {} | {} |\n", r.name, cells.join(" | "), effort(r)));
         }
-        if plan.tracks_drift() {
-            let k = plan.metric_columns().len() - passim::DRIFT_COLUMNS.len();
+        if l.tracks_drift() {
+            let k = l.metric_columns().len() - passim::DRIFT_COLUMNS.len();
             s.push_str(&format!(
                 "\n## Drift of the adaptive estimates: p5 / median / p95 / max\n\nThe drift is the \
                  least-squares slope of ‖α̂(t)‖ over the last metric window (`{}`), per second.\n\n\
                  | run | drift of ‖α̂‖ [1/s] | max ‖α̂‖ | max ‖τ̂_p‖ [N·m] |\n|---|---:|---:|---:|\n",
-                plan.base.metrics.windows.last().map_or("", |w| w.name.as_str())
+                sc.metrics.windows.last().map_or("", |w| w.name.as_str())
             ));
             for r in runs {
                 let cells: Vec<String> = (0..3)
@@ -239,30 +238,60 @@ impl Kind for Loaded {
         s
     }
 
+    /// The sweep of a shard directory `d`, from its checked `sweep.json` and its copies of
+    /// the input files (a URDF robot's coordinates and URDF hash from `sweep.json`: the
+    /// URDF's path is relative to the original scenario, not to the copy).
     fn from_shard(d: &str, meta: &Value, sweep_text: String, base_text: String) -> Result<Self> {
-        let mut loaded = load(
-            sweep_text,
-            &format!("{d}/sweep.toml"),
-            base_text,
-            &format!("{d}/base-scenario.toml"),
-        )?;
-        outdir::check_inputs_hash(d, meta, &loaded.texts.sweep_text, &loaded.texts.base_text)?;
+        let sweep_name = format!("{d}/sweep.toml");
+        let base_name = format!("{d}/base-scenario.toml");
+        outdir::check_inputs_hash(d, meta, &sweep_text, &base_text)?;
+        let mut sweep = Sweep::from_toml(&sweep_text, &sweep_name).map_err(|e| usage(e.to_string()))?;
         // The name defaults to the original file's stem, not to that of the copy.
         if let Some(name) = meta.get("sweep").and_then(Value::as_str) {
-            loaded.plan.sweep.name = name.to_string();
+            sweep.name = name.to_string();
         }
-        loaded.texts.sweep_file = outdir::shard_sweep_file(meta);
-        Ok(loaded)
+        let (base, urdf_hash) = if UrdfScenario::is_urdf_scenario(&base_text) {
+            let file = toml::from_str(&base_text).map_err(|e| usage(format!("{base_name}: {e}")))?;
+            let coordinates = meta
+                .get("coordinates")
+                .and_then(Value::as_array)
+                .and_then(|a| a.iter().map(|c| c.as_str().map(String::from)).collect())
+                .ok_or_else(|| usage(format!("{d}/sweep.json: `coordinates` is not a list of joint names")))?;
+            let hash = meta
+                .get("urdf_hash")
+                .and_then(Value::as_str)
+                .ok_or_else(|| usage(format!("{d}/sweep.json: `urdf_hash` is missing")))?;
+            (SweepBase::Urdf { file, coordinates }, Some(hash.to_string()))
+        } else {
+            let sc = Scenario::from_toml(&base_text, &base_name).map_err(|e| usage(e.to_string()))?;
+            (SweepBase::Paper(sc), None)
+        };
+        let layout = SweepLayout::new(sweep, &sweep_name, base, &base_name).map_err(|e| usage(e.to_string()))?;
+        Ok(Loaded {
+            layout,
+            texts: Texts {
+                sweep_text,
+                base_text,
+                sweep_file: outdir::shard_sweep_file(meta),
+            },
+            urdf_hash,
+        })
     }
 
-    /// Shards of one sweep have the same inputs (by their hash).
+    /// Why two shards do not come from the same sweep, if they do not: shards of one sweep
+    /// have the same inputs and were simulated on the same URDF file (if any) with the
+    /// same coordinates.
     fn differs(&self, other: &Self) -> Option<&'static str> {
-        if self.texts.hash() == other.texts.hash() {
-            None
-        } else if self.texts.sweep_text != other.texts.sweep_text {
+        if self.texts.sweep_text != other.texts.sweep_text {
             Some("sweep.toml differs")
-        } else {
+        } else if self.texts.base_text != other.texts.base_text {
             Some("base-scenario.toml differs")
+        } else if self.urdf_hash != other.urdf_hash {
+            Some("they were simulated on different URDF files")
+        } else if self.layout.base.coordinates() != other.layout.base.coordinates() {
+            Some("their robots' coordinates differ")
+        } else {
+            None
         }
     }
 }
@@ -303,49 +332,70 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
             sweep.scenario
         ))
     })?;
-    if passim::UrdfScenario::is_urdf_scenario(&base_text) {
-        let inputs = crate::urdf_sweep::Inputs {
-            sweep,
-            sweep_name,
+    let dir = base_path.parent().unwrap_or_else(|| Path::new("."));
+    let base = SweepScenario::from_toml(&base_text, &base_name, dir).map_err(|e| usage(e.to_string()))?;
+    let urdf_hash = match &base {
+        SweepScenario::Paper(_) => None,
+        SweepScenario::Urdf(sc) => {
+            let path = UrdfScenario::urdf_path(&sc.file, dir);
+            let bytes = fs::read(&path).map_err(|e| {
+                usage(format!(
+                    "{base_name}: `model.urdf`: cannot read {}: {e}",
+                    path.display()
+                ))
+            })?;
+            Some(passim::urdf_hash(&bytes))
+        }
+    };
+    let plan = SweepPlan::new(sweep, &sweep_name, base, &base_name, dir).map_err(|e| usage(e.to_string()))?;
+    let loaded = Loaded {
+        layout: plan.layout.clone(),
+        texts: Texts {
             sweep_text,
-            base_path,
             base_text,
-        };
-        return crate::urdf_sweep::run_sweep(inputs, &args.out, shard, &pool, args.force, args.no_plots);
-    }
-    let loaded = load(sweep_text, &sweep_name, base_text, &base_name)?;
-    let plan = &loaded.plan;
+            sweep_file: outdir::file_name(&sweep_name),
+        },
+        urdf_hash,
+    };
+    let l = &plan.layout;
     let total = plan.total_samples();
-    let samples = outdir::shard_samples(total, shard);
+    let samples = l.sweep.shard_samples(shard);
     let start = Instant::now();
     let built = outdir::build_samples(&pool, &samples, |k| plan.scenario(k))?;
     let mut dir = OutputDir::prepare(&args.out, args.force)?;
-    let nruns = plan.runs.len();
+    let nruns = l.runs.len();
     let simulations = built.len() * nruns;
     let shard_text = shard.map_or(String::new(), |(k, n)| format!(", shard {k}/{n}"));
+    let robot = match &l.base {
+        SweepBase::Paper(_) => String::new(),
+        SweepBase::Urdf { file, coordinates } => {
+            format!(" (robot {}, {} coordinates)", file.model.urdf, coordinates.len())
+        }
+    };
     eprintln!(
-        "passim: sweep `{}` on scenario `{}`: {} of {}{shard_text} × {} = {}",
-        plan.sweep.name,
-        plan.base.name,
+        "passim: sweep `{}` on scenario `{}`{robot}: {} of {}{shard_text} × {} = {}",
+        l.sweep.name,
+        l.base.name(),
         built.len(),
         plural(total as usize, "sample"),
         plural(nruns, "run"),
         plural(simulations, "simulation")
     );
     let bar = outdir::progress_bar(simulations);
-    // Runs of one base run in groups of up to `lanes` samples, simulated together by the
-    // batched kernel where it covers them (each run's result is the scalar loop's, bit for
-    // bit); rows are put back in sample then run order.
-    let jobs = passim::sweep_batches(built.len(), nruns, width);
-    let mut rows: Vec<Row> = pool.install(|| {
+    // The runs of the paper's models in groups of up to `lanes` samples, simulated together
+    // by the batched kernel where it covers them (each run's result is the scalar loop's,
+    // bit for bit), a URDF robot's one by one; rows are put back in sample then run order.
+    let jobs = plan.batches(built.len(), width);
+    let batches: Vec<Vec<Row>> = pool.install(|| {
         jobs.par_iter()
-            .flat_map_iter(|job| {
-                let rows = passim::simulate_sweep_batch(plan, &built, &samples, job, width);
+            .map(|job| {
+                let rows = plan.simulate_batch(&built, &samples, job, width);
                 bar.inc(job.len() as u64);
                 rows
             })
-            .collect()
-    });
+            .collect::<Result<_, _>>()
+    })?;
+    let mut rows: Vec<Row> = batches.into_iter().flatten().collect();
     rows.sort_by_key(|r| (r.sample, r.run));
     bar.finish_and_clear();
     let sim_time = start.elapsed().as_secs_f64();
@@ -373,11 +423,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
 
 /// `passim merge`.
 pub fn run_merge(args: &MergeArgs) -> Result<()> {
-    if crate::urdf_sweep::is_urdf_sweep_dir(&args.dirs[0]) {
-        outdir::merge::<crate::urdf_sweep::Loaded>(&args.dirs, &args.out, args.force, args.no_plots)
-    } else {
-        outdir::merge::<Loaded>(&args.dirs, &args.out, args.force, args.no_plots)
-    }
+    outdir::merge(&args.dirs, &args.out, args.force, args.no_plots)
 }
 
 #[cfg(test)]

@@ -400,81 +400,36 @@ pub fn sweep<'py>(
             sweep.scenario
         ))
     })?;
-    let samples_of = |total: u64| -> Vec<u64> {
-        match shard {
-            None => (0..total).collect(),
-            Some((k, n)) => (k - 1..total).step_by(n as usize).collect(),
-        }
-    };
-    let table = if passim::UrdfScenario::is_urdf_scenario(&base_text) {
-        let dir = base_path.parent().unwrap_or_else(|| Path::new("."));
-        let base = py
-            .detach(|| passim::UrdfScenario::from_toml(&base_text, &base_name, dir))
-            .map_err(scenario_error)?;
-        let plan = passim::UrdfSweepPlan::new(sweep, &sweep_name, base, &base_name, dir).map_err(scenario_error)?;
-        let samples = samples_of(plan.total_samples());
-        // As `passim sweep` on a URDF scenario: every (sample, run) pair in parallel, rows
-        // in sample then run order.
-        let rows = py
-            .detach(|| -> Result<Vec<SweepRow>, passim::SweepError> {
-                pool.install(|| {
-                    let built = samples
-                        .par_iter()
-                        .map(|&k| plan.scenario(k))
-                        .collect::<Result<Vec<_>, _>>()?;
-                    let nruns = plan.layout.runs.len();
-                    let pairs: Vec<(usize, usize)> =
-                        (0..built.len()).flat_map(|i| (0..nruns).map(move |r| (i, r))).collect();
-                    pairs
-                        .par_iter()
-                        .map(|&(i, pos)| plan.simulate_run(samples[i], &built[i].0, &built[i].1, pos))
-                        .collect()
-                })
+    let dir = base_path.parent().unwrap_or_else(|| Path::new("."));
+    let base = py
+        .detach(|| passim::SweepScenario::from_toml(&base_text, &base_name, dir))
+        .map_err(scenario_error)?;
+    let plan = SweepPlan::new(sweep, &sweep_name, base, &base_name, dir).map_err(scenario_error)?;
+    let l = &plan.layout;
+    let samples = l.sweep.shard_samples(shard);
+    let width = passim::LaneWidth::from_env().map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let rows = py
+        .detach(|| -> Result<Vec<SweepRow>, passim::SweepError> {
+            pool.install(|| {
+                let built = samples
+                    .par_iter()
+                    .map(|&k| plan.scenario(k))
+                    .collect::<Result<Vec<_>, _>>()?;
+                // As `passim sweep`: the paper's runs in batches of the kernel's lanes (each
+                // run's result is the scalar loop's, bit for bit), a URDF robot's one by one,
+                // rows in sample then run order.
+                let batches = plan
+                    .batches(built.len(), width)
+                    .par_iter()
+                    .map(|batch| plan.simulate_batch(&built, &samples, batch, width))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let mut rows: Vec<SweepRow> = batches.into_iter().flatten().collect();
+                rows.sort_by_key(|r| (r.sample, r.run));
+                Ok(rows)
             })
-            .map_err(scenario_error)?;
-        let l = &plan.layout;
-        SamplesTable {
-            run_name: &|pos| l.run_name(pos).to_string(),
-            controller: &|pos| l.run_controller(pos).to_string(),
-            vary: l.sweep.vary.iter().map(|v| v.key.clone()).collect(),
-            metrics: l.metric_columns(),
-        }
-        .build(py, &rows)?
-    } else {
-        let base = Scenario::from_toml(&base_text, &base_name).map_err(scenario_error)?;
-        let plan = SweepPlan::new(sweep, &sweep_name, base, &base_name).map_err(scenario_error)?;
-        let samples = samples_of(plan.total_samples());
-        let width = passim::LaneWidth::from_env().map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let rows = py
-            .detach(|| -> Result<Vec<SweepRow>, passim::SweepError> {
-                pool.install(|| {
-                    let built = samples
-                        .par_iter()
-                        .map(|&k| plan.scenario(k))
-                        .collect::<Result<Vec<_>, _>>()?;
-                    // As `passim sweep`: the runs of one base run in batches of the kernel's
-                    // lanes (each run's result is the scalar loop's, bit for bit), rows in
-                    // sample then run order.
-                    let batches = passim::sweep_batches(built.len(), plan.runs.len(), width);
-                    let mut rows: Vec<SweepRow> = batches
-                        .par_iter()
-                        .flat_map_iter(|batch| passim::simulate_sweep_batch(&plan, &built, &samples, batch, width))
-                        .collect();
-                    rows.sort_by_key(|r| (r.sample, r.run));
-                    Ok(rows)
-                })
-            })
-            .map_err(scenario_error)?;
-        let metrics = plan.metric_columns();
-        let run_spec = |pos: usize| &plan.base.runs[plan.runs[pos]];
-        SamplesTable {
-            run_name: &|pos| run_spec(pos).name.clone(),
-            controller: &|pos| run_spec(pos).controller.name().to_string(),
-            vary: plan.sweep.vary.iter().map(|v| v.key.clone()).collect(),
-            metrics,
-        }
-        .build(py, &rows)?
-    };
+        })
+        .map_err(scenario_error)?;
+    let table = samples_table(py, l, &rows)?;
     if pandas {
         dataframe(py, &table)
     } else {
@@ -483,62 +438,52 @@ pub fn sweep<'py>(
 }
 
 /// The columns of `samples.csv` for the rows of one sweep, whatever its robot.
-struct SamplesTable<'a> {
-    /// The name of the run at a position among the simulated runs.
-    run_name: &'a dyn Fn(usize) -> String,
-    /// Its controller's name.
-    controller: &'a dyn Fn(usize) -> String,
-    /// The varied keys, one column each.
-    vary: Vec<String>,
-    /// The metric columns, in the order of [`SweepRow::metrics`].
-    metrics: Vec<String>,
-}
-
-impl SamplesTable<'_> {
-    fn build<'py>(&self, py: Python<'py>, rows: &[SweepRow]) -> PyResult<Bound<'py, PyDict>> {
-        let table = PyDict::new(py);
-        let np = py.import("numpy")?;
-        let strings =
-            |v: Vec<String>| -> PyResult<Bound<'py, PyAny>> { np.call_method1("asarray", (PyList::new(py, v)?,)) };
-        let floats = |v: Vec<f64>| PyArray1::from_vec(py, v).into_any();
-        table.set_item(
-            "sample",
-            PyArray1::from_vec(py, rows.iter().map(|r| r.sample).collect()),
-        )?;
-        table.set_item("run", strings(rows.iter().map(|r| (self.run_name)(r.run)).collect())?)?;
-        table.set_item(
-            "controller",
-            strings(rows.iter().map(|r| (self.controller)(r.run)).collect())?,
-        )?;
-        for (j, key) in self.vary.iter().enumerate() {
-            table.set_item(key, floats(rows.iter().map(|r| r.values[j]).collect()))?;
-        }
-        let status = |r: &SweepRow| if r.diverged.is_some() { "diverged" } else { "completed" };
-        table.set_item("status", strings(rows.iter().map(|r| status(r).to_string()).collect())?)?;
-        table.set_item(
-            "diverged_at",
-            floats(
-                rows.iter()
-                    .map(|r| r.diverged.as_ref().map_or(f64::NAN, |d| d.0))
-                    .collect(),
-            ),
-        )?;
-        table.set_item(
-            "reason",
-            strings(
-                rows.iter()
-                    .map(|r| r.diverged.as_ref().map_or(String::new(), |d| d.1.clone()))
-                    .collect(),
-            )?,
-        )?;
-        table.set_item(
-            "success",
-            np.call_method1("asarray", (rows.iter().map(|r| r.success).collect::<Vec<_>>(),))?,
-        )?;
-        for (j, name) in self.metrics.iter().enumerate() {
-            table.set_item(name, floats(rows.iter().map(|r| r.metrics[j]).collect()))?;
-        }
-        table.set_item("effort", floats(rows.iter().map(|r| r.effort).collect()))?;
-        Ok(table)
+fn samples_table<'py>(py: Python<'py>, l: &passim::SweepLayout, rows: &[SweepRow]) -> PyResult<Bound<'py, PyDict>> {
+    let table = PyDict::new(py);
+    let np = py.import("numpy")?;
+    let strings =
+        |v: Vec<String>| -> PyResult<Bound<'py, PyAny>> { np.call_method1("asarray", (PyList::new(py, v)?,)) };
+    let floats = |v: Vec<f64>| PyArray1::from_vec(py, v).into_any();
+    table.set_item(
+        "sample",
+        PyArray1::from_vec(py, rows.iter().map(|r| r.sample).collect()),
+    )?;
+    table.set_item(
+        "run",
+        strings(rows.iter().map(|r| l.run_name(r.run).to_string()).collect())?,
+    )?;
+    table.set_item(
+        "controller",
+        strings(rows.iter().map(|r| l.run_controller(r.run).to_string()).collect())?,
+    )?;
+    for (j, v) in l.sweep.vary.iter().enumerate() {
+        table.set_item(&v.key, floats(rows.iter().map(|r| r.values[j]).collect()))?;
     }
+    let status = |r: &SweepRow| if r.diverged.is_some() { "diverged" } else { "completed" };
+    table.set_item("status", strings(rows.iter().map(|r| status(r).to_string()).collect())?)?;
+    table.set_item(
+        "diverged_at",
+        floats(
+            rows.iter()
+                .map(|r| r.diverged.as_ref().map_or(f64::NAN, |d| d.0))
+                .collect(),
+        ),
+    )?;
+    table.set_item(
+        "reason",
+        strings(
+            rows.iter()
+                .map(|r| r.diverged.as_ref().map_or(String::new(), |d| d.1.clone()))
+                .collect(),
+        )?,
+    )?;
+    table.set_item(
+        "success",
+        np.call_method1("asarray", (rows.iter().map(|r| r.success).collect::<Vec<_>>(),))?,
+    )?;
+    for (j, name) in l.metric_columns().iter().enumerate() {
+        table.set_item(name, floats(rows.iter().map(|r| r.metrics[j]).collect()))?;
+    }
+    table.set_item("effort", floats(rows.iter().map(|r| r.effort).collect()))?;
+    Ok(table)
 }

@@ -8,7 +8,7 @@
 //! `cargo bench -p passim --bench sweep`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use passim::{simulate_runs, LaneWidth, MetricsObserver, Scenario, Sweep, SweepPlan};
+use passim::{simulate_runs, LaneWidth, MetricsObserver, Scenario, Sweep, SweepPlan, SweepScenario};
 
 const SAMPLES: u64 = 16;
 
@@ -18,14 +18,21 @@ fn plan() -> SweepPlan {
     let base_text = std::fs::read_to_string(format!("{dir}/paper.toml")).unwrap();
     let sweep = Sweep::from_toml(&sweep_text, "robustness.toml").unwrap();
     let base = Scenario::from_toml(&base_text, "paper.toml").unwrap();
-    SweepPlan::new(sweep, "robustness.toml", base, "paper.toml").unwrap()
+    SweepPlan::new(
+        sweep,
+        "robustness.toml",
+        SweepScenario::Paper(base),
+        "paper.toml",
+        dir.as_ref(),
+    )
+    .unwrap()
 }
 
 fn sweep(c: &mut Criterion) {
     let plan = plan();
     let scenarios: Vec<Scenario> = (0..SAMPLES)
         .map(|k| {
-            let mut sc = plan.scenario(k).unwrap().1;
+            let mut sc = plan.scenario(k).unwrap().1.paper().unwrap().clone();
             sc.simulation.horizon = 5.0;
             sc.disturbance.start = 2.0;
             sc.perturbation.start = 2.0;
@@ -39,7 +46,7 @@ fn sweep(c: &mut Criterion) {
         let name = format!("{} lanes ({})", width.lanes(), width.instruction_set());
         group.bench_function(name, |b| {
             b.iter(|| {
-                for &run in &plan.runs {
+                for &run in &plan.layout.runs {
                     let jobs: Vec<(&Scenario, usize)> = scenarios.iter().map(|sc| (sc, run)).collect();
                     let mut obs: Vec<MetricsObserver> = scenarios
                         .iter()

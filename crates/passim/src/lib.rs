@@ -150,9 +150,10 @@ pub use study::starter::{
 };
 pub use study::stiffness::{closed_loop_modes, stiff_gain_warnings, StiffMode, HELD_REAL_STABILITY_BOUND};
 pub use study::sweep::{
-    Distribution, SplitMix64, Sweep, SweepError, SweepPlan, Vary, DRIFT_COLUMNS, MAX_SWEEP_SAMPLES,
+    Distribution, SplitMix64, Sweep, SweepBase, SweepError, SweepLayout, SweepPlan, SweepScenario, Vary, DRIFT_COLUMNS,
+    MAX_SWEEP_SAMPLES,
 };
-pub use study::sweep_run::{simulate_sweep_batch, sweep_batches, SweepObserver, SweepRow};
+pub use study::sweep_run::SweepRow;
 pub use study::task_kinematic::UrdfTaskKinematic;
 pub use study::task_orientation::{OrientationSpec, ROTATION_TOLERANCE};
 pub use study::task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc, REACH_SAMPLES, SINGULAR_TOLERANCE};
@@ -165,7 +166,6 @@ pub use study::urdf_scenario::{
     UrdfInitialSection, UrdfModelSection, UrdfPbc, UrdfPerturbationSection, UrdfPid, UrdfPlantSection,
     UrdfReferenceSection, UrdfReportSection, UrdfRunSpec, UrdfScenario, UrdfScenarioFile,
 };
-pub use study::urdf_sweep::{UrdfSweepLayout, UrdfSweepPlan};
 
 pub(crate) use model::trig::sin_cos;
 pub use sim::lanes::{batchable, simulate_runs, unbatched_keys, LaneWidth, LaneWidthError};

@@ -18,4 +18,3 @@ pub(crate) mod task_orientation;
 pub(crate) mod task_scenario;
 pub(crate) mod urdf_realism;
 pub(crate) mod urdf_scenario;
-pub(crate) mod urdf_sweep;

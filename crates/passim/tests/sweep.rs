@@ -1,6 +1,8 @@
 //! Sweep files: key paths, distributions, grids, sampled scenarios and bad sweep files.
 
-use passim::{Distribution, Scenario, SplitMix64, Sweep, SweepError, SweepPlan};
+use std::path::Path;
+
+use passim::{Distribution, Scenario, SplitMix64, Sweep, SweepError, SweepPlan, SweepScenario};
 
 fn paper() -> (String, Scenario) {
     let path = format!("{}/../../scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
@@ -23,7 +25,19 @@ fn sweep(body: &str) -> Result<Sweep, SweepError> {
 
 fn plan(body: &str) -> Result<SweepPlan, SweepError> {
     let (_, sc) = paper();
-    SweepPlan::new(sweep(body)?, "test-sweep.toml", sc, "paper.toml")
+    SweepPlan::new(
+        sweep(body)?,
+        "test-sweep.toml",
+        SweepScenario::Paper(sc),
+        "paper.toml",
+        Path::new("."),
+    )
+}
+
+/// Sample `k` of `p`, a sweep of the paper's model.
+fn sample(p: &SweepPlan, k: u64) -> Result<(Vec<f64>, Scenario), SweepError> {
+    let (v, sc) = p.scenario(k)?;
+    Ok((v, sc.paper().expect("the paper's model").clone()))
 }
 
 fn err(body: &str) -> String {
@@ -167,10 +181,10 @@ max = 100.0
 "#,
     )
     .unwrap();
-    assert_eq!(p.runs, vec![3, 5]);
-    assert_eq!(p.window, 2);
+    assert_eq!(p.layout.runs, vec![3, 5]);
+    assert_eq!(p.layout.window, 2);
     for k in 0..10 {
-        let (v, sc) = p.scenario(k).unwrap();
+        let (v, sc) = sample(&p, k).unwrap();
         assert_eq!(sc.plant.i_p, v[0]);
         match &sc.runs[5].controller {
             passim::AnyController::Apbc(c) => assert_eq!(c.gamma_d[1], v[1]),
@@ -211,6 +225,7 @@ std = 1.0
 #[test]
 fn success_needs_completion_and_every_rms_below_the_threshold() {
     let p = plan("[[vary]]\nkey = \"disturbance.scale\"\ndistribution = \"grid\"\nvalues = [1.0]\n").unwrap();
+    let p = p.layout;
     let w = |rms: [f64; 4], steps| passim::WindowStats {
         window: "15-30".into(),
         rms,
@@ -219,15 +234,17 @@ fn success_needs_completion_and_every_rms_below_the_threshold() {
         covered: if steps > 0 { 15.0 } else { 0.0 },
     };
     let stats = |last| vec![w([0.0; 4], 5), w([0.0; 4], 5), last];
+    let succeeded =
+        |status, stats: Vec<passim::WindowStats>| p.succeeded(status, stats.iter().map(|w| (w.covered, &w.rms[..])));
     let ok = passim::Status::Completed;
-    assert!(p.succeeded(&ok, &stats(w([0.01, 0.0, 0.019, 0.0], 10))));
-    assert!(!p.succeeded(&ok, &stats(w([0.01, 0.0, 0.02, 0.0], 10))));
-    assert!(!p.succeeded(&ok, &stats(w([f64::NAN; 4], 0))));
+    assert!(succeeded(&ok, stats(w([0.01, 0.0, 0.019, 0.0], 10))));
+    assert!(!succeeded(&ok, stats(w([0.01, 0.0, 0.02, 0.0], 10))));
+    assert!(!succeeded(&ok, stats(w([f64::NAN; 4], 0))));
     let div = passim::Status::Diverged {
         t: 3.0,
         reason: passim::DivergenceReason::NonFinite,
     };
-    assert!(!p.succeeded(&div, &stats(w([0.0; 4], 10))));
+    assert!(!succeeded(&div, stats(w([0.0; 4], 10))));
 }
 
 #[test]
@@ -310,7 +327,9 @@ fn bad_sweep_files_name_the_key() {
             Err(e) => e.to_string(),
             Ok(s) => {
                 let (_, sc) = paper();
-                SweepPlan::new(s, "h.toml", sc, "paper.toml").unwrap_err().to_string()
+                SweepPlan::new(s, "h.toml", SweepScenario::Paper(sc), "paper.toml", Path::new("."))
+                    .unwrap_err()
+                    .to_string()
             }
         }
     };
@@ -343,11 +362,18 @@ fn the_shipped_robustness_sweep_is_valid() {
     assert_eq!(s.total_samples(), 1000);
     let base_text = std::fs::read_to_string(format!("{dir}/{}", s.scenario)).unwrap();
     let base = Scenario::from_toml(&base_text, &s.scenario).unwrap();
-    let p = SweepPlan::new(s, "robustness.toml", base, "paper.toml").unwrap();
-    let names: Vec<&str> = p.runs.iter().map(|&k| p.base.runs[k].name.as_str()).collect();
+    let p = SweepPlan::new(
+        s,
+        "robustness.toml",
+        SweepScenario::Paper(base),
+        "paper.toml",
+        Path::new("."),
+    )
+    .unwrap();
+    let names: Vec<&str> = (0..p.layout.runs.len()).map(|pos| p.layout.run_name(pos)).collect();
     assert_eq!(names, ["pid-disturbed", "pbc-disturbed", "apbc-disturbed"]);
     for k in [0, 1, 500, 999] {
-        let (v, sc) = p.scenario(k).unwrap();
+        let (v, sc) = sample(&p, k).unwrap();
         assert_eq!(v.len(), 7);
         assert!(v[..6].iter().all(|f| (0.7..=1.3).contains(f)), "{v:?}");
         assert!((0.0..=2.0).contains(&v[6]));
@@ -363,11 +389,11 @@ fn a_run_named_by_its_name_is_the_run_of_that_index() {
     let by_index = plan(&vary("run[5].controller.gamma_d[1]")).unwrap();
     let by_name = plan(&vary("run[apbc-disturbed].controller.gamma_d[1]")).unwrap();
     // One form in every output: the index's.
-    assert_eq!(by_name.sweep.vary[0].key, "run[5].controller.gamma_d[1]");
-    assert_eq!(by_name.sweep, by_index.sweep);
+    assert_eq!(by_name.layout.sweep.vary[0].key, "run[5].controller.gamma_d[1]");
+    assert_eq!(by_name.layout.sweep, by_index.layout.sweep);
     for k in 0..5 {
-        let (vi, si) = by_index.scenario(k).unwrap();
-        let (vn, sn) = by_name.scenario(k).unwrap();
+        let (vi, si) = sample(&by_index, k).unwrap();
+        let (vn, sn) = sample(&by_name, k).unwrap();
         assert_eq!(vi, vn);
         assert_eq!(si, sn);
     }

@@ -1,4 +1,4 @@
-//! Sweeps over a URDF scenario ([`UrdfSweepPlan`]): key paths by joint name reach the gain
+//! Sweeps over a URDF scenario ([`passim::SweepPlan`] of a [`SweepScenario::Urdf`]): key paths by joint name reach the gain
 //! of that joint however the file wrote it (a table with `"*"`, one number, an array),
 //! body factors and payload masses; the expanded base is the same scenario; keys that do
 //! not exist and values that make the scenario invalid are refused with the sweep file,
@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-use passim::{DynController, Sweep, SweepError, UrdfScenario, UrdfSweepPlan};
+use passim::{DynController, Sweep, SweepError, SweepPlan, SweepScenario, UrdfScenario};
 
 fn scenarios() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
@@ -27,8 +27,18 @@ fn grid(key: &str, value: f64) -> String {
     format!("[[vary]]\nkey = \"{key}\"\ndistribution = \"grid\"\nvalues = [{value:?}]\n")
 }
 
-fn plan(vary: &str) -> Result<UrdfSweepPlan, SweepError> {
-    UrdfSweepPlan::new(sweep(vary), "s.toml", tiago(), "tiago.toml", &scenarios())
+fn plan(vary: &str) -> Result<SweepPlan, SweepError> {
+    plan_of(sweep(vary), tiago(), "tiago.toml")
+}
+
+fn plan_of(sweep: Sweep, base: UrdfScenario, file: &str) -> Result<SweepPlan, SweepError> {
+    SweepPlan::new(sweep, "s.toml", SweepScenario::Urdf(base), file, &scenarios())
+}
+
+/// Sample `k` of `p`, a sweep over a URDF scenario.
+fn sample(p: &SweepPlan, k: u64) -> Result<(Vec<f64>, UrdfScenario), SweepError> {
+    let (v, sc) = p.scenario(k)?;
+    Ok((v, sc.urdf().expect("a URDF scenario").clone()))
 }
 
 fn joint(sc: &UrdfScenario, name: &str) -> usize {
@@ -47,7 +57,7 @@ fn the_expanded_base_is_the_same_scenario() {
     assert_eq!(back.payload_steps, sc.payload_steps);
     // A sample with no change at all is the base too.
     let p = plan(&grid("payload[0].mass", 1.5)).unwrap();
-    let (_, s) = p.scenario(0).unwrap();
+    let (_, s) = sample(&p, 0).unwrap();
     assert_eq!(s.controllers, sc.controllers);
     assert_eq!(s.payload_steps, sc.payload_steps);
 }
@@ -69,7 +79,7 @@ fn a_key_by_joint_name_sets_that_joints_value_only() {
     ]
     .concat();
     let p = plan(&vary).unwrap();
-    let (values, sc) = p.scenario(0).unwrap();
+    let (values, sc) = sample(&p, 0).unwrap();
     assert_eq!(values, vec![0.5, 40.0, 3.0, 0.25, 2.0, 3.0]);
     let (
         DynController::Apbc { kd1, gamma_alpha, .. },
@@ -140,16 +150,14 @@ fn keys_that_do_not_exist_are_refused_with_what_is_there() {
         }
         assert_eq!(e.lines().count(), 1, "{e}");
     }
-    let e = UrdfSweepPlan::new(
+    let e = plan_of(
         Sweep::from_toml(
             "scenario = \"t\"\nsamples = 1\nseed = 1\nthreshold = 1\nsuccess_window = \"15-30\"\nruns = [\"pid\"]\n[[vary]]\nkey = \"payload[0].mass\"\ndistribution = \"grid\"\nvalues = [1.0]\n",
             "s.toml",
         )
         .unwrap(),
-        "s.toml",
         tiago(),
         "tiago.toml",
-        &scenarios(),
     )
     .unwrap_err()
     .to_string();
@@ -176,11 +184,11 @@ fn a_value_that_makes_the_scenario_invalid_names_the_sample_and_key() {
 fn a_sample_changing_the_model_section_reloads_the_robot() {
     let base = tiago();
     let p = plan(&grid("model.gravity", 0.0)).unwrap();
-    let (_, sc) = p.scenario(0).unwrap();
+    let (_, sc) = sample(&p, 0).unwrap();
     assert_eq!(sc.file.model.gravity, Some(0.0));
     assert_eq!(base.file.model.gravity, None);
     // The robot of a sample that keeps [model] is the base's.
-    let (_, same) = plan(&grid("model.gravity", 9.81)).unwrap().scenario(0).unwrap();
+    let (_, same) = sample(&plan(&grid("model.gravity", 9.81)).unwrap(), 0).unwrap();
     assert_eq!(same.controllers, base.controllers);
     // Without gravity the torso needs no force to hold still: `N` of the prismatic joint
     // is zero, and with gravity it is not.
@@ -204,8 +212,8 @@ fn a_run_by_name_is_the_run_by_index() {
     let by_name = plan(&grid("run[apbc-payload].controller.gamma_alpha.m", 3.0)).unwrap();
     assert_eq!(by_name.layout.sweep.vary[0].key, "run[6].controller.gamma_alpha.m");
     assert_eq!(by_name.layout.sweep, by_index.layout.sweep);
-    let (_, a) = by_index.scenario(0).unwrap();
-    let (_, b) = by_name.scenario(0).unwrap();
+    let (_, a) = sample(&by_index, 0).unwrap();
+    let (_, b) = sample(&by_name, 0).unwrap();
     assert_eq!(a.controllers, b.controllers);
     let e = plan(&grid("run[apbc-heavy].controller.gamma_alpha.m", 3.0))
         .unwrap_err()
@@ -267,9 +275,8 @@ fn neural_and_task_space_gains_are_keys_by_joint_name() {
                 grid(key, 0.123)
             );
             let sweep = Sweep::from_toml(&text, "s.toml").unwrap();
-            let plan = UrdfSweepPlan::new(sweep, "s.toml", base.clone(), file, &scenarios())
-                .unwrap_or_else(|e| panic!("{key}: {e}"));
-            let (_, sc) = plan.scenario(0).unwrap();
+            let plan = plan_of(sweep, base.clone(), file).unwrap_or_else(|e| panic!("{key}: {e}"));
+            let (_, sc) = sample(&plan, 0).unwrap();
             let r = sc.run_index(run).unwrap();
             let j = joint(&sc, name);
             let gains = |c: &DynController| -> Vec<f64> {

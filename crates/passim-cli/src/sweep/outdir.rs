@@ -1,11 +1,11 @@
-//! The output directory of a sweep, whatever its base scenario (the paper's model,
-//! `crate::sweep`, or a URDF robot, `crate::urdf_sweep`): the rows of `samples.csv`, their
-//! aggregates in `summary.json` and `summary.md`, the figures, the provenance files, and
-//! `passim merge` of the shards.
+//! The output directory of a sweep, whatever its base scenario (one of the paper's models or
+//! a URDF robot): the rows of `samples.csv`, their aggregates in `summary.json` and
+//! `summary.md`, the figures, the provenance files, and `passim merge` of the shards.
 //!
-//! Both kinds of sweep write the same files with the same columns and the same statistics;
-//! what differs (the metric columns, the coordinates' names and units, the tables per
-//! coordinate, what `sweep.json` records to recognise shards of one sweep) is a [`Kind`].
+//! Every sweep writes the same files with the same columns and the same statistics; the
+//! metric columns are the layout's ([`passim::SweepLayout`]), and the few texts that are the
+//! robot's (the coordinates' units, the tables per coordinate, what `sweep.json` records to
+//! recognise shards of one sweep) are [`Loaded`]'s.
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -15,11 +15,11 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use passim::{Sweep, SweepError};
+use passim::SweepError;
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
-use super::plots;
+use super::{plots, Loaded};
 use crate::manifest::OutputDir;
 use crate::output::plural;
 use crate::usage;
@@ -61,56 +61,15 @@ pub(crate) fn file_name(path: &str) -> String {
         .unwrap_or_default()
 }
 
-/// What differs between the output directories of a sweep over the paper's model and one
-/// over a URDF robot. Everything else (the rows' fixed columns, the statistics, the files,
-/// the merge) is this module's, once.
-pub(crate) trait Kind: Sized {
-    /// The unit of the errors in the headline table's header (`" [rad]"`, or nothing
-    /// where the coordinates' units differ).
-    const ERROR_UNIT: &'static str;
-    /// The sweep.
-    fn sweep(&self) -> &Sweep;
-    /// The input files.
-    fn texts(&self) -> &Texts;
-    /// The base scenario's name.
-    fn scenario_name(&self) -> &str;
-    /// Number of simulated runs.
-    fn runs(&self) -> usize;
-    /// Name of the run at position `pos` of the simulated runs.
-    fn run_name(&self, pos: usize) -> &str;
-    /// Controller type of the run at position `pos`.
-    fn run_controller(&self, pos: usize) -> &'static str;
-    /// Whether the run at position `pos` is disturbed or perturbed (filled markers in the
-    /// figures).
-    fn run_disturbed(&self, pos: usize) -> bool;
-    /// The metric columns of a row (after the fixed ones), in row order.
-    fn metric_columns(&self) -> Vec<String>;
-    /// The RMS errors of every coordinate over the success window, from a row's metrics.
-    fn success_rms<'a>(&self, metrics: &'a [f64]) -> &'a [f64];
-    /// The fields of `summary.json` that say what the model and the errors are.
-    fn summary_fields(&self) -> Vec<(&'static str, Value)>;
-    /// The fields of `sweep.json` beyond the common ones.
-    fn meta_fields(&self) -> Vec<(&'static str, Value)>;
-    /// The sentences of `summary.md` after the number of samples: what success is.
-    fn md_success(&self) -> String;
-    /// The tables of `summary.md` after the headline table.
-    fn md_tables(&self, runs: &[RunSummary]) -> String;
-    /// The sweep of a shard directory `d`, from its checked `sweep.json` and its copies of
-    /// the input files.
-    fn from_shard(d: &str, meta: &Value, sweep_text: String, base_text: String) -> Result<Self>;
-    /// Why two shards do not come from the same sweep, if they do not.
-    fn differs(&self, other: &Self) -> Option<&'static str>;
-}
-
 /// One (sample, run) result: a row of `samples.csv` (its metrics in the order of
-/// [`Kind::metric_columns`]).
+/// [`passim::SweepLayout::metric_columns`]).
 pub(crate) use passim::SweepRow as Row;
 
-fn header(k: &impl Kind) -> Vec<String> {
+fn header(k: &Loaded) -> Vec<String> {
     let mut h: Vec<String> = ["sample", "run", "controller"].map(String::from).to_vec();
-    h.extend(k.sweep().vary.iter().map(|v| v.key.clone()));
+    h.extend(k.layout.sweep.vary.iter().map(|v| v.key.clone()));
     h.extend(["status", "diverged_at", "reason", "success"].map(String::from));
-    h.extend(k.metric_columns());
+    h.extend(k.layout.metric_columns());
     h.push("effort".into());
     h
 }
@@ -132,15 +91,15 @@ pub(crate) fn parse_num(s: &str) -> Option<f64> {
     }
 }
 
-fn csv_bytes(k: &impl Kind, rows: &[Row]) -> Result<Vec<u8>> {
+fn csv_bytes(k: &Loaded, rows: &[Row]) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(header(k))?;
     let mut rec: Vec<String> = Vec::new();
     for r in rows {
         rec.clear();
         rec.push(r.sample.to_string());
-        rec.push(k.run_name(r.run).to_string());
-        rec.push(k.run_controller(r.run).to_string());
+        rec.push(k.layout.run_name(r.run).to_string());
+        rec.push(k.layout.run_controller(r.run).to_string());
         rec.extend(r.values.iter().map(|v| num(*v)));
         match &r.diverged {
             None => rec.extend(["completed".into(), String::new(), String::new()]),
@@ -155,7 +114,7 @@ fn csv_bytes(k: &impl Kind, rows: &[Row]) -> Result<Vec<u8>> {
 }
 
 /// Reads `samples.csv` of a sweep output directory, checking it against `k`.
-fn read_rows(k: &impl Kind, path: &Path) -> Result<Vec<Row>> {
+fn read_rows(k: &Loaded, path: &Path) -> Result<Vec<Row>> {
     let where_ = path.display();
     let bytes = fs::read(path).map_err(|e| usage(format!("{where_}: cannot read: {e}")))?;
     let mut rd = csv::ReaderBuilder::new()
@@ -175,8 +134,8 @@ fn read_rows(k: &impl Kind, path: &Path) -> Result<Vec<Row>> {
             &expected[..expected.len().min(6)]
         )));
     }
-    let sweep = k.sweep();
-    let nm = k.metric_columns().len();
+    let sweep = &k.layout.sweep;
+    let nm = k.layout.metric_columns().len();
     let total = sweep.total_samples();
     let mut rows = Vec::new();
     for (i, rec) in rd.records().enumerate() {
@@ -190,8 +149,8 @@ fn read_rows(k: &impl Kind, path: &Path) -> Result<Vec<Row>> {
         if sample >= total {
             return Err(bad(format!("sample {sample} is beyond the sweep's {total} samples")));
         }
-        let run = (0..k.runs())
-            .find(|&p| k.run_name(p) == field(1))
+        let run = (0..k.layout.runs.len())
+            .find(|&p| k.layout.run_name(p) == field(1))
             .ok_or_else(|| bad(format!("run {:?} is not a run of the sweep", field(1))))?;
         let mut j = 3;
         let mut values = Vec::with_capacity(sweep.vary.len());
@@ -277,8 +236,8 @@ pub(crate) fn wilson(k: usize, n: usize) -> (f64, f64) {
 
 /// The largest RMS error over the coordinates in the success window (NaN if the window
 /// holds no record).
-fn worst_rms(k: &impl Kind, r: &Row) -> f64 {
-    let rms = k.success_rms(&r.metrics);
+fn worst_rms(k: &Loaded, r: &Row) -> f64 {
+    let rms = k.layout.success_rms(&r.metrics);
     if rms.iter().any(|x| x.is_nan()) {
         return f64::NAN;
     }
@@ -308,9 +267,9 @@ impl RunSummary {
     }
 }
 
-fn summarize(k: &impl Kind, rows: &[Row]) -> Vec<RunSummary> {
-    let cols = k.metric_columns();
-    (0..k.runs())
+fn summarize(k: &Loaded, rows: &[Row]) -> Vec<RunSummary> {
+    let cols = k.layout.metric_columns();
+    (0..k.layout.runs.len())
         .map(|pos| {
             let mine: Vec<&Row> = rows.iter().filter(|r| r.run == pos).collect();
             let done: Vec<&Row> = mine.iter().copied().filter(|r| r.diverged.is_none()).collect();
@@ -322,8 +281,8 @@ fn summarize(k: &impl Kind, rows: &[Row]) -> Vec<RunSummary> {
                 .collect();
             metrics.push(("effort".into(), quantiles(done.iter().map(|r| r.effort))));
             RunSummary {
-                name: k.run_name(pos).to_string(),
-                controller: k.run_controller(pos),
+                name: k.layout.run_name(pos).to_string(),
+                controller: k.layout.run_controller(pos),
                 samples: mine.len(),
                 diverged: mine.len() - done.len(),
                 successes,
@@ -360,8 +319,8 @@ fn with_fields(mut value: Value, fields: Vec<(&'static str, Value)>) -> Value {
     value
 }
 
-fn summary_json(k: &impl Kind, rows: &[Row], runs: &[RunSummary]) -> Value {
-    let sw = k.sweep();
+fn summary_json(k: &Loaded, rows: &[Row], runs: &[RunSummary]) -> Value {
+    let sw = &k.layout.sweep;
     let runs_json: Vec<Value> = runs
         .iter()
         .map(|r| {
@@ -391,7 +350,7 @@ fn summary_json(k: &impl Kind, rows: &[Row], runs: &[RunSummary]) -> Value {
     let common = json!({
         "sweep": sw.name,
         "description": sw.description,
-        "scenario": k.scenario_name(),
+        "scenario": k.layout.base.name(),
         "sweep_samples": sw.total_samples(),
         "samples": distinct_samples(rows),
         "seed": sw.seed,
@@ -432,9 +391,9 @@ pub(crate) fn pct(x: f64) -> String {
 }
 
 /// The headline table: one line per run.
-fn headline_table<K: Kind>(k: &K, runs: &[RunSummary]) -> String {
-    let w = &k.sweep().success_window;
-    let u = K::ERROR_UNIT;
+fn headline_table(k: &Loaded, runs: &[RunSummary]) -> String {
+    let w = &k.layout.sweep.success_window;
+    let u = k.error_unit();
     let mut s = format!(
         "| run | controller | samples | diverged | success rate (95 % CI) | worst RMS over {w} s: median{u} | p95{u} | max{u} |\n|---|---|---:|---:|---|---:|---:|---:|\n"
     );
@@ -456,9 +415,9 @@ fn headline_table<K: Kind>(k: &K, runs: &[RunSummary]) -> String {
     s
 }
 
-fn summary_md(k: &impl Kind, rows: &[Row], runs: &[RunSummary], figures: &[String]) -> String {
-    let sw = k.sweep();
-    let mut s = format!("# Sweep `{}` of scenario `{}`\n\n", sw.name, k.scenario_name());
+fn summary_md(k: &Loaded, rows: &[Row], runs: &[RunSummary], figures: &[String]) -> String {
+    let sw = &k.layout.sweep;
+    let mut s = format!("# Sweep `{}` of scenario `{}`\n\n", sw.name, k.layout.base.name());
     if !sw.description.is_empty() {
         s.push_str(&format!("{}\n\n", sw.description));
     }
@@ -493,13 +452,13 @@ fn summary_md(k: &impl Kind, rows: &[Row], runs: &[RunSummary], figures: &[Strin
 /// Writes `samples.csv`, the aggregates, the figures and the provenance files, and the
 /// headline table to stdout; returns the figures' names.
 pub(crate) fn write_outputs(
-    k: &impl Kind,
+    k: &Loaded,
     rows: &[Row],
     out: &mut OutputDir,
     shard: Option<(u64, u64)>,
     no_plots: bool,
 ) -> Result<Vec<String>> {
-    let sweep = k.sweep();
+    let sweep = &k.layout.sweep;
     out.write("samples.csv", &csv_bytes(k, rows)?)?;
     let runs = summarize(k, rows);
     let mut text = serde_json::to_string_pretty(&summary_json(k, rows, &runs))?;
@@ -509,9 +468,11 @@ pub(crate) fn write_outputs(
     if !no_plots {
         let data = plots::FigureData::new(
             sweep,
-            (0..k.runs()).map(|p| k.run_name(p).to_string()).collect(),
-            (0..k.runs()).map(|p| k.run_controller(p)).collect(),
-            (0..k.runs()).map(|p| k.run_disturbed(p)).collect(),
+            (0..k.layout.runs.len())
+                .map(|p| k.layout.run_name(p).to_string())
+                .collect(),
+            (0..k.layout.runs.len()).map(|p| k.layout.run_controller(p)).collect(),
+            (0..k.layout.runs.len()).map(|p| k.layout.run_disturbed(p)).collect(),
             rows.iter().map(|r| plots::Point {
                 run: r.run,
                 values: &r.values,
@@ -535,7 +496,7 @@ pub(crate) fn write_outputs(
         out.record(f);
     }
     out.write("summary.md", summary_md(k, rows, &runs, &figures).as_bytes())?;
-    let texts = k.texts();
+    let texts = &k.texts;
     out.write("sweep.toml", texts.sweep_text.as_bytes())?;
     out.write("base-scenario.toml", texts.base_text.as_bytes())?;
     let meta = json!({
@@ -547,7 +508,7 @@ pub(crate) fn write_outputs(
         "inputs_hash": texts.hash(),
         "samples": sweep.total_samples(),
         "seed": sweep.seed,
-        "runs": (0..k.runs()).map(|p| k.run_name(p).to_string()).collect::<Vec<_>>(),
+        "runs": (0..k.layout.runs.len()).map(|p| k.layout.run_name(p).to_string()).collect::<Vec<_>>(),
         "vary": sweep.vary.iter().map(|v| v.key.clone()).collect::<Vec<_>>(),
         "shard": shard.map(|(k, n)| json!({"k": k, "n": n, "rule": format!("sample % {n} == {}", k - 1)})),
         "samples_here": distinct_samples(rows),
@@ -559,14 +520,6 @@ pub(crate) fn write_outputs(
     let mut so = std::io::stdout().lock();
     so.write_all(headline_table(k, &runs).as_bytes())?;
     Ok(figures)
-}
-
-/// The samples of a sweep of `total` samples that shard `K/N` runs (all without a shard).
-pub(crate) fn shard_samples(total: u64, shard: Option<(u64, u64)>) -> Vec<u64> {
-    match shard {
-        None => (0..total).collect(),
-        Some((k, n)) => (k - 1..total).step_by(n as usize).collect(),
-    }
 }
 
 /// Every sample's values and scenario, built before any simulation, so that an invalid
@@ -604,13 +557,13 @@ pub(crate) fn progress_bar(len: usize) -> ProgressBar {
 }
 
 /// What one input directory of `passim merge` holds.
-struct Shard<K> {
+struct Shard {
     dir: PathBuf,
-    kind: K,
+    kind: Loaded,
     rows: Vec<Row>,
 }
 
-fn read_shard<K: Kind>(dir: &Path) -> Result<Shard<K>> {
+fn read_shard(dir: &Path) -> Result<Shard> {
     let d = dir.display();
     if !dir.is_dir() {
         return Err(usage(format!("{d}: not a directory")));
@@ -636,7 +589,7 @@ fn read_shard<K: Kind>(dir: &Path) -> Result<Shard<K>> {
     }
     let sweep_text = read("sweep.toml")?;
     let base_text = read("base-scenario.toml")?;
-    let kind = K::from_shard(&d.to_string(), &meta, sweep_text, base_text)?;
+    let kind = Loaded::from_shard(&d.to_string(), &meta, sweep_text, base_text)?;
     let rows = read_rows(&kind, &dir.join("samples.csv"))?;
     Ok(Shard {
         dir: dir.to_path_buf(),
@@ -645,7 +598,7 @@ fn read_shard<K: Kind>(dir: &Path) -> Result<Shard<K>> {
     })
 }
 
-/// For [`Kind::from_shard`]: refuses input files changed after the sweep.
+/// For [`Loaded::from_shard`]: refuses input files changed after the sweep.
 pub(crate) fn check_inputs_hash(d: &str, meta: &Value, sweep_text: &str, base_text: &str) -> Result<()> {
     if meta.get("inputs_hash").and_then(Value::as_str) != Some(inputs_hash(sweep_text, base_text).as_str()) {
         return Err(usage(format!(
@@ -655,7 +608,7 @@ pub(crate) fn check_inputs_hash(d: &str, meta: &Value, sweep_text: &str, base_te
     Ok(())
 }
 
-/// For [`Kind::from_shard`]: the original sweep file's name, which `sweep.json` records.
+/// For [`Loaded::from_shard`]: the original sweep file's name, which `sweep.json` records.
 pub(crate) fn shard_sweep_file(meta: &Value) -> String {
     meta.get("sweep_file")
         .and_then(Value::as_str)
@@ -663,10 +616,10 @@ pub(crate) fn shard_sweep_file(meta: &Value) -> String {
         .to_string()
 }
 
-/// `passim merge` of the output directories `dirs` of the shards of one sweep of kind `K`.
-pub(crate) fn merge<K: Kind>(dirs: &[PathBuf], out: &Path, force: bool, no_plots: bool) -> Result<()> {
+/// `passim merge` of the output directories `dirs` of the shards of one sweep.
+pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool, no_plots: bool) -> Result<()> {
     let start = Instant::now();
-    let mut shards: Vec<Shard<K>> = Vec::with_capacity(dirs.len());
+    let mut shards: Vec<Shard> = Vec::with_capacity(dirs.len());
     let mut seen_dirs = std::collections::BTreeSet::new();
     for d in dirs {
         if !seen_dirs.insert(fs::canonicalize(d).unwrap_or_else(|_| d.clone())) {
@@ -685,8 +638,8 @@ pub(crate) fn merge<K: Kind>(dirs: &[PathBuf], out: &Path, force: bool, no_plots
         }
     }
     let k = &first.kind;
-    let nruns = k.runs();
-    let total = k.sweep().total_samples();
+    let nruns = k.layout.runs.len();
+    let total = k.layout.sweep.total_samples();
     // (sample, run position) → shard
     let mut seen: BTreeMap<(u64, usize), usize> = BTreeMap::new();
     for (si, s) in shards.iter().enumerate() {
@@ -700,7 +653,7 @@ pub(crate) fn merge<K: Kind>(dirs: &[PathBuf], out: &Path, force: bool, no_plots
                 return Err(usage(format!(
                     "sample {} of run {} is {where_}: the shards overlap",
                     r.sample,
-                    k.run_name(r.run)
+                    k.layout.run_name(r.run)
                 )));
             }
         }

@@ -535,32 +535,32 @@ pub fn draw_variables(d: &FigureData, path: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use passim::{Controller, Scenario, SweepPlan};
+    use passim::{Scenario, SweepPlan, SweepScenario};
 
     #[test]
     fn runs_have_their_controller_colour_as_in_the_run_figures() {
         let base = Scenario::from_toml(crate::PAPER_SCENARIO, "paper.toml").expect("valid");
         let text = include_str!("../../../../scenarios/robustness.toml");
         let sweep = Sweep::from_toml(text, "robustness.toml").expect("valid");
-        let plan = SweepPlan::new(sweep, "robustness.toml", base, "paper.toml").expect("valid");
-        let values = vec![1.0; plan.sweep.vary.len()];
-        let points = (0..plan.runs.len()).map(|run| Point {
+        let base = SweepScenario::Paper(base);
+        let plan = SweepPlan::new(sweep, "robustness.toml", base, "paper.toml", Path::new(".")).expect("valid");
+        let l = &plan.layout;
+        let values = vec![1.0; l.sweep.vary.len()];
+        let points = (0..l.runs.len()).map(|run| Point {
             run,
             values: &values,
             worst_rms: Some(0.01 * (run + 1) as f64),
         });
-        let runs = plan.runs.iter().map(|&k| &plan.base.runs[k]);
+        let runs = 0..l.runs.len();
         let d = FigureData::new(
-            &plan.sweep,
-            runs.clone().map(|r| r.name.clone()).collect(),
-            runs.clone().map(|r| r.controller.name()).collect(),
-            runs.map(|r| r.disturbance || r.perturbation).collect(),
+            &l.sweep,
+            runs.clone().map(|p| l.run_name(p).to_string()).collect(),
+            runs.clone().map(|p| l.run_controller(p)).collect(),
+            runs.clone().map(|p| l.run_disturbed(p)).collect(),
             points,
         );
-        let expected: Vec<RGBColor> = plan
-            .runs
-            .iter()
-            .map(|&k| crate::plots::controller_color(plan.base.runs[k].controller.name()))
+        let expected: Vec<RGBColor> = runs
+            .map(|p| crate::plots::controller_color(l.run_controller(p)))
             .collect();
         assert_eq!(d.colors, expected);
         let dir = std::env::temp_dir().join(format!("passim-sweep-plots-{}", std::process::id()));

@@ -1,6 +1,7 @@
 //! Sweep files (TOML): Monte-Carlo and grid robustness studies over a base scenario.
 //!
-//! A sweep names a base [`Scenario`] file, a number of samples, a seed, a success
+//! A sweep names a base scenario file (one of the paper's models, [`Scenario`], or a URDF
+//! robot, [`UrdfScenario`]: one [`SweepPlan`] for both), a number of samples, a seed, a success
 //! criterion, and a list of `[[vary]]` entries. Each entry names a number of the
 //! scenario by its dotted path in the scenario's TOML (`"plant.m_p"`,
 //! `"disturbance.tau_r[0].frequency"`, `"run[2].controller.kd1[0]"`) and gives its
@@ -30,12 +31,23 @@
 //! setting each varied number at its path, deserializing back and
 //! validating: a value that makes the scenario invalid (a negative mass factor from a
 //! normal draw, say) is an error naming the sweep file, the sample, the key and the value.
+//!
+//! A URDF scenario's key paths address it as [`UrdfScenario::expanded_file`] writes it:
+//! every per-joint value is a table of every joint by name, `Γ_α` a table by parameter name
+//! and `[plant] factors` has every body, so that `run[2].controller.kd1.arm_7_joint` or
+//! `plant.factors.arm_7_link` name one number however the file wrote it (one number for
+//! all joints, an array, a table with `"*"`). What is the robot's (the coordinates in the
+//! metric columns, the loop that simulates a run) is the plan's [`SweepBase`] and
+//! [`SweepScenario`]; everything else is written once.
 
 use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::{Scenario, ScenarioError, Status, WindowStats};
+use crate::{
+    Controller, Scenario, ScenarioError, Status, UrdfModelSection, UrdfRobot, UrdfScenario, UrdfScenarioFile, Window,
+};
 
 /// Largest number of samples a sweep may have (random draws × grid points).
 pub const MAX_SWEEP_SAMPLES: u64 = 100_000_000;
@@ -87,7 +99,7 @@ pub enum SweepError {
     },
 }
 
-/// The drift columns of a sweep whose runs have sensors ([`SweepPlan::tracks_drift`]):
+/// The drift columns of a sweep whose runs have sensors ([`SweepLayout::tracks_drift`]):
 /// the drift of `‖α̂‖`, the largest `‖α̂‖` and the largest `‖τ̂_p‖`.
 pub const DRIFT_COLUMNS: [&str; 3] = ["alpha_hat_drift", "alpha_hat_max", "tau_hat_max"];
 
@@ -477,6 +489,15 @@ impl Sweep {
         self.checked_total().unwrap_or(u64::MAX)
     }
 
+    /// The samples that shard `(k, n)` runs, `k − 1, k − 1 + n, …` (`1 ≤ k ≤ n`, checked by
+    /// the caller); every sample without a shard.
+    pub fn shard_samples(&self, shard: Option<(u64, u64)>) -> Vec<u64> {
+        match shard {
+            None => (0..self.total_samples()).collect(),
+            Some((k, n)) => (k - 1..self.total_samples()).step_by(n as usize).collect(),
+        }
+    }
+
     /// The values of sample `k`, one per vary entry, in the file's order.
     ///
     /// Random entries: `distribution.draw(SplitMix64::for_stream(seed, k, i))` for entry
@@ -551,12 +572,12 @@ impl SplitMix64 {
 
 /// One step of a key path: a table key or an array index.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(crate) enum Step {
+enum Step {
     Key(String),
     Index(usize),
 }
 
-pub(crate) fn parse_path(path: &str) -> Result<Vec<Step>, String> {
+fn parse_path(path: &str) -> Result<Vec<Step>, String> {
     if path.is_empty() {
         return Err("empty".into());
     }
@@ -626,12 +647,7 @@ fn run_as_index(key: &str) -> std::borrow::Cow<'_, str> {
 /// [`SweepError::Key`] naming `vary[i].key` for a name that is not a run of the base
 /// scenario, for a run (by name or index) that the sweep's `runs` does not simulate, and
 /// for two entries that name the same number once resolved.
-pub(crate) fn resolve_run_keys(
-    sweep: &mut Sweep,
-    file: &str,
-    names: &[&str],
-    base_file: &str,
-) -> Result<(), SweepError> {
+fn resolve_run_keys(sweep: &mut Sweep, file: &str, names: &[&str], base_file: &str) -> Result<(), SweepError> {
     let keyerr = |i: usize, message: String| SweepError::Key {
         file: file.to_string(),
         key: format!("vary[{i}].key"),
@@ -716,7 +732,7 @@ fn describe_steps(steps: &[Step]) -> String {
     }
 }
 
-pub(crate) fn walk<'a>(root: &'a mut toml::Value, steps: &[Step]) -> Result<&'a mut toml::Value, String> {
+fn walk<'a>(root: &'a mut toml::Value, steps: &[Step]) -> Result<&'a mut toml::Value, String> {
     let mut cur = root;
     for (n, st) in steps.iter().enumerate() {
         let here = describe_steps(&steps[..n]);
@@ -744,7 +760,7 @@ pub(crate) fn walk<'a>(root: &'a mut toml::Value, steps: &[Step]) -> Result<&'a 
     Ok(cur)
 }
 
-pub(crate) fn kind(v: &toml::Value) -> &'static str {
+fn kind(v: &toml::Value) -> &'static str {
     match v {
         toml::Value::String(_) => "a string",
         toml::Value::Integer(_) => "an integer",
@@ -757,7 +773,7 @@ pub(crate) fn kind(v: &toml::Value) -> &'static str {
 }
 
 /// The value at a dotted path (`"a.b[2].c"`: table keys and `[i]` indices).
-pub(crate) fn get_path<'a>(root: &'a toml::Value, path: &str) -> Result<&'a toml::Value, String> {
+fn get_path<'a>(root: &'a toml::Value, path: &str) -> Result<&'a toml::Value, String> {
     let steps = parse_path(path)?;
     let mut cur = root;
     for (n, st) in steps.iter().enumerate() {
@@ -789,31 +805,16 @@ fn set_path(root: &mut toml::Value, path: &str, value: toml::Value) -> Result<()
 
 /// A number as the TOML value replacing `old`: an integer where the scenario has an
 /// integer and `x` is integral, a float otherwise.
-pub(crate) fn number_like(old: &toml::Value, x: f64) -> toml::Value {
+fn number_like(old: &toml::Value, x: f64) -> toml::Value {
     match old {
         toml::Value::Integer(_) if x.fract() == 0.0 && x.abs() < 9.0e15 => toml::Value::Integer(x as i64),
         _ => toml::Value::Float(x),
     }
 }
 
-/// A base scenario (the file `base_file`) as TOML, for setting the varied numbers; the
-/// error names the sweep file `file`.
-pub(crate) fn base_toml(base: &impl serde::Serialize, file: &str, base_file: &str) -> Result<toml::Value, SweepError> {
-    toml::Value::try_from(base).map_err(|e| SweepError::Key {
-        file: file.to_string(),
-        key: "scenario".into(),
-        message: format!("{base_file}: cannot convert the scenario to TOML: {e}"),
-    })
-}
-
 /// Checks that every vary key of `sweep` (the file `file`) names a number of the base
 /// scenario `base_file`, as TOML `base_value`.
-pub(crate) fn check_vary_keys(
-    sweep: &Sweep,
-    file: &str,
-    base_value: &toml::Value,
-    base_file: &str,
-) -> Result<(), SweepError> {
+fn check_vary_keys(sweep: &Sweep, file: &str, base_value: &toml::Value, base_file: &str) -> Result<(), SweepError> {
     for (i, v) in sweep.vary.iter().enumerate() {
         let message = match get_path(base_value, &v.key) {
             Ok(toml::Value::Float(_) | toml::Value::Integer(_)) => continue,
@@ -840,7 +841,7 @@ pub(crate) fn check_vary_keys(
 /// # Errors
 /// A window or run the base scenario `base_file` does not have: [`SweepError::Invalid`]
 /// naming the sweep file, the key and the names allowed.
-pub(crate) fn window_and_runs(
+fn window_and_runs(
     sweep: &Sweep,
     file: &str,
     windows: &[&str],
@@ -894,94 +895,147 @@ fn describe_values(vary: &[Vary], values: &[f64]) -> String {
     parts.join(", ")
 }
 
-/// The base scenario `base_value` with sample `k`'s `values` (one per vary entry) set,
-/// read back as a scenario file of type `T`; errors name the sweep file `file`.
-pub(crate) fn sample_file<T: serde::de::DeserializeOwned>(
-    base_value: &toml::Value,
-    file: &str,
-    k: u64,
-    vary: &[Vary],
-    values: &[f64],
-) -> Result<T, SweepError> {
-    let err = |message: String| SweepError::Sample {
-        file: file.to_string(),
-        sample: k,
-        message,
-    };
-    let mut value = base_value.clone();
-    for (v, x) in vary.iter().zip(values) {
-        let steps = parse_path(&v.key).map_err(err)?;
-        let slot = walk(&mut value, &steps).map_err(err)?;
-        *slot = number_like(slot, *x);
-    }
-    value.try_into().map_err(|e: toml::de::Error| {
-        err(format!(
-            "{} makes the scenario invalid: {}",
-            describe_values(vary, values),
-            e.message().trim()
-        ))
-    })
-}
-
-/// The error of sample `k` whose `values` make the scenario invalid (`e`): it names the
-/// first vary entry whose key `culprit(e, key)` blames, or else every value.
-pub(crate) fn invalid_sample(
-    file: &str,
-    k: u64,
-    vary: &[Vary],
-    values: &[f64],
-    e: &ScenarioError,
-    culprit: impl Fn(&ScenarioError, &str) -> bool,
-) -> SweepError {
-    let named = vary
-        .iter()
-        .zip(values)
-        .enumerate()
-        .find(|(_, (v, _))| culprit(e, &v.key))
-        .map(|(i, (v, x))| format!("`{}` = {x} (vary[{i}])", v.key));
-    let inner = match e {
-        ScenarioError::Invalid {
-            key, value, allowed, ..
-        } => format!("`{key}` = {value} is not allowed: expected {allowed}"),
-        other => other.to_string(),
-    };
-    SweepError::Sample {
-        file: file.to_string(),
-        sample: k,
-        message: format!(
-            "{} makes the scenario invalid: {inner}",
-            named.unwrap_or_else(|| describe_values(vary, values))
-        ),
-    }
-}
-
-/// A sweep bound to its base scenario: ready to build any sample's scenario.
+/// A loaded scenario of a sweep, of either robot: the base scenario given to
+/// [`SweepPlan::new`], and the scenario of each sample ([`SweepPlan::scenario`]).
 #[derive(Clone, Debug)]
-pub struct SweepPlan {
-    /// The sweep.
+pub enum SweepScenario {
+    /// A scenario of the paper's models (`paper`, `rigid`).
+    Paper(Scenario),
+    /// A URDF scenario (`[model] urdf = "…"`).
+    Urdf(UrdfScenario),
+}
+
+impl SweepScenario {
+    /// Parses a scenario file (named `source` in messages): a URDF scenario when it has
+    /// `[model] urdf` ([`UrdfScenario::is_urdf_scenario`]; its URDF path relative to
+    /// `dir`), else one of the paper's models.
+    ///
+    /// # Errors
+    /// As [`Scenario::from_toml`] and [`UrdfScenario::from_toml`].
+    pub fn from_toml(text: &str, source: &str, dir: &Path) -> Result<Self, ScenarioError> {
+        if UrdfScenario::is_urdf_scenario(text) {
+            UrdfScenario::from_toml(text, source, dir).map(Self::Urdf)
+        } else {
+            Scenario::from_toml(text, source).map(Self::Paper)
+        }
+    }
+
+    /// The scenario of the paper's models, if it is one.
+    pub fn paper(&self) -> Option<&Scenario> {
+        match self {
+            Self::Paper(sc) => Some(sc),
+            Self::Urdf(_) => None,
+        }
+    }
+
+    /// The URDF scenario, if it is one.
+    pub fn urdf(&self) -> Option<&UrdfScenario> {
+        match self {
+            Self::Urdf(sc) => Some(sc),
+            Self::Paper(_) => None,
+        }
+    }
+}
+
+/// The base scenario of a [`SweepLayout`], as written: all that the rows of either robot
+/// need, without the URDF file (`passim merge` reads it from the copies in the shards).
+#[derive(Clone, Debug)]
+pub enum SweepBase {
+    /// A scenario of the paper's models: the coordinates `θr, θl, θ1, θ2`.
+    Paper(Scenario),
+    /// A URDF scenario.
+    Urdf {
+        /// The file as written.
+        file: UrdfScenarioFile,
+        /// The robot's coordinates (`η` order), the names in the metric columns.
+        coordinates: Vec<String>,
+    },
+}
+
+impl SweepBase {
+    /// The scenario's name.
+    pub fn name(&self) -> &str {
+        match self {
+            Self::Paper(sc) => &sc.name,
+            Self::Urdf { file, .. } => &file.name,
+        }
+    }
+
+    /// The model: `paper` or `rigid`, or the URDF file as the scenario names it.
+    pub fn model(&self) -> &str {
+        match self {
+            Self::Paper(sc) => sc.model.name.name(),
+            Self::Urdf { file, .. } => &file.model.urdf,
+        }
+    }
+
+    /// The coordinates' names in the metric columns.
+    pub fn coordinates(&self) -> Vec<&str> {
+        match self {
+            Self::Paper(_) => crate::table::COORDINATES.to_vec(),
+            Self::Urdf { coordinates, .. } => coordinates.iter().map(String::as_str).collect(),
+        }
+    }
+
+    /// The metric windows.
+    pub fn windows(&self) -> &[Window] {
+        match self {
+            Self::Paper(sc) => &sc.metrics.windows,
+            Self::Urdf { file, .. } => &file.metrics.windows,
+        }
+    }
+
+    /// Every run's name, controller type and whether it is disturbed (the disturbance, and
+    /// the perturbation of the paper's models or a URDF robot's payload), in file order.
+    fn runs(&self) -> Vec<(&str, &'static str, bool)> {
+        match self {
+            Self::Paper(sc) => sc
+                .runs
+                .iter()
+                .map(|r| (r.name.as_str(), r.controller.name(), r.disturbance || r.perturbation))
+                .collect(),
+            Self::Urdf { file, .. } => file
+                .runs
+                .iter()
+                .map(|r| (r.name.as_str(), r.controller.name(), r.disturbance || r.payload))
+                .collect(),
+        }
+    }
+}
+
+/// What the rows of a sweep hold, whatever its robot: the sweep, the base scenario, the
+/// simulated runs and the success window. Enough to write, read, summarise and merge
+/// `samples.csv` without building a sample.
+#[derive(Clone, Debug)]
+pub struct SweepLayout {
+    /// The sweep, its vary keys naming runs by index ([`Self::new`]).
     pub sweep: Sweep,
     /// The sweep file's name in messages.
     pub file: String,
     /// The base scenario.
-    pub base: Scenario,
+    pub base: SweepBase,
     /// The base scenario's name in messages.
     pub base_file: String,
     /// Indices of the simulated runs in the base scenario, in its order.
     pub runs: Vec<usize>,
-    /// Index of the success window in the scenario's `[metrics]`.
+    /// Index of the success window in the base scenario's `[metrics]`.
     pub window: usize,
-    base_value: toml::Value,
 }
 
-impl SweepPlan {
-    /// Checks `sweep` against `base`: every vary key is a number of the scenario, the
-    /// runs and the success window exist.
-    pub fn new(mut sweep: Sweep, file: &str, base: Scenario, base_file: &str) -> Result<Self, SweepError> {
-        let base_value = base_toml(&base, file, base_file)?;
-        let names: Vec<&str> = base.runs.iter().map(|r| r.name.as_str()).collect();
+impl SweepLayout {
+    /// Checks the sweep's runs and success window against `base`, and writes its vary keys
+    /// that name a run by name (`run[apbc-payload].controller.kp`) in the index form
+    /// (`run[6].controller.kp`), so that every output is the same whichever form the file
+    /// used.
+    ///
+    /// # Errors
+    /// A run or window the base scenario does not have ([`SweepError::Invalid`] naming the
+    /// sweep file, the key and the names allowed), a key naming a run that is not there or
+    /// not simulated, two keys naming one number ([`SweepError::Key`]).
+    pub fn new(mut sweep: Sweep, file: &str, base: SweepBase, base_file: &str) -> Result<Self, SweepError> {
+        let names: Vec<&str> = base.runs().iter().map(|r| r.0).collect();
         resolve_run_keys(&mut sweep, file, &names, base_file)?;
-        check_vary_keys(&sweep, file, &base_value, base_file)?;
-        let windows: Vec<&str> = base.metrics.windows.iter().map(|w| w.name.as_str()).collect();
+        let windows: Vec<&str> = base.windows().iter().map(|w| w.name.as_str()).collect();
         let (window, runs) = window_and_runs(&sweep, file, &windows, &names, base_file)?;
         Ok(Self {
             sweep,
@@ -990,54 +1044,49 @@ impl SweepPlan {
             base_file: base_file.to_string(),
             runs,
             window,
-            base_value,
         })
     }
 
-    /// Total number of samples.
-    pub fn total_samples(&self) -> u64 {
-        self.sweep.total_samples()
+    /// Name, controller type and whether disturbed of the run at position `pos` of
+    /// [`Self::runs`].
+    fn run(&self, pos: usize) -> (&str, &'static str, bool) {
+        self.base.runs()[self.runs[pos]]
     }
 
-    /// The values of sample `k` (see [`Sweep::values`]).
-    pub fn values(&self, k: u64) -> Vec<f64> {
-        self.sweep.values(k)
+    /// Name of the run at position `pos` of [`Self::runs`].
+    pub fn run_name(&self, pos: usize) -> &str {
+        self.run(pos).0
     }
 
-    /// The scenario of sample `k` and its values.
-    pub fn scenario(&self, k: u64) -> Result<(Vec<f64>, Scenario), SweepError> {
-        let values = self.values(k);
-        let sc = self.scenario_with(k, &values)?;
-        Ok((values, sc))
+    /// Controller type of the run at position `pos` of [`Self::runs`].
+    pub fn run_controller(&self, pos: usize) -> &'static str {
+        self.run(pos).1
     }
 
-    /// The base scenario with `values` (one per vary entry) set; `k` names the sample in
-    /// messages.
-    pub fn scenario_with(&self, k: u64, values: &[f64]) -> Result<Scenario, SweepError> {
-        let vary = &self.sweep.vary;
-        let sc: Scenario = sample_file(&self.base_value, &self.file, k, vary, values)?;
-        // A check of the scenario names the key it refuses: the varied one, if any.
-        let culprit = |e: &ScenarioError, key: &str| matches!(e, ScenarioError::Invalid { key: bad, .. } if bad == key);
-        sc.validate(&self.base_file)
-            .map_err(|e| invalid_sample(&self.file, k, vary, values, &e, culprit))?;
-        Ok(sc)
+    /// Whether the run at position `pos` is disturbed: its disturbance is on, or its
+    /// perturbation (paper's models) or payload (URDF robot).
+    pub fn run_disturbed(&self, pos: usize) -> bool {
+        self.run(pos).2
     }
 
-    /// Whether the samples table carries the drift of the estimates: when a run of the base
-    /// scenario has sensors (noise and quantization make the estimates drift).
+    /// Whether the rows carry the drift of the estimates ([`DRIFT_COLUMNS`]): when a run of
+    /// a base scenario of the paper's models has sensors (noise and quantization make the
+    /// estimates drift).
     pub fn tracks_drift(&self) -> bool {
-        self.base.runs.iter().any(|r| r.sensors)
+        matches!(&self.base, SweepBase::Paper(sc) if sc.runs.iter().any(|r| r.sensors))
     }
 
     /// The metric columns of a row of `samples.csv`, in the order of
-    /// [`crate::SweepRow::metrics`]: per metric window `rms_<window>_<coordinate>` of the
-    /// four coordinates, then `max_<window>_<coordinate>`; then, with drift
-    /// ([`Self::tracks_drift`]), [`DRIFT_COLUMNS`].
+    /// [`crate::SweepRow::metrics`]: per metric window `rms_<window>_<coordinate>` of every
+    /// coordinate ([`SweepBase::coordinates`]: `theta_r`, …, or the robot's joints), then
+    /// `max_<window>_<coordinate>`; then, with drift ([`Self::tracks_drift`]),
+    /// [`DRIFT_COLUMNS`].
     pub fn metric_columns(&self) -> Vec<String> {
+        let coordinates = self.base.coordinates();
         let mut cols = Vec::new();
-        for w in &self.base.metrics.windows {
+        for w in self.base.windows() {
             for kind in ["rms", "max"] {
-                for c in crate::table::COORDINATES {
+                for c in &coordinates {
                     cols.push(format!("{kind}_{}_{c}", w.name));
                 }
             }
@@ -1048,15 +1097,171 @@ impl SweepPlan {
         cols
     }
 
+    /// The RMS errors of every coordinate over the success window, from a row's metrics
+    /// (in the order of [`Self::metric_columns`]).
+    pub fn success_rms<'a>(&self, metrics: &'a [f64]) -> &'a [f64] {
+        let n = self.base.coordinates().len();
+        &metrics[self.window * 2 * n..(self.window * 2 + 1) * n]
+    }
+
     /// Whether a run succeeded: it completed, and every coordinate's RMS error over the
-    /// success window (which the run must have covered) is below the threshold.
-    pub fn succeeded(&self, status: &Status, stats: &[WindowStats]) -> bool {
-        let Some(w) = stats.get(self.window) else {
+    /// success window (which the run must have covered) is below the threshold. `windows`
+    /// are the run's covered time (s) and RMS errors over each metric window, in order.
+    pub fn succeeded<'a>(&self, status: &Status, windows: impl IntoIterator<Item = (f64, &'a [f64])>) -> bool {
+        let Some((covered, rms)) = windows.into_iter().nth(self.window) else {
             return false;
         };
-        *status == Status::Completed
-            && w.covered > 0.0
-            && w.rms.iter().all(|e| e.is_finite() && *e < self.sweep.threshold)
+        *status == Status::Completed && covered > 0.0 && rms.iter().all(|e| e.is_finite() && *e < self.sweep.threshold)
+    }
+}
+
+/// A sweep bound to its loaded base scenario, of either robot: ready to build any sample's
+/// scenario, and to simulate it ([`SweepPlan::simulate_batch`]).
+#[derive(Clone, Debug)]
+pub struct SweepPlan {
+    /// The sweep, the base scenario as written, the runs and the success window.
+    pub layout: SweepLayout,
+    /// The base scenario as TOML, where each sample sets its values: a URDF scenario as
+    /// [`UrdfScenario::expanded_file`] writes it.
+    base_value: toml::Value,
+    /// A URDF base's robot, its expanded `[model]` (a sample with the same one shares the
+    /// robot) and the directory its URDF path is relative to.
+    urdf: Option<(UrdfRobot, UrdfModelSection, PathBuf)>,
+}
+
+impl SweepPlan {
+    /// Checks `sweep` (the file `file`) against the loaded `base` (the file `base_file`,
+    /// a URDF's path relative to `dir`): every vary key is a number of the scenario (a URDF
+    /// scenario's as expanded: per-joint values by joint name), the runs and the success
+    /// window exist.
+    ///
+    /// # Errors
+    /// A key that is not in the scenario or is not a number ([`SweepError::Key`], with the
+    /// keys that are there), as [`SweepLayout::new`].
+    pub fn new(
+        mut sweep: Sweep,
+        file: &str,
+        base: SweepScenario,
+        base_file: &str,
+        dir: &Path,
+    ) -> Result<Self, SweepError> {
+        let (value, base, urdf) = match base {
+            SweepScenario::Paper(sc) => (toml::Value::try_from(&sc), SweepBase::Paper(sc), None),
+            SweepScenario::Urdf(sc) => {
+                let expanded = sc.expanded_file();
+                let coordinates = sc.robot.coordinates().to_vec();
+                let base = SweepBase::Urdf {
+                    file: sc.file,
+                    coordinates,
+                };
+                (
+                    toml::Value::try_from(&expanded),
+                    base,
+                    Some((sc.robot, expanded.model, dir.to_path_buf())),
+                )
+            }
+        };
+        let base_value = value.map_err(|e| SweepError::Key {
+            file: file.to_string(),
+            key: "scenario".into(),
+            message: format!("{base_file}: cannot convert the scenario to TOML: {e}"),
+        })?;
+        // The keys checked are those in the index form, which the layout writes again.
+        let names: Vec<&str> = base.runs().iter().map(|r| r.0).collect();
+        resolve_run_keys(&mut sweep, file, &names, base_file)?;
+        check_vary_keys(&sweep, file, &base_value, base_file)?;
+        let layout = SweepLayout::new(sweep, file, base, base_file)?;
+        Ok(Self {
+            layout,
+            base_value,
+            urdf,
+        })
+    }
+
+    /// Total number of samples.
+    pub fn total_samples(&self) -> u64 {
+        self.layout.sweep.total_samples()
+    }
+
+    /// The scenario of sample `k` and its values.
+    ///
+    /// # Errors
+    /// As [`Self::scenario_with`].
+    pub fn scenario(&self, k: u64) -> Result<(Vec<f64>, SweepScenario), SweepError> {
+        let values = self.layout.sweep.values(k);
+        let sc = self.scenario_with(k, &values)?;
+        Ok((values, sc))
+    }
+
+    /// The base scenario with `values` (one per vary entry) set, read back and validated
+    /// as a scenario file; `k` names the sample in messages. A URDF sample shares the
+    /// base's robot unless it changes `[model]` (then the URDF is read again).
+    ///
+    /// # Errors
+    /// Values that make the scenario invalid: [`SweepError::Sample`] naming the sample,
+    /// the varied key and value, and what the scenario allows there.
+    pub fn scenario_with(&self, k: u64, values: &[f64]) -> Result<SweepScenario, SweepError> {
+        let (file, vary) = (&self.layout.file, &self.layout.sweep.vary);
+        let err = |message: String| SweepError::Sample {
+            file: file.clone(),
+            sample: k,
+            message,
+        };
+        let mut value = self.base_value.clone();
+        for (v, x) in vary.iter().zip(values) {
+            let steps = parse_path(&v.key).map_err(err)?;
+            let slot = walk(&mut value, &steps).map_err(err)?;
+            *slot = number_like(slot, *x);
+        }
+        let unreadable = |e: toml::de::Error| {
+            err(format!(
+                "{} makes the scenario invalid: {}",
+                describe_values(vary, values),
+                e.message().trim()
+            ))
+        };
+        let source = &self.layout.base_file;
+        let built = match &self.urdf {
+            None => {
+                let sc: Scenario = value.try_into().map_err(unreadable)?;
+                sc.validate(source).map(|()| SweepScenario::Paper(sc))
+            }
+            Some((robot, model, dir)) => {
+                let sample: UrdfScenarioFile = value.try_into().map_err(unreadable)?;
+                if sample.model == *model {
+                    UrdfScenario::resolve_with_robot(sample, source, robot.clone())
+                } else {
+                    UrdfScenario::resolve(sample, source, dir)
+                }
+                .map(SweepScenario::Urdf)
+            }
+        };
+        // A check of the scenario names the key it refuses: the varied one, if any (or one
+        // below it).
+        built.map_err(|e| {
+            let blamed = |key: &str| match &e {
+                ScenarioError::Invalid { key: bad, .. } | ScenarioError::Length { key: bad, .. } => {
+                    bad == key || bad.starts_with(&format!("{key}."))
+                }
+                _ => false,
+            };
+            let named = vary
+                .iter()
+                .zip(values)
+                .enumerate()
+                .find(|(_, (v, _))| blamed(&v.key))
+                .map(|(i, (v, x))| format!("`{}` = {x} (vary[{i}])", v.key));
+            let inner = match &e {
+                ScenarioError::Invalid {
+                    key, value, allowed, ..
+                } => format!("`{key}` = {value} is not allowed: expected {allowed}"),
+                other => other.to_string(),
+            };
+            err(format!(
+                "{} makes the scenario invalid: {inner}",
+                named.unwrap_or_else(|| describe_values(vary, values))
+            ))
+        })
     }
 }
 
