@@ -897,6 +897,8 @@ fn describe_values(vary: &[Vary], values: &[f64]) -> String {
 
 /// A loaded scenario of a sweep, of either robot: the base scenario given to
 /// [`SweepPlan::new`], and the scenario of each sample ([`SweepPlan::scenario`]).
+// One per sample, each simulated for many steps: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum SweepScenario {
     /// A scenario of the paper's models (`paper`, `rigid`).
