@@ -434,3 +434,14 @@ fn two_forms_of_one_number_are_refused() {
     let e = err(body);
     assert!(e.contains("vary[1].key") && e.contains("of vary[0] already"), "{e}");
 }
+
+#[test]
+fn shards_split_the_samples_once_each() {
+    let s = sweep("[[vary]]\nkey = \"plant.m_p\"\ndistribution = \"grid\"\nvalues = [0.9, 1.1]\n").unwrap();
+    assert_eq!(s.shard_samples(None), (0..20).collect::<Vec<u64>>());
+    assert_eq!(s.shard_samples(Some((2, 3))), vec![1, 4, 7, 10, 13, 16, 19]);
+    let mut all: Vec<u64> = (1..=3).flat_map(|k| s.shard_samples(Some((k, 3)))).collect();
+    all.sort_unstable();
+    assert_eq!(all, s.shard_samples(None));
+    assert!(s.shard_samples(Some((20, 20))) == vec![19] && s.shard_samples(Some((21, 30))).is_empty());
+}
