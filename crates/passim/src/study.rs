@@ -17,4 +17,3 @@ pub(crate) mod task_kinematic;
 pub(crate) mod task_orientation;
 pub(crate) mod task_scenario;
 pub(crate) mod urdf_scenario;
-pub(crate) mod urdf_sweep;
