@@ -9,8 +9,7 @@ use passim::{
 };
 
 use crate::plots::Event;
-use crate::study::RunResult;
-use crate::urdf_study::UrdfRunResult;
+use crate::study::{RunResult, UrdfRunResult};
 
 /// An output record of either loop: what a time plot reads of it (slices by coordinate,
 /// or by parameter for `alpha`).
@@ -262,7 +261,7 @@ fn payload_at(sc: &UrdfScenario) -> Option<f64> {
 
 /// Whether coordinate `i` of `sc`'s robot is a prismatic joint (in m and N).
 fn prismatic(sc: &UrdfScenario, i: usize) -> bool {
-    crate::urdf_study::prismatic(sc, &sc.robot.coordinates()[i])
+    crate::study::prismatic(sc, &sc.robot.coordinates()[i])
 }
 
 impl FigureStudy for UrdfScenario {
@@ -368,6 +367,6 @@ impl FigureStudy for UrdfScenario {
         (&self.reference.base, (x0, y0))
     }
     fn reason(&self, reason: &DivergenceReason) -> String {
-        crate::urdf_study::reason_text(self, reason)
+        reason.describe(self.robot.coordinates())
     }
 }

@@ -18,7 +18,6 @@ mod staging;
 mod study;
 mod sweep;
 mod task_plots;
-mod urdf_study;
 mod urdf_sweep;
 mod view;
 
@@ -31,6 +30,9 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use passim::Scenario;
+
+use figure_study::FigureRun;
+use study::StudyRun;
 
 /// The paper's study, built into the binary.
 pub const PAPER_SCENARIO: &str = include_str!("../../../scenarios/paper.toml");
@@ -310,7 +312,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 let dir = scenario.parent().unwrap_or(Path::new("."));
                 let sc = passim::UrdfScenario::from_toml(&text, &scenario.display().to_string(), dir)
                     .map_err(|e| UsageError(e.to_string()))?;
-                return urdf_study::run_study(&sc, &text, dir, &out, &options);
+                let warnings = sc.warnings.clone();
+                return run_study(&sc, &text, dir, &out, &options, &warnings);
             }
             let sc = Scenario::from_toml(&text, &scenario.display().to_string()).map_err(|e| {
                 UsageError(
@@ -319,7 +322,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 )
             })?;
             let warnings = sc.warnings(&scenario.display().to_string());
-            run_study(&sc, &text, &out, &options, &warnings)
+            let dir = scenario.parent().unwrap_or(Path::new("."));
+            run_study(&sc, &text, dir, &out, &options, &warnings)
         }
         Command::Paper {
             out,
@@ -337,7 +341,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 return Err(UsageError("missing required argument(s): --out <DIR> (see --help)".into()).into());
             };
             let warnings = sc.warnings("built-in scenarios/paper.toml");
-            run_study(&sc, PAPER_SCENARIO, &out, &options, &warnings)
+            run_study(&sc, PAPER_SCENARIO, Path::new("."), &out, &options, &warnings)
         }
         // In a sweep, divergence is data: diverged samples do not change the exit code.
         Command::Sweep(args) => sweep::run_sweep(&args).map(|()| ExitCode::SUCCESS),
@@ -374,86 +378,106 @@ fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
     Ok(())
 }
 
-/// Runs the study `sc` (parsed from `source`) and writes its files to `out`; exit code 0
-/// when every run completed, [`EXIT_DIVERGED`] when one diverged.
-fn run_study(sc: &Scenario, source: &str, out: &Path, args: &StudyOptions, warnings: &[String]) -> Result<ExitCode> {
+/// Runs the study `sc` of either robot kind (parsed from `source`, in directory `dir`) and
+/// writes its files to `out`: its inputs' copies, one CSV per run (each formatted by the
+/// worker that simulated the run and written by the directory's writer thread while the next
+/// runs are simulated), `summary.json`, the figures and `report.md`. Exit code 0 when every
+/// run completed, [`EXIT_DIVERGED`] when one diverged.
+fn run_study<S: study::Study>(
+    sc: &S,
+    source: &str,
+    dir: &Path,
+    out: &Path,
+    args: &StudyOptions,
+    warnings: &[String],
+) -> Result<ExitCode> {
     if args.threads == Some(0) {
         return Err(UsageError("--threads: expected a number >= 1, got 0".into()).into());
     }
     let width = study::lane_width()?;
-    let mut dir = manifest::OutputDir::prepare(out, args.force)?;
+    let inputs = sc.inputs(source, dir)?;
+    let mut files = manifest::OutputDir::prepare(out, args.force)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
         .context("cannot start worker threads")?;
     let start = Instant::now();
-    let n = sc.runs.len();
+    let n = sc.run_count();
+    let (kind, model) = sc.model();
     eprintln!(
-        "passim: scenario `{}`: {}, model {}",
-        sc.name,
+        "passim: scenario `{}`: {}, {kind} {model} ({} coordinates)",
+        sc.name(),
         output::plural(n, "run"),
-        sc.model.name.name()
+        sc.coordinates()
     );
     for w in warnings {
         eprintln!("warning: {w}");
     }
-    // The scenario as given, so that the directory describes itself (`passim animate` reads it).
-    dir.write(SCENARIO_COPY, source.as_bytes())?;
+    // The inputs as given, so that the directory describes itself (`passim animate` reads it).
+    for (name, bytes) in &inputs.files {
+        files.write(name, bytes)?;
+    }
     let done = std::sync::atomic::AtomicUsize::new(0);
-    // Runs sharing a controller kind are simulated together in SIMD lanes where the batched
-    // kernel covers them (each run's result is the scalar loop's, bit for bit). Each run's
-    // CSV is formatted by the worker that simulated it and written by the directory's
-    // writer thread while the next runs are simulated.
-    let csv_files = dir.files();
+    let csv_files = files.files();
     let results = pool.install(|| {
-        study::run_all(sc, width, &|r| {
+        sc.simulate(width, &|r| {
             let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
             // One write: stderr is unbuffered, and `eprintln!` writes each piece.
-            let line = format!("  [{k}/{n}] {}: {}\n", r.name, output::status_text(&r.outcome.status));
+            let line = format!(
+                "  [{k}/{n}] {}: {}\n",
+                r.name(),
+                output::status_text(sc, &r.outcome().status)
+            );
             let _ = std::io::stderr().write_all(line.as_bytes());
-            csv_files.send(&format!("{}.csv", r.name), output::csv_bytes(r));
+            csv_files.send(&format!("{}.csv", r.name()), sc.csv_bytes(r));
         })
     });
     drop(csv_files);
+    let results = results?;
     let sim_time = start.elapsed();
+    for r in &results {
+        for w in sc.run_warnings(r) {
+            eprintln!("warning: {w}");
+        }
+    }
     let mut summary = output::summary_json(sc, &results);
-    // The validation's warnings, where there are any (a study without keeps its summary as it was).
-    if let (false, Some(m)) = (warnings.is_empty(), summary.as_object_mut()) {
-        m.insert("warnings".into(), serde_json::json!(warnings));
+    summary["warnings"] = serde_json::json!(warnings);
+    for (key, value) in inputs.keys {
+        summary[key] = value;
     }
     let mut text = serde_json::to_string_pretty(&summary)?;
     text.push('\n');
-    dir.write("summary.json", text.as_bytes())?;
+    files.write("summary.json", text.as_bytes())?;
     let mut figures = Vec::new();
     if !args.no_plots {
-        figures = plots::draw_figures(&pool, sc, &sc.figures_to_draw(), &results, &dir)?;
-        let task = output::paper_task_runs(&results);
-        if let (false, Some(t)) = (task.is_empty(), &sc.task) {
+        figures = plots::draw_figures(&pool, sc, &sc.figures(), &results, &files)?;
+        let task = sc.task_runs(&results);
+        if let (false, Some(frame)) = (task.is_empty(), sc.task_frame()) {
             let f = task_plots::TASK_FIGURE;
-            task_plots::draw_task(&sc.name, &t.frame, sc.simulation.horizon, &task, &out.join(f))
+            task_plots::draw_task(sc.name(), frame, sc.simulation().horizon, &task, &out.join(f))
                 .with_context(|| format!("figure {f}"))?;
-            dir.record(f);
+            files.record(f);
             figures.push(f.to_string());
         }
     }
     let mut report = report::report_markdown(sc, &results, &figures);
     report.push_str(&report::warnings_markdown(warnings));
-    dir.write("report.md", report.as_bytes())?;
-    dir.finish()?;
+    files.write("report.md", report.as_bytes())?;
+    files.finish()?;
+    let copies: Vec<&str> = inputs.files.iter().map(|(name, _)| *name).collect();
     eprintln!(
-        "passim: simulated in {:.2} s, total {:.2} s; wrote {} CSV, summary.json, scenario.toml, report.md and {} to {}",
+        "passim: simulated in {:.2} s, total {:.2} s; wrote {} CSV, summary.json, {}, report.md and {} to {}",
         sim_time.as_secs_f64(),
         start.elapsed().as_secs_f64(),
         results.len(),
+        copies.join(", "),
         output::plural(figures.len(), "figure"),
         out.display()
     );
-    let mut out = std::io::stdout().lock();
-    out.write_all(report::summary_table(sc, &results).as_bytes())?;
-    out.flush()?;
-    Ok(study_exit_code(
-        results.iter().map(|r| (r.name.as_str(), &r.outcome.status)),
-    ))
+    let mut stdout = std::io::stdout().lock();
+    stdout.write_all(report::summary_table(sc, &results).as_bytes())?;
+    stdout.flush()?;
+    Ok(study_exit_code(results.iter().map(|r| (r.name(), &r.outcome().status))))
 }
 
 /// The exit code of a study from each run's name and status: success when every run

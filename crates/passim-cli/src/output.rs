@@ -1,4 +1,4 @@
-//! Files of a study: one CSV per run and `summary.json`. Every file is written under a
+//! Files of a study of either robot kind: one CSV per run and `summary.json`. Every file is written under a
 //! temporary name and renamed once complete, so an interrupted study never leaves a
 //! truncated file that looks complete.
 
@@ -7,10 +7,11 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use passim::{Record, Scenario, Status};
+use passim::{Status, UrdfScenario};
 use serde_json::{json, Map, Value};
 
-use crate::study::RunResult;
+use crate::figure_study::{FigureRun, FigureStudy, Sample};
+use crate::study::{RunResult, Study, StudyRun, UrdfRunResult};
 
 /// `n` and `word`, with the plural `s` unless `n` is 1: "1 run", "2 runs".
 pub fn plural(n: usize, word: &str) -> String {
@@ -137,11 +138,11 @@ fn finite_or_null(v: f64) -> Value {
     }
 }
 
-/// Status as text: `completed` or `diverged at t = … s: reason`.
-pub fn status_text(status: &Status) -> String {
+/// Status as text: `completed` or `diverged at t = … s: reason` (in the robot's words).
+pub fn status_text<S: FigureStudy>(study: &S, status: &Status) -> String {
     match status {
         Status::Completed => "completed".into(),
-        Status::Diverged { t, reason } => format!("diverged at t = {t} s: {reason}"),
+        Status::Diverged { t, reason } => format!("diverged at t = {t} s: {}", study.reason(reason)),
     }
 }
 
@@ -157,84 +158,126 @@ pub fn weight_norms(points: impl Iterator<Item = (f64, Option<f64>)>, window: &p
     })
 }
 
-/// The time and `‖Ŵ‖_F` of each record of a paper-model run.
-pub fn paper_norms(records: &[Record]) -> impl Iterator<Item = (f64, Option<f64>)> + '_ {
-    records.iter().map(|r| (r.t, r.diagnostics.rbf_weight_norm))
+/// The time and `‖Ŵ‖_F` of each record of a run.
+pub(crate) fn norms<R: FigureRun>(r: &R) -> impl Iterator<Item = (f64, Option<f64>)> + '_ {
+    r.records().iter().map(|x| (x.t(), x.rbf_weight_norm()))
 }
 
-/// The runs of a paper-model study with a task-space controller
-/// ([`crate::task_plots::task_runs`]).
-pub fn paper_task_runs(runs: &[RunResult]) -> Vec<crate::task_plots::TaskRun> {
-    crate::task_plots::task_runs(
-        runs.iter()
-            .map(|r| (r.name.as_str(), r.records.iter().map(|x| (x.t, x.diagnostics.task)))),
-    )
+/// Largest `|τ_i|` of a run per coordinate.
+pub(crate) fn peak_torques<R: FigureRun>(r: &R, n: usize) -> Vec<f64> {
+    let mut peak = vec![0.0f64; n];
+    for x in r.records() {
+        for (p, t) in peak.iter_mut().zip(x.tau()) {
+            *p = p.max(t.abs());
+        }
+    }
+    peak
 }
 
-/// The `summary.json` value.
-pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
-    let coords = ["theta_r", "theta_l", "theta_1", "theta_2"];
-    let task = paper_task_runs(runs);
+/// The settling time of each coordinate of a completed run with a settling band (NaN:
+/// not settled); `None` without a band or for a diverged run.
+pub(crate) fn settling_times<R: StudyRun>(r: &R) -> Option<Vec<f64>> {
+    let s = r.settling().filter(|_| r.outcome().status == Status::Completed)?;
+    Some(s.iter().map(|s| s.time().unwrap_or(f64::NAN)).collect())
+}
+
+/// The CSV text of a URDF run: the columns of [`passim::table::dyn_columns`], named by
+/// joint, numbers as [`csv_bytes`] writes them.
+pub fn dyn_csv_bytes(sc: &UrdfScenario, run: &UrdfRunResult) -> Result<Vec<u8>> {
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
+    w.write_record(passim::table::dyn_columns(
+        sc.robot.coordinates(),
+        &sc.robot.parameter_names(),
+        run.records.first(),
+    ))?;
+    let mut buf = zmij::Buffer::new();
+    let mut text = Vec::with_capacity(32);
+    for r in &run.records {
+        passim::table::dyn_try_values(r, |v| {
+            if v.is_finite() {
+                text.clear();
+                push_shortest(&mut text, buf.format_finite(v));
+                w.write_field(&text)
+            } else {
+                w.write_field(format!("{v}"))
+            }
+        })?;
+        w.write_record(None::<&[u8]>)?;
+    }
+    w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))
+}
+
+/// The `summary.json` value of a study of either robot kind: per run its flags, status,
+/// effort, peak torques, settling times, actuator saturation, estimate drift, joint-limit
+/// warnings and per window its errors (with the network's weights and the task's errors
+/// where there are any); per coordinate by the keys of [`Study::keys`].
+pub fn summary_json<S: Study>(sc: &S, runs: &[S::Done]) -> Value {
+    let keys = sc.keys();
+    let per = |vals: &[f64]| {
+        let mut m = Map::new();
+        for (c, v) in keys.iter().zip(vals) {
+            m.insert(c.clone(), finite_or_null(*v));
+        }
+        Value::Object(m)
+    };
+    let task = sc.task_runs(runs);
     let runs_json: Vec<Value> = runs
         .iter()
         .map(|r| {
             let mut windows = Map::new();
-            for w in &r.windows {
-                let per = |vals: &[f64; 4]| {
-                    let mut m = Map::new();
-                    for (c, v) in coords.iter().zip(vals) {
-                        m.insert(c.to_string(), finite_or_null(*v));
-                    }
-                    Value::Object(m)
-                };
+            for w in r.windows() {
                 let mut entry =
-                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered});
-                let spec = scenario.metrics.windows.iter().find(|s| s.name == w.window);
-                if let Some((end, max)) = spec.and_then(|s| weight_norms(paper_norms(&r.records), s)) {
+                    json!({"rms": per(w.rms), "max_abs": per(w.max_abs), "steps": w.steps, "covered": w.covered});
+                let spec = sc.windows().iter().find(|s| s.name == w.name);
+                if let Some((end, max)) = spec.and_then(|s| weight_norms(norms(r), s)) {
                     entry["rbf_weight_norm_end"] = finite_or_null(end);
                     entry["rbf_weight_norm_max"] = finite_or_null(max);
                 }
-                if let (Some(t), Some(spec)) = (task.iter().find(|t| t.name == r.name), spec) {
+                if let (Some(t), Some(spec)) = (task.iter().find(|t| t.name == r.name()), spec) {
                     let (rms, max) = crate::task_plots::task_window(t, spec);
                     entry["task"] = json!({"rms_position": finite_or_null(rms), "max_position": finite_or_null(max)});
+                    if let Some((rms, max)) = crate::task_plots::task_orientation_window(t, spec) {
+                        entry["task"]["rms_orientation"] = finite_or_null(rms);
+                        entry["task"]["max_orientation"] = finite_or_null(max);
+                    }
                 }
-                windows.insert(w.window.clone(), entry);
+                windows.insert(w.name.to_string(), entry);
             }
-            let (status, t_div, reason) = match r.outcome.status {
+            let (status, t_div, reason) = match r.outcome().status {
                 Status::Completed => ("completed", Value::Null, Value::Null),
-                Status::Diverged { t, reason } => ("diverged", json!(t), json!(reason.to_string())),
+                Status::Diverged { t, reason } => ("diverged", json!(t), json!(sc.reason(&reason))),
             };
-            // As a URDF study's: each coordinate's settling time (null: not settled), for
-            // a completed run of a scenario with a settling band.
-            let settling_time = match (&r.settling, r.outcome.status) {
-                (Some(s), Status::Completed) => Value::Object(
-                    coords
-                        .iter()
-                        .zip(s)
-                        .map(|(c, s)| (c.to_string(), finite_or_null(s.time().unwrap_or(f64::NAN))))
-                        .collect(),
-                ),
-                _ => Value::Null,
-            };
-            json!({
-                "name": r.name,
-                "controller": r.controller,
-                "disturbance": r.disturbance,
-                "perturbation": r.perturbation,
+            let limits = sc.saturation(r);
+            let mut run = json!({
+                "name": r.name(),
+                "controller": r.controller(),
+                "time_saturated": limits.as_ref().map_or(Value::Null, |s| per(s.time_saturated())),
+                "time_limited": limits.as_ref().map_or(Value::Null, |s| per(s.time_limited())),
+                "alpha_hat_drift": sc.drift(r).map_or(Value::Null, |d| finite_or_null(d.0.alpha_hat_drift())),
                 "status": status,
                 "diverged_at": t_div,
                 "reason": reason,
-                "steps": r.outcome.steps,
-                "effort": finite_or_null(r.effort),
-                "settling_time": settling_time,
+                "steps": r.outcome().steps,
+                "effort": finite_or_null(r.effort()),
+                "peak_torque": per(&peak_torques(r, keys.len())),
+                "settling_time": settling_times(r).map_or(Value::Null, |t| per(&t)),
                 "windows": Value::Object(windows),
-            })
+                "warnings": serde_json::to_value(r.limits()).unwrap_or(Value::Null),
+            });
+            for (k, v) in sc.flags(r) {
+                run[k] = json!(v);
+            }
+            run
         })
         .collect();
+    let (_, model) = sc.model();
     json!({
-        "scenario": scenario.name,
-        "model": scenario.model.name.name(),
-        "units": {"error": "rad", "effort": "N^2 m^2 s"},
+        "scenario": sc.name(),
+        "model": model,
+        "coordinates": keys,
+        "effort_limit": sc.effort_limits().map_or(Value::Null, |l| per(&l)),
+        "actuator_limit": sc.actuator_limit().map_or(Value::Null, |l| per(&l)),
+        "units": sc.summary_units(),
         "runs": runs_json,
     })
 }
@@ -242,6 +285,7 @@ pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use passim::Scenario;
     use proptest::prelude::*;
 
     /// Every run of the paper's scenario over 0.1 s: all four kinds of controller, so every

@@ -1,55 +1,68 @@
-//! `report.md` (metrics tables and the paper's three claims, each with the numbers that
-//! support or contradict it) and the one-screen summary table printed on stdout.
+//! `report.md` of a study of either robot kind and the one-screen summary table printed on
+//! stdout. The report has the study's setup, its runs and their errors per window, and each
+//! section that applies where the study has the data: the network weights, the task space,
+//! the actuator limits, the adaptive estimates, the study's claims (the paper's three, each
+//! with the numbers that support or contradict it, or a URDF study's payload question), the
+//! settling times, the torques against the robot's effort limits, its joint limits and the
+//! figures.
 
 use std::fmt::Write;
 
 use passim::{
-    IntegratorName, ModelKind, Record, ReportSection, Scenario, Settling, SimulationSection, Status, WindowStats,
+    IntegratorName, ModelKind, Record, ReportSection, Scenario, Settling, SimulationSection, Status, UrdfReportSection,
+    UrdfScenario, WindowStats,
 };
 
-use crate::output::status_text;
-use crate::study::RunResult;
+use crate::figure_study::{FigureRun, Sample};
+use crate::output::{norms, peak_torques, status_text, weight_norms};
+use crate::study::{RunResult, Study, StudyRun, UrdfRunResult, WindowView};
 
-/// The coordinates as the report writes them: the wheels as R and L (a lower-case l
-/// next to θ reads as a 1).
+/// The paper model's coordinates as the report writes them.
 const COORDS: [&str; 4] = ["θ_R", "θ_L", "θ1", "θ2"];
 
-/// The summary table printed on stdout: RMS error per coordinate in each window.
-pub fn summary_table(scenario: &Scenario, runs: &[RunResult]) -> String {
-    let windows: Vec<&str> = scenario.metrics.windows.iter().map(|w| w.name.as_str()).collect();
+/// The summary table printed on stdout: RMS error per coordinate in each window (columns
+/// by [`Study::keys`], without a trailing `_joint`).
+pub fn summary_table<S: Study>(sc: &S, runs: &[S::Done]) -> String {
+    let windows: Vec<&str> = sc.windows().iter().map(|w| w.name.as_str()).collect();
     let rows: Vec<TableRow> = runs
         .iter()
         .map(|r| TableRow {
-            name: &r.name,
-            rms: windows.iter().map(|w| window(r, w).map(|st| st.rms.to_vec())).collect(),
-            status: status_text(&r.outcome.status),
+            name: r.name(),
+            rms: windows.iter().map(|w| r.window(w).map(|st| st.rms.to_vec())).collect(),
+            status: status_text(sc, &r.outcome().status),
         })
         .collect();
-    let columns = ["theta_r", "theta_l", "theta_1", "theta_2"].map(String::from);
-    // A name longer than 18 overflows its cell, as it always has in this table.
+    let columns: Vec<String> = sc
+        .keys()
+        .iter()
+        .map(|c| {
+            c.strip_suffix("_joint")
+                .filter(|s| !s.is_empty())
+                .unwrap_or(c)
+                .to_string()
+        })
+        .collect();
+    let name_w = runs.iter().map(|r| r.name().chars().count()).max().unwrap_or(0).max(18);
+    let (kind, model) = sc.model();
     let mut table = rms_table(
-        &format!("scenario {} (model {})", scenario.name, scenario.model.name.name()),
-        "[rad]",
-        (18, &columns),
+        &format!("scenario {} ({kind} {model})", sc.name()),
+        &format!("[{}]", sc.units().error),
+        (name_w, &columns),
         &windows,
         &rows,
     );
     // The neural controllers' ‖Ŵ‖_F at the end of each window (nothing without one).
     for r in runs {
-        let ends: Vec<String> = scenario
-            .metrics
-            .windows
+        let ends: Vec<String> = sc
+            .windows()
             .iter()
-            .filter_map(|w| {
-                crate::output::weight_norms(crate::output::paper_norms(&r.records), w)
-                    .map(|(end, _)| format!("{} {}", w.name, e3(end)))
-            })
+            .filter_map(|w| weight_norms(norms(r), w).map(|(end, _)| format!("{} {}", w.name, e3(end))))
             .collect();
         if !ends.is_empty() {
             let _ = writeln!(
                 table,
                 "‖Ŵ‖_F of {} at the end of each window: {}",
-                r.name,
+                r.name(),
                 ends.join(", ")
             );
         }
@@ -123,6 +136,7 @@ pub(crate) fn rms_table(
     s
 }
 
+/// Window `name` of a paper-model run.
 fn window<'a>(run: &'a RunResult, name: &str) -> Option<&'a WindowStats> {
     run.windows.iter().find(|w| w.window == name)
 }
@@ -234,17 +248,17 @@ pub fn integrator_text(sim: &SimulationSection) -> String {
     }
 }
 
-/// The Markdown report.
-pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[String]) -> String {
+/// The Markdown report of a study of either robot kind.
+pub fn report_markdown<S: Study>(sc: &S, runs: &[S::Done], figures: &[String]) -> String {
     let mut s = String::new();
+    let (kind, model) = sc.model();
     let _ = writeln!(
         s,
-        "# Study `{}` (model `{}`)\n\n{}\n",
-        scenario.name,
-        scenario.model.name.name(),
-        scenario.description
+        "# Study `{}` ({kind} `{model}`)\n\n{}\n",
+        sc.name(),
+        sc.description()
     );
-    let sim = &scenario.simulation;
+    let sim = sc.simulation();
     let _ = writeln!(
         s,
         "Horizon {} s, {}, output every {} s, control {}.\n",
@@ -257,45 +271,64 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
             "in continuous time".into()
         }
     );
-    let _ = writeln!(s, "## Runs\n\n| run | controller | disturbance | perturbation | status | effort ∫‖τ‖² dt [N²m²s] |\n|---|---|---|---|---|---|");
+    for note in sc.setup_notes() {
+        let _ = writeln!(s, "{note}\n");
+    }
+    let units = sc.units();
+    let symbols = sc.symbols();
+    let [d, p] = runs.first().map_or(["disturbance", "perturbation"], |r| {
+        let f = sc.flags(r);
+        [f[0].0, f[1].0]
+    });
+    let _ = writeln!(
+        s,
+        "## Runs\n\n| run | controller | {d} | {p} | status | effort ∫‖τ‖² dt [{}] |\n|---|---|---|---|---|---|",
+        units.effort
+    );
     for r in runs {
+        let [(_, dist), (_, varied), ..] = sc.flags(r);
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} |",
-            r.name,
-            r.controller,
-            r.disturbance,
-            r.perturbation,
-            status_text(&r.outcome.status),
-            e3(r.effort)
+            "| {} | {} | {dist} | {varied} | {} | {} |",
+            r.name(),
+            r.controller(),
+            status_text(sc, &r.outcome().status),
+            e3(r.effort())
         );
     }
-    for w in &scenario.metrics.windows {
+    let head: Vec<String> = (symbols.iter().map(|c| format!("RMS {c}")))
+        .chain(symbols.iter().map(|c| format!("max {c}")))
+        .collect();
+    for w in sc.windows() {
         let _ = writeln!(
             s,
-            "\n## Errors over {} s [rad]\n\n| run | RMS θ_R | RMS θ_L | RMS θ1 | RMS θ2 | max θ_R | max θ_L | max θ1 | max θ2 |\n|---|---|---|---|---|---|---|---|---|",
-            w.name
+            "\n## Errors over {} s [{}]\n\n| run | {} |\n|---|{}",
+            w.name,
+            units.error,
+            head.join(" | "),
+            "---|".repeat(head.len())
         );
         for r in runs {
-            if let Some(st) = window(r, &w.name) {
-                let cells: Vec<String> = st.rms.iter().chain(st.max_abs.iter()).map(|v| e3(*v)).collect();
-                let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
+            if let Some(st) = r.window(&w.name) {
+                let cells: Vec<String> = st.rms.iter().chain(st.max_abs).map(|v| e3(*v)).collect();
+                let _ = writeln!(s, "| {} | {} |", r.name(), cells.join(" | "));
             }
         }
     }
-    network_norms(&mut s, scenario, runs);
-    if let Some(task) = &scenario.task {
-        let windows: Vec<&passim::Window> = scenario.metrics.windows.iter().collect();
-        let task_runs = crate::output::paper_task_runs(runs);
-        crate::task_plots::task_markdown(&mut s, &task.frame, &task_runs, &windows, e3);
+    network_norms(&mut s, sc, runs);
+    if let Some(frame) = sc.task_frame() {
+        let windows: Vec<&passim::Window> = sc.windows().iter().collect();
+        crate::task_plots::task_markdown(&mut s, frame, &sc.task_runs(runs), &windows, e3);
     }
-    realism(&mut s, scenario, runs);
-    if let Some(rep) = &scenario.report {
-        claims(&mut s, scenario, rep, runs);
-    }
+    actuator_limits(&mut s, sc, runs);
+    adaptive_estimates(&mut s, sc, runs);
+    sc.claims(&mut s, runs);
+    settling_markdown(&mut s, sc, runs);
+    effort_limits_markdown(&mut s, sc, runs);
+    joint_limits_markdown(&mut s, sc, runs);
     if !figures.is_empty() {
         let _ = writeln!(s, "\n## Figures\n");
-        let specs = scenario.figures_to_draw();
+        let specs = sc.figures();
         for f in figures {
             let title = specs
                 .iter()
@@ -310,19 +343,15 @@ pub fn report_markdown(scenario: &Scenario, runs: &[RunResult], figures: &[Strin
 
 /// The `## Network weights` section (nothing without a neural controller): `‖Ŵ‖_F` at the end
 /// of each window and its largest value in it, per run with a network.
-fn network_norms(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
-    let neural: Vec<&RunResult> = runs
+fn network_norms<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
+    let neural: Vec<&S::Done> = runs
         .iter()
-        .filter(|r| {
-            r.records
-                .first()
-                .is_some_and(|x| x.diagnostics.rbf_weight_norm.is_some())
-        })
+        .filter(|r| r.records().first().is_some_and(|x| x.rbf_weight_norm().is_some()))
         .collect();
     if neural.is_empty() {
         return;
     }
-    let windows = &scenario.metrics.windows;
+    let windows = sc.windows();
     let head: Vec<String> = windows.iter().map(|w| format!("{} s: end / max", w.name)).collect();
     let _ = writeln!(
         s,
@@ -333,14 +362,12 @@ fn network_norms(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
     for r in neural {
         let cells: Vec<String> = windows
             .iter()
-            .map(
-                |w| match crate::output::weight_norms(crate::output::paper_norms(&r.records), w) {
-                    Some((end, max)) => format!("{} / {}", e3(end), e3(max)),
-                    None => NO_DATA.to_string(),
-                },
-            )
+            .map(|w| match weight_norms(norms(r), w) {
+                Some((end, max)) => format!("{} / {}", e3(end), e3(max)),
+                None => NO_DATA.to_string(),
+            })
             .collect();
-        let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
+        let _ = writeln!(s, "| {} | {} |", r.name(), cells.join(" | "));
     }
 }
 
@@ -357,58 +384,58 @@ pub fn warnings_markdown(warnings: &[String]) -> String {
     s
 }
 
-/// The sections of a study on the robot as it really is: time spent at the actuator limits
-/// (runs with limited actuators), and the drift of the adaptive estimates (`apbc` runs, in
-/// a scenario where some run has limits, friction or sensors, or a robust adaptation).
-fn realism(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
-    use passim::{AnyController, DriftObserver, Observer, SaturationObserver};
-    let limited: Vec<&RunResult> = runs
-        .iter()
-        .filter(|r| r.records.first().is_some_and(|x| x.tau_cmd.is_some()))
-        .collect();
-    if !limited.is_empty() {
-        let _ = writeln!(
-            s,
-            "\n## Actuator limits\n\nPer coordinate: the time the applied torque sat at its saturation \
-             limit, and the time it differed from the command at all (saturated or rate limited), counted \
-             at the output records, with their shares of the run.\n\n\
-             | run | θ_R saturated / limited | θ_L | θ1 | θ2 |\n|---|---|---|---|---|"
-        );
-        for r in limited {
-            let limit = scenario
-                .run_index(&r.name)
-                .and_then(|i| scenario.plant(&scenario.runs[i]).actuators)
-                .map_or_else(Vec::new, |a| a.limit);
-            let mut sat = SaturationObserver::new(&limit);
-            for x in &r.records {
-                sat.observe(x);
-            }
+/// The time at the actuator limits (runs with limited actuators): per coordinate and run,
+/// saturated / limited.
+fn actuator_limits<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
+    let limited: Vec<(&S::Done, passim::SaturationObserver)> =
+        runs.iter().filter_map(|r| sc.saturation(r).map(|x| (r, x))).collect();
+    let (false, Some(limit)) = (limited.is_empty(), sc.actuator_limit()) else {
+        return;
+    };
+    let _ = writeln!(
+        s,
+        "\n## Actuator limits\n\nPer coordinate: the time the applied torque sat at its saturation limit, and \
+         the time it differed from the command at all (saturated or rate limited), counted at the output \
+         records, with their shares of the run (saturated / limited).\n"
+    );
+    let _ = write!(s, "| coordinate | limit |");
+    for (r, _) in &limited {
+        let _ = write!(s, " {} |", r.name());
+    }
+    let _ = writeln!(s, "\n|---|---:|{}", "---|".repeat(limited.len()));
+    for (j, n) in sc.symbols().iter().enumerate() {
+        let _ = write!(s, "| {n} | {} |", limit[j]);
+        for (_, sat) in &limited {
             let total = sat.time_observed().max(f64::MIN_POSITIVE);
             let cell = |t: f64| format!("{} s ({} %)", fixed(t, 1), fixed(100.0 * t / total, 1));
-            let cells: Vec<String> = (0..4)
-                .map(|i| format!("{} / {}", cell(sat.time_saturated()[i]), cell(sat.time_limited()[i])))
-                .collect();
-            let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
+            let _ = write!(
+                s,
+                " {} / {} |",
+                cell(sat.time_saturated()[j]),
+                cell(sat.time_limited()[j])
+            );
         }
+        let _ = writeln!(s);
     }
-    let realistic = scenario.runs.iter().any(|r| {
-        r.actuators || r.friction || r.sensors || matches!(&r.controller, AnyController::Apbc(c) if c.robust.is_some())
-    });
-    let adaptive: Vec<&RunResult> = runs
-        .iter()
-        .filter(|r| r.records.first().is_some_and(|x| x.diagnostics.alpha_hat.is_some()))
-        .collect();
-    let windows = &scenario.metrics.windows;
+}
+
+/// The drift of the adaptive estimates (adaptive runs, in a study where some run has
+/// limits, friction or sensors, or a robust adaptation).
+fn adaptive_estimates<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
+    let adaptive: Vec<(&S::Done, (passim::DriftObserver, passim::DriftObserver))> =
+        runs.iter().filter_map(|r| sc.drift(r).map(|d| (r, d))).collect();
+    let windows = sc.windows();
     let (Some(first), Some(last)) = (windows.first(), windows.last()) else {
         return;
     };
-    if !realistic || adaptive.is_empty() {
+    if !sc.realistic() || adaptive.is_empty() {
         return;
     }
+    let units = sc.units();
     let _ = writeln!(
         s,
-        "\n## Adaptive estimates\n\n‖α̂‖ at t = 0 and at the end of each window; its drift rate, the \
-         least-squares slope of ‖α̂(t)‖ over the last window ({}); the largest ‖τ̂_p‖; and the largest \
+        "\n## Adaptive estimates\n\n‖α̂‖ (over the adapted parameters) at t = 0 and at the end of each window; its drift \
+         rate, the least-squares slope of ‖α̂(t)‖ over the last window ({}); the largest ‖τ̂_p‖; and the largest \
          tracking error ‖e‖ after the first window ({}), with its time: a burst shows as a late, large ‖e‖.\n",
         last.name, first.name
     );
@@ -418,37 +445,228 @@ fn realism(s: &mut String, scenario: &Scenario, runs: &[RunResult]) {
         let _ = write!(head, " ‖α̂({})‖ |", fixed(w.end, 0));
         rule.push_str("---|");
     }
-    head.push_str(" drift [1/s] | max ‖τ̂_p‖ [N·m] | max ‖e‖ [rad] | at t [s] |");
+    let _ = write!(
+        head,
+        " drift [1/s] | max ‖τ̂_p‖ [{}] | max ‖e‖ [{}] | at t [s] |",
+        units.torque, units.error
+    );
     rule.push_str("---|---|---|---|");
     let _ = writeln!(s, "{head}\n{rule}");
-    for r in adaptive {
+    for (r, (drift, burst)) in adaptive {
+        let adapted = sc.adapted(r);
         let norm_at = |t: f64| {
-            r.records
+            r.records()
                 .iter()
-                .take_while(|x| x.t <= t + 1e-9)
+                .take_while(|x| x.t() <= t + 1e-9)
                 .last()
-                .and_then(|x| x.diagnostics.alpha_hat)
-                .map_or(f64::NAN, |a| a.norm())
+                .and_then(|x| x.alpha_hat())
+                .map_or(f64::NAN, |a| match &adapted {
+                    Some(idx) => idx.iter().map(|&k| a[k] * a[k]).sum::<f64>().sqrt(),
+                    None => a.iter().map(|v| v * v).sum::<f64>().sqrt(),
+                })
         };
         let mut cells = vec![e3(norm_at(0.0))];
         cells.extend(windows.iter().map(|w| e3(norm_at(w.end))));
-        let mut drift = DriftObserver::new(last.start);
-        for x in &r.records {
-            drift.observe(x);
-        }
-        let mut burst = DriftObserver::new(first.end);
-        for x in &r.records {
-            burst.observe(x);
-        }
         let (e, at) = burst.largest_error();
         cells.extend([e3(drift.alpha_hat_drift()), e3(drift.maxima().1), e3(e), fixed(at, 2)]);
-        let _ = writeln!(s, "| {} | {} |", r.name, cells.join(" | "));
+        let _ = writeln!(s, "| {} | {} |", r.name(), cells.join(" | "));
+    }
+}
+
+/// The settling section (with a settling band): per coordinate, the settling time of each run.
+fn settling_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
+    let Some((tol, dwell)) = sc.settling_band() else {
+        return;
+    };
+    let _ = writeln!(
+        s,
+        "\n## Settling times\n\nSettling time t_s [s]: |e| < {tol} ({}) at every integration step from t_s to the end \
+         of the run, and the run goes on for at least {dwell} s (`report.settle_dwell`) after t_s, so that the end of the \
+         run cannot fake settling. \"not settled\": outside the band at the end, or back inside for less than {dwell} s; \
+         diverged runs have none.\n",
+        sc.units().error
+    );
+    let horizon = sc.simulation().horizon;
+    if dwell >= horizon {
+        let _ = writeln!(
+            s,
+            "The dwell of {dwell} s is not shorter than the horizon of {horizon} s: no coordinate can settle in this study.\n"
+        );
+    }
+    let _ = write!(s, "| coordinate |");
+    for r in runs {
+        let _ = write!(s, " {} |", r.name());
+    }
+    let _ = writeln!(s, "\n|---|{}", "---:|".repeat(runs.len()));
+    for (j, n) in sc.symbols().iter().enumerate() {
+        let _ = write!(s, "| {n} |");
+        for r in runs {
+            let _ = write!(s, " {} |", settling_text(&r.outcome().status, r.settling(), j));
+        }
+        let _ = writeln!(s);
+    }
+}
+
+/// The largest torques against the robot's effort limits (robots that declare them).
+fn effort_limits_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
+    let Some(limits) = sc.effort_limits() else {
+        return;
+    };
+    let names = sc.symbols();
+    let _ = writeln!(
+        s,
+        "\n## Torques against the URDF effort limits\n\nLargest |τ| of each run as a fraction of the joint's \
+         `<limit effort>` (N·m, N for prismatic joints); above 1: the actuator could not deliver it.\n"
+    );
+    let _ = write!(s, "| coordinate | limit |");
+    for r in runs {
+        let _ = write!(s, " {} |", r.name());
+    }
+    let _ = writeln!(s, "\n|---|---:|{}", "---:|".repeat(runs.len()));
+    let peaks: Vec<Vec<f64>> = runs.iter().map(|r| peak_torques(r, names.len())).collect();
+    for (j, n) in names.iter().enumerate() {
+        let _ = write!(s, "| {n} | {} |", limits[j]);
+        for p in &peaks {
+            if limits[j] > 0.0 {
+                let f = p[j] / limits[j];
+                let _ = write!(s, " {f:.2}{} |", if f > 1.0 { " ⚠" } else { "" });
+            } else {
+                let _ = write!(s, " — |");
+            }
+        }
+        let _ = writeln!(s);
+    }
+    for (r, p) in runs.iter().zip(&peaks) {
+        let over: Vec<&str> = names
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| limits[*j] > 0.0 && p[*j] > limits[*j])
+            .map(|(_, n)| n.as_str())
+            .collect();
+        let _ = writeln!(
+            s,
+            "\n`{}`: {}",
+            r.name(),
+            if over.is_empty() {
+                "every torque within its limit".to_string()
+            } else {
+                format!("above the limit at {}", over.join(", "))
+            }
+        );
+    }
+}
+
+/// The section on the robot's joint limits (robots that have them): every limit a run's
+/// reference or state crossed, or that none did.
+fn joint_limits_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
+    let Some(stops) = sc.joint_limits() else {
+        return;
+    };
+    let _ = writeln!(
+        s,
+        "\n## Joint limits\n\nThe URDF's position limits (`lower`, `upper`; continuous joints have none) and velocity \
+         limits against each run's reference and simulated state, at every integration step; time outside by the \
+         trapezoidal rule on the step points.{}\n",
+        if stops {
+            " The joints have stops at their position limits (`[limits] enforce = true`)."
+        } else {
+            ""
+        }
+    );
+    if runs.iter().all(|r| r.limits().is_empty()) {
+        let _ = writeln!(s, "Every reference and state stayed within its joint's limits.");
+        return;
+    }
+    let _ = writeln!(s, "| run | joint | what | limit | value | extreme | time outside [s] |");
+    let _ = writeln!(s, "|---|---|---|---|---:|---:|---:|");
+    for r in runs {
+        for v in r.limits() {
+            let what = match v.what {
+                passim::LimitedQuantity::Reference => "reference",
+                _ => "state",
+            };
+            let limit = match v.limit {
+                passim::LimitKind::Lower => "lower",
+                passim::LimitKind::Upper => "upper",
+                _ => "velocity",
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {what} | {limit} | {} | {:.4} | {:.3} |",
+                r.name(),
+                v.joint,
+                v.value,
+                v.extreme,
+                v.time
+            );
+        }
+    }
+}
+
+/// The largest RMS error over the coordinates in a window, and where (`names`).
+fn worst(w: Option<WindowView<'_>>, names: &[String]) -> (f64, String) {
+    let Some(w) = w else {
+        return (f64::NAN, NO_DATA.into());
+    };
+    w.rms
+        .iter()
+        .zip(names)
+        .fold((f64::NAN, NO_DATA.to_string()), |(best, bn), (v, n)| {
+            // The largest value; a NaN (no data) only where every value is one.
+            if best.is_nan() || *v > best {
+                (*v, n.clone())
+            } else {
+                (best, bn)
+            }
+        })
+}
+
+/// A URDF study's claim (`[report]`): whether adaptation keeps every joint's error small
+/// after the payload.
+pub(crate) fn payload_claim(s: &mut String, sc: &UrdfScenario, rep: &UrdfReportSection, runs: &[UrdfRunResult]) {
+    let names = sc.robot.coordinates();
+    let _ = writeln!(s, "\n## Does adaptation keep the error small after the payload?\n");
+    let find = |n: &str| runs.iter().find(|r| r.name == n);
+    let (nom, pay) = (find(&rep.apbc_nominal), find(&rep.apbc_payload));
+    let after = |r: Option<&UrdfRunResult>| worst(r.and_then(|r| r.window(&rep.after_window)), names);
+    let before = |r: Option<&UrdfRunResult>| worst(r.and_then(|r| r.window(&rep.before_window)), names);
+    let (pa, pan) = after(pay);
+    let (na, _) = after(nom);
+    let (pb, _) = before(pay);
+    let completed = pay.is_some_and(|r| r.outcome.status == Status::Completed);
+    let ok = completed && pa < rep.small_error;
+    let _ = writeln!(
+        s,
+        "`{}`: the largest RMS tracking error over the joints is {} before the payload (window {}) and {} \
+         after it (window {}, at `{pan}`); without the payload (`{}`) it is {} there. Threshold: {}. \
+         **{}**: {}.\n",
+        rep.apbc_payload,
+        e3(pb),
+        rep.before_window,
+        e3(pa),
+        rep.after_window,
+        rep.apbc_nominal,
+        e3(na),
+        rep.small_error,
+        if ok { "yes" } else { "no" },
+        if ok {
+            "the adaptive controller keeps every joint's error below the threshold after the payload"
+        } else if !completed {
+            "the adaptive run with the payload did not complete"
+        } else {
+            "after the payload the error of at least one joint exceeds the threshold"
+        }
+    );
+    let _ = writeln!(s, "Every run with the payload, same window ({}):\n", rep.after_window);
+    for r in runs.iter().filter(|r| r.payload) {
+        let (v, n) = worst(r.window(&rep.after_window), names);
+        let _ = writeln!(s, "- `{}` ({}): {} at `{n}`", r.name, r.controller, e3(v));
     }
 }
 
 // One row per coordinate, indexing several per-coordinate arrays at once.
 #[allow(clippy::needless_range_loop)]
-fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, runs: &[RunResult]) {
+pub(crate) fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, runs: &[RunResult]) {
     let find = |n: &str| runs.iter().find(|r| r.name == n);
     let (Some(pn), Some(an), Some(pd), Some(ad)) = (
         find(&rep.pid_nominal),

@@ -1,13 +1,23 @@
-//! Runs the runs of a scenario, in parallel, and keeps their records and metrics.
+//! Runs the runs of a study, in parallel, and keeps their records and metrics, for either
+//! robot kind: the paper's models ([`Scenario`], [`RunResult`]) and URDF robots
+//! ([`UrdfScenario`], [`UrdfRunResult`]). [`Study`] is what the study's outputs
+//! (`summary.json`, `report.md`, the stdout table, the files of its directory) need of
+//! either, so that one code path writes them.
 
-use anyhow::Result;
+use std::path::Path;
+
+use anyhow::{Context, Result};
 use passim::{
-    Controller, LaneWidth, MetricsObserver, Observer, Outcome, Record, Scenario, Settling, SettlingObserver, StepPoint,
-    WindowStats,
+    Controller, DriftObserver, DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, DynWindowStats, FigureSpec,
+    LaneWidth, LimitViolation, MetricsObserver, Observer, Outcome, Record, SaturationObserver, Scenario, Settling,
+    SettlingObserver, SimulationSection, StepPoint, UrdfScenario, Window, WindowStats,
 };
 use rayon::prelude::*;
+use serde_json::{json, Value};
 
-use crate::usage;
+use crate::figure_study::{FigureRun, FigureStudy};
+use crate::task_plots::TaskRun;
+use crate::{usage, UsageError, SCENARIO_COPY};
 
 /// Everything one run produced.
 #[derive(Clone, Debug)]
@@ -68,7 +78,7 @@ impl Observer for Collect {
     fn observe_step(&mut self, p: &StepPoint) {
         self.metrics.observe_step(p);
         if let Some(s) = self.settling.as_mut() {
-            s.observe_step(p);
+            Observer::observe_step(s, p);
         }
     }
 }
@@ -154,4 +164,673 @@ pub fn run_all(scenario: &Scenario, width: LaneWidth, on_done: &(dyn Fn(&RunResu
         .collect();
     done.sort_by_key(|(i, _)| *i);
     done.into_iter().map(|(_, r)| r).collect()
+}
+
+/// Everything one run of a URDF scenario produced.
+#[derive(Clone, Debug)]
+pub struct UrdfRunResult {
+    /// The run's name.
+    pub name: String,
+    /// The controller's short name.
+    pub controller: &'static str,
+    /// Whether the external torques applied.
+    pub disturbance: bool,
+    /// Whether the payloads were attached.
+    pub payload: bool,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Every output record.
+    pub records: Vec<DynRecord>,
+    /// Error statistics per metric window.
+    pub windows: Vec<DynWindowStats>,
+    /// `∫‖τ‖² dt`.
+    pub effort: f64,
+    /// The URDF joint limits the reference or the state crossed.
+    pub limits: Vec<LimitViolation>,
+    /// Settling of each coordinate into the band of `[report] settle_tolerance` (without
+    /// it: none); meaningless when the run diverged.
+    pub settling: Option<Vec<Settling>>,
+}
+
+/// One URDF run's observers: its records, window metrics, joint limits and settling.
+struct DynCollect {
+    records: Vec<DynRecord>,
+    metrics: DynMetricsObserver,
+    joint_limits: passim::JointLimitObserver,
+    settling: Option<SettlingObserver>,
+}
+
+impl DynObserver for DynCollect {
+    fn observe(&mut self, r: &DynRecord) {
+        self.records.push(r.clone());
+    }
+    fn observe_step(&mut self, p: &DynStepPoint<'_>) {
+        self.metrics.observe_step(p);
+        self.joint_limits.observe_point(p);
+        if let Some(s) = self.settling.as_mut() {
+            DynObserver::observe_step(s, p);
+        }
+    }
+}
+
+/// Simulates run `index` of the URDF scenario `sc`.
+pub fn run_urdf(sc: &UrdfScenario, index: usize) -> Result<UrdfRunResult> {
+    let spec = &sc.file.runs[index];
+    let sim = &sc.file.simulation;
+    let mut obs = DynCollect {
+        records: Vec::with_capacity((sim.horizon / sim.output_interval) as usize + 1),
+        metrics: DynMetricsObserver::new(&sc.file.metrics.windows, sc.robot.n()),
+        joint_limits: passim::JointLimitObserver::new(sc.robot.coordinates(), sc.robot.limits()),
+        settling: sc
+            .file
+            .report
+            .as_ref()
+            .and_then(|r| r.settling())
+            .map(|(tol, dwell)| SettlingObserver::with_coordinates(tol, dwell, sc.robot.n())),
+    };
+    let outcome = sc
+        .simulate(index, &mut obs)
+        .with_context(|| format!("run {}", spec.name))?;
+    Ok(UrdfRunResult {
+        name: spec.name.clone(),
+        controller: sc.controllers[index].name(),
+        disturbance: spec.disturbance,
+        payload: spec.payload,
+        outcome,
+        settling: obs.settling.map(|s| s.settling()),
+        records: obs.records,
+        windows: obs.metrics.stats(),
+        effort: obs.metrics.effort(),
+        limits: obs.joint_limits.violations(),
+    })
+}
+
+/// The statistics of one metric window of a run, of either robot kind (one entry per
+/// coordinate).
+pub(crate) struct WindowView<'a> {
+    /// The window's name.
+    pub name: &'a str,
+    /// RMS error per coordinate.
+    pub rms: &'a [f64],
+    /// Largest `|e|` per coordinate.
+    pub max_abs: &'a [f64],
+    /// Step points in the window.
+    pub steps: usize,
+    /// The part of the window the run covered (s).
+    pub covered: f64,
+}
+
+/// A run of a study, as its outputs see it (beyond what its figures see).
+pub(crate) trait StudyRun: FigureRun {
+    /// How it ended.
+    fn outcome(&self) -> &Outcome;
+    /// Its metric windows, in the scenario's order.
+    fn windows(&self) -> Vec<WindowView<'_>>;
+    /// `∫‖τ‖² dt`.
+    fn effort(&self) -> f64;
+    /// Settling of each coordinate (with a settling band).
+    fn settling(&self) -> Option<&[Settling]>;
+    /// The joint limits its reference or state crossed (robots with limits).
+    fn limits(&self) -> &[LimitViolation];
+    /// Window `name`'s statistics.
+    fn window(&self, name: &str) -> Option<WindowView<'_>> {
+        self.windows().into_iter().find(|w| w.name == name)
+    }
+}
+
+/// [`StudyRun`] for a run result type.
+macro_rules! study_run {
+    ($t:ty, |$r:ident| $limits:expr) => {
+        impl StudyRun for $t {
+            fn outcome(&self) -> &Outcome {
+                &self.outcome
+            }
+            fn windows(&self) -> Vec<WindowView<'_>> {
+                self.windows
+                    .iter()
+                    .map(|w| WindowView {
+                        name: &w.window,
+                        rms: &w.rms[..],
+                        max_abs: &w.max_abs[..],
+                        steps: w.steps,
+                        covered: w.covered,
+                    })
+                    .collect()
+            }
+            fn effort(&self) -> f64 {
+                self.effort
+            }
+            fn settling(&self) -> Option<&[Settling]> {
+                self.settling.as_deref()
+            }
+            fn limits(&self) -> &[LimitViolation] {
+                let $r = self;
+                $limits
+            }
+        }
+    };
+}
+
+study_run!(RunResult, |_r| &[]);
+study_run!(UrdfRunResult, |r| &r.limits);
+
+/// The units a study's report and stdout table write.
+pub(crate) struct Units {
+    /// Of the tracking errors.
+    pub error: &'static str,
+    /// Of the torques.
+    pub torque: &'static str,
+    /// Of the effort `∫‖τ‖² dt`.
+    pub effort: &'static str,
+}
+
+/// What a study writes into its output directory besides its runs' outputs: copies of its
+/// inputs (the scenario, a URDF robot's [`URDF_COPY`]) and keys added to `summary.json`
+/// (a URDF robot's `urdf_hash`).
+pub(crate) struct Inputs {
+    /// File name and bytes.
+    pub files: Vec<(&'static str, Vec<u8>)>,
+    /// Key and value.
+    pub keys: Vec<(&'static str, Value)>,
+}
+
+/// A study of either robot kind, as its outputs see it: what `passim run` writes is written
+/// by one code path from this (`crate::run_study`, [`crate::output::summary_json`],
+/// [`crate::report`]); each section of those applies where the study has the data.
+pub(crate) trait Study: FigureStudy<Run = <Self as Study>::Done> {
+    /// Its run results.
+    type Done: StudyRun + Send;
+    /// The scenario's name.
+    fn name(&self) -> &str;
+    /// The scenario's description.
+    fn description(&self) -> &str;
+    /// The number of runs.
+    fn run_count(&self) -> usize;
+    /// What the robot is called and its name: `("model", "paper")`, `("robot", URDF path)`.
+    fn model(&self) -> (&'static str, &str);
+    /// Integration and output.
+    fn simulation(&self) -> &SimulationSection;
+    /// The metric windows.
+    fn windows(&self) -> &[Window];
+    /// The coordinates' keys in `summary.json` (and, without a trailing `_joint`, the stdout
+    /// table's columns).
+    fn keys(&self) -> Vec<String>;
+    /// The coordinates as `report.md` writes them.
+    fn symbols(&self) -> Vec<String>;
+    /// The units of `report.md`.
+    fn units(&self) -> Units;
+    /// The `units` of `summary.json`.
+    fn summary_units(&self) -> Value;
+    /// The copies of the study's inputs (`source`: the scenario's text, `dir`: its directory).
+    fn inputs(&self, source: &str, dir: &Path) -> Result<Inputs>;
+    /// Simulates every run (in the current thread pool), `on_done` called for each as soon
+    /// as it is done; results in the scenario's order.
+    fn simulate(&self, width: LaneWidth, on_done: &(dyn Fn(&Self::Done) + Sync)) -> Result<Vec<Self::Done>>;
+    /// A run's CSV text.
+    fn csv_bytes(&self, r: &Self::Done) -> Result<Vec<u8>>;
+    /// The warnings a run gives once done (the joint limits it crossed), one line each.
+    fn run_warnings(&self, r: &Self::Done) -> Vec<String>;
+    /// A run's flags, by key: the disturbance, the parameter change (perturbation or
+    /// payload), the actuators, friction and sensors.
+    fn flags(&self, r: &Self::Done) -> [(&'static str, bool); 5];
+    /// The runs with a task-space controller.
+    fn task_runs(&self, runs: &[Self::Done]) -> Vec<TaskRun>;
+    /// The task's frame (`[task]`).
+    fn task_frame(&self) -> Option<&str>;
+    /// The figures to draw.
+    fn figures(&self) -> Vec<FigureSpec>;
+    /// Each coordinate's effort limit, where the robot declares them (0: none).
+    fn effort_limits(&self) -> Option<Vec<f64>>;
+    /// The actuators' saturation limits, where a run uses them.
+    fn actuator_limit(&self) -> Option<Vec<f64>>;
+    /// The saturation of run `r`'s applied torques (runs with limited actuators).
+    fn saturation(&self, r: &Self::Done) -> Option<SaturationObserver>;
+    /// The drift of `r`'s estimates over the last window and its largest tracking error
+    /// after the first one (adaptive runs).
+    fn drift(&self, r: &Self::Done) -> Option<(DriftObserver, DriftObserver)>;
+    /// The indices of `α` run `r` adapts (`None`: all of them).
+    fn adapted(&self, r: &Self::Done) -> Option<Vec<usize>>;
+    /// Whether some run models the robot as it really is (actuators, friction, sensors,
+    /// robust adaptation).
+    fn realistic(&self) -> bool;
+    /// The settling band and dwell (s), where the scenario sets one.
+    fn settling_band(&self) -> Option<(f64, f64)>;
+    /// Whether the robot has joint limits, and if so whether they are enforced as stops.
+    fn joint_limits(&self) -> Option<bool>;
+    /// Lines of the report's setup paragraph beyond the simulation's (the robot, payloads).
+    fn setup_notes(&self) -> Vec<String>;
+    /// The report's section on the study's claims (with `[report]`).
+    fn claims(&self, s: &mut String, runs: &[Self::Done]);
+}
+
+/// Whether `c` adapts with a robust modification.
+fn robust(spec: &passim::AnyController) -> bool {
+    matches!(spec, passim::AnyController::Apbc(c) if c.robust.is_some())
+}
+
+impl Study for Scenario {
+    type Done = RunResult;
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn description(&self) -> &str {
+        &self.description
+    }
+    fn run_count(&self) -> usize {
+        self.runs.len()
+    }
+    fn model(&self) -> (&'static str, &str) {
+        ("model", self.model.name.name())
+    }
+    fn simulation(&self) -> &SimulationSection {
+        &self.simulation
+    }
+    fn windows(&self) -> &[Window] {
+        &self.metrics.windows
+    }
+    fn keys(&self) -> Vec<String> {
+        ["theta_r", "theta_l", "theta_1", "theta_2"].map(String::from).to_vec()
+    }
+    /// The wheels as R and L (a lower-case l next to θ reads as a 1).
+    fn symbols(&self) -> Vec<String> {
+        ["θ_R", "θ_L", "θ1", "θ2"].map(String::from).to_vec()
+    }
+    fn units(&self) -> Units {
+        Units {
+            error: "rad",
+            torque: "N·m",
+            effort: "N²m²s",
+        }
+    }
+    fn summary_units(&self) -> Value {
+        json!({"error": "rad", "effort": "N^2 m^2 s"})
+    }
+    /// The scenario as given, so that the directory describes itself.
+    fn inputs(&self, source: &str, _: &Path) -> Result<Inputs> {
+        Ok(Inputs {
+            files: vec![(SCENARIO_COPY, source.as_bytes().to_vec())],
+            keys: Vec::new(),
+        })
+    }
+    /// Runs sharing a controller kind are simulated together in SIMD lanes where the
+    /// batched kernel covers them (each run's result is the scalar loop's, bit for bit).
+    fn simulate(&self, width: LaneWidth, on_done: &(dyn Fn(&RunResult) + Sync)) -> Result<Vec<RunResult>> {
+        Ok(run_all(self, width, on_done))
+    }
+    fn csv_bytes(&self, r: &RunResult) -> Result<Vec<u8>> {
+        crate::output::csv_bytes(r)
+    }
+    fn run_warnings(&self, _: &RunResult) -> Vec<String> {
+        Vec::new()
+    }
+    fn flags(&self, r: &RunResult) -> [(&'static str, bool); 5] {
+        let spec = self.run_index(&r.name).map(|i| &self.runs[i]);
+        [
+            ("disturbance", r.disturbance),
+            ("perturbation", r.perturbation),
+            ("actuators", spec.is_some_and(|s| s.actuators)),
+            ("friction", spec.is_some_and(|s| s.friction)),
+            ("sensors", spec.is_some_and(|s| s.sensors)),
+        ]
+    }
+    fn task_runs(&self, runs: &[RunResult]) -> Vec<TaskRun> {
+        crate::task_plots::task_runs(
+            runs.iter()
+                .map(|r| (r.name.as_str(), r.records.iter().map(|x| (x.t, x.diagnostics.task)))),
+        )
+    }
+    fn task_frame(&self) -> Option<&str> {
+        self.task.as_ref().map(|t| t.frame.as_str())
+    }
+    fn figures(&self) -> Vec<FigureSpec> {
+        self.figures_to_draw()
+    }
+    fn effort_limits(&self) -> Option<Vec<f64>> {
+        None
+    }
+    fn actuator_limit(&self) -> Option<Vec<f64>> {
+        let run = self.runs.iter().find(|r| r.actuators)?;
+        self.plant(run).actuators.map(|a| a.limit)
+    }
+    fn saturation(&self, r: &RunResult) -> Option<SaturationObserver> {
+        r.records.first()?.tau_cmd?;
+        let i = self.run_index(&r.name)?;
+        let mut sat = SaturationObserver::new(&self.plant(&self.runs[i]).actuators?.limit);
+        for x in &r.records {
+            Observer::observe(&mut sat, x);
+        }
+        Some(sat)
+    }
+    fn drift(&self, r: &RunResult) -> Option<(DriftObserver, DriftObserver)> {
+        r.records.first()?.diagnostics.alpha_hat?;
+        let (first, last) = (self.metrics.windows.first()?, self.metrics.windows.last()?);
+        let mut drift = DriftObserver::new(last.start);
+        let mut burst = DriftObserver::new(first.end);
+        for x in &r.records {
+            Observer::observe(&mut drift, x);
+            Observer::observe(&mut burst, x);
+        }
+        Some((drift, burst))
+    }
+    fn adapted(&self, _: &RunResult) -> Option<Vec<usize>> {
+        None
+    }
+    fn realistic(&self) -> bool {
+        self.runs
+            .iter()
+            .any(|r| r.actuators || r.friction || r.sensors || robust(&r.controller))
+    }
+    fn settling_band(&self) -> Option<(f64, f64)> {
+        self.report.as_ref().map(|r| (r.settle_tolerance, r.settle_dwell))
+    }
+    fn joint_limits(&self) -> Option<bool> {
+        None
+    }
+    fn setup_notes(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// The paper's three claims, measured.
+    fn claims(&self, s: &mut String, runs: &[RunResult]) {
+        if let Some(rep) = &self.report {
+            crate::report::claims(s, self, rep, runs);
+        }
+    }
+}
+
+/// The copy of the URDF file in the output directory of a URDF study, beside
+/// [`SCENARIO_COPY`], which names it.
+pub const URDF_COPY: &str = "robot.urdf";
+
+/// The `scenario.toml` of an output directory: the scenario as given (comments and all),
+/// with `[model] urdf` naming the copy [`URDF_COPY`] beside it and `urdf_hash` its hash,
+/// so that `passim run DIR/scenario.toml` runs the same study from anywhere.
+pub fn scenario_copy(source: &str, urdf: &str, hash: &str) -> Result<String> {
+    let mut doc: toml_edit::DocumentMut = source.parse().context("scenario copy")?;
+    let model = doc["model"]
+        .as_table_like_mut()
+        .context("scenario copy: [model] is not a table")?;
+    if urdf != URDF_COPY {
+        let mut name = toml_edit::Value::from(URDF_COPY);
+        name.decor_mut().set_suffix(format!(" # copy of {urdf}"));
+        model.insert("urdf", toml_edit::Item::Value(name));
+    }
+    model.insert("urdf_hash", toml_edit::value(hash));
+    Ok(doc.to_string())
+}
+
+/// Whether coordinate `name` of `sc`'s robot is a prismatic joint (in m and N).
+pub(crate) fn prismatic(sc: &UrdfScenario, name: &str) -> bool {
+    sc.robot
+        .multibody
+        .bodies
+        .iter()
+        .any(|b| b.joint == name && b.kind == passim::tree::JointKind::Prismatic)
+}
+
+/// The figures of a URDF study: its `[[figure]]` entries, or without any the errors and
+/// torques of the runs without and with the payload (a group without runs gives none), the
+/// base's path and, with APBC runs, their parameter estimates.
+fn urdf_figures(sc: &UrdfScenario) -> Vec<FigureSpec> {
+    use passim::FigureKind;
+    if !sc.file.figures.is_empty() {
+        return sc.file.figures.clone();
+    }
+    let name = &sc.file.name;
+    let figure = |file: String, kind, title: String, runs: Vec<String>| FigureSpec {
+        file,
+        kind,
+        runs,
+        title: format!("{name}: {title}"),
+        time: None,
+    };
+    let runs = |keep: &dyn Fn(usize) -> bool| -> Vec<String> {
+        (0..sc.file.runs.len())
+            .filter(|&i| keep(i))
+            .map(|i| sc.file.runs[i].name.clone())
+            .collect()
+    };
+    let mut out = Vec::new();
+    for (label, payload) in [("nominal", false), ("payload", true)] {
+        let group = runs(&|i| sc.file.runs[i].payload == payload);
+        if group.is_empty() {
+            continue;
+        }
+        let what = match (payload, sc.file.payloads.first()) {
+            (false, _) => "no payload".to_string(),
+            (true, Some(p)) => format!("{} kg payload on {} from t = {} s", p.mass, p.link, p.start),
+            (true, None) => "payload".into(),
+        };
+        out.push(figure(
+            format!("errors-{label}.png"),
+            FigureKind::Errors,
+            format!("tracking errors e = η − η_d, {what}"),
+            group.clone(),
+        ));
+        out.push(figure(
+            format!("torques-{label}.png"),
+            FigureKind::Torques,
+            format!("torques against the URDF effort limits, {what}"),
+            group,
+        ));
+    }
+    out.push(figure(
+        "path.png".into(),
+        FigureKind::Path,
+        "base path (top view)".into(),
+        runs(&|_| true),
+    ));
+    let adaptive = runs(&|i| sc.controllers[i].name() == "apbc");
+    if !adaptive.is_empty() {
+        out.push(figure(
+            "alpha.png".into(),
+            FigureKind::Alpha,
+            "APBC's parameter estimates α̂ and the true values".into(),
+            adaptive,
+        ));
+    }
+    out
+}
+
+impl Study for UrdfScenario {
+    type Done = UrdfRunResult;
+    fn name(&self) -> &str {
+        &self.file.name
+    }
+    fn description(&self) -> &str {
+        &self.file.description
+    }
+    fn run_count(&self) -> usize {
+        self.file.runs.len()
+    }
+    fn model(&self) -> (&'static str, &str) {
+        ("robot", &self.file.model.urdf)
+    }
+    fn simulation(&self) -> &SimulationSection {
+        &self.file.simulation
+    }
+    fn windows(&self) -> &[Window] {
+        &self.file.metrics.windows
+    }
+    fn keys(&self) -> Vec<String> {
+        self.robot.coordinates().to_vec()
+    }
+    fn symbols(&self) -> Vec<String> {
+        self.robot.coordinates().to_vec()
+    }
+    fn units(&self) -> Units {
+        Units {
+            error: "rad or m",
+            torque: "N·m or N",
+            effort: "(N·m)²s",
+        }
+    }
+    fn summary_units(&self) -> Value {
+        json!({"error": "rad or m (prismatic joints)", "torque": "N m or N", "effort": "(N m)^2 s"})
+    }
+    /// The scenario naming the copy of the URDF beside it, the copy, and its hash.
+    fn inputs(&self, source: &str, dir: &Path) -> Result<Inputs> {
+        let path = UrdfScenario::urdf_path(&self.file, dir);
+        let urdf = std::fs::read(&path).map_err(|e| {
+            UsageError(format!(
+                "{}: `model.urdf`: cannot read {}: {e}",
+                self.source,
+                path.display()
+            ))
+        })?;
+        let hash = passim::urdf_hash(&urdf);
+        let copy = scenario_copy(source, &self.file.model.urdf, &hash)?;
+        Ok(Inputs {
+            files: vec![(SCENARIO_COPY, copy.into_bytes()), (URDF_COPY, urdf)],
+            keys: vec![("urdf_hash", json!(hash))],
+        })
+    }
+    /// One run per task (the general loop has no batched kernel: `width` does not apply).
+    fn simulate(&self, _: LaneWidth, on_done: &(dyn Fn(&UrdfRunResult) + Sync)) -> Result<Vec<UrdfRunResult>> {
+        (0..self.file.runs.len())
+            .into_par_iter()
+            .map(|i| {
+                let r = run_urdf(self, i)?;
+                on_done(&r);
+                Ok(r)
+            })
+            .collect()
+    }
+    fn csv_bytes(&self, r: &UrdfRunResult) -> Result<Vec<u8>> {
+        crate::output::dyn_csv_bytes(self, r)
+    }
+    /// One line per joint limit the run crossed: `run apbc-payload: arm_1_joint reference
+    /// above its upper limit 2.749 rad for 3.20 s (max 2.9 rad)`.
+    fn run_warnings(&self, r: &UrdfRunResult) -> Vec<String> {
+        r.limits
+            .iter()
+            .map(|v| format!("run {}: {}", r.name, v.text(prismatic(self, &v.joint))))
+            .collect()
+    }
+    fn flags(&self, r: &UrdfRunResult) -> [(&'static str, bool); 5] {
+        let spec = self.run_index(&r.name).map(|i| &self.file.runs[i]);
+        [
+            ("disturbance", r.disturbance),
+            ("payload", r.payload),
+            ("actuators", spec.is_some_and(|s| s.actuators)),
+            ("friction", spec.is_some_and(|s| s.friction)),
+            ("sensors", spec.is_some_and(|s| s.sensors)),
+        ]
+    }
+    /// With the orientation error of the runs with an orientation task.
+    fn task_runs(&self, runs: &[UrdfRunResult]) -> Vec<TaskRun> {
+        let mut task = crate::task_plots::task_runs(
+            runs.iter()
+                .map(|r| (r.name.as_str(), r.records.iter().map(|x| (x.t, x.task)))),
+        );
+        for t in &mut task {
+            let Some(r) = runs.iter().find(|r| r.name == t.name) else {
+                continue;
+            };
+            if r.records.first().is_some_and(|x| x.task_orientation.is_some()) {
+                t.orientation = Some(
+                    r.records
+                        .iter()
+                        .map(|x| {
+                            x.task_orientation
+                                .map_or(f64::NAN, |e| passim::table::task_orientation_error(&e))
+                        })
+                        .collect(),
+                );
+            }
+        }
+        task
+    }
+    fn task_frame(&self) -> Option<&str> {
+        self.file.task.as_ref().map(|t| t.frame.as_str())
+    }
+    fn figures(&self) -> Vec<FigureSpec> {
+        urdf_figures(self)
+    }
+    fn effort_limits(&self) -> Option<Vec<f64>> {
+        Some(self.robot.limits().iter().map(|l| l.effort).collect())
+    }
+    fn actuator_limit(&self) -> Option<Vec<f64>> {
+        self.actuators.as_ref().map(|a| a.limit.clone())
+    }
+    fn saturation(&self, r: &UrdfRunResult) -> Option<SaturationObserver> {
+        let limit = &self.actuators.as_ref()?.limit;
+        r.records.first()?.tau_cmd.as_ref()?;
+        let mut sat = SaturationObserver::new(limit);
+        for x in &r.records {
+            DynObserver::observe(&mut sat, x);
+        }
+        Some(sat)
+    }
+    /// ‖α̂‖ over the adapted parameters only: the others never move, and the base's mass
+    /// alone would dwarf them.
+    fn drift(&self, r: &UrdfRunResult) -> Option<(DriftObserver, DriftObserver)> {
+        r.records.first()?.alpha_hat.as_ref()?;
+        let windows = &self.file.metrics.windows;
+        let (first, last) = (windows.first()?, windows.last()?);
+        let mut drift = DriftObserver::new(last.start);
+        let mut burst = DriftObserver::new(first.end);
+        let adapted = self.adapted(r).unwrap_or_default();
+        for x in &r.records {
+            let alpha = x
+                .alpha_hat
+                .as_ref()
+                .map(|v| adapted.iter().map(|&k| v[k] * v[k]).sum::<f64>().sqrt());
+            let tau = x.tau_hat.as_ref().map(|a| a.norm());
+            let e = (0..x.eta.len()).map(|i| x.error(i).powi(2)).sum::<f64>().sqrt();
+            drift.observe_norms(x.t, alpha, tau, e);
+            burst.observe_norms(x.t, alpha, tau, e);
+        }
+        Some((drift, burst))
+    }
+    /// Those with gain `Γ_α > 0`; all of them for a controller that adapts none, so that
+    /// its norm is still defined.
+    fn adapted(&self, r: &UrdfRunResult) -> Option<Vec<usize>> {
+        let index = self.run_index(&r.name).unwrap_or(0);
+        Some(match &self.controllers[index] {
+            passim::DynController::Apbc {
+                gamma_alpha,
+                adapt_parameters: true,
+                ..
+            } if gamma_alpha.iter().any(|g| *g > 0.0) => {
+                (0..gamma_alpha.len()).filter(|&k| gamma_alpha[k] > 0.0).collect()
+            }
+            _ => (0..self.robot.n_params()).collect(),
+        })
+    }
+    fn realistic(&self) -> bool {
+        self.file.runs.iter().any(|r| {
+            r.actuators
+                || r.friction
+                || r.sensors
+                || matches!(&r.controller, passim::UrdfControllerSpec::Apbc(c) if c.robust.is_some())
+        })
+    }
+    fn settling_band(&self) -> Option<(f64, f64)> {
+        self.file.report.as_ref().and_then(|r| r.settling())
+    }
+    fn joint_limits(&self) -> Option<bool> {
+        Some(self.stops.is_some())
+    }
+    fn setup_notes(&self) -> Vec<String> {
+        let names = self.robot.coordinates();
+        let mut notes = vec![format!(
+            "Robot `{}`: {} coordinates ({}).",
+            self.file.model.urdf,
+            names.len(),
+            names.join(", ")
+        )];
+        for p in &self.file.payloads {
+            notes.push(format!(
+                "Payload: {} kg at ({}, {}, {}) m in `{}` from t = {} s, unknown to the controllers.",
+                p.mass, p.point[0], p.point[1], p.point[2], p.link, p.start
+            ));
+        }
+        notes
+    }
+    /// Whether adaptation keeps the error small after the payload.
+    fn claims(&self, s: &mut String, runs: &[UrdfRunResult]) {
+        if let Some(rep) = &self.file.report {
+            crate::report::payload_claim(s, self, rep, runs);
+        }
+    }
 }
