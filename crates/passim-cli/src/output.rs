@@ -52,24 +52,47 @@ pub fn csv_header(run: &RunResult) -> Vec<String> {
     passim::table::columns(run.records.first())
 }
 
-/// The CSV text of a run, the values of [`passim::table`]. Numbers are written in their
+/// The CSV text of a paper-model run, the values of [`passim::table`].
+pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
+    csv_text(&run.name, &csv_header(run), &run.records, |r, f| {
+        passim::table::try_values(r, f)
+    })
+}
+
+/// The CSV text of a URDF run: the columns of [`passim::table::dyn_columns`], named by joint.
+pub fn dyn_csv_bytes(sc: &UrdfScenario, run: &UrdfRunResult) -> Result<Vec<u8>> {
+    let columns = passim::table::dyn_columns(sc.robot.coordinates(), &sc.robot.parameter_names(), run.records.first());
+    csv_text(&run.name, &columns, &run.records, |r, f| {
+        passim::table::dyn_try_values(r, f)
+    })
+}
+
+/// A number of a CSV row.
+type Field<'a> = &'a mut dyn FnMut(f64) -> Result<(), std::convert::Infallible>;
+
+/// The CSV text of run `name`: `columns`, then a row of each record's numbers (`values`
+/// gives them to its field function in column order). Numbers are written in their
 /// shortest round-trip form, so the same run gives the same bytes on every machine: the text
 /// of `ryu` (which earlier versions used), produced with `zmij`, which finds the same shortest
 /// digits in about half the time and differs only in writing `e+` for a positive exponent
 /// (`1e+16` where `ryu` writes `1e16`), undone here. The header goes through the `csv`
 /// crate; the rows, numbers that never need quoting, are written directly.
-pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
-    let columns = csv_header(run);
+fn csv_text<R>(
+    name: &str,
+    columns: &[String],
+    records: &[R],
+    values: impl Fn(&R, Field) -> Result<(), std::convert::Infallible>,
+) -> Result<Vec<u8>> {
     let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
-    w.write_record(&columns)?;
+    w.write_record(columns)?;
     let header = w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))?;
     // About 20 bytes per number.
-    let mut out = Vec::with_capacity(header.len() + run.records.len() * columns.len() * 20);
+    let mut out = Vec::with_capacity(header.len() + records.len() * columns.len() * 20);
     out.extend_from_slice(&header);
     let mut buf = zmij::Buffer::new();
-    for (line, r) in run.records.iter().enumerate() {
+    for (line, r) in records.iter().enumerate() {
         let mut fields = 0;
-        let _ = passim::table::try_values::<std::convert::Infallible>(r, |v| {
+        let _ = values(r, &mut |v| {
             if fields > 0 {
                 out.push(b',');
             }
@@ -85,8 +108,7 @@ pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
         out.push(b'\n');
         if fields != columns.len() {
             anyhow::bail!(
-                "{}.csv: record {} has {fields} fields, the header {}",
-                run.name,
+                "{name}.csv: record {} has {fields} fields, the header {}",
                 line + 1,
                 columns.len()
             );
@@ -179,32 +201,6 @@ pub(crate) fn peak_torques<R: FigureRun>(r: &R, n: usize) -> Vec<f64> {
 pub(crate) fn settling_times<R: StudyRun>(r: &R) -> Option<Vec<f64>> {
     let s = r.settling().filter(|_| r.outcome().status == Status::Completed)?;
     Some(s.iter().map(|s| s.time().unwrap_or(f64::NAN)).collect())
-}
-
-/// The CSV text of a URDF run: the columns of [`passim::table::dyn_columns`], named by
-/// joint, numbers as [`csv_bytes`] writes them.
-pub fn dyn_csv_bytes(sc: &UrdfScenario, run: &UrdfRunResult) -> Result<Vec<u8>> {
-    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
-    w.write_record(passim::table::dyn_columns(
-        sc.robot.coordinates(),
-        &sc.robot.parameter_names(),
-        run.records.first(),
-    ))?;
-    let mut buf = zmij::Buffer::new();
-    let mut text = Vec::with_capacity(32);
-    for r in &run.records {
-        passim::table::dyn_try_values(r, |v| {
-            if v.is_finite() {
-                text.clear();
-                push_shortest(&mut text, buf.format_finite(v));
-                w.write_field(&text)
-            } else {
-                w.write_field(format!("{v}"))
-            }
-        })?;
-        w.write_record(None::<&[u8]>)?;
-    }
-    w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))
 }
 
 /// The `summary.json` value of a study of either robot kind: per run its flags, status,

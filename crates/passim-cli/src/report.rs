@@ -20,18 +20,16 @@ use crate::study::{RunResult, Study, StudyRun, UrdfRunResult, WindowView};
 /// The paper model's coordinates as the report writes them.
 const COORDS: [&str; 4] = ["θ_R", "θ_L", "θ1", "θ2"];
 
-/// The summary table printed on stdout: RMS error per coordinate in each window (columns
-/// by [`Study::keys`], without a trailing `_joint`).
+/// The widest line of a block of [`summary_table`] (characters), before the status.
+const TABLE_WIDTH: usize = 100;
+
+/// The summary table printed on stdout: a title line, then per window a block of one row
+/// per run and one column per coordinate (by [`Study::keys`], without a trailing
+/// `_joint`), cells in `{:.3e}`, "no data" or `-` (a window the run has not). Columns are at
+/// least 10 wide; a robot with more coordinates than fit in [`TABLE_WIDTH`] gets several
+/// blocks per window, each with every run and a share of the columns. Then the neural
+/// controllers' `‖Ŵ‖_F` at the end of each window.
 pub fn summary_table<S: Study>(sc: &S, runs: &[S::Done]) -> String {
-    let windows: Vec<&str> = sc.windows().iter().map(|w| w.name.as_str()).collect();
-    let rows: Vec<TableRow> = runs
-        .iter()
-        .map(|r| TableRow {
-            name: r.name(),
-            rms: windows.iter().map(|w| r.window(w).map(|st| st.rms.to_vec())).collect(),
-            status: status_text(sc, &r.outcome().status),
-        })
-        .collect();
     let columns: Vec<String> = sc
         .keys()
         .iter()
@@ -44,67 +42,14 @@ pub fn summary_table<S: Study>(sc: &S, runs: &[S::Done]) -> String {
         .collect();
     let name_w = runs.iter().map(|r| r.name().chars().count()).max().unwrap_or(0).max(18);
     let (kind, model) = sc.model();
-    let mut table = rms_table(
-        &format!("scenario {} ({kind} {model})", sc.name()),
-        &format!("[{}]", sc.units().error),
-        (name_w, &columns),
-        &windows,
-        &rows,
-    );
-    // The neural controllers' ‖Ŵ‖_F at the end of each window (nothing without one).
-    for r in runs {
-        let ends: Vec<String> = sc
-            .windows()
-            .iter()
-            .filter_map(|w| weight_norms(norms(r), w).map(|(end, _)| format!("{} {}", w.name, e3(end))))
-            .collect();
-        if !ends.is_empty() {
-            let _ = writeln!(
-                table,
-                "‖Ŵ‖_F of {} at the end of each window: {}",
-                r.name(),
-                ends.join(", ")
-            );
-        }
-    }
-    table
-}
-
-/// One run of [`rms_table`]: its name, its RMS errors per window in the table's column
-/// order (`None`: the run has no such window), and its status.
-pub(crate) struct TableRow<'a> {
-    /// The run's name.
-    pub name: &'a str,
-    /// Per window, the RMS error of each coordinate.
-    pub rms: Vec<Option<Vec<f64>>>,
-    /// The run's status.
-    pub status: String,
-}
-
-/// The widest line of a block of [`rms_table`] (characters), before the status.
-const TABLE_WIDTH: usize = 100;
-
-/// The stdout table of a study of any robot: a `title` line, then per window a block of
-/// one row per run (names in a column `name_w` wide) and one column per coordinate
-/// (`columns`: their headers), cells in `{:.3e}`, "no data" or `-`. Columns are at least
-/// 10 wide; a robot with more coordinates than fit in [`TABLE_WIDTH`] gets several blocks
-/// per window, each with every run and a share of the columns.
-pub(crate) fn rms_table(
-    title: &str,
-    unit: &str,
-    (name_w, columns): (usize, &[String]),
-    windows: &[&str],
-    runs: &[TableRow],
-) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "{title}");
+    let mut s = format!("scenario {} ({kind} {model})\n", sc.name());
     let col_w = columns.iter().map(|c| c.chars().count()).max().unwrap_or(0).max(10);
     let per_block = ((TABLE_WIDTH.saturating_sub(name_w)) / (col_w + 1)).max(1);
     let blocks: Vec<std::ops::Range<usize>> = (0..columns.len())
         .step_by(per_block)
         .map(|a| a..(a + per_block).min(columns.len()))
         .collect();
-    for (k, w) in windows.iter().enumerate() {
+    for w in sc.windows() {
         for (b, cols) in blocks.iter().enumerate() {
             let part = if blocks.len() > 1 {
                 format!(" ({}/{})", b + 1, blocks.len())
@@ -114,23 +59,41 @@ pub(crate) fn rms_table(
             let head: Vec<String> = columns[cols.clone()].iter().map(|c| format!("{c:>col_w$}")).collect();
             let _ = writeln!(
                 s,
-                "RMS error over {w} s {unit}{part}\n{:<name_w$} {}  status",
+                "RMS error over {} s [{}]{part}\n{:<name_w$} {}  status",
+                w.name,
+                sc.units().error,
                 "run",
                 head.join(" ")
             );
             for r in runs {
-                let cells: Vec<String> = match r.rms.get(k).and_then(Option::as_ref) {
-                    Some(rms) => cols
+                let cells: Vec<String> = match r.window(&w.name) {
+                    Some(st) => cols
                         .clone()
-                        .map(|j| match rms.get(j) {
+                        .map(|j| match st.rms.get(j) {
                             Some(v) if v.is_finite() => format!("{v:>col_w$.3e}"),
                             _ => format!("{NO_DATA:>col_w$}"),
                         })
                         .collect(),
                     None => vec![format!("{:>col_w$}", "-"); cols.len()],
                 };
-                let _ = writeln!(s, "{:<name_w$} {}  {}", r.name, cells.join(" "), r.status);
+                let status = status_text(sc, &r.outcome().status);
+                let _ = writeln!(s, "{:<name_w$} {}  {status}", r.name(), cells.join(" "));
             }
+        }
+    }
+    for r in runs {
+        let ends: Vec<String> = sc
+            .windows()
+            .iter()
+            .filter_map(|w| weight_norms(norms(r), w).map(|(end, _)| format!("{} {}", w.name, e3(end))))
+            .collect();
+        if !ends.is_empty() {
+            let _ = writeln!(
+                s,
+                "‖Ŵ‖_F of {} at the end of each window: {}",
+                r.name(),
+                ends.join(", ")
+            );
         }
     }
     s
@@ -169,15 +132,10 @@ fn ratio(v: f64) -> String {
     }
 }
 
-/// A settling cell: the time, "not settled", or nothing for a diverged run.
-fn settle_cell(run: &RunResult, j: usize) -> String {
-    settling_text(&run.outcome.status, run.settling.as_deref(), j)
-}
-
 /// The settling of coordinate `j` of a run that ended with `status`, as a table cell:
 /// the time (s, 2 decimals), "not settled", "— (diverged)", or "no data" without a
 /// settling band.
-pub(crate) fn settling_text(status: &Status, settling: Option<&[Settling]>, j: usize) -> String {
+fn settling_text(status: &Status, settling: Option<&[Settling]>, j: usize) -> String {
     if *status != Status::Completed {
         return "— (diverged)".into();
     }
@@ -721,8 +679,8 @@ pub(crate) fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, r
             s,
             "| {} | {} | {} | {} | {} |",
             COORDS[j],
-            settle_cell(pn, j),
-            settle_cell(an, j),
+            settling_text(&pn.outcome.status, pn.settling.as_deref(), j),
+            settling_text(&an.outcome.status, an.settling.as_deref(), j),
             e3(late(pn)[j]),
             e3(late(an)[j])
         );

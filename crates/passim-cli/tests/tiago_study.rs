@@ -763,7 +763,7 @@ fn a_urdf_study_runs_with_dopri5() {
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     let report = fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
-        report.contains("Dormand–Prince 5(4), rtol 0.00000001, atol"),
+        report.contains("Dormand–Prince 5(4) (dopri5), rtol 1e-8, atol"),
         "{report}"
     );
     let summary: Value = serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
