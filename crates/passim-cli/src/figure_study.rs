@@ -1,15 +1,17 @@
 //! What a figure of [`crate::plots`] needs of a study, for either robot kind: the paper
 //! model's [`Scenario`] with its [`RunResult`]s and a URDF robot's [`UrdfScenario`] with its
 //! [`UrdfRunResult`]s. The figures are drawn by one code path from these: one panel per
-//! coordinate (or per parameter), named and with units as the robot has them.
+//! coordinate (or per parameter), named and with units as the robot has them. A
+//! [`FigureRun`] is also what the study's other outputs read of a run
+//! ([`crate::study::Study`]).
 
 use passim::{
-    BaseReference, DivergenceReason, DynController, DynRecord, FigureKind, Record, Scenario, Status, UrdfScenario,
-    ALPHA_NAMES,
+    BaseReference, DivergenceReason, DynController, DynRecord, FigureKind, LimitViolation, Outcome, Record, Scenario,
+    Settling, UrdfScenario, ALPHA_NAMES,
 };
 
 use crate::plots::Event;
-use crate::study::{RunResult, UrdfRunResult};
+use crate::study::{RunResult, UrdfRunResult, WindowView};
 
 /// An output record of either loop: what a time plot reads of it (slices by coordinate,
 /// or by parameter for `alpha`).
@@ -78,8 +80,8 @@ macro_rules! slices {
 sample!(Record, diagnostics);
 sample!(DynRecord);
 
-/// A run of a study, as a figure draws it.
-pub(crate) trait FigureRun: Sync {
+/// A run of a study, as a figure draws it and as the study's outputs see it.
+pub(crate) trait FigureRun: Send + Sync {
     /// Its output records.
     type Rec: Sample;
     /// The run's name.
@@ -93,7 +95,19 @@ pub(crate) trait FigureRun: Sync {
     /// Every output record, in time order.
     fn records(&self) -> &[Self::Rec];
     /// How it ended.
-    fn status(&self) -> &Status;
+    fn outcome(&self) -> &Outcome;
+    /// Its metric windows, in the scenario's order.
+    fn windows(&self) -> Vec<WindowView<'_>>;
+    /// `∫‖τ‖² dt`.
+    fn effort(&self) -> f64;
+    /// Settling of each coordinate (with a settling band).
+    fn settling(&self) -> Option<&[Settling]>;
+    /// The joint limits its reference or state crossed (robots with limits).
+    fn limits(&self) -> &[LimitViolation];
+    /// Window `name`'s statistics.
+    fn window(&self, name: &str) -> Option<WindowView<'_>> {
+        self.windows().into_iter().find(|w| w.name == name)
+    }
 }
 
 /// A study, as its figures see it: the robot's coordinates and parameters, the horizon,
@@ -127,9 +141,10 @@ pub(crate) trait FigureStudy: Sync {
     fn reason(&self, reason: &DivergenceReason) -> String;
 }
 
-/// [`FigureRun`] for a run result type: its records of type `$rec`, `varied` its field `$varied`.
+/// [`FigureRun`] for a run result type: its records of type `$rec`, `varied` its field
+/// `$varied`, its joint limits `$limits` (of the run `$r`).
 macro_rules! figure_run {
-    ($t:ty, $rec:ty, $varied:ident) => {
+    ($t:ty, $rec:ty, $varied:ident, |$r:ident| $limits:expr) => {
         impl FigureRun for $t {
             type Rec = $rec;
             fn name(&self) -> &str {
@@ -147,15 +162,36 @@ macro_rules! figure_run {
             fn records(&self) -> &[$rec] {
                 &self.records
             }
-            fn status(&self) -> &Status {
-                &self.outcome.status
+            fn outcome(&self) -> &Outcome {
+                &self.outcome
+            }
+            fn windows(&self) -> Vec<WindowView<'_>> {
+                let w = self.windows.iter();
+                w.map(|w| WindowView {
+                    name: &w.window,
+                    rms: &w.rms[..],
+                    max_abs: &w.max_abs[..],
+                    steps: w.steps,
+                    covered: w.covered,
+                })
+                .collect()
+            }
+            fn effort(&self) -> f64 {
+                self.effort
+            }
+            fn settling(&self) -> Option<&[Settling]> {
+                self.settling.as_deref()
+            }
+            fn limits(&self) -> &[LimitViolation] {
+                let $r = self;
+                $limits
             }
         }
     };
 }
 
-figure_run!(RunResult, Record, perturbation);
-figure_run!(UrdfRunResult, DynRecord, payload);
+figure_run!(RunResult, Record, perturbation, |_r| &[]);
+figure_run!(UrdfRunResult, DynRecord, payload, |r| &r.limits);
 
 /// The coordinates of the paper model's `η`: symbol and what it is. The wheels are
 /// written R and L (a lower-case l reads as a 1 next to θ1).

@@ -32,7 +32,6 @@ use clap::{Parser, Subcommand};
 use passim::Scenario;
 
 use figure_study::FigureRun;
-use study::StudyRun;
 
 /// The paper's study, built into the binary.
 pub const PAPER_SCENARIO: &str = include_str!("../../../scenarios/paper.toml");

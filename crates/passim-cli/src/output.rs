@@ -11,7 +11,7 @@ use passim::{Status, UrdfScenario};
 use serde_json::{json, Map, Value};
 
 use crate::figure_study::{FigureRun, FigureStudy, Sample};
-use crate::study::{RunResult, Study, StudyRun, UrdfRunResult};
+use crate::study::{RunResult, Study, UrdfRunResult};
 
 /// `n` and `word`, with the plural `s` unless `n` is 1: "1 run", "2 runs".
 pub fn plural(n: usize, word: &str) -> String {
@@ -198,7 +198,7 @@ pub(crate) fn peak_torques<R: FigureRun>(r: &R, n: usize) -> Vec<f64> {
 
 /// The settling time of each coordinate of a completed run with a settling band (NaN:
 /// not settled); `None` without a band or for a diverged run.
-pub(crate) fn settling_times<R: StudyRun>(r: &R) -> Option<Vec<f64>> {
+pub(crate) fn settling_times<R: FigureRun>(r: &R) -> Option<Vec<f64>> {
     let s = r.settling().filter(|_| r.outcome().status == Status::Completed)?;
     Some(s.iter().map(|s| s.time().unwrap_or(f64::NAN)).collect())
 }
@@ -207,7 +207,7 @@ pub(crate) fn settling_times<R: StudyRun>(r: &R) -> Option<Vec<f64>> {
 /// effort, peak torques, settling times, actuator saturation, estimate drift, joint-limit
 /// warnings and per window its errors (with the network's weights and the task's errors
 /// where there are any); per coordinate by the keys of [`Study::keys`].
-pub fn summary_json<S: Study>(sc: &S, runs: &[S::Done]) -> Value {
+pub fn summary_json<S: Study>(sc: &S, runs: &[S::Run]) -> Value {
     let keys = sc.keys();
     let per = |vals: &[f64]| {
         let mut m = Map::new();

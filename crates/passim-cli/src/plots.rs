@@ -1145,7 +1145,7 @@ fn line_entry(style: LineStyle, label: &str) -> Entry {
 /// Notes on runs that have no data or stopped before the horizon.
 fn run_notes<S: FigureStudy>(study: &S, runs: &[&S::Run]) -> Vec<String> {
     runs.iter()
-        .filter_map(|r| match (r.status(), r.records().is_empty()) {
+        .filter_map(|r| match (&r.outcome().status, r.records().is_empty()) {
             (Status::Diverged { t, reason }, _) => Some(format!(
                 "{}: stopped at t = {t:.3} s ({})",
                 r.name(),

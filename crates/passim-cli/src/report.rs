@@ -15,7 +15,7 @@ use passim::{
 
 use crate::figure_study::{FigureRun, Sample};
 use crate::output::{norms, peak_torques, status_text, weight_norms};
-use crate::study::{RunResult, Study, StudyRun, UrdfRunResult, WindowView};
+use crate::study::{RunResult, Study, UrdfRunResult, WindowView};
 
 /// The paper model's coordinates as the report writes them.
 const COORDS: [&str; 4] = ["θ_R", "θ_L", "θ1", "θ2"];
@@ -29,7 +29,7 @@ const TABLE_WIDTH: usize = 100;
 /// least 10 wide; a robot with more coordinates than fit in [`TABLE_WIDTH`] gets several
 /// blocks per window, each with every run and a share of the columns. Then the neural
 /// controllers' `‖Ŵ‖_F` at the end of each window.
-pub fn summary_table<S: Study>(sc: &S, runs: &[S::Done]) -> String {
+pub fn summary_table<S: Study>(sc: &S, runs: &[S::Run]) -> String {
     let columns: Vec<String> = sc
         .keys()
         .iter()
@@ -207,7 +207,7 @@ pub fn integrator_text(sim: &SimulationSection) -> String {
 }
 
 /// The Markdown report of a study of either robot kind.
-pub fn report_markdown<S: Study>(sc: &S, runs: &[S::Done], figures: &[String]) -> String {
+pub fn report_markdown<S: Study>(sc: &S, runs: &[S::Run], figures: &[String]) -> String {
     let mut s = String::new();
     let (kind, model) = sc.model();
     let _ = writeln!(
@@ -301,8 +301,8 @@ pub fn report_markdown<S: Study>(sc: &S, runs: &[S::Done], figures: &[String]) -
 
 /// The `## Network weights` section (nothing without a neural controller): `‖Ŵ‖_F` at the end
 /// of each window and its largest value in it, per run with a network.
-fn network_norms<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
-    let neural: Vec<&S::Done> = runs
+fn network_norms<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
+    let neural: Vec<&S::Run> = runs
         .iter()
         .filter(|r| r.records().first().is_some_and(|x| x.rbf_weight_norm().is_some()))
         .collect();
@@ -344,8 +344,8 @@ pub fn warnings_markdown(warnings: &[String]) -> String {
 
 /// The time at the actuator limits (runs with limited actuators): per coordinate and run,
 /// saturated / limited.
-fn actuator_limits<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
-    let limited: Vec<(&S::Done, passim::SaturationObserver)> =
+fn actuator_limits<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
+    let limited: Vec<(&S::Run, passim::SaturationObserver)> =
         runs.iter().filter_map(|r| sc.saturation(r).map(|x| (r, x))).collect();
     let (false, Some(limit)) = (limited.is_empty(), sc.actuator_limit()) else {
         return;
@@ -379,8 +379,8 @@ fn actuator_limits<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
 
 /// The drift of the adaptive estimates (adaptive runs, in a study where some run has
 /// limits, friction or sensors, or a robust adaptation).
-fn adaptive_estimates<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
-    let adaptive: Vec<(&S::Done, (passim::DriftObserver, passim::DriftObserver))> =
+fn adaptive_estimates<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
+    let adaptive: Vec<(&S::Run, (passim::DriftObserver, passim::DriftObserver))> =
         runs.iter().filter_map(|r| sc.drift(r).map(|d| (r, d))).collect();
     let windows = sc.windows();
     let (Some(first), Some(last)) = (windows.first(), windows.last()) else {
@@ -432,7 +432,7 @@ fn adaptive_estimates<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
 }
 
 /// The settling section (with a settling band): per coordinate, the settling time of each run.
-fn settling_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
+fn settling_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
     let Some((tol, dwell)) = sc.settling_band() else {
         return;
     };
@@ -466,7 +466,7 @@ fn settling_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
 }
 
 /// The largest torques against the robot's effort limits (robots that declare them).
-fn effort_limits_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
+fn effort_limits_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
     let Some(limits) = sc.effort_limits() else {
         return;
     };
@@ -516,7 +516,7 @@ fn effort_limits_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
 
 /// The section on the robot's joint limits (robots that have them): every limit a run's
 /// reference or state crossed, or that none did.
-fn joint_limits_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Done]) {
+fn joint_limits_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
     let Some(stops) = sc.joint_limits() else {
         return;
     };

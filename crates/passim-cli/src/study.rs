@@ -15,7 +15,7 @@ use passim::{
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
-use crate::figure_study::{FigureRun, FigureStudy};
+use crate::figure_study::FigureStudy;
 use crate::task_plots::TaskRun;
 use crate::{usage, UsageError, SCENARIO_COPY};
 
@@ -260,60 +260,6 @@ pub(crate) struct WindowView<'a> {
     pub covered: f64,
 }
 
-/// A run of a study, as its outputs see it (beyond what its figures see).
-pub(crate) trait StudyRun: FigureRun {
-    /// How it ended.
-    fn outcome(&self) -> &Outcome;
-    /// Its metric windows, in the scenario's order.
-    fn windows(&self) -> Vec<WindowView<'_>>;
-    /// `∫‖τ‖² dt`.
-    fn effort(&self) -> f64;
-    /// Settling of each coordinate (with a settling band).
-    fn settling(&self) -> Option<&[Settling]>;
-    /// The joint limits its reference or state crossed (robots with limits).
-    fn limits(&self) -> &[LimitViolation];
-    /// Window `name`'s statistics.
-    fn window(&self, name: &str) -> Option<WindowView<'_>> {
-        self.windows().into_iter().find(|w| w.name == name)
-    }
-}
-
-/// [`StudyRun`] for a run result type.
-macro_rules! study_run {
-    ($t:ty, |$r:ident| $limits:expr) => {
-        impl StudyRun for $t {
-            fn outcome(&self) -> &Outcome {
-                &self.outcome
-            }
-            fn windows(&self) -> Vec<WindowView<'_>> {
-                self.windows
-                    .iter()
-                    .map(|w| WindowView {
-                        name: &w.window,
-                        rms: &w.rms[..],
-                        max_abs: &w.max_abs[..],
-                        steps: w.steps,
-                        covered: w.covered,
-                    })
-                    .collect()
-            }
-            fn effort(&self) -> f64 {
-                self.effort
-            }
-            fn settling(&self) -> Option<&[Settling]> {
-                self.settling.as_deref()
-            }
-            fn limits(&self) -> &[LimitViolation] {
-                let $r = self;
-                $limits
-            }
-        }
-    };
-}
-
-study_run!(RunResult, |_r| &[]);
-study_run!(UrdfRunResult, |r| &r.limits);
-
 /// The units a study's report and stdout table write.
 pub(crate) struct Units {
     /// Of the tracking errors.
@@ -337,9 +283,7 @@ pub(crate) struct Inputs {
 /// A study of either robot kind, as its outputs see it: what `passim run` writes is written
 /// by one code path from this (`crate::run_study`, [`crate::output::summary_json`],
 /// [`crate::report`]); each section of those applies where the study has the data.
-pub(crate) trait Study: FigureStudy<Run = <Self as Study>::Done> {
-    /// Its run results.
-    type Done: StudyRun + Send;
+pub(crate) trait Study: FigureStudy {
     /// The scenario's name.
     fn name(&self) -> &str;
     /// The scenario's description.
@@ -365,16 +309,16 @@ pub(crate) trait Study: FigureStudy<Run = <Self as Study>::Done> {
     fn inputs(&self, source: &str, dir: &Path) -> Result<Inputs>;
     /// Simulates every run (in the current thread pool), `on_done` called for each as soon
     /// as it is done; results in the scenario's order.
-    fn simulate(&self, width: LaneWidth, on_done: &(dyn Fn(&Self::Done) + Sync)) -> Result<Vec<Self::Done>>;
+    fn simulate(&self, width: LaneWidth, on_done: &(dyn Fn(&Self::Run) + Sync)) -> Result<Vec<Self::Run>>;
     /// A run's CSV text.
-    fn csv_bytes(&self, r: &Self::Done) -> Result<Vec<u8>>;
+    fn csv_bytes(&self, r: &Self::Run) -> Result<Vec<u8>>;
     /// The warnings a run gives once done (the joint limits it crossed), one line each.
-    fn run_warnings(&self, r: &Self::Done) -> Vec<String>;
+    fn run_warnings(&self, r: &Self::Run) -> Vec<String>;
     /// A run's flags, by key: the disturbance, the parameter change (perturbation or
     /// payload), the actuators, friction and sensors.
-    fn flags(&self, r: &Self::Done) -> [(&'static str, bool); 5];
+    fn flags(&self, r: &Self::Run) -> [(&'static str, bool); 5];
     /// The runs with a task-space controller.
-    fn task_runs(&self, runs: &[Self::Done]) -> Vec<TaskRun>;
+    fn task_runs(&self, runs: &[Self::Run]) -> Vec<TaskRun>;
     /// The task's frame (`[task]`).
     fn task_frame(&self) -> Option<&str>;
     /// The figures to draw.
@@ -384,12 +328,12 @@ pub(crate) trait Study: FigureStudy<Run = <Self as Study>::Done> {
     /// The actuators' saturation limits, where a run uses them.
     fn actuator_limit(&self) -> Option<Vec<f64>>;
     /// The saturation of run `r`'s applied torques (runs with limited actuators).
-    fn saturation(&self, r: &Self::Done) -> Option<SaturationObserver>;
+    fn saturation(&self, r: &Self::Run) -> Option<SaturationObserver>;
     /// The drift of `r`'s estimates over the last window and its largest tracking error
     /// after the first one (adaptive runs).
-    fn drift(&self, r: &Self::Done) -> Option<(DriftObserver, DriftObserver)>;
+    fn drift(&self, r: &Self::Run) -> Option<(DriftObserver, DriftObserver)>;
     /// The indices of `α` run `r` adapts (`None`: all of them).
-    fn adapted(&self, r: &Self::Done) -> Option<Vec<usize>>;
+    fn adapted(&self, r: &Self::Run) -> Option<Vec<usize>>;
     /// Whether some run models the robot as it really is (actuators, friction, sensors,
     /// robust adaptation).
     fn realistic(&self) -> bool;
@@ -400,7 +344,7 @@ pub(crate) trait Study: FigureStudy<Run = <Self as Study>::Done> {
     /// Lines of the report's setup paragraph beyond the simulation's (the robot, payloads).
     fn setup_notes(&self) -> Vec<String>;
     /// The report's section on the study's claims (with `[report]`).
-    fn claims(&self, s: &mut String, runs: &[Self::Done]);
+    fn claims(&self, s: &mut String, runs: &[Self::Run]);
 }
 
 /// Whether `c` adapts with a robust modification.
@@ -409,7 +353,6 @@ fn robust(spec: &passim::AnyController) -> bool {
 }
 
 impl Study for Scenario {
-    type Done = RunResult;
     fn name(&self) -> &str {
         &self.name
     }
@@ -632,7 +575,6 @@ fn urdf_figures(sc: &UrdfScenario) -> Vec<FigureSpec> {
 }
 
 impl Study for UrdfScenario {
-    type Done = UrdfRunResult;
     fn name(&self) -> &str {
         &self.file.name
     }
