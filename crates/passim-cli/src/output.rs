@@ -1,4 +1,4 @@
-//! Files of a study: one CSV per run and `summary.json`. Every file is written under a
+//! Files of a study of either robot kind: one CSV per run and `summary.json`. Every file is written under a
 //! temporary name and renamed once complete, so an interrupted study never leaves a
 //! truncated file that looks complete.
 
@@ -7,10 +7,11 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use passim::{Record, Scenario, Status};
+use passim::{Status, UrdfScenario};
 use serde_json::{json, Map, Value};
 
-use crate::study::RunResult;
+use crate::figure_study::{FigureRun, FigureStudy, Sample};
+use crate::study::{RunResult, Study, UrdfRunResult};
 
 /// `n` and `word`, with the plural `s` unless `n` is 1: "1 run", "2 runs".
 pub fn plural(n: usize, word: &str) -> String {
@@ -51,24 +52,47 @@ pub fn csv_header(run: &RunResult) -> Vec<String> {
     passim::table::columns(run.records.first())
 }
 
-/// The CSV text of a run, the values of [`passim::table`]. Numbers are written in their
+/// The CSV text of a paper-model run, the values of [`passim::table`].
+pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
+    csv_text(&run.name, &csv_header(run), &run.records, |r, f| {
+        passim::table::try_values(r, f)
+    })
+}
+
+/// The CSV text of a URDF run: the columns of [`passim::table::dyn_columns`], named by joint.
+pub fn dyn_csv_bytes(sc: &UrdfScenario, run: &UrdfRunResult) -> Result<Vec<u8>> {
+    let columns = passim::table::dyn_columns(sc.robot.coordinates(), &sc.robot.parameter_names(), run.records.first());
+    csv_text(&run.name, &columns, &run.records, |r, f| {
+        passim::table::dyn_try_values(r, f)
+    })
+}
+
+/// A number of a CSV row.
+type Field<'a> = &'a mut dyn FnMut(f64) -> Result<(), std::convert::Infallible>;
+
+/// The CSV text of run `name`: `columns`, then a row of each record's numbers (`values`
+/// gives them to its field function in column order). Numbers are written in their
 /// shortest round-trip form, so the same run gives the same bytes on every machine: the text
 /// of `ryu` (which earlier versions used), produced with `zmij`, which finds the same shortest
 /// digits in about half the time and differs only in writing `e+` for a positive exponent
 /// (`1e+16` where `ryu` writes `1e16`), undone here. The header goes through the `csv`
 /// crate; the rows, numbers that never need quoting, are written directly.
-pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
-    let columns = csv_header(run);
+fn csv_text<R>(
+    name: &str,
+    columns: &[String],
+    records: &[R],
+    values: impl Fn(&R, Field) -> Result<(), std::convert::Infallible>,
+) -> Result<Vec<u8>> {
     let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
-    w.write_record(&columns)?;
+    w.write_record(columns)?;
     let header = w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))?;
     // About 20 bytes per number.
-    let mut out = Vec::with_capacity(header.len() + run.records.len() * columns.len() * 20);
+    let mut out = Vec::with_capacity(header.len() + records.len() * columns.len() * 20);
     out.extend_from_slice(&header);
     let mut buf = zmij::Buffer::new();
-    for (line, r) in run.records.iter().enumerate() {
+    for (line, r) in records.iter().enumerate() {
         let mut fields = 0;
-        let _ = passim::table::try_values::<std::convert::Infallible>(r, |v| {
+        let _ = values(r, &mut |v| {
             if fields > 0 {
                 out.push(b',');
             }
@@ -84,8 +108,7 @@ pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
         out.push(b'\n');
         if fields != columns.len() {
             anyhow::bail!(
-                "{}.csv: record {} has {fields} fields, the header {}",
-                run.name,
+                "{name}.csv: record {} has {fields} fields, the header {}",
                 line + 1,
                 columns.len()
             );
@@ -137,11 +160,11 @@ fn finite_or_null(v: f64) -> Value {
     }
 }
 
-/// Status as text: `completed` or `diverged at t = … s: reason`.
-pub fn status_text(status: &Status) -> String {
+/// Status as text: `completed` or `diverged at t = … s: reason` (in the robot's words).
+pub fn status_text<S: FigureStudy>(study: &S, status: &Status) -> String {
     match status {
         Status::Completed => "completed".into(),
-        Status::Diverged { t, reason } => format!("diverged at t = {t} s: {reason}"),
+        Status::Diverged { t, reason } => format!("diverged at t = {t} s: {}", study.reason(reason)),
     }
 }
 
@@ -157,84 +180,100 @@ pub fn weight_norms(points: impl Iterator<Item = (f64, Option<f64>)>, window: &p
     })
 }
 
-/// The time and `‖Ŵ‖_F` of each record of a paper-model run.
-pub fn paper_norms(records: &[Record]) -> impl Iterator<Item = (f64, Option<f64>)> + '_ {
-    records.iter().map(|r| (r.t, r.diagnostics.rbf_weight_norm))
+/// The time and `‖Ŵ‖_F` of each record of a run.
+pub(crate) fn norms<R: FigureRun>(r: &R) -> impl Iterator<Item = (f64, Option<f64>)> + '_ {
+    r.records().iter().map(|x| (x.t(), x.rbf_weight_norm()))
 }
 
-/// The runs of a paper-model study with a task-space controller
-/// ([`crate::task_plots::task_runs`]).
-pub fn paper_task_runs(runs: &[RunResult]) -> Vec<crate::task_plots::TaskRun> {
-    crate::task_plots::task_runs(
-        runs.iter()
-            .map(|r| (r.name.as_str(), r.records.iter().map(|x| (x.t, x.diagnostics.task)))),
-    )
+/// Largest `|τ_i|` of a run per coordinate.
+pub(crate) fn peak_torques<R: FigureRun>(r: &R, n: usize) -> Vec<f64> {
+    let mut peak = vec![0.0f64; n];
+    for x in r.records() {
+        for (p, t) in peak.iter_mut().zip(x.tau()) {
+            *p = p.max(t.abs());
+        }
+    }
+    peak
 }
 
-/// The `summary.json` value.
-pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
-    let coords = ["theta_r", "theta_l", "theta_1", "theta_2"];
-    let task = paper_task_runs(runs);
+/// The settling time of each coordinate of a completed run with a settling band (NaN:
+/// not settled); `None` without a band or for a diverged run.
+pub(crate) fn settling_times<R: FigureRun>(r: &R) -> Option<Vec<f64>> {
+    let s = r.settling().filter(|_| r.outcome().status == Status::Completed)?;
+    Some(s.iter().map(|s| s.time().unwrap_or(f64::NAN)).collect())
+}
+
+/// The `summary.json` value of a study of either robot kind: per run its flags, status,
+/// effort, peak torques, settling times, actuator saturation, estimate drift, joint-limit
+/// warnings and per window its errors (with the network's weights and the task's errors
+/// where there are any); per coordinate by the keys of [`Study::keys`].
+pub fn summary_json<S: Study>(sc: &S, runs: &[S::Run]) -> Value {
+    let keys = sc.keys();
+    let per = |vals: &[f64]| {
+        let mut m = Map::new();
+        for (c, v) in keys.iter().zip(vals) {
+            m.insert(c.clone(), finite_or_null(*v));
+        }
+        Value::Object(m)
+    };
+    let task = sc.task_runs(runs);
     let runs_json: Vec<Value> = runs
         .iter()
         .map(|r| {
             let mut windows = Map::new();
-            for w in &r.windows {
-                let per = |vals: &[f64; 4]| {
-                    let mut m = Map::new();
-                    for (c, v) in coords.iter().zip(vals) {
-                        m.insert(c.to_string(), finite_or_null(*v));
-                    }
-                    Value::Object(m)
-                };
+            for w in r.windows() {
                 let mut entry =
-                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered});
-                let spec = scenario.metrics.windows.iter().find(|s| s.name == w.window);
-                if let Some((end, max)) = spec.and_then(|s| weight_norms(paper_norms(&r.records), s)) {
+                    json!({"rms": per(w.rms), "max_abs": per(w.max_abs), "steps": w.steps, "covered": w.covered});
+                let spec = sc.windows().iter().find(|s| s.name == w.name);
+                if let Some((end, max)) = spec.and_then(|s| weight_norms(norms(r), s)) {
                     entry["rbf_weight_norm_end"] = finite_or_null(end);
                     entry["rbf_weight_norm_max"] = finite_or_null(max);
                 }
-                if let (Some(t), Some(spec)) = (task.iter().find(|t| t.name == r.name), spec) {
+                if let (Some(t), Some(spec)) = (task.iter().find(|t| t.name == r.name()), spec) {
                     let (rms, max) = crate::task_plots::task_window(t, spec);
                     entry["task"] = json!({"rms_position": finite_or_null(rms), "max_position": finite_or_null(max)});
+                    if let Some((rms, max)) = crate::task_plots::task_orientation_window(t, spec) {
+                        entry["task"]["rms_orientation"] = finite_or_null(rms);
+                        entry["task"]["max_orientation"] = finite_or_null(max);
+                    }
                 }
-                windows.insert(w.window.clone(), entry);
+                windows.insert(w.name.to_string(), entry);
             }
-            let (status, t_div, reason) = match r.outcome.status {
+            let (status, t_div, reason) = match r.outcome().status {
                 Status::Completed => ("completed", Value::Null, Value::Null),
-                Status::Diverged { t, reason } => ("diverged", json!(t), json!(reason.to_string())),
+                Status::Diverged { t, reason } => ("diverged", json!(t), json!(sc.reason(&reason))),
             };
-            // As a URDF study's: each coordinate's settling time (null: not settled), for
-            // a completed run of a scenario with a settling band.
-            let settling_time = match (&r.settling, r.outcome.status) {
-                (Some(s), Status::Completed) => Value::Object(
-                    coords
-                        .iter()
-                        .zip(s)
-                        .map(|(c, s)| (c.to_string(), finite_or_null(s.time().unwrap_or(f64::NAN))))
-                        .collect(),
-                ),
-                _ => Value::Null,
-            };
-            json!({
-                "name": r.name,
-                "controller": r.controller,
-                "disturbance": r.disturbance,
-                "perturbation": r.perturbation,
+            let limits = sc.saturation(r);
+            let mut run = json!({
+                "name": r.name(),
+                "controller": r.controller(),
+                "time_saturated": limits.as_ref().map_or(Value::Null, |s| per(s.time_saturated())),
+                "time_limited": limits.as_ref().map_or(Value::Null, |s| per(s.time_limited())),
+                "alpha_hat_drift": sc.drift(r).map_or(Value::Null, |d| finite_or_null(d.0.alpha_hat_drift())),
                 "status": status,
                 "diverged_at": t_div,
                 "reason": reason,
-                "steps": r.outcome.steps,
-                "effort": finite_or_null(r.effort),
-                "settling_time": settling_time,
+                "steps": r.outcome().steps,
+                "effort": finite_or_null(r.effort()),
+                "peak_torque": per(&peak_torques(r, keys.len())),
+                "settling_time": settling_times(r).map_or(Value::Null, |t| per(&t)),
                 "windows": Value::Object(windows),
-            })
+                "warnings": serde_json::to_value(r.limits()).unwrap_or(Value::Null),
+            });
+            for (k, v) in sc.flags(r) {
+                run[k] = json!(v);
+            }
+            run
         })
         .collect();
+    let (_, model) = sc.model();
     json!({
-        "scenario": scenario.name,
-        "model": scenario.model.name.name(),
-        "units": {"error": "rad", "effort": "N^2 m^2 s"},
+        "scenario": sc.name(),
+        "model": model,
+        "coordinates": keys,
+        "effort_limit": sc.effort_limits().map_or(Value::Null, |l| per(&l)),
+        "actuator_limit": sc.actuator_limit().map_or(Value::Null, |l| per(&l)),
+        "units": sc.summary_units(),
         "runs": runs_json,
     })
 }
@@ -242,6 +281,7 @@ pub fn summary_json(scenario: &Scenario, runs: &[RunResult]) -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use passim::Scenario;
     use proptest::prelude::*;
 
     /// Every run of the paper's scenario over 0.1 s: all four kinds of controller, so every
