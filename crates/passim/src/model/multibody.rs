@@ -2,7 +2,7 @@
 //! joints): the composite-rigid-body algorithm for `M(q)` (Featherstone 2008, Table 6.2),
 //! and the Niemeyer–Slotine (1991) modified recursive Newton–Euler algorithm for
 //! `M(q) q̈_r + C(q, q̇) q̇_r + G(q)` (Featherstone's RNEA, Table 5.1, with the body force
-//! `I a_r + B(I, v) v_r` of [`Inertia::coriolis`]), and the same recursion linear in the
+//! `I a_r + B(I, v) v_r` of [`Inertia::coriolis`](super::spatial::Inertia::coriolis)), and the same recursion linear in the
 //! 10 inertial parameters of each body (the regressor; Atkeson, An & Hollerbach 1986).
 //!
 //! Every function works in a [`MultibodyWorkspace`] made once per tree and allocates
@@ -10,7 +10,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::spatial::{body_regressor, Force, Inertia, Motion, Transform, Vec3, N_BODY_PARAMS};
+use super::spatial::{body_regressor, Force, Motion, SymInertia, Transform, Vec3, N_BODY_PARAMS};
 use super::tree::{Multibody, ROOT_BODY};
 
 /// Buffers of the recursions, sized for one tree.
@@ -21,7 +21,7 @@ pub struct MultibodyWorkspace {
     vr: Vec<Motion>,
     a: Vec<Motion>,
     f: Vec<Force>,
-    ic: Vec<Inertia>,
+    ic: Vec<SymInertia>,
     world: Vec<Transform>,
     rel: Vec<Transform>,
     axes: Vec<Motion>,
@@ -44,7 +44,7 @@ impl MultibodyWorkspace {
             vr: vec![Motion::ZERO; n],
             a: vec![Motion::ZERO; n],
             f: vec![Force::ZERO; n],
-            ic: vec![Inertia::zero(); n],
+            ic: vec![SymInertia::ZERO; n],
             world: vec![Transform::identity(); n],
             rel: vec![Transform::identity(); n],
             axes: vec![Motion::ZERO; n],
@@ -72,26 +72,77 @@ pub fn kinematics(mb: &Multibody, ws: &mut MultibodyWorkspace, q: &[f64]) {
 }
 
 /// `M(q)` into `ws.mass` by the composite-rigid-body algorithm (Featherstone Table 6.2).
+///
+/// The composite inertias are summed down the tree in body coordinates as
+/// [`SymInertia`] (the symmetric rotational part as six entries); the diagonal entry of
+/// body `i` is `S_iᵀ I_i^c S_i` there. The rest of column `i` is not walked up the ancestors
+/// one transform at a time: the body force `I_i^c S_i` is moved once into the root body's
+/// frame, where every joint axis is expressed too ([`root_frames`]), and each ancestor `j`
+/// then costs the power `S_jᵀ f` (6 products). The massless carriages of the planar root
+/// (bodies `x`, `y`) carry the root's composite inertia, so their columns are that inertia
+/// times their axes in root coordinates.
 pub fn crba(mb: &Multibody, ws: &mut MultibodyWorkspace) {
-    for (ic, body) in ws.ic.iter_mut().zip(&mb.bodies) {
-        *ic = body.inertia;
+    let n = mb.dof();
+    debug_assert!(mb.bodies[..ROOT_BODY].iter().all(|b| b.inertia.is_zero()));
+    root_frames(mb, ws);
+    for (ic, body) in ws.ic.iter_mut().zip(&mb.bodies).skip(ROOT_BODY) {
+        *ic = SymInertia::from(&body.inertia);
     }
-    for i in (0..mb.dof()).rev() {
-        if let Some(p) = mb.bodies[i].parent {
-            let moved = ws.ic[i].to_parent(&ws.x[i]);
-            ws.ic[p] = ws.ic[p].add(&moved);
+    for i in (ROOT_BODY + 1..n).rev() {
+        let p = mb.bodies[i].parent.unwrap_or(ROOT_BODY);
+        let moved = ws.ic[i].to_parent(&ws.x[i]);
+        ws.ic[p] += moved;
+    }
+    let mass = ws.mass.as_mut_slice();
+    for i in 0..n {
+        let body = &mb.bodies[i];
+        // The body force of column i in root coordinates, and the diagonal entry.
+        let f = if i < ROOT_BODY {
+            let f = ws.ic[ROOT_BODY].mul_motion(&ws.axes[i]);
+            mass[i * n + i] = ws.axes[i].dot(&f);
+            f
+        } else {
+            let f = if body.about_z() {
+                ws.ic[i].mul_ez()
+            } else {
+                ws.ic[i].mul_motion(&body.motion_subspace())
+            };
+            mass[i * n + i] = body.subspace_dot(&f);
+            if i == ROOT_BODY {
+                f
+            } else {
+                ws.rel[i].inv_apply_force(&f)
+            }
+        };
+        let mut j = body.parent;
+        while let Some(b) = j {
+            let hij = ws.axes[b].dot(&f);
+            mass[b * n + i] = hij;
+            mass[i * n + b] = hij;
+            j = mb.bodies[b].parent;
         }
-        let s = mb.bodies[i].motion_subspace();
-        let mut f = ws.ic[i].mul_motion(&s);
-        ws.mass[(i, i)] = mb.bodies[i].subspace_dot(&f);
-        let mut j = i;
-        while let Some(p) = mb.bodies[j].parent {
-            f = ws.x[j].inv_apply_force(&f);
-            j = p;
-            let hij = mb.bodies[j].subspace_dot(&f);
-            ws.mass[(i, j)] = hij;
-            ws.mass[(j, i)] = hij;
+    }
+}
+
+/// `ws.rel[i]` (root coordinates → body `i`'s, for `i ≥ ROOT_BODY`) and `ws.axes[i]`, joint
+/// `i`'s axis in root coordinates (every `i`). Needs [`kinematics`] at `q`.
+fn root_frames(mb: &Multibody, ws: &mut MultibodyWorkspace) {
+    ws.rel[ROOT_BODY] = Transform::identity();
+    ws.axes[ROOT_BODY] = mb.bodies[ROOT_BODY].motion_subspace();
+    for i in ROOT_BODY + 1..mb.dof() {
+        let body = &mb.bodies[i];
+        let p = body.parent.unwrap_or(ROOT_BODY);
+        // A child of the root: the composition with the identity is the joint transform.
+        ws.rel[i] = if p == ROOT_BODY { ws.x[i] } else { ws.x[i].compose(&ws.rel[p]) };
+        ws.axes[i] = body.subspace_from(&ws.rel[i]);
+    }
+    for j in 0..ROOT_BODY {
+        // The carriages are the root's chain of ancestors j → j + 1 → … → root.
+        let mut m = mb.bodies[j].motion_subspace();
+        for k in j + 1..=ROOT_BODY {
+            m = ws.x[k].apply_motion(&m);
         }
+        ws.axes[j] = m;
     }
 }
 
@@ -180,21 +231,7 @@ pub fn regressor(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: 
     forward_pass(mb, ws, qd, qd_r, qdd_r, true);
     ws.regressor.as_mut_slice().fill(0.0);
     // rel[i]: root coordinates → body i coordinates; axes[j]: joint j's axis in root coordinates.
-    ws.rel[ROOT_BODY] = Transform::identity();
-    ws.axes[ROOT_BODY] = mb.bodies[ROOT_BODY].motion_subspace();
-    for i in ROOT_BODY + 1..mb.dof() {
-        let p = mb.bodies[i].parent.unwrap_or(ROOT_BODY);
-        ws.rel[i] = ws.x[i].compose(&ws.rel[p]);
-        ws.axes[i] = ws.rel[i].inv_apply_motion(&mb.bodies[i].motion_subspace());
-    }
-    for j in 0..ROOT_BODY {
-        // The carriages are the root's chain of ancestors j → j + 1 → … → root.
-        let mut m = mb.bodies[j].motion_subspace();
-        for k in j + 1..=ROOT_BODY {
-            m = ws.x[k].apply_motion(&m);
-        }
-        ws.axes[j] = m;
-    }
+    root_frames(mb, ws);
     let mut cols = [Force::ZERO; N_BODY_PARAMS];
     let nf = mb.dof();
     // Column-major: body i's block is 10 contiguous columns of nf entries.

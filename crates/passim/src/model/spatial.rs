@@ -371,6 +371,114 @@ impl Inertia {
     }
 }
 
+/// A spatial inertia with its rotational part kept as the six entries of a symmetric
+/// matrix (the composite inertias of the composite-rigid-body algorithm): mass `m`, first
+/// moment `h`, and `Ī` as `[Ixx, Ixy, Iyy, Ixz, Iyz, Izz]` (the order of
+/// [`BODY_PARAM_NAMES`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SymInertia {
+    /// Mass.
+    pub m: f64,
+    /// First moment of mass `m c`.
+    pub h: Vec3,
+    /// Rotational inertia about the frame's origin, `[Ixx, Ixy, Iyy, Ixz, Iyz, Izz]`.
+    pub ibar: [f64; 6],
+}
+
+impl SymInertia {
+    /// No mass.
+    pub const ZERO: Self = Self {
+        m: 0.0,
+        h: Vec3::new(0.0, 0.0, 0.0),
+        ibar: [0.0; 6],
+    };
+
+    /// `I a`.
+    #[inline]
+    pub fn mul_motion(&self, a: &Motion) -> Force {
+        let [xx, xy, yy, xz, yz, zz] = self.ibar;
+        let w = &a.ang;
+        Force {
+            ang: Vec3::new(
+                xx * w.x + xy * w.y + xz * w.z,
+                xy * w.x + yy * w.y + yz * w.z,
+                xz * w.x + yz * w.y + zz * w.z,
+            ) + self.h.cross(&a.lin),
+            lin: a.lin * self.m - self.h.cross(&a.ang),
+        }
+    }
+
+    /// `I e_z` for the motion `[e_z; 0]` (a revolute joint about its frame's `z` axis):
+    /// `Ī`'s third column and `−h × e_z`, without the products by zeros.
+    #[inline]
+    pub fn mul_ez(&self) -> Force {
+        Force {
+            ang: Vec3::new(self.ibar[3], self.ibar[4], self.ibar[5]),
+            lin: Vec3::new(-self.h.y, self.h.x, 0.0),
+        }
+    }
+
+    /// `Xᵀ I X` with `X` from A (the frame wanted) to B (this inertia's frame), as
+    /// [`Inertia::to_parent`] but with the symmetry used: `Eᵀ Ī E` as `Ī E` and the six dot
+    /// products of its upper triangle, and the three cross-product terms of the
+    /// parallel-axis shift as `2 (r·w) 1 − (w rᵀ + r wᵀ)` with `y = Eᵀ h`, `w = y + m r / 2`
+    /// (`(a×)(b×) = b aᵀ − (a·b) 1`).
+    #[inline]
+    pub fn to_parent(&self, x: &Transform) -> SymInertia {
+        let (e, r, m) = (&x.e, &x.r, self.m);
+        let [xx, xy, yy, xz, yz, zz] = self.ibar;
+        let y = e.tr_mul(&self.h);
+        // Ī E, column by column (E's columns are e.column(l)).
+        let ie = |l: usize| {
+            let c = e.column(l);
+            Vec3::new(
+                xx * c[0] + xy * c[1] + xz * c[2],
+                xy * c[0] + yy * c[1] + yz * c[2],
+                xz * c[0] + yz * c[1] + zz * c[2],
+            )
+        };
+        let (a0, a1, a2) = (ie(0), ie(1), ie(2));
+        let (c0, c1, c2) = (e.column(0), e.column(1), e.column(2));
+        let dot = |c: &nalgebra::VectorView3<f64>, a: &Vec3| c[0] * a.x + c[1] * a.y + c[2] * a.z;
+        let w = y + r * (0.5 * m);
+        let d = 2.0 * r.dot(&w);
+        SymInertia {
+            m,
+            h: y + r * m,
+            ibar: [
+                dot(&c0, &a0) - 2.0 * (w.x * r.x) + d,
+                dot(&c0, &a1) - (w.x * r.y + r.x * w.y),
+                dot(&c1, &a1) - 2.0 * (w.y * r.y) + d,
+                dot(&c0, &a2) - (w.x * r.z + r.x * w.z),
+                dot(&c1, &a2) - (w.y * r.z + r.y * w.z),
+                dot(&c2, &a2) - 2.0 * (w.z * r.z) + d,
+            ],
+        }
+    }
+}
+
+impl From<&Inertia> for SymInertia {
+    fn from(i: &Inertia) -> Self {
+        let b = &i.ibar;
+        Self {
+            m: i.m,
+            h: i.h,
+            ibar: [b[(0, 0)], b[(0, 1)], b[(1, 1)], b[(0, 2)], b[(1, 2)], b[(2, 2)]],
+        }
+    }
+}
+
+impl std::ops::AddAssign for SymInertia {
+    #[inline]
+    fn add_assign(&mut self, o: SymInertia) {
+        self.m += o.m;
+        self.h += o.h;
+        for (a, b) in self.ibar.iter_mut().zip(o.ibar) {
+            *a += b;
+        }
+    }
+}
+
 /// The 10 columns of `f = I a + B(I, v) w` as a linear function of the parameters of `I`
 /// (order [`BODY_PARAM_NAMES`]): `f = Σ_k p_k out[k]`.
 #[inline]
@@ -466,6 +574,33 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_symmetric_inertia_moves_and_multiplies_as_the_full_one() {
+        let i = Inertia::from_com(
+            2.5,
+            &Vec3::new(0.1, -0.3, 0.2),
+            &Mat3::new(0.3, 0.01, -0.02, 0.01, 0.25, 0.03, -0.02, 0.03, 0.2),
+        );
+        let x = Transform::rotation(&Vec3::new(0.0, 0.6, 0.8), 0.4)
+            .compose(&Transform::translation(&Vec3::new(0.5, 0.1, -0.2)));
+        let (full, sym) = (i.to_parent(&x), SymInertia::from(&i).to_parent(&x));
+        assert_eq!(SymInertia::from(&full).m, sym.m);
+        assert_relative_eq!(full.h, sym.h, epsilon = 1e-15);
+        for (a, b) in SymInertia::from(&full).ibar.iter().zip(&sym.ibar) {
+            assert_relative_eq!(*a, *b, epsilon = 1e-14);
+        }
+        let a = m([0.2, 0.1, -0.3, 0.4, 0.5, -0.6]);
+        let (f, g) = (full.mul_motion(&a), sym.mul_motion(&a));
+        assert_relative_eq!(f.ang, g.ang, epsilon = 1e-14);
+        assert_relative_eq!(f.lin, g.lin, epsilon = 1e-14);
+        let ez = i.mul_motion(&m([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]));
+        let got = SymInertia::from(&i).mul_ez();
+        assert_eq!((got.ang, got.lin), (ez.ang, ez.lin));
+        let mut sum = SymInertia::from(&i);
+        sum += sym;
+        assert_eq!(sum.m, i.m + full.m);
     }
 
     #[test]

@@ -45,8 +45,23 @@ impl Body {
     /// A revolute joint about its frame's `z` axis (`S_i = e_z`): every joint of the shipped
     /// robots, whose products with `S_i` are written out without the zeros.
     #[inline]
-    fn about_z(&self) -> bool {
+    pub(crate) fn about_z(&self) -> bool {
         self.kind == JointKind::Revolute && self.axis == Vec3::z()
+    }
+
+    /// `X⁻¹ S_i`: the joint's axis in the coordinates of the frame `x` maps to this body's
+    /// (for `S_i = e_z`, `E`'s third row and `r ×` it, without the products by zeros).
+    #[inline]
+    pub fn subspace_from(&self, x: &Transform) -> Motion {
+        if self.about_z() {
+            let ang = Vec3::new(x.e[(2, 0)], x.e[(2, 1)], x.e[(2, 2)]);
+            Motion {
+                ang,
+                lin: x.r.cross(&ang),
+            }
+        } else {
+            x.inv_apply_motion(&self.motion_subspace())
+        }
     }
 
     /// `m + S_i q̇` (body frame).
@@ -242,6 +257,10 @@ mod tests {
                             lin: Vec3::new(q, 0.5, -0.25),
                         };
                         assert!(same(body.subspace_dot(&f), body.motion_subspace().dot(&f)));
+                        let (u, w) = (body.subspace_from(&a), a.inv_apply_motion(&body.motion_subspace()));
+                        for i in 0..3 {
+                            assert!(same(u.ang[i], w.ang[i]) && same(u.lin[i], w.lin[i]), "X⁻¹ S at {q}");
+                        }
                         let m = Motion::new(Vec3::new(-0.7, 0.2 * q, 1.3), Vec3::new(0.4, -q, 0.9));
                         let (qd, sm) = (0.37 - 0.1 * q, body.motion_subspace());
                         let (a, b) = (body.add_subspace(&m, qd), m + sm.scale(qd));
