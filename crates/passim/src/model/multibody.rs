@@ -153,6 +153,8 @@ fn forward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: &
         Vec3::zeros(),
         Vec3::new(0.0, 0.0, if gravity { mb.gravity } else { 0.0 }),
     );
+    // With q̇_r = q̇ (the bias h) v_r is v: one transform fewer per body, the same bits.
+    let same = std::ptr::eq(qd, qd_r);
     for (i, body) in mb.bodies.iter().enumerate() {
         let x = &ws.x[i];
         let (vp, vrp, ap) = match body.parent {
@@ -161,7 +163,11 @@ fn forward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: &
         };
         let v = body.add_subspace(&x.apply_motion(&vp), qd[i]);
         ws.v[i] = v;
-        ws.vr[i] = body.add_subspace(&x.apply_motion(&vrp), qd_r[i]);
+        ws.vr[i] = if same {
+            v
+        } else {
+            body.add_subspace(&x.apply_motion(&vrp), qd_r[i])
+        };
         ws.a[i] = body.add_subspace(&x.apply_motion(&ap), qdd_r[i]) + body.cross_subspace(&v, qd_r[i]);
     }
 }
