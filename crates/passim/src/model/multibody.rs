@@ -77,7 +77,7 @@ pub fn kinematics(mb: &Multibody, ws: &mut MultibodyWorkspace, q: &[f64]) {
 /// [`SymInertia`] (the symmetric rotational part as six entries); the diagonal entry of
 /// body `i` is `S_iᵀ I_i^c S_i` there. The rest of column `i` is not walked up the ancestors
 /// one transform at a time: the body force `I_i^c S_i` is moved once into the root body's
-/// frame, where every joint axis is expressed too ([`root_frames`]), and each ancestor `j`
+/// frame, where every joint axis is expressed too (as for [`regressor`]), and each ancestor `j`
 /// then costs the power `S_jᵀ f` (6 products). The massless carriages of the planar root
 /// (bodies `x`, `y`) carry the root's composite inertia, so their columns are that inertia
 /// times their axes in root coordinates.
@@ -133,7 +133,11 @@ fn root_frames(mb: &Multibody, ws: &mut MultibodyWorkspace) {
         let body = &mb.bodies[i];
         let p = body.parent.unwrap_or(ROOT_BODY);
         // A child of the root: the composition with the identity is the joint transform.
-        ws.rel[i] = if p == ROOT_BODY { ws.x[i] } else { ws.x[i].compose(&ws.rel[p]) };
+        ws.rel[i] = if p == ROOT_BODY {
+            ws.x[i]
+        } else {
+            ws.x[i].compose(&ws.rel[p])
+        };
         ws.axes[i] = body.subspace_from(&ws.rel[i]);
     }
     for j in 0..ROOT_BODY {
