@@ -5,6 +5,7 @@ pub(crate) mod drift;
 pub(crate) mod joint_limits;
 pub(crate) mod limits_section;
 pub(crate) mod metrics;
+pub(crate) mod paper_names;
 pub(crate) mod realism;
 pub(crate) mod scenario;
 pub(crate) mod settling;

@@ -147,10 +147,13 @@ pub enum GainError {
 #[serde(deny_unknown_fields)]
 pub struct Pid {
     /// Proportional gains.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kp: [f64; 4],
     /// Integral gains.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub ki: [f64; 4],
     /// Derivative gains.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kd: [f64; 4],
 }
 
@@ -228,8 +231,10 @@ impl ControlInput<'_> {
 #[serde(deny_unknown_fields)]
 pub struct PassivityBased {
     /// `γ` of `s = ė + γ e`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub gamma: [f64; 4],
     /// Damping `kd1`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kd1: [f64; 4],
 }
 
@@ -281,12 +286,15 @@ impl Controller for PassivityBased {
 #[serde(deny_unknown_fields)]
 pub struct AdaptivePassivity {
     /// `γ` of `s = ė + γ e`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub gamma: [f64; 4],
     /// Damping `kd1`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kd1: [f64; 4],
     /// Adaptation gains `Γ_α` (diagonal), one per entry of `α` the model uses.
-    pub gamma_alpha: Vec<f64>,
+    pub gamma_alpha: crate::ParameterGains,
     /// Disturbance-estimate gains `Γ_d` (diagonal).
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub gamma_d: [f64; 4],
     /// Adapt `α̂` (eq. 42).
     #[serde(default = "yes")]
@@ -395,8 +403,10 @@ impl Controller for AdaptivePassivity {
 #[serde(deny_unknown_fields)]
 pub struct ComputedTorque {
     /// Proportional gains.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kp: [f64; 4],
     /// Derivative gains.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kd: [f64; 4],
 }
 
@@ -474,6 +484,16 @@ impl AnyController {
             Self::Rbf(c) => c.validate(),
             Self::TaskPbc(c) => c.validate(),
             Self::TaskApbc(c) => c.validate(n_alpha),
+        }
+    }
+
+    /// The adaptation gains `Γ_α` of an adaptive controller.
+    pub fn parameter_gains_mut(&mut self) -> Option<&mut crate::ParameterGains> {
+        match self {
+            Self::Apbc(c) => Some(&mut c.gamma_alpha),
+            Self::ApbcRbf(c) => Some(&mut c.gamma_alpha),
+            Self::TaskApbc(c) => Some(&mut c.gamma_alpha),
+            _ => None,
         }
     }
 

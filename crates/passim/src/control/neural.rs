@@ -18,12 +18,15 @@ use crate::RbfSpec;
 #[serde(deny_unknown_fields)]
 pub struct AdaptiveNeural {
     /// `γ` of `s = ė + γ e`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub gamma: [f64; 4],
     /// Damping `kd1`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kd1: [f64; 4],
     /// Adaptation gains `Γ_α` (diagonal), one per entry of `α` the model uses.
-    pub gamma_alpha: Vec<f64>,
+    pub gamma_alpha: crate::ParameterGains,
     /// Disturbance-estimate gains `Γ_d` (diagonal).
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub gamma_d: [f64; 4],
     /// Adapt `α̂`.
     #[serde(default = "yes")]
@@ -65,8 +68,10 @@ impl AdaptiveNeural {
 #[serde(deny_unknown_fields)]
 pub struct Neural {
     /// `γ` of `s = ė + γ e`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub gamma: [f64; 4],
     /// Damping `kd1`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kd1: [f64; 4],
     /// The network.
     #[serde(default)]

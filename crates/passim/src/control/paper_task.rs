@@ -19,8 +19,10 @@ pub struct PaperTaskPbc {
     /// pseudo-inverse, refused at a singular initial state).
     pub damping: f64,
     /// The null-space `γ` of `v_0 = v_d − γ (η − η_d)`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub gamma: [f64; 4],
     /// Damping `kd1`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kd1: [f64; 4],
     /// The scenario's `[task]`, attached when the scenario is read
     /// ([`crate::Scenario::from_toml`]); without it the run cannot start.
@@ -51,12 +53,15 @@ pub struct PaperTaskApbc {
     /// The damping `λ` (m) of the damped least-squares inverse.
     pub damping: f64,
     /// The null-space `γ`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub gamma: [f64; 4],
     /// Damping `kd1`.
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kd1: [f64; 4],
     /// Adaptation gains `Γ_α` (diagonal), one per entry of `α` the model uses.
-    pub gamma_alpha: Vec<f64>,
+    pub gamma_alpha: crate::ParameterGains,
     /// Disturbance-estimate gains `Γ_d` (diagonal).
+    #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub gamma_d: [f64; 4],
     /// Adapt `α̂`.
     #[serde(default = "yes")]

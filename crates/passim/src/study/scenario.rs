@@ -127,8 +127,8 @@ pub struct InitialSection {
     /// `[θr(0), θl(0)]`.
     #[serde(default)]
     pub wheels: [f64; 2],
-    /// `v(0) = [ωr, ωl, ω1, ω2]`.
-    #[serde(default)]
+    /// `v(0) = [ωr, ωl, ω1, ω2]` (by coordinate name: `theta_r`, …).
+    #[serde(default, deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub v: [f64; 4],
 }
 
@@ -631,6 +631,10 @@ fn spanned_key(text: &str, span: &std::ops::Range<usize>, message: &str) -> Opti
             .strip_prefix("unknown field `")
             .or_else(|| message.strip_prefix("unknown variant `"))
             .and_then(|m| m.split('`').next());
+        // A table by coordinate that leaves one out (`crate::study::paper_names`).
+        let missing = message
+            .strip_prefix("missing coordinate `")
+            .and_then(|m| m.split('`').next());
         let children: Vec<(String, &DeValue<'_>)> = match v {
             DeValue::Table(t) => t
                 .iter()
@@ -652,6 +656,10 @@ fn spanned_key(text: &str, span: &std::ops::Range<usize>, message: &str) -> Opti
                 }
                 DeValue::Integer(i) => message.starts_with(&format!("invalid type: integer `{}`", i.as_str())),
                 DeValue::Boolean(b) => message.starts_with(&format!("invalid type: boolean `{b}`")),
+                DeValue::Table(t) => missing.is_some_and(|m| {
+                    let names = crate::table::COORDINATES;
+                    t.get(m).is_none() && t.get("*").is_none() && names.iter().any(|n| t.get(*n).is_some())
+                }),
                 _ => false,
             } || (unknown.is_some() && p.rsplit('.').next() == unknown);
             if hit {
@@ -691,12 +699,18 @@ fn spanned_key(text: &str, span: &std::ops::Range<usize>, message: &str) -> Opti
 impl Scenario {
     /// Parses and validates a scenario; `file` names the source in messages.
     pub fn from_toml(text: &str, file: &str) -> Result<Self, ScenarioError> {
-        let sc: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+        let mut sc: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
             file: file.to_string(),
             message: parse_message(text, &e),
         })?;
+        // `Γ_α` by parameter name needs the model's parameters.
+        let n_alpha = sc.model.name.n_alpha();
+        for (i, r) in sc.runs.iter_mut().enumerate() {
+            if let Some(g) = r.controller.parameter_gains_mut() {
+                g.resolve(n_alpha, file, &format!("run[{i}].controller.gamma_alpha"))?;
+            }
+        }
         sc.validate(file)?;
-        let mut sc = sc;
         // The task-space controllers carry the scenario's `[task]` into the general loop.
         let task = sc.task.clone();
         for r in &mut sc.runs {

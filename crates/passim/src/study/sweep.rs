@@ -647,7 +647,12 @@ fn run_as_index(key: &str) -> std::borrow::Cow<'_, str> {
 /// [`SweepError::Key`] naming `vary[i].key` for a name that is not a run of the base
 /// scenario, for a run (by name or index) that the sweep's `runs` does not simulate, and
 /// for two entries that name the same number once resolved.
-fn resolve_run_keys(sweep: &mut Sweep, file: &str, names: &[&str], base_file: &str) -> Result<(), SweepError> {
+fn resolve_run_keys(
+    sweep: &mut Sweep,
+    file: &str,
+    names: &[&str],
+    (base_file, paper): (&str, Option<&toml::Value>),
+) -> Result<(), SweepError> {
     let keyerr = |i: usize, message: String| SweepError::Key {
         file: file.to_string(),
         key: format!("vary[{i}].key"),
@@ -695,6 +700,11 @@ fn resolve_run_keys(sweep: &mut Sweep, file: &str, names: &[&str], base_file: &s
         }
         resolved.push(format!("run[{index}]{rest}"));
     }
+    if let Some(base) = paper {
+        for key in &mut resolved {
+            *key = names_as_indices(key, base);
+        }
+    }
     for (i, key) in resolved.iter().enumerate() {
         if let Some(j) = resolved[..i].iter().position(|k| k == key) {
             return Err(keyerr(
@@ -712,7 +722,38 @@ fn resolve_run_keys(sweep: &mut Sweep, file: &str, names: &[&str], base_file: &s
     Ok(())
 }
 
-fn describe_steps(steps: &[Step]) -> String {
+/// `key` of a paper scenario with its names of array entries as indices, as the scenario
+/// serialises them: a coordinate (`run[2].controller.kd1.theta_1` is
+/// `run[2].controller.kd1[2]`) of an array of four, a parameter of `gamma_alpha`
+/// (`….gamma_alpha.m_2` is `….gamma_alpha[2]`).
+fn names_as_indices(key: &str, base: &toml::Value) -> String {
+    let Ok(steps) = parse_path(key) else {
+        return key.to_string();
+    };
+    let (mut cur, mut out) = (Some(base), Vec::with_capacity(steps.len()));
+    for st in steps {
+        let st = match (&st, cur, out.last()) {
+            (Step::Key(k), Some(toml::Value::Array(a)), last) => {
+                let names: &[&str] = match last {
+                    Some(Step::Key(g)) if g == "gamma_alpha" => &crate::ALPHA_NAMES,
+                    _ if a.len() == 4 => &crate::table::COORDINATES,
+                    _ => &[],
+                };
+                names.iter().position(|n| n == k).map_or(st, Step::Index)
+            }
+            _ => st,
+        };
+        cur = match (&st, cur) {
+            (Step::Key(k), Some(toml::Value::Table(t))) => t.get(k),
+            (Step::Index(i), Some(toml::Value::Array(a))) => a.get(*i),
+            _ => None,
+        };
+        out.push(st);
+    }
+    path_text(&out)
+}
+
+fn path_text(steps: &[Step]) -> String {
     let mut s = String::new();
     for st in steps {
         match st {
@@ -725,6 +766,11 @@ fn describe_steps(steps: &[Step]) -> String {
             Step::Index(i) => s.push_str(&format!("[{i}]")),
         }
     }
+    s
+}
+
+fn describe_steps(steps: &[Step]) -> String {
+    let s = path_text(steps);
     if s.is_empty() {
         "the top level".into()
     } else {
@@ -1036,7 +1082,11 @@ impl SweepLayout {
     /// not simulated, two keys naming one number ([`SweepError::Key`]).
     pub fn new(mut sweep: Sweep, file: &str, base: SweepBase, base_file: &str) -> Result<Self, SweepError> {
         let names: Vec<&str> = base.runs().iter().map(|r| r.0).collect();
-        resolve_run_keys(&mut sweep, file, &names, base_file)?;
+        let paper = match &base {
+            SweepBase::Paper(sc) => toml::Value::try_from(sc).ok(),
+            SweepBase::Urdf { .. } => None,
+        };
+        resolve_run_keys(&mut sweep, file, &names, (base_file, paper.as_ref()))?;
         let windows: Vec<&str> = base.windows().iter().map(|w| w.name.as_str()).collect();
         let (window, runs) = window_and_runs(&sweep, file, &windows, &names, base_file)?;
         Ok(Self {
@@ -1170,7 +1220,8 @@ impl SweepPlan {
         })?;
         // The keys checked are those in the index form, which the layout writes again.
         let names: Vec<&str> = base.runs().iter().map(|r| r.0).collect();
-        resolve_run_keys(&mut sweep, file, &names, base_file)?;
+        let paper = matches!(base, SweepBase::Paper(_)).then_some(&base_value);
+        resolve_run_keys(&mut sweep, file, &names, (base_file, paper))?;
         check_vary_keys(&sweep, file, &base_value, base_file)?;
         let layout = SweepLayout::new(sweep, file, base, base_file)?;
         Ok(Self {
