@@ -445,3 +445,25 @@ fn shards_split_the_samples_once_each() {
     assert_eq!(all, s.shard_samples(None));
     assert!(s.shard_samples(Some((20, 20))) == vec![19] && s.shard_samples(Some((21, 30))).is_empty());
 }
+
+#[test]
+fn a_coordinate_or_parameter_by_name_is_the_entry_of_that_index() {
+    let vary = |key: &str| format!("[[vary]]\nkey = \"{key}\"\ndistribution = \"uniform\"\nmin = 0.1\nmax = 1.0\n");
+    for (by_name, index) in [
+        ("run[apbc-disturbed].controller.kd1.theta_1", "run[5].controller.kd1[2]"),
+        ("run[5].controller.gamma_alpha.I_p", "run[5].controller.gamma_alpha[3]"),
+        ("initial.v.theta_l", "initial.v[1]"),
+    ] {
+        let n = plan(&vary(by_name)).unwrap();
+        let i = plan(&vary(index)).unwrap();
+        assert_eq!(n.layout.sweep.vary[0].key, index);
+        assert_eq!(n.layout.sweep, i.layout.sweep);
+        assert_eq!(sample(&n, 3).unwrap(), sample(&i, 3).unwrap());
+    }
+    // Coordinates name entries of arrays of four only: `initial.q` is `[x, y, θ, θ1, θ2]`.
+    let e = err(&vary("initial.q.theta_1"));
+    assert!(e.contains("vary[0].key") && e.contains("not a table"), "{e}");
+    let body = format!("{}{}", vary("run[5].controller.kd1[0]"), vary("run[5].controller.kd1.theta_r"));
+    let e = err(&body);
+    assert!(e.contains("vary[1].key") && e.contains("of vary[0] already"), "{e}");
+}
