@@ -247,6 +247,23 @@ const SCENARIOS: &[(&str, &[&str])] = &[
         "gain-gamma-alpha-rigid.toml",
         &["`run[2].controller.gamma_alpha` has 6 entries; model `rigid` needs 7 (one per parameter: m_p, m_1, m_2, I_p, I_1, I_2, I_2a)"],
     ),
+    // per-coordinate values by coordinate name, Γ_α by parameter name
+    (
+        "gain-name-unknown.toml",
+        &["line 94", "`run[0].controller.kp.theta_3`", "`theta_r`, `theta_l`, `theta_1`, `theta_2`, `*`"],
+    ),
+    (
+        "gain-name-missing.toml",
+        &["`run[0].controller.kd`", "missing coordinate `theta_r`", "or \"*\" for the rest"],
+    ),
+    (
+        "gain-gamma-alpha-name-unknown.toml",
+        &["`run[2].controller.gamma_alpha.I_2a`", "one of m_p, m_1, m_2, I_p, I_1, I_2"],
+    ),
+    (
+        "initial-v-name-unknown.toml",
+        &["`initial.v.omega_1`", "`theta_r`, `theta_l`, `theta_1`, `theta_2`, `*`"],
+    ),
     (
         "initial-q-short.toml",
         &["line 37", "`initial.q` has 4 entries; expected 5 (one per coordinate: x, y, θ, θ1, θ2)"],

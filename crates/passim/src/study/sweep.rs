@@ -641,7 +641,9 @@ fn run_as_index(key: &str) -> std::borrow::Cow<'_, str> {
 /// Rewrites every vary key of `sweep` (the file `file`) that names its run
 /// (`run[apbc-payload].controller.kp`) into the index form (`run[6].controller.kp`), so
 /// that the samples table, `sweep.json` and the figures are the same whichever form the
-/// file used; `names` are the base scenario's runs in its order.
+/// file used; `names` are the base scenario's runs in its order. With `paper`, the base
+/// scenario of the paper's models as TOML, entries named by coordinate or parameter are
+/// written as indices too ([`names_as_indices`]).
 ///
 /// # Errors
 /// [`SweepError::Key`] naming `vary[i].key` for a name that is not a run of the base
