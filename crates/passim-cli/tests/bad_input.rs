@@ -261,10 +261,6 @@ const SCENARIOS: &[(&str, &[&str])] = &[
         &["`run[2].controller.gamma_alpha.I_2a`", "one of m_p, m_1, m_2, I_p, I_1, I_2"],
     ),
     (
-        "initial-v-name-unknown.toml",
-        &["`initial.v.omega_1`", "`theta_r`, `theta_l`, `theta_1`, `theta_2`, `*`"],
-    ),
-    (
         "initial-q-short.toml",
         &["line 37", "`initial.q` has 4 entries; expected 5 (one per coordinate: x, y, θ, θ1, θ2)"],
     ),

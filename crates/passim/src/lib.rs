@@ -139,7 +139,6 @@ pub use study::drift::DriftObserver;
 pub use study::joint_limits::{JointLimitObserver, LimitKind, LimitViolation, LimitedQuantity};
 pub use study::limits_section::{LimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
 pub use study::metrics::{DynMetricsObserver, DynWindowStats, MetricsObserver, Window, WindowStats};
-pub use study::paper_names::ParameterGains;
 pub use study::realism::{
     stiff_friction, ActuatorSection, CoordinateEntry, FrictionSection, PerCoordinate, SensorSection,
     RK4_REAL_STABILITY_BOUND,

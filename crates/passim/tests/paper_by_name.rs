@@ -80,7 +80,7 @@ fn entries_land_on_their_coordinate_and_parameter() {
         panic!("run 2 is apbc")
     };
     assert_eq!(c.kd1, [20.0, 20.0, 7.0, 20.0]);
-    assert_eq!(&*c.gamma_alpha, &[0.5, 0.5, 0.5, 2.0, 0.5, 0.5]);
+    assert_eq!(c.gamma_alpha, [0.5, 0.5, 0.5, 2.0, 0.5, 0.5]);
     // Written back in array form, which a sweep's key paths `kd1[2]` address.
     let back = Scenario::from_toml(&sc.to_toml(), "back.toml").unwrap();
     assert_eq!(back, sc);

@@ -228,7 +228,7 @@ fn estimate_after(robust: Option<Robust>, seconds: f64) -> Vec<f64> {
     let c = AdaptivePassivity {
         gamma: [6.0; 4],
         kd1: [20.0; 4],
-        gamma_alpha: vec![0.5; 6].into(),
+        gamma_alpha: vec![0.5; 6],
         gamma_d: [50.0; 4],
         adapt_parameters: true,
         adapt_disturbance: true,

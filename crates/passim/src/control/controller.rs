@@ -292,7 +292,8 @@ pub struct AdaptivePassivity {
     #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kd1: [f64; 4],
     /// Adaptation gains `Γ_α` (diagonal), one per entry of `α` the model uses.
-    pub gamma_alpha: crate::ParameterGains,
+    #[serde(deserialize_with = "crate::study::paper_names::per_parameter")]
+    pub gamma_alpha: Vec<f64>,
     /// Disturbance-estimate gains `Γ_d` (diagonal).
     #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub gamma_d: [f64; 4],
@@ -488,7 +489,7 @@ impl AnyController {
     }
 
     /// The adaptation gains `Γ_α` of an adaptive controller.
-    pub fn parameter_gains_mut(&mut self) -> Option<&mut crate::ParameterGains> {
+    pub fn parameter_gains_mut(&mut self) -> Option<&mut Vec<f64>> {
         match self {
             Self::Apbc(c) => Some(&mut c.gamma_alpha),
             Self::ApbcRbf(c) => Some(&mut c.gamma_alpha),

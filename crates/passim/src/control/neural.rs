@@ -24,7 +24,8 @@ pub struct AdaptiveNeural {
     #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub kd1: [f64; 4],
     /// Adaptation gains `Γ_α` (diagonal), one per entry of `α` the model uses.
-    pub gamma_alpha: crate::ParameterGains,
+    #[serde(deserialize_with = "crate::study::paper_names::per_parameter")]
+    pub gamma_alpha: Vec<f64>,
     /// Disturbance-estimate gains `Γ_d` (diagonal).
     #[serde(deserialize_with = "crate::study::paper_names::per_coordinate")]
     pub gamma_d: [f64; 4],

@@ -3,16 +3,14 @@
 //! `θr, θl, θ1, θ2`, or a table by coordinate name (`theta_r`, `theta_l`, `theta_1`,
 //! `theta_2`, as the CSV columns) with `"*"` for the rest; `Γ_α` the same by parameter name
 //! ([`crate::ALPHA_NAMES`], those of the model). Each resolves to the array the loop uses
-//! when it is read, so a scenario serialises (and a sweep addresses it) in array form
+//! when the file is read, so a scenario serialises (and a sweep addresses it) in array form
 //! whichever form the file used.
 
-use std::ops::Deref;
-
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::study::table::COORDINATES;
 use crate::study::urdf_scenario::PerName;
-use crate::ScenarioError;
+use crate::{Scenario, ScenarioError};
 
 /// The names a table by coordinate may use: the coordinates and `"*"`.
 const COORDINATE_KEYS: [&str; 5] = ["theta_r", "theta_l", "theta_1", "theta_2", "*"];
@@ -44,79 +42,46 @@ pub(crate) fn per_coordinate<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[
     }
 }
 
-/// Adaptation gains `Γ_α` of a paper scenario, one per parameter of `α` the model uses: in
-/// the file a [`PerName`] by parameter name (`m_p, m_1, m_2, I_p, I_1, I_2`, and `I_2a` for
-/// model `rigid`), resolved for the model when the scenario is read
-/// ([`crate::Scenario::from_toml`]); as a slice, the gains in the order of `α`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ParameterGains {
-    /// The gains in the order of `α` (empty until a number or table is resolved).
-    values: Vec<f64>,
-    /// A number or table not yet resolved for the model.
-    written: Option<PerName>,
+/// `#[serde(deserialize_with)]` of `Γ_α`: an array as written; a number or a table by
+/// parameter name, whose names depend on the model, is left empty here and resolved by
+/// [`resolve_parameter_gains`] ([`crate::Scenario::from_toml`] does), or else refused by
+/// the length check of the gains.
+pub(crate) fn per_parameter<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    Ok(match PerName::deserialize(d)? {
+        PerName::List(v) => v,
+        PerName::All(_) | PerName::Named(_) => Vec::new(),
+    })
 }
 
-impl From<Vec<f64>> for ParameterGains {
-    fn from(values: Vec<f64>) -> Self {
-        Self { values, written: None }
-    }
-}
-
-impl Deref for ParameterGains {
-    type Target = [f64];
-    fn deref(&self) -> &[f64] {
-        &self.values
-    }
-}
-
-impl Serialize for ParameterGains {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        match &self.written {
-            Some(p) => p.serialize(s),
-            None => self.values.serialize(s),
+/// Resolves every run's `Γ_α` that `text` (the file `file`, read into `sc`) writes as a
+/// number or a table by parameter name, over the parameters of the scenario's model.
+///
+/// # Errors
+/// A name that is not a parameter of the model, or one a table without `"*"` leaves out,
+/// naming the key (`run[2].controller.gamma_alpha.I_2a`) and the model's parameters.
+pub(crate) fn resolve_parameter_gains(sc: &mut Scenario, text: &str, file: &str) -> Result<(), ScenarioError> {
+    let mut runs = sc.runs.iter_mut().enumerate().filter_map(|(i, r)| {
+        let g = r.controller.parameter_gains_mut()?;
+        g.is_empty().then_some((i, g))
+    });
+    let Some(first) = runs.next() else {
+        return Ok(());
+    };
+    let (Ok(value), n) = (toml::from_str::<toml::Value>(text), sc.model.name.n_alpha()) else {
+        return Ok(());
+    };
+    let names: Vec<String> = crate::ALPHA_NAMES[..n].iter().map(|s| s.to_string()).collect();
+    for (i, g) in std::iter::once(first).chain(runs) {
+        let written = value
+            .get("run")
+            .and_then(|r| r.get(i))
+            .and_then(|r| r.get("controller"))
+            .and_then(|c| c.get("gamma_alpha"))
+            .filter(|w| !w.is_array())
+            .and_then(|w| PerName::deserialize(w.clone()).ok());
+        if let Some(p) = written {
+            *g = p.resolve(&names, file, &format!("run[{i}].controller.gamma_alpha"), None)?;
         }
     }
-}
-
-impl<'de> Deserialize<'de> for ParameterGains {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        Ok(match PerName::deserialize(d)? {
-            PerName::List(values) => values.into(),
-            p => Self {
-                values: Vec::new(),
-                written: Some(p),
-            },
-        })
-    }
-}
-
-impl ParameterGains {
-    /// Resolves a number or table for a model with `n_alpha` parameters (`key` and `file`
-    /// name it in messages); a list is left as written (its length is checked with the
-    /// other gains).
-    ///
-    /// # Errors
-    /// An unknown parameter name, or one a table without `"*"` leaves out, naming the
-    /// parameters of the model.
-    pub fn resolve(&mut self, n_alpha: usize, file: &str, key: &str) -> Result<(), ScenarioError> {
-        if let Some(p) = self.written.take() {
-            let names: Vec<String> = crate::ALPHA_NAMES[..n_alpha.min(crate::N_ALPHA)]
-                .iter()
-                .map(|n| n.to_string())
-                .collect();
-            match p.resolve(&names, file, key, None) {
-                Ok(v) => self.values = v,
-                Err(e) => {
-                    self.written = Some(p);
-                    return Err(e);
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Whether a number or table is still to be resolved ([`Self::resolve`]).
-    pub fn is_resolved(&self) -> bool {
-        self.written.is_none()
-    }
+    Ok(())
 }

@@ -704,12 +704,7 @@ impl Scenario {
             message: parse_message(text, &e),
         })?;
         // `Γ_α` by parameter name needs the model's parameters.
-        let n_alpha = sc.model.name.n_alpha();
-        for (i, r) in sc.runs.iter_mut().enumerate() {
-            if let Some(g) = r.controller.parameter_gains_mut() {
-                g.resolve(n_alpha, file, &format!("run[{i}].controller.gamma_alpha"))?;
-            }
-        }
+        crate::study::paper_names::resolve_parameter_gains(&mut sc, text, file)?;
         sc.validate(file)?;
         // The task-space controllers carry the scenario's `[task]` into the general loop.
         let task = sc.task.clone();
