@@ -54,10 +54,7 @@ fn tables_by_name_numbers_and_arrays_load_to_the_same_scenario() {
     // The rigid model adapts `I_2a` too.
     let rigid = with(
         PAPER_RIGID,
-        &[(
-            "gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]",
-            "gamma_alpha = 0.5",
-        )],
+        &[("gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]", "gamma_alpha = 0.5")],
     );
     assert_eq!(load(&rigid), load(PAPER_RIGID));
 }
@@ -84,7 +81,11 @@ fn entries_land_on_their_coordinate_and_parameter() {
     // Written back in array form, which a sweep's key paths `kd1[2]` address.
     let back = Scenario::from_toml(&sc.to_toml(), "back.toml").unwrap();
     assert_eq!(back, sc);
-    assert!(sc.to_toml().contains("kd1 = [20.0, 20.0, 7.0, 20.0]"), "{}", sc.to_toml());
+    assert!(
+        sc.to_toml().contains("kd1 = [20.0, 20.0, 7.0, 20.0]"),
+        "{}",
+        sc.to_toml()
+    );
 }
 
 #[test]
@@ -92,8 +93,7 @@ fn unknown_and_missing_names_are_refused_naming_the_key_and_the_names_allowed() 
     let kp = "kp = [35.0, 35.0, 35.0, 35.0]";
     let m = message(&with(PAPER, &[(kp, "kp = { theta_3 = 1.0, \"*\" = 2.0 }")]));
     assert!(
-        m.contains("`run[0].controller.kp.theta_3`")
-            && m.contains("`theta_r`, `theta_l`, `theta_1`, `theta_2`, `*`"),
+        m.contains("`run[0].controller.kp.theta_3`") && m.contains("`theta_r`, `theta_l`, `theta_1`, `theta_2`, `*`"),
         "{m}"
     );
     let m = message(&with(PAPER, &[(kp, "kp = { theta_1 = 1.0 }")]));
@@ -105,7 +105,10 @@ fn unknown_and_missing_names_are_refused_naming_the_key_and_the_names_allowed() 
     assert!(m.contains("`initial.v.omega_1`") && m.contains("`theta_1`"), "{m}");
     // `I_2a` is a parameter of the rigid model only.
     let ga = "gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]";
-    match Scenario::from_toml(&with(PAPER, &[(ga, "gamma_alpha = { I_2a = 1.0, \"*\" = 0.5 }")]), "t.toml") {
+    match Scenario::from_toml(
+        &with(PAPER, &[(ga, "gamma_alpha = { I_2a = 1.0, \"*\" = 0.5 }")]),
+        "t.toml",
+    ) {
         Err(ScenarioError::Invalid { key, allowed, .. }) => {
             assert_eq!(key, "run[2].controller.gamma_alpha.I_2a");
             assert_eq!(allowed, "one of m_p, m_1, m_2, I_p, I_1, I_2");
@@ -113,7 +116,10 @@ fn unknown_and_missing_names_are_refused_naming_the_key_and_the_names_allowed() 
         other => panic!("{other:?}"),
     }
     let m = message(&with(PAPER, &[(ga, "gamma_alpha = { m_p = 0.5 }")]));
-    assert!(m.contains("`run[2].controller.gamma_alpha.m_1`") && m.contains("\"*\""), "{m}");
+    assert!(
+        m.contains("`run[2].controller.gamma_alpha.m_1`") && m.contains("\"*\""),
+        "{m}"
+    );
     // Ranges are checked as for an array.
     let m = message(&with(PAPER, &[(kp, "kp = { \"*\" = -35.0 }")]));
     assert!(m.contains("`run[0].controller.kp[0]` = -35"), "{m}");

@@ -463,7 +463,11 @@ fn a_coordinate_or_parameter_by_name_is_the_entry_of_that_index() {
     // Coordinates name entries of arrays of four only: `initial.q` is `[x, y, θ, θ1, θ2]`.
     let e = err(&vary("initial.q.theta_1"));
     assert!(e.contains("vary[0].key") && e.contains("not a table"), "{e}");
-    let body = format!("{}{}", vary("run[5].controller.kd1[0]"), vary("run[5].controller.kd1.theta_r"));
+    let body = format!(
+        "{}{}",
+        vary("run[5].controller.kd1[0]"),
+        vary("run[5].controller.kd1.theta_r")
+    );
     let e = err(&body);
     assert!(e.contains("vary[1].key") && e.contains("of vary[0] already"), "{e}");
 }
