@@ -7,6 +7,9 @@ use passim::{Scenario, ScenarioError};
 
 const PAPER: &str = include_str!("../../../scenarios/paper.toml");
 const PAPER_RIGID: &str = include_str!("../../../scenarios/paper-rigid.toml");
+const DRIFT: &str = include_str!("../../../scenarios/drift.toml");
+const LOWER: &str = "lower = [6.0, 6.0, 1.0, 0.6, 0.06, 0.06]";
+const UPPER: &str = "upper = [24.0, 24.0, 4.0, 2.4, 0.24, 0.24]";
 
 /// `text` with every occurrence of each `(old, new)` replaced (each must occur).
 fn with(text: &str, edits: &[(&str, &str)]) -> String {
@@ -57,6 +60,42 @@ fn tables_by_name_numbers_and_arrays_load_to_the_same_scenario() {
         &[("gamma_alpha = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]", "gamma_alpha = 0.5")],
     );
     assert_eq!(load(&rigid), load(PAPER_RIGID));
+}
+
+#[test]
+fn robust_projection_bounds_by_parameter_name_load_to_the_same_scenario() {
+    let by_name = with(
+        DRIFT,
+        &[
+            (
+                LOWER,
+                "lower = { m_p = 6.0, m_1 = 6.0, m_2 = 1.0, I_p = 0.6, \"*\" = 0.06 }",
+            ),
+            (
+                UPPER,
+                "upper = { m_p = 24.0, m_1 = 24.0, m_2 = 4.0, I_p = 2.4, I_1 = 0.24, I_2 = 0.24 }",
+            ),
+        ],
+    );
+    let sc = load(DRIFT);
+    assert_eq!(load(&by_name), sc);
+    // One number for every parameter; written back as arrays, which a sweep's
+    // `robust.lower[k]` addresses.
+    let all = load(&with(DRIFT, &[(LOWER, "lower = 0.06"), (UPPER, "upper = 24")]));
+    let run = all.runs.iter().position(|r| r.name == "apbc-projection").unwrap();
+    let passim::AnyController::Apbc(c) = &all.runs[run].controller else {
+        panic!("apbc-projection is apbc")
+    };
+    assert_eq!(
+        c.robust,
+        Some(passim::Robust::Projection {
+            lower: vec![0.06; 6],
+            upper: vec![24.0; 6]
+        })
+    );
+    assert!(all.to_toml().contains("lower = [0.06, 0.06"), "{}", all.to_toml());
+    assert_eq!(Scenario::from_toml(&all.to_toml(), "back.toml").unwrap(), all);
+    assert!(sc.to_toml().contains(LOWER), "{}", sc.to_toml());
 }
 
 #[test]
@@ -120,6 +159,24 @@ fn unknown_and_missing_names_are_refused_naming_the_key_and_the_names_allowed() 
         m.contains("`run[2].controller.gamma_alpha.m_1`") && m.contains("\"*\""),
         "{m}"
     );
+    // The projection bounds as `Γ_α`, their ranges as for an array.
+    match Scenario::from_toml(
+        &with(DRIFT, &[(UPPER, "upper = { I_2a = 1.0, \"*\" = 24.0 }")]),
+        "t.toml",
+    ) {
+        Err(ScenarioError::Invalid { key, allowed, .. }) => {
+            assert_eq!(key, "run[2].controller.robust.upper.I_2a");
+            assert_eq!(allowed, "one of m_p, m_1, m_2, I_p, I_1, I_2");
+        }
+        other => panic!("{other:?}"),
+    }
+    let m = message(&with(DRIFT, &[(LOWER, "lower = { m_p = 6.0 }")]));
+    assert!(
+        m.contains("`run[2].controller.robust.lower.m_1`") && m.contains("\"*\""),
+        "{m}"
+    );
+    let m = message(&with(DRIFT, &[(LOWER, "lower = { \"*\" = 30.0 }")]));
+    assert!(m.contains("`run[2].controller.robust.upper[0]`"), "{m}");
     // Ranges are checked as for an array.
     let m = message(&with(PAPER, &[(kp, "kp = { \"*\" = -35.0 }")]));
     assert!(m.contains("`run[0].controller.kp[0]` = -35"), "{m}");

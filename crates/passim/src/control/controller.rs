@@ -304,7 +304,11 @@ pub struct AdaptivePassivity {
     #[serde(default = "yes")]
     pub adapt_disturbance: bool,
     /// Robust modification of the adaptive law (none: the paper's pure integrators).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::study::paper_names::robust"
+    )]
     pub robust: Option<crate::Robust>,
 }
 
@@ -488,12 +492,12 @@ impl AnyController {
         }
     }
 
-    /// The adaptation gains `Γ_α` of an adaptive controller.
-    pub fn parameter_gains_mut(&mut self) -> Option<&mut Vec<f64>> {
+    /// The adaptation gains `Γ_α` and the robust modification of an adaptive controller.
+    pub fn adaptation_mut(&mut self) -> Option<(&mut Vec<f64>, &mut Option<crate::Robust>)> {
         match self {
-            Self::Apbc(c) => Some(&mut c.gamma_alpha),
-            Self::ApbcRbf(c) => Some(&mut c.gamma_alpha),
-            Self::TaskApbc(c) => Some(&mut c.gamma_alpha),
+            Self::Apbc(c) => Some((&mut c.gamma_alpha, &mut c.robust)),
+            Self::ApbcRbf(c) => Some((&mut c.gamma_alpha, &mut c.robust)),
+            Self::TaskApbc(c) => Some((&mut c.gamma_alpha, &mut c.robust)),
             _ => None,
         }
     }

@@ -36,7 +36,11 @@ pub struct AdaptiveNeural {
     #[serde(default = "yes")]
     pub adapt_disturbance: bool,
     /// Robust modification of the `α̂`, `τ̂_p` law (none: the pure integrators).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::study::paper_names::robust"
+    )]
     pub robust: Option<crate::Robust>,
     /// The network.
     #[serde(default)]

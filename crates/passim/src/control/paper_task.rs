@@ -71,7 +71,11 @@ pub struct PaperTaskApbc {
     #[serde(default = "yes")]
     pub adapt_disturbance: bool,
     /// Robust modification of the adaptive law, as `apbc`'s (none: the pure integrators).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::study::paper_names::robust"
+    )]
     pub robust: Option<crate::Robust>,
     /// The scenario's `[task]` (as [`PaperTaskPbc::task`]).
     #[serde(skip)]

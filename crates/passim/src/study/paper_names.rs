@@ -2,7 +2,8 @@
 //! scenario writes them ([`PerName`]): a number for every coordinate, an array in the order
 //! `θr, θl, θ1, θ2`, or a table by coordinate name (`theta_r`, `theta_l`, `theta_1`,
 //! `theta_2`, as the CSV columns) with `"*"` for the rest; `Γ_α` the same by parameter name
-//! ([`crate::ALPHA_NAMES`], those of the model). Each resolves to the array the loop uses
+//! ([`crate::ALPHA_NAMES`], those of the model), and so the bounds of a `robust`
+//! projection. Each resolves to the array the loop uses
 //! when the file is read, so a scenario serialises (and a sweep addresses it) in array form
 //! whichever form the file used.
 
@@ -10,7 +11,7 @@ use serde::Deserialize;
 
 use crate::study::table::COORDINATES;
 use crate::study::urdf_scenario::PerName;
-use crate::{Scenario, ScenarioError};
+use crate::{Robust, Scenario, ScenarioError};
 
 /// The names a table by coordinate may use: the coordinates and `"*"`.
 const COORDINATE_KEYS: [&str; 5] = ["theta_r", "theta_l", "theta_1", "theta_2", "*"];
@@ -44,43 +45,69 @@ pub(crate) fn per_coordinate<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[
 
 /// `#[serde(deserialize_with)]` of `Γ_α`: an array as written; a number or a table by
 /// parameter name, whose names depend on the model, is left empty here and resolved by
-/// [`resolve_parameter_gains`] ([`crate::Scenario::from_toml`] does), or else refused by
+/// [`resolve_parameter_names`] ([`crate::Scenario::from_toml`] does), or else refused by
 /// the length check of the gains.
 pub(crate) fn per_parameter<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-    Ok(match PerName::deserialize(d)? {
-        PerName::List(v) => v,
-        PerName::All(_) | PerName::Named(_) => Vec::new(),
-    })
+    Ok(listed(PerName::deserialize(d)?))
 }
 
-/// Resolves every run's `Γ_α` that `text` (the file `file`, read into `sc`) writes as a
-/// number or a table by parameter name, over the parameters of the scenario's model.
+/// `#[serde(deserialize_with)]` of `robust`: its projection bounds as [`per_parameter`].
+pub(crate) fn robust<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Robust>, D::Error> {
+    Ok(Some(match Robust::<PerName>::deserialize(d)? {
+        Robust::Sigma { sigma } => Robust::Sigma { sigma },
+        Robust::EMod { sigma } => Robust::EMod { sigma },
+        Robust::DeadZone { width } => Robust::DeadZone { width },
+        Robust::Projection { lower, upper } => Robust::Projection {
+            lower: listed(lower),
+            upper: listed(upper),
+        },
+    }))
+}
+
+/// An array as written; a number or a table, left for [`resolve_parameter_names`].
+fn listed(p: PerName) -> Vec<f64> {
+    match p {
+        PerName::List(v) => v,
+        PerName::All(_) | PerName::Named(_) => Vec::new(),
+    }
+}
+
+/// Resolves every run's `Γ_α` and `robust` projection bounds that `text` (the file `file`,
+/// read into `sc`) writes as a number or a table by parameter name, over the parameters of
+/// the scenario's model.
 ///
 /// # Errors
 /// A name that is not a parameter of the model, or one a table without `"*"` leaves out,
-/// naming the key (`run[2].controller.gamma_alpha.I_2a`) and the model's parameters.
-pub(crate) fn resolve_parameter_gains(sc: &mut Scenario, text: &str, file: &str) -> Result<(), ScenarioError> {
-    let mut runs = sc.runs.iter_mut().enumerate().filter_map(|(i, r)| {
-        let g = r.controller.parameter_gains_mut()?;
-        g.is_empty().then_some((i, g))
-    });
-    let Some(first) = runs.next() else {
-        return Ok(());
-    };
-    let (Ok(value), n) = (toml::from_str::<toml::Value>(text), sc.model.name.n_alpha()) else {
-        return Ok(());
-    };
-    let names: Vec<String> = crate::ALPHA_NAMES[..n].iter().map(|s| s.to_string()).collect();
-    for (i, g) in std::iter::once(first).chain(runs) {
-        let written = value
-            .get("run")
-            .and_then(|r| r.get(i))
-            .and_then(|r| r.get("controller"))
-            .and_then(|c| c.get("gamma_alpha"))
-            .filter(|w| !w.is_array())
-            .and_then(|w| PerName::deserialize(w.clone()).ok());
-        if let Some(p) = written {
-            *g = p.resolve(&names, file, &format!("run[{i}].controller.gamma_alpha"), None)?;
+/// naming the key (`run[2].controller.gamma_alpha.I_2a`, `run[2].controller.robust.lower.m_1`)
+/// and the model's parameters.
+pub(crate) fn resolve_parameter_names(sc: &mut Scenario, text: &str, file: &str) -> Result<(), ScenarioError> {
+    let names: Vec<String> = crate::ALPHA_NAMES[..sc.model.name.n_alpha()]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let mut doc: Option<Option<toml::Value>> = None;
+    for (i, r) in sc.runs.iter_mut().enumerate() {
+        let Some((gains, robust)) = r.controller.adaptation_mut() else {
+            continue;
+        };
+        let mut slots = vec![("gamma_alpha", gains)];
+        if let Some(Robust::Projection { lower, upper }) = robust {
+            slots.extend([("robust.lower", lower), ("robust.upper", upper)]);
+        }
+        for (key, slot) in slots.into_iter().filter(|(_, s)| s.is_empty()) {
+            let Some(value) = doc.get_or_insert_with(|| toml::from_str(text).ok()) else {
+                return Ok(());
+            };
+            let written = value
+                .get("run")
+                .and_then(|r| r.get(i))
+                .and_then(|r| r.get("controller"))
+                .and_then(|c| key.split('.').try_fold(c, |v, k| v.get(k)))
+                .filter(|w| !w.is_array())
+                .and_then(|w| PerName::deserialize(w.clone()).ok());
+            if let Some(p) = written {
+                *slot = p.resolve(&names, file, &format!("run[{i}].controller.{key}"), None)?;
+            }
         }
     }
     Ok(())

@@ -703,8 +703,8 @@ impl Scenario {
             file: file.to_string(),
             message: parse_message(text, &e),
         })?;
-        // `Γ_α` by parameter name needs the model's parameters.
-        crate::study::paper_names::resolve_parameter_gains(&mut sc, text, file)?;
+        // `Γ_α` and the `robust` bounds by parameter name need the model's parameters.
+        crate::study::paper_names::resolve_parameter_names(&mut sc, text, file)?;
         sc.validate(file)?;
         // The task-space controllers carry the scenario's `[task]` into the general loop.
         let task = sc.task.clone();
