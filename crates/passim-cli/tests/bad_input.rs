@@ -261,6 +261,10 @@ const SCENARIOS: &[(&str, &[&str])] = &[
         &["`run[2].controller.gamma_alpha.I_2a`", "one of m_p, m_1, m_2, I_p, I_1, I_2"],
     ),
     (
+        "robust-bound-name-unknown.toml",
+        &["`run[2].controller.robust.lower.I_3`", "`I_3`", "one of m_p, m_1, m_2, I_p, I_1, I_2"],
+    ),
+    (
         "initial-q-short.toml",
         &["line 37", "`initial.q` has 4 entries; expected 5 (one per coordinate: x, y, θ, θ1, θ2)"],
     ),
