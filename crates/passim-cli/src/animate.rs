@@ -4,7 +4,7 @@
 //! and the reference, and `RUN.csv` the states. Each frame shows, left, the top view of
 //! the base's path so far against the reference path, with the robot drawn at its pose
 //! and, in light red, the robot at its reference; right, a fixed oblique 3-D view of the
-//! same. The robot's geometry comes from the library ([`passim::Skeleton`]), so any model
+//! same. The robot's geometry comes from the library ([`passim::model::Skeleton`]), so any model
 //! that can draw itself can be animated: the paper's models and every URDF robot (whose
 //! output directory holds its `robot.urdf` beside `scenario.toml`). `docs/animation.md`
 //! describes the output.
@@ -16,7 +16,9 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
-use passim::{BaseReference, Controller, Scenario, Skeleton, UrdfScenario};
+use passim::model::Skeleton;
+use passim::sim::BaseReference;
+use passim::{Controller, Scenario, UrdfScenario};
 
 use crate::{output, usage, SCENARIO_COPY};
 

@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use passim::lint::{self, Finding, Severity};
-use passim::UrdfOptions;
+use passim::model::lint::{self, Finding, Severity};
+use passim::model::urdf::UrdfOptions;
 
 use crate::dynamics::parse_wheels;
 use crate::{usage, UsageError};

@@ -2,8 +2,10 @@
 
 use std::path::Path;
 
+use passim::model::urdf;
+use passim::model::urdf::UrdfOptions;
 use passim::nalgebra::DMatrix;
-use passim::{urdf, MobileManipulator, ModelKind, Parameters, UrdfOptions, Vector4, Vector5};
+use passim::{MobileManipulator, ModelKind, Parameters, Vector4, Vector5};
 use serde_json::{json, Value};
 
 use crate::UsageError;

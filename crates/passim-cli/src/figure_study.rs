@@ -5,10 +5,10 @@
 //! [`FigureRun`] is also what the study's other outputs read of a run
 //! ([`crate::study::Study`]).
 
-use passim::{
-    BaseReference, DivergenceReason, DynController, DynRecord, FigureKind, LimitViolation, Outcome, Record, Scenario,
-    Settling, UrdfScenario, ALPHA_NAMES,
-};
+use passim::model::ALPHA_NAMES;
+use passim::sim::{BaseReference, DivergenceReason};
+use passim::study::{FigureKind, LimitViolation, Settling};
+use passim::{DynController, DynRecord, Outcome, Record, Scenario, UrdfScenario};
 
 use crate::plots::Event;
 use crate::study::{RunResult, UrdfRunResult, WindowView};

@@ -1,10 +1,10 @@
 //! `passim init`: a commented starter scenario for a differential-drive URDF robot
-//! ([`passim::starter_scenario`]; docs/scenario.md, "Starter scenarios: passim init").
+//! ([`passim::study::starter_scenario`]; docs/scenario.md, "Starter scenarios: passim init").
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
-use passim::StarterOptions;
+use passim::study::StarterOptions;
 
 use crate::{output, usage};
 
@@ -71,8 +71,8 @@ pub fn run_init(args: &InitArgs) -> Result<()> {
             dir.display()
         )));
     }
-    let text = passim::starter_scenario(&args.urdf, dir, &options).map_err(|e| match e {
-        passim::StarterError::Option { .. } => usage(format!("--{e}")),
+    let text = passim::study::starter_scenario(&args.urdf, dir, &options).map_err(|e| match e {
+        passim::study::StarterError::Option { .. } => usage(format!("--{e}")),
         _ => usage(format!("--urdf: {e}")),
     })?;
     output::write_atomic(out, text.as_bytes()).map_err(|e| usage(format!("--out {}: {e:#}", out.display())))?;

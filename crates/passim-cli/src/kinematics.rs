@@ -3,7 +3,9 @@
 
 use std::path::Path;
 
-use passim::{urdf, FrameKinematics, Frames, MobileManipulator, ModelKind, UrdfOptions};
+use passim::model::urdf::UrdfOptions;
+use passim::model::{urdf, FrameKinematics, Frames};
+use passim::{MobileManipulator, ModelKind};
 use serde_json::{json, Value};
 
 use crate::dynamics::{parse_params, parse_vector, parse_wheels, Q_NAMES, V_NAMES};

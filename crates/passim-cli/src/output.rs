@@ -47,23 +47,24 @@ pub fn tmp_path(path: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// The CSV header of a run: the columns of [`passim::table`].
+/// The CSV header of a run: the columns of [`passim::study::table`].
 pub fn csv_header(run: &RunResult) -> Vec<String> {
-    passim::table::columns(run.records.first())
+    passim::study::table::columns(run.records.first())
 }
 
-/// The CSV text of a paper-model run, the values of [`passim::table`].
+/// The CSV text of a paper-model run, the values of [`passim::study::table`].
 pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
     csv_text(&run.name, &csv_header(run), &run.records, |r, f| {
-        passim::table::try_values(r, f)
+        passim::study::table::try_values(r, f)
     })
 }
 
-/// The CSV text of a URDF run: the columns of [`passim::table::dyn_columns`], named by joint.
+/// The CSV text of a URDF run: the columns of [`passim::study::table::dyn_columns`], named by joint.
 pub fn dyn_csv_bytes(sc: &UrdfScenario, run: &UrdfRunResult) -> Result<Vec<u8>> {
-    let columns = passim::table::dyn_columns(sc.robot.coordinates(), &sc.robot.parameter_names(), run.records.first());
+    let columns =
+        passim::study::table::dyn_columns(sc.robot.coordinates(), &sc.robot.parameter_names(), run.records.first());
     csv_text(&run.name, &columns, &run.records, |r, f| {
-        passim::table::dyn_try_values(r, f)
+        passim::study::table::dyn_try_values(r, f)
     })
 }
 
@@ -140,7 +141,7 @@ fn csv_bytes_through_csv_crate(run: &RunResult) -> Result<Vec<u8>> {
     w.write_record(csv_header(run))?;
     let mut buf = ryu::Buffer::new();
     for r in &run.records {
-        passim::table::try_values(r, |v| {
+        passim::study::table::try_values(r, |v| {
             if v.is_finite() {
                 w.write_field(buf.format_finite(v))
             } else {

@@ -18,7 +18,8 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use passim::{FigureKind, FigureSpec, Status};
+use passim::study::{FigureKind, FigureSpec};
+use passim::Status;
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -1224,7 +1225,10 @@ mod tests {
     use super::*;
     use crate::render::draw_svg;
     use crate::study::RunResult;
-    use passim::{Alpha, Diagnostics, DivergenceReason, Outcome, Record, Scenario, Vector4, Vector5, ALPHA_NAMES};
+    use passim::control::Diagnostics;
+    use passim::model::{Alpha, ALPHA_NAMES};
+    use passim::sim::DivergenceReason;
+    use passim::{Outcome, Record, Scenario, Vector4, Vector5};
     use std::fs;
     use std::path::PathBuf;
 

@@ -8,10 +8,8 @@
 
 use std::fmt::Write;
 
-use passim::{
-    IntegratorName, ModelKind, Record, ReportSection, Scenario, Settling, SimulationSection, Status, UrdfReportSection,
-    UrdfScenario, WindowStats,
-};
+use passim::study::{IntegratorName, ReportSection, Settling, SimulationSection, UrdfReportSection, WindowStats};
+use passim::{ModelKind, Record, Scenario, Status, UrdfScenario};
 
 use crate::figure_study::{FigureRun, Sample};
 use crate::output::{norms, peak_torques, status_text, weight_norms};
@@ -345,7 +343,7 @@ pub fn warnings_markdown(warnings: &[String]) -> String {
 /// The time at the actuator limits (runs with limited actuators): per coordinate and run,
 /// saturated / limited.
 fn actuator_limits<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
-    let limited: Vec<(&S::Run, passim::SaturationObserver)> =
+    let limited: Vec<(&S::Run, passim::sim::SaturationObserver)> =
         runs.iter().filter_map(|r| sc.saturation(r).map(|x| (r, x))).collect();
     let (false, Some(limit)) = (limited.is_empty(), sc.actuator_limit()) else {
         return;
@@ -380,7 +378,7 @@ fn actuator_limits<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
 /// The drift of the adaptive estimates (adaptive runs, in a study where some run has
 /// limits, friction or sensors, or a robust adaptation).
 fn adaptive_estimates<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
-    let adaptive: Vec<(&S::Run, (passim::DriftObserver, passim::DriftObserver))> =
+    let adaptive: Vec<(&S::Run, (passim::study::DriftObserver, passim::study::DriftObserver))> =
         runs.iter().filter_map(|r| sc.drift(r).map(|d| (r, d))).collect();
     let windows = sc.windows();
     let (Some(first), Some(last)) = (windows.first(), windows.last()) else {
@@ -540,12 +538,12 @@ fn joint_limits_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
     for r in runs {
         for v in r.limits() {
             let what = match v.what {
-                passim::LimitedQuantity::Reference => "reference",
+                passim::study::LimitedQuantity::Reference => "reference",
                 _ => "state",
             };
             let limit = match v.limit {
-                passim::LimitKind::Lower => "lower",
-                passim::LimitKind::Upper => "upper",
+                passim::study::LimitKind::Lower => "lower",
+                passim::study::LimitKind::Upper => "upper",
                 _ => "velocity",
             };
             let _ = writeln!(

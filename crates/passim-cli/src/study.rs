@@ -7,10 +7,14 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use passim::sim::{DynStepPoint, SaturationObserver, StepPoint};
+use passim::study::{
+    DriftObserver, DynMetricsObserver, DynWindowStats, FigureSpec, LimitViolation, Settling, SettlingObserver,
+    SimulationSection, WindowStats,
+};
 use passim::{
-    Controller, DriftObserver, DynMetricsObserver, DynObserver, DynRecord, DynStepPoint, DynWindowStats, FigureSpec,
-    LaneWidth, LimitViolation, MetricsObserver, Observer, Outcome, Record, SaturationObserver, Scenario, Settling,
-    SettlingObserver, SimulationSection, StepPoint, UrdfScenario, Window, WindowStats,
+    Controller, DynObserver, DynRecord, LaneWidth, MetricsObserver, Observer, Outcome, Record, Scenario, UrdfScenario,
+    Window,
 };
 use rayon::prelude::*;
 use serde_json::{json, Value};
@@ -84,14 +88,14 @@ impl Observer for Collect {
 }
 
 /// The runs of `scenario` that are simulated together, in groups of at most
-/// `width.effective().lanes()`: runs the batched kernel covers ([`passim::batchable`]) are
+/// `width.effective().lanes()`: runs the batched kernel covers ([`passim::sim::batchable`]) are
 /// grouped by controller kind in the scenario's order (the scenario fixes the model and
 /// the time grid); every other run is a group of its own (the scalar loop).
 fn batches(scenario: &Scenario, width: LaneWidth) -> Vec<Vec<usize>> {
     let lanes = width.effective().lanes();
     let mut groups: Vec<(Option<&'static str>, Vec<usize>)> = Vec::new();
     for i in 0..scenario.runs.len() {
-        let kind = (lanes > 1 && passim::batchable(scenario, i)).then(|| scenario.runs[i].controller.name());
+        let kind = (lanes > 1 && passim::sim::batchable(scenario, i)).then(|| scenario.runs[i].controller.name());
         let open = kind.and_then(|k| groups.iter_mut().find(|(g, m)| *g == Some(k) && m.len() < lanes));
         match open {
             Some((_, members)) => members.push(i),
@@ -114,12 +118,12 @@ fn width_for(width: LaneWidth, n: usize) -> LaneWidth {
         .unwrap_or(width)
 }
 
-/// Simulates runs `members` of `scenario` together (see [`passim::simulate_runs`]: each
+/// Simulates runs `members` of `scenario` together (see [`passim::sim::simulate_runs`]: each
 /// result is the scalar loop's, bit for bit); results in the order of `members`.
 fn run_group(scenario: &Scenario, width: LaneWidth, members: &[usize]) -> Vec<RunResult> {
     let runs: Vec<(&Scenario, usize)> = members.iter().map(|&i| (scenario, i)).collect();
     let mut observers: Vec<Collect> = members.iter().map(|_| Collect::new(scenario)).collect();
-    let outcomes = passim::simulate_runs(width_for(width, members.len()), &runs, &mut observers);
+    let outcomes = passim::sim::simulate_runs(width_for(width, members.len()), &runs, &mut observers);
     members
         .iter()
         .zip(outcomes)
@@ -196,7 +200,7 @@ pub struct UrdfRunResult {
 struct DynCollect {
     records: Vec<DynRecord>,
     metrics: DynMetricsObserver,
-    joint_limits: passim::JointLimitObserver,
+    joint_limits: passim::study::JointLimitObserver,
     settling: Option<SettlingObserver>,
 }
 
@@ -220,7 +224,7 @@ pub fn run_urdf(sc: &UrdfScenario, index: usize) -> Result<UrdfRunResult> {
     let mut obs = DynCollect {
         records: Vec::with_capacity((sim.horizon / sim.output_interval) as usize + 1),
         metrics: DynMetricsObserver::new(&sc.file.metrics.windows, sc.robot.n()),
-        joint_limits: passim::JointLimitObserver::new(sc.robot.coordinates(), sc.robot.limits()),
+        joint_limits: passim::study::JointLimitObserver::new(sc.robot.coordinates(), sc.robot.limits()),
         settling: sc
             .file
             .report
@@ -507,14 +511,14 @@ pub(crate) fn prismatic(sc: &UrdfScenario, name: &str) -> bool {
         .multibody
         .bodies
         .iter()
-        .any(|b| b.joint == name && b.kind == passim::tree::JointKind::Prismatic)
+        .any(|b| b.joint == name && b.kind == passim::model::tree::JointKind::Prismatic)
 }
 
 /// The figures of a URDF study: its `[[figure]]` entries, or without any the errors and
 /// torques of the runs without and with the payload (a group without runs gives none), the
 /// base's path and, with APBC runs, their parameter estimates.
 fn urdf_figures(sc: &UrdfScenario) -> Vec<FigureSpec> {
-    use passim::FigureKind;
+    use passim::study::FigureKind;
     if !sc.file.figures.is_empty() {
         return sc.file.figures.clone();
     }
@@ -619,7 +623,7 @@ impl Study for UrdfScenario {
                 path.display()
             ))
         })?;
-        let hash = passim::urdf_hash(&urdf);
+        let hash = passim::study::urdf_hash(&urdf);
         let copy = scenario_copy(source, &self.file.model.urdf, &hash)?;
         Ok(Inputs {
             files: vec![(SCENARIO_COPY, copy.into_bytes()), (URDF_COPY, urdf)],
@@ -674,7 +678,7 @@ impl Study for UrdfScenario {
                         .iter()
                         .map(|x| {
                             x.task_orientation
-                                .map_or(f64::NAN, |e| passim::table::task_orientation_error(&e))
+                                .map_or(f64::NAN, |e| passim::study::table::task_orientation_error(&e))
                         })
                         .collect(),
                 );
@@ -744,7 +748,7 @@ impl Study for UrdfScenario {
             r.actuators
                 || r.friction
                 || r.sensors
-                || matches!(&r.controller, passim::UrdfControllerSpec::Apbc(c) if c.robust.is_some())
+                || matches!(&r.controller, passim::study::UrdfControllerSpec::Apbc(c) if c.robust.is_some())
         })
     }
     fn settling_band(&self) -> Option<(f64, f64)> {

@@ -33,7 +33,8 @@ use std::time::Instant;
 
 use crate::output::plural;
 use anyhow::{Context, Result};
-use passim::{Scenario, Sweep, SweepBase, SweepLayout, SweepPlan, SweepScenario, UrdfScenario};
+use passim::study::{SweepBase, SweepLayout, SweepScenario};
+use passim::{Scenario, Sweep, SweepPlan, UrdfScenario};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
@@ -218,7 +219,7 @@ impl Loaded {
             s.push_str(&format!("| {} | {} | {} |\n", r.name, cells.join(" | "), effort(r)));
         }
         if l.tracks_drift() {
-            let k = l.metric_columns().len() - passim::DRIFT_COLUMNS.len();
+            let k = l.metric_columns().len() - passim::study::DRIFT_COLUMNS.len();
             s.push_str(&format!(
                 "\n## Drift of the adaptive estimates: p5 / median / p95 / max\n\nThe drift is the \
                  least-squares slope of ‖α̂(t)‖ over the last metric window (`{}`), per second.\n\n\
@@ -344,7 +345,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
                     path.display()
                 ))
             })?;
-            Some(passim::urdf_hash(&bytes))
+            Some(passim::study::urdf_hash(&bytes))
         }
     };
     let plan = SweepPlan::new(sweep, &sweep_name, base, &base_name, dir).map_err(|e| usage(e.to_string()))?;

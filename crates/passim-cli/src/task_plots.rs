@@ -50,7 +50,7 @@ where
 pub fn task_window(run: &TaskRun, window: &passim::Window) -> (f64, f64) {
     let (mut sum, mut max, mut k) = (0.0f64, f64::NAN, 0usize);
     for (_, x) in run.points.iter().filter(|(t, _)| window.contains(*t)) {
-        let e = passim::table::task_error(x);
+        let e = passim::study::table::task_error(x);
         sum += e * e;
         max = if k == 0 { e } else { max.max(e) };
         k += 1;
@@ -211,7 +211,7 @@ pub fn draw_task(study: &str, frame: &str, horizon: f64, runs: &[TaskRun], path:
             runs[i]
                 .points
                 .iter()
-                .map(|(t, x)| (*t, passim::table::task_error(x).max(1e-12).log10()))
+                .map(|(t, x)| (*t, passim::study::table::task_error(x).max(1e-12).log10()))
                 .collect()
         };
         let (e0, e1) = range((0..runs.len()).flat_map(err).map(|p| p.1));

@@ -6,7 +6,8 @@ use std::fs;
 use std::path::Path;
 use std::process::Command;
 
-use passim::{AnyController, FigureKind, FigureSpec, Pid, RunSpec, Scenario};
+use passim::study::{FigureKind, FigureSpec, RunSpec};
+use passim::{AnyController, Pid, Scenario};
 use serde_json::Value;
 
 mod common;
@@ -185,7 +186,7 @@ fn the_library_reports_a_negative_mass_as_a_singular_inertia_matrix() {
     let outcome = sc.simulate(i, &mut |r: &passim::Record| records.push(*r));
     match outcome.status {
         passim::Status::Diverged { t, reason } => {
-            assert_eq!(reason, passim::DivergenceReason::SingularInertia);
+            assert_eq!(reason, passim::sim::DivergenceReason::SingularInertia);
             assert!((t - 1.0).abs() < 1e-9, "{t}");
         }
         other => panic!("expected a singular D, got {other:?}"),

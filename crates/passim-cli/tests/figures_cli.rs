@@ -5,7 +5,8 @@ use std::fs;
 use std::path::Path;
 use std::process::{Command, Output};
 
-use passim::{FigureKind, FigureSpec, IntegratorName, Scenario};
+use passim::study::{FigureKind, FigureSpec, IntegratorName};
+use passim::Scenario;
 
 mod common;
 use common::{short_paper_scenario, snapshot, TempDir, BIN};

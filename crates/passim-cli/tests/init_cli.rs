@@ -11,7 +11,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::Instant;
 
-use passim::{SplitMix64, UrdfScenario};
+use passim::study::SplitMix64;
+use passim::UrdfScenario;
 use serde_json::Value;
 
 mod common;

@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use approx::{assert_abs_diff_eq, assert_ulps_eq};
-use passim::{urdf, FrameKinematics, Frames, MobileManipulator, ModelKind, Parameters, UrdfOptions};
+use passim::model::urdf::UrdfOptions;
+use passim::model::{urdf, FrameKinematics, Frames};
+use passim::{MobileManipulator, ModelKind, Parameters};
 use serde_json::Value;
 
 mod common;

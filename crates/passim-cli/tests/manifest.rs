@@ -5,7 +5,8 @@ use std::fs;
 use std::path::Path;
 use std::process::{Command, Output};
 
-use passim::{FigureKind, Scenario};
+use passim::study::FigureKind;
+use passim::Scenario;
 use serde_json::Value;
 
 mod common;

@@ -8,7 +8,8 @@ use std::process::{Command, Output};
 
 mod common;
 use common::{assert_bad_simd_refused, short_paper_scenario, snapshot, TempDir, BIN};
-use passim::{AnyController, IntegratorName};
+use passim::study::IntegratorName;
+use passim::AnyController;
 
 fn passim(dir: &Path, simd: &str, args: &[&str]) -> Output {
     Command::new(BIN)
@@ -108,7 +109,7 @@ fn an_unbatched_scenario_writes_the_same_bytes() {
     sc.figures.clear();
     sc.report = None;
     sc.simulation.integrator = IntegratorName::Dopri5;
-    assert!(!passim::batchable(&sc, 0));
+    assert!(!passim::sim::batchable(&sc, 0));
     fs::write(dir.path().join("dopri5.toml"), sc.to_toml()).unwrap();
     same_bytes_at_every_width(dir.path(), &["run", "dopri5.toml", "--no-plots"], &["4"]);
 }

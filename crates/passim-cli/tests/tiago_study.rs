@@ -128,7 +128,7 @@ fn a_shortened_tiago_study_runs_end_to_end() {
     assert_eq!(summary["effort_limit"]["torso_lift_joint"].as_f64(), Some(2000.0));
     assert_eq!(
         summary["urdf_hash"].as_str().unwrap(),
-        passim::urdf_hash(&fs::read(repo().join("robots/tiago/tiago.urdf")).unwrap())
+        passim::study::urdf_hash(&fs::read(repo().join("robots/tiago/tiago.urdf")).unwrap())
     );
     for r in runs {
         assert_eq!(r["status"], "completed", "{r}");
@@ -206,7 +206,10 @@ fn again_from_the_output_directory(dir: &TempDir, out: &Path) {
     assert_eq!(t["model"]["urdf"].as_str(), Some("robot.urdf"));
     let urdf = fs::read(out.join("robot.urdf")).unwrap();
     assert_eq!(urdf, fs::read(repo().join("robots/tiago/tiago.urdf")).unwrap());
-    assert_eq!(t["model"]["urdf_hash"].as_str().unwrap(), passim::urdf_hash(&urdf));
+    assert_eq!(
+        t["model"]["urdf_hash"].as_str().unwrap(),
+        passim::study::urdf_hash(&urdf)
+    );
     let manifest = fs::read_to_string(out.join("manifest.json")).unwrap();
     assert!(manifest.contains("\"robot.urdf\""), "{manifest}");
     let elsewhere = dir.path().join("elsewhere");

@@ -283,7 +283,7 @@ fn a_tiago_study_is_drawn_from_its_urdf_with_the_forward_kinematics_of_its_runs(
     assert_eq!(runs[1]["color"], "#ff7f0e");
     assert_eq!(data["frames"], 61);
     let times = floats(&data["times"]);
-    let robot = passim::urdf::load(&urdf, &passim::UrdfOptions::default()).unwrap();
+    let robot = passim::model::urdf::load(&urdf, &passim::model::urdf::UrdfOptions::default()).unwrap();
     for run in runs {
         let name = run["name"].as_str().unwrap();
         let rows = csv_rows(
@@ -302,7 +302,7 @@ fn a_tiago_study_is_drawn_from_its_urdf_with_the_forward_kinematics_of_its_runs(
             // height is the joint's fixed offset plus the coordinate.
             let torso = robot.bodies().position(|b| b == "torso_lift_link").unwrap();
             let z = f64::from(poses[(f * 13 + torso) * 7 + 2]);
-            let body = &robot.multibody.bodies[torso + passim::tree::ROOT_BODY];
+            let body = &robot.multibody.bodies[torso + passim::model::tree::ROOT_BODY];
             let base_z = body.x_tree.r.z;
             approx::assert_abs_diff_eq!(z, base_z + rows[row][4], epsilon = 1e-5);
         }

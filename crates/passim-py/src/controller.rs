@@ -4,10 +4,12 @@
 //! and URDF robots). Each owns its internal state (the PID integral, `α̂`, `τ̂_p`, `Ŵ`).
 
 use numpy::PyArray1;
+use passim::control::{ControlInput, MAX_CONTROLLER_STATES};
+use passim::model::{Alpha, ArmTrig, N_ALPHA};
+use passim::sim::ReferenceSample;
 use passim::{
-    AdaptivePassivity, Alpha, AnyController, ArmTrig, ComputedTorque, ControlInput, Controller, DynController,
-    MobileManipulator, PassivityBased, Pid, ReferenceSample, SampledController, UrdfRobot, Vector4, Vector5,
-    MAX_CONTROLLER_STATES, N_ALPHA,
+    AdaptivePassivity, AnyController, ComputedTorque, Controller, DynController, MobileManipulator, PassivityBased,
+    Pid, SampledController, UrdfRobot, Vector4, Vector5,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -74,7 +76,11 @@ impl PyController {
     ///
     /// # Errors
     /// The library's refusal (a gain list that does not fit, a task-space law).
-    pub fn closed(law: DynController, robot: MobileManipulator, nominal: Alpha) -> Result<Self, passim::LoopError> {
+    pub fn closed(
+        law: DynController,
+        robot: MobileManipulator,
+        nominal: Alpha,
+    ) -> Result<Self, passim::sim::LoopError> {
         let inner = SampledController::new(&robot, law, nominal)?;
         Ok(Self {
             law: Law::Closed {
@@ -88,7 +94,7 @@ impl PyController {
     ///
     /// # Errors
     /// As [`Self::closed`].
-    pub fn tree(law: DynController, robot: UrdfRobot) -> Result<Self, passim::LoopError> {
+    pub fn tree(law: DynController, robot: UrdfRobot) -> Result<Self, passim::sim::LoopError> {
         let inner = SampledController::new(&robot, law, robot.parameters())?;
         Ok(Self {
             law: Law::Tree {
@@ -168,9 +174,10 @@ impl PyController {
     fn coordinates(&self) -> Vec<String> {
         match &self.law {
             Law::Tree { robot, .. } => robot.coordinates().to_vec(),
-            Law::Fixed { .. } | Law::Closed { .. } => {
-                passim::table::COORDINATES.iter().map(|c| c.to_string()).collect()
-            }
+            Law::Fixed { .. } | Law::Closed { .. } => passim::study::table::COORDINATES
+                .iter()
+                .map(|c| c.to_string())
+                .collect(),
         }
     }
 

@@ -2,7 +2,7 @@
 //! sweeps of the library, with NumPy arrays in and out.
 //!
 //! A thin layer: every number comes from the library (`passim`), and the columns of a
-//! run's table from [`passim::table`], the same place the CSV of `passim run` takes them
+//! run's table from [`passim::study::table`], the same place the CSV of `passim run` takes them
 //! from. The Python API is described in `python/passim/__init__.pyi`.
 
 mod arrays;

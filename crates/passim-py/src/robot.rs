@@ -4,10 +4,9 @@
 use std::path::Path;
 
 use numpy::{PyArray1, PyArray2};
-use passim::{
-    Alpha, FrameKinematics, Frames, MobileManipulator, ModelKind, Parameters, UrdfOptions, UrdfRobot, Vector4, Vector5,
-    ALPHA_NAMES, PARAMETER_NAMES,
-};
+use passim::model::urdf::UrdfOptions;
+use passim::model::{Alpha, FrameKinematics, Frames, ALPHA_NAMES, PARAMETER_NAMES};
+use passim::{MobileManipulator, ModelKind, Parameters, UrdfRobot, Vector4, Vector5};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -123,7 +122,7 @@ impl PyRobot {
             ..UrdfOptions::default()
         };
         let robot = py
-            .detach(|| passim::urdf::load(Path::new(&path), &options))
+            .detach(|| passim::model::urdf::load(Path::new(&path), &options))
             .map_err(value_error)?;
         Ok(Self {
             model: Model::Urdf(Box::new(robot)),

@@ -2,13 +2,14 @@
 //! library's studies, simulated with the GIL released. One `Scenario` class serves every
 //! robot: the paper's models (`[model] name = …`) and robots read from a URDF file
 //! (`[model] urdf = …`); the columns of a run's table are those of `passim run`'s CSV for
-//! the same file ([`passim::table`]).
+//! the same file ([`passim::study::table`]).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use numpy::PyArray1;
-use passim::{Controller, Outcome, Record, RobotModel, Scenario, Status, Sweep, SweepPlan, SweepRow, UrdfScenario};
+use passim::study::SweepRow;
+use passim::{Controller, Outcome, Record, RobotModel, Scenario, Status, Sweep, SweepPlan, UrdfScenario};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -142,10 +143,10 @@ impl Origin {
                 let sim = &scenario.simulation;
                 let mut records: Vec<Record> = Vec::with_capacity((sim.horizon / sim.output_interval) as usize + 1);
                 let outcome = scenario.simulate(index, &mut |r: &Record| records.push(*r));
-                let columns = passim::table::columns(records.first());
+                let columns = passim::study::table::columns(records.first());
                 (
                     outcome,
-                    tabulate(&records, columns, |r, f| passim::table::try_values(r, f)),
+                    tabulate(&records, columns, |r, f| passim::study::table::try_values(r, f)),
                 )
             }
             Origin::Urdf { scenario, .. } => {
@@ -156,10 +157,10 @@ impl Origin {
                     .map_err(|e| format!("{}: run {}: {e}", scenario.source, scenario.file.runs[index].name))?;
                 let robot = &scenario.robot;
                 let columns =
-                    passim::table::dyn_columns(robot.coordinates(), &robot.parameter_names(), records.first());
+                    passim::study::table::dyn_columns(robot.coordinates(), &robot.parameter_names(), records.first());
                 (
                     outcome,
-                    tabulate(&records, columns, |r, f| passim::table::dyn_try_values(r, f)),
+                    tabulate(&records, columns, |r, f| passim::study::table::dyn_try_values(r, f)),
                 )
             }
         };
@@ -249,7 +250,7 @@ impl PyScenario {
     #[getter]
     fn coordinates(&self) -> Vec<String> {
         match &self.origin {
-            Origin::Paper { .. } => passim::table::COORDINATES.map(String::from).to_vec(),
+            Origin::Paper { .. } => passim::study::table::COORDINATES.map(String::from).to_vec(),
             Origin::Urdf { scenario, .. } => scenario.robot.coordinates().to_vec(),
         }
     }
@@ -494,7 +495,7 @@ pub fn sweep<'py>(
     })?;
     let dir = base_path.parent().unwrap_or_else(|| Path::new("."));
     let base = py
-        .detach(|| passim::SweepScenario::from_toml(&base_text, &base_name, dir))
+        .detach(|| passim::study::SweepScenario::from_toml(&base_text, &base_name, dir))
         .map_err(scenario_error)?;
     let plan = SweepPlan::new(sweep, &sweep_name, base, &base_name, dir).map_err(scenario_error)?;
     let l = &plan.layout;
@@ -530,7 +531,11 @@ pub fn sweep<'py>(
 }
 
 /// The columns of `samples.csv` for the rows of one sweep, whatever its robot.
-fn samples_table<'py>(py: Python<'py>, l: &passim::SweepLayout, rows: &[SweepRow]) -> PyResult<Bound<'py, PyDict>> {
+fn samples_table<'py>(
+    py: Python<'py>,
+    l: &passim::study::SweepLayout,
+    rows: &[SweepRow],
+) -> PyResult<Bound<'py, PyDict>> {
     let table = PyDict::new(py);
     let np = py.import("numpy")?;
     let strings =

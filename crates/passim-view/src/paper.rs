@@ -8,8 +8,8 @@
 //! and `0.6 r` high, centred on the axle; the wheels are `0.4 r` thick; the links are
 //! cylinders of radius `0.12 D`.
 
+use passim::model::spatial::{Mat3, Vec3};
 use passim::nalgebra::Vector5;
-use passim::spatial::{Mat3, Vec3};
 use passim::{MobileManipulator, Scenario};
 
 use crate::scene::{Body, Geometry, Pose, Shape};

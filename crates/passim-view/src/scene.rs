@@ -4,8 +4,8 @@
 //! and each run's status.
 
 use base64::Engine as _;
+use passim::model::spatial::{Mat3, Vec3};
 use passim::nalgebra::{Rotation3, UnitQuaternion};
-use passim::spatial::{Mat3, Vec3};
 use serde_json::{json, Value};
 
 use crate::frames::Plan;
@@ -278,8 +278,8 @@ fn base_reference(model: &Model<'_>) -> Box<dyn Fn(f64) -> (f64, f64, f64)> {
         Model::Urdf { scenario: sc, .. } => {
             let r = passim::Reference {
                 base: sc.reference.base,
-                theta_1: passim::Signal::default(),
-                theta_2: passim::Signal::default(),
+                theta_1: passim::sim::Signal::default(),
+                theta_2: passim::sim::Signal::default(),
             };
             let [x0, y0, _] = sc.file.initial.base;
             Box::new(move |t| r.base_pose(t, x0, y0))

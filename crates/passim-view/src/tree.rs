@@ -1,5 +1,5 @@
 //! A URDF robot as rigid bodies for the page: one drawn body per body of the
-//! library's kinematic tree ([`passim::tree::Multibody`], links joined by fixed joints
+//! library's kinematic tree ([`passim::model::tree::Multibody`], links joined by fixed joints
 //! merged), carrying the `<visual>` boxes, cylinders, spheres and meshes (STL, COLLADA, OBJ) of its links
 //! (placed by [`passim::UrdfRobot::link_frame`]); a link with none of these drawable is
 //! drawn as the box with its inertia (its *equivalent box*), and every movable joint's
@@ -8,10 +8,10 @@
 
 use std::path::{Path, PathBuf};
 
+use passim::model::spatial::{Mat3, Transform, Vec3};
+use passim::model::tree::ROOT_BODY;
+use passim::model::urdf::rpy_matrix;
 use passim::nalgebra::SymmetricEigen;
-use passim::spatial::{Mat3, Transform, Vec3};
-use passim::tree::ROOT_BODY;
-use passim::urdf::rpy_matrix;
 use passim::UrdfScenario;
 
 use crate::meshes::{MeshFormat, MeshStore};
@@ -61,7 +61,7 @@ fn z_to(u: &Vec3) -> Mat3 {
         };
     }
     let k = axis / s;
-    let kx = passim::spatial::skew(&k);
+    let kx = passim::model::spatial::skew(&k);
     Mat3::identity() + kx * s + kx * kx * (1.0 - c)
 }
 

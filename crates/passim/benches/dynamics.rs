@@ -4,11 +4,11 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use passim::integrate::rk4_step;
-use passim::{
-    ArmTrig, ControlInput, Controller, MobileManipulator, ModelKind, Parameters, Record, Scenario, State, Vector4,
-    Vector5,
-};
+use passim::control::ControlInput;
+use passim::model::ArmTrig;
+use passim::sim::integrate::rk4_step;
+use passim::sim::State;
+use passim::{Controller, MobileManipulator, ModelKind, Parameters, Record, Scenario, Vector4, Vector5};
 
 // The small ODEs of the integrator tests; the benchmark uses one of them.
 #[allow(dead_code)]
@@ -67,9 +67,9 @@ fn controllers(c: &mut Criterion) {
     };
     for run in sc.runs.iter().filter(|r| !r.disturbance) {
         let ctrl = &run.controller;
-        let mut z = [0.0; passim::MAX_CONTROLLER_STATES];
+        let mut z = [0.0; passim::control::MAX_CONTROLLER_STATES];
         ctrl.initial_state(&nominal, &mut z);
-        let mut zd = [0.0; passim::MAX_CONTROLLER_STATES];
+        let mut zd = [0.0; passim::control::MAX_CONTROLLER_STATES];
         c.bench_function(&format!("controller/{}", ctrl.name()), |b| {
             b.iter(|| ctrl.control(black_box(&input), black_box(&z), &mut zd))
         });
@@ -82,7 +82,7 @@ fn steps_and_runs(c: &mut Criterion) {
         let plant = sc.plant(run);
         let sim = sc.simulation(i, &plant);
         let x0: State = sim.initial_state();
-        let inputs = passim::TimeInputs::new(&plant, &sc.reference).unwrap();
+        let inputs = passim::sim::TimeInputs::new(&plant, &sc.reference).unwrap();
         if !run.disturbance {
             c.bench_function(&format!("rk4 step/{}", run.name), |b| {
                 b.iter(|| {

@@ -8,7 +8,9 @@
 //! `cargo bench -p passim --bench sweep`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use passim::{simulate_runs, LaneWidth, MetricsObserver, Scenario, Sweep, SweepPlan, SweepScenario};
+use passim::sim::simulate_runs;
+use passim::study::SweepScenario;
+use passim::{LaneWidth, MetricsObserver, Scenario, Sweep, SweepPlan};
 
 const SAMPLES: u64 = 16;
 

@@ -1,7 +1,7 @@
 //! Benchmarks of the URDF path on TIAGo (12 reduced coordinates, 15 full): `D` and `h`,
 //! `D`, `h`, `N`, the forward dynamics, `D a + F w + N` (the PBC and computed-torque
 //! model term), the regressor `Y` (12 × 130), and the PBC and APBC torques of
-//! [`passim::laws`] (APBC: `Y α̂` by one Newton–Euler pass, `Yᵀ s` over every body, and
+//! [`passim::control::laws`] (APBC: `Y α̂` by one Newton–Euler pass, `Yᵀ s` over every body, and
 //! over one adapted body as in the payload study). Run with `cargo bench -p passim --bench urdf`;
 //! Pinocchio's crba + rnea on the same model: `python references/pinocchio_timing.py`.
 //! Also the closed loop of `scenarios/tiago.toml`: one RK4 step and a 30 s run.
@@ -9,9 +9,12 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use passim::laws::{self, Adaptation, LawBuffers, Tracking};
+use passim::control::laws::{self, Adaptation, LawBuffers, Tracking};
+use passim::model::urdf;
+use passim::model::urdf::UrdfOptions;
 use passim::nalgebra::DVector;
-use passim::{urdf, DynMetricsObserver, RobotModel, UrdfOptions, UrdfRobot, UrdfScenario};
+use passim::study::DynMetricsObserver;
+use passim::{RobotModel, UrdfRobot, UrdfScenario};
 
 fn tiago(c: &mut Criterion) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/tiago/tiago.urdf");

@@ -33,25 +33,32 @@
 //! - [`ComputedTorque`]: inverse dynamics with the nominal model.
 //!
 //! [`Simulation`] integrates the closed loop (RK4, optionally with a zero-order-hold
-//! controller, or adaptive Dormand–Prince 5(4), see [`integrate`]) and sends every output
-//! [`Record`] and every integration step to an [`Observer`]; [`MetricsObserver`] computes
-//! RMS and maximum errors over time windows from the steps. A [`Scenario`] (a TOML file)
-//! holds every number of a study; a [`Sweep`] varies them for Monte-Carlo studies.
+//! controller, or adaptive Dormand–Prince 5(4), see [`sim::integrate`]) and sends every
+//! output [`Record`] and every integration step to an [`Observer`]; [`MetricsObserver`]
+//! computes RMS and maximum errors over time windows from the steps. A [`Scenario`] (a TOML
+//! file) holds every number of a study; a [`Sweep`] varies them for Monte-Carlo studies.
+//! A robot read from a URDF file ([`UrdfRobot`]) has the same interface ([`RobotModel`]),
+//! its own closed loop ([`DynSimulation`]), scenarios ([`UrdfScenario`]) and controllers
+//! ([`DynController`]).
 //!
 //! # Where things are
 //!
-//! The source folders are the layers, each in one place:
+//! The crate root holds the forty names most programs start from (and [`prelude`] the
+//! traits and types to import at once). Every other public item has exactly one path, in
+//! the module of its layer; the source folders are the same layers:
 //!
-//! - `model/`: the robots. The paper's closed-form models (`model.rs`, `generated.rs`,
-//!   `params.rs`), URDF robots (`urdf.rs`, `tree.rs`, `spatial.rs`, `multibody.rs`,
-//!   `reduced.rs`; the XML pass before parsing, `prescan.rs`; `passim check`, `lint.rs`),
-//!   and the one interface over both ([`dynamics::RobotModel`]);
-//! - `control/`: the control laws written once ([`laws`]), the controllers and the robust
-//!   modifications of the adaptive law ([`Robust`]);
-//! - `sim/`: the closed loop, its integrators ([`integrate`]), its time inputs, and the robot
-//!   as it really is: [`Actuators`], [`Friction`], [`Sensors`];
-//! - `study/`: scenarios, sweeps, metrics, the drift of adaptive estimates ([`DriftObserver`])
-//!   and the CSV table ([`table`]).
+//! - [`model`] (`model/`): the robots. The paper's closed-form models (`closed_form.rs`,
+//!   `generated.rs`, `params.rs`), URDF robots ([`model::urdf`], [`model::tree`],
+//!   [`model::spatial`], [`model::multibody`], `reduced.rs`; the XML pass before parsing,
+//!   [`model::prescan`]; `passim check`, [`model::lint`]), and the one interface over both
+//!   ([`RobotModel`]);
+//! - [`control`] (`control/`): the control laws written once ([`control::laws`]), the
+//!   controllers and the robust modifications of the adaptive law ([`control::Robust`]);
+//! - [`sim`] (`sim/`): the closed loop, its integrators ([`sim::integrate`]), its time
+//!   inputs, and the robot as it really is: [`sim::Actuators`], [`sim::Friction`],
+//!   [`sim::Sensors`];
+//! - [`study`] (`study/`): scenarios, sweeps, metrics, the drift of adaptive estimates
+//!   ([`study::DriftObserver`]) and the CSV table ([`study::table`]).
 //!
 //! # Example
 //!
@@ -80,95 +87,41 @@
 //! The repository's `README.md` shows the command-line tool built on this crate, and
 //! `docs/model.md` writes both models out equation by equation.
 
-mod control;
-mod model;
-mod sim;
-mod study;
+pub mod control;
+pub mod model;
+pub mod prelude;
+pub mod sim;
+pub mod study;
 
-pub use control::laws;
+// The crate root: the forty names most programs start from. Every other public item has
+// one path, in its layer (`passim::model::Alpha`, `passim::sim::Harmonic`, …).
+pub use control::controller::{AdaptivePassivity, AnyController, ComputedTorque, Controller, PassivityBased, Pid};
 pub use control::sampled::SampledController;
-pub use sim::integrate;
-pub use study::table;
-
-pub use control::controller::{
-    AdaptivePassivity, AnyController, ComputedTorque, ControlInput, Controller, Diagnostics, GainError, PassivityBased,
-    Pid, MAX_CONTROLLER_STATES,
-};
-pub use control::neural::{AdaptiveNeural, Neural};
-pub use control::orientation::{left_jacobian_inverse, rotation_error, rotation_log, rpy_rotation, OrientationTask};
-pub use control::paper_task::{PaperTaskApbc, PaperTaskPbc};
-pub use control::rbf::{
-    reference_ranges, weight_norm, NetworkInput, NetworkRobust, Placement, RbfError, RbfInput, RbfNetwork, RbfSpec,
-    ReferenceRange, MAX_RBF_CENTRES,
-};
-pub use control::resolved_rate::{task_kinematic, KinematicPd};
-pub use control::robust::{Robust, RobustError};
-pub use control::task::{task_apbc, task_pbc, task_sliding, TaskBuffers, TaskGains, TASK_DIFFERENCE_STEP};
-pub use model::dynamics::{RobotModel, UrdfModelWorkspace};
+pub use model::closed_form::{MobileManipulator, ModelKind, Vector4, Vector5};
+pub use model::dynamics::RobotModel;
 pub use model::error::ModelError;
-pub use model::frames::{FrameKinematics, FrameWorkspace, Frames, CLOSED_FORM_FRAMES};
-pub use model::params::{parameter_range, Alpha, Geometry, Parameters, ALPHA_NAMES, N_ALPHA, PARAMETER_NAMES};
-pub use model::reduced::{JointLimits, Reduced, UrdfRobot, UrdfWorkspace, WheelGeometry};
-pub use model::skeleton::{BodyKind, Polyline, Skeleton, StickFigure};
-pub(crate) use model::solve_spd;
-pub use model::urdf::{UrdfError, UrdfOptions};
-pub use model::{dynamics, frames, lint, multibody, prescan, reduced, spatial, tree, urdf};
-pub use model::{
-    ArmTrig, FullDynamics, Matrix4, Matrix5, Matrix5x4, MobileManipulator, ModelKind, ReducedDynamics, Regressor,
-    Vector4, Vector5, MIN_PIVOT_RATIO,
-};
-pub use sim::actuators::{Actuators, SaturationObserver};
-pub use sim::friction::Friction;
-pub use sim::general::{
-    AlphaPerturbation, DynController, DynInitial, DynObserver, DynPlant, DynRecord, DynReference, DynSimulation,
-    DynStepPoint, JointDisturbance, LoopError, ParameterStep,
-};
+pub use model::params::Parameters;
+pub use model::reduced::UrdfRobot;
+pub use sim::general::{DynController, DynObserver, DynRecord, DynSimulation};
 pub use sim::inputs::{ParameterPerturbation, TorqueDisturbance};
-pub use sim::reference::{BaseReference, Reference, ReferenceSample};
-pub use sim::sensors::{quantize, standard_normal, SensorState, Sensors};
-pub use sim::signal::{Harmonic, Signal, Wave};
+pub use sim::lanes::LaneWidth;
+pub use sim::reference::Reference;
 pub use sim::simulate::{
-    Bounded, DivergenceReason, InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings,
-    State, Status, StepPoint, STATE_DIM,
+    InitialState, Method, Observer, Outcome, Plant, Record, Simulation, SimulationSettings, Status,
 };
-pub use sim::stops::JointStops;
-pub use sim::task_reference::{
-    CircleReference, HarmonicReference, LineReference, TaskReference, TaskReferenceError, TaskSample, WaypointReference,
-};
-pub use study::drift::DriftObserver;
-pub use study::joint_limits::{JointLimitObserver, LimitKind, LimitViolation, LimitedQuantity};
-pub use study::limits_section::{LimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
-pub use study::metrics::{DynMetricsObserver, DynWindowStats, MetricsObserver, Window, WindowStats};
-pub use study::realism::{
-    stiff_friction, ActuatorSection, CoordinateEntry, FrictionSection, PerCoordinate, SensorSection,
-    RK4_REAL_STABILITY_BOUND,
-};
-pub use study::scenario::{
-    FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
-    RunSpec, Scenario, ScenarioError, SimulationSection, FIGURE_EXTENSIONS,
-};
-pub use study::settling::{Settling, SettlingObserver};
-pub use study::starter::{
-    relative_path, starter_scenario, StarterError, StarterOptions, STARTER_OUTPUT_INTERVAL, STARTER_STEPS,
-};
-pub use study::stiffness::{closed_loop_modes, stiff_gain_warnings, StiffMode, HELD_REAL_STABILITY_BOUND};
-pub use study::sweep::{
-    Distribution, SplitMix64, Sweep, SweepBase, SweepError, SweepLayout, SweepPlan, SweepScenario, Vary, DRIFT_COLUMNS,
-    MAX_SWEEP_SAMPLES,
-};
-pub use study::sweep_run::SweepRow;
-pub use study::task_kinematic::UrdfTaskKinematic;
-pub use study::task_orientation::{OrientationSpec, ROTATION_TOLERANCE};
-pub use study::task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc, REACH_SAMPLES, SINGULAR_TOLERANCE};
-pub use study::urdf_scenario::{
-    urdf_hash, Payload, PerName, UrdfApbc, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection,
-    UrdfInitialSection, UrdfModelSection, UrdfPbc, UrdfPerturbationSection, UrdfPid, UrdfPlantSection,
-    UrdfReferenceSection, UrdfReportSection, UrdfRunSpec, UrdfScenario, UrdfScenarioFile,
-};
+pub use study::metrics::{MetricsObserver, Window};
+pub use study::scenario::{Scenario, ScenarioError};
+pub use study::sweep::{Sweep, SweepError, SweepPlan};
+pub use study::urdf_scenario::UrdfScenario;
 
+// Inside the crate every item is also reachable at the root, as it was before the layers
+// became public, so that the modules name what they use in one short path.
+pub(crate) use control::*;
 pub(crate) use model::trig::sin_cos;
-pub use sim::lanes::{batchable, simulate_runs, unbatched_keys, LaneWidth, LaneWidthError};
-pub use sim::time_inputs::{TimeInputs, TimeSample, TooManyHarmonics, MAX_HARMONICS};
+pub(crate) use model::urdf::{UrdfError, UrdfOptions};
+pub(crate) use model::*;
+pub(crate) use sim::*;
+pub(crate) use study::*;
 
 /// Re-export of the linear algebra crate used in every signature.
 pub use nalgebra;
@@ -178,10 +131,34 @@ pub use nalgebra;
 #[doc = include_str!("../../../README.md")]
 pub struct ReadmeDoctest;
 
-/// Test helpers are not public API:
+/// Test helpers and internals are not public API:
 ///
 /// ```compile_fail
 /// let _ = passim::solve_spd;
+/// ```
+/// ```compile_fail
+/// let _ = passim::quantize;
+/// ```
+/// ```compile_fail
+/// let _ = passim::sim::quantize;
+/// ```
+/// ```compile_fail
+/// let _ = passim::standard_normal;
+/// ```
+/// ```compile_fail
+/// let _ = passim::STATE_DIM;
+/// ```
+/// ```compile_fail
+/// let _ = passim::sim::STATE_DIM;
+/// ```
+///
+/// An item outside the root's forty has one path, in its layer:
+///
+/// ```compile_fail
+/// let _ = passim::Alpha::zeros();
+/// ```
+/// ```
+/// let _ = passim::model::Alpha::zeros();
 /// ```
 /// ```compile_fail
 /// let _ = passim::is_multiple;

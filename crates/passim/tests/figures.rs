@@ -1,7 +1,8 @@
 //! The figure schema: kinds, file names, the runs a kind can show, and the default
 //! figures of a scenario without `[[figure]]`.
 
-use passim::{FigureKind, Scenario, ScenarioError};
+use passim::study::FigureKind;
+use passim::{Scenario, ScenarioError};
 
 const PAPER: &str = include_str!("../../../scenarios/paper.toml");
 

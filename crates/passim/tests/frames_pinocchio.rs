@@ -7,7 +7,9 @@
 
 use std::path::PathBuf;
 
-use passim::{urdf, FrameKinematics, Frames, MobileManipulator, ModelKind, Parameters, UrdfOptions};
+use passim::model::urdf::UrdfOptions;
+use passim::model::{urdf, FrameKinematics, Frames};
+use passim::{MobileManipulator, ModelKind, Parameters};
 use serde_json::Value;
 
 const TOL: f64 = 1e-12;

@@ -10,10 +10,9 @@
 
 use std::path::PathBuf;
 
-use passim::{
-    DynController, DynInitial, DynMetricsObserver, DynObserver, DynPlant, DynRecord, DynReference, DynSimulation,
-    DynStepPoint, IntegratorName, LoopError, Record, Scenario, Status, UrdfScenario,
-};
+use passim::sim::{DynInitial, DynPlant, DynReference, DynStepPoint, LoopError};
+use passim::study::{DynMetricsObserver, IntegratorName};
+use passim::{DynController, DynObserver, DynRecord, DynSimulation, Record, Scenario, Status, UrdfScenario};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")

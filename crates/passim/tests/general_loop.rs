@@ -10,11 +10,11 @@
 use std::path::PathBuf;
 
 use approx::assert_relative_eq;
+use passim::model::urdf;
+use passim::model::urdf::UrdfOptions;
 use passim::nalgebra::DVector;
-use passim::{
-    urdf, DynController, DynInitial, DynPlant, DynRecord, DynReference, DynSimulation, JointDisturbance, Record,
-    RobotModel, Scenario, Status, UrdfOptions,
-};
+use passim::sim::{DynInitial, DynPlant, DynReference, JointDisturbance};
+use passim::{DynController, DynRecord, DynSimulation, Record, RobotModel, Scenario, Status};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -38,7 +38,7 @@ fn general_records<M>(
     sc: &Scenario,
     i: usize,
     plant: &DynPlant<M>,
-    nominal: passim::laws::VectorP<M>,
+    nominal: passim::control::laws::VectorP<M>,
     controller: &DynController,
 ) -> Vec<DynRecord>
 where

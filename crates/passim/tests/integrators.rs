@@ -1,8 +1,8 @@
 //! Convergence order and accuracy of the hand-written integrators.
 
 use approx::assert_abs_diff_eq;
-use passim::integrate::{dopri5, rk4_step, Dopri5Settings};
 use passim::nalgebra::SVector;
+use passim::sim::integrate::{dopri5, rk4_step, Dopri5Settings};
 #[path = "support/test_models.rs"]
 mod test_models;
 use test_models::{HarmonicOscillator, Pendulum, Unicycle};

@@ -6,11 +6,11 @@
 
 use std::path::PathBuf;
 
+use passim::model::JointLimits;
 use passim::nalgebra::{DMatrix, DVector};
-use passim::{
-    DynRecord, DynStepPoint, JointLimitObserver, JointLimits, LimitKind, LimitedQuantity, RobotModel, Scenario, Status,
-    UrdfScenario,
-};
+use passim::sim::DynStepPoint;
+use passim::study::{JointLimitObserver, LimitKind, LimitedQuantity};
+use passim::{DynRecord, RobotModel, Scenario, Status, UrdfScenario};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")

@@ -2,10 +2,9 @@
 //! bit for bit, for every controller, both models, every lane width, with lanes that
 //! diverge (by the bound, at different times) beside lanes that complete.
 
-use passim::{
-    batchable, simulate_runs, unbatched_keys, AnyController, ComputedTorque, IntegratorName, LaneWidth,
-    MetricsObserver, Observer, Outcome, Record, RunSpec, Scenario, StepPoint, Window,
-};
+use passim::sim::{batchable, simulate_runs, unbatched_keys, StepPoint};
+use passim::study::{IntegratorName, RunSpec};
+use passim::{AnyController, ComputedTorque, LaneWidth, MetricsObserver, Observer, Outcome, Record, Scenario, Window};
 use proptest::prelude::*;
 
 /// Every record and step point, as exact text (`{:?}` of an `f64` tells every two

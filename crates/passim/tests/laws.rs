@@ -1,13 +1,15 @@
-//! The control laws written once ([`passim::laws`]) give the same torques on the paper's
+//! The control laws written once ([`passim::control::laws`]) give the same torques on the paper's
 //! robot whether it is the closed-form `rigid` model (`Const<4>` coordinates) or
 //! `robots/paper-rigid.urdf` (`Dyn` coordinates), at random states.
 
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use passim::laws::{self, Adaptation, LawBuffers, Tracking};
+use passim::control::laws::{self, Adaptation, LawBuffers, Tracking};
+use passim::model::urdf;
+use passim::model::urdf::UrdfOptions;
 use passim::nalgebra::DVector;
-use passim::{urdf, MobileManipulator, ModelKind, Parameters, RobotModel, UrdfOptions, Vector4};
+use passim::{MobileManipulator, ModelKind, Parameters, RobotModel, Vector4};
 use proptest::array::uniform4;
 use proptest::prelude::*;
 

@@ -1,11 +1,12 @@
-//! `passim::lint`: every finding of `passim check` on small broken URDF files, and
+//! `passim::model::lint`: every finding of `passim check` on small broken URDF files, and
 //! `repair` of inertias (the repaired text loads, and differs only in the repaired
 //! attribute values).
 
 use std::path::PathBuf;
 
-use passim::lint::{self, Finding, Severity};
-use passim::{urdf, UrdfError, UrdfOptions};
+use passim::model::lint::{self, Finding, Severity};
+use passim::model::urdf;
+use passim::model::urdf::{UrdfError, UrdfOptions};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")

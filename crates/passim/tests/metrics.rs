@@ -1,10 +1,9 @@
 //! Metrics come from the integration steps: they do not change with the output rate,
 //! for RK4, sampled-data control and Dormand–Prince; and the quadrature is the stated one.
 
-use passim::{
-    IntegratorName, MetricsObserver, Observer, Scenario, Settling, SettlingObserver, Status, StepPoint, Vector4,
-    Window, WindowStats,
-};
+use passim::sim::StepPoint;
+use passim::study::{IntegratorName, Settling, SettlingObserver, WindowStats};
+use passim::{MetricsObserver, Observer, Scenario, Status, Vector4, Window};
 
 fn load(name: &str) -> Scenario {
     let path = format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"));

@@ -43,8 +43,18 @@ fn a_neural_run_is_the_same_across_repeats_and_threads() {
         assert_eq!(a.len(), b.len());
         for ((x, y), z) in a.iter().zip(&b).zip(&c) {
             // Bit for bit: every number of the record.
-            assert_eq!(passim::table::values(x), passim::table::values(y), "{name} at {}", x.t);
-            assert_eq!(passim::table::values(x), passim::table::values(z), "{name} at {}", x.t);
+            assert_eq!(
+                passim::study::table::values(x),
+                passim::study::table::values(y),
+                "{name} at {}",
+                x.t
+            );
+            assert_eq!(
+                passim::study::table::values(x),
+                passim::study::table::values(z),
+                "{name} at {}",
+                x.t
+            );
         }
     }
 }
@@ -53,7 +63,7 @@ fn a_neural_run_is_the_same_across_repeats_and_threads() {
 fn neural_records_carry_the_weight_norm_and_the_network_torque() {
     let sc = neural(1.0);
     let (recs, _) = records(&sc, "apbc-rbf");
-    let cols = passim::table::columns(recs.first());
+    let cols = passim::study::table::columns(recs.first());
     for c in [
         "rbf_weight_norm",
         "rbf_tau_r",
@@ -66,7 +76,7 @@ fn neural_records_carry_the_weight_norm_and_the_network_torque() {
         assert!(cols.contains(&c.to_string()), "{c} in {cols:?}");
     }
     assert!(!cols.contains(&"lyapunov".to_string()));
-    assert_eq!(passim::table::values(&recs[0]).len(), cols.len());
+    assert_eq!(passim::study::table::values(&recs[0]).len(), cols.len());
     // The weights start at zero and learn.
     let first = recs[0].diagnostics.rbf_weight_norm.unwrap();
     let last = recs.last().unwrap().diagnostics.rbf_weight_norm.unwrap();
@@ -90,7 +100,7 @@ fn the_projection_keeps_the_weights_in_their_ball() {
     let i = sc.run_index(name).unwrap();
     let w_max = match &sc.runs[i].controller {
         passim::AnyController::ApbcRbf(c) => match &c.network.robust {
-            Some(passim::NetworkRobust::Projection { w_max }) => *w_max,
+            Some(passim::control::NetworkRobust::Projection { w_max }) => *w_max,
             other => panic!("{other:?}"),
         },
         other => panic!("{other:?}"),
@@ -120,7 +130,7 @@ fn neural_controllers_run_on_the_general_loop_not_the_lanes() {
     for (i, r) in sc.runs.iter().enumerate() {
         let neural = r.controller.network().is_some();
         if neural {
-            assert!(!passim::batchable(&sc, i), "{}", r.name);
+            assert!(!passim::sim::batchable(&sc, i), "{}", r.name);
         }
         let geometry = sc.robot().geometry;
         assert_eq!(
@@ -177,7 +187,7 @@ fn a_urdf_robot_takes_the_network_on_named_joints() {
             assert_eq!(tau[j], 0.0, "{name}");
         }
     }
-    let cols = passim::table::dyn_columns(names, &sc.robot.parameter_names(), Some(last));
+    let cols = passim::study::table::dyn_columns(names, &sc.robot.parameter_names(), Some(last));
     assert!(cols.contains(&"rbf_tau_arm_1_joint".to_string()) && cols.contains(&"rbf_weight_norm".to_string()));
 }
 

@@ -3,7 +3,8 @@
 //! accumulates metrics).
 #![allow(unsafe_code)]
 
-use passim::{IntegratorName, MetricsObserver, Scenario, Status};
+use passim::study::IntegratorName;
+use passim::{MetricsObserver, Scenario, Status};
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;

@@ -88,7 +88,7 @@ fn robust_projection_bounds_by_parameter_name_load_to_the_same_scenario() {
     };
     assert_eq!(
         c.robust,
-        Some(passim::Robust::Projection {
+        Some(passim::control::Robust::Projection {
             lower: vec![0.06; 6],
             upper: vec![24.0; 6]
         })

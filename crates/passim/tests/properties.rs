@@ -6,8 +6,9 @@
 use std::f64::consts::PI;
 
 use nalgebra::{Cholesky, SVector, SymmetricEigen};
-use passim::integrate::rk4_step;
-use passim::{Alpha, Matrix4, Matrix5, MobileManipulator, ModelKind, Parameters, Vector4, Vector5};
+use passim::model::{Alpha, Matrix4, Matrix5};
+use passim::sim::integrate::rk4_step;
+use passim::{MobileManipulator, ModelKind, Parameters, Vector4, Vector5};
 use proptest::array::{uniform4, uniform5, uniform6};
 use proptest::prelude::*;
 

@@ -1,10 +1,11 @@
 //! The robot as it really is: actuator limits, friction, sensors and robust adaptation, in
 //! the closed loop and in the scenario's validation.
 
-use passim::{
-    table, AdaptivePassivity, Alpha, AnyController, ArmTrig, ControlInput, Controller, MobileManipulator,
-    ReferenceSample, Robust, SaturationObserver, Scenario, Status, Vector4, Vector5,
-};
+use passim::control::{ControlInput, Robust};
+use passim::model::{Alpha, ArmTrig};
+use passim::sim::{ReferenceSample, SaturationObserver};
+use passim::study::table;
+use passim::{AdaptivePassivity, AnyController, Controller, MobileManipulator, Scenario, Status, Vector4, Vector5};
 
 fn paper_text() -> String {
     std::fs::read_to_string(format!("{}/../../scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
@@ -566,15 +567,15 @@ fn projection_keeps_every_estimate_in_its_box_sampled_and_continuous() {
         // The general loop on the same robot.
         let plant = sc.plant(&sc.runs[0]);
         let sim = sc.simulation(0, &plant);
-        let dplant = passim::DynPlant::from_paper(&plant);
-        let dref = passim::DynReference::from_paper(&sc.reference);
+        let dplant = passim::sim::DynPlant::from_paper(&plant);
+        let dref = passim::sim::DynReference::from_paper(&sc.reference);
         let dc = passim::DynController::from_paper(&sc.runs[0].controller);
         let general = passim::DynSimulation {
             plant: &dplant,
             nominal: sim.nominal,
             reference: &dref,
             controller: &dc,
-            initial: passim::DynInitial::from_paper(&sim.initial),
+            initial: passim::sim::DynInitial::from_paper(&sim.initial),
             settings: sim.settings,
         };
         let mut n = 0;

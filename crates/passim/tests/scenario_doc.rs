@@ -24,7 +24,8 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use passim::{Scenario, Sweep, UrdfScenario, UrdfScenarioFile};
+use passim::study::UrdfScenarioFile;
+use passim::{Scenario, Sweep, UrdfScenario};
 use toml::Value;
 
 const PROBE_KEY: &str = "zz_probe_key";
@@ -985,7 +986,7 @@ phase = 0.0
     .unwrap();
     merge(&mut t, &extra, true);
     // The hash of the URDF the scenario names (scenarios/tiago.toml's), so that it loads.
-    let hash = passim::urdf_hash(repo_file("robots/tiago/tiago.urdf").as_bytes());
+    let hash = passim::study::urdf_hash(repo_file("robots/tiago/tiago.urdf").as_bytes());
     t["model"]
         .as_table_mut()
         .unwrap()

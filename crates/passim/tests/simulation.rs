@@ -1,7 +1,9 @@
 //! The closed loop on the shipped scenarios: the paper's claims, integrator accuracy,
 //! exact tracking, the Lyapunov function, faults and scenario round trips.
 
-use passim::{AnyController, DivergenceReason, IntegratorName, MetricsObserver, Observer, Record, Scenario, Status};
+use passim::sim::DivergenceReason;
+use passim::study::IntegratorName;
+use passim::{AnyController, MetricsObserver, Observer, Record, Scenario, Status};
 
 fn load(name: &str) -> Scenario {
     let path = format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"));
@@ -205,7 +207,7 @@ fn a_singular_inertia_is_reported() {
     let mut sc = load("paper.toml");
     // From t = 10 s on, m_p = 12 − 30 cos(2πt/5) = −18 kg at once: D is indefinite.
     sc.perturbation.m_p[0].amplitude = -30.0;
-    sc.perturbation.m_p[0].wave = passim::Wave::Cos;
+    sc.perturbation.m_p[0].wave = passim::sim::Wave::Cos;
     let (status, _) = records(&sc, "pbc-disturbed");
     match status {
         Status::Diverged { t, reason } => {
@@ -363,7 +365,7 @@ fn a_bounded_quantity_beyond_the_bound_is_named_with_its_value() {
     assert!(t < 1.0, "t = {t}");
     match reason {
         DivergenceReason::Bound { quantity, value, bound } => {
-            assert_eq!(quantity, passim::Bounded::Rate(0), "{reason}");
+            assert_eq!(quantity, passim::sim::Bounded::Rate(0), "{reason}");
             assert!(value.abs() > bound && bound == 0.5 * wheel_rate, "{reason}");
             let text = reason.to_string();
             assert!(

@@ -2,7 +2,8 @@
 
 use std::path::Path;
 
-use passim::{Distribution, Scenario, SplitMix64, Sweep, SweepError, SweepPlan, SweepScenario};
+use passim::study::{Distribution, SplitMix64, SweepScenario};
+use passim::{Scenario, Sweep, SweepError, SweepPlan};
 
 fn paper() -> (String, Scenario) {
     let path = format!("{}/../../scenarios/paper.toml", env!("CARGO_MANIFEST_DIR"));
@@ -120,7 +121,7 @@ std = 0.1
     assert_ne!(other.values(0), s.values(0));
     // The value of entry 0 does not change when another entry is added.
     let mut more = s.clone();
-    more.vary.push(passim::Vary {
+    more.vary.push(passim::study::Vary {
         key: "plant.m_1".into(),
         distribution: Distribution::Uniform { min: 0.0, max: 1.0 },
     });
@@ -226,7 +227,7 @@ std = 1.0
 fn success_needs_completion_and_every_rms_below_the_threshold() {
     let p = plan("[[vary]]\nkey = \"disturbance.scale\"\ndistribution = \"grid\"\nvalues = [1.0]\n").unwrap();
     let p = p.layout;
-    let w = |rms: [f64; 4], steps| passim::WindowStats {
+    let w = |rms: [f64; 4], steps| passim::study::WindowStats {
         window: "15-30".into(),
         rms,
         max_abs: rms,
@@ -234,15 +235,16 @@ fn success_needs_completion_and_every_rms_below_the_threshold() {
         covered: if steps > 0 { 15.0 } else { 0.0 },
     };
     let stats = |last| vec![w([0.0; 4], 5), w([0.0; 4], 5), last];
-    let succeeded =
-        |status, stats: Vec<passim::WindowStats>| p.succeeded(status, stats.iter().map(|w| (w.covered, &w.rms[..])));
+    let succeeded = |status, stats: Vec<passim::study::WindowStats>| {
+        p.succeeded(status, stats.iter().map(|w| (w.covered, &w.rms[..])))
+    };
     let ok = passim::Status::Completed;
     assert!(succeeded(&ok, stats(w([0.01, 0.0, 0.019, 0.0], 10))));
     assert!(!succeeded(&ok, stats(w([0.01, 0.0, 0.02, 0.0], 10))));
     assert!(!succeeded(&ok, stats(w([f64::NAN; 4], 0))));
     let div = passim::Status::Diverged {
         t: 3.0,
-        reason: passim::DivergenceReason::NonFinite,
+        reason: passim::sim::DivergenceReason::NonFinite,
     };
     assert!(!succeeded(&div, stats(w([0.0; 4], 10))));
 }

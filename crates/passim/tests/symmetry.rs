@@ -68,7 +68,7 @@ proptest! {
             epsilon = 1e-10,
             max_relative = 1e-10
         );
-        let trig = passim::ArmTrig::of(&q);
+        let trig = passim::model::ArmTrig::of(&q);
         let (d, h) = robot.mass_and_bias(&trig, &v, &p.alpha());
         assert_relative_eq!(d, slow.d, epsilon = 1e-11, max_relative = 1e-11);
         assert_relative_eq!(h, slow.f * v + slow.n, epsilon = 1e-10, max_relative = 1e-10);

@@ -6,7 +6,8 @@
 use std::path::PathBuf;
 
 use approx::assert_abs_diff_eq;
-use passim::{DynRecord, Frames, UrdfScenario};
+use passim::model::Frames;
+use passim::{DynRecord, UrdfScenario};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -50,7 +51,7 @@ fn nominal_task_pbc_tracks_the_circle() {
     let late: Vec<f64> = rec
         .iter()
         .filter(|r| r.t >= 5.0)
-        .map(|r| passim::table::task_error(&r.task.unwrap()))
+        .map(|r| passim::study::table::task_error(&r.task.unwrap()))
         .collect();
     assert!(!late.is_empty());
     let worst = late.iter().copied().fold(0.0, f64::max);
@@ -85,15 +86,15 @@ fn the_orientation_run_records_its_rotation_error_and_holds_the_tool() {
             .robot
             .frame(&mut ws, r.q.as_slice(), r.v.as_slice(), &task.frame)
             .unwrap();
-        let want = passim::rotation_error(&f.rotation, &r0);
+        let want = passim::control::rotation_error(&f.rotation, &r0);
         for k in 0..3 {
             assert_abs_diff_eq!(e[k], want[k], epsilon = 1e-12);
         }
     }
     let late = |f: &dyn Fn(&DynRecord) -> f64| rec.iter().filter(|r| r.t >= 5.0).map(f).fold(0.0, f64::max);
     // The study measures 7.9e-7 rad and 4.1e-6 m at most over 5–10 s (docs/task-space.md).
-    let angle = late(&|r| passim::table::task_orientation_error(&r.task_orientation.unwrap()));
-    let position = late(&|r| passim::table::task_error(&r.task.unwrap()));
+    let angle = late(&|r| passim::study::table::task_orientation_error(&r.task_orientation.unwrap()));
+    let position = late(&|r| passim::study::table::task_error(&r.task.unwrap()));
     assert!(angle < 1e-5, "late orientation error {angle} rad");
     assert!(position < 1e-4, "late position error {position} m");
     // The position-only runs of the same scenario record no orientation.
@@ -111,7 +112,7 @@ fn the_kinematic_baseline_tracks_to_its_larger_residual() {
     let late = rec
         .iter()
         .filter(|r| r.t >= 5.0)
-        .map(|r| passim::table::task_error(&r.task.unwrap()))
+        .map(|r| passim::study::table::task_error(&r.task.unwrap()))
         .fold(0.0, f64::max);
     // The study measures 2.0e-3 m at most over 5–10 s, task-pbc 2.5e-6 m (docs/task-space.md).
     assert!(late < 5e-3 && late > 1e-4, "late task error {late} m");
@@ -152,16 +153,16 @@ fn paper_task_pbc_tracks_the_circle() {
             assert_abs_diff_eq!(t[3 + k], d.position[k], epsilon = 1e-12);
         }
     }
-    let columns = passim::table::columns(rec.first());
+    let columns = passim::study::table::columns(rec.first());
     assert_eq!(
         &columns[columns.len() - 7..],
-        &passim::table::TASK_COLUMNS.map(String::from)
+        &passim::study::table::TASK_COLUMNS.map(String::from)
     );
-    assert_eq!(passim::table::values(&rec[0]).len(), columns.len());
+    assert_eq!(passim::study::table::values(&rec[0]).len(), columns.len());
     let worst = rec
         .iter()
         .filter(|r| r.t >= 5.0)
-        .map(|r| passim::table::task_error(&r.diagnostics.task.unwrap()))
+        .map(|r| passim::study::table::task_error(&r.diagnostics.task.unwrap()))
         .fold(0.0, f64::max);
     // The study measures at most 4.2e-5 m over 5–10 s (docs/task-space.md).
     assert!(worst < 1e-4, "late task error {worst} m");

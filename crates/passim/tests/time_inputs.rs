@@ -1,7 +1,8 @@
 //! The oscillator bank gives the same inputs as evaluating each signal on its own.
 
 use approx::assert_relative_eq;
-use passim::{Scenario, TimeInputs};
+use passim::sim::TimeInputs;
+use passim::Scenario;
 
 #[test]
 fn bank_matches_the_signals_evaluated_one_by_one() {

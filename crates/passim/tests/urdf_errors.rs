@@ -3,7 +3,8 @@
 
 use std::path::PathBuf;
 
-use passim::{urdf, UrdfError, UrdfOptions};
+use passim::model::urdf;
+use passim::model::urdf::{UrdfError, UrdfOptions};
 
 fn rigid() -> String {
     std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/paper-rigid.urdf")).unwrap()

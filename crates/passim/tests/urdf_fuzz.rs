@@ -4,7 +4,8 @@
 
 use std::path::PathBuf;
 
-use passim::{urdf, UrdfOptions};
+use passim::model::urdf;
+use passim::model::urdf::UrdfOptions;
 use proptest::prelude::*;
 
 fn text() -> String {

@@ -7,12 +7,16 @@
 
 use std::path::PathBuf;
 
-use passim::laws::{self, Adaptation, LawBuffers, Tracking};
+use passim::control::laws::{self, Adaptation, LawBuffers, Tracking};
+use passim::model::urdf;
+use passim::model::urdf::UrdfOptions;
 use passim::nalgebra::DVector;
+use passim::sim::{
+    BaseReference, DynInitial, DynPlant, DynReference, DynStepPoint, Harmonic, JointDisturbance, ParameterStep, Signal,
+    Wave,
+};
 use passim::{
-    urdf, BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynRecord, DynReference, DynSimulation,
-    DynStepPoint, Harmonic, JointDisturbance, Method, ParameterStep, RobotModel, Signal, SimulationSettings, Status,
-    UrdfOptions, UrdfRobot, Wave,
+    DynController, DynObserver, DynRecord, DynSimulation, Method, RobotModel, SimulationSettings, Status, UrdfRobot,
 };
 
 #[path = "support/counting_alloc.rs"]
@@ -147,16 +151,16 @@ fn run_allocations_with(
         }),
         perturbation: None,
         steps: vec![ParameterStep { start: 0.002, delta }],
-        actuators: realism.then(|| passim::Actuators {
+        actuators: realism.then(|| passim::sim::Actuators {
             limit: vec![1.0; n],
             rate_limit: sample_period.map(|_| vec![100.0; n]),
         }),
-        friction: realism.then(|| passim::Friction {
+        friction: realism.then(|| passim::sim::Friction {
             viscous: vec![0.01; n],
             coulomb: vec![0.01; n],
             smoothing: vec![0.1; n],
         }),
-        sensors: (realism && sample_period.is_some()).then(|| passim::Sensors {
+        sensors: (realism && sample_period.is_some()).then(|| passim::sim::Sensors {
             seed: 3,
             noise_eta: vec![1e-4; n],
             noise_v: vec![1e-3; n],
@@ -164,7 +168,7 @@ fn run_allocations_with(
             delay_samples: 2,
             velocity_filter: Some(0.01),
         }),
-        stops: realism.then(|| passim::JointStops {
+        stops: realism.then(|| passim::sim::JointStops {
             lower: robot.limits().iter().map(|l| l.lower).collect(),
             upper: robot.limits().iter().map(|l| l.upper).collect(),
             stiffness: vec![1e3; n],
@@ -239,28 +243,28 @@ fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
     // The task-space controllers' task: TIAGo's tool point on a circle through its start
     // (the runs start at η = 0.1).
     let p0 = {
-        let mut fw = passim::Frames::frame_workspace(&robot);
+        let mut fw = passim::model::Frames::frame_workspace(&robot);
         let mut q0 = vec![0.1; robot.nq()];
         q0[..3].fill(0.0);
-        passim::Frames::frame(&robot, &mut fw, &q0, &vec![0.0; robot.n()], "arm_tool_link")
+        passim::model::Frames::frame(&robot, &mut fw, &q0, &vec![0.0; robot.n()], "arm_tool_link")
             .unwrap()
             .position
     };
-    let task = || passim::TaskGains {
+    let task = || passim::control::TaskGains {
         frame: "arm_tool_link".into(),
-        reference: passim::TaskReference::Circle(passim::CircleReference {
+        reference: passim::sim::TaskReference::Circle(passim::sim::CircleReference {
             centre: [p0[0], p0[1], p0[2] - 0.1],
             radius: 0.1,
-            ..passim::CircleReference::default()
+            ..passim::sim::CircleReference::default()
         }),
         lambda: 5.0,
         damping: 0.01,
         orientation: None,
     };
     // The same task holding a constant orientation too (a 6-D task).
-    let oriented = || passim::TaskGains {
-        orientation: Some(passim::OrientationTask {
-            rotation: passim::rpy_rotation([0.0, 0.3, 0.0]),
+    let oriented = || passim::control::TaskGains {
+        orientation: Some(passim::control::OrientationTask {
+            rotation: passim::control::rpy_rotation([0.0, 0.3, 0.0]),
             lambda: 2.0,
         }),
         ..task()
@@ -301,7 +305,7 @@ fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
             gamma_d: vec![1.0; n],
             adapt_parameters: true,
             adapt_disturbance: true,
-            robust: Some(passim::Robust::Sigma { sigma: 0.1 }),
+            robust: Some(passim::control::Robust::Sigma { sigma: 0.1 }),
         },
         DynController::ComputedTorque {
             kp: vec![25.0; n],
@@ -320,7 +324,7 @@ fn the_general_loop_allocates_only_its_buffers_on_a_urdf_robot() {
             gamma_d: vec![1.0; n],
             adapt_parameters: true,
             adapt_disturbance: true,
-            robust: Some(passim::Robust::EMod { sigma: 0.1 }),
+            robust: Some(passim::control::Robust::EMod { sigma: 0.1 }),
         },
         DynController::TaskPbc {
             task: oriented(),
@@ -364,7 +368,7 @@ fn the_general_loop_with_dopri5_allocates_only_its_buffers() {
         adapt_disturbance: true,
         robust: None,
     };
-    let method = Method::Dopri5(passim::integrate::Dopri5Settings {
+    let method = Method::Dopri5(passim::sim::integrate::Dopri5Settings {
         rtol: 1e-6,
         atol: 1e-9,
         ..Default::default()
@@ -382,7 +386,8 @@ fn the_general_loop_with_dopri5_allocates_only_its_buffers() {
 
 #[test]
 fn frame_kinematics_do_not_allocate() {
-    use passim::{Frames, MobileManipulator, ModelKind, Parameters};
+    use passim::model::Frames;
+    use passim::{MobileManipulator, ModelKind, Parameters};
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/tiago/tiago.urdf");
     let robot = urdf::load(&path, &UrdfOptions::default()).unwrap();
     let mut ws = robot.frame_workspace();

@@ -4,7 +4,8 @@
 
 use std::path::PathBuf;
 
-use passim::{urdf, UrdfOptions};
+use passim::model::urdf;
+use passim::model::urdf::UrdfOptions;
 use serde_json::Value;
 
 const TOL: f64 = 1e-9;

@@ -10,7 +10,9 @@
 use std::path::PathBuf;
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
-use passim::{urdf, RobotModel, UrdfOptions, UrdfRobot, UrdfWorkspace};
+use passim::model::urdf::UrdfOptions;
+use passim::model::{urdf, UrdfWorkspace};
+use passim::{RobotModel, UrdfRobot};
 use proptest::collection::vec;
 use proptest::prelude::*;
 

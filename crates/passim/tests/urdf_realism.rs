@@ -12,10 +12,11 @@
 
 use std::path::PathBuf;
 
-use passim::{
-    urdf, DynController, DynInitial, DynPlant, DynRecord, DynReference, DynSimulation, JointDisturbance, PerCoordinate,
-    PerName, Record, Scenario, Status, UrdfOptions, UrdfScenario,
-};
+use passim::model::urdf;
+use passim::model::urdf::UrdfOptions;
+use passim::sim::{DynInitial, DynPlant, DynReference, JointDisturbance};
+use passim::study::{PerCoordinate, PerName};
+use passim::{DynController, DynRecord, DynSimulation, Record, Scenario, Status, UrdfScenario};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -47,7 +48,7 @@ fn realistic_paper_rigid(horizon: f64) -> Scenario {
         r.perturbation = false;
         if let passim::AnyController::Apbc(c) = &mut r.controller {
             c.adapt_parameters = false;
-            c.robust = Some(passim::Robust::Sigma { sigma: 0.05 });
+            c.robust = Some(passim::control::Robust::Sigma { sigma: 0.05 });
         }
     }
     sc
@@ -263,7 +264,7 @@ fn the_applied_torque_never_exceeds_its_limit_on_tiago() {
             }
         }
         assert!(beyond > 0, "run {i}: the command never exceeded a limit");
-        let mut sat = passim::SaturationObserver::new(&limit);
+        let mut sat = passim::sim::SaturationObserver::new(&limit);
         for r in &rs {
             passim::DynObserver::observe(&mut sat, r);
         }

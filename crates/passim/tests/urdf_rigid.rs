@@ -5,7 +5,9 @@
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use passim::{urdf, MobileManipulator, ModelKind, Parameters, UrdfOptions, UrdfRobot, Vector4, Vector5};
+use passim::model::urdf;
+use passim::model::urdf::UrdfOptions;
+use passim::{MobileManipulator, ModelKind, Parameters, UrdfRobot, Vector4, Vector5};
 use proptest::array::{uniform4, uniform5, uniform6};
 use proptest::prelude::*;
 

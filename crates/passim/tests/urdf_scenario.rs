@@ -6,7 +6,8 @@
 use std::path::{Path, PathBuf};
 
 use approx::assert_relative_eq;
-use passim::{DynController, DynMetricsObserver, PerName, Status, UrdfScenario};
+use passim::study::{DynMetricsObserver, PerName};
+use passim::{DynController, Status, UrdfScenario};
 
 fn tiago() -> UrdfScenario {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/tiago.toml");
@@ -135,8 +136,8 @@ fn tiago_with_payload(link: &str, point: [f64; 3]) -> Result<UrdfScenario, passi
 // The joints' rpy as the URDF writes them (1.57079632679, not π/2).
 #[allow(clippy::approx_constant)]
 fn a_payload_on_a_link_merged_by_fixed_joints_is_the_same_payload_on_its_body() {
+    use passim::model::urdf::rpy_matrix;
     use passim::nalgebra::Vector3;
-    use passim::urdf::rpy_matrix;
     // arm_tool_link hangs on arm_7_link by the fixed arm_tool_joint (xyz 0 0 0.046, a
     // rotation); its origin is the point (0, 0, 0.046) of arm_7_link.
     let on_tool = tiago_with_payload("arm_tool_link", [0.0; 3]).unwrap();

@@ -6,7 +6,8 @@
 
 use std::path::PathBuf;
 
-use passim::{DynController, Sweep, SweepError, SweepPlan, SweepScenario, UrdfScenario};
+use passim::study::SweepScenario;
+use passim::{DynController, Sweep, SweepError, SweepPlan, UrdfScenario};
 
 fn scenarios() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")

@@ -8,7 +8,7 @@
 //! frame), so nothing jumps between frames. Non-finite points are skipped.
 
 use anyhow::{anyhow, Result};
-use passim::{BodyKind, StickFigure};
+use passim::model::{BodyKind, StickFigure};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};

@@ -3,7 +3,7 @@
 //! `summary.md`, the figures, the provenance files, and `passim merge` of the shards.
 //!
 //! Every sweep writes the same files with the same columns and the same statistics; the
-//! metric columns are the layout's ([`passim::SweepLayout`]), and the few texts that are the
+//! metric columns are the layout's ([`passim::study::SweepLayout`]), and the few texts that are the
 //! robot's (the coordinates' units, the tables per coordinate, what `sweep.json` records to
 //! recognise shards of one sweep) are [`Loaded`]'s.
 
@@ -62,8 +62,8 @@ pub(crate) fn file_name(path: &str) -> String {
 }
 
 /// One (sample, run) result: a row of `samples.csv` (its metrics in the order of
-/// [`passim::SweepLayout::metric_columns`]).
-pub(crate) use passim::SweepRow as Row;
+/// [`passim::study::SweepLayout::metric_columns`]).
+pub(crate) use passim::study::SweepRow as Row;
 
 fn header(k: &Loaded) -> Vec<String> {
     let mut h: Vec<String> = ["sample", "run", "controller"].map(String::from).to_vec();

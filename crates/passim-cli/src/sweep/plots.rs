@@ -8,7 +8,8 @@
 use std::path::Path;
 
 use anyhow::Result;
-use passim::{Distribution, Sweep};
+use passim::study::Distribution;
+use passim::Sweep;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -535,7 +536,8 @@ pub fn draw_variables(d: &FigureData, path: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use passim::{Scenario, SweepPlan, SweepScenario};
+    use passim::study::SweepScenario;
+    use passim::{Scenario, SweepPlan};
 
     #[test]
     fn runs_have_their_controller_colour_as_in_the_run_figures() {

@@ -45,7 +45,7 @@ impl Study {
         })?;
         let source = path.display().to_string();
         let model = if UrdfScenario::is_urdf_scenario(&text) {
-            let file: passim::UrdfScenarioFile =
+            let file: passim::study::UrdfScenarioFile =
                 toml::from_str(&text).map_err(|e| usage(format!("{source}: {}", e.message())))?;
             let (text, base, found) = match urdf {
                 Some(p) if p.is_file() => {
