@@ -8,15 +8,12 @@
 
 use std::fmt::Write;
 
-use passim::study::{IntegratorName, ReportSection, Settling, SimulationSection, UrdfReportSection, WindowStats};
-use passim::{ModelKind, Record, Scenario, Status, UrdfScenario};
+use passim::study::{IntegratorName, PaperClaims, PayloadClaim, Settling, SimulationSection};
+use passim::{ModelKind, Record, Scenario, Status};
 
 use crate::figure_study::{FigureRun, Sample};
 use crate::output::{norms, peak_torques, status_text, weight_norms};
-use crate::study::{RunResult, Study, UrdfRunResult, WindowView};
-
-/// The paper model's coordinates as the report writes them.
-const COORDS: [&str; 4] = ["θ_R", "θ_L", "θ1", "θ2"];
+use crate::study::{RunResult, Study, WindowView};
 
 /// The widest line of a block of [`summary_table`] (characters), before the status.
 const TABLE_WIDTH: usize = 100;
@@ -97,11 +94,6 @@ pub fn summary_table<S: Study>(sc: &S, runs: &[S::Run]) -> String {
     s
 }
 
-/// Window `name` of a paper-model run.
-fn window<'a>(run: &'a RunResult, name: &str) -> Option<&'a WindowStats> {
-    run.windows.iter().find(|w| w.window == name)
-}
-
 /// What a table cell shows where a metric has no data (a window the run never reached,
 /// a ratio with nothing to divide): words, never `NaN` or `inf`.
 pub const NO_DATA: &str = "no data";
@@ -147,13 +139,13 @@ fn settling_text(status: &Status, settling: Option<&[Settling]>, j: usize) -> St
 /// Least-squares gain `k` of `Δτ ≈ −k τ_dist` over records with `t` in `[t0, t1]`,
 /// where `Δτ` is the torque of the disturbed run minus that of the nominal run at the
 /// same instant: `k = 1` means the controller cancels the disturbance exactly.
-fn counteraction(disturbed: &[Record], nominal: &[Record], joint: usize, t0: f64, t1: f64) -> f64 {
+fn counteraction<R: Sample>(disturbed: &[R], nominal: &[R], joint: usize, t0: f64, t1: f64) -> f64 {
     let (mut num, mut den) = (0.0, 0.0);
     for (d, n) in disturbed.iter().zip(nominal) {
-        if d.t >= t0 && d.t <= t1 && (d.t - n.t).abs() < 1e-9 {
-            let dt = d.tau[joint] - n.tau[joint];
-            num += -dt * d.tau_dist[joint];
-            den += d.tau_dist[joint] * d.tau_dist[joint];
+        if d.t() >= t0 && d.t() <= t1 && (d.t() - n.t()).abs() < 1e-9 {
+            let dt = d.tau()[joint] - n.tau()[joint];
+            num += -dt * d.tau_dist()[joint];
+            den += d.tau_dist()[joint] * d.tau_dist()[joint];
         }
     }
     if den > 0.0 {
@@ -163,9 +155,9 @@ fn counteraction(disturbed: &[Record], nominal: &[Record], joint: usize, t0: f64
     }
 }
 
-fn rms_of(records: &[Record], t0: f64, t1: f64, f: impl Fn(&Record) -> f64) -> f64 {
+pub(crate) fn rms_of<R: Sample>(records: &[R], t0: f64, t1: f64, f: impl Fn(&R) -> f64) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
-    for r in records.iter().filter(|r| r.t >= t0 && r.t <= t1) {
+    for r in records.iter().filter(|r| r.t() >= t0 && r.t() <= t1) {
         s += f(r).powi(2);
         n += 1;
     }
@@ -278,7 +270,7 @@ pub fn report_markdown<S: Study>(sc: &S, runs: &[S::Run], figures: &[String]) ->
     }
     actuator_limits(&mut s, sc, runs);
     adaptive_estimates(&mut s, sc, runs);
-    sc.claims(&mut s, runs);
+    claims(&mut s, sc, runs);
     settling_markdown(&mut s, sc, runs);
     effort_limits_markdown(&mut s, sc, runs);
     joint_limits_markdown(&mut s, sc, runs);
@@ -577,24 +569,40 @@ fn worst(w: Option<WindowView<'_>>, names: &[String]) -> (f64, String) {
         })
 }
 
-/// A URDF study's claim (`[report]`): whether adaptation keeps every joint's error small
-/// after the payload.
-pub(crate) fn payload_claim(s: &mut String, sc: &UrdfScenario, rep: &UrdfReportSection, runs: &[UrdfRunResult]) {
-    let names = sc.robot.coordinates();
-    let _ = writeln!(s, "\n## Does adaptation keep the error small after the payload?\n");
-    let find = |n: &str| runs.iter().find(|r| r.name == n);
-    let (nom, pay) = (find(&rep.apbc_nominal), find(&rep.apbc_payload));
-    let after = |r: Option<&UrdfRunResult>| worst(r.and_then(|r| r.window(&rep.after_window)), names);
-    let before = |r: Option<&UrdfRunResult>| worst(r.and_then(|r| r.window(&rep.before_window)), names);
+/// The report's sections on the study's claims, each where `[report]` asks for it and for
+/// any robot: the paper's three claims, and whether adaptation keeps the error small after
+/// the plant changes (a payload, a parameter perturbation).
+pub(crate) fn claims<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
+    let Some(rep) = sc.report() else {
+        return;
+    };
+    if let Some(c) = rep.paper_claims() {
+        paper_claims(s, sc, &c, runs);
+    }
+    if let Some(c) = rep.payload_claim() {
+        payload_claim(s, sc, &c, runs);
+    }
+}
+
+/// The parameter-change claim: whether the adaptive run keeps every coordinate's error
+/// below `small_error` after the change.
+fn payload_claim<S: Study>(s: &mut String, sc: &S, rep: &PayloadClaim<'_>, runs: &[S::Run]) {
+    let names = sc.keys();
+    let change = sc.change_name();
+    let _ = writeln!(s, "\n## Does adaptation keep the error small after the {change}?\n");
+    let find = |n: &str| runs.iter().find(|r| r.name() == n);
+    let (nom, pay) = (find(rep.apbc_nominal), find(rep.apbc_payload));
+    let after = |r: Option<&S::Run>| worst(r.and_then(|r| r.window(rep.after_window)), &names);
+    let before = |r: Option<&S::Run>| worst(r.and_then(|r| r.window(rep.before_window)), &names);
     let (pa, pan) = after(pay);
     let (na, _) = after(nom);
     let (pb, _) = before(pay);
-    let completed = pay.is_some_and(|r| r.outcome.status == Status::Completed);
+    let completed = pay.is_some_and(|r| r.outcome().status == Status::Completed);
     let ok = completed && pa < rep.small_error;
     let _ = writeln!(
         s,
-        "`{}`: the largest RMS tracking error over the joints is {} before the payload (window {}) and {} \
-         after it (window {}, at `{pan}`); without the payload (`{}`) it is {} there. Threshold: {}. \
+        "`{}`: the largest RMS tracking error over the joints is {} before the {change} (window {}) and {} \
+         after it (window {}, at `{pan}`); without the {change} (`{}`) it is {} there. Threshold: {}. \
          **{}**: {}.\n",
         rep.apbc_payload,
         e3(pb),
@@ -606,32 +614,42 @@ pub(crate) fn payload_claim(s: &mut String, sc: &UrdfScenario, rep: &UrdfReportS
         rep.small_error,
         if ok { "yes" } else { "no" },
         if ok {
-            "the adaptive controller keeps every joint's error below the threshold after the payload"
+            format!("the adaptive controller keeps every joint's error below the threshold after the {change}")
         } else if !completed {
-            "the adaptive run with the payload did not complete"
+            format!("the adaptive run with the {change} did not complete")
         } else {
-            "after the payload the error of at least one joint exceeds the threshold"
+            format!("after the {change} the error of at least one joint exceeds the threshold")
         }
     );
-    let _ = writeln!(s, "Every run with the payload, same window ({}):\n", rep.after_window);
-    for r in runs.iter().filter(|r| r.payload) {
-        let (v, n) = worst(r.window(&rep.after_window), names);
-        let _ = writeln!(s, "- `{}` ({}): {} at `{n}`", r.name, r.controller, e3(v));
+    let _ = writeln!(s, "Every run with the {change}, same window ({}):\n", rep.after_window);
+    for r in runs.iter().filter(|r| r.varied()) {
+        let (v, n) = worst(r.window(rep.after_window), &names);
+        let _ = writeln!(s, "- `{}` ({}): {} at `{n}`", r.name(), r.controller(), e3(v));
     }
 }
 
-// One row per coordinate, indexing several per-coordinate arrays at once.
-#[allow(clippy::needless_range_loop)]
-pub(crate) fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, runs: &[RunResult]) {
-    let find = |n: &str| runs.iter().find(|r| r.name == n);
+/// The torque's symbol of a coordinate written `sym`: `θ_R` → `τ_R`, `θ1` → `τ1`, a joint's
+/// name → `τ joint`.
+fn torque_symbol(sym: &str) -> String {
+    sym.strip_prefix('θ')
+        .map_or_else(|| format!("τ {sym}"), |rest| format!("τ{rest}"))
+}
+
+/// The paper's three claims, measured on any robot: one row per coordinate.
+fn paper_claims<S: Study>(s: &mut String, sc: &S, rep: &PaperClaims<'_>, runs: &[S::Run]) {
+    let find = |n: &str| runs.iter().find(|r| r.name() == n);
     let (Some(pn), Some(an), Some(pd), Some(ad)) = (
-        find(&rep.pid_nominal),
-        find(&rep.apbc_nominal),
-        find(&rep.pid_disturbed),
-        find(&rep.apbc_disturbed),
+        find(rep.pid_nominal),
+        find(rep.apbc_nominal),
+        find(rep.pid_disturbed),
+        find(rep.apbc_disturbed),
     ) else {
         return;
     };
+    let symbols = sc.symbols();
+    let n = symbols.len();
+    let unit = sc.units().error;
+    let horizon = sc.simulation().horizon;
     let (tol, dwell) = (rep.settle_tolerance, rep.settle_dwell);
     let _ = writeln!(s, "\n## The paper's claims, measured\n");
 
@@ -639,30 +657,40 @@ pub(crate) fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, r
     let _ = writeln!(
         s,
         "### 1. Without disturbances both controllers track; the adaptive one converges faster\n\n\
-         Settling time t_s: |e| < {tol} rad at every integration step from t_s to the end of the run, and the run goes on for at least \
+         Settling time t_s: |e| < {tol} {unit} at every integration step from t_s to the end of the run, and the run goes on for at least \
          {dwell} s (`report.settle_dwell`) after t_s, so that the end of the run cannot fake settling. \
          \"not settled\": outside the band at the end, or back inside for less than {dwell} s; diverged runs have none.\n\n\
          | coordinate | settle `{}` [s] | settle `{}` [s] | RMS `{}` over {} | RMS `{}` over {} |\n|---|---|---|---|---|",
-        pn.name, an.name, pn.name, rep.late_window, an.name, rep.late_window
+        pn.name(),
+        an.name(),
+        pn.name(),
+        rep.late_window,
+        an.name(),
+        rep.late_window
     );
-    if dwell >= scenario.simulation.horizon {
+    if dwell >= horizon {
         let _ = writeln!(
             s,
-            "The dwell of {dwell} s is not shorter than the horizon of {} s: no coordinate can settle in this study.\n",
-            scenario.simulation.horizon
+            "The dwell of {dwell} s is not shorter than the horizon of {horizon} s: no coordinate can settle in this study.\n"
         );
     }
-    let late = |r: &RunResult| window(r, &rep.late_window).map(|w| w.rms).unwrap_or([f64::NAN; 4]);
-    let settle = |r: &RunResult, j: usize| -> Option<Option<f64>> {
-        (r.outcome.status == Status::Completed)
-            .then_some(r.settling.as_ref().map(|st| st[j].time()))
+    // The RMS (or, with `max`, the largest |e|) per coordinate over window `w`.
+    let per = |r: &S::Run, w: &str, max: bool| -> Vec<f64> {
+        r.window(w)
+            .map_or_else(|| vec![f64::NAN; n], |w| if max { w.max_abs } else { w.rms }.to_vec())
+    };
+    let late = |r: &S::Run| per(r, rep.late_window, false);
+    let settle = |r: &S::Run, j: usize| -> Option<Option<f64>> {
+        (r.outcome().status == Status::Completed)
+            .then_some(r.settling().map(|st| st[j].time()))
             .flatten()
     };
     // None: no data (a diverged run).
     let mut faster = Some(true);
     let mut pid_tracks = Some(true);
     let mut apbc_tracks = Some(true);
-    for j in 0..4 {
+    let (late_pn, late_an) = (late(pn), late(an));
+    for (j, sym) in symbols.iter().enumerate() {
         let (tp, ta) = (settle(pn, j), settle(an, j));
         pid_tracks = pid_tracks.zip(tp).map(|(ok, t)| ok && t.is_some());
         apbc_tracks = apbc_tracks.zip(ta).map(|(ok, t)| ok && t.is_some());
@@ -675,18 +703,17 @@ pub(crate) fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, r
         });
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} |",
-            COORDS[j],
-            settling_text(&pn.outcome.status, pn.settling.as_deref(), j),
-            settling_text(&an.outcome.status, an.settling.as_deref(), j),
-            e3(late(pn)[j]),
-            e3(late(an)[j])
+            "| {sym} | {} | {} | {} | {} |",
+            settling_text(&pn.outcome().status, pn.settling(), j),
+            settling_text(&an.outcome().status, an.settling(), j),
+            e3(late_pn[j]),
+            e3(late_an[j])
         );
     }
     let show = |b: Option<bool>| b.map_or_else(|| NO_DATA.to_string(), |b| b.to_string());
     let _ = writeln!(
         s,
-        "\n- The adaptive controller settles on every coordinate: {}; faster than PID on every coordinate: {} → {}.\n- PID settles (|e| < {tol} rad) on every coordinate: {} → \"both track\" is {} for PID.",
+        "\n- The adaptive controller settles on every coordinate: {}; faster than PID on every coordinate: {} → {}.\n- PID settles (|e| < {tol} {unit}) on every coordinate: {} → \"both track\" is {} for PID.",
         show(apbc_tracks),
         show(faster),
         verdict_or_no_data(apbc_tracks.zip(faster).map(|(a, b)| a && b)),
@@ -695,59 +722,62 @@ pub(crate) fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, r
     );
 
     // Claim 2.
-    let onset = scenario.disturbance.start;
-    let onset_text = if onset < scenario.simulation.horizon {
+    let onset = sc.disturbance_start();
+    let onset_text = if onset < horizon {
         format!("{onset} s")
     } else {
-        format!(
-            "{onset} s (past the horizon of {} s: no disturbance acts in this study)",
-            scenario.simulation.horizon
-        )
+        format!("{onset} s (past the horizon of {horizon} s: no disturbance acts in this study)")
     };
     let _ = writeln!(
         s,
         "\n### 2. With disturbances from t = {onset_text}, PID's errors grow and stay large; the adaptive controller keeps every error small\n\n\
          | coordinate | RMS `{}` {} | RMS `{}` {} | growth | RMS `{}` {} | max `{}` {} |\n|---|---|---|---|---|---|",
-        pd.name, rep.early_window, pd.name, rep.late_window, ad.name, rep.late_window, ad.name, rep.late_window
+        pd.name(),
+        rep.early_window,
+        pd.name(),
+        rep.late_window,
+        ad.name(),
+        rep.late_window,
+        ad.name(),
+        rep.late_window
     );
-    let early = |r: &RunResult| window(r, &rep.early_window).map(|w| w.rms).unwrap_or([f64::NAN; 4]);
-    let max_late = |r: &RunResult| window(r, &rep.late_window).map(|w| w.max_abs).unwrap_or([f64::NAN; 4]);
+    let (early_pd, late_pd, late_ad) = (per(pd, rep.early_window, false), late(pd), late(ad));
+    let max_ad = per(ad, rep.late_window, true);
     let mut grows = Some(0);
     let mut apbc_better = Some(true);
-    for j in 0..4 {
-        let g = late(pd)[j] / early(pd)[j];
-        grows = grows.filter(|_| g.is_finite()).map(|n| n + usize::from(g > 1.0));
-        let (a, p) = (late(ad)[j], late(pd)[j]);
+    for (j, sym) in symbols.iter().enumerate() {
+        let g = late_pd[j] / early_pd[j];
+        grows = grows.filter(|_| g.is_finite()).map(|k| k + usize::from(g > 1.0));
+        let (a, p) = (late_ad[j], late_pd[j]);
         apbc_better = apbc_better
             .filter(|_| a.is_finite() && p.is_finite())
             .map(|ok| ok && a < p);
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} |",
-            COORDS[j],
-            e3(early(pd)[j]),
-            e3(late(pd)[j]),
+            "| {sym} | {} | {} | {} | {} | {} |",
+            e3(early_pd[j]),
+            e3(late_pd[j]),
             ratio(g),
-            e3(late(ad)[j]),
-            e3(max_late(ad)[j])
+            e3(late_ad[j]),
+            e3(max_ad[j])
         );
     }
     let _ = writeln!(
         s,
-        "\n- PID's RMS error grows after the disturbance on {} of 4 coordinates → {}.\n- The adaptive controller's RMS error over {} is below PID's on every coordinate: {} → {}.",
-        grows.map_or_else(|| NO_DATA.to_string(), |n| n.to_string()),
-        verdict_or_no_data(grows.map(|n| n == 4)),
+        "\n- PID's RMS error grows after the disturbance on {} of {n} coordinates → {}.\n- The adaptive controller's RMS error over {} is below PID's on every coordinate: {} → {}.",
+        grows.map_or_else(|| NO_DATA.to_string(), |k| k.to_string()),
+        verdict_or_no_data(grows.map(|k| k == n)),
         rep.late_window,
         show(apbc_better),
         verdict_or_no_data(apbc_better)
     );
     let pbc_late = runs
         .iter()
-        .find(|r| r.controller == "pbc" && r.disturbance)
-        .map(|r| (r.name.clone(), late(r)));
+        .find(|r| r.controller() == "pbc" && r.disturbed())
+        .map(|r| (r.name().to_string(), late(r)));
     if let Some((name, l)) = pbc_late {
-        let ratios: Vec<f64> = (0..4).map(|j| l[j] / late(ad)[j]).filter(|r| r.is_finite()).collect();
-        let reduction = if ratios.len() == 4 {
+        let ratios: Vec<f64> = (0..n).map(|j| l[j] / late_ad[j]).filter(|r| r.is_finite()).collect();
+        let reduction = if ratios.len() == n {
             format!(
                 "adaptation reduces them by {}–{}",
                 ratio(ratios.iter().copied().fold(f64::INFINITY, f64::min)),
@@ -765,13 +795,12 @@ pub(crate) fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, r
     }
 
     // Claim 3.
-    let (t0, t1) = scenario
-        .metrics
-        .windows
+    let (t0, t1) = sc
+        .windows()
         .iter()
         .find(|w| w.name == rep.late_window)
         .map(|w| (w.start, w.end))
-        .unwrap_or((scenario.disturbance.start, scenario.simulation.horizon));
+        .unwrap_or((onset, horizon));
     let _ = writeln!(
         s,
         "\n### 3. The adaptive controller's torques counteract the disturbance (fig. 8)\n\n\
@@ -779,26 +808,30 @@ pub(crate) fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, r
          Estimate error: RMS(τ̂_p − τ_dist) / RMS(τ_dist). Both pair two runs instant by instant, so they use the output rows \
          (every {} s), not the integration steps.\n\n\
          | input | k `{}` | k `{}` | estimate error `{}` |\n|---|---|---|---|",
-        rep.late_window, scenario.simulation.output_interval, pd.name, ad.name, ad.name
+        rep.late_window,
+        sc.simulation().output_interval,
+        pd.name(),
+        ad.name(),
+        ad.name()
     );
     let mut cancels = Some(true);
     let mut pid_cancels = Some(true);
-    for j in 0..4 {
-        let kp = counteraction(&pd.records, &pn.records, j, t0, t1);
-        let ka = counteraction(&ad.records, &an.records, j, t0, t1);
+    for (j, sym) in symbols.iter().enumerate() {
+        let kp = counteraction(pd.records(), pn.records(), j, t0, t1);
+        let ka = counteraction(ad.records(), an.records(), j, t0, t1);
         cancels = cancels
             .filter(|_| ka.is_finite())
             .map(|ok| ok && ka > rep.counteraction_min);
         pid_cancels = pid_cancels
             .filter(|_| kp.is_finite())
             .map(|ok| ok && kp > rep.counteraction_min);
-        let est = rms_of(&ad.records, t0, t1, |r| {
-            r.diagnostics.tau_hat.map_or(f64::NAN, |h| h[j] - r.tau_dist[j])
-        }) / rms_of(&ad.records, t0, t1, |r| r.tau_dist[j]);
+        let est = rms_of(ad.records(), t0, t1, |r| {
+            r.tau_hat().map_or(f64::NAN, |h| h[j] - r.tau_dist()[j])
+        }) / rms_of(ad.records(), t0, t1, |r| r.tau_dist()[j]);
         let _ = writeln!(
             s,
-            "| τ{} | {} | {} | {} |",
-            ["_R", "_L", "1", "2"][j],
+            "| {} | {} | {} | {} |",
+            torque_symbol(sym),
             fixed(kp, 3),
             fixed(ka, 3),
             e3(est)
@@ -817,28 +850,40 @@ pub(crate) fn claims(s: &mut String, scenario: &Scenario, rep: &ReportSection, r
         rep.counteraction_min,
         show(pid_cancels)
     );
-
-    // Fairness of the comparison.
-    if scenario.model.name == ModelKind::Paper {
-        let p = &scenario.model.params;
-        let amp = 0.5 * p.l1 * p.m_1 * p.g;
-        let grav = rms_of(&pn.records, t0, t1, |r| amp * r.q[3].cos());
-        let tau1 = rms_of(&pn.records, t0, t1, |r| r.tau[2]);
-        let _ = writeln!(
-            s,
-            "\n### Where the paper's model makes PID look worse than a physical robot would\n\n\
-             The paper's potential energy (eq. 11) gives joint 1 — a rotation about the vertical axis — a gravity torque ½·l1·m_1·g·cos θ1 \
-             of amplitude {amp:.2} N·m. A physical vertical-axis joint carries none (model `rigid`, `scenarios/paper-rigid.toml`). \
-             PID has no model of it: over {} s the gravity torque along `{}` has RMS {} N·m against an RMS joint-1 torque of {} N·m, \
-             and PID's θ1 error there (RMS {}) is mostly this load. The passivity-based controllers cancel it through N̂, so on θ1 \
-             the comparison favours them more than a physical model would. Run `passim run scenarios/paper-rigid.toml --out DIR` for the same study on the rigid-body model.",
-            rep.late_window,
-            pn.name,
-            fixed(grav, 2),
-            fixed(tau1, 2),
-            e3(late(pn)[2])
-        );
+    if let Some(note) = sc.fairness_note(pn, rep.late_window, (t0, t1)) {
+        let _ = writeln!(s, "{note}");
     }
+}
+
+/// The paper model's PID is loaded by a gravity torque on a vertical-axis joint that a
+/// physical robot does not have (eq. 11): what the report says of it, for `pid_nominal`'s
+/// run over `late_window` (`t0`, `t1`).
+pub(crate) fn paper_gravity_note(
+    scenario: &Scenario,
+    pn: &RunResult,
+    late_window: &str,
+    (t0, t1): (f64, f64),
+) -> Option<String> {
+    if scenario.model.name != ModelKind::Paper {
+        return None;
+    }
+    let p = &scenario.model.params;
+    let amp = 0.5 * p.l1 * p.m_1 * p.g;
+    let grav = rms_of(&pn.records, t0, t1, |r: &Record| amp * r.q[3].cos());
+    let tau1 = rms_of(&pn.records, t0, t1, |r: &Record| r.tau[2]);
+    let theta1_late = pn.window(late_window).map_or(f64::NAN, |w| w.rms[2]);
+    Some(format!(
+        "\n### Where the paper's model makes PID look worse than a physical robot would\n\n\
+         The paper's potential energy (eq. 11) gives joint 1 — a rotation about the vertical axis — a gravity torque ½·l1·m_1·g·cos θ1 \
+         of amplitude {amp:.2} N·m. A physical vertical-axis joint carries none (model `rigid`, `scenarios/paper-rigid.toml`). \
+         PID has no model of it: over {late_window} s the gravity torque along `{}` has RMS {} N·m against an RMS joint-1 torque of {} N·m, \
+         and PID's θ1 error there (RMS {}) is mostly this load. The passivity-based controllers cancel it through N̂, so on θ1 \
+         the comparison favours them more than a physical model would. Run `passim run scenarios/paper-rigid.toml --out DIR` for the same study on the rigid-body model.",
+        pn.name,
+        fixed(grav, 2),
+        fixed(tau1, 2),
+        e3(theta1_late)
+    ))
 }
 
 #[cfg(test)]

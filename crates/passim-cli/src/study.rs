@@ -9,8 +9,8 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use passim::sim::{DynStepPoint, SaturationObserver, StepPoint};
 use passim::study::{
-    DriftObserver, DynMetricsObserver, DynWindowStats, FigureSpec, LimitViolation, Settling, SettlingObserver,
-    SimulationSection, WindowStats,
+    DriftObserver, DynMetricsObserver, DynWindowStats, FigureSpec, LimitViolation, ReportSection, Settling,
+    SettlingObserver, SimulationSection, WindowStats,
 };
 use passim::{
     Controller, DynObserver, DynRecord, LaneWidth, MetricsObserver, Observer, Outcome, Record, Scenario, UrdfScenario,
@@ -69,7 +69,8 @@ impl Collect {
             settling: scenario
                 .report
                 .as_ref()
-                .map(|r| SettlingObserver::new(r.settle_tolerance, r.settle_dwell)),
+                .and_then(ReportSection::settling)
+                .map(|(tol, dwell)| SettlingObserver::new(tol, dwell)),
         }
     }
 }
@@ -341,14 +342,24 @@ pub(crate) trait Study: FigureStudy {
     /// Whether some run models the robot as it really is (actuators, friction, sensors,
     /// robust adaptation).
     fn realistic(&self) -> bool;
+    /// `[report]`: the claims the report checks.
+    fn report(&self) -> Option<&ReportSection>;
     /// The settling band and dwell (s), where the scenario sets one.
-    fn settling_band(&self) -> Option<(f64, f64)>;
+    fn settling_band(&self) -> Option<(f64, f64)> {
+        self.report().and_then(ReportSection::settling)
+    }
+    /// When the external torques switch on (s).
+    fn disturbance_start(&self) -> f64;
+    /// What changes the plant's parameters in this robot's runs with `varied()`, as the
+    /// report names it.
+    fn change_name(&self) -> &'static str;
+    /// A paragraph the paper's claims end with on this robot, if any (the PID run without
+    /// disturbance, the late window, its span in s).
+    fn fairness_note(&self, pid_nominal: &Self::Run, late_window: &str, span: (f64, f64)) -> Option<String>;
     /// Whether the robot has joint limits, and if so whether they are enforced as stops.
     fn joint_limits(&self) -> Option<bool>;
     /// Lines of the report's setup paragraph beyond the simulation's (the robot, payloads).
     fn setup_notes(&self) -> Vec<String>;
-    /// The report's section on the study's claims (with `[report]`).
-    fn claims(&self, s: &mut String, runs: &[Self::Run]);
 }
 
 /// Whether `c` adapts with a robust modification.
@@ -467,20 +478,23 @@ impl Study for Scenario {
             .iter()
             .any(|r| r.actuators || r.friction || r.sensors || robust(&r.controller))
     }
-    fn settling_band(&self) -> Option<(f64, f64)> {
-        self.report.as_ref().map(|r| (r.settle_tolerance, r.settle_dwell))
+    fn report(&self) -> Option<&ReportSection> {
+        self.report.as_ref()
+    }
+    fn disturbance_start(&self) -> f64 {
+        self.disturbance.start
+    }
+    fn change_name(&self) -> &'static str {
+        "parameter perturbation"
+    }
+    fn fairness_note(&self, pn: &RunResult, late_window: &str, span: (f64, f64)) -> Option<String> {
+        crate::report::paper_gravity_note(self, pn, late_window, span)
     }
     fn joint_limits(&self) -> Option<bool> {
         None
     }
     fn setup_notes(&self) -> Vec<String> {
         Vec::new()
-    }
-    /// The paper's three claims, measured.
-    fn claims(&self, s: &mut String, runs: &[RunResult]) {
-        if let Some(rep) = &self.report {
-            crate::report::claims(s, self, rep, runs);
-        }
     }
 }
 
@@ -751,8 +765,21 @@ impl Study for UrdfScenario {
                 || matches!(&r.controller, passim::study::UrdfControllerSpec::Apbc(c) if c.robust.is_some())
         })
     }
-    fn settling_band(&self) -> Option<(f64, f64)> {
-        self.file.report.as_ref().and_then(|r| r.settling())
+    fn report(&self) -> Option<&ReportSection> {
+        self.file.report.as_ref()
+    }
+    fn disturbance_start(&self) -> f64 {
+        self.file.disturbance.start
+    }
+    fn change_name(&self) -> &'static str {
+        if self.file.payloads.is_empty() {
+            "parameter perturbation"
+        } else {
+            "payload"
+        }
+    }
+    fn fairness_note(&self, _: &UrdfRunResult, _: &str, _: (f64, f64)) -> Option<String> {
+        None
     }
     fn joint_limits(&self) -> Option<bool> {
         Some(self.stops.is_some())
@@ -772,11 +799,5 @@ impl Study for UrdfScenario {
             ));
         }
         notes
-    }
-    /// Whether adaptation keeps the error small after the payload.
-    fn claims(&self, s: &mut String, runs: &[UrdfRunResult]) {
-        if let Some(rep) = &self.file.report {
-            crate::report::payload_claim(s, self, rep, runs);
-        }
     }
 }

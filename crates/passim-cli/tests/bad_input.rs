@@ -1150,3 +1150,66 @@ fn bad_urdf_perturbations_are_refused() {
         assert!(!out_dir.exists(), "{name}: output directory created");
     }
 }
+
+/// `[report]` with a claim set it does not complete, or with neither claim set, on both
+/// robot kinds (`scenarios/paper.toml`, `scenarios/tiago.toml`): one `error:` line naming
+/// the key and the keys the set needs, exit code 2.
+#[test]
+fn bad_report_sections_are_refused() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let urdf = root.join("robots/tiago/tiago.urdf");
+    let paper = fs::read_to_string(root.join("scenarios/paper.toml")).unwrap();
+    let tiago = fs::read_to_string(root.join("scenarios/tiago.toml")).unwrap().replace(
+        "urdf = \"../robots/tiago/tiago.urdf\"",
+        &format!("urdf = {:?}", urdf.to_str().unwrap()),
+    );
+    let report_of = |text: &str| text[text.find("[report]").unwrap()..].to_string();
+    let without_report = |text: &str| text[..text.find("[report]").unwrap()].to_string();
+    for text in [&paper, &tiago] {
+        assert!(text.contains("[report]") && report_of(text).lines().count() > 5);
+    }
+    let paper_keys = "pid_nominal, apbc_nominal, pid_disturbed, apbc_disturbed, early_window, late_window, settle_tolerance, counteraction_min";
+    let payload_keys = "apbc_nominal, apbc_payload, before_window, after_window, small_error";
+    let cases: Vec<(&str, String, Vec<String>)> = vec![
+        (
+            "paper-claims-incomplete",
+            paper.replace("counteraction_min = 0.5", ""),
+            vec!["`report.counteraction_min`".into(), format!("the paper's claims need {paper_keys}")],
+        ),
+        (
+            "paper-payload-claim-incomplete",
+            paper.replace("[report]\n", "[report]\nsmall_error = 0.01\n"),
+            vec!["`report.apbc_payload`".into(), format!("the parameter-change claim needs {payload_keys}")],
+        ),
+        (
+            "paper-no-claim-set",
+            format!("{}[report]\nsettle_tolerance = 0.01\n", without_report(&paper)),
+            vec!["`report`".into(), "neither claim set".into(), paper_keys.into(), payload_keys.into()],
+        ),
+        (
+            "tiago-payload-claim-incomplete",
+            tiago.replace("after_window = \"20-30\"\n", ""),
+            vec!["`report.after_window`".into(), format!("the parameter-change claim needs {payload_keys}")],
+        ),
+        (
+            "tiago-paper-claims-incomplete",
+            tiago.replace("[report]\n", "[report]\npid_nominal = \"pid-nominal\"\n"),
+            vec!["`report.pid_disturbed`".into(), format!("the paper's claims need {paper_keys}")],
+        ),
+        (
+            "tiago-unknown-window",
+            tiago.replace("[report]\n", "[report]\npid_nominal = \"pid-nominal\"\npid_disturbed = \"pid-payload\"\napbc_disturbed = \"apbc-payload\"\nearly_window = \"5-10\"\nlate_window = \"late\"\ncounteraction_min = 0.5\n"),
+            vec!["`report.late_window`".into(), "the name of a window of [metrics]: one of".into()],
+        ),
+    ];
+    let tmp = TempDir::new("bad-input", "report");
+    for (name, text, expected) in cases {
+        let scenario = tmp.path().join(format!("{name}.toml"));
+        fs::write(&scenario, text).unwrap();
+        let out_dir = tmp.path().join(name);
+        let out = passim(&["run", scenario.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        let expected: Vec<&str> = expected.iter().map(String::as_str).collect();
+        assert_usage_error(name, &out, &expected);
+        assert!(!out_dir.exists(), "{name}: output directory created");
+    }
+}

@@ -197,6 +197,53 @@ fn settling_times_in_report_and_summary() {
     });
 }
 
+/// The report's claims: the paper's three (a row per coordinate in each table) and the
+/// parameter-change claim, both from one `[report]`, on every robot.
+#[test]
+fn both_claim_sets_in_the_report() {
+    every_robot("claims", |tmp, robot| {
+        let (dir, out) = study(tmp, robot);
+        completed(&out)?;
+        let report = fs::read_to_string(dir.join("report.md")).map_err(|e| e.to_string())?;
+        let n = if robot == "tiago" { 12 } else { 4 };
+        let paper = report
+            .split("## The paper's claims, measured")
+            .nth(1)
+            .ok_or("report.md has no section on the paper's claims")?;
+        let claim3 = paper
+            .split("### 3.")
+            .nth(1)
+            .ok_or("the paper's claims have no claim 3")?;
+        let inputs = claim3
+            .lines()
+            .take_while(|l| !l.starts_with("- "))
+            .filter(|l| l.starts_with("| τ"))
+            .count();
+        ensure(inputs == n, || format!("claim 3 has {inputs} input rows, not {n}"))?;
+        for claim in ["### 1.", "### 2."] {
+            ensure(paper.contains(claim), || {
+                format!("the paper's claims have no `{claim}`")
+            })?;
+        }
+        let verdicts = paper.matches("→ **").count();
+        ensure(verdicts >= 5, || {
+            format!("the paper's claims give {verdicts} verdicts, not 5")
+        })?;
+        ensure(
+            report.contains("## Does adaptation keep the error small after the"),
+            || "report.md has no parameter-change claim".into(),
+        )?;
+        let change = if robot.starts_with("paper-rigid") || robot == "tiago" {
+            "payload"
+        } else {
+            "parameter perturbation"
+        };
+        ensure(report.contains(&format!("after the {change}?")), || {
+            format!("the parameter-change claim does not name the {change}")
+        })
+    });
+}
+
 /// The columns of `header` starting with `prefix`.
 fn columns<'a>(header: &'a [String], prefix: &'a str) -> impl Iterator<Item = usize> + 'a {
     header

@@ -9,6 +9,7 @@ pub(crate) mod limits_section;
 pub(crate) mod metrics;
 pub(crate) mod paper_names;
 pub(crate) mod realism;
+pub(crate) mod report_section;
 pub(crate) mod scenario;
 pub(crate) mod settling;
 pub(crate) mod starter;
@@ -29,9 +30,10 @@ pub use realism::{
     stiff_friction, ActuatorSection, CoordinateEntry, FrictionSection, PerCoordinate, SensorSection,
     RK4_REAL_STABILITY_BOUND,
 };
+pub use report_section::{PaperClaims, PayloadClaim, ReportSection};
 pub use scenario::{
-    FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
-    RunSpec, SimulationSection, FIGURE_EXTENSIONS,
+    FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, RunSpec,
+    SimulationSection, FIGURE_EXTENSIONS,
 };
 pub use settling::{Settling, SettlingObserver};
 pub use starter::{
@@ -48,5 +50,5 @@ pub use task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc, REACH_SAMPLES, S
 pub use urdf_scenario::{
     urdf_hash, Payload, PerName, UrdfApbc, UrdfApbcRbf, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection,
     UrdfInitialSection, UrdfModelSection, UrdfPbc, UrdfPerturbationSection, UrdfPid, UrdfPlantSection, UrdfRbf,
-    UrdfReferenceSection, UrdfReportSection, UrdfRunSpec, UrdfScenarioFile,
+    UrdfReferenceSection, UrdfRunSpec, UrdfScenarioFile,
 };

@@ -135,7 +135,8 @@ fn settling_on_the_paper_scenario() {
     let sc = load("paper.toml");
     let rep = sc.report.clone().unwrap();
     let settle = |sc: &Scenario, run: &str| {
-        let mut s = SettlingObserver::new(rep.settle_tolerance, rep.settle_dwell);
+        let (tolerance, dwell) = rep.settling().unwrap();
+        let mut s = SettlingObserver::new(tolerance, dwell);
         assert_eq!(
             sc.simulate(sc.run_index(run).unwrap(), &mut s).status,
             Status::Completed
@@ -181,5 +182,5 @@ fn settle_dwell_is_validated() {
     assert!(with("30.0").is_ok());
     // Without the key, the default of 5 s.
     let sc = Scenario::from_toml(&text.replace("settle_dwell = 5.0", ""), "p.toml").unwrap();
-    assert_eq!(sc.report.unwrap().settle_dwell, 5.0);
+    assert_eq!(sc.report.unwrap().dwell(), 5.0);
 }

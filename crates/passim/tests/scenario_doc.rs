@@ -1051,7 +1051,7 @@ fn every_key_of_the_urdf_schema_is_documented_in_scenario_md() {
     parse_urdf_file(&toml::to_string(&root).unwrap()).unwrap();
     // The URDF section, and the sections both robot kinds share (documented once, in the
     // paper's part).
-    let shared = ["actuators", "friction", "sensors", "run[].controller.robust"];
+    let shared = ["actuators", "friction", "sensors", "run[].controller.robust", "report"];
     let mut secs = sections(&doc_parts().1);
     secs.extend(
         sections(&doc_parts().0)

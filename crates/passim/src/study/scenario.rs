@@ -182,9 +182,6 @@ fn default_atol() -> f64 {
 fn default_bound() -> f64 {
     1e6
 }
-pub(crate) fn default_settle_dwell() -> f64 {
-    5.0
-}
 
 /// `[metrics]`: the windows of the error statistics.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
@@ -262,35 +259,6 @@ pub struct FigureSpec {
     pub time: Option<[f64; 2]>,
 }
 
-/// `[report]`: which runs and windows the report's claims compare (the paper's three
-/// claims, `docs/paper-study.md`). Optional; without it the report only tables.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ReportSection {
-    /// PID without disturbance.
-    pub pid_nominal: String,
-    /// Adaptive passivity-based without disturbance.
-    pub apbc_nominal: String,
-    /// PID with disturbance.
-    pub pid_disturbed: String,
-    /// Adaptive passivity-based with disturbance.
-    pub apbc_disturbed: String,
-    /// Window of the steady state (claims 2 and 3), e.g. `"15-30"`.
-    pub late_window: String,
-    /// Window before the disturbance (claim 2's baseline), e.g. `"5-10"`.
-    pub early_window: String,
-    /// The settling band: `|e|` below this (rad).
-    pub settle_tolerance: f64,
-    /// An error counts as settled at `t_s` when it stays in the band from `t_s` to the end
-    /// of the run and the run goes on for at least this long after `t_s` (s), so that the
-    /// horizon cannot fake settling. Default 5 s.
-    #[serde(default = "default_settle_dwell")]
-    pub settle_dwell: f64,
-    /// Claim 3 holds when the counteraction gain `k` (see the report) exceeds this on
-    /// every input: that fraction of the disturbance is cancelled by the torques.
-    pub counteraction_min: f64,
-}
-
 /// `[[run]]`: one named run of the study.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -362,7 +330,7 @@ pub struct Scenario {
     pub runs: Vec<RunSpec>,
     /// The claims the report checks.
     #[serde(default)]
-    pub report: Option<ReportSection>,
+    pub report: Option<crate::study::ReportSection>,
     /// `[task]`: the frame of the task-space controllers (`task-pbc`, `task-apbc`) and its
     /// reference in the world (`docs/task-space.md`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -378,7 +346,7 @@ fn is_default<T: Default + PartialEq>(v: &T) -> bool {
 }
 
 /// A number for messages: plain, or in exponent form when it is very large or small.
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     if v != 0.0 && v.is_finite() && !(1e-4..1e15).contains(&v.abs()) {
         format!("{v:e}")
     } else {
@@ -1110,47 +1078,9 @@ impl Scenario {
             },
         )?;
         if let Some(rep) = &self.report {
-            for (key, name) in [
-                ("report.pid_nominal", &rep.pid_nominal),
-                ("report.apbc_nominal", &rep.apbc_nominal),
-                ("report.pid_disturbed", &rep.pid_disturbed),
-                ("report.apbc_disturbed", &rep.apbc_disturbed),
-            ] {
-                if !run_names.contains(name) {
-                    return Err(bad(key, format!("{name:?}"), "the name of a run of this scenario"));
-                }
-            }
-            for (key, name) in [
-                ("report.late_window", &rep.late_window),
-                ("report.early_window", &rep.early_window),
-            ] {
-                if !names.contains(name) {
-                    return Err(bad(key, format!("{name:?}"), "the name of a window of [metrics]"));
-                }
-            }
-            if !(rep.counteraction_min.is_finite() && rep.counteraction_min > 0.0) {
-                return Err(bad(
-                    "report.counteraction_min",
-                    num(rep.counteraction_min),
-                    "a finite number > 0",
-                ));
-            }
-            if !(rep.settle_tolerance.is_finite() && rep.settle_tolerance > 0.0) {
-                return Err(bad(
-                    "report.settle_tolerance",
-                    num(rep.settle_tolerance),
-                    "a finite number > 0",
-                ));
-            }
-            // A dwell as long as the horizon is allowed (a shortened study keeps its
-            // [report]); the report then says that nothing can settle.
-            if !(rep.settle_dwell.is_finite() && rep.settle_dwell > 0.0) {
-                return Err(bad(
-                    "report.settle_dwell",
-                    num(rep.settle_dwell),
-                    "a finite number > 0 (s)",
-                ));
-            }
+            let runs: Vec<String> = self.runs.iter().map(|r| r.name.clone()).collect();
+            let windows: Vec<String> = self.metrics.windows.iter().map(|w| w.name.clone()).collect();
+            rep.validate(&runs, &windows, &bad)?;
         }
         let runs: Vec<(&str, &'static str)> = self
             .runs

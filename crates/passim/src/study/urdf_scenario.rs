@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use crate::model::spatial::{Inertia, Mat3, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
 use crate::sim::integrate::Dopri5Settings;
 use crate::study::scenario::{
-    check_figures, default_settle_dwell, is_multiple, parse_message, IntegratorName, MetricsSection, SimulationSection,
+    check_figures, is_multiple, parse_message, IntegratorName, MetricsSection, SimulationSection,
 };
 use crate::{
     AlphaPerturbation, BaseReference, DynController, DynInitial, DynObserver, DynPlant, DynReference, DynSimulation,
@@ -435,41 +435,6 @@ pub struct UrdfRunSpec {
     pub controller: UrdfControllerSpec,
 }
 
-/// `[report]` of a URDF scenario: which runs and windows the report compares.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct UrdfReportSection {
-    /// The adaptive run without the payload.
-    pub apbc_nominal: String,
-    /// The adaptive run with the payload.
-    pub apbc_payload: String,
-    /// A window before the payload.
-    pub before_window: String,
-    /// A window after the payload.
-    pub after_window: String,
-    /// The error that counts as small (rad or m): the largest RMS over the joints in
-    /// `after_window` must stay below it.
-    pub small_error: f64,
-    /// The settling band `|e|` below this (rad or m), as the paper's
-    /// `report.settle_tolerance`; none: no settling times.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub settle_tolerance: Option<f64>,
-    /// How long a run must go on after `t_s` for a coordinate to count as settled at
-    /// `t_s` (s), as the paper's `report.settle_dwell`; default 5 s.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub settle_dwell: Option<f64>,
-}
-
-impl UrdfReportSection {
-    /// The settling band and dwell (s), when `settle_tolerance` is given.
-    pub fn settling(&self) -> Option<(f64, f64)> {
-        Some((
-            self.settle_tolerance?,
-            self.settle_dwell.unwrap_or_else(default_settle_dwell),
-        ))
-    }
-}
-
 /// The file as written (see [`UrdfScenario`] for the loaded study).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -526,7 +491,7 @@ pub struct UrdfScenarioFile {
     pub task: Option<crate::study::task_scenario::TaskSection>,
     /// What the report compares.
     #[serde(default)]
-    pub report: Option<UrdfReportSection>,
+    pub report: Option<crate::study::ReportSection>,
 }
 
 /// A loaded and validated URDF scenario: the file, the robot, and every per-joint value
@@ -936,36 +901,9 @@ impl UrdfScenario {
         }
         check_urdf_figures(&file, source)?;
         if let Some(rep) = &file.report {
-            for (k, run) in [("apbc_nominal", &rep.apbc_nominal), ("apbc_payload", &rep.apbc_payload)] {
-                if !file.runs.iter().any(|r| &r.name == run) {
-                    let runs: Vec<String> = file.runs.iter().map(|r| r.name.clone()).collect();
-                    return Err(unknown_name(source, &format!("report.{k}"), run, &runs));
-                }
-            }
-            for (k, w) in [
-                ("before_window", &rep.before_window),
-                ("after_window", &rep.after_window),
-            ] {
-                if !file.metrics.windows.iter().any(|x| &x.name == w) {
-                    let ws: Vec<String> = file.metrics.windows.iter().map(|x| x.name.clone()).collect();
-                    return Err(unknown_name(source, &format!("report.{k}"), w, &ws));
-                }
-            }
-            if !(rep.small_error.is_finite() && rep.small_error > 0.0) {
-                return Err(bad(
-                    "report.small_error",
-                    rep.small_error.to_string(),
-                    "a finite number > 0",
-                ));
-            }
-            for (k, v) in [
-                ("settle_tolerance", rep.settle_tolerance),
-                ("settle_dwell", rep.settle_dwell),
-            ] {
-                if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
-                    return Err(bad(&format!("report.{k}"), v.to_string(), "a finite number > 0"));
-                }
-            }
+            let runs: Vec<String> = file.runs.iter().map(|r| r.name.clone()).collect();
+            let windows: Vec<String> = file.metrics.windows.iter().map(|w| w.name.clone()).collect();
+            rep.validate(&runs, &windows, &bad)?;
         }
         let (realism, mut warnings) = resolve_realism(&file, &robot, &names, &plant_alpha, &initial, source)?;
         let stops = file.limits.validate(&names, robot.limits(), source)?;
