@@ -246,6 +246,10 @@ late_window = "late"
 early_window = "early"
 settle_tolerance = 0.01
 counteraction_min = 0.5
+apbc_payload = "apbc"
+before_window = "early"
+after_window = "late"
+small_error = 0.01
 "#;
 
 /// A sweep file that sets every key of the sweep schema, with every distribution.
@@ -966,6 +970,13 @@ noise_v = 0.01
 counts_per_rev = 4096
 delay_samples = 1
 velocity_filter = 0.002
+[report]
+pid_nominal = "pid-nominal"
+pid_disturbed = "pid-payload"
+apbc_disturbed = "apbc-payload"
+early_window = "5-10"
+late_window = "20-30"
+counteraction_min = 0.5
 [limits]
 enforce = true
 stiffness = { "*" = 1.0e4, arm_5_joint = 100.0, arm_6_joint = 100.0, arm_7_joint = 100.0 }
