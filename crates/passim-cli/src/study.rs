@@ -9,8 +9,8 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use passim::sim::{DynStepPoint, SaturationObserver, StepPoint};
 use passim::study::{
-    DriftObserver, DynMetricsObserver, DynWindowStats, FigureSpec, LimitViolation, ReportSection, Settling,
-    SettlingObserver, SimulationSection, WindowStats,
+    AdaptedDrift, DriftObserver, DynMetricsObserver, DynWindowStats, FigureSpec, LimitViolation, ReportSection,
+    Settling, SettlingObserver, SimulationSection, WindowStats,
 };
 use passim::{
     Controller, DynObserver, DynRecord, LaneWidth, MetricsObserver, Observer, Outcome, Record, Scenario, UrdfScenario,
@@ -727,35 +727,23 @@ impl Study for UrdfScenario {
         r.records.first()?.alpha_hat.as_ref()?;
         let windows = &self.file.metrics.windows;
         let (first, last) = (windows.first()?, windows.last()?);
-        let mut drift = DriftObserver::new(last.start);
-        let mut burst = DriftObserver::new(first.end);
         let adapted = self.adapted(r).unwrap_or_default();
+        let observer = |from: f64| AdaptedDrift {
+            drift: DriftObserver::new(from),
+            adapted: adapted.clone(),
+        };
+        let (mut drift, mut burst) = (observer(last.start), observer(first.end));
         for x in &r.records {
-            let alpha = x
-                .alpha_hat
-                .as_ref()
-                .map(|v| adapted.iter().map(|&k| v[k] * v[k]).sum::<f64>().sqrt());
-            let tau = x.tau_hat.as_ref().map(|a| a.norm());
-            let e = (0..x.eta.len()).map(|i| x.error(i).powi(2)).sum::<f64>().sqrt();
-            drift.observe_norms(x.t, alpha, tau, e);
-            burst.observe_norms(x.t, alpha, tau, e);
+            DynObserver::observe(&mut drift, x);
+            DynObserver::observe(&mut burst, x);
         }
+        let (drift, burst) = (drift.drift, burst.drift);
         Some((drift, burst))
     }
     /// Those with gain `Γ_α > 0`; all of them for a controller that adapts none, so that
     /// its norm is still defined.
     fn adapted(&self, r: &UrdfRunResult) -> Option<Vec<usize>> {
-        let index = self.run_index(&r.name).unwrap_or(0);
-        Some(match &self.controllers[index] {
-            passim::DynController::Apbc {
-                gamma_alpha,
-                adapt_parameters: true,
-                ..
-            } if gamma_alpha.iter().any(|g| *g > 0.0) => {
-                (0..gamma_alpha.len()).filter(|&k| gamma_alpha[k] > 0.0).collect()
-            }
-            _ => (0..self.robot.n_params()).collect(),
-        })
+        Some(self.adapted_parameters(self.run_index(&r.name).unwrap_or(0)))
     }
     fn realistic(&self) -> bool {
         self.file.runs.iter().any(|r| {

@@ -445,6 +445,24 @@ fn sweep_shards_merge_and_lanes_agree() {
         ensure(samples.iter().filter(|b| **b == b'\n').count() == 1 + 4 * 2, || {
             "samples.csv does not have 8 rows".into()
         })?;
+        // The fixture has a run with sensors: the drift of the estimates is tracked.
+        let text = String::from_utf8_lossy(&samples);
+        let header: Vec<&str> = text.lines().next().unwrap_or_default().split(',').collect();
+        let drift = header.iter().position(|c| *c == "alpha_hat_max");
+        ensure(
+            drift.is_some() && header.contains(&"alpha_hat_drift") && header.contains(&"tau_hat_max"),
+            || format!("samples.csv has no drift columns: {header:?}"),
+        )?;
+        for line in text.lines().skip(1) {
+            let v: f64 = line
+                .split(',')
+                .nth(drift.unwrap_or(0))
+                .and_then(|x| x.parse().ok())
+                .unwrap_or(f64::NAN);
+            ensure(v.is_finite() && v > 0.0, || {
+                format!("alpha_hat_max = {v} in row {line}")
+            })?;
+        }
         let mut shards = Vec::new();
         for k in 1..=2 {
             let dir = tmp.path().join(format!("shard{k}"));

@@ -22,7 +22,7 @@ pub(crate) mod task_orientation;
 pub(crate) mod task_scenario;
 pub(crate) mod urdf_scenario;
 
-pub use drift::DriftObserver;
+pub use drift::{AdaptedDrift, DriftObserver};
 pub use joint_limits::{JointLimitObserver, LimitKind, LimitViolation, LimitedQuantity};
 pub use limits_section::{LimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
 pub use metrics::{DynMetricsObserver, DynWindowStats, WindowStats};

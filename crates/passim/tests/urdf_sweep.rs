@@ -297,3 +297,67 @@ fn neural_and_task_space_gains_are_keys_by_joint_name() {
         }
     }
 }
+
+/// A URDF sweep whose base has a run with sensors carries the drift columns, as the
+/// paper's do; `alpha_hat_max` and `tau_hat_max` are the largest norms of the run's adapted
+/// estimates (`arm_7_link`'s 10 parameters here, not the robot's 130), computed here from
+/// the records of the same run.
+#[test]
+fn drift_columns_on_a_urdf_robot_are_the_norms_of_the_adapted_estimates() {
+    use approx::assert_relative_eq;
+    use passim::study::DRIFT_COLUMNS;
+    use passim::{DynObserver, DynRecord, LaneWidth};
+
+    struct Keep(Vec<DynRecord>);
+    impl DynObserver for Keep {
+        fn observe(&mut self, r: &DynRecord) {
+            self.0.push(r.clone());
+        }
+    }
+
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../passim-cli/tests/parity");
+    let base = UrdfScenario::load(&dir.join("tiago.toml")).unwrap();
+    let text = "scenario = \"tiago.toml\"\nruns = [\"apbc-real\"]\nsamples = 1\nseed = 1\nthreshold = 0.5\n\
+                success_window = \"1-1.5\"\n[[vary]]\nkey = \"disturbance.scale\"\ndistribution = \"grid\"\n\
+                values = [0.75]\n";
+    let plan = SweepPlan::new(
+        Sweep::from_toml(text, "s.toml").unwrap(),
+        "s.toml",
+        SweepScenario::Urdf(base),
+        "tiago.toml",
+        &dir,
+    )
+    .unwrap();
+    assert!(plan.layout.tracks_drift());
+    let columns = plan.layout.metric_columns();
+    let n = columns.len();
+    assert_eq!(columns[n - 3..], DRIFT_COLUMNS.map(String::from));
+    let built = vec![plan.scenario(0).unwrap()];
+    let row = plan
+        .simulate_batch(&built, &[0], &[(0, 0)], LaneWidth::Scalar)
+        .unwrap()
+        .remove(0);
+    assert_eq!(row.metrics.len(), n);
+    assert!(row.diverged.is_none());
+
+    let sc = built[0].1.urdf().unwrap();
+    let run = sc.run_index("apbc-real").unwrap();
+    let adapted = sc.adapted_parameters(run);
+    assert_eq!(adapted.len(), 10, "arm_7_link's parameters");
+    let mut keep = Keep(Vec::new());
+    sc.simulate(run, &mut keep).unwrap();
+    let largest = |f: &dyn Fn(&DynRecord) -> Option<f64>| keep.0.iter().filter_map(f).fold(f64::NAN, f64::max);
+    let alpha_max = largest(&|r| {
+        let a = r.alpha_hat.as_ref()?;
+        Some(adapted.iter().map(|&k| a[k] * a[k]).sum::<f64>().sqrt())
+    });
+    let tau_max = largest(&|r| Some(r.tau_hat.as_ref()?.iter().map(|x| x * x).sum::<f64>().sqrt()));
+    assert!(alpha_max > 0.0 && tau_max > 0.0);
+    assert_relative_eq!(row.metrics[n - 2], alpha_max, max_relative = 1e-12);
+    assert_relative_eq!(row.metrics[n - 1], tau_max, max_relative = 1e-12);
+    assert!(
+        row.metrics[n - 3].is_finite(),
+        "alpha_hat_drift = {}",
+        row.metrics[n - 3]
+    );
+}

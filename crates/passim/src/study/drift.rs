@@ -130,6 +130,29 @@ impl Observer for DriftObserver {
     }
 }
 
+/// A [`DriftObserver`] of a URDF robot's run whose `‖α̂‖` is taken over the adapted
+/// parameters only ([`crate::UrdfScenario::adapted_parameters`]): the hundreds of
+/// parameters a tree has but does not adapt would hide the drift of the few it does.
+#[derive(Clone, Debug)]
+pub struct AdaptedDrift {
+    /// The drift of the norms.
+    pub drift: DriftObserver,
+    /// The indices into `α` the norm of `α̂` is taken over.
+    pub adapted: Vec<usize>,
+}
+
+impl crate::DynObserver for AdaptedDrift {
+    fn observe(&mut self, r: &crate::DynRecord) {
+        let alpha = r
+            .alpha_hat
+            .as_ref()
+            .map(|v| self.adapted.iter().map(|&k| v[k] * v[k]).sum::<f64>().sqrt());
+        let tau = r.tau_hat.as_ref().map(|a| a.norm());
+        let e = (0..r.eta.len()).map(|i| r.error(i).powi(2)).sum::<f64>().sqrt();
+        self.drift.observe_norms(r.t, alpha, tau, e);
+    }
+}
+
 impl crate::DynObserver for DriftObserver {
     fn observe(&mut self, r: &crate::DynRecord) {
         let e = if r.t >= self.from {

@@ -1124,10 +1124,13 @@ impl SweepLayout {
     }
 
     /// Whether the rows carry the drift of the estimates ([`DRIFT_COLUMNS`]): when a run of
-    /// a base scenario of the paper's models has sensors (noise and quantization make the
-    /// estimates drift).
+    /// the base scenario has sensors (noise and quantization make the estimates drift).
+    /// On a URDF robot `‖α̂‖` is over the adapted parameters ([`crate::study::AdaptedDrift`]).
     pub fn tracks_drift(&self) -> bool {
-        matches!(&self.base, SweepBase::Paper(sc) if sc.runs.iter().any(|r| r.sensors))
+        match &self.base {
+            SweepBase::Paper(sc) => sc.runs.iter().any(|r| r.sensors),
+            SweepBase::Urdf { file, .. } => file.runs.iter().any(|r| r.sensors),
+        }
     }
 
     /// The metric columns of a row of `samples.csv`, in the order of

@@ -5,9 +5,9 @@
 //! ([`simulate_runs`], bit for bit the scalar loop); a URDF robot's runs each on its loop.
 
 use crate::{
-    simulate_runs, DivergenceReason, DriftObserver, DynMetricsObserver, DynObserver, DynRecord, DynStepPoint,
-    LaneWidth, MetricsObserver, Observer, Record, Scenario, Status, StepPoint, SweepBase, SweepError, SweepLayout,
-    SweepPlan, SweepScenario,
+    simulate_runs, AdaptedDrift, DivergenceReason, DriftObserver, DynMetricsObserver, DynObserver, DynRecord,
+    DynStepPoint, LaneWidth, MetricsObserver, Observer, Record, Scenario, Status, StepPoint, SweepBase, SweepError,
+    SweepLayout, SweepPlan, SweepScenario,
 };
 
 /// What a sweep keeps of a run of the paper's models: the window metrics and, where the
@@ -33,13 +33,22 @@ impl Observer for SweepObserver {
     }
 }
 
-/// The metrics of a run of a URDF robot; the records themselves are not kept.
-struct MetricsOnly(DynMetricsObserver);
+/// What a sweep keeps of a run of a URDF robot: the window metrics and, where the layout
+/// tracks it, the drift of the estimates over the last window; the records themselves are
+/// not kept.
+struct DynSweepObserver {
+    metrics: DynMetricsObserver,
+    drift: Option<AdaptedDrift>,
+}
 
-impl DynObserver for MetricsOnly {
-    fn observe(&mut self, _: &DynRecord) {}
+impl DynObserver for DynSweepObserver {
+    fn observe(&mut self, r: &DynRecord) {
+        if let Some(d) = &mut self.drift {
+            d.observe(r);
+        }
+    }
     fn observe_step(&mut self, p: &DynStepPoint<'_>) {
-        self.0.observe_step(p);
+        self.metrics.observe_step(p);
     }
 }
 
@@ -195,18 +204,29 @@ impl SweepPlan {
     ) -> Result<SweepRow, SweepError> {
         let l = &self.layout;
         let coordinates = sc.robot.coordinates();
-        let mut obs = MetricsOnly(DynMetricsObserver::new(&sc.file.metrics.windows, coordinates.len()));
+        let windows = &sc.file.metrics.windows;
+        let mut obs = DynSweepObserver {
+            metrics: DynMetricsObserver::new(windows, coordinates.len()),
+            drift: l.tracks_drift().then(|| AdaptedDrift {
+                drift: DriftObserver::new(windows.last().map_or(0.0, |w| w.start)),
+                adapted: sc.adapted_parameters(l.runs[pos]),
+            }),
+        };
         let outcome = sc.simulate(l.runs[pos], &mut obs).map_err(|e| SweepError::Sample {
             file: l.file.clone(),
             sample,
             message: format!("run {}: {e}", l.run_name(pos)),
         })?;
-        let stats = obs.0.stats();
+        let stats = obs.metrics.stats();
+        let extra = obs.drift.as_ref().map_or(Vec::new(), |d| {
+            let (a, t) = d.drift.maxima();
+            vec![d.drift.alpha_hat_drift(), a, t]
+        });
         let m = RunMetrics {
             status: &outcome.status,
             windows: stats.iter().map(|w| (w.covered, &w.rms[..], &w.max_abs[..])).collect(),
-            extra: Vec::new(),
-            effort: obs.0.effort(),
+            extra,
+            effort: obs.metrics.effort(),
         };
         Ok(l.row(sample, pos, values, m, |r| r.describe(coordinates)))
     }

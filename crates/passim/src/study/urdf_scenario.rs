@@ -1010,6 +1010,26 @@ impl UrdfScenario {
         self.file.runs.iter().position(|r| r.name == name)
     }
 
+    /// The indices into `α` that run `index` adapts: those with gain `Γ_α > 0` of an
+    /// adaptive controller that adapts its parameters; every parameter for a controller
+    /// that adapts none, so that the norm of its (constant) estimate is still defined. The
+    /// drift of the estimates ([`crate::study::DriftObserver`]) is taken over these.
+    ///
+    /// # Panics
+    /// If `index` is out of range.
+    pub fn adapted_parameters(&self, index: usize) -> Vec<usize> {
+        match &self.controllers[index] {
+            DynController::Apbc {
+                gamma_alpha,
+                adapt_parameters: true,
+                ..
+            } if gamma_alpha.iter().any(|g| *g > 0.0) => {
+                (0..gamma_alpha.len()).filter(|&k| gamma_alpha[k] > 0.0).collect()
+            }
+            _ => (0..self.robot.n_params()).collect(),
+        }
+    }
+
     /// The file with every per-joint value written out as a table of every joint by name
     /// (`Γ_α` by parameter name) and a `[plant] factors` entry for every body (1 where the
     /// file has none): the same scenario, in the form in which a sweep's key path
