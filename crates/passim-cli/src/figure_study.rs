@@ -8,7 +8,7 @@
 use passim::model::ALPHA_NAMES;
 use passim::sim::{BaseReference, DivergenceReason};
 use passim::study::{FigureKind, LimitViolation, Settling};
-use passim::{DynController, DynRecord, Outcome, Record, Scenario, UrdfScenario};
+use passim::{DynRecord, Outcome, Record, Scenario, UrdfScenario};
 
 use crate::plots::Event;
 use crate::study::{RunResult, UrdfRunResult, WindowView};
@@ -341,13 +341,8 @@ impl FigureStudy for UrdfScenario {
     fn parameters(&self, runs: &[&UrdfRunResult]) -> Vec<(usize, String, &'static str)> {
         let mut adapted: Vec<usize> = Vec::new();
         for r in runs {
-            if let Some(DynController::Apbc {
-                gamma_alpha,
-                adapt_parameters: true,
-                ..
-            }) = self.run_index(&r.name).map(|i| &self.controllers[i])
-            {
-                adapted.extend((0..gamma_alpha.len()).filter(|&k| gamma_alpha[k] > 0.0));
+            if let Some(c) = self.run_index(&r.name).map(|i| &self.controllers[i]) {
+                adapted.extend(c.adapted_parameters());
             }
         }
         adapted.sort_unstable();

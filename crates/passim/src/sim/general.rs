@@ -183,6 +183,30 @@ pub enum DynController {
 }
 
 impl DynController {
+    /// The indices into `α` whose estimates this controller adapts: those with `Γ_α > 0`
+    /// of an adaptive law (`apbc`, `apbc-rbf`, `task-apbc`) with `adapt_parameters`; none
+    /// for every other controller.
+    pub fn adapted_parameters(&self) -> Vec<usize> {
+        match self {
+            Self::Apbc {
+                gamma_alpha,
+                adapt_parameters: true,
+                ..
+            }
+            | Self::ApbcRbf {
+                gamma_alpha,
+                adapt_parameters: true,
+                ..
+            }
+            | Self::TaskApbc {
+                gamma_alpha,
+                adapt_parameters: true,
+                ..
+            } => (0..gamma_alpha.len()).filter(|&k| gamma_alpha[k] > 0.0).collect(),
+            _ => Vec::new(),
+        }
+    }
+
     /// The paper's controller `c` with the same gains.
     pub fn from_paper(c: &AnyController) -> Self {
         match c {

@@ -1010,23 +1010,19 @@ impl UrdfScenario {
         self.file.runs.iter().position(|r| r.name == name)
     }
 
-    /// The indices into `α` that run `index` adapts: those with gain `Γ_α > 0` of an
-    /// adaptive controller that adapts its parameters; every parameter for a controller
-    /// that adapts none, so that the norm of its (constant) estimate is still defined. The
-    /// drift of the estimates ([`crate::study::DriftObserver`]) is taken over these.
+    /// The indices into `α` over which the drift of run `index`'s estimates is taken
+    /// ([`crate::study::AdaptedDrift`]): those its controller adapts
+    /// ([`DynController::adapted_parameters`]); every parameter for a controller that
+    /// adapts none, so that the norm of its (constant) estimate is still defined.
     ///
     /// # Panics
     /// If `index` is out of range.
     pub fn adapted_parameters(&self, index: usize) -> Vec<usize> {
-        match &self.controllers[index] {
-            DynController::Apbc {
-                gamma_alpha,
-                adapt_parameters: true,
-                ..
-            } if gamma_alpha.iter().any(|g| *g > 0.0) => {
-                (0..gamma_alpha.len()).filter(|&k| gamma_alpha[k] > 0.0).collect()
-            }
-            _ => (0..self.robot.n_params()).collect(),
+        let adapted = self.controllers[index].adapted_parameters();
+        if adapted.is_empty() {
+            (0..self.robot.n_params()).collect()
+        } else {
+            adapted
         }
     }
 
