@@ -816,7 +816,20 @@ fn paper_claims<S: Study>(s: &mut String, sc: &S, rep: &PaperClaims<'_>, runs: &
     );
     let mut cancels = Some(true);
     let mut pid_cancels = Some(true);
+    let mut disturbed_inputs = 0;
     for (j, sym) in symbols.iter().enumerate() {
+        // An input the disturbance does not act on (a URDF scenario names its joints) has
+        // nothing to counteract: it is shown so and left out of the verdicts.
+        let acts = |r: &S::Run| {
+            r.records()
+                .iter()
+                .any(|x| x.t() >= t0 && x.t() <= t1 && x.tau_dist()[j] != 0.0)
+        };
+        if !acts(ad) && !acts(pd) {
+            let _ = writeln!(s, "| {} | — (no disturbance) | — | — |", torque_symbol(sym));
+            continue;
+        }
+        disturbed_inputs += 1;
         let kp = counteraction(pd.records(), pn.records(), j, t0, t1);
         let ka = counteraction(ad.records(), an.records(), j, t0, t1);
         cancels = cancels
@@ -837,10 +850,13 @@ fn paper_claims<S: Study>(s: &mut String, sc: &S, rep: &PaperClaims<'_>, runs: &
             e3(est)
         );
     }
+    if disturbed_inputs == 0 {
+        (cancels, pid_cancels) = (None, None);
+    }
     let _ = writeln!(
         s,
-        "\n- The adaptive controller's torques cancel more than {} of the disturbance on every input (k > {}): {} → {}.\n\
-         - The paper reads fig. 7 as PID failing to counteract; measured, PID's k exceeds {} on every input too: {}. \
+        "\n- The adaptive controller's torques cancel more than {} of the disturbance on every disturbed input (k > {}): {} → {}.\n\
+         - The paper reads fig. 7 as PID failing to counteract; measured, PID's k exceeds {} on every disturbed input too: {}. \
          Both feedback laws push back against the disturbance; what differs is the error left (claim 2). \
          Δτ also contains the response to the parameter perturbation, which runs together with the disturbance.",
         rep.counteraction_min,

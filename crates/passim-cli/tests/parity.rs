@@ -225,7 +225,8 @@ fn both_claim_sets_in_the_report() {
                 format!("the paper's claims have no `{claim}`")
             })?;
         }
-        let verdicts = paper.matches("→ **").count();
+        // Five verdicts: two on claim 1, two on claim 2, one on claim 3.
+        let verdicts = paper.matches("supported**").count() + paper.matches("**no data**").count();
         ensure(verdicts >= 5, || {
             format!("the paper's claims give {verdicts} verdicts, not 5")
         })?;
