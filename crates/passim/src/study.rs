@@ -9,6 +9,7 @@ pub(crate) mod limits_section;
 pub(crate) mod metrics;
 pub(crate) mod paper_names;
 pub(crate) mod realism;
+pub(crate) mod report_section;
 pub(crate) mod scenario;
 pub(crate) mod settling;
 pub(crate) mod starter;
@@ -21,7 +22,7 @@ pub(crate) mod task_orientation;
 pub(crate) mod task_scenario;
 pub(crate) mod urdf_scenario;
 
-pub use drift::DriftObserver;
+pub use drift::{AdaptedDrift, DriftObserver};
 pub use joint_limits::{JointLimitObserver, LimitKind, LimitViolation, LimitedQuantity};
 pub use limits_section::{LimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
 pub use metrics::{DynMetricsObserver, DynWindowStats, WindowStats};
@@ -29,9 +30,10 @@ pub use realism::{
     stiff_friction, ActuatorSection, CoordinateEntry, FrictionSection, PerCoordinate, SensorSection,
     RK4_REAL_STABILITY_BOUND,
 };
+pub use report_section::{PaperClaims, PayloadClaim, ReportSection};
 pub use scenario::{
-    FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, ReportSection,
-    RunSpec, SimulationSection, FIGURE_EXTENSIONS,
+    FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, RunSpec,
+    SimulationSection, FIGURE_EXTENSIONS,
 };
 pub use settling::{Settling, SettlingObserver};
 pub use starter::{
@@ -48,5 +50,5 @@ pub use task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc, REACH_SAMPLES, S
 pub use urdf_scenario::{
     urdf_hash, Payload, PerName, UrdfApbc, UrdfApbcRbf, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection,
     UrdfInitialSection, UrdfModelSection, UrdfPbc, UrdfPerturbationSection, UrdfPid, UrdfPlantSection, UrdfRbf,
-    UrdfReferenceSection, UrdfReportSection, UrdfRunSpec, UrdfScenarioFile,
+    UrdfReferenceSection, UrdfRunSpec, UrdfScenarioFile,
 };
