@@ -2,7 +2,8 @@
 //! of that joint however the file wrote it (a table with `"*"`, one number, an array),
 //! body factors and payload masses; the expanded base is the same scenario; keys that do
 //! not exist and values that make the scenario invalid are refused with the sweep file,
-//! the key and what is allowed.
+//! the key and what is allowed; the shipped `tiago-robustness.toml` plans and reaches what
+//! its runs simulate.
 
 use std::path::PathBuf;
 
@@ -294,5 +295,51 @@ fn neural_and_task_space_gains_are_keys_by_joint_name() {
                 assert_eq!(new[k], old[k], "{key}: another joint changed");
             }
         }
+    }
+}
+
+/// The shipped `scenarios/tiago-robustness.toml` over `tiago-disturbed.toml`: 96 samples of
+/// the two payload runs, and every varied number reaches what those runs simulate (both
+/// attach the payload and apply the disturbance, which `tiago.toml`'s runs do not): the
+/// payload's mass on its grid, each arm body's 10 plant parameters times its factor, the
+/// disturbance's scale.
+#[test]
+fn the_shipped_tiago_robustness_sweep_is_valid() {
+    let text = std::fs::read_to_string(scenarios().join("tiago-robustness.toml")).unwrap();
+    let s = Sweep::from_toml(&text, "tiago-robustness.toml").unwrap();
+    assert_eq!(s.total_samples(), 96);
+    let file = s.scenario.clone();
+    let base = UrdfScenario::load(&scenarios().join(&file)).unwrap();
+    assert_eq!(base.warnings, Vec::<String>::new());
+    let p = plan_of(s, base.clone(), &file).unwrap();
+    let names: Vec<&str> = (0..p.layout.runs.len()).map(|pos| p.layout.run_name(pos)).collect();
+    assert_eq!(names, ["pbc-payload-disturbed", "apbc-payload-disturbed"]);
+    for &r in &p.layout.runs {
+        let run = &base.file.runs[r];
+        assert!(run.payload && run.disturbance, "{}", run.name);
+    }
+    assert!(!base.file.disturbance.joints.is_empty());
+    let urdf = base.robot.parameters();
+    let bodies: Vec<String> = (1..=7).map(|i| format!("arm_{i}_link")).collect();
+    for k in [0, 1, 23, 24, 50, 71, 72, 95] {
+        let (v, sc) = sample(&p, k).unwrap();
+        assert_eq!(v.len(), 9, "sample {k}");
+        assert_eq!(v[0], [0.5, 1.0, 1.5, 2.0][k as usize / 24], "sample {k}");
+        assert_eq!(sc.file.payloads[0].mass, v[0], "sample {k}");
+        for (i, body) in bodies.iter().enumerate() {
+            let f = v[1 + i];
+            assert!((0.7..=1.3).contains(&f), "sample {k}: {body} {f}");
+            let b = sc.robot.bodies().position(|l| l == body).unwrap();
+            for j in 10 * b..10 * b + 10 {
+                let want = urdf[j] * f;
+                assert!(
+                    (sc.plant_alpha[j] - want).abs() <= 1e-15 * want.abs(),
+                    "sample {k}: α[{j}] of {body} = {}, want {want}",
+                    sc.plant_alpha[j]
+                );
+            }
+        }
+        assert!((0.0..=0.2).contains(&v[8]), "sample {k}: scale {}", v[8]);
+        assert_eq!(sc.file.disturbance.scale, v[8], "sample {k}");
     }
 }
