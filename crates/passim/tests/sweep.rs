@@ -473,3 +473,29 @@ fn a_coordinate_or_parameter_by_name_is_the_entry_of_that_index() {
     let e = err(&body);
     assert!(e.contains("vary[1].key") && e.contains("of vary[0] already"), "{e}");
 }
+
+/// A vary key into a section that none of the simulated runs switches on (`disturbance`,
+/// `perturbation`, and on URDF robots `payload`; `actuators`, `friction`, `sensors`) is
+/// refused: every sample would simulate the same runs.
+#[test]
+fn a_key_into_a_section_no_simulated_run_applies_is_refused() {
+    let body = |runs: &str, key: &str| {
+        format!("runs = [{runs}]\n[[vary]]\nkey = \"{key}\"\ndistribution = \"uniform\"\nmin = 0.5\nmax = 1.5\n")
+    };
+    for (runs, key) in [
+        ("\"pid-nominal\", \"apbc-nominal\"", "disturbance.scale"),
+        ("\"pid-nominal\"", "perturbation.start"),
+        ("\"pbc-nominal\"", "disturbance.tau_1[0].amplitude"),
+    ] {
+        let e = plan(&body(runs, key)).unwrap_err().to_string();
+        let section = key.split('.').next().unwrap();
+        assert!(
+            e.contains("vary[0].key")
+                && e.contains(&format!("varies [{section}], which none of the simulated runs applies"))
+                && e.contains(&format!("{section} = true in none of")),
+            "{key}: {e}"
+        );
+    }
+    // One simulated run that applies it is enough.
+    assert!(plan(&body("\"pid-nominal\", \"apbc-disturbed\"", "disturbance.scale")).is_ok());
+}

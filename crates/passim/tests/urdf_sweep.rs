@@ -408,3 +408,15 @@ fn the_shipped_tiago_robustness_sweep_is_valid() {
         assert_eq!(sc.file.disturbance.scale, v[8], "sample {k}");
     }
 }
+
+/// `scenarios/tiago.toml` has a `[disturbance]` table (its default) but no run applies it:
+/// a sweep varying its scale is refused, naming the runs.
+#[test]
+fn a_disturbance_no_tiago_run_applies_cannot_be_varied() {
+    let e = plan(&grid("disturbance.scale", 0.5)).unwrap_err().to_string();
+    assert!(
+        e.contains("vary[0].key") && e.contains("varies [disturbance], which none of the simulated runs applies"),
+        "{e}"
+    );
+    assert!(e.contains("pid-nominal") && e.contains("apbc-payload"), "{e}");
+}

@@ -1051,6 +1051,65 @@ impl SweepBase {
                 .collect(),
         }
     }
+
+    /// Whether run `run` applies the section `section` of the scenario (`disturbance`,
+    /// `perturbation`, `payload`, `actuators`, `friction`, `sensors`: the sections a run
+    /// switches on by its flag of that name); `None` for every other section.
+    fn applies(&self, run: usize, section: &str) -> Option<bool> {
+        let flags = match self {
+            Self::Paper(sc) => {
+                let r = &sc.runs[run];
+                [r.disturbance, r.perturbation, false, r.actuators, r.friction, r.sensors]
+            }
+            Self::Urdf { file, .. } => {
+                let r = &file.runs[run];
+                [
+                    r.disturbance,
+                    r.perturbation,
+                    r.payload,
+                    r.actuators,
+                    r.friction,
+                    r.sensors,
+                ]
+            }
+        };
+        let k = SWITCHED_SECTIONS.iter().position(|s| *s == section)?;
+        Some(flags[k])
+    }
+}
+
+/// The scenario sections a run applies only with its flag of the same name.
+const SWITCHED_SECTIONS: [&str; 6] = [
+    "disturbance",
+    "perturbation",
+    "payload",
+    "actuators",
+    "friction",
+    "sensors",
+];
+
+/// Refuses a vary key into a section no simulated run applies (`runs`: their indices):
+/// every sample would simulate the same runs.
+fn check_applied_sections(sweep: &Sweep, file: &str, base: &SweepBase, runs: &[usize]) -> Result<(), SweepError> {
+    let names = base.runs();
+    for (i, v) in sweep.vary.iter().enumerate() {
+        let section = v.key.split(['.', '[']).next().unwrap_or_default();
+        let applied: Vec<bool> = runs.iter().filter_map(|&r| base.applies(r, section)).collect();
+        if !applied.is_empty() && !applied.contains(&true) {
+            let simulated: Vec<&str> = runs.iter().map(|&r| names[r].0).collect();
+            return Err(SweepError::Key {
+                file: file.to_string(),
+                key: format!("vary[{i}].key"),
+                message: format!(
+                    "{:?} varies [{section}], which none of the simulated runs applies ({section} = true in none of {}): \
+                     every sample would be the same; switch it on in a run or vary another key",
+                    v.key,
+                    simulated.join(", ")
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// What the rows of a sweep hold, whatever its robot: the sweep, the base scenario, the
@@ -1091,6 +1150,7 @@ impl SweepLayout {
         resolve_run_keys(&mut sweep, file, &names, (base_file, paper.as_ref()))?;
         let windows: Vec<&str> = base.windows().iter().map(|w| w.name.as_str()).collect();
         let (window, runs) = window_and_runs(&sweep, file, &windows, &names, base_file)?;
+        check_applied_sections(&sweep, file, &base, &runs)?;
         Ok(Self {
             sweep,
             file: file.to_string(),
