@@ -5,10 +5,14 @@
 //! the peers print their CPU time; it repeats the wall time, because the thread CPU time that
 //! Linux reports without a system call (`/proc/thread-self/schedstat`) is only updated at
 //! scheduler ticks, too coarse for a 15 ms run. Time it pinned to one core.
+//!
+//! SCENARIO may be a paper scenario or a URDF scenario (`[model] urdf = "…"`, run by the
+//! general closed loop, `DynSimulation`); the URDF path is relative to the file.
 
 use std::time::Instant;
 
-use passim::{MetricsObserver, Scenario};
+use passim::study::DynMetricsObserver;
+use passim::{MetricsObserver, Scenario, UrdfScenario};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -20,33 +24,57 @@ fn main() {
         eprintln!("{}: {e}", args[1]);
         std::process::exit(2)
     });
-    let mut sc = Scenario::from_toml(&text, &args[1]).unwrap_or_else(|e| {
-        eprintln!("{e}");
-        std::process::exit(2)
-    });
-    if let Some(h) = args.get(3) {
-        sc.simulation.horizon = h.parse().unwrap_or(sc.simulation.horizon);
-    }
+    let horizon: Option<f64> = args.get(3).and_then(|h| h.parse().ok());
     let repeat: Option<usize> = args.get(4).and_then(|r| r.parse().ok());
-    let Some(i) = sc.run_index(&args[2]) else {
-        eprintln!("no run {}", args[2]);
+    let fail = |e: &dyn std::fmt::Display| -> ! {
+        eprintln!("{e}");
         std::process::exit(2)
     };
     let mut best = f64::INFINITY;
-    for _ in 0..repeat.unwrap_or(1).max(1) {
-        let mut m = MetricsObserver::new(&sc.metrics.windows);
-        let start = Instant::now();
-        let outcome = sc.try_simulate(i, &mut m);
-        best = best.min(start.elapsed().as_secs_f64());
-        match outcome {
-            Ok(o) => println!("{:?} steps={} effort={}", o.status, o.steps, m.effort()),
-            Err(e) => {
-                eprintln!("{e}");
-                std::process::exit(2)
+    let simulated;
+    if UrdfScenario::is_urdf_scenario(&text) {
+        let path = std::path::Path::new(&args[1]);
+        let dir = path.parent().unwrap_or(std::path::Path::new("."));
+        let mut sc = UrdfScenario::from_toml(&text, &args[1], dir).unwrap_or_else(|e| fail(&e));
+        if let Some(h) = horizon {
+            sc.file.simulation.horizon = h;
+        }
+        simulated = sc.file.simulation.horizon;
+        let Some(i) = sc.run_index(&args[2]) else {
+            fail(&format!("no run {}", args[2]))
+        };
+        let n = sc.robot.n();
+        for _ in 0..repeat.unwrap_or(1).max(1) {
+            let mut m = DynMetricsObserver::new(&sc.file.metrics.windows, n);
+            let start = Instant::now();
+            let outcome = sc.simulate(i, &mut m);
+            best = best.min(start.elapsed().as_secs_f64());
+            match outcome {
+                Ok(o) => println!("{:?} steps={} effort={:?}", o.status, o.steps, m.effort()),
+                Err(e) => fail(&e),
+            }
+        }
+    } else {
+        let mut sc = Scenario::from_toml(&text, &args[1]).unwrap_or_else(|e| fail(&e));
+        if let Some(h) = horizon {
+            sc.simulation.horizon = h;
+        }
+        simulated = sc.simulation.horizon;
+        let Some(i) = sc.run_index(&args[2]) else {
+            fail(&format!("no run {}", args[2]))
+        };
+        for _ in 0..repeat.unwrap_or(1).max(1) {
+            let mut m = MetricsObserver::new(&sc.metrics.windows);
+            let start = Instant::now();
+            let outcome = sc.try_simulate(i, &mut m);
+            best = best.min(start.elapsed().as_secs_f64());
+            match outcome {
+                Ok(o) => println!("{:?} steps={} effort={}", o.status, o.steps, m.effort()),
+                Err(e) => fail(&e),
             }
         }
     }
     if repeat.is_some() {
-        println!("RESULT {} {:?} {best:?} {best:?}", args[2], sc.simulation.horizon);
+        println!("RESULT {} {simulated:?} {best:?} {best:?}", args[2]);
     }
 }
