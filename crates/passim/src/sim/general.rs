@@ -917,6 +917,9 @@ where
     alpha: VectorP<M>,
     /// The time of the sample (s).
     time: f64,
+    /// The wheel rates the sample was made with, once one was made: [`DynSimulation::inputs`]
+    /// at the same `time` and rates (the same bits) keeps it, a function of those alone.
+    made_with: Option<[u64; 2]>,
 }
 
 /// Every buffer of one run, made once.
@@ -1066,6 +1069,7 @@ where
                 dist: vn(),
                 alpha: OVector::zeros_generic(pd, Const::<1>),
                 time: 0.0,
+                made_with: None,
             },
             z_dot: vec![0.0; self.nz()],
             held_tau: vn(),
@@ -1097,7 +1101,17 @@ where
     }
 
     /// The time-dependent inputs at `t` into `s`.
+    ///
+    /// They are a function of `t` and `wheel_rates` alone, so a sample made at the same
+    /// `t` and rates (the same bits) is kept as it is: an RK4 step evaluates its middle
+    /// time twice and its end time (the next step's start) again for the step point and
+    /// the next step's first stage.
     fn inputs(&self, t: f64, wheel_rates: [f64; 2], s: &mut Sample<M>) {
+        let key = [wheel_rates[0].to_bits(), wheel_rates[1].to_bits()];
+        if s.made_with == Some(key) && s.time.to_bits() == t.to_bits() {
+            return;
+        }
+        s.made_with = Some(key);
         s.time = t;
         self.reference.sample_into(
             t,
