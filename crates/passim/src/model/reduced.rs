@@ -490,13 +490,12 @@ impl UrdfRobot {
             .chunks_exact(nf)
             .zip(ws.reduced.d.as_mut_slice().chunks_exact_mut(n))
         {
-            for (k, (&ik, dk)) in self.eta_body.iter().zip(d.iter_mut()).enumerate() {
-                let x = ms[ik];
-                *dk = match k {
-                    0 => x + (sk[0] * ms[0] + sk[1] * ms[1] + sk[2] * ms[2]),
-                    1 => x + (sk1[0] * ms[0] + sk1[1] * ms[1] + sk1[2] * ms[2]),
-                    _ => x,
-                };
+            let (wheels, joints) = d.split_at_mut(2);
+            let e = &self.eta_body;
+            wheels[0] = ms[e[0]] + (sk[0] * ms[0] + sk[1] * ms[1] + sk[2] * ms[2]);
+            wheels[1] = ms[e[1]] + (sk1[0] * ms[0] + sk1[1] * ms[1] + sk1[2] * ms[2]);
+            for (dk, &ik) in joints.iter_mut().zip(&e[2..]) {
+                *dk = ms[ik];
             }
         }
         // h = Sᵀ rnea(S v, S v, Ṡ v).
