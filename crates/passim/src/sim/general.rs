@@ -947,6 +947,13 @@ where
     record: DynRecord,
 }
 
+/// Whether every entry of `x` is finite: every entry looked at (no early exit), so that
+/// the loop over the state is a few vector instructions.
+#[inline]
+fn all_finite(x: &[f64]) -> bool {
+    x.iter().fold(true, |acc, v| acc & v.is_finite())
+}
+
 /// The RK4 stages of one run, made once.
 struct Stages {
     k: [DVector<f64>; 4],
@@ -1242,7 +1249,7 @@ where
     /// The closed-loop right-hand side at `(t, x)` into `dx`; `held` = use the held
     /// (zero-order-hold) controller output.
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64], held: bool, w: &mut Work<M>) -> Result<(), RhsFault> {
-        if x.iter().any(|v| !v.is_finite()) {
+        if !all_finite(x) {
             return Err(RhsFault::NonFinite);
         }
         let n = self.n();
@@ -1380,7 +1387,7 @@ where
 
     /// The first fault of `x` given the reference in `w.sample` (see [`Bounded`]).
     fn fault(&self, x: &[f64], w: &Work<M>) -> Option<DivergenceReason> {
-        if x.iter().any(|v| !v.is_finite()) {
+        if !all_finite(x) {
             return Some(DivergenceReason::NonFinite);
         }
         let n = self.n();
