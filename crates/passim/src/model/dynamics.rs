@@ -311,7 +311,14 @@ impl UrdfModelWorkspace {
             .zip(alpha.as_slice().chunks_exact(N_BODY_PARAMS))
             .enumerate()
         {
-            if now != want {
+            // The same bits are the same block (the comparison of floats would reload a
+            // block holding a NaN, as the same bits); only blocks with other bits are
+            // compared as numbers, as before.
+            let other_bits = now
+                .iter()
+                .zip(want)
+                .fold(0, |acc, (a, b)| acc | (a.to_bits() ^ b.to_bits()));
+            if other_bits != 0 && now != want {
                 let mut block = [0.0; N_BODY_PARAMS];
                 block.copy_from_slice(want);
                 self.robot.set_block_unchecked(b, &block);
@@ -448,9 +455,9 @@ impl RobotModel for UrdfRobot {
         // same joint transforms and forward pass.
         match adapted {
             Some(gains) => {
-                for (b, flag) in ws.adapted.iter_mut().enumerate() {
-                    let block = gains.get(b * N_BODY_PARAMS..).unwrap_or(&[]);
-                    *flag = block.iter().take(N_BODY_PARAMS).any(|g| *g != 0.0);
+                let mut blocks = gains.chunks(N_BODY_PARAMS);
+                for flag in ws.adapted.iter_mut() {
+                    *flag = blocks.next().is_some_and(|block| block.iter().any(|g| *g != 0.0));
                 }
                 let flags = std::mem::take(&mut ws.adapted);
                 let (robot, inner) = ws.with(alpha_hat);
