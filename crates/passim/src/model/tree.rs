@@ -106,7 +106,7 @@ impl Body {
     /// `X_J(q) X_tree`, with the joint transform's known zeros left out of the product for
     /// a revolute joint about its frame's `z` axis (every joint of the shipped robots) and
     /// for a prismatic joint: the same entries as the general product, term for term.
-    #[inline]
+    #[inline(always)]
     pub fn transform(&self, q: f64) -> Transform {
         match self.kind {
             JointKind::Revolute if self.axis == Vec3::z() => {
