@@ -139,15 +139,32 @@ where
     DefaultAllocator:
         Allocator<M::N> + Allocator<M::P> + Allocator<M::N, M::N> + Allocator<M::N, M::P> + Allocator<M::P, M::N>,
 {
-    for i in 0..b.e.len() {
-        let e = u.eta[i] - u.eta_d[i];
-        let ed = u.v[i] - u.v_d[i];
-        let vr = u.v_d[i] - gamma[i] * e;
-        b.e[i] = e;
-        b.e_dot[i] = ed;
-        b.vr[i] = vr;
-        b.vr_dot[i] = u.a_d[i] - gamma[i] * ed;
-        b.s[i] = u.v[i] - vr;
+    // On slices of one length, so that the loop indexes without checks.
+    let n = b.e.len();
+    let (eta, v, eta_d, v_d, a_d) = (
+        &u.eta.as_slice()[..n],
+        &u.v.as_slice()[..n],
+        &u.eta_d.as_slice()[..n],
+        &u.v_d.as_slice()[..n],
+        &u.a_d.as_slice()[..n],
+    );
+    let gamma = &gamma[..n];
+    let (e_out, ed_out, vr_out, vrd_out, s_out) = (
+        &mut b.e.as_mut_slice()[..n],
+        &mut b.e_dot.as_mut_slice()[..n],
+        &mut b.vr.as_mut_slice()[..n],
+        &mut b.vr_dot.as_mut_slice()[..n],
+        &mut b.s.as_mut_slice()[..n],
+    );
+    for i in 0..n {
+        let e = eta[i] - eta_d[i];
+        let ed = v[i] - v_d[i];
+        let vr = v_d[i] - gamma[i] * e;
+        e_out[i] = e;
+        ed_out[i] = ed;
+        vr_out[i] = vr;
+        vrd_out[i] = a_d[i] - gamma[i] * ed;
+        s_out[i] = v[i] - vr;
     }
 }
 
