@@ -263,15 +263,17 @@ pub fn apbc_terms<M: RobotModel>(
         tau,
     );
     if adapt.parameters {
-        // Entries beyond `Γ_α` have the gain 0 (so the rate −0 · (Yᵀ s)ₖ).
-        let g = &adapt.gamma_alpha[..adapt.gamma_alpha.len().min(p)];
-        let (ys_gain, ys_rest) = b.ys.as_slice().split_at(g.len());
-        let (with_gain, without) = z_dot[..p].split_at_mut(g.len());
-        for ((zd, g), ys) in with_gain.iter_mut().zip(g).zip(ys_gain) {
-            *zd = -g * ys;
-        }
-        for (zd, ys) in without.iter_mut().zip(ys_rest) {
-            *zd = -0.0 * ys;
+        // Entries beyond `Γ_α` have the gain 0 (so the rate −0 · (Yᵀ s)ₖ); on slices of
+        // one length, without nalgebra's index checks.
+        let (z_dot, ys) = (&mut z_dot[..p], &b.ys.as_slice()[..p]);
+        if let Some(g) = adapt.gamma_alpha.get(..p) {
+            for k in 0..p {
+                z_dot[k] = -g[k] * ys[k];
+            }
+        } else {
+            for k in 0..p {
+                z_dot[k] = -adapt.gamma_alpha.get(k).copied().unwrap_or(0.0) * ys[k];
+            }
         }
     } else {
         z_dot[..p].fill(0.0);
