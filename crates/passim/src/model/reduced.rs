@@ -398,11 +398,14 @@ impl UrdfRobot {
 
     /// `out = S w` (full coordinates).
     fn lift(&self, s: &DMatrix<f64>, w: &[f64], out: &mut DVector<f64>) {
-        for (k, &i) in self.eta_body.iter().enumerate() {
-            out[i] = w[k];
+        // On slices (`S` column-major: `S[(b, k)]` at `k · nf + b`).
+        let (out, nf, s) = (out.as_mut_slice(), s.nrows(), s.as_slice());
+        let w = &w[..self.eta_body.len()];
+        for (&i, &wk) in self.eta_body.iter().zip(w) {
+            out[i] = wk;
         }
         for b in 0..3 {
-            out[b] = s[(b, 0)] * w[0] + s[(b, 1)] * w[1];
+            out[b] = s[b] * w[0] + s[nf + b] * w[1];
         }
     }
 
@@ -415,11 +418,15 @@ impl UrdfRobot {
 
     /// `out = Sᵀ x`.
     fn project(&self, s: &DMatrix<f64>, x: &DVector<f64>, out: &mut [f64]) {
-        for (k, &i) in self.eta_body.iter().enumerate() {
-            out[k] = x[i];
+        // On slices (`S` column-major: `S[(b, k)]` at `k · nf + b`).
+        let (x, nf, s) = (x.as_slice(), s.nrows(), s.as_slice());
+        let out = &mut out[..self.eta_body.len()];
+        for (o, &i) in out.iter_mut().zip(&self.eta_body) {
+            *o = x[i];
         }
         for (k, o) in out.iter_mut().enumerate().take(2) {
-            *o += s[(0, k)] * x[0] + s[(1, k)] * x[1] + s[(2, k)] * x[2];
+            let col = &s[k * nf..k * nf + 3];
+            *o += col[0] * x[0] + col[1] * x[1] + col[2] * x[2];
         }
     }
 
