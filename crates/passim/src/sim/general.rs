@@ -941,6 +941,9 @@ where
     alpha: VectorP<M>,
     /// The time of the sample (s).
     time: f64,
+    /// The wheel rates the sample was made with, once one was made: [`DynSimulation::inputs`]
+    /// at the same `time` and rates (the same bits) keeps it, a function of those alone.
+    made_with: Option<[u64; 2]>,
 }
 
 /// Every buffer of one run, made once.
@@ -966,6 +969,13 @@ where
     held_z_dot: Vec<f64>,
     error: Vec<f64>,
     record: DynRecord,
+}
+
+/// Whether every entry of `x` is finite: every entry looked at (no early exit), so that
+/// the loop over the state is a few vector instructions.
+#[inline]
+fn all_finite(x: &[f64]) -> bool {
+    x.iter().fold(true, |acc, v| acc & v.is_finite())
 }
 
 /// The RK4 stages of one run, made once.
@@ -1090,6 +1100,7 @@ where
                 dist: vn(),
                 alpha: OVector::zeros_generic(pd, Const::<1>),
                 time: 0.0,
+                made_with: None,
             },
             z_dot: vec![0.0; self.nz()],
             held_tau: vn(),
@@ -1121,7 +1132,17 @@ where
     }
 
     /// The time-dependent inputs at `t` into `s`.
+    ///
+    /// They are a function of `t` and `wheel_rates` alone, so a sample made at the same
+    /// `t` and rates (the same bits) is kept as it is: an RK4 step evaluates its middle
+    /// time twice and its end time (the next step's start) again for the step point and
+    /// the next step's first stage.
     fn inputs(&self, t: f64, wheel_rates: [f64; 2], s: &mut Sample<M>) {
+        let key = [wheel_rates[0].to_bits(), wheel_rates[1].to_bits()];
+        if s.made_with == Some(key) && s.time.to_bits() == t.to_bits() {
+            return;
+        }
+        s.made_with = Some(key);
         s.time = t;
         self.reference.sample_into(
             t,
@@ -1252,7 +1273,7 @@ where
     /// The closed-loop right-hand side at `(t, x)` into `dx`; `held` = use the held
     /// (zero-order-hold) controller output.
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64], held: bool, w: &mut Work<M>) -> Result<(), RhsFault> {
-        if x.iter().any(|v| !v.is_finite()) {
+        if !all_finite(x) {
             return Err(RhsFault::NonFinite);
         }
         let n = self.n();
@@ -1390,7 +1411,7 @@ where
 
     /// The first fault of `x` given the reference in `w.sample` (see [`Bounded`]).
     fn fault(&self, x: &[f64], w: &Work<M>) -> Option<DivergenceReason> {
-        if x.iter().any(|v| !v.is_finite()) {
+        if !all_finite(x) {
             return Some(DivergenceReason::NonFinite);
         }
         let n = self.n();
