@@ -117,22 +117,30 @@ const PAPER_KEYS: &str =
 const PAYLOAD_KEYS: &str = "apbc_nominal, apbc_payload, before_window, after_window, small_error";
 
 impl ReportSection {
-    /// Whether the paper's claims are asked for: a key only they have is given.
-    fn wants_paper(&self) -> bool {
-        self.pid_nominal.is_some()
-            || self.pid_disturbed.is_some()
-            || self.apbc_disturbed.is_some()
-            || self.early_window.is_some()
-            || self.late_window.is_some()
-            || self.counteraction_min.is_some()
+    /// The keys of the paper's claims, in [`PAPER_KEYS`]'s order, each with whether it is given.
+    fn paper_keys(&self) -> [(&'static str, bool); 8] {
+        [
+            ("pid_nominal", self.pid_nominal.is_some()),
+            ("apbc_nominal", self.apbc_nominal.is_some()),
+            ("pid_disturbed", self.pid_disturbed.is_some()),
+            ("apbc_disturbed", self.apbc_disturbed.is_some()),
+            ("early_window", self.early_window.is_some()),
+            ("late_window", self.late_window.is_some()),
+            ("settle_tolerance", self.settle_tolerance.is_some()),
+            ("counteraction_min", self.counteraction_min.is_some()),
+        ]
     }
 
-    /// Whether the parameter-change claim is asked for.
-    fn wants_payload(&self) -> bool {
-        self.apbc_payload.is_some()
-            || self.before_window.is_some()
-            || self.after_window.is_some()
-            || self.small_error.is_some()
+    /// The keys of the parameter-change claim, in [`PAYLOAD_KEYS`]'s order, each with
+    /// whether it is given.
+    fn payload_keys(&self) -> [(&'static str, bool); 5] {
+        [
+            ("apbc_nominal", self.apbc_nominal.is_some()),
+            ("apbc_payload", self.apbc_payload.is_some()),
+            ("before_window", self.before_window.is_some()),
+            ("after_window", self.after_window.is_some()),
+            ("small_error", self.small_error.is_some()),
+        ]
     }
 
     /// The paper's three claims, when every key of theirs is given.
@@ -187,7 +195,14 @@ impl ReportSection {
                 &format!("the name of {what}: one of {}", names.join(", ")),
             )
         };
-        let (paper, payload) = (self.wants_paper(), self.wants_payload());
+        // A set is asked for by a key only it has (`apbc_nominal` and `settle_tolerance`
+        // are also keys of the other set, or of the settling band).
+        let asks = |keys: &[(&str, bool)]| {
+            keys.iter()
+                .any(|(k, given)| *given && !["apbc_nominal", "settle_tolerance"].contains(k))
+        };
+        let (paper_keys, payload_keys) = (self.paper_keys(), self.payload_keys());
+        let (paper, payload) = (asks(&paper_keys), asks(&payload_keys));
         if !paper && !payload {
             return Err(bad(
                 "report",
@@ -202,33 +217,17 @@ impl ReportSection {
                 &format!("a value: {set} {keys}"),
             )
         };
-        if paper {
-            for (key, given) in [
-                ("pid_nominal", self.pid_nominal.is_some()),
-                ("apbc_nominal", self.apbc_nominal.is_some()),
-                ("pid_disturbed", self.pid_disturbed.is_some()),
-                ("apbc_disturbed", self.apbc_disturbed.is_some()),
-                ("early_window", self.early_window.is_some()),
-                ("late_window", self.late_window.is_some()),
-                ("settle_tolerance", self.settle_tolerance.is_some()),
-                ("counteraction_min", self.counteraction_min.is_some()),
-            ] {
-                if !given {
-                    return Err(missing(key, "the paper's claims need", PAPER_KEYS));
-                }
-            }
-        }
-        if payload {
-            for (key, given) in [
-                ("apbc_nominal", self.apbc_nominal.is_some()),
-                ("apbc_payload", self.apbc_payload.is_some()),
-                ("before_window", self.before_window.is_some()),
-                ("after_window", self.after_window.is_some()),
-                ("small_error", self.small_error.is_some()),
-            ] {
-                if !given {
-                    return Err(missing(key, "the parameter-change claim needs", PAYLOAD_KEYS));
-                }
+        for (asked, keys, set, all) in [
+            (paper, &paper_keys[..], "the paper's claims need", PAPER_KEYS),
+            (
+                payload,
+                &payload_keys[..],
+                "the parameter-change claim needs",
+                PAYLOAD_KEYS,
+            ),
+        ] {
+            if let Some((key, _)) = keys.iter().find(|(_, given)| asked && !given) {
+                return Err(missing(key, set, all));
             }
         }
         for (key, name) in [
