@@ -98,6 +98,15 @@ impl DriftObserver {
         self.add(t, alpha_hat, tau_hat, error);
     }
 
+    /// `‖e‖` of a URDF robot's record from `from` on (0 before, where it does not count).
+    fn error_norm(&self, r: &crate::DynRecord) -> f64 {
+        if r.t >= self.from {
+            (0..r.eta.len()).map(|i| r.error(i).powi(2)).sum::<f64>().sqrt()
+        } else {
+            0.0
+        }
+    }
+
     fn add(&mut self, t: f64, alpha_hat: Option<f64>, tau_hat: Option<f64>, error: f64) {
         let fmax = |m: f64, x: f64| if m.is_nan() || x > m { x } else { m };
         if let Some(n) = alpha_hat {
@@ -148,18 +157,13 @@ impl crate::DynObserver for AdaptedDrift {
             .as_ref()
             .map(|v| self.adapted.iter().map(|&k| v[k] * v[k]).sum::<f64>().sqrt());
         let tau = r.tau_hat.as_ref().map(|a| a.norm());
-        let e = (0..r.eta.len()).map(|i| r.error(i).powi(2)).sum::<f64>().sqrt();
-        self.drift.observe_norms(r.t, alpha, tau, e);
+        self.drift.observe_norms(r.t, alpha, tau, self.drift.error_norm(r));
     }
 }
 
 impl crate::DynObserver for DriftObserver {
     fn observe(&mut self, r: &crate::DynRecord) {
-        let e = if r.t >= self.from {
-            (0..r.eta.len()).map(|i| r.error(i).powi(2)).sum::<f64>().sqrt()
-        } else {
-            0.0
-        };
+        let e = self.error_norm(r);
         self.add(
             r.t,
             r.alpha_hat.as_ref().map(|a| a.norm()),
