@@ -20,7 +20,8 @@ use passim::model::Skeleton;
 use passim::sim::BaseReference;
 use passim::{Controller, Scenario, UrdfScenario};
 
-use crate::{output, usage, SCENARIO_COPY};
+use crate::usage;
+use passim_report::{output, SCENARIO_COPY};
 
 /// Allowed frame rates (frames per second).
 pub const FPS_RANGE: std::ops::RangeInclusive<u32> = 1..=50;
@@ -235,7 +236,7 @@ fn unknown_run(dir: &Path, sc: &Subject, run: &str) -> String {
 /// references `references`. Errors name the line and the column.
 pub fn read_track(bytes: &[u8], names: &[String], references: &[String]) -> Result<Track, String> {
     let all: Vec<String> = names.iter().chain(references).cloned().collect();
-    let columns = crate::columns::read_columns(bytes, &all)?;
+    let columns = passim_report::columns::read_columns(bytes, &all)?;
     let (q, arm_reference) = columns
         .rows
         .into_iter()

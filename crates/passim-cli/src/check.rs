@@ -47,8 +47,8 @@ fn summary(file: &str, findings: &[Finding]) -> String {
     let (e, w) = counts(findings);
     format!(
         "{file}: {}, {}",
-        crate::output::plural(e, "error"),
-        crate::output::plural(w, "warning")
+        passim_report::output::plural(e, "error"),
+        passim_report::output::plural(w, "warning")
     )
 }
 
@@ -112,7 +112,7 @@ pub fn run_check(args: &CheckArgs) -> Result<ExitCode> {
         }
         report.push_str(&format!(
             "wrote {out_name}: {} repaired; {}\n",
-            crate::output::plural(repairs.len(), "inertia"),
+            passim_report::output::plural(repairs.len(), "inertia"),
             summary(&out_name, &after)
         ));
         errors = counts(&after).0;

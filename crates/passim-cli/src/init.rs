@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use passim::study::StarterOptions;
 
-use crate::{output, usage};
+use crate::usage;
+use passim_report::output;
 
 /// The arguments of `passim init`.
 #[derive(clap::Args)]

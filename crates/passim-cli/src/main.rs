@@ -2,41 +2,25 @@
 
 mod animate;
 mod check;
-mod columns;
 mod dynamics;
-mod figure_study;
 mod filekind;
 mod init;
 mod kinematics;
-mod manifest;
-mod output;
 mod paths;
-mod plots;
-mod render;
-mod report;
-mod staging;
-mod study;
 mod sweep;
-mod task_plots;
 mod view;
 
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use passim::Scenario;
 
-use figure_study::FigureRun;
-
-/// The paper's study, built into the binary.
-pub const PAPER_SCENARIO: &str = include_str!("../../../scenarios/paper.toml");
-
-/// The copy of the scenario a study ran, in its output directory.
-pub const SCENARIO_COPY: &str = "scenario.toml";
+use passim_report::figure_study::FigureRun;
+use passim_report::{OutputError, Progress, Study, WriteOptions, PAPER_SCENARIO};
 
 /// A usage or input error: printed as one line, exit code 2.
 #[derive(Debug)]
@@ -351,37 +335,11 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
     }
 }
 
-/// Creates `dir`, refusing a non-empty existing one unless `force`.
-fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
-    if dir.exists() {
-        if !dir.is_dir() {
-            return Err(UsageError(format!("--out {}: exists and is not a directory", dir.display())).into());
-        }
-        let non_empty = fs::read_dir(dir)
-            .map_err(|e| UsageError(format!("--out {}: cannot read: {e}", dir.display())))?
-            .next()
-            .is_some();
-        if non_empty && !force {
-            return Err(UsageError(format!(
-                "--out {}: directory exists and is not empty; pass --force to overwrite its files",
-                dir.display()
-            ))
-            .into());
-        }
-    }
-    fs::create_dir_all(dir).map_err(|e| UsageError(format!("--out {}: cannot create: {e}", dir.display())))?;
-    let probe = dir.join(".passim-write-test");
-    fs::write(&probe, b"").map_err(|e| UsageError(format!("--out {}: not writable: {e}", dir.display())))?;
-    let _ = fs::remove_file(probe);
-    Ok(())
-}
-
-/// Runs the study `sc` of either robot kind (parsed from `source`, in directory `dir`) and
-/// writes its files to `out`: its inputs' copies, one CSV per run (each formatted by the
-/// worker that simulated the run and written by the directory's writer thread while the next
-/// runs are simulated), `summary.json`, the figures and `report.md`. Exit code 0 when every
-/// run completed, [`EXIT_DIVERGED`] when one diverged.
-fn run_study<S: study::Study>(
+/// Runs the study `sc` of either robot kind (parsed from `source`, in directory `dir`),
+/// writes its files to `out` ([`passim_report::write_study`]) and prints its progress on
+/// stderr and its RMS table on stdout. Exit code 0 when every run completed,
+/// [`EXIT_DIVERGED`] when one diverged.
+fn run_study<S: Study>(
     sc: &S,
     source: &str,
     dir: &Path,
@@ -389,93 +347,53 @@ fn run_study<S: study::Study>(
     args: &StudyOptions,
     warnings: &[String],
 ) -> Result<ExitCode> {
-    if args.threads == Some(0) {
-        return Err(UsageError("--threads: expected a number >= 1, got 0".into()).into());
-    }
-    let width = study::lane_width()?;
-    let inputs = sc.inputs(source, dir)?;
-    let mut files = manifest::OutputDir::prepare(out, args.force)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .context("cannot start worker threads")?;
-    let start = Instant::now();
+    let options = WriteOptions {
+        force: args.force,
+        threads: args.threads,
+        plots: !args.no_plots,
+    };
     let n = sc.run_count();
-    let (kind, model) = sc.model();
-    eprintln!(
-        "passim: scenario `{}`: {}, {kind} {model} ({} coordinates)",
-        sc.name(),
-        output::plural(n, "run"),
-        sc.coordinates()
-    );
-    for w in warnings {
-        eprintln!("warning: {w}");
-    }
-    // The inputs as given, so that the directory describes itself (`passim animate` reads it).
-    for (name, bytes) in &inputs.files {
-        files.write(name, bytes)?;
-    }
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let csv_files = files.files();
-    let results = pool.install(|| {
-        sc.simulate(width, &|r| {
-            let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
-            // One write: stderr is unbuffered, and `eprintln!` writes each piece.
-            let line = format!(
-                "  [{k}/{n}] {}: {}\n",
-                r.name(),
-                output::status_text(sc, &r.outcome().status)
+    let progress = |p: Progress<'_>| match p {
+        Progress::Started => {
+            let (kind, model) = sc.model();
+            eprintln!(
+                "passim: scenario `{}`: {}, {kind} {model} ({} coordinates)",
+                sc.name(),
+                passim_report::output::plural(n, "run"),
+                sc.coordinates()
             );
+            for w in warnings {
+                eprintln!("warning: {w}");
+            }
+        }
+        Progress::RunDone { done, of, name, status } => {
+            // One write: stderr is unbuffered, and `eprintln!` writes each piece.
+            let line = format!("  [{done}/{of}] {name}: {status}\n");
             let _ = std::io::stderr().write_all(line.as_bytes());
-            csv_files.send(&format!("{}.csv", r.name()), sc.csv_bytes(r));
-        })
-    });
-    drop(csv_files);
-    let results = results?;
-    let sim_time = start.elapsed();
-    for r in &results {
-        for w in sc.run_warnings(r) {
-            eprintln!("warning: {w}");
         }
-    }
-    let mut summary = output::summary_json(sc, &results);
-    summary["warnings"] = serde_json::json!(warnings);
-    for (key, value) in inputs.keys {
-        summary[key] = value;
-    }
-    let mut text = serde_json::to_string_pretty(&summary)?;
-    text.push('\n');
-    files.write("summary.json", text.as_bytes())?;
-    let mut figures = Vec::new();
-    if !args.no_plots {
-        figures = plots::draw_figures(&pool, sc, &sc.figures(), &results, &files)?;
-        let task = sc.task_runs(&results);
-        if let (false, Some(frame)) = (task.is_empty(), sc.task_frame()) {
-            let f = task_plots::TASK_FIGURE;
-            task_plots::draw_task(sc.name(), frame, sc.simulation().horizon, &task, &out.join(f))
-                .with_context(|| format!("figure {f}"))?;
-            files.record(f);
-            figures.push(f.to_string());
-        }
-    }
-    let mut report = report::report_markdown(sc, &results, &figures);
-    report.push_str(&report::warnings_markdown(warnings));
-    files.write("report.md", report.as_bytes())?;
-    files.finish()?;
-    let copies: Vec<&str> = inputs.files.iter().map(|(name, _)| *name).collect();
+        Progress::RunWarning(w) => eprintln!("warning: {w}"),
+        _ => {}
+    };
+    let written =
+        passim_report::write_study(sc, source, dir, out, &options, warnings, &progress).map_err(|e| match e {
+            OutputError::Input(msg) => anyhow::Error::new(UsageError(msg)),
+            e => e.into(),
+        })?;
     eprintln!(
         "passim: simulated in {:.2} s, total {:.2} s; wrote {} CSV, summary.json, {}, report.md and {} to {}",
-        sim_time.as_secs_f64(),
-        start.elapsed().as_secs_f64(),
-        results.len(),
-        copies.join(", "),
-        output::plural(figures.len(), "figure"),
+        written.simulation_time.as_secs_f64(),
+        written.total_time.as_secs_f64(),
+        written.results.len(),
+        written.copies.join(", "),
+        passim_report::output::plural(written.figures.len(), "figure"),
         out.display()
     );
     let mut stdout = std::io::stdout().lock();
-    stdout.write_all(report::summary_table(sc, &results).as_bytes())?;
+    stdout.write_all(written.table.as_bytes())?;
     stdout.flush()?;
-    Ok(study_exit_code(results.iter().map(|r| (r.name(), &r.outcome().status))))
+    Ok(study_exit_code(
+        written.results.iter().map(|r| (r.name(), &r.outcome().status)),
+    ))
 }
 
 /// The exit code of a study from each run's name and status: success when every run

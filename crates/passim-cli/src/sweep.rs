@@ -25,22 +25,22 @@
 //! `sweep.json` records of a URDF robot so that `passim merge` needs no URDF file).
 
 pub(crate) mod outdir;
-pub(crate) mod plots;
+pub(crate) use passim_report::sweep_plots as plots;
 
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::output::plural;
 use anyhow::{Context, Result};
 use passim::study::{SweepBase, SweepLayout, SweepScenario};
 use passim::{Scenario, Sweep, SweepPlan, UrdfScenario};
+use passim_report::output::plural;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
-use crate::manifest::OutputDir;
 use crate::usage;
 use outdir::{sig, Row, RunSummary, Texts};
+use passim_report::manifest::OutputDir;
 
 /// The coordinates as text for readers: the wheels as R and L (θl reads as θ1).
 const COORD_LABELS: [&str; 4] = ["θ_R", "θ_L", "θ1", "θ2"];
@@ -310,7 +310,7 @@ pub(crate) fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 /// `passim sweep`.
 pub fn run_sweep(args: &SweepArgs) -> Result<()> {
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
-    let width = crate::study::lane_width()?;
+    let width = passim_report::study::lane_width()?;
     let pool = pool(args.threads)?;
     let sweep_name = args.sweep.display().to_string();
     let sweep_text = fs::read_to_string(&args.sweep).map_err(|e| usage(format!("{sweep_name}: cannot read: {e}")))?;

@@ -17,8 +17,9 @@ use anyhow::Result;
 use passim_view::ViewError;
 use serde_json::Value;
 
-use crate::manifest::MANIFEST;
-use crate::{output, usage};
+use crate::usage;
+use passim_report::manifest::MANIFEST;
+use passim_report::output;
 
 /// Arguments of `passim view`.
 #[derive(clap::Args)]

@@ -72,7 +72,12 @@ pub fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<PyScenario> {
             file,
         }
     };
-    Ok(PyScenario { origin })
+    let dir = path.parent().unwrap_or_else(|| Path::new(".")).to_path_buf();
+    Ok(PyScenario {
+        origin,
+        source: text,
+        dir,
+    })
 }
 
 /// A scenario: the robot, reference, disturbance, integration settings and runs of a
@@ -82,6 +87,37 @@ pub fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<PyScenario> {
 pub struct PyScenario {
     /// The scenario with its file (and URDF file).
     origin: Origin,
+    /// The file's text, copied into an output directory by `write`.
+    source: String,
+    /// The file's directory (a URDF path in it is relative to this).
+    dir: PathBuf,
+}
+
+/// An output library's error as a Python exception: bad input is a `ValueError`, a file
+/// that cannot be written an `OSError`.
+fn output_error(e: passim_report::OutputError) -> PyErr {
+    match e {
+        passim_report::OutputError::Input(msg) => PyValueError::new_err(msg),
+        e => pyo3::exceptions::PyOSError::new_err(e.to_string()),
+    }
+}
+
+/// The dict `Scenario.write` returns.
+fn written<'py, R: passim_report::figure_study::FigureRun>(
+    py: Python<'py>,
+    study: &impl passim_report::figure_study::FigureStudy,
+    written: &passim_report::Written<R>,
+    warnings: &[String],
+) -> PyResult<Bound<'py, PyDict>> {
+    let status = PyDict::new(py);
+    for r in &written.results {
+        status.set_item(r.name(), passim_report::output::status_text(study, &r.outcome().status))?;
+    }
+    let d = PyDict::new(py);
+    d.set_item("status", status)?;
+    d.set_item("figures", written.figures.clone())?;
+    d.set_item("warnings", warnings.to_vec())?;
+    Ok(d)
 }
 
 /// One simulated run: its outcome and its output table, tabulated off the GIL.
@@ -385,6 +421,67 @@ impl PyScenario {
         let all = self.origin.simulate_many(py, pool, indices)?;
         let results = self.origin.results(py, all)?;
         crate::view::write(py, &self.origin, &results.iter().collect::<Vec<_>>(), &options)
+    }
+
+    /// Runs the whole study and writes its output directory `out`, as `passim run` does:
+    /// one CSV per run, `summary.json`, `report.md`, the figures (unless `plots=False`),
+    /// `scenario.toml` (and a URDF robot's copy) and `manifest.json`, the same bytes as the
+    /// command line's but for the run times. `out` must be empty or absent unless
+    /// `force=True`. Returns `{"status": {run: status}, "figures": [...], "warnings": [...]}`;
+    /// a diverged run is a status, not an exception. Raises `ValueError` for a bad
+    /// argument or output directory, `OSError` when a file cannot be written.
+    #[pyo3(signature = (out, force=false, threads=None, plots=true))]
+    fn write<'py>(
+        &self,
+        py: Python<'py>,
+        out: PathBuf,
+        force: bool,
+        threads: Option<usize>,
+        plots: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        if threads == Some(0) {
+            return Err(PyValueError::new_err(
+                "`threads` = 0 is not allowed: expected a number >= 1",
+            ));
+        }
+        let options = passim_report::WriteOptions { force, threads, plots };
+        let quiet = |_: passim_report::Progress<'_>| {};
+        match &self.origin {
+            Origin::Paper { scenario, file } => {
+                let warnings = scenario.warnings(file);
+                let w = py
+                    .detach(|| {
+                        passim_report::write_study(
+                            &**scenario,
+                            &self.source,
+                            &self.dir,
+                            &out,
+                            &options,
+                            &warnings,
+                            &quiet,
+                        )
+                    })
+                    .map_err(output_error)?;
+                written(py, &**scenario, &w, &warnings)
+            }
+            Origin::Urdf { scenario, .. } => {
+                let warnings = scenario.warnings.clone();
+                let w = py
+                    .detach(|| {
+                        passim_report::write_study(
+                            &**scenario,
+                            &self.source,
+                            &self.dir,
+                            &out,
+                            &options,
+                            &warnings,
+                            &quiet,
+                        )
+                    })
+                    .map_err(output_error)?;
+                written(py, &**scenario, &w, &warnings)
+            }
+        }
     }
 
     fn __repr__(&self) -> String {

@@ -14,7 +14,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{reference_configuration, Plan, Subject, Track};
-use crate::render::{ensure_font, FAMILY};
+use passim_report::render::{ensure_font, FAMILY};
 
 /// Frame width (px).
 pub const WIDTH: u32 = 960;

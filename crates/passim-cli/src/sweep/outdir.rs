@@ -20,9 +20,9 @@ use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
 use super::{plots, Loaded};
-use crate::manifest::OutputDir;
-use crate::output::plural;
 use crate::usage;
+use passim_report::manifest::OutputDir;
+use passim_report::output::plural;
 
 /// The quantiles of the aggregates, and their names.
 pub(crate) const QUANTILES: [(&str, f64); 4] = [("p5", 0.05), ("p50", 0.5), ("p95", 0.95), ("max", 1.0)];

@@ -11,8 +11,9 @@ use passim::{Scenario, UrdfScenario};
 use passim_view::{Run, Track};
 use serde_json::Value;
 
-use crate::columns::{self, Columns};
-use crate::{usage, SCENARIO_COPY};
+use crate::usage;
+use passim_report::columns::{self, Columns};
+use passim_report::SCENARIO_COPY;
 
 /// The scenario of the directory.
 pub enum Model {

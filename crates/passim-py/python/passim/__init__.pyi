@@ -237,6 +237,21 @@ class Scenario:
         from the scenario's URDF (relative to the scenario file), its ``package://``
         meshes looked up in ``mesh_paths``. An unknown run or an empty ``runs`` raises
         ``ValueError``; arguments are checked before simulating."""
+    def write(
+        self,
+        out: _Path,
+        force: bool = False,
+        threads: Optional[int] = None,
+        plots: bool = True,
+    ) -> Dict[str, Any]:
+        """Runs the whole study and writes its output directory ``out`` as ``passim run``
+        does, through the same library: a CSV per run, ``summary.json``, ``report.md``,
+        the figures (unless ``plots=False``), ``scenario.toml`` (and a URDF robot's copy)
+        and ``manifest.json``, with the command line's bytes. ``out`` must be empty or
+        absent unless ``force=True``. Returns ``{"status": {run: status}, "figures":
+        [file, ...], "warnings": [line, ...]}``; a diverged run is a status, not an
+        exception. ``ValueError`` for a bad argument or output directory (the CLI's
+        messages), ``OSError`` when a file cannot be written."""
 
 UrdfScenario = Scenario
 """The earlier name of ``Scenario`` for URDF robots, kept as an alias."""

@@ -17,7 +17,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::{Context, Result};
 use passim::study::{FigureKind, FigureSpec};
 use passim::Status;
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
@@ -63,7 +63,7 @@ const DISTURBED_DASH: (f64, f64) = (22.0, 6.0);
 /// The colour of a controller (its `type`), the same in every figure of the tool, run
 /// and sweep figures alike, and in the page of `passim view` (tab10 colours:
 /// [`passim_view::controller_rgb`]).
-pub(crate) fn controller_color(controller: &str) -> RGBColor {
+pub fn controller_color(controller: &str) -> RGBColor {
     let [r, g, b] = passim_view::controller_rgb(controller);
     RGBColor(r, g, b)
 }
@@ -446,7 +446,7 @@ fn time_segments<R: Sample>(records: &[R], (t0, t1): (f64, f64), f: impl Fn(&R) 
 }
 
 /// A vertical marker on the time axis.
-pub(crate) struct Event {
+pub struct Event {
     /// Time (s).
     pub t: f64,
     /// What happens then.
@@ -664,14 +664,14 @@ fn clip_y(seg: &[(f64, f64)], lo: f64, hi: f64) -> Vec<Vec<(f64, f64)>> {
 
 /// A linear coordinate with the tick positions given (plotters' own choice of ticks
 /// knows nothing of a log transform).
-pub(crate) struct Ticked {
+pub struct Ticked {
     inner: RangedCoordf64,
     ticks: Vec<f64>,
 }
 
 impl Ticked {
     /// The range `lo..hi` with ticks at `ticks`.
-    pub(crate) fn new(lo: f64, hi: f64, ticks: Vec<f64>) -> Self {
+    pub fn new(lo: f64, hi: f64, ticks: Vec<f64>) -> Self {
         Ticked {
             inner: (lo..hi).into(),
             ticks,

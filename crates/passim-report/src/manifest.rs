@@ -9,7 +9,7 @@ use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use crate::Result;
 use serde_json::{json, Value};
 
 use crate::staging::{FileSender, Staging};

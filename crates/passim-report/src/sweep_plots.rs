@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::Result;
 use passim::study::Distribution;
 use passim::Sweep;
 use plotters::element::DashedPathElement;
@@ -542,7 +542,7 @@ mod tests {
     #[test]
     fn runs_have_their_controller_colour_as_in_the_run_figures() {
         let base = Scenario::from_toml(crate::PAPER_SCENARIO, "paper.toml").expect("valid");
-        let text = include_str!("../../../../scenarios/robustness.toml");
+        let text = include_str!("../../../scenarios/robustness.toml");
         let sweep = Sweep::from_toml(text, "robustness.toml").expect("valid");
         let base = SweepScenario::Paper(base);
         let plan = SweepPlan::new(sweep, "robustness.toml", base, "paper.toml", Path::new(".")).expect("valid");

@@ -15,7 +15,7 @@ use crate::study::{RunResult, UrdfRunResult, WindowView};
 
 /// An output record of either loop: what a time plot reads of it (slices by coordinate,
 /// or by parameter for `alpha`).
-pub(crate) trait Sample {
+pub trait Sample {
     /// Time (s).
     fn t(&self) -> f64;
     /// `q = [x, y, θ, η…]`.
@@ -81,7 +81,7 @@ sample!(Record, diagnostics);
 sample!(DynRecord);
 
 /// A run of a study, as a figure draws it and as the study's outputs see it.
-pub(crate) trait FigureRun: Send + Sync {
+pub trait FigureRun: Send + Sync {
     /// Its output records.
     type Rec: Sample;
     /// The run's name.
@@ -112,7 +112,7 @@ pub(crate) trait FigureRun: Send + Sync {
 
 /// A study, as its figures see it: the robot's coordinates and parameters, the horizon,
 /// the base reference and the times at which things switch on.
-pub(crate) trait FigureStudy: Sync {
+pub trait FigureStudy: Sync {
     /// The study's runs.
     type Run: FigureRun;
     /// The horizon (s).

@@ -6,7 +6,7 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::{Context, Result};
 use passim::{Status, UrdfScenario};
 use serde_json::{json, Map, Value};
 
@@ -86,7 +86,9 @@ fn csv_text<R>(
 ) -> Result<Vec<u8>> {
     let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
     w.write_record(columns)?;
-    let header = w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))?;
+    let header = w
+        .into_inner()
+        .map_err(|e| crate::OutputError::Failed(format!("csv: {e}")))?;
     // About 20 bytes per number.
     let mut out = Vec::with_capacity(header.len() + records.len() * columns.len() * 20);
     out.extend_from_slice(&header);
@@ -108,11 +110,11 @@ fn csv_text<R>(
         });
         out.push(b'\n');
         if fields != columns.len() {
-            anyhow::bail!(
+            return Err(crate::OutputError::Failed(format!(
                 "{name}.csv: record {} has {fields} fields, the header {}",
                 line + 1,
                 columns.len()
-            );
+            )));
         }
     }
     Ok(out)
@@ -150,7 +152,8 @@ fn csv_bytes_through_csv_crate(run: &RunResult) -> Result<Vec<u8>> {
         })?;
         w.write_record(None::<&[u8]>)?;
     }
-    w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))
+    w.into_inner()
+        .map_err(|e| crate::OutputError::Failed(format!("csv: {e}")))
 }
 
 fn finite_or_null(v: f64) -> Value {
@@ -182,12 +185,12 @@ pub fn weight_norms(points: impl Iterator<Item = (f64, Option<f64>)>, window: &p
 }
 
 /// The time and `‖Ŵ‖_F` of each record of a run.
-pub(crate) fn norms<R: FigureRun>(r: &R) -> impl Iterator<Item = (f64, Option<f64>)> + '_ {
+pub fn norms<R: FigureRun>(r: &R) -> impl Iterator<Item = (f64, Option<f64>)> + '_ {
     r.records().iter().map(|x| (x.t(), x.rbf_weight_norm()))
 }
 
 /// Largest `|τ_i|` of a run per coordinate.
-pub(crate) fn peak_torques<R: FigureRun>(r: &R, n: usize) -> Vec<f64> {
+pub fn peak_torques<R: FigureRun>(r: &R, n: usize) -> Vec<f64> {
     let mut peak = vec![0.0f64; n];
     for x in r.records() {
         for (p, t) in peak.iter_mut().zip(x.tau()) {
@@ -199,7 +202,7 @@ pub(crate) fn peak_torques<R: FigureRun>(r: &R, n: usize) -> Vec<f64> {
 
 /// The settling time of each coordinate of a completed run with a settling band (NaN:
 /// not settled); `None` without a band or for a diverged run.
-pub(crate) fn settling_times<R: FigureRun>(r: &R) -> Option<Vec<f64>> {
+pub fn settling_times<R: FigureRun>(r: &R) -> Option<Vec<f64>> {
     let s = r.settling().filter(|_| r.outcome().status == Status::Completed)?;
     Some(s.iter().map(|s| s.time().unwrap_or(f64::NAN)).collect())
 }

@@ -155,7 +155,7 @@ fn counteraction<R: Sample>(disturbed: &[R], nominal: &[R], joint: usize, t0: f6
     }
 }
 
-pub(crate) fn rms_of<R: Sample>(records: &[R], t0: f64, t1: f64, f: impl Fn(&R) -> f64) -> f64 {
+fn rms_of<R: Sample>(records: &[R], t0: f64, t1: f64, f: impl Fn(&R) -> f64) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
     for r in records.iter().filter(|r| r.t() >= t0 && r.t() <= t1) {
         s += f(r).powi(2);
@@ -572,7 +572,7 @@ fn worst(w: Option<WindowView<'_>>, names: &[String]) -> (f64, String) {
 /// The report's sections on the study's claims, each where `[report]` asks for it and for
 /// any robot: the paper's three claims, and whether adaptation keeps the error small after
 /// the plant changes (a payload, a parameter perturbation).
-pub(crate) fn claims<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
+pub fn claims<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
     let Some(rep) = sc.report() else {
         return;
     };
@@ -874,7 +874,7 @@ fn paper_claims<S: Study>(s: &mut String, sc: &S, rep: &PaperClaims<'_>, runs: &
 /// The paper model's PID is loaded by a gravity torque on a vertical-axis joint that a
 /// physical robot does not have (eq. 11): what the report says of it, for `pid_nominal`'s
 /// run over `late_window` (`t0`, `t1`).
-pub(crate) fn paper_gravity_note(
+pub fn paper_gravity_note(
     scenario: &Scenario,
     pn: &RunResult,
     late_window: &str,

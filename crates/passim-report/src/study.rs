@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::{Context, Result};
 use passim::sim::{DynStepPoint, SaturationObserver, StepPoint};
 use passim::study::{
     AdaptedDrift, DriftObserver, DynMetricsObserver, DynWindowStats, FigureSpec, LimitViolation, ReportSection,
@@ -21,7 +21,7 @@ use serde_json::{json, Value};
 
 use crate::figure_study::FigureStudy;
 use crate::task_plots::TaskRun;
-use crate::{usage, UsageError, SCENARIO_COPY};
+use crate::{usage, SCENARIO_COPY};
 
 /// Everything one run produced.
 #[derive(Clone, Debug)]
@@ -252,7 +252,7 @@ pub fn run_urdf(sc: &UrdfScenario, index: usize) -> Result<UrdfRunResult> {
 
 /// The statistics of one metric window of a run, of either robot kind (one entry per
 /// coordinate).
-pub(crate) struct WindowView<'a> {
+pub struct WindowView<'a> {
     /// The window's name.
     pub name: &'a str,
     /// RMS error per coordinate.
@@ -266,7 +266,7 @@ pub(crate) struct WindowView<'a> {
 }
 
 /// The units a study's report and stdout table write.
-pub(crate) struct Units {
+pub struct Units {
     /// Of the tracking errors.
     pub error: &'static str,
     /// Of the torques.
@@ -278,7 +278,7 @@ pub(crate) struct Units {
 /// What a study writes into its output directory besides its runs' outputs: copies of its
 /// inputs (the scenario, a URDF robot's [`URDF_COPY`]) and keys added to `summary.json`
 /// (a URDF robot's `urdf_hash`).
-pub(crate) struct Inputs {
+pub struct Inputs {
     /// File name and bytes.
     pub files: Vec<(&'static str, Vec<u8>)>,
     /// Key and value.
@@ -288,7 +288,7 @@ pub(crate) struct Inputs {
 /// A study of either robot kind, as its outputs see it: what `passim run` writes is written
 /// by one code path from this (`crate::run_study`, [`crate::output::summary_json`],
 /// [`crate::report`]); each section of those applies where the study has the data.
-pub(crate) trait Study: FigureStudy {
+pub trait Study: FigureStudy {
     /// The scenario's name.
     fn name(&self) -> &str;
     /// The scenario's description.
@@ -520,7 +520,7 @@ pub fn scenario_copy(source: &str, urdf: &str, hash: &str) -> Result<String> {
 }
 
 /// Whether coordinate `name` of `sc`'s robot is a prismatic joint (in m and N).
-pub(crate) fn prismatic(sc: &UrdfScenario, name: &str) -> bool {
+pub fn prismatic(sc: &UrdfScenario, name: &str) -> bool {
     sc.robot
         .multibody
         .bodies
@@ -631,7 +631,7 @@ impl Study for UrdfScenario {
     fn inputs(&self, source: &str, dir: &Path) -> Result<Inputs> {
         let path = UrdfScenario::urdf_path(&self.file, dir);
         let urdf = std::fs::read(&path).map_err(|e| {
-            UsageError(format!(
+            usage(format!(
                 "{}: `model.urdf`: cannot read {}: {e}",
                 self.source,
                 path.display()

@@ -7,7 +7,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::Result;
+use crate::Result;
 use plotters::prelude::*;
 
 use crate::render::{de, write_figure, FAMILY};

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::thread::JoinHandle;
 
-use anyhow::{Context, Result};
+use crate::{Context, Result};
 
 use crate::output::tmp_path;
 
@@ -32,7 +32,7 @@ struct Staged {
 #[derive(Debug, Default)]
 struct Written {
     staged: Vec<Staged>,
-    error: Option<anyhow::Error>,
+    error: Option<crate::OutputError>,
 }
 
 impl Written {
@@ -256,7 +256,10 @@ mod tests {
         let d = tempdir("error");
         let s = Staging::start().unwrap();
         s.send(d.join("a"), b"a".to_vec());
-        s.sender().send(d.join("b"), Err(anyhow::anyhow!("no bytes for b")));
+        s.sender().send(
+            d.join("b"),
+            Err(crate::OutputError::Failed("no bytes for b".to_string())),
+        );
         s.send(d.join("c"), b"c".to_vec());
         let e = s.written().unwrap_err();
         assert_eq!(e.to_string(), "no bytes for b");

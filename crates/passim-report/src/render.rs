@@ -7,7 +7,14 @@
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
 
-use anyhow::{anyhow, bail, Result};
+use crate::{OutputError, Result};
+
+/// An [`OutputError::Failed`] with a formatted message.
+macro_rules! failed {
+    ($($arg:tt)*) => {
+        OutputError::Failed(format!($($arg)*))
+    };
+}
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
@@ -19,16 +26,16 @@ use crate::output::write_atomic;
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 /// The font family name used everywhere (the SVG's generic `sans-serif`, which the
 /// rasteriser maps to the embedded font).
-pub(crate) const FAMILY: &str = "sans-serif";
+pub const FAMILY: &str = "sans-serif";
 /// The family name inside the embedded font file.
 const FONT_NAME: &str = "DejaVu Sans";
 
 /// A drawing surface of a figure.
-pub(crate) type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+pub type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
 /// The file formats of a figure, chosen by the file's extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Format {
+pub enum Format {
     /// The drawing as SVG text.
     Svg,
     /// The drawing rasterised, anti-aliased.
@@ -36,37 +43,37 @@ pub(crate) enum Format {
 }
 
 /// The format of `path` by its extension (`.svg` or `.png`, any case).
-pub(crate) fn format_of(path: &Path) -> Result<Format> {
+pub fn format_of(path: &Path) -> Result<Format> {
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
     match ext.as_deref() {
         Some("svg") => Ok(Format::Svg),
         Some("png") => Ok(Format::Png),
-        _ => bail!(
+        _ => Err(failed!(
             "{}: a figure file must end in .png or .svg (PDF is not written: convert the .svg)",
             path.display()
-        ),
+        )),
     }
 }
 
 /// Registers the embedded font with plotters once per process (it measures text with
 /// it to lay figures out).
-pub(crate) fn ensure_font() -> Result<()> {
+pub fn ensure_font() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
     if ok {
         Ok(())
     } else {
-        Err(anyhow!("the embedded font DejaVuSans.ttf is not a valid font"))
+        Err(failed!("the embedded font DejaVuSans.ttf is not a valid font"))
     }
 }
 
-/// Converts a plotters error into anyhow.
-pub(crate) fn de<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow!("drawing failed: {e}")
+/// Converts a plotters error into an [`OutputError`].
+pub fn de<E: std::fmt::Display>(e: E) -> OutputError {
+    OutputError::Failed(format!("drawing failed: {e}"))
 }
 
 /// Draws a white canvas of `size` with `f` and returns the SVG text.
-pub(crate) fn draw_svg(size: (u32, u32), f: impl FnOnce(&Area) -> Result<()>) -> Result<String> {
+pub fn draw_svg(size: (u32, u32), f: impl FnOnce(&Area) -> Result<()>) -> Result<String> {
     ensure_font()?;
     let mut svg = String::new();
     {
@@ -98,16 +105,16 @@ fn fontdb() -> Arc<usvg::fontdb::Database> {
 }
 
 /// Rasterises SVG text into PNG bytes (anti-aliased, at the SVG's own size).
-pub(crate) fn rasterise(svg: &str) -> Result<Vec<u8>> {
+pub fn rasterise(svg: &str) -> Result<Vec<u8>> {
     let options = usvg::Options {
         font_family: FONT_NAME.into(),
         fontdb: fontdb(),
         ..usvg::Options::default()
     };
-    let tree = usvg::Tree::from_str(svg, &options).map_err(|e| anyhow!("cannot read the drawn SVG: {e}"))?;
+    let tree = usvg::Tree::from_str(svg, &options).map_err(|e| failed!("cannot read the drawn SVG: {e}"))?;
     let size = tree.size().to_int_size();
     let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
-        .ok_or_else(|| anyhow!("cannot allocate a {}×{} image", size.width(), size.height()))?;
+        .ok_or_else(|| failed!("cannot allocate a {}×{} image", size.width(), size.height()))?;
     pixmap.fill(tiny_skia::Color::WHITE);
     resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
     encode_rgb_png(&pixmap)
@@ -126,22 +133,22 @@ fn encode_rgb_png(pixmap: &tiny_skia::Pixmap) -> Result<Vec<u8>> {
         encoder.set_compression(png::Compression::Fast);
         let mut writer = encoder
             .write_header()
-            .map_err(|e| anyhow!("cannot encode the PNG: {e}"))?;
+            .map_err(|e| failed!("cannot encode the PNG: {e}"))?;
         writer
             .write_image_data(&rgb)
-            .map_err(|e| anyhow!("cannot encode the PNG: {e}"))?;
+            .map_err(|e| failed!("cannot encode the PNG: {e}"))?;
     }
     Ok(out)
 }
 
 /// Draws a figure of `size` with `f` and writes it to `path` (SVG or PNG by extension).
-pub(crate) fn write_figure(path: &Path, size: (u32, u32), f: impl FnOnce(&Area) -> Result<()>) -> Result<()> {
+pub fn write_figure(path: &Path, size: (u32, u32), f: impl FnOnce(&Area) -> Result<()>) -> Result<()> {
     write_atomic(path, &figure_bytes(path, size, f)?)
 }
 
 /// The bytes of the figure of `size` drawn by `f`, in the format `path`'s extension names
 /// (SVG or PNG).
-pub(crate) fn figure_bytes(path: &Path, size: (u32, u32), f: impl FnOnce(&Area) -> Result<()>) -> Result<Vec<u8>> {
+pub fn figure_bytes(path: &Path, size: (u32, u32), f: impl FnOnce(&Area) -> Result<()>) -> Result<Vec<u8>> {
     let format = format_of(path)?;
     let svg = draw_svg(size, f)?;
     Ok(match format {

@@ -1,0 +1,99 @@
+"""`Scenario.write`: the output directory of `passim run`, written from Python through the
+same library, with the same bytes (every file but none), on the paper's model and on a URDF
+robot; bad arguments and output directories raise with the command line's messages."""
+
+import json
+import subprocess
+
+import pytest
+
+import passim
+from conftest import passim_binary, short_paper
+from test_urdf_scenario import short_tiago
+
+
+def cli_run(scenario, out, *extra):
+    run = subprocess.run(
+        [str(passim_binary()), "run", str(scenario), "--out", str(out), "--threads", "1", *extra],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode in (0, 3), run.stderr
+    return run
+
+
+def files(directory):
+    return {p.relative_to(directory).as_posix(): p.read_bytes() for p in sorted(directory.rglob("*")) if p.is_file()}
+
+
+def assert_same_directory(python_dir, cli_dir):
+    mine, theirs = files(python_dir), files(cli_dir)
+    assert sorted(mine) == sorted(theirs)
+    different = [name for name in mine if mine[name] != theirs[name]]
+    assert different == [], f"files with other bytes than passim run's: {different}"
+
+
+def test_write_equals_passim_run_on_the_paper_model(tmp_path):
+    # Figures included: two of them, so that the figure path is compared too.
+    text = short_paper() + """
+[[figure]]
+file = "errors.png"
+kind = "errors"
+runs = ["pid-disturbed", "apbc-disturbed"]
+title = "Tracking errors"
+
+[[figure]]
+file = "alpha.svg"
+kind = "alpha"
+runs = ["apbc-disturbed"]
+title = "Estimates"
+"""
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(text)
+    cli_run(scenario, tmp_path / "cli")
+    sc = passim.load_scenario(scenario)
+    written = sc.write(tmp_path / "py", threads=1)
+    assert_same_directory(tmp_path / "py", tmp_path / "cli")
+    assert written["figures"] == ["errors.png", "alpha.svg"]
+    assert list(written["status"]) == sc.runs
+    assert set(written["status"].values()) == {"completed"}
+    summary = json.loads((tmp_path / "py" / "summary.json").read_text())
+    assert [r["name"] for r in summary["runs"]] == sc.runs
+    assert written["warnings"] == summary["warnings"]
+
+
+def test_write_equals_passim_run_on_a_urdf_robot(tmp_path):
+    scenario = short_tiago(tmp_path)
+    cli_run(scenario, tmp_path / "cli", "--no-plots")
+    sc = passim.load_scenario(scenario)
+    written = sc.write(tmp_path / "py", threads=2, plots=False)
+    assert_same_directory(tmp_path / "py", tmp_path / "cli")
+    # The directory describes itself: its scenario names the URDF's copy beside it.
+    assert (tmp_path / "py" / "robot.urdf").is_file()
+    assert written["figures"] == []
+    again = passim.load_scenario(tmp_path / "py" / "scenario.toml")
+    assert again.runs == sc.runs
+
+
+def test_write_refuses_bad_arguments_and_directories(tmp_path):
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(short_paper())
+    sc = passim.load_scenario(scenario)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "mine.txt").write_text("a file of the user's")
+    with pytest.raises(ValueError, match="directory exists and is not empty; pass --force"):
+        sc.write(out, plots=False)
+    assert sorted(p.name for p in out.iterdir()) == ["mine.txt"]
+    with pytest.raises(ValueError, match="`threads` = 0 is not allowed"):
+        sc.write(tmp_path / "other", threads=0)
+    assert not (tmp_path / "other").exists()
+    a_file = tmp_path / "a-file"
+    a_file.write_text("")
+    with pytest.raises(ValueError, match="exists and is not a directory"):
+        sc.write(a_file)
+    # With force, the user's own file stays; passim's files are added beside it.
+    written = sc.write(out, force=True, plots=False)
+    assert (out / "mine.txt").read_text() == "a file of the user's"
+    assert all((out / f"{name}.csv").is_file() for name in written["status"])
