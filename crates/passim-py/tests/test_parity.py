@@ -1,7 +1,7 @@
 """Feature parity from Python: the same calls on every robot (the paper's two models, the
 paper's robot read from its URDF, TIAGo), on the fixtures of the command-line parity test
 (`crates/passim-cli/tests/parity/`): one `Scenario` class, its coordinates, reference,
-sample period, runs, controllers for your own loop, and `passim.sweep`."""
+sample period, runs, controllers for your own loop, `passim.sweep`, and `Scenario.write`."""
 
 import math
 
@@ -73,3 +73,21 @@ def test_every_robot_sweeps_from_python(tmp_path, robot):
     assert list(table["status"]) == ["completed"] * 6
     scales = np.asarray(table["disturbance.scale"])
     assert np.all((scales >= 0.5) & (scales <= 1.5)) and len(set(scales.tolist())) == 3
+
+
+@pytest.mark.parametrize("robot", ["paper", "rigid", "paper-rigid-urdf", "tiago"])
+def test_every_robot_writes_the_directory_of_passim_run(tmp_path, robot):
+    """`Scenario.write` and `passim run` write one output library's directory: the same
+    files, every byte the same, figures included."""
+    import subprocess
+
+    from conftest import passim_binary
+    from test_write import assert_same_directory
+
+    scenario = fixture(tmp_path, robot)
+    run = subprocess.run([str(passim_binary()), "run", str(scenario), "--out", str(tmp_path / "cli"),
+                          "--threads", "2"], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    written = passim.load_scenario(scenario).write(tmp_path / "py", threads=2)
+    assert_same_directory(tmp_path / "py", tmp_path / "cli")
+    assert len(written["figures"]) == 8 and list(written["status"]) == RUNS
