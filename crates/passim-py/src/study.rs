@@ -423,6 +423,49 @@ impl PyScenario {
         crate::view::write(py, &self.origin, &results.iter().collect::<Vec<_>>(), &options)
     }
 
+    /// Simulates the runs `runs` and draws one figure of them into `path` (ending in .png or
+    /// .svg), as a `[[figure]]` entry with this `kind` would be drawn by `passim run`:
+    /// `kind` one of `tracking`, `errors`, `log-errors`, `torques`, `path`, `alpha`,
+    /// `disturbance-estimate`, `lyapunov`, `rbf-weights`; `time` a window `(t0, t1)` (s).
+    /// Bad arguments raise `ValueError` with the scenario file's rules for `[[figure]]`.
+    #[pyo3(signature = (path, kind, runs, title=None, time=None, force=false, threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn figure(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        kind: &str,
+        runs: Vec<String>,
+        title: Option<String>,
+        time: Option<[f64; 2]>,
+        force: bool,
+        threads: Option<usize>,
+    ) -> PyResult<()> {
+        let Some(kind) = passim::study::FigureKind::from_name(kind) else {
+            let names: Vec<&str> = passim::study::FigureKind::ALL.iter().map(|k| k.name()).collect();
+            return Err(PyValueError::new_err(format!(
+                "`kind` = {kind:?} is not allowed: expected one of {}",
+                names.join(", ")
+            )));
+        };
+        let spec = passim::study::FigureSpec {
+            file: String::new(),
+            kind,
+            runs,
+            title: title.unwrap_or_else(|| format!("{}: {}", self.name(), kind.name())),
+            time,
+        };
+        match &self.origin {
+            Origin::Paper { scenario, .. } => {
+                py.detach(|| passim_report::write_figure(&**scenario, &spec, &path, force, threads))
+            }
+            Origin::Urdf { scenario, .. } => {
+                py.detach(|| passim_report::write_figure(&**scenario, &spec, &path, force, threads))
+            }
+        }
+        .map_err(output_error)
+    }
+
     /// Runs the whole study and writes its output directory `out`, as `passim run` does:
     /// one CSV per run, `summary.json`, `report.md`, the figures (unless `plots=False`),
     /// `scenario.toml` (and a URDF robot's copy) and `manifest.json`, the same bytes as the

@@ -61,6 +61,11 @@ title = "Estimates"
     summary = json.loads((tmp_path / "py" / "summary.json").read_text())
     assert [r["name"] for r in summary["runs"]] == sc.runs
     assert written["warnings"] == summary["warnings"]
+    # One figure on its own: only its runs simulated, the bytes of the study's figure.
+    sc.figure(tmp_path / "errors.png", "errors", ["pid-disturbed", "apbc-disturbed"], title="Tracking errors")
+    assert (tmp_path / "errors.png").read_bytes() == (tmp_path / "cli" / "errors.png").read_bytes()
+    sc.figure(tmp_path / "alpha.svg", "alpha", ["apbc-disturbed"], title="Estimates")
+    assert (tmp_path / "alpha.svg").read_bytes() == (tmp_path / "cli" / "alpha.svg").read_bytes()
 
 
 def test_write_equals_passim_run_on_a_urdf_robot(tmp_path):
@@ -97,3 +102,25 @@ def test_write_refuses_bad_arguments_and_directories(tmp_path):
     written = sc.write(out, force=True, plots=False)
     assert (out / "mine.txt").read_text() == "a file of the user's"
     assert all((out / f"{name}.csv").is_file() for name in written["status"])
+
+
+def test_figure_refuses_bad_arguments(tmp_path):
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(short_paper())
+    sc = passim.load_scenario(scenario)
+    with pytest.raises(ValueError, match="`kind` = \"bars\" is not allowed: expected one of tracking, errors"):
+        sc.figure(tmp_path / "f.png", "bars", ["pid-nominal"])
+    with pytest.raises(ValueError, match="`runs` = \"pid-nominal\" \\(type = \"pid\"\\) is not allowed"):
+        sc.figure(tmp_path / "f.png", "alpha", ["pid-nominal"])
+    with pytest.raises(ValueError, match="`runs` = \"nope\" is not allowed: expected names of runs"):
+        sc.figure(tmp_path / "f.png", "errors", ["nope"])
+    with pytest.raises(ValueError, match=r"`time` = \[0, 5\] is not allowed: expected \[t0, t1\] within \[0, simulation.horizon = 2\] s"):
+        sc.figure(tmp_path / "f.png", "errors", ["pid-nominal"], time=(0.0, 5.0))
+    with pytest.raises(ValueError, match="a plain file name ending in .png or .svg"):
+        sc.figure(tmp_path / "f.pdf", "errors", ["pid-nominal"])
+    assert not any(tmp_path.glob("f.*"))
+    sc.figure(tmp_path / "f.svg", "errors", ["pid-nominal"], time=(0.5, 1.5))
+    assert (tmp_path / "f.svg").read_text().startswith("<svg")
+    with pytest.raises(ValueError, match="file exists; pass force to overwrite it"):
+        sc.figure(tmp_path / "f.svg", "errors", ["pid-nominal"])
+    sc.figure(tmp_path / "f.svg", "torques", ["pid-nominal"], force=True)

@@ -231,7 +231,8 @@ pub fn write_study<S: Study>(
     let done = std::sync::atomic::AtomicUsize::new(0);
     let csv_files = files.files();
     let results = pool.install(|| {
-        sc.simulate(width, &|r| {
+        let every: Vec<usize> = (0..n).collect();
+        sc.simulate(width, &every, &|r| {
             let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
             let status = output::status_text(sc, &r.outcome().status);
             progress(Progress::RunDone {
@@ -284,4 +285,70 @@ pub fn write_study<S: Study>(
         total_time: start.elapsed(),
         table,
     })
+}
+
+/// Draws one figure of the study `sc` into `path` (ending in `.png` or `.svg`), as a
+/// `[[figure]]` entry with `spec`'s kind, runs, title and time range would be drawn by
+/// [`write_study`] (`spec.file` is ignored: the figure goes to `path`). Only the runs the
+/// figure shows are simulated, on `threads` worker threads.
+///
+/// # Errors
+/// [`OutputError::Input`] for a figure the scenario's `[[figure]]` rules refuse (naming
+/// the argument: `runs`, `time`, the file's name), an existing `path` without `force`, or
+/// a bad thread count; [`OutputError::Failed`] when the figure cannot be drawn or written.
+pub fn write_figure<S: Study>(
+    sc: &S,
+    spec: &passim::study::FigureSpec,
+    path: &Path,
+    force: bool,
+    threads: Option<usize>,
+) -> Result<()> {
+    let file = path
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let spec = passim::study::FigureSpec { file, ..spec.clone() };
+    let types = sc.run_types();
+    let bad = |key: &str, value: String, allowed: &str| passim::ScenarioError::Invalid {
+        file: path.display().to_string(),
+        key: key.trim_start_matches("figure[0].").to_string(),
+        value,
+        allowed: allowed.to_string(),
+    };
+    passim::study::check_figures(std::slice::from_ref(&spec), &types, sc.simulation().horizon, &bad)
+        .map_err(|e| usage(e.to_string()))?;
+    if path.is_dir() {
+        return Err(usage(format!("{}: is a directory", path.display())));
+    }
+    if path.exists() && !force {
+        return Err(usage(format!(
+            "{}: file exists; pass force to overwrite it",
+            path.display()
+        )));
+    }
+    if threads == Some(0) {
+        return Err(usage("threads: expected a number >= 1, got 0".into()));
+    }
+    let mut indices: Vec<usize> = Vec::new();
+    for name in &spec.runs {
+        // check_figures found every name among the runs.
+        if let Some(i) = types.iter().position(|(n, _)| n == name) {
+            if !indices.contains(&i) {
+                indices.push(i);
+            }
+        }
+    }
+    let width = study::lane_width()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .context("cannot start worker threads")?;
+    let results = pool.install(|| sc.simulate(width, &indices, &|_| {}))?;
+    let shown: Vec<&S::Run> = spec
+        .runs
+        .iter()
+        .filter_map(|name| results.iter().find(|r| r.name() == name))
+        .collect();
+    let bytes = plots::figure_bytes(sc, &spec, &shown, path).with_context(|| format!("figure {}", path.display()))?;
+    output::write_atomic(path, &bytes)
 }

@@ -92,10 +92,10 @@ impl Observer for Collect {
 /// `width.effective().lanes()`: runs the batched kernel covers ([`passim::sim::batchable`]) are
 /// grouped by controller kind in the scenario's order (the scenario fixes the model and
 /// the time grid); every other run is a group of its own (the scalar loop).
-fn batches(scenario: &Scenario, width: LaneWidth) -> Vec<Vec<usize>> {
+fn batches(scenario: &Scenario, width: LaneWidth, runs: &[usize]) -> Vec<Vec<usize>> {
     let lanes = width.effective().lanes();
     let mut groups: Vec<(Option<&'static str>, Vec<usize>)> = Vec::new();
-    for i in 0..scenario.runs.len() {
+    for &i in runs {
         let kind = (lanes > 1 && passim::sim::batchable(scenario, i)).then(|| scenario.runs[i].controller.name());
         let open = kind.and_then(|k| groups.iter_mut().find(|(g, m)| *g == Some(k) && m.len() < lanes));
         match open {
@@ -157,7 +157,18 @@ pub fn run_one(scenario: &Scenario, index: usize) -> RunResult {
 /// identical to a serial scalar run whatever the threads and `width` (each run is
 /// independent and deterministic, and a batched run is the scalar loop's bit for bit).
 pub fn run_all(scenario: &Scenario, width: LaneWidth, on_done: &(dyn Fn(&RunResult) + Sync)) -> Vec<RunResult> {
-    let mut done: Vec<(usize, RunResult)> = batches(scenario, width)
+    let every: Vec<usize> = (0..scenario.runs.len()).collect();
+    run_some(scenario, width, &every, on_done)
+}
+
+/// [`run_all`] for the runs `runs` only (indices, each once); results in the order of `runs`.
+pub fn run_some(
+    scenario: &Scenario,
+    width: LaneWidth,
+    runs: &[usize],
+    on_done: &(dyn Fn(&RunResult) + Sync),
+) -> Vec<RunResult> {
+    let mut done: Vec<(usize, RunResult)> = batches(scenario, width, runs)
         .par_iter()
         .flat_map_iter(|members| {
             let results = run_group(scenario, width, members);
@@ -167,7 +178,7 @@ pub fn run_all(scenario: &Scenario, width: LaneWidth, on_done: &(dyn Fn(&RunResu
             members.iter().copied().zip(results).collect::<Vec<_>>()
         })
         .collect();
-    done.sort_by_key(|(i, _)| *i);
+    done.sort_by_key(|(i, _)| runs.iter().position(|r| r == i));
     done.into_iter().map(|(_, r)| r).collect()
 }
 
@@ -314,7 +325,14 @@ pub trait Study: FigureStudy {
     fn inputs(&self, source: &str, dir: &Path) -> Result<Inputs>;
     /// Simulates every run (in the current thread pool), `on_done` called for each as soon
     /// as it is done; results in the scenario's order.
-    fn simulate(&self, width: LaneWidth, on_done: &(dyn Fn(&Self::Run) + Sync)) -> Result<Vec<Self::Run>>;
+    fn simulate(
+        &self,
+        width: LaneWidth,
+        runs: &[usize],
+        on_done: &(dyn Fn(&Self::Run) + Sync),
+    ) -> Result<Vec<Self::Run>>;
+    /// Each run's name and controller type (`type = …`), in the scenario's order.
+    fn run_types(&self) -> Vec<(&str, &'static str)>;
     /// A run's CSV text.
     fn csv_bytes(&self, r: &Self::Run) -> Result<Vec<u8>>;
     /// The warnings a run gives once done (the joint limits it crossed), one line each.
@@ -412,8 +430,19 @@ impl Study for Scenario {
     }
     /// Runs sharing a controller kind are simulated together in SIMD lanes where the
     /// batched kernel covers them (each run's result is the scalar loop's, bit for bit).
-    fn simulate(&self, width: LaneWidth, on_done: &(dyn Fn(&RunResult) + Sync)) -> Result<Vec<RunResult>> {
-        Ok(run_all(self, width, on_done))
+    fn simulate(
+        &self,
+        width: LaneWidth,
+        runs: &[usize],
+        on_done: &(dyn Fn(&RunResult) + Sync),
+    ) -> Result<Vec<RunResult>> {
+        Ok(run_some(self, width, runs, on_done))
+    }
+    fn run_types(&self) -> Vec<(&str, &'static str)> {
+        self.runs
+            .iter()
+            .map(|r| (r.name.as_str(), r.controller.name()))
+            .collect()
     }
     fn csv_bytes(&self, r: &RunResult) -> Result<Vec<u8>> {
         crate::output::csv_bytes(r)
@@ -645,14 +674,25 @@ impl Study for UrdfScenario {
         })
     }
     /// One run per task (the general loop has no batched kernel: `width` does not apply).
-    fn simulate(&self, _: LaneWidth, on_done: &(dyn Fn(&UrdfRunResult) + Sync)) -> Result<Vec<UrdfRunResult>> {
-        (0..self.file.runs.len())
-            .into_par_iter()
-            .map(|i| {
+    fn simulate(
+        &self,
+        _: LaneWidth,
+        runs: &[usize],
+        on_done: &(dyn Fn(&UrdfRunResult) + Sync),
+    ) -> Result<Vec<UrdfRunResult>> {
+        runs.par_iter()
+            .map(|&i| {
                 let r = run_urdf(self, i)?;
                 on_done(&r);
                 Ok(r)
             })
+            .collect()
+    }
+    fn run_types(&self) -> Vec<(&str, &'static str)> {
+        self.file
+            .runs
+            .iter()
+            .map(|r| (r.name.as_str(), r.controller.name()))
             .collect()
     }
     fn csv_bytes(&self, r: &UrdfRunResult) -> Result<Vec<u8>> {

@@ -32,8 +32,8 @@ pub use realism::{
 };
 pub use report_section::{PaperClaims, PayloadClaim, ReportSection};
 pub use scenario::{
-    FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection, RunSpec,
-    SimulationSection, FIGURE_EXTENSIONS,
+    check_figures, FigureKind, FigureSpec, InitialSection, IntegratorName, MetricsSection, ModelSection, PlantSection,
+    RunSpec, SimulationSection, FIGURE_EXTENSIONS,
 };
 pub use settling::{Settling, SettlingObserver};
 pub use starter::{

@@ -1,7 +1,7 @@
 //! The figure schema: kinds, file names, the runs a kind can show, and the default
 //! figures of a scenario without `[[figure]]`.
 
-use passim::study::FigureKind;
+use passim::study::{FigureKind, FigureSpec};
 use passim::{Scenario, ScenarioError};
 
 const PAPER: &str = include_str!("../../../scenarios/paper.toml");
@@ -133,4 +133,25 @@ fn the_paper_scenario_has_the_adaptive_and_log_figures() {
     ] {
         assert!(sc.figures.iter().any(|f| f.kind == kind), "no {kind:?} figure");
     }
+}
+
+#[test]
+fn every_figure_kind_is_named_as_the_scenario_file_spells_it() {
+    let mut names = Vec::new();
+    for kind in FigureKind::ALL {
+        // The name is the TOML spelling: a `[[figure]]` entry with it reads back as `kind`.
+        let spec: FigureSpec = toml::from_str(&format!(
+            "file = \"f.png\"\nkind = \"{}\"\nruns = [\"a\"]\ntitle = \"t\"",
+            kind.name()
+        ))
+        .expect("a figure entry");
+        assert_eq!(spec.kind, kind);
+        assert_eq!(FigureKind::from_name(kind.name()), Some(kind));
+        names.push(kind.name());
+    }
+    names.sort_unstable();
+    names.dedup();
+    assert_eq!(names.len(), FigureKind::ALL.len());
+    assert_eq!(FigureKind::from_name("bars"), None);
+    assert_eq!(FigureKind::from_name("Errors"), None);
 }

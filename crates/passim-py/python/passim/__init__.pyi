@@ -237,6 +237,24 @@ class Scenario:
         from the scenario's URDF (relative to the scenario file), its ``package://``
         meshes looked up in ``mesh_paths``. An unknown run or an empty ``runs`` raises
         ``ValueError``; arguments are checked before simulating."""
+    def figure(
+        self,
+        path: _Path,
+        kind: str,
+        runs: Sequence[str],
+        title: Optional[str] = None,
+        time: Optional[Tuple[float, float]] = None,
+        force: bool = False,
+        threads: Optional[int] = None,
+    ) -> None:
+        """Simulates the runs named and draws one figure of them into ``path`` (ending in
+        ``.png`` or ``.svg``), as a ``[[figure]]`` entry of this ``kind`` is drawn by
+        ``passim run`` (the same bytes): ``tracking``, ``errors``, ``log-errors``,
+        ``torques``, ``path``, ``alpha``, ``disturbance-estimate``, ``lyapunov``,
+        ``rbf-weights``; ``time``: the window ``(t0, t1)`` shown (s); ``title``: default
+        the scenario's name and the kind. An existing file is overwritten only with
+        ``force=True``. ``ValueError`` for a bad argument, with the rules of
+        ``[[figure]]`` (``docs/scenario.md``)."""
     def write(
         self,
         out: _Path,

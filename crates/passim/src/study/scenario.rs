@@ -357,8 +357,12 @@ pub(crate) fn num(v: f64) -> String {
 /// Checks `[[figure]]` entries against the scenario's runs (`(name, controller type)`) and
 /// horizon: unique plain file names ending in `.png` or `.svg`, runs that exist and whose
 /// controller the kind can show, a time range within the horizon. Shared by the paper's
-/// and the URDF scenarios.
-pub(crate) fn check_figures(
+/// and the URDF scenarios, and by a figure drawn on its own (Python's `Scenario.figure`);
+/// `bad` makes the error of a key (`figure[i].runs`, …), its value and what is allowed.
+///
+/// # Errors
+/// The first entry that breaks one of these rules, through `bad`.
+pub fn check_figures(
     figures: &[FigureSpec],
     runs: &[(&str, &'static str)],
     horizon: f64,
@@ -435,6 +439,31 @@ pub(crate) fn check_figures(
         }
     }
     Ok(())
+}
+
+impl FigureKind {
+    /// Every kind, in the order of the docs.
+    pub const ALL: [FigureKind; 9] = [
+        FigureKind::Tracking,
+        FigureKind::Errors,
+        FigureKind::LogErrors,
+        FigureKind::Torques,
+        FigureKind::Path,
+        FigureKind::Alpha,
+        FigureKind::DisturbanceEstimate,
+        FigureKind::Lyapunov,
+        FigureKind::RbfWeights,
+    ];
+
+    /// The TOML spelling (`kind = "…"`).
+    pub fn name(self) -> &'static str {
+        kind_name(self)
+    }
+
+    /// The kind spelt `name` in TOML (`"log-errors"`, …).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
 }
 
 /// The TOML spelling of a figure kind (`kind = "…"`).
