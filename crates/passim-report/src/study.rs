@@ -9,8 +9,8 @@ use std::path::Path;
 use crate::{Context, Result};
 use passim::sim::{DynStepPoint, SaturationObserver, StepPoint};
 use passim::study::{
-    AdaptedDrift, DriftObserver, DynMetricsObserver, DynWindowStats, FigureSpec, LimitViolation, ReportSection,
-    Settling, SettlingObserver, SimulationSection, WindowStats,
+    AdaptedDrift, DriftObserver, DynMetricsObserver, FigureSpec, LimitViolation, ReportSection, Settling,
+    SettlingObserver, SimulationSection, WindowStats,
 };
 use passim::{
     Controller, DynObserver, DynRecord, LaneWidth, MetricsObserver, Observer, Outcome, Record, Scenario, UrdfScenario,
@@ -198,7 +198,7 @@ pub struct UrdfRunResult {
     /// Every output record.
     pub records: Vec<DynRecord>,
     /// Error statistics per metric window.
-    pub windows: Vec<DynWindowStats>,
+    pub windows: Vec<WindowStats>,
     /// `∫‖τ‖² dt`.
     pub effort: f64,
     /// The URDF joint limits the reference or the state crossed.

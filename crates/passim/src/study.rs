@@ -25,7 +25,7 @@ pub(crate) mod urdf_scenario;
 pub use drift::{AdaptedDrift, DriftObserver};
 pub use joint_limits::{JointLimitObserver, LimitKind, LimitViolation, LimitedQuantity};
 pub use limits_section::{LimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
-pub use metrics::{DynMetricsObserver, DynWindowStats, WindowStats};
+pub use metrics::{DynMetricsObserver, WindowStats};
 pub use realism::{
     stiff_friction, ActuatorSection, CoordinateEntry, FrictionSection, PerCoordinate, SensorSection,
     RK4_REAL_STABILITY_BOUND,

@@ -17,7 +17,7 @@ fn records(sc: &Scenario, run: &str) -> (Status, Vec<Record>) {
     (outcome.status, out)
 }
 
-fn rms(sc: &Scenario, run: &str, window: &str) -> [f64; 4] {
+fn rms(sc: &Scenario, run: &str, window: &str) -> Vec<f64> {
     let mut m = MetricsObserver::new(&sc.metrics.windows);
     let outcome = sc.simulate(sc.run_index(run).unwrap(), &mut m);
     assert_eq!(outcome.status, Status::Completed, "{run}");

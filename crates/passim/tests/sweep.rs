@@ -229,8 +229,8 @@ fn success_needs_completion_and_every_rms_below_the_threshold() {
     let p = p.layout;
     let w = |rms: [f64; 4], steps| passim::study::WindowStats {
         window: "15-30".into(),
-        rms,
-        max_abs: rms,
+        rms: rms.to_vec(),
+        max_abs: rms.to_vec(),
         steps,
         covered: if steps > 0 { 15.0 } else { 0.0 },
     };

@@ -30,17 +30,18 @@ impl Window {
     }
 }
 
-/// Per-joint statistics of `e = η − η_d` over one window, in `[r, l, 1, 2]` order,
-/// computed from the integration steps (see [`MetricsObserver`]).
+/// Per-coordinate statistics of `e = η − η_d` over one window, one entry per coordinate
+/// in the robot's order (`[r, l, 1, 2]` on the paper's models), computed from the
+/// integration steps (see [`MetricsObserver`], [`DynMetricsObserver`]).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct WindowStats {
     /// The window's name.
     pub window: String,
-    /// Root mean square of `e` over the part of the window the run covered:
+    /// Root mean square of each `e_i` over the part of the window the run covered:
     /// `sqrt(∫e² dt / covered)`; `NaN` when the run covered none of it.
-    pub rms: [f64; 4],
-    /// Largest `|e|` at a step point in the window; `NaN` when there is none.
-    pub max_abs: [f64; 4],
+    pub rms: Vec<f64>,
+    /// Largest `|e_i|` at a step point in the window; `NaN` when there is none.
+    pub max_abs: Vec<f64>,
     /// Step points in the window.
     pub steps: usize,
     /// Length of the part of the window the run covered (s): the window's length for a
@@ -224,11 +225,15 @@ impl MetricsObserver {
                 WindowStats {
                     window: w.name.clone(),
                     rms: if covered > 0.0 {
-                        a.integral_sq.map(|s| (s / covered).sqrt())
+                        a.integral_sq.iter().map(|s| (s / covered).sqrt()).collect()
                     } else {
-                        [f64::NAN; 4]
+                        vec![f64::NAN; 4]
                     },
-                    max_abs: if a.steps > 0 { a.max_abs } else { [f64::NAN; 4] },
+                    max_abs: if a.steps > 0 {
+                        a.max_abs.to_vec()
+                    } else {
+                        vec![f64::NAN; 4]
+                    },
                     steps: a.steps,
                     covered,
                 }
@@ -278,22 +283,6 @@ impl Observer for MetricsObserver {
     }
 }
 
-/// [`WindowStats`] for any number of coordinates (one entry per coordinate, in the
-/// robot's order), from the general loop's step points.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct DynWindowStats {
-    /// The window's name.
-    pub window: String,
-    /// Root mean square of each `e_i` over the covered part of the window (`NaN`: none).
-    pub rms: Vec<f64>,
-    /// Largest `|e_i|` at a step point in the window (`NaN`: none).
-    pub max_abs: Vec<f64>,
-    /// Step points in the window.
-    pub steps: usize,
-    /// Length of the part of the window the run covered (s).
-    pub covered: f64,
-}
-
 /// [`MetricsObserver`] for the general loop ([`crate::DynObserver`]): the same trapezoid
 /// quadrature of `e²` between step points and maxima at the step points, for `n`
 /// coordinates. Its buffers are made in [`Self::new`]; observing allocates nothing.
@@ -329,7 +318,7 @@ impl DynMetricsObserver {
     }
 
     /// The statistics gathered so far.
-    pub fn stats(&self) -> Vec<DynWindowStats> {
+    pub fn stats(&self) -> Vec<WindowStats> {
         let n = self.sq.len();
         self.windows
             .iter()
@@ -340,7 +329,7 @@ impl DynMetricsObserver {
                 } else {
                     0.0
                 };
-                DynWindowStats {
+                WindowStats {
                     window: w.name.clone(),
                     rms: if covered > 0.0 {
                         self.integral_sq[k].iter().map(|s| (s / covered).sqrt()).collect()
