@@ -1,17 +1,17 @@
 //! What a figure of [`crate::plots`] needs of a study, for either robot kind: the paper
 //! model's [`Scenario`] with its [`RunResult`]s and a URDF robot's [`UrdfScenario`] with its
-//! [`UrdfRunResult`]s. The figures are drawn by one code path from these: one panel per
+//! [`RunResult<DynRecord>`]s. The figures are drawn by one code path from these: one panel per
 //! coordinate (or per parameter), named and with units as the robot has them. A
 //! [`FigureRun`] is also what the study's other outputs read of a run
 //! ([`crate::study::Study`]).
 
 use passim::model::ALPHA_NAMES;
 use passim::sim::{BaseReference, DivergenceReason};
-use passim::study::{FigureKind, LimitViolation, Settling};
+use passim::study::{FigureKind, LimitViolation, Settling, WindowStats};
 use passim::{DynRecord, Outcome, Record, Scenario, UrdfScenario};
 
 use crate::plots::Event;
-use crate::study::{RunResult, UrdfRunResult, WindowView};
+use crate::study::RunResult;
 
 /// An output record of either loop: what a time plot reads of it (slices by coordinate,
 /// or by parameter for `alpha`).
@@ -97,7 +97,7 @@ pub trait FigureRun: Send + Sync {
     /// How it ended.
     fn outcome(&self) -> &Outcome;
     /// Its metric windows, in the scenario's order.
-    fn windows(&self) -> Vec<WindowView<'_>>;
+    fn windows(&self) -> &[WindowStats];
     /// `∫‖τ‖² dt`.
     fn effort(&self) -> f64;
     /// Settling of each coordinate (with a settling band).
@@ -105,8 +105,8 @@ pub trait FigureRun: Send + Sync {
     /// The joint limits its reference or state crossed (robots with limits).
     fn limits(&self) -> &[LimitViolation];
     /// Window `name`'s statistics.
-    fn window(&self, name: &str) -> Option<WindowView<'_>> {
-        self.windows().into_iter().find(|w| w.name == name)
+    fn window(&self, name: &str) -> Option<&WindowStats> {
+        self.windows().iter().find(|w| w.window == name)
     }
 }
 
@@ -141,57 +141,41 @@ pub trait FigureStudy: Sync {
     fn reason(&self, reason: &DivergenceReason) -> String;
 }
 
-/// [`FigureRun`] for a run result type: its records of type `$rec`, `varied` its field
-/// `$varied`, its joint limits `$limits` (of the run `$r`).
-macro_rules! figure_run {
-    ($t:ty, $rec:ty, $varied:ident, |$r:ident| $limits:expr) => {
-        impl FigureRun for $t {
-            type Rec = $rec;
-            fn name(&self) -> &str {
-                &self.name
-            }
-            fn controller(&self) -> &'static str {
-                self.controller
-            }
-            fn disturbed(&self) -> bool {
-                self.disturbance
-            }
-            fn varied(&self) -> bool {
-                self.$varied
-            }
-            fn records(&self) -> &[$rec] {
-                &self.records
-            }
-            fn outcome(&self) -> &Outcome {
-                &self.outcome
-            }
-            fn windows(&self) -> Vec<WindowView<'_>> {
-                let w = self.windows.iter();
-                w.map(|w| WindowView {
-                    name: &w.window,
-                    rms: &w.rms[..],
-                    max_abs: &w.max_abs[..],
-                    steps: w.steps,
-                    covered: w.covered,
-                })
-                .collect()
-            }
-            fn effort(&self) -> f64 {
-                self.effort
-            }
-            fn settling(&self) -> Option<&[Settling]> {
-                self.settling.as_deref()
-            }
-            fn limits(&self) -> &[LimitViolation] {
-                let $r = self;
-                $limits
-            }
-        }
-    };
+/// A run on any robot. It is drawn as varied when its parameters change (a
+/// perturbation, a payload).
+impl<Rec: Sample + Send + Sync> FigureRun for RunResult<Rec> {
+    type Rec = Rec;
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn controller(&self) -> &'static str {
+        self.controller
+    }
+    fn disturbed(&self) -> bool {
+        self.disturbance
+    }
+    fn varied(&self) -> bool {
+        self.perturbation || self.payload
+    }
+    fn records(&self) -> &[Rec] {
+        &self.records
+    }
+    fn outcome(&self) -> &Outcome {
+        &self.outcome
+    }
+    fn windows(&self) -> &[WindowStats] {
+        &self.windows
+    }
+    fn effort(&self) -> f64 {
+        self.effort
+    }
+    fn settling(&self) -> Option<&[Settling]> {
+        self.settling.as_deref()
+    }
+    fn limits(&self) -> &[LimitViolation] {
+        &self.limits
+    }
 }
-
-figure_run!(RunResult, Record, perturbation, |_r| &[]);
-figure_run!(UrdfRunResult, DynRecord, payload, |r| &r.limits);
 
 /// The coordinates of the paper model's `η`: symbol and what it is. The wheels are
 /// written R and L (a lower-case l reads as a 1 next to θ1).
@@ -301,7 +285,7 @@ fn prismatic(sc: &UrdfScenario, i: usize) -> bool {
 }
 
 impl FigureStudy for UrdfScenario {
-    type Run = UrdfRunResult;
+    type Run = RunResult<DynRecord>;
     fn horizon(&self) -> f64 {
         self.file.simulation.horizon
     }
@@ -338,7 +322,7 @@ impl FigureStudy for UrdfScenario {
         Some(self.robot.limits()[i].effort).filter(|l| *l > 0.0)
     }
     /// The parameters some run of `runs` adapts (APBC with `Γ_α > 0`), by name.
-    fn parameters(&self, runs: &[&UrdfRunResult]) -> Vec<(usize, String, &'static str)> {
+    fn parameters(&self, runs: &[&RunResult<DynRecord>]) -> Vec<(usize, String, &'static str)> {
         let mut adapted: Vec<usize> = Vec::new();
         for r in runs {
             if let Some(c) = self.run_index(&r.name).map(|i| &self.controllers[i]) {
@@ -365,7 +349,7 @@ impl FigureStudy for UrdfScenario {
         ["true α (payload)", "true α (no payload)"]
     }
     /// The payload's and the disturbance's switch-on, one marker where they coincide.
-    fn events(&self, runs: &[&UrdfRunResult], (t0, t1): (f64, f64)) -> Vec<Event> {
+    fn events(&self, runs: &[&RunResult<DynRecord>], (t0, t1): (f64, f64)) -> Vec<Event> {
         let payload = runs.iter().any(|r| r.payload).then(|| payload_at(self)).flatten();
         let disturbance = runs
             .iter()
@@ -384,7 +368,7 @@ impl FigureStudy for UrdfScenario {
             .filter(|e| e.t.is_finite() && e.t >= t0 && e.t <= t1)
             .collect()
     }
-    fn switch_on(&self, r: &UrdfRunResult) -> Option<(f64, &'static str)> {
+    fn switch_on(&self, r: &RunResult<DynRecord>) -> Option<(f64, &'static str)> {
         if r.payload {
             payload_at(self).map(|t| (t, "payload on"))
         } else if r.disturbance {

@@ -33,7 +33,7 @@ use std::time::{Duration, Instant};
 
 use figure_study::FigureRun;
 
-pub use study::{RunResult, Study, UrdfRunResult};
+pub use study::{RunResult, Study};
 
 /// The paper's study, as `passim paper` runs it (`scenarios/paper.toml`).
 pub const PAPER_SCENARIO: &str = include_str!("../../../scenarios/paper.toml");

@@ -7,11 +7,11 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::{Context, Result};
-use passim::{Status, UrdfScenario};
+use passim::{DynRecord, Status, UrdfScenario};
 use serde_json::{json, Map, Value};
 
 use crate::figure_study::{FigureRun, FigureStudy, Sample};
-use crate::study::{RunResult, Study, UrdfRunResult};
+use crate::study::{RunResult, Study};
 
 /// `n` and `word`, with the plural `s` unless `n` is 1: "1 run", "2 runs".
 pub fn plural(n: usize, word: &str) -> String {
@@ -60,7 +60,7 @@ pub fn csv_bytes(run: &RunResult) -> Result<Vec<u8>> {
 }
 
 /// The CSV text of a URDF run: the columns of [`passim::study::table::dyn_columns`], named by joint.
-pub fn dyn_csv_bytes(sc: &UrdfScenario, run: &UrdfRunResult) -> Result<Vec<u8>> {
+pub fn dyn_csv_bytes(sc: &UrdfScenario, run: &RunResult<DynRecord>) -> Result<Vec<u8>> {
     let columns =
         passim::study::table::dyn_columns(sc.robot.coordinates(), &sc.robot.parameter_names(), run.records.first());
     csv_text(&run.name, &columns, &run.records, |r, f| {
@@ -227,8 +227,8 @@ pub fn summary_json<S: Study>(sc: &S, runs: &[S::Run]) -> Value {
             let mut windows = Map::new();
             for w in r.windows() {
                 let mut entry =
-                    json!({"rms": per(w.rms), "max_abs": per(w.max_abs), "steps": w.steps, "covered": w.covered});
-                let spec = sc.windows().iter().find(|s| s.name == w.name);
+                    json!({"rms": per(&w.rms), "max_abs": per(&w.max_abs), "steps": w.steps, "covered": w.covered});
+                let spec = sc.windows().iter().find(|s| s.name == w.window);
                 if let Some((end, max)) = spec.and_then(|s| weight_norms(norms(r), s)) {
                     entry["rbf_weight_norm_end"] = finite_or_null(end);
                     entry["rbf_weight_norm_max"] = finite_or_null(max);
@@ -241,7 +241,7 @@ pub fn summary_json<S: Study>(sc: &S, runs: &[S::Run]) -> Value {
                         entry["task"]["max_orientation"] = finite_or_null(max);
                     }
                 }
-                windows.insert(w.name.to_string(), entry);
+                windows.insert(w.window.clone(), entry);
             }
             let (status, t_div, reason) = match r.outcome().status {
                 Status::Completed => ("completed", Value::Null, Value::Null),

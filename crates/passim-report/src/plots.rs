@@ -1283,6 +1283,8 @@ mod tests {
             windows: Vec::new(),
             effort: 0.0,
             settling: None,
+            payload: false,
+            limits: Vec::new(),
         }
     }
 

@@ -8,12 +8,12 @@
 
 use std::fmt::Write;
 
-use passim::study::{IntegratorName, PaperClaims, PayloadClaim, Settling, SimulationSection};
+use passim::study::{IntegratorName, PaperClaims, PayloadClaim, Settling, SimulationSection, WindowStats};
 use passim::{ModelKind, Record, Scenario, Status};
 
 use crate::figure_study::{FigureRun, Sample};
 use crate::output::{norms, peak_torques, status_text, weight_norms};
-use crate::study::{RunResult, Study, WindowView};
+use crate::study::{RunResult, Study};
 
 /// The widest line of a block of [`summary_table`] (characters), before the status.
 const TABLE_WIDTH: usize = 100;
@@ -258,7 +258,7 @@ pub fn report_markdown<S: Study>(sc: &S, runs: &[S::Run], figures: &[String]) ->
         );
         for r in runs {
             if let Some(st) = r.window(&w.name) {
-                let cells: Vec<String> = st.rms.iter().chain(st.max_abs).map(|v| e3(*v)).collect();
+                let cells: Vec<String> = st.rms.iter().chain(&st.max_abs).map(|v| e3(*v)).collect();
                 let _ = writeln!(s, "| {} | {} |", r.name(), cells.join(" | "));
             }
         }
@@ -552,7 +552,7 @@ fn joint_limits_markdown<S: Study>(s: &mut String, sc: &S, runs: &[S::Run]) {
 }
 
 /// The largest RMS error over the coordinates in a window, and where (`names`).
-fn worst(w: Option<WindowView<'_>>, names: &[String]) -> (f64, String) {
+fn worst(w: Option<&WindowStats>, names: &[String]) -> (f64, String) {
     let Some(w) = w else {
         return (f64::NAN, NO_DATA.into());
     };
@@ -677,7 +677,7 @@ fn paper_claims<S: Study>(s: &mut String, sc: &S, rep: &PaperClaims<'_>, runs: &
     // The RMS (or, with `max`, the largest |e|) per coordinate over window `w`.
     let per = |r: &S::Run, w: &str, max: bool| -> Vec<f64> {
         r.window(w)
-            .map_or_else(|| vec![f64::NAN; n], |w| if max { w.max_abs } else { w.rms }.to_vec())
+            .map_or_else(|| vec![f64::NAN; n], |w| if max { &w.max_abs } else { &w.rms }.clone())
     };
     let late = |r: &S::Run| per(r, rep.late_window, false);
     let settle = |r: &S::Run, j: usize| -> Option<Option<f64>> {

@@ -1,6 +1,6 @@
 //! Runs the runs of a study, in parallel, and keeps their records and metrics, for either
 //! robot kind: the paper's models ([`Scenario`], [`RunResult`]) and URDF robots
-//! ([`UrdfScenario`], [`UrdfRunResult`]). [`Study`] is what the study's outputs
+//! ([`UrdfScenario`], [`RunResult<DynRecord>`]). [`Study`] is what the study's outputs
 //! (`summary.json`, `report.md`, the stdout table, the files of its directory) need of
 //! either, so that one code path writes them.
 
@@ -23,21 +23,24 @@ use crate::figure_study::FigureStudy;
 use crate::task_plots::TaskRun;
 use crate::{usage, SCENARIO_COPY};
 
-/// Everything one run produced.
+/// Everything one run produced, on any robot: its records are the paper loop's
+/// [`Record`]s or the general loop's [`DynRecord`]s.
 #[derive(Clone, Debug)]
-pub struct RunResult {
+pub struct RunResult<Rec = Record> {
     /// The run's name.
     pub name: String,
     /// The controller's short name.
     pub controller: &'static str,
     /// Whether the external torques applied.
     pub disturbance: bool,
-    /// Whether the parameters varied.
+    /// Whether the parameters varied (`[perturbation]`).
     pub perturbation: bool,
+    /// Whether the payloads were attached (URDF robots).
+    pub payload: bool,
     /// How it ended.
     pub outcome: Outcome,
     /// Every output record, in time order (up to a fault).
-    pub records: Vec<Record>,
+    pub records: Vec<Rec>,
     /// Error statistics per metric window.
     pub windows: Vec<WindowStats>,
     /// `∫‖τ‖² dt` over the run.
@@ -45,6 +48,8 @@ pub struct RunResult {
     /// Settling of each coordinate into the band of `[report]` (without `[report]`:
     /// none); meaningless when the run diverged.
     pub settling: Option<Vec<Settling>>,
+    /// The URDF joint limits the reference or the state crossed (none on the paper's models).
+    pub limits: Vec<LimitViolation>,
 }
 
 /// The lane width of the batched kernel: `PASSIM_SIMD` (`scalar`, `2`, `4`, `8`) if set,
@@ -136,11 +141,13 @@ fn run_group(scenario: &Scenario, width: LaneWidth, members: &[usize]) -> Vec<Ru
                 controller: spec.controller.name(),
                 disturbance: spec.disturbance,
                 perturbation: spec.perturbation,
+                payload: false,
                 outcome,
                 records: obs.records,
                 windows: obs.metrics.stats(),
                 effort: obs.metrics.effort(),
                 settling: obs.settling.map(|s| s.settling()),
+                limits: Vec::new(),
             }
         })
         .collect()
@@ -182,32 +189,6 @@ pub fn run_some(
     done.into_iter().map(|(_, r)| r).collect()
 }
 
-/// Everything one run of a URDF scenario produced.
-#[derive(Clone, Debug)]
-pub struct UrdfRunResult {
-    /// The run's name.
-    pub name: String,
-    /// The controller's short name.
-    pub controller: &'static str,
-    /// Whether the external torques applied.
-    pub disturbance: bool,
-    /// Whether the payloads were attached.
-    pub payload: bool,
-    /// How it ended.
-    pub outcome: Outcome,
-    /// Every output record.
-    pub records: Vec<DynRecord>,
-    /// Error statistics per metric window.
-    pub windows: Vec<WindowStats>,
-    /// `∫‖τ‖² dt`.
-    pub effort: f64,
-    /// The URDF joint limits the reference or the state crossed.
-    pub limits: Vec<LimitViolation>,
-    /// Settling of each coordinate into the band of `[report] settle_tolerance` (without
-    /// it: none); meaningless when the run diverged.
-    pub settling: Option<Vec<Settling>>,
-}
-
 /// One URDF run's observers: its records, window metrics, joint limits and settling.
 struct DynCollect {
     records: Vec<DynRecord>,
@@ -230,7 +211,7 @@ impl DynObserver for DynCollect {
 }
 
 /// Simulates run `index` of the URDF scenario `sc`.
-pub fn run_urdf(sc: &UrdfScenario, index: usize) -> Result<UrdfRunResult> {
+pub fn run_urdf(sc: &UrdfScenario, index: usize) -> Result<RunResult<DynRecord>> {
     let spec = &sc.file.runs[index];
     let sim = &sc.file.simulation;
     let mut obs = DynCollect {
@@ -247,10 +228,11 @@ pub fn run_urdf(sc: &UrdfScenario, index: usize) -> Result<UrdfRunResult> {
     let outcome = sc
         .simulate(index, &mut obs)
         .with_context(|| format!("run {}", spec.name))?;
-    Ok(UrdfRunResult {
+    Ok(RunResult {
         name: spec.name.clone(),
         controller: sc.controllers[index].name(),
         disturbance: spec.disturbance,
+        perturbation: spec.perturbation,
         payload: spec.payload,
         outcome,
         settling: obs.settling.map(|s| s.settling()),
@@ -259,21 +241,6 @@ pub fn run_urdf(sc: &UrdfScenario, index: usize) -> Result<UrdfRunResult> {
         effort: obs.metrics.effort(),
         limits: obs.joint_limits.violations(),
     })
-}
-
-/// The statistics of one metric window of a run, of either robot kind (one entry per
-/// coordinate).
-pub struct WindowView<'a> {
-    /// The window's name.
-    pub name: &'a str,
-    /// RMS error per coordinate.
-    pub rms: &'a [f64],
-    /// Largest `|e|` per coordinate.
-    pub max_abs: &'a [f64],
-    /// Step points in the window.
-    pub steps: usize,
-    /// The part of the window the run covered (s).
-    pub covered: f64,
 }
 
 /// The units a study's report and stdout table write.
@@ -678,8 +645,8 @@ impl Study for UrdfScenario {
         &self,
         _: LaneWidth,
         runs: &[usize],
-        on_done: &(dyn Fn(&UrdfRunResult) + Sync),
-    ) -> Result<Vec<UrdfRunResult>> {
+        on_done: &(dyn Fn(&RunResult<DynRecord>) + Sync),
+    ) -> Result<Vec<RunResult<DynRecord>>> {
         runs.par_iter()
             .map(|&i| {
                 let r = run_urdf(self, i)?;
@@ -695,18 +662,18 @@ impl Study for UrdfScenario {
             .map(|r| (r.name.as_str(), r.controller.name()))
             .collect()
     }
-    fn csv_bytes(&self, r: &UrdfRunResult) -> Result<Vec<u8>> {
+    fn csv_bytes(&self, r: &RunResult<DynRecord>) -> Result<Vec<u8>> {
         crate::output::dyn_csv_bytes(self, r)
     }
     /// One line per joint limit the run crossed: `run apbc-payload: arm_1_joint reference
     /// above its upper limit 2.749 rad for 3.20 s (max 2.9 rad)`.
-    fn run_warnings(&self, r: &UrdfRunResult) -> Vec<String> {
+    fn run_warnings(&self, r: &RunResult<DynRecord>) -> Vec<String> {
         r.limits
             .iter()
             .map(|v| format!("run {}: {}", r.name, v.text(prismatic(self, &v.joint))))
             .collect()
     }
-    fn flags(&self, r: &UrdfRunResult) -> [(&'static str, bool); 5] {
+    fn flags(&self, r: &RunResult<DynRecord>) -> [(&'static str, bool); 5] {
         let spec = self.run_index(&r.name).map(|i| &self.file.runs[i]);
         [
             ("disturbance", r.disturbance),
@@ -717,7 +684,7 @@ impl Study for UrdfScenario {
         ]
     }
     /// With the orientation error of the runs with an orientation task.
-    fn task_runs(&self, runs: &[UrdfRunResult]) -> Vec<TaskRun> {
+    fn task_runs(&self, runs: &[RunResult<DynRecord>]) -> Vec<TaskRun> {
         let mut task = crate::task_plots::task_runs(
             runs.iter()
                 .map(|r| (r.name.as_str(), r.records.iter().map(|x| (x.t, x.task)))),
@@ -752,7 +719,7 @@ impl Study for UrdfScenario {
     fn actuator_limit(&self) -> Option<Vec<f64>> {
         self.actuators.as_ref().map(|a| a.limit.clone())
     }
-    fn saturation(&self, r: &UrdfRunResult) -> Option<SaturationObserver> {
+    fn saturation(&self, r: &RunResult<DynRecord>) -> Option<SaturationObserver> {
         let limit = &self.actuators.as_ref()?.limit;
         r.records.first()?.tau_cmd.as_ref()?;
         let mut sat = SaturationObserver::new(limit);
@@ -763,7 +730,7 @@ impl Study for UrdfScenario {
     }
     /// ‖α̂‖ over the adapted parameters only: the others never move, and the base's mass
     /// alone would dwarf them.
-    fn drift(&self, r: &UrdfRunResult) -> Option<(DriftObserver, DriftObserver)> {
+    fn drift(&self, r: &RunResult<DynRecord>) -> Option<(DriftObserver, DriftObserver)> {
         r.records.first()?.alpha_hat.as_ref()?;
         let windows = &self.file.metrics.windows;
         let (first, last) = (windows.first()?, windows.last()?);
@@ -782,7 +749,7 @@ impl Study for UrdfScenario {
     }
     /// Those with gain `Γ_α > 0`; all of them for a controller that adapts none, so that
     /// its norm is still defined.
-    fn adapted(&self, r: &UrdfRunResult) -> Option<Vec<usize>> {
+    fn adapted(&self, r: &RunResult<DynRecord>) -> Option<Vec<usize>> {
         Some(self.adapted_parameters(self.run_index(&r.name).unwrap_or(0)))
     }
     fn realistic(&self) -> bool {
@@ -806,7 +773,7 @@ impl Study for UrdfScenario {
             "payload"
         }
     }
-    fn fairness_note(&self, _: &UrdfRunResult, _: &str, _: (f64, f64)) -> Option<String> {
+    fn fairness_note(&self, _: &RunResult<DynRecord>, _: &str, _: (f64, f64)) -> Option<String> {
         None
     }
     fn joint_limits(&self) -> Option<bool> {
