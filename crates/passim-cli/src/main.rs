@@ -1,12 +1,10 @@
 //! `passim`: the command-line tool of the passim library.
 
-mod animate;
 mod check;
 mod dynamics;
 mod filekind;
 mod init;
 mod kinematics;
-mod paths;
 mod sweep;
 mod view;
 
@@ -184,9 +182,57 @@ copy); 2 the file cannot be read as a URDF (not XML, xacro, unparsable) or a bad
     )]
     Check(check::CheckArgs),
     /// Write an animated GIF of one run of a study: top view of the base's path and a 3-D view of the robot.
-    Animate(animate::AnimateArgs),
+    Animate(AnimateArgs),
     /// Write an interactive 3-D replay of a study's runs: one HTML page that opens offline (docs/view.md).
     View(view::ViewArgs),
+}
+
+/// Arguments of `passim animate`.
+#[derive(clap::Args)]
+struct AnimateArgs {
+    /// The study's output directory (written by `passim run` or `passim paper`).
+    dir: PathBuf,
+    /// The run to animate: a `[[run]]` name of the study; its states are DIR/RUN.csv.
+    run: String,
+    /// Output file, ending in .gif [default: DIR/RUN.gif].
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Frames per second, 1 to 50; frames are sampled at the GIF's frame interval of
+    /// round(100/N) hundredths of a second, so the animation plays in real time.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    fps: u32,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    force: bool,
+    /// The study's scenario file, for a directory without scenario.toml [default: DIR/scenario.toml].
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+}
+
+/// `passim animate`: the GIF of [`passim_report::animate::write_animation`], and a line on stderr.
+fn run_animate(args: &AnimateArgs) -> Result<()> {
+    let options = passim_report::animate::AnimateOptions {
+        out: args.out.clone(),
+        fps: args.fps,
+        force: args.force,
+        scenario: args.scenario.clone(),
+    };
+    let a = passim_report::animate::write_animation(&args.dir, &args.run, &options)?;
+    eprintln!(
+        "passim: wrote {}: {} frames, {}×{} px, {} ms per frame{}, {} KiB",
+        a.path.display(),
+        a.frames,
+        a.size.0,
+        a.size.1,
+        a.frame_ms,
+        if a.speed > 1 {
+            format!(" (played {}× faster than real time)", a.speed)
+        } else {
+            String::new()
+        },
+        a.bytes.div_ceil(1024)
+    );
+    Ok(())
 }
 
 /// One line for an argument error of clap: its first line, with the names of the
@@ -328,7 +374,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         // In a sweep, divergence is data: diverged samples do not change the exit code.
         Command::Sweep(args) => sweep::run_sweep(&args).map(|()| ExitCode::SUCCESS),
         Command::Merge(args) => sweep::run_merge(&args).map(|()| ExitCode::SUCCESS),
-        Command::Animate(args) => animate::run_animate(&args).map(|()| ExitCode::SUCCESS),
+        Command::Animate(args) => run_animate(&args).map(|()| ExitCode::SUCCESS),
         Command::Init(args) => init::run_init(&args).map(|()| ExitCode::SUCCESS),
         Command::View(args) => view::run_view(&args).map(|()| ExitCode::SUCCESS),
         Command::Check(args) => check::run_check(&args),

@@ -57,7 +57,7 @@ pub fn run_view(args: &ViewArgs) -> Result<()> {
         Some(p) => p.clone(),
         None => args.dir.join(passim_view::DEFAULT_NAME),
     };
-    crate::paths::check_out_file(&out, "html", args.force)?;
+    passim_report::paths::check_out_file(&out, "html", args.force)?;
     let model = study.model();
     let robot = passim_view::Robot::new(&model, &args.mesh_paths).map_err(|e| view_error(&args.dir, e))?;
     let tracks = runs

@@ -724,3 +724,44 @@ fn samples_table<'py>(
     table.set_item("effort", floats(rows.iter().map(|r| r.effort).collect()))?;
     Ok(table)
 }
+
+/// Draws run `run` of the study in the output directory `dir` (written by `passim run`,
+/// `Scenario.write`) as an animated GIF, as `passim animate DIR RUN` does: `out` (default
+/// `DIR/RUN.gif`), `fps` 1 to 50, an existing file overwritten only with `force=True`,
+/// `scenario` for a directory without `scenario.toml`. Returns `{"path", "frames",
+/// "size", "frame_ms", "speed", "bytes"}`; `ValueError` for bad arguments, with the CLI's
+/// messages.
+#[pyfunction]
+#[pyo3(signature = (dir, run, out=None, fps=10, force=false, scenario=None))]
+pub fn animate<'py>(
+    py: Python<'py>,
+    dir: PathBuf,
+    run: &str,
+    out: Option<PathBuf>,
+    fps: i64,
+    force: bool,
+    scenario: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let fps = u32::try_from(fps).map_err(|_| {
+        PyValueError::new_err(format!(
+            "`fps` = {fps} is not allowed: expected a whole number from 1 to 50"
+        ))
+    })?;
+    let options = passim_report::animate::AnimateOptions {
+        out,
+        fps,
+        force,
+        scenario,
+    };
+    let a = py
+        .detach(|| passim_report::animate::write_animation(&dir, run, &options))
+        .map_err(output_error)?;
+    let d = PyDict::new(py);
+    d.set_item("path", a.path)?;
+    d.set_item("frames", a.frames)?;
+    d.set_item("size", a.size)?;
+    d.set_item("frame_ms", a.frame_ms)?;
+    d.set_item("speed", a.speed)?;
+    d.set_item("bytes", a.bytes)?;
+    Ok(d)
+}

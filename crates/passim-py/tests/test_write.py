@@ -124,3 +124,25 @@ def test_figure_refuses_bad_arguments(tmp_path):
     with pytest.raises(ValueError, match="file exists; pass force to overwrite it"):
         sc.figure(tmp_path / "f.svg", "errors", ["pid-nominal"])
     sc.figure(tmp_path / "f.svg", "torques", ["pid-nominal"], force=True)
+
+
+def test_animate_draws_the_gif_of_passim_animate(tmp_path):
+    """`passim.animate` and `passim animate` are one function of the output library: the
+    same GIF, byte for byte, from a directory written by `Scenario.write`."""
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(short_paper())
+    passim.load_scenario(scenario).write(tmp_path / "out", plots=False)
+    run = subprocess.run([str(passim_binary()), "animate", str(tmp_path / "out"), "apbc-disturbed", "--fps", "5",
+                          "--out", str(tmp_path / "cli.gif")], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    a = passim.animate(tmp_path / "out", "apbc-disturbed", out=tmp_path / "py.gif", fps=5)
+    assert (tmp_path / "py.gif").read_bytes() == (tmp_path / "cli.gif").read_bytes()
+    assert a["frames"] == 11 and a["frame_ms"] == 200 and a["speed"] == 1
+    assert a["bytes"] == len((tmp_path / "py.gif").read_bytes()) and a["size"] == (960, 480)
+    with pytest.raises(ValueError, match="file exists; pass --force"):
+        passim.animate(tmp_path / "out", "apbc-disturbed", out=tmp_path / "py.gif", fps=5)
+    with pytest.raises(ValueError, match="expected a whole number from 1 to 50, got 0"):
+        passim.animate(tmp_path / "out", "apbc-disturbed", fps=0)
+    with pytest.raises(ValueError, match="nope"):
+        passim.animate(tmp_path / "out", "nope")
+    assert not (tmp_path / "out" / "nope.gif").exists()

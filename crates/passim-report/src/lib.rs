@@ -14,10 +14,12 @@
 //! and [`staging`] write the directory, every file under a temporary name until the last
 //! is done.
 
+pub mod animate;
 pub mod columns;
 pub mod figure_study;
 pub mod manifest;
 pub mod output;
+pub mod paths;
 pub mod plots;
 pub mod render;
 pub mod report;

@@ -36,7 +36,7 @@ pub struct Study {
 impl Study {
     /// Reads `dir`'s scenario and summary; `urdf` overrides the URDF's location.
     pub fn read(dir: &Path, urdf: Option<&Path>) -> Result<Self> {
-        crate::paths::check_input_dir(dir)?;
+        passim_report::paths::check_input_dir(dir)?;
         let path = dir.join(SCENARIO_COPY);
         let text = fs::read_to_string(&path).map_err(|e| {
             usage(format!(

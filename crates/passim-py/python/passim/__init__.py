@@ -20,11 +20,13 @@ from ._native import (
     TaskController,
     UrdfScenario,
     __version__,
+    animate,
     load_scenario,
     sweep,
 )
 
 __all__ = [
+    "animate",
     "AdaptivePassivity",
     "ComputedTorque",
     "Controller",

@@ -274,6 +274,21 @@ class Scenario:
 UrdfScenario = Scenario
 """The earlier name of ``Scenario`` for URDF robots, kept as an alias."""
 
+def animate(
+    dir: _Path,
+    run: str,
+    out: Optional[_Path] = None,
+    fps: int = 10,
+    force: bool = False,
+    scenario: Optional[_Path] = None,
+) -> Dict[str, Any]:
+    """Draws run ``run`` of the study in the output directory ``dir`` (of ``passim run``
+    or ``Scenario.write``) as an animated GIF, the bytes of ``passim animate DIR RUN``:
+    ``out`` (default ``DIR/RUN.gif``), ``fps`` 1 to 50, an existing file overwritten only
+    with ``force=True``, ``scenario`` for a directory without ``scenario.toml``. Returns
+    ``{"path", "frames", "size", "frame_ms", "speed", "bytes"}``; ``ValueError`` for bad
+    arguments (``docs/animation.md``)."""
+
 def load_scenario(path: _Path) -> Scenario:
     """Reads and validates a scenario file (``ScenarioError`` when invalid), whatever its
     robot."""

@@ -1,4 +1,5 @@
-//! `passim animate DIR RUN`: an animated GIF of one run of a study.
+//! An animated GIF of one run of a study (`passim animate DIR RUN`, Python's
+//! `passim.animate`).
 //!
 //! The study's directory describes itself: `scenario.toml` gives the model, its geometry
 //! and the reference, and `RUN.csv` the states. Each frame shows, left, the top view of
@@ -15,13 +16,11 @@ mod encode;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
 use passim::model::Skeleton;
 use passim::sim::BaseReference;
 use passim::{Controller, Scenario, UrdfScenario};
 
-use crate::usage;
-use passim_report::{output, SCENARIO_COPY};
+use crate::{output, usage, Result, SCENARIO_COPY};
 
 /// Allowed frame rates (frames per second).
 pub const FPS_RANGE: std::ops::RangeInclusive<u32> = 1..=50;
@@ -36,26 +35,47 @@ pub const MAX_SPEED: u32 = 1_000_000;
 /// How long the last frame stays up before the animation loops (hundredths of a second).
 const FINAL_HOLD_CS: u16 = 150;
 
-/// Arguments of `passim animate`.
-#[derive(clap::Args)]
-pub struct AnimateArgs {
-    /// The study's output directory (written by `passim run` or `passim paper`).
-    pub dir: PathBuf,
-    /// The run to animate: a `[[run]]` name of the study; its states are DIR/RUN.csv.
-    pub run: String,
-    /// Output file, ending in .gif [default: DIR/RUN.gif].
-    #[arg(long, value_name = "FILE")]
+/// How [`write_animation`] animates a run.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AnimateOptions {
+    /// Output file, ending in .gif (`None`: `DIR/RUN.gif`).
     pub out: Option<PathBuf>,
-    /// Frames per second, 1 to 50; frames are sampled at the GIF's frame interval of
-    /// round(100/N) hundredths of a second, so the animation plays in real time.
-    #[arg(long, value_name = "N", default_value_t = 10)]
+    /// Frames per second, in [`FPS_RANGE`]; frames are sampled at the GIF's frame interval
+    /// of round(100/N) hundredths of a second, so the animation plays in real time.
     pub fps: u32,
     /// Overwrite an existing output file.
-    #[arg(long)]
     pub force: bool,
-    /// The study's scenario file, for a directory without scenario.toml [default: DIR/scenario.toml].
-    #[arg(long, value_name = "FILE")]
+    /// The study's scenario file, for a directory without `scenario.toml` (`None`:
+    /// `DIR/scenario.toml`).
     pub scenario: Option<PathBuf>,
+}
+
+impl Default for AnimateOptions {
+    fn default() -> Self {
+        Self {
+            out: None,
+            fps: 10,
+            force: false,
+            scenario: None,
+        }
+    }
+}
+
+/// What [`write_animation`] wrote.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Animation {
+    /// The GIF file.
+    pub path: PathBuf,
+    /// Its frames.
+    pub frames: usize,
+    /// Its size in pixels.
+    pub size: (u32, u32),
+    /// The time each frame shows (ms).
+    pub frame_ms: u32,
+    /// Playback speed (1 = real time).
+    pub speed: u32,
+    /// The file's size in bytes.
+    pub bytes: usize,
 }
 
 /// The states of a run, read from its CSV.
@@ -143,49 +163,47 @@ pub struct Plan {
     pub speed: u32,
 }
 
-/// Runs `passim animate`.
-pub fn run_animate(args: &AnimateArgs) -> Result<()> {
-    if !FPS_RANGE.contains(&args.fps) {
+/// Animates run `run` of the study in the output directory `dir` (its `scenario.toml`,
+/// or `options.scenario`, and `RUN.csv`) and writes the GIF.
+///
+/// # Errors
+/// [`crate::OutputError::Input`] for a bad frame rate, directory, scenario, run, CSV or
+/// output file (one line naming it); [`crate::OutputError::Failed`] when the GIF cannot be
+/// drawn or written.
+pub fn write_animation(dir: &Path, run: &str, options: &AnimateOptions) -> Result<Animation> {
+    if !FPS_RANGE.contains(&options.fps) {
         return Err(usage(format!(
             "--fps: expected a whole number from 1 to 50, got {}",
-            args.fps
+            options.fps
         )));
     }
-    let dir = &args.dir;
     crate::paths::check_input_dir(dir)?;
-    let scenario_path = args.scenario.clone().unwrap_or_else(|| dir.join(SCENARIO_COPY));
-    let sc = read_scenario(&scenario_path, args.scenario.is_some())?;
-    let csv_path = dir.join(format!("{}.csv", args.run));
-    if !sc.has_run(&args.run) || !csv_path.is_file() {
-        return Err(usage(unknown_run(dir, &sc, &args.run)));
+    let scenario_path = options.scenario.clone().unwrap_or_else(|| dir.join(SCENARIO_COPY));
+    let sc = read_scenario(&scenario_path, options.scenario.is_some())?;
+    let csv_path = dir.join(format!("{run}.csv"));
+    if !sc.has_run(run) || !csv_path.is_file() {
+        return Err(usage(unknown_run(dir, &sc, run)));
     }
-    let out = match &args.out {
+    let out = match &options.out {
         Some(p) => p.clone(),
-        None => dir.join(format!("{}.gif", args.run)),
+        None => dir.join(format!("{run}.gif")),
     };
-    crate::paths::check_out_file(&out, "gif", args.force)?;
+    crate::paths::check_out_file(&out, "gif", options.force)?;
     let bytes = fs::read(&csv_path).map_err(|e| usage(format!("{}: cannot read: {e}", csv_path.display())))?;
     let track = read_track(&bytes, &sc.skeleton.configuration_names(), &sc.reference_columns)
         .map_err(|e| usage(format!("{}: {e}", csv_path.display())))?;
-    let plan = plan_frames(&track.t, args.fps).map_err(|e| usage(format!("{}: {e}", csv_path.display())))?;
-    let frames = draw::Frames::new(&sc, &args.run, &track, &plan)?;
+    let plan = plan_frames(&track.t, options.fps).map_err(|e| usage(format!("{}: {e}", csv_path.display())))?;
+    let frames = draw::Frames::new(&sc, run, &track, &plan)?;
     let gif = encode::encode_gif(&frames, &plan)?;
     output::write_atomic(&out, &gif)?;
-    eprintln!(
-        "passim: wrote {}: {} frames, {}×{} px, {} ms per frame{}, {} KiB",
-        out.display(),
-        plan.rows.len(),
-        draw::WIDTH,
-        draw::HEIGHT,
-        u32::from(plan.delay_cs) * 10,
-        if plan.speed > 1 {
-            format!(" (played {}× faster than real time)", plan.speed)
-        } else {
-            String::new()
-        },
-        gif.len().div_ceil(1024)
-    );
-    Ok(())
+    Ok(Animation {
+        path: out,
+        frames: plan.rows.len(),
+        size: (draw::WIDTH, draw::HEIGHT),
+        frame_ms: u32::from(plan.delay_cs) * 10,
+        speed: plan.speed,
+        bytes: gif.len(),
+    })
 }
 
 fn read_scenario(path: &Path, given: bool) -> Result<Subject> {
@@ -236,7 +254,7 @@ fn unknown_run(dir: &Path, sc: &Subject, run: &str) -> String {
 /// references `references`. Errors name the line and the column.
 pub fn read_track(bytes: &[u8], names: &[String], references: &[String]) -> Result<Track, String> {
     let all: Vec<String> = names.iter().chain(references).cloned().collect();
-    let columns = passim_report::columns::read_columns(bytes, &all)?;
+    let columns = crate::columns::read_columns(bytes, &all)?;
     let (q, arm_reference) = columns
         .rows
         .into_iter()

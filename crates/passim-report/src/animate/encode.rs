@@ -5,7 +5,14 @@
 use std::borrow::Cow;
 use std::collections::HashMap;
 
-use anyhow::{anyhow, Result};
+use crate::{OutputError, Result};
+
+/// An [`OutputError::Failed`] with a formatted message.
+macro_rules! anyhow {
+    ($($arg:tt)*) => {
+        OutputError::Failed(format!($($arg)*))
+    };
+}
 use gif::{DisposalMethod, Encoder, Frame, Repeat};
 use plotters::style::RGBColor;
 use rayon::prelude::*;

@@ -7,14 +7,21 @@
 //! the whole animation (the run's full path, the reference path and the robot at every
 //! frame), so nothing jumps between frames. Non-finite points are skipped.
 
-use anyhow::{anyhow, Result};
+use crate::{OutputError, Result};
+
+/// An [`OutputError::Failed`] with a formatted message.
+macro_rules! anyhow {
+    ($($arg:tt)*) => {
+        OutputError::Failed(format!($($arg)*))
+    };
+}
 use passim::model::{BodyKind, StickFigure};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{reference_configuration, Plan, Subject, Track};
-use passim_report::render::{ensure_font, FAMILY};
+use crate::render::{ensure_font, FAMILY};
 
 /// Frame width (px).
 pub const WIDTH: u32 = 960;
@@ -47,7 +54,7 @@ const TRAIL_3D: RGBColor = RGBColor(140, 185, 220);
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
-fn de<E: std::fmt::Display>(e: E) -> anyhow::Error {
+fn de<E: std::fmt::Display>(e: E) -> OutputError {
     anyhow!("drawing failed: {e}")
 }
 
