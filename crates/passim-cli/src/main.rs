@@ -2,7 +2,6 @@
 
 mod check;
 mod dynamics;
-mod filekind;
 mod init;
 mod kinematics;
 mod sweep;
@@ -345,7 +344,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             }
             let sc = Scenario::from_toml(&text, &scenario.display().to_string()).map_err(|e| {
                 UsageError(
-                    filekind::wrong_kind(&scenario, &text, filekind::FileKind::Scenario)
+                    passim_report::filekind::wrong_kind(&scenario, &text, passim_report::filekind::FileKind::Scenario)
                         .unwrap_or_else(|| e.to_string()),
                 )
             })?;

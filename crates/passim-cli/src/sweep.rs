@@ -1,49 +1,17 @@
-//! `passim sweep` and `passim merge`: Monte-Carlo robustness studies over a scenario.
-//!
-//! A sweep simulates every sample of a sweep file with every selected run of its base
-//! scenario, in parallel, keeping only each run's metrics. Its output directory holds:
-//!
-//! | file | content |
-//! |---|---|
-//! | `samples.csv` | one row per (sample, run), in sample then run order |
-//! | `summary.json`, `summary.md` | per run: success rate and quantiles of every metric |
-//! | `rms-distribution.png` | the success-window RMS error per run |
-//! | `rms-vs-variables.png` | that error against each varied number |
-//! | `sweep.toml`, `base-scenario.toml` | verbatim copies of the inputs |
-//! | `sweep.json` | what produced the directory: hash of the inputs, samples, seed, shard |
-//!
-//! Every value of a sample depends only on its index, and rows are written in index
-//! order with shortest round-trip number formatting, so `samples.csv` is byte-identical
-//! whatever the thread count, and `passim merge` of the shards of a sweep writes exactly
-//! the `samples.csv` of the whole sweep.
-//!
-//! One path for every robot: the base scenario may be one of the paper's models or a URDF
-//! robot, and the library's [`passim::SweepPlan`] builds and simulates the samples of
-//! either (the paper's runs in the batched kernel's lanes, a URDF robot's on its loop). The
-//! files and the merge are [`outdir`]'s; this module has the loading, the simulation and
-//! the few texts that are the robot's (the tables per coordinate, the units, what
-//! `sweep.json` records of a URDF robot so that `passim merge` needs no URDF file).
+//! `passim sweep` and `passim merge`: the arguments, the progress bar and the lines on
+//! stderr. The sweep itself and its output directory are the output library's
+//! ([`passim_report::sweep`], its files listed there and in docs/sweeps.md).
 
-pub(crate) mod outdir;
-pub(crate) use passim_report::sweep_plots as plots;
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::Mutex;
 
-use std::fs;
-use std::path::{Path, PathBuf};
-use std::time::Instant;
-
-use anyhow::{Context, Result};
-use passim::study::{SweepBase, SweepLayout, SweepScenario};
-use passim::{Scenario, Sweep, SweepPlan, UrdfScenario};
+use anyhow::Result;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use passim_report::output::plural;
-use rayon::prelude::*;
-use serde_json::{json, Value};
+use passim_report::sweep::{SweepOptions, SweepProgress};
 
 use crate::usage;
-use outdir::{sig, Row, RunSummary, Texts};
-use passim_report::manifest::OutputDir;
-
-/// The coordinates as text for readers: the wheels as R and L (θl reads as θ1).
-const COORD_LABELS: [&str; 4] = ["θ_R", "θ_L", "θ1", "θ2"];
 
 /// Arguments of `passim sweep`.
 #[derive(clap::Args)]
@@ -101,322 +69,85 @@ pub(crate) fn parse_shard(s: &str) -> Result<(u64, u64)> {
     Ok((k, n))
 }
 
-/// A loaded sweep: its layout, the texts it came from and, over a URDF robot, the hash of
-/// the URDF file.
-pub(crate) struct Loaded {
-    layout: SweepLayout,
-    texts: Texts,
-    /// FNV-1a of the URDF file's bytes.
-    urdf_hash: Option<String>,
-}
-
-impl Loaded {
-    /// The unit of the errors in the headline table's header (nothing where the
-    /// coordinates' units differ: a URDF robot's prismatic joints are in m).
-    fn error_unit(&self) -> &'static str {
-        match self.layout.base {
-            SweepBase::Paper(_) => " [rad]",
-            SweepBase::Urdf { .. } => "",
-        }
-    }
-
-    /// The fields of `summary.json` that say what the model and the errors are.
-    fn summary_fields(&self) -> Vec<(&'static str, Value)> {
-        let model = ("model", json!(self.layout.base.model()));
-        match &self.layout.base {
-            SweepBase::Paper(_) => vec![
-                model,
-                (
-                    "worst_rms",
-                    json!("the largest of the four coordinates' RMS errors over success_window"),
-                ),
-                ("units", json!({"error": "rad", "effort": "N^2 m^2 s"})),
-            ],
-            SweepBase::Urdf { coordinates, .. } => vec![
-                model,
-                ("coordinates", json!(coordinates)),
-                (
-                    "worst_rms",
-                    json!("the largest of the coordinates' RMS errors over success_window"),
-                ),
-                (
-                    "units",
-                    json!({"error": "rad or m (prismatic joints)", "effort": "(N m)^2 s"}),
-                ),
-            ],
-        }
-    }
-
-    /// The fields of `sweep.json` beyond the common ones: of a URDF robot, what `passim
-    /// merge` checks and needs without the URDF file.
-    fn meta_fields(&self) -> Vec<(&'static str, Value)> {
-        match &self.layout.base {
-            SweepBase::Paper(_) => Vec::new(),
-            SweepBase::Urdf { file, coordinates } => vec![
-                ("model", json!(file.model.urdf)),
-                ("urdf_hash", json!(self.urdf_hash)),
-                ("coordinates", json!(coordinates)),
-            ],
-        }
-    }
-
-    /// The sentences of `summary.md` after the number of samples: what success is.
-    fn md_success(&self) -> String {
-        let sw = &self.layout.sweep;
-        let w = &sw.success_window;
-        match &self.layout.base {
-            SweepBase::Paper(_) => format!(
-                " A sample succeeds for a run when the run completed and every coordinate's RMS error \
-                 over window `{w}` is below {} rad. Quantiles are over the completed samples; \
-                 \"worst RMS\" is the largest of the four coordinates' RMS errors over `{w}` (rad).\n\n",
-                sw.threshold
-            ),
-            SweepBase::Urdf { file, coordinates } => format!(
-                " Robot `{}` ({} coordinates). A sample succeeds for a run when the run completed and every \
-                 coordinate's RMS error over window `{w}` is below {} (rad, or m for a prismatic joint). Quantiles \
-                 are over the completed samples; \"worst RMS\" is the largest of the coordinates' RMS errors over `{w}`.\n\n",
-                file.model.urdf,
-                coordinates.len(),
-                sw.threshold
-            ),
-        }
-    }
-
-    /// The tables of `summary.md` after the headline table: the RMS error of each
-    /// coordinate per run (the paper's four coordinates a line per run, a robot's many
-    /// joints a line per joint) and the effort; the drift of the estimates where the sweep
-    /// records it.
-    fn md_tables(&self, runs: &[RunSummary]) -> String {
-        let l = &self.layout;
-        let w = &l.sweep.success_window;
-        let coordinates = l.base.coordinates();
-        let base = l.window * 2 * coordinates.len();
-        let cell = |r: &RunSummary, c: usize| {
-            let q = &r.metrics[base + c].1;
-            format!("{} / {}", sig(q[1]), sig(q[2]))
-        };
-        let effort = |r: &RunSummary| sig(r.metrics.last().expect("effort").1[1]);
-        let SweepBase::Paper(sc) = &l.base else {
-            let mut s = format!(
-                "\n## RMS error per joint over `{w}`: median / p95\n\n| joint | {} |\n|---|{}\n",
-                runs.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(" | "),
-                "---:|".repeat(runs.len())
-            );
-            for (c, joint) in coordinates.iter().enumerate() {
-                let cells: Vec<String> = runs.iter().map(|r| cell(r, c)).collect();
-                s.push_str(&format!("| {joint} | {} |\n", cells.join(" | ")));
-            }
-            let efforts: Vec<String> = runs.iter().map(effort).collect();
-            s.push_str(&format!("| effort median [(N·m)²s] | {} |\n", efforts.join(" | ")));
-            return s;
-        };
-        let mut s = format!(
-            "\n## RMS error per coordinate over `{w}` (rad): median / p95\n\n| run | {} | effort median [N²m²s] |\n|---|---:|---:|---:|---:|---:|\n",
-            COORD_LABELS.join(" | ")
-        );
-        for r in runs {
-            let cells: Vec<String> = (0..4).map(|c| cell(r, c)).collect();
-            s.push_str(&format!("| {} | {} | {} |\n", r.name, cells.join(" | "), effort(r)));
-        }
-        if l.tracks_drift() {
-            let k = l.metric_columns().len() - passim::study::DRIFT_COLUMNS.len();
-            s.push_str(&format!(
-                "\n## Drift of the adaptive estimates: p5 / median / p95 / max\n\nThe drift is the \
-                 least-squares slope of ‖α̂(t)‖ over the last metric window (`{}`), per second.\n\n\
-                 | run | drift of ‖α̂‖ [1/s] | max ‖α̂‖ | max ‖τ̂_p‖ [N·m] |\n|---|---:|---:|---:|\n",
-                sc.metrics.windows.last().map_or("", |w| w.name.as_str())
-            ));
-            for r in runs {
-                let cells: Vec<String> = (0..3)
-                    .map(|c| {
-                        let q = &r.metrics[k + c].1;
-                        format!("{} / {} / {} / {}", sig(q[0]), sig(q[1]), sig(q[2]), sig(q[3]))
-                    })
-                    .collect();
-                s.push_str(&format!("| {} | {} |\n", r.name, cells.join(" | ")));
-            }
-        }
-        s
-    }
-
-    /// The sweep of a shard directory `d`, from its checked `sweep.json` and its copies of
-    /// the input files (a URDF robot's coordinates and URDF hash from `sweep.json`: the
-    /// URDF's path is relative to the original scenario, not to the copy).
-    fn from_shard(d: &str, meta: &Value, sweep_text: String, base_text: String) -> Result<Self> {
-        let sweep_name = format!("{d}/sweep.toml");
-        let base_name = format!("{d}/base-scenario.toml");
-        outdir::check_inputs_hash(d, meta, &sweep_text, &base_text)?;
-        let mut sweep = Sweep::from_toml(&sweep_text, &sweep_name).map_err(|e| usage(e.to_string()))?;
-        // The name defaults to the original file's stem, not to that of the copy.
-        if let Some(name) = meta.get("sweep").and_then(Value::as_str) {
-            sweep.name = name.to_string();
-        }
-        let (base, urdf_hash) = if UrdfScenario::is_urdf_scenario(&base_text) {
-            let file = toml::from_str(&base_text).map_err(|e| usage(format!("{base_name}: {e}")))?;
-            let coordinates = meta
-                .get("coordinates")
-                .and_then(Value::as_array)
-                .and_then(|a| a.iter().map(|c| c.as_str().map(String::from)).collect())
-                .ok_or_else(|| usage(format!("{d}/sweep.json: `coordinates` is not a list of joint names")))?;
-            let hash = meta
-                .get("urdf_hash")
-                .and_then(Value::as_str)
-                .ok_or_else(|| usage(format!("{d}/sweep.json: `urdf_hash` is missing")))?;
-            (SweepBase::Urdf { file, coordinates }, Some(hash.to_string()))
-        } else {
-            let sc = Scenario::from_toml(&base_text, &base_name).map_err(|e| usage(e.to_string()))?;
-            (SweepBase::Paper(sc), None)
-        };
-        let layout = SweepLayout::new(sweep, &sweep_name, base, &base_name).map_err(|e| usage(e.to_string()))?;
-        Ok(Loaded {
-            layout,
-            texts: Texts {
-                sweep_text,
-                base_text,
-                sweep_file: outdir::shard_sweep_file(meta),
-            },
-            urdf_hash,
-        })
-    }
-
-    /// Why two shards do not come from the same sweep, if they do not: shards of one sweep
-    /// have the same inputs and were simulated on the same URDF file (if any) with the
-    /// same coordinates.
-    fn differs(&self, other: &Self) -> Option<&'static str> {
-        if self.texts.sweep_text != other.texts.sweep_text {
-            Some("sweep.toml differs")
-        } else if self.texts.base_text != other.texts.base_text {
-            Some("base-scenario.toml differs")
-        } else if self.urdf_hash != other.urdf_hash {
-            Some("they were simulated on different URDF files")
-        } else if self.layout.base.coordinates() != other.layout.base.coordinates() {
-            Some("their robots' coordinates differ")
-        } else {
-            None
-        }
-    }
-}
-
-pub(crate) fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    if threads == Some(0) {
-        return Err(usage("--threads: expected a number >= 1, got 0".into()));
-    }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .context("cannot start worker threads")
+/// The progress bar of `len` simulations, on stderr where it is a terminal.
+fn progress_bar(len: usize) -> ProgressBar {
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40.cyan/blue} {pos}/{len} runs  {elapsed_precise} elapsed, ETA {eta_precise}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar
 }
 
 /// `passim sweep`.
 pub fn run_sweep(args: &SweepArgs) -> Result<()> {
-    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
-    let width = passim_report::study::lane_width()?;
-    let pool = pool(args.threads)?;
-    let sweep_name = args.sweep.display().to_string();
-    let sweep_text = fs::read_to_string(&args.sweep).map_err(|e| usage(format!("{sweep_name}: cannot read: {e}")))?;
-    // The base scenario's path is relative to the sweep file.
-    let sweep = Sweep::from_toml(&sweep_text, &sweep_name).map_err(|e| {
-        usage(
-            crate::filekind::wrong_kind(&args.sweep, &sweep_text, crate::filekind::FileKind::Sweep)
-                .unwrap_or_else(|| e.to_string()),
-        )
-    })?;
-    let base_path = args
-        .sweep
-        .parent()
-        .unwrap_or_else(|| Path::new(""))
-        .join(&sweep.scenario);
-    let base_name = base_path.display().to_string();
-    let base_text = fs::read_to_string(&base_path).map_err(|e| {
-        usage(format!(
-            "{sweep_name}: `scenario` = {:?}: cannot read {base_name}: {e}",
-            sweep.scenario
-        ))
-    })?;
-    let dir = base_path.parent().unwrap_or_else(|| Path::new("."));
-    let base = SweepScenario::from_toml(&base_text, &base_name, dir).map_err(|e| usage(e.to_string()))?;
-    let urdf_hash = match &base {
-        SweepScenario::Paper(_) => None,
-        SweepScenario::Urdf(sc) => {
-            let path = UrdfScenario::urdf_path(&sc.file, dir);
-            let bytes = fs::read(&path).map_err(|e| {
-                usage(format!(
-                    "{base_name}: `model.urdf`: cannot read {}: {e}",
-                    path.display()
-                ))
-            })?;
-            Some(passim::study::urdf_hash(&bytes))
+    let options = SweepOptions {
+        threads: args.threads,
+        shard: args.shard.as_deref().map(parse_shard).transpose()?,
+        force: args.force,
+        no_plots: args.no_plots,
+    };
+    let bar: Mutex<Option<ProgressBar>> = Mutex::new(None);
+    let progress = |p: SweepProgress<'_>| match p {
+        SweepProgress::Started {
+            sweep,
+            scenario,
+            robot,
+            samples,
+            total,
+            shard,
+            runs,
+            simulations,
+        } => {
+            let shard_text = shard.map_or(String::new(), |(k, n)| format!(", shard {k}/{n}"));
+            let robot = robot.map_or(String::new(), |(file, n)| format!(" (robot {file}, {n} coordinates)"));
+            eprintln!(
+                "passim: sweep `{sweep}` on scenario `{scenario}`{robot}: {samples} of {}{shard_text} × {} = {}",
+                plural(total as usize, "sample"),
+                plural(runs, "run"),
+                plural(simulations, "simulation")
+            );
+            *bar.lock().expect("the bar's lock") = Some(progress_bar(simulations));
         }
-    };
-    let plan = SweepPlan::new(sweep, &sweep_name, base, &base_name, dir).map_err(|e| usage(e.to_string()))?;
-    let loaded = Loaded {
-        layout: plan.layout.clone(),
-        texts: Texts {
-            sweep_text,
-            base_text,
-            sweep_file: outdir::file_name(&sweep_name),
-        },
-        urdf_hash,
-    };
-    let l = &plan.layout;
-    let total = plan.total_samples();
-    let samples = l.sweep.shard_samples(shard);
-    let start = Instant::now();
-    let built = outdir::build_samples(&pool, &samples, |k| plan.scenario(k))?;
-    let mut dir = OutputDir::prepare(&args.out, args.force)?;
-    let nruns = l.runs.len();
-    let simulations = built.len() * nruns;
-    let shard_text = shard.map_or(String::new(), |(k, n)| format!(", shard {k}/{n}"));
-    let robot = match &l.base {
-        SweepBase::Paper(_) => String::new(),
-        SweepBase::Urdf { file, coordinates } => {
-            format!(" (robot {}, {} coordinates)", file.model.urdf, coordinates.len())
+        SweepProgress::Done(n) => {
+            if let Some(b) = bar.lock().expect("the bar's lock").as_ref() {
+                b.inc(n as u64);
+            }
         }
+        SweepProgress::Writing => {
+            if let Some(b) = bar.lock().expect("the bar's lock").take() {
+                b.finish_and_clear();
+            }
+        }
+        _ => {}
     };
-    eprintln!(
-        "passim: sweep `{}` on scenario `{}`{robot}: {} of {}{shard_text} × {} = {}",
-        l.sweep.name,
-        l.base.name(),
-        built.len(),
-        plural(total as usize, "sample"),
-        plural(nruns, "run"),
-        plural(simulations, "simulation")
-    );
-    let bar = outdir::progress_bar(simulations);
-    // The runs of the paper's models in groups of up to `lanes` samples, simulated together
-    // by the batched kernel where it covers them (each run's result is the scalar loop's,
-    // bit for bit), a URDF robot's one by one; rows are put back in sample then run order.
-    let jobs = plan.batches(built.len(), width);
-    let batches: Vec<Vec<Row>> = pool.install(|| {
-        jobs.par_iter()
-            .map(|job| {
-                let rows = plan.simulate_batch(&built, &samples, job, width);
-                bar.inc(job.len() as u64);
-                rows
-            })
-            .collect::<Result<_, _>>()
-    })?;
-    let mut rows: Vec<Row> = batches.into_iter().flatten().collect();
-    rows.sort_by_key(|r| (r.sample, r.run));
-    bar.finish_and_clear();
-    let sim_time = start.elapsed().as_secs_f64();
-    let figures = pool.install(|| outdir::write_outputs(&loaded, &rows, &mut dir, shard, args.no_plots))?;
-    dir.finish()?;
-    let diverged = rows.iter().filter(|r| r.diverged.is_some()).count();
-    let each = if rows.is_empty() {
+    let w = passim_report::sweep::write_sweep(&args.sweep, &args.out, &options, &progress)?;
+    let mut so = std::io::stdout().lock();
+    so.write_all(w.table.as_bytes())?;
+    so.flush()?;
+    let each = if w.rows == 0 {
         String::new()
     } else {
         format!(
             " ({:.3} s each on {} threads)",
-            sim_time * pool.current_num_threads() as f64 / rows.len() as f64,
-            pool.current_num_threads()
+            w.simulation_time * w.threads as f64 / w.rows as f64,
+            w.threads
         )
     };
     eprintln!(
-        "passim: {} in {sim_time:.1} s{each}, {diverged} diverged; \
+        "passim: {} in {:.1} s{each}, {} diverged; \
          wrote samples.csv, summary.json, summary.md and {} to {}",
-        plural(rows.len(), "simulation"),
-        plural(figures.len(), "figure"),
+        plural(w.rows, "simulation"),
+        w.simulation_time,
+        w.diverged,
+        plural(w.figures.len(), "figure"),
         args.out.display()
     );
     Ok(())
@@ -424,7 +155,24 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
 
 /// `passim merge`.
 pub fn run_merge(args: &MergeArgs) -> Result<()> {
-    outdir::merge(&args.dirs, &args.out, args.force, args.no_plots)
+    let w = passim_report::sweep::merge(&args.dirs, &args.out, args.force, args.no_plots)?;
+    let mut so = std::io::stdout().lock();
+    so.write_all(w.table.as_bytes())?;
+    so.flush()?;
+    eprintln!(
+        "passim: merged {}: {} × {} in {:.1} s; wrote samples.csv, summary.json, summary.md and {} to {}",
+        if args.dirs.len() == 1 {
+            "1 directory".to_string()
+        } else {
+            format!("{} directories", args.dirs.len())
+        },
+        plural(w.samples as usize, "sample"),
+        plural(w.runs, "run"),
+        w.simulation_time,
+        plural(w.figures.len(), "figure"),
+        args.out.display()
+    );
+    Ok(())
 }
 
 #[cfg(test)]

@@ -603,15 +603,22 @@ fn dataframe<'py>(py: Python<'py>, data: &Bound<'py, PyDict>) -> PyResult<Bound<
 /// samples table, one row per (sample, run): the columns of `samples.csv` of
 /// `passim sweep`, each a 1-D array (a dict; `pandas=True` gives a DataFrame). `shard =
 /// (k, n)` runs samples `k-1, k-1+n, …` only. The base scenario may be one of the paper's
-/// models or a URDF robot, as for `passim sweep`.
+/// models or a URDF robot, as for `passim sweep`. With `out`, also writes the output
+/// directory of `passim sweep` there (`samples.csv`, the summaries, the figures unless
+/// `plots=False`, the inputs' copies, `sweep.json`; an existing non-empty directory only
+/// with `force=True`).
 #[pyfunction]
-#[pyo3(signature = (path, threads=None, shard=None, pandas=false))]
+#[pyo3(signature = (path, threads=None, shard=None, pandas=false, out=None, force=false, plots=true))]
+#[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
     py: Python<'py>,
     path: PathBuf,
     threads: Option<usize>,
     shard: Option<(u64, u64)>,
     pandas: bool,
+    out: Option<PathBuf>,
+    force: bool,
+    plots: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     if let Some((k, n)) = shard {
         if n == 0 || k == 0 || k > n {
@@ -621,26 +628,13 @@ pub fn sweep<'py>(
         }
     }
     let pool = pool(threads)?;
-    let sweep_name = path.display().to_string();
-    let sweep_text = read(&path)?;
-    let sweep = Sweep::from_toml(&sweep_text, &sweep_name).map_err(scenario_error)?;
-    let base_dir = path.parent().unwrap_or_else(|| Path::new(""));
-    let base_path = base_dir.join(&sweep.scenario);
-    let base_name = base_path.display().to_string();
-    let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
-        ScenarioError::new_err(format!(
-            "{sweep_name}: `scenario` = {:?}: cannot read {base_name}: {e}",
-            sweep.scenario
-        ))
-    })?;
-    let dir = base_path.parent().unwrap_or_else(|| Path::new("."));
-    let base = py
-        .detach(|| passim::study::SweepScenario::from_toml(&base_text, &base_name, dir))
+    let width = passim::LaneWidth::from_env().map_err(|e| PyValueError::new_err(e.to_string()))?;
+    // The sweep as `passim sweep` loads, simulates and writes it: the output library's.
+    let (loaded, plan) = py
+        .detach(|| passim_report::sweep::load(&path))
         .map_err(scenario_error)?;
-    let plan = SweepPlan::new(sweep, &sweep_name, base, &base_name, dir).map_err(scenario_error)?;
     let l = &plan.layout;
     let samples = l.sweep.shard_samples(shard);
-    let width = passim::LaneWidth::from_env().map_err(|e| PyValueError::new_err(e.to_string()))?;
     let rows = py
         .detach(|| -> Result<Vec<SweepRow>, passim::SweepError> {
             pool.install(|| {
@@ -648,20 +642,14 @@ pub fn sweep<'py>(
                     .par_iter()
                     .map(|&k| plan.scenario(k))
                     .collect::<Result<Vec<_>, _>>()?;
-                // As `passim sweep`: the paper's runs in batches of the kernel's lanes (each
-                // run's result is the scalar loop's, bit for bit), a URDF robot's one by one,
-                // rows in sample then run order.
-                let batches = plan
-                    .batches(built.len(), width)
-                    .par_iter()
-                    .map(|batch| plan.simulate_batch(&built, &samples, batch, width))
-                    .collect::<Result<Vec<_>, _>>()?;
-                let mut rows: Vec<SweepRow> = batches.into_iter().flatten().collect();
-                rows.sort_by_key(|r| (r.sample, r.run));
-                Ok(rows)
+                passim_report::sweep::simulate(&plan, &built, &samples, width, &|_| {})
             })
         })
         .map_err(scenario_error)?;
+    if let Some(out) = out {
+        py.detach(|| pool.install(|| passim_report::sweep::write_rows(&loaded, &rows, &out, shard, force, !plots)))
+            .map_err(output_error)?;
+    }
     let table = samples_table(py, l, &rows)?;
     if pandas {
         dataframe(py, &table)

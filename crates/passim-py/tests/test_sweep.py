@@ -217,3 +217,32 @@ def test_a_bad_urdf_sweep_key_names_the_keys_there(tmp_path):
     path.write_text(URDF_SWEEP.replace('key = "payload[0].mass"', 'key = "payload[0].weight"'))
     with pytest.raises(passim.ScenarioError, match=r"bad\.toml.*payload\[0\]\.weight"):
         passim.sweep(path)
+
+
+def test_sweep_writes_the_directory_of_passim_sweep(sweep_file, tmp_path):
+    """`passim.sweep(..., out=DIR)` writes what `passim sweep` writes, through the same
+    output library: every file, byte for byte (figures included), whatever the threads;
+    a shard's directory is the CLI shard's."""
+    import subprocess
+
+    from conftest import passim_binary
+    from test_write import assert_same_directory
+
+    def cli(out, *extra):
+        run = subprocess.run([str(passim_binary()), "sweep", str(sweep_file), "--out", str(out), "--threads", "1",
+                              *extra], capture_output=True, text=True, timeout=600)
+        assert run.returncode == 0, run.stderr
+
+    cli(tmp_path / "cli")
+    table = passim.sweep(sweep_file, threads=2, out=tmp_path / "py")
+    assert_same_directory(tmp_path / "py", tmp_path / "cli")
+    assert list(table["sample"]) == [0, 0, 1, 1, 2, 2]
+    assert (tmp_path / "py" / "rms-distribution.png").is_file()
+    cli(tmp_path / "cli-shard", "--shard", "2/3", "--no-plots")
+    passim.sweep(sweep_file, shard=(2, 3), out=tmp_path / "py-shard", plots=False)
+    assert_same_directory(tmp_path / "py-shard", tmp_path / "cli-shard")
+    # An existing directory with files of its own is refused unless force=True.
+    with pytest.raises(ValueError, match="directory exists and is not empty; pass --force"):
+        passim.sweep(sweep_file, out=tmp_path / "py", plots=False)
+    passim.sweep(sweep_file, out=tmp_path / "py", force=True)
+    assert_same_directory(tmp_path / "py", tmp_path / "cli")

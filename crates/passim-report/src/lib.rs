@@ -12,11 +12,13 @@
 //! `report.md` and the table of the study's RMS errors; [`plots`] (over
 //! [`figure_study`], drawn by [`render`]) and [`task_plots`] draw the figures; [`manifest`]
 //! and [`staging`] write the directory, every file under a temporary name until the last
-//! is done.
+//! is done. [`sweep`] runs a sweep file's samples and writes its directory (and merges the
+//! directories of its shards), its figures drawn by [`sweep_plots`].
 
 pub mod animate;
 pub mod columns;
 pub mod figure_study;
+pub mod filekind;
 pub mod manifest;
 pub mod output;
 pub mod paths;
@@ -25,6 +27,7 @@ pub mod render;
 pub mod report;
 pub mod staging;
 pub mod study;
+pub mod sweep;
 pub mod sweep_plots;
 pub mod task_plots;
 

@@ -298,9 +298,16 @@ def sweep(
     threads: Optional[int] = None,
     shard: Optional[Tuple[int, int]] = None,
     pandas: bool = False,
+    out: Optional[_Path] = None,
+    force: bool = False,
+    plots: bool = True,
 ) -> Any:
     """Runs a sweep file; the samples table (columns of ``samples.csv``) as a dict of
     1-D arrays, or a DataFrame with ``pandas=True``. The samples run in the SIMD lanes of
     the batched kernel as in ``passim sweep`` (``PASSIM_SIMD`` = scalar, 2, 4 or 8 picks
     the width; another value raises ``ValueError``); the numbers are the scalar loop's.
-    A sweep over a URDF scenario gives its ``samples.csv`` columns, named by joint."""
+    A sweep over a URDF scenario gives its ``samples.csv`` columns, named by joint. With
+    ``out``, also writes the output directory of ``passim sweep`` there, byte for byte
+    (``samples.csv``, ``summary.json``, ``summary.md``, the figures unless
+    ``plots=False``, the inputs' copies, ``sweep.json``); a non-empty existing directory
+    only with ``force=True`` (else ``ValueError``)."""

@@ -9,20 +9,17 @@
 
 use std::collections::BTreeMap;
 use std::fs;
-use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use passim::SweepError;
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
-use super::{plots, Loaded};
-use crate::usage;
-use passim_report::manifest::OutputDir;
-use passim_report::output::plural;
+use super::{plots, Loaded, SweepWritten};
+use crate::manifest::OutputDir;
+use crate::output::plural;
+use crate::{usage, Context, Result};
 
 /// The quantiles of the aggregates, and their names.
 pub(crate) const QUANTILES: [(&str, f64); 4] = [("p5", 0.05), ("p50", 0.5), ("p95", 0.95), ("max", 1.0)];
@@ -41,14 +38,14 @@ pub(crate) fn inputs_hash(sweep_text: &str, base_text: &str) -> String {
 
 /// The input files of a sweep, copied verbatim into its output directory.
 pub(crate) struct Texts {
-    pub sweep_text: String,
-    pub base_text: String,
+    pub(crate) sweep_text: String,
+    pub(crate) base_text: String,
     /// The sweep file's name (without directories), as `sweep.json` records it.
-    pub sweep_file: String,
+    pub(crate) sweep_file: String,
 }
 
 impl Texts {
-    pub fn hash(&self) -> String {
+    pub(crate) fn hash(&self) -> String {
         inputs_hash(&self.sweep_text, &self.base_text)
     }
 }
@@ -110,7 +107,8 @@ fn csv_bytes(k: &Loaded, rows: &[Row]) -> Result<Vec<u8>> {
         rec.push(num(r.effort));
         w.write_record(&rec)?;
     }
-    w.into_inner().map_err(|e| anyhow::anyhow!("csv: {e}"))
+    w.into_inner()
+        .map_err(|e| crate::OutputError::Failed(format!("csv: {e}")))
 }
 
 /// Reads `samples.csv` of a sweep output directory, checking it against `k`.
@@ -246,15 +244,15 @@ fn worst_rms(k: &Loaded, r: &Row) -> f64 {
 
 /// Per-run aggregates.
 pub(crate) struct RunSummary {
-    pub name: String,
-    pub controller: &'static str,
-    pub samples: usize,
-    pub diverged: usize,
-    pub successes: usize,
-    pub ci: (f64, f64),
-    pub worst: Vec<Option<f64>>,
+    pub(crate) name: String,
+    pub(crate) controller: &'static str,
+    pub(crate) samples: usize,
+    pub(crate) diverged: usize,
+    pub(crate) successes: usize,
+    pub(crate) ci: (f64, f64),
+    pub(crate) worst: Vec<Option<f64>>,
     /// Per metric column (and effort last): the quantiles over completed samples.
-    pub metrics: Vec<(String, Vec<Option<f64>>)>,
+    pub(crate) metrics: Vec<(String, Vec<Option<f64>>)>,
 }
 
 impl RunSummary {
@@ -449,15 +447,15 @@ fn summary_md(k: &Loaded, rows: &[Row], runs: &[RunSummary], figures: &[String])
     s
 }
 
-/// Writes `samples.csv`, the aggregates, the figures and the provenance files, and the
-/// headline table to stdout; returns the figures' names.
+/// Writes `samples.csv`, the aggregates, the figures and the provenance files; returns the
+/// figures' names and the headline table.
 pub(crate) fn write_outputs(
     k: &Loaded,
     rows: &[Row],
     out: &mut OutputDir,
     shard: Option<(u64, u64)>,
     no_plots: bool,
-) -> Result<Vec<String>> {
+) -> Result<(Vec<String>, String)> {
     let sweep = &k.layout.sweep;
     out.write("samples.csv", &csv_bytes(k, rows)?)?;
     let runs = summarize(k, rows);
@@ -517,9 +515,7 @@ pub(crate) fn write_outputs(
     let mut text = serde_json::to_string_pretty(&with_fields(meta, k.meta_fields()))?;
     text.push('\n');
     out.write("sweep.json", text.as_bytes())?;
-    let mut so = std::io::stdout().lock();
-    so.write_all(headline_table(k, &runs).as_bytes())?;
-    Ok(figures)
+    Ok((figures, headline_table(k, &runs)))
 }
 
 /// Every sample's values and scenario, built before any simulation, so that an invalid
@@ -537,23 +533,6 @@ pub(crate) fn build_samples<S: Send>(
         built.push(s.map_err(|e| usage(e.to_string()))?);
     }
     Ok(built)
-}
-
-/// The progress bar of `len` simulations, on stderr where it is a terminal.
-pub(crate) fn progress_bar(len: usize) -> ProgressBar {
-    let bar = if std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40.cyan/blue} {pos}/{len} runs  {elapsed_precise} elapsed, ETA {eta_precise}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    bar
 }
 
 /// What one input directory of `passim merge` holds.
@@ -617,7 +596,7 @@ pub(crate) fn shard_sweep_file(meta: &Value) -> String {
 }
 
 /// `passim merge` of the output directories `dirs` of the shards of one sweep.
-pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool, no_plots: bool) -> Result<()> {
+pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool, no_plots: bool) -> Result<SweepWritten> {
     let start = Instant::now();
     let mut shards: Vec<Shard> = Vec::with_capacity(dirs.len());
     let mut seen_dirs = std::collections::BTreeSet::new();
@@ -686,22 +665,18 @@ pub(crate) fn merge(dirs: &[PathBuf], out: &Path, force: bool, no_plots: bool) -
     };
     rows.sort_by_key(|r| (r.sample, r.run));
     let mut dir = OutputDir::prepare(out, force)?;
-    let figures = write_outputs(&kind, &rows, &mut dir, None, no_plots)?;
+    let (figures, table) = write_outputs(&kind, &rows, &mut dir, None, no_plots)?;
     dir.finish()?;
-    eprintln!(
-        "passim: merged {}: {} × {} in {:.1} s; wrote samples.csv, summary.json, summary.md and {} to {}",
-        if dirs.len() == 1 {
-            "1 directory".to_string()
-        } else {
-            format!("{} directories", dirs.len())
-        },
-        plural(total as usize, "sample"),
-        plural(nruns, "run"),
-        start.elapsed().as_secs_f64(),
-        plural(figures.len(), "figure"),
-        out.display()
-    );
-    Ok(())
+    Ok(SweepWritten {
+        samples: total,
+        runs: nruns,
+        rows: rows.len(),
+        diverged: rows.iter().filter(|r| r.diverged.is_some()).count(),
+        figures,
+        table,
+        simulation_time: start.elapsed().as_secs_f64(),
+        threads: 1,
+    })
 }
 
 #[cfg(test)]
