@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use numpy::PyArray1;
 use passim::study::SweepRow;
-use passim::{Controller, Outcome, Record, RobotModel, Scenario, Status, Sweep, SweepPlan, UrdfScenario};
+use passim::{Controller, Outcome, Record, RobotModel, Scenario, Status, UrdfScenario};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
