@@ -123,7 +123,7 @@ impl OutputDir {
     }
 
     /// Writes the manifest, makes every file of this output visible under its name (the
-    /// manifest last, see [`Staging::commit`]), removes the files of the previous output
+    /// manifest last, see [`crate::staging::Pending::commit`]), removes the files of the previous output
     /// that this one did not write, and names on stderr the files in the directory passim
     /// did not write.
     pub fn finish(mut self) -> Result<()> {

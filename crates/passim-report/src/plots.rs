@@ -5,7 +5,7 @@
 //!
 //! Every figure has the same frame: the title, a legend strip under it (with a line of
 //! notes for runs that stopped early), then the panels. Time plots have one panel per
-//! coordinate ([`grid`]: the paper's four in 2×2, a URDF robot's by joint name), one per
+//! coordinate (`grid`: the paper's four in 2×2, a URDF robot's by joint name), one per
 //! parameter for `alpha`, one panel for `lyapunov`, with one line per run; the path is one
 //! top-view panel with equal scales on both axes. A run is drawn in its controller's
 //! colour ([`controller_color`]), solid without disturbance and with long dashes when

@@ -21,7 +21,7 @@ const TABLE_WIDTH: usize = 100;
 /// The summary table printed on stdout: a title line, then per window a block of one row
 /// per run and one column per coordinate (by [`Study::keys`], without a trailing
 /// `_joint`), cells in `{:.3e}`, "no data" or `-` (a window the run has not). Columns are at
-/// least 10 wide; a robot with more coordinates than fit in [`TABLE_WIDTH`] gets several
+/// least 10 wide; a robot with more coordinates than fit in `TABLE_WIDTH` gets several
 /// blocks per window, each with every run and a share of the columns. Then the neural
 /// controllers' `‖Ŵ‖_F` at the end of each window.
 pub fn summary_table<S: Study>(sc: &S, runs: &[S::Run]) -> String {

@@ -159,7 +159,7 @@ pub fn run_one(scenario: &Scenario, index: usize) -> RunResult {
     run_group(scenario, LaneWidth::Scalar, &[index]).remove(0)
 }
 
-/// Simulates every run of `scenario`, the groups of [`batches`] in parallel; `on_done` is
+/// Simulates every run of `scenario`, the groups of `batches` (runs of one controller kind, up to the lane count) in parallel; `on_done` is
 /// called for each run as soon as its group is done. Results in the scenario's order, and
 /// identical to a serial scalar run whatever the threads and `width` (each run is
 /// independent and deterministic, and a batched run is the scalar loop's bit for bit).

@@ -20,7 +20,7 @@
 //! One path for every robot: the base scenario may be one of the paper's models or a URDF
 //! robot, and the library's [`passim::SweepPlan`] builds and simulates the samples of
 //! either (the paper's runs in the batched kernel's lanes, a URDF robot's on its loop). The
-//! files and the merge are [`outdir`]'s; this module has the loading, the simulation and
+//! files and the merge are `outdir`'s; this module has the loading, the simulation and
 //! the few texts that are the robot's (the tables per coordinate, the units, what
 //! `sweep.json` records of a URDF robot so that `passim merge` needs no URDF file).
 
@@ -364,7 +364,7 @@ pub fn load(path: &Path) -> Result<(Loaded, SweepPlan)> {
     Ok((loaded, plan))
 }
 
-/// Simulates the samples `samples` of `plan` (built by [`outdir::build_samples`]) on the
+/// Simulates the samples `samples` of `plan` (each built by [`SweepPlan::scenario`]) on the
 /// current thread pool: the paper's runs in groups of up to `width`'s lanes, simulated
 /// together by the batched kernel where it covers them (each run's result is the scalar
 /// loop's, bit for bit), a URDF robot's one by one; the rows in sample then run order.
