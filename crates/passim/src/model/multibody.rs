@@ -10,7 +10,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::spatial::{body_regressor, Force, Motion, SymInertia, Transform, Vec3, N_BODY_PARAMS};
+use super::spatial::{body_regressor, body_regressor_parts, Force, Motion, SymInertia, Transform, Vec3, N_BODY_PARAMS};
 use super::tree::{Multibody, ROOT_BODY};
 
 /// Buffers of the recursions, sized for one tree.
@@ -61,6 +61,11 @@ impl MultibodyWorkspace {
     pub(crate) fn copy_transforms(&mut self, from: &MultibodyWorkspace) {
         self.x.copy_from_slice(&from.x);
     }
+
+    /// Body `i`'s joint transform of the last [`kinematics`].
+    pub(crate) fn joint_transform(&self, i: usize) -> &Transform {
+        &self.x[i]
+    }
 }
 
 /// The joint transforms at `q` (full coordinates): must precede [`crba`], [`rnea`],
@@ -83,6 +88,40 @@ pub fn kinematics(mb: &Multibody, ws: &mut MultibodyWorkspace, q: &[f64]) {
 /// times their axes in root coordinates.
 pub fn crba(mb: &Multibody, ws: &mut MultibodyWorkspace) {
     let n = mb.dof();
+    crba_with(mb, ws, |mass, b, i, hij| {
+        mass[b * n + i] = hij;
+        mass[i * n + b] = hij;
+    });
+}
+
+/// [`crba`] with the entries `M_bi = M_ib` (`b` an ancestor of `i`, both beyond the planar
+/// root's three) of two bodies of `red`'s reduced coordinates other than the wheels written
+/// straight into their place of `D = Sᵀ M S` (`d`, `n × n`, column-major), where `S` puts
+/// them unchanged; the rest into `ws.mass` as [`crba`] does (`ws.mass`'s other entries are
+/// left as they are: zero, or what the same tree put there). The same bits as [`crba`].
+pub(crate) fn crba_reduced(mb: &Multibody, ws: &mut MultibodyWorkspace, row: &[usize], d: &mut [f64]) {
+    let nf = mb.dof();
+    let n = (d.len() as f64).sqrt() as usize;
+    debug_assert_eq!(n * n, d.len());
+    // A reduced coordinate other than the wheels' (usize::MAX for the planar root's).
+    let joint = |r: usize| (2..usize::MAX).contains(&r);
+    crba_with(mb, ws, |mass, b, i, hij| {
+        let (rb, ri) = (row[b], row[i]);
+        if joint(rb) && joint(ri) {
+            d[rb * n + ri] = hij;
+            d[ri * n + rb] = hij;
+        } else {
+            mass[b * nf + i] = hij;
+            mass[i * nf + b] = hij;
+        }
+    });
+}
+
+/// The composite-rigid-body pass of [`crba`], each entry `M_bi` (`b` an ancestor of `i` or
+/// `i` itself) handed to `store(mass, b, i, M_bi)` with `mass` the slice of `ws.mass`.
+#[inline(always)]
+fn crba_with(mb: &Multibody, ws: &mut MultibodyWorkspace, mut store: impl FnMut(&mut [f64], usize, usize, f64)) {
+    let n = mb.dof();
     debug_assert!(mb.bodies[..ROOT_BODY].iter().all(|b| b.inertia.is_zero()));
     root_frames(mb, ws);
     for (ic, body) in ws.ic.iter_mut().zip(&mb.bodies).skip(ROOT_BODY) {
@@ -99,7 +138,7 @@ pub fn crba(mb: &Multibody, ws: &mut MultibodyWorkspace) {
         // The body force of column i in root coordinates, and the diagonal entry.
         let f = if i < ROOT_BODY {
             let f = ws.ic[ROOT_BODY].mul_motion(&ws.axes[i]);
-            mass[i * n + i] = ws.axes[i].dot(&f);
+            store(mass, i, i, ws.axes[i].dot(&f));
             f
         } else {
             let f = if body.about_z() {
@@ -107,7 +146,7 @@ pub fn crba(mb: &Multibody, ws: &mut MultibodyWorkspace) {
             } else {
                 ws.ic[i].mul_motion(&body.motion_subspace())
             };
-            mass[i * n + i] = body.subspace_dot(&f);
+            store(mass, i, i, body.subspace_dot(&f));
             if i == ROOT_BODY {
                 f
             } else {
@@ -116,9 +155,7 @@ pub fn crba(mb: &Multibody, ws: &mut MultibodyWorkspace) {
         };
         let mut j = body.parent;
         while let Some(b) = j {
-            let hij = ws.axes[b].dot(&f);
-            mass[b * n + i] = hij;
-            mass[i * n + b] = hij;
+            store(mass, b, i, ws.axes[b].dot(&f));
             j = mb.bodies[b].parent;
         }
     }
@@ -153,27 +190,50 @@ fn root_frames(mb: &Multibody, ws: &mut MultibodyWorkspace) {
 /// The velocities `v = J q̇`, `v_r = J q̇_r` and accelerations `a_r = J q̈_r + J̇ q̇_r`
 /// (plus `−a_g` if `gravity`) of every body, in body coordinates.
 fn forward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: &[f64], qdd_r: &[f64], gravity: bool) {
-    let a0 = Motion::new(
-        Vec3::zeros(),
-        Vec3::new(0.0, 0.0, if gravity { mb.gravity } else { 0.0 }),
-    );
+    debug_assert!(is_planar_root(mb));
+    let g = if gravity { mb.gravity } else { 0.0 };
+    // The carriages x, y: identity fixed parts and axes e_x, e_y, so their motions are the
+    // base rates along the world axes (what the general step gives, exactly: the products
+    // by the identity's ones and zeros).
+    let zero = Vec3::zeros();
+    let carriage = |lin: Vec3| Motion::new(zero, lin);
+    ws.v[0] = carriage(Vec3::new(qd[0], 0.0, 0.0));
+    ws.vr[0] = carriage(Vec3::new(qd_r[0], 0.0, 0.0));
+    ws.a[0] = carriage(Vec3::new(qdd_r[0], 0.0, g));
+    ws.v[1] = carriage(Vec3::new(qd[0], qd[1], 0.0));
+    ws.vr[1] = carriage(Vec3::new(qd_r[0], qd_r[1], 0.0));
+    ws.a[1] = carriage(Vec3::new(qdd_r[0], qdd_r[1], g));
     // With q̇_r = q̇ (the bias h) v_r is v: one transform fewer per body, the same bits.
     let same = std::ptr::eq(qd, qd_r);
-    for (i, body) in mb.bodies.iter().enumerate() {
+    for (i, body) in mb.bodies.iter().enumerate().skip(ROOT_BODY) {
         let x = &ws.x[i];
-        let (vp, vrp, ap) = match body.parent {
-            Some(p) => (ws.v[p], ws.vr[p], ws.a[p]),
-            None => (Motion::ZERO, Motion::ZERO, a0),
-        };
-        let v = body.add_subspace(&x.apply_motion(&vp), qd[i]);
+        let p = body.parent.unwrap_or(ROOT_BODY - 1);
+        let v = body.add_subspace(&x.apply_motion(&ws.v[p]), qd[i]);
         ws.v[i] = v;
         ws.vr[i] = if same {
             v
         } else {
-            body.add_subspace(&x.apply_motion(&vrp), qd_r[i])
+            body.add_subspace(&x.apply_motion(&ws.vr[p]), qd_r[i])
         };
-        ws.a[i] = body.add_subspace(&x.apply_motion(&ap), qdd_r[i]) + body.cross_subspace(&v, qd_r[i]);
+        ws.a[i] = body.add_subspace(&x.apply_motion(&ws.a[p]), qdd_r[i]) + body.cross_subspace(&v, qd_r[i]);
     }
+}
+
+/// The planar root of [`Multibody::planar_root`]: carriages along `e_x` then `e_y` with identity
+/// fixed parts, then the root body turning about its `z` axis.
+fn is_planar_root(mb: &Multibody) -> bool {
+    use super::tree::JointKind;
+    let b = &mb.bodies;
+    let carriage = |i: usize, axis: Vec3| {
+        b[i].kind == JointKind::Prismatic && b[i].axis == axis && b[i].x_tree == Transform::identity()
+    };
+    b.len() > ROOT_BODY
+        && carriage(0, Vec3::x())
+        && carriage(1, Vec3::y())
+        && b[0].parent.is_none()
+        && b[1].parent == Some(0)
+        && b[ROOT_BODY].parent == Some(1)
+        && b[..ROOT_BODY].iter().all(|b| b.inertia.is_zero())
 }
 
 /// `M(q) q̈_r + C(q, q̇) q̇_r (+ G(q) if gravity)` into `ws.tau`, with the `C` for which
@@ -207,9 +267,9 @@ pub fn rnea_and_regressor_transpose_mul(
 /// The body forces of the forward pass's motions and their sum down the tree into
 /// `ws.tau`; `same`: `q̇_r` is `q̇`.
 fn backward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, same: bool) {
-    for (i, body) in mb.bodies.iter().enumerate() {
+    for (i, body) in mb.bodies.iter().enumerate().skip(ROOT_BODY) {
         if body.inertia.is_zero() {
-            // The massless carriages of the planar root: every product is zero.
+            // A massless body: every product is zero.
             ws.f[i] = Force::ZERO;
             continue;
         }
@@ -220,14 +280,20 @@ fn backward_pass(mb: &Multibody, ws: &mut MultibodyWorkspace, same: bool) {
         };
         ws.f[i] = body.inertia.mul_motion(&ws.a[i]) + coriolis;
     }
-    for i in (0..mb.dof()).rev() {
+    for i in (ROOT_BODY + 1..mb.dof()).rev() {
         let body = &mb.bodies[i];
         ws.tau[i] = body.subspace_dot(&ws.f[i]);
-        if let Some(p) = body.parent {
-            let fp = ws.x[i].inv_apply_force(&ws.f[i]);
-            ws.f[p] += fp;
-        }
+        let p = body.parent.unwrap_or(ROOT_BODY);
+        let fp = ws.x[i].inv_apply_force(&ws.f[i]);
+        ws.f[p] += fp;
     }
+    // The root and the massless carriages (zero body forces): the root's force carried
+    // through the identity fixed parts, whose products leave its linear part unchanged.
+    let root = &mb.bodies[ROOT_BODY];
+    ws.tau[ROOT_BODY] = root.subspace_dot(&ws.f[ROOT_BODY]);
+    let lin = ws.x[ROOT_BODY].e.tr_mul(&ws.f[ROOT_BODY].lin);
+    ws.tau[1] = lin.y;
+    ws.tau[0] = lin.x;
 }
 
 /// The regressor of [`rnea`] (with gravity) into `ws.regressor`: column
@@ -259,6 +325,115 @@ pub fn regressor(mb: &Multibody, ws: &mut MultibodyWorkspace, qd: &[f64], qd_r: 
                     w.x * c.ang.x + w.y * c.ang.y + w.z * c.ang.z + (l.x * c.lin.x + l.y * c.lin.y + l.z * c.lin.z);
             }
             j = mb.bodies[b].parent;
+        }
+    }
+}
+
+/// A reduction of the full coordinates `q̇ = S v` of the kind of a differential drive: column
+/// `k` of `S` is the unit vector of body `body[k]` (one body per reduced coordinate, none of
+/// the planar root's three), plus, for the first two columns (the wheels), `base[k]` on the
+/// planar root's rows `x`, `y`, `θ`. `row[i]` is the reduced coordinate of body `i`
+/// (`usize::MAX` for the planar root's bodies).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Reduction<'a> {
+    pub row: &'a [usize],
+    pub base: [[f64; 3]; 2],
+}
+
+/// The reduced regressor `Sᵀ Y` of [`regressor`] into `y` (`n × 10 (n_bodies − 2)`, `n` the
+/// reduced coordinates of `red`), without forming `Y`. Needs [`kinematics`] at `q`.
+///
+/// Each body's regressor columns are moved once into the root body's frame as in
+/// [`regressor`], the mass's column a force alone and the rotational inertia's six a moment
+/// alone ([`body_regressor_parts`]: 4 force transforms and 6 rotations instead of 10 force
+/// transforms, and 3 products instead of 6 per moment and ancestor). The planar root's three
+/// rows enter the wheels' rows only, as `S`'s base part: the power of the root-frame motion
+/// `u_k = Σ_j base[k][j] axis_j` of wheel `k`'s unit rate, one dot product instead of three.
+pub(crate) fn regressor_reduced(
+    mb: &Multibody,
+    ws: &mut MultibodyWorkspace,
+    qd: &[f64],
+    qd_r: &[f64],
+    qdd_r: &[f64],
+    red: &Reduction,
+    y: &mut DMatrix<f64>,
+) {
+    forward_pass(mb, ws, qd, qd_r, qdd_r, true);
+    root_frames(mb, ws);
+    let axes = &ws.axes;
+    let wheel = |s: &[f64; 3]| axes[0].scale(s[0]) + axes[1].scale(s[1]) + axes[2].scale(s[2]);
+    let u = [wheel(&red.base[0]), wheel(&red.base[1])];
+    let n = y.nrows();
+    for (i, block) in (ROOT_BODY..mb.dof()).zip(y.as_mut_slice().chunks_exact_mut(N_BODY_PARAMS * n)) {
+        let p = body_regressor_parts(&ws.a[i], &ws.v[i], &ws.vr[i]);
+        let cols = RootColumns::new(&p, &ws.rel[i]);
+        block.fill(0.0);
+        for (k, uk) in u.iter().enumerate() {
+            cols.put(block, n, k, uk, false);
+        }
+        let mut j = Some(i);
+        while let Some(b) = j.filter(|&b| b > ROOT_BODY) {
+            let r = red.row[b];
+            cols.put(block, n, r, &axes[b], r < 2);
+            j = mb.bodies[b].parent;
+        }
+    }
+}
+
+/// A [`BodyRegressor`](super::spatial::BodyRegressor) moved into the root body's frame.
+struct RootColumns {
+    mass_ang: Vec3,
+    mass_lin: Vec3,
+    first: [Force; 3],
+    rot: [Vec3; 6],
+}
+
+impl RootColumns {
+    /// The columns `p` (body coordinates) in the coordinates that `x` maps to the body's.
+    #[inline(always)]
+    fn new(p: &super::spatial::BodyRegressor, x: &Transform) -> Self {
+        let mass_lin = x.e.tr_mul(&p.mass);
+        let f = &p.first_moment;
+        let r = &p.rotational;
+        Self {
+            mass_ang: x.r.cross(&mass_lin),
+            mass_lin,
+            first: [
+                x.inv_apply_force(&f[0]),
+                x.inv_apply_force(&f[1]),
+                x.inv_apply_force(&f[2]),
+            ],
+            rot: [
+                x.e.tr_mul(&r[0]),
+                x.e.tr_mul(&r[1]),
+                x.e.tr_mul(&r[2]),
+                x.e.tr_mul(&r[3]),
+                x.e.tr_mul(&r[4]),
+                x.e.tr_mul(&r[5]),
+            ],
+        }
+    }
+
+    /// The powers of the motion `m` with the 10 columns into row `r` of `block` (10 columns
+    /// of `n` entries), added to what is there if `add`.
+    #[inline(always)]
+    fn put(&self, block: &mut [f64], n: usize, r: usize, m: &Motion, add: bool) {
+        let (w, l) = (&m.ang, &m.lin);
+        let mut vals = [0.0; N_BODY_PARAMS];
+        let (ma, ml) = (&self.mass_ang, &self.mass_lin);
+        vals[0] = w.x * ma.x + w.y * ma.y + w.z * ma.z + (l.x * ml.x + l.y * ml.y + l.z * ml.z);
+        for (v, c) in vals[1..4].iter_mut().zip(&self.first) {
+            *v = w.x * c.ang.x + w.y * c.ang.y + w.z * c.ang.z + (l.x * c.lin.x + l.y * c.lin.y + l.z * c.lin.z);
+        }
+        for (v, c) in vals[4..].iter_mut().zip(&self.rot) {
+            *v = w.x * c.x + w.y * c.y + w.z * c.z;
+        }
+        for (column, v) in block.chunks_exact_mut(n).zip(vals) {
+            if add {
+                column[r] += v;
+            } else {
+                column[r] = v;
+            }
         }
     }
 }

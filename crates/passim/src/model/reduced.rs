@@ -13,7 +13,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::multibody::{self, MultibodyWorkspace};
 use super::spatial::{Inertia, Mat3, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
-use super::tree::{Multibody, ROOT_BODY};
+use super::tree::{JointKind, Multibody, ROOT_BODY};
 use super::MIN_PIVOT_RATIO;
 use crate::ModelError;
 
@@ -101,7 +101,6 @@ pub struct UrdfWorkspace {
     uf: DVector<f64>,
     s: DMatrix<f64>,
     sdot: DMatrix<f64>,
-    ms: DMatrix<f64>,
     /// `Dᵀ` copied for [`cholesky_solve`] (row `i` of `D` contiguous), then its factor.
     chol: DMatrix<f64>,
     /// The `q` of the joint transforms in `mb` and of `s`, `sdot` (meaningful once `kin_set`).
@@ -137,6 +136,10 @@ pub struct UrdfRobot {
     pub wheels: WheelGeometry,
     coordinates: Vec<String>,
     eta_body: Vec<usize>,
+    /// The reduced coordinate of each body (`usize::MAX` for the planar root's three).
+    body_row: Vec<usize>,
+    /// The root body's joint is a turn about its frame's `z` axis with an identity fixed part.
+    root_is_turn: bool,
     limits: Vec<JointLimits>,
     /// Every link: its name, the parameter block of the body it belongs to (merged by
     /// fixed joints or its own), its frame's rotation and origin in that body's frame.
@@ -162,12 +165,22 @@ impl UrdfRobot {
         }
         let coordinates = eta_body.iter().map(|&i| multibody.bodies[i].joint.clone()).collect();
         let limits = eta_body.iter().map(|&i| limits[i - ROOT_BODY - 1]).collect();
+        let mut body_row = vec![usize::MAX; multibody.dof()];
+        for (k, &i) in eta_body.iter().enumerate() {
+            body_row[i] = k;
+        }
+        let root = &multibody.bodies[ROOT_BODY];
+        let root_is_turn = root.kind == JointKind::Revolute
+            && root.axis == Vec3::z()
+            && root.x_tree == super::spatial::Transform::identity();
         Ok(Self {
+            root_is_turn,
             source: source.to_string(),
             multibody,
             wheels,
             coordinates,
             eta_body,
+            body_row,
             limits,
             link_frames: Vec::new(),
         })
@@ -311,7 +324,6 @@ impl UrdfRobot {
             uf: DVector::zeros(nf),
             s,
             sdot: DMatrix::zeros(nf, n),
-            ms: DMatrix::zeros(nf, n),
             chol: DMatrix::zeros(n, n),
             kin_q: vec![0.0; self.nq()],
             kin_set: false,
@@ -351,7 +363,15 @@ impl UrdfRobot {
             ws.qf[i] = q[3 + k];
         }
         multibody::kinematics(&self.multibody, &mut ws.mb, ws.qf.as_slice());
-        let (sn, cs) = q[2].sin_cos();
+        let (sn, cs) = if self.root_is_turn {
+            // The root's joint transform is the turn by θ alone: its first row is
+            // (cos θ, sin θ, 0), the same bits as `sin_cos` gives (the products by its
+            // fixed part's ones and zeros).
+            let e = &ws.mb.joint_transform(ROOT_BODY).e;
+            (e[(0, 1)], e[(0, 0)])
+        } else {
+            q[2].sin_cos()
+        };
         for (k, col) in self.wheels.base_columns.iter().enumerate() {
             let [vx, vy, w] = *col;
             ws.s[(0, k)] = cs * vx - sn * vy;
@@ -463,46 +483,32 @@ impl UrdfRobot {
         self.check_rates(v);
         self.set_state(ws, q);
         let mb = &self.multibody;
-        multibody::crba(mb, &mut ws.mb);
-        // D = Sᵀ (M S), column by column on the column-major storage.
+        // D = Sᵀ M S: the entries of two joints other than the wheels are M's (written
+        // there by the pass); the wheels' rows and columns add S's base part.
+        let n = self.n();
+        multibody::crba_reduced(mb, &mut ws.mb, &self.body_row, ws.reduced.d.as_mut_slice());
         let nf = mb.dof();
         let mass = ws.mb.mass.as_slice();
-        let (m0, rest) = mass.split_at(nf);
-        let (m1, rest) = rest.split_at(nf);
-        let m2 = &rest[..nf];
-        for (l, (&il, ms)) in self
-            .eta_body
-            .iter()
-            .zip(ws.ms.as_mut_slice().chunks_exact_mut(nf))
-            .enumerate()
-        {
-            let mil = &mass[il * nf..(il + 1) * nf];
-            if l < 2 {
-                let (s0, s1, s2) = (ws.s[(0, l)], ws.s[(1, l)], ws.s[(2, l)]);
-                for i in 0..nf {
-                    ms[i] = mil[i] + (m0[i] * s0 + m1[i] * s1 + m2[i] * s2);
-                }
-            } else {
-                ms[..nf].copy_from_slice(mil);
-            }
-        }
-        let n = self.n();
-        let (sk, sk1) = (
+        let m = |j: usize, i: usize| mass[i * nf + j];
+        let e = &self.eta_body;
+        let sw = [
             [ws.s[(0, 0)], ws.s[(1, 0)], ws.s[(2, 0)]],
             [ws.s[(0, 1)], ws.s[(1, 1)], ws.s[(2, 1)]],
-        );
-        for (ms, d) in ws
-            .ms
-            .as_slice()
-            .chunks_exact(nf)
-            .zip(ws.reduced.d.as_mut_slice().chunks_exact_mut(n))
-        {
-            let (wheels, joints) = d.split_at_mut(2);
-            let e = &self.eta_body;
-            wheels[0] = ms[e[0]] + (sk[0] * ms[0] + sk[1] * ms[1] + sk[2] * ms[2]);
-            wheels[1] = ms[e[1]] + (sk1[0] * ms[0] + sk1[1] * ms[1] + sk1[2] * ms[2]);
-            for (dk, &ik) in joints.iter_mut().zip(&e[2..]) {
-                *dk = ms[ik];
+        ];
+        let d = ws.reduced.d.as_mut_slice();
+        for (l, &il) in e.iter().enumerate().skip(2) {
+            for (w, s) in sw.iter().enumerate() {
+                let x = m(e[w], il) + (s[0] * m(0, il) + s[1] * m(1, il) + s[2] * m(2, il));
+                d[l * n + w] = x;
+                d[w * n + l] = x;
+            }
+        }
+        for (l, sl) in sw.iter().enumerate() {
+            // Column l of M S at rows j: M_{j, e_l} + M_{j, 0..3} s_l.
+            let ms = |j: usize| m(j, e[l]) + (m(j, 0) * sl[0] + m(j, 1) * sl[1] + m(j, 2) * sl[2]);
+            let base = [ms(0), ms(1), ms(2)];
+            for (w, s) in sw.iter().enumerate() {
+                d[l * n + w] = ms(e[w]) + (s[0] * base[0] + s[1] * base[1] + s[2] * base[2]);
             }
         }
         // h = Sᵀ rnea(S v, S v, Ṡ v).
@@ -620,32 +626,22 @@ impl UrdfRobot {
         self.check_rates(vr_dot);
         self.set_state(ws, q);
         self.lift_reference(ws, v, vr, vr_dot);
-        multibody::regressor(
+        let red = multibody::Reduction {
+            row: &self.body_row,
+            base: [
+                [ws.s[(0, 0)], ws.s[(1, 0)], ws.s[(2, 0)]],
+                [ws.s[(0, 1)], ws.s[(1, 1)], ws.s[(2, 1)]],
+            ],
+        };
+        multibody::regressor_reduced(
             &self.multibody,
             &mut ws.mb,
             ws.qdf.as_slice(),
             ws.qdrf.as_slice(),
             ws.qddrf.as_slice(),
+            &red,
+            &mut ws.y,
         );
-        // Y = Sᵀ Y_full, column by column on the column-major storage.
-        let (nf, n) = (self.multibody.dof(), self.n());
-        let s0 = [ws.s[(0, 0)], ws.s[(1, 0)], ws.s[(2, 0)]];
-        let s1 = [ws.s[(0, 1)], ws.s[(1, 1)], ws.s[(2, 1)]];
-        for (yf, y) in ws
-            .mb
-            .regressor
-            .as_slice()
-            .chunks_exact(nf)
-            .zip(ws.y.as_mut_slice().chunks_exact_mut(n))
-        {
-            let (wheels, joints) = y.split_at_mut(2);
-            let e = &self.eta_body;
-            wheels[0] = yf[e[0]] + (s0[0] * yf[0] + s0[1] * yf[1] + s0[2] * yf[2]);
-            wheels[1] = yf[e[1]] + (s1[0] * yf[0] + s1[1] * yf[1] + s1[2] * yf[2]);
-            for (yk, &i) in joints.iter_mut().zip(&e[2..]) {
-                *yk = yf[i];
-            }
-        }
         &ws.y
     }
 

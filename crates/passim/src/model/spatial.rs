@@ -491,6 +491,65 @@ pub fn body_regressor(a: &Motion, v: &Motion, w: &Motion, out: &mut [Force; N_BO
     }
 }
 
+/// The 10 columns of [`body_regressor`] with their zeros left out: the mass's column has
+/// no moment (`v × w + w × v = 0` of the two linear parts), the six rotational-inertia
+/// columns no force (`I_k x` has none, nor has `v ×*` of a pure moment).
+#[derive(Clone, Copy, Debug)]
+pub struct BodyRegressor {
+    /// Column 0 (`m`): its force.
+    pub mass: Vec3,
+    /// Columns 1–3 (`mcx`, `mcy`, `mcz`).
+    pub first_moment: [Force; 3],
+    /// Columns 4–9 (`Ixx`, `Ixy`, `Iyy`, `Ixz`, `Iyz`, `Izz`): their moments.
+    pub rotational: [Vec3; 6],
+}
+
+/// [`body_regressor`]'s columns of `f = I a + B(I, v) w` as a [`BodyRegressor`], with the
+/// double cross products of `B` expanded (`a × (b × c) = b (a·c) − c (a·b)`) for the unit
+/// first moments and the basis inertias: the same columns to round-off, not the same bits.
+///
+/// With `a₂ = a − ½ v × w` and `h = e_c`, the first-moment column is
+/// `(h × a₂_l + ½ (w_a (v_l·h) + v_a (w_l·h) − w_l (v_a·h) − v_l (w_a·h)),
+///   a₂_a × h + ½ (w_a (v_a·h) + v_a (w_a·h)) − h (v_a·w_a))`; with
+/// `t_c = ½ (w_a[c] v_a + v_a[c] w_a)`, the rotational inertia's column of `Ī_cc` is the
+/// moment `Ī_cc a₂_a + t_c × e_c`, that of `Ī_cd` (`c ≠ d`) `Ī_cd a₂_a + t_d × e_c + t_c × e_d`
+/// (`Ī_k` the basis inertia of the parameter).
+#[inline]
+pub fn body_regressor_parts(a: &Motion, v: &Motion, w: &Motion) -> BodyRegressor {
+    let a2 = a - v.cross_motion(w).scale(0.5);
+    let (va, vl, wa, wl) = (&v.ang, &v.lin, &w.ang, &w.lin);
+    let mass = a2.lin + (va.cross(wl) + wa.cross(vl)) * 0.5;
+    // e_c × x (and x × e_c = −(e_c × x)).
+    let unit_cross = |c: usize, x: &Vec3| match c {
+        0 => Vec3::new(0.0, -x.z, x.y),
+        1 => Vec3::new(x.z, 0.0, -x.x),
+        _ => Vec3::new(-x.y, x.x, 0.0),
+    };
+    let d = va.dot(wa);
+    let first = |c: usize| {
+        let ang = unit_cross(c, &a2.lin) + ((wa * vl[c] + va * wl[c]) - (wl * va[c] + vl * wa[c])) * 0.5;
+        let mut lin = (wa * va[c] + va * wa[c]) * 0.5 - unit_cross(c, &a2.ang);
+        lin[c] -= d;
+        Force { ang, lin }
+    };
+    let t = [0, 1, 2].map(|c| (va * wa[c] + wa * va[c]) * 0.5);
+    let x = &a2.ang;
+    // Ī_k a₂_a for the basis inertias, order Ixx, Ixy, Iyy, Ixz, Iyz, Izz.
+    let rotational = [
+        Vec3::new(x.x, 0.0, 0.0) - unit_cross(0, &t[0]),
+        Vec3::new(x.y, x.x, 0.0) - unit_cross(0, &t[1]) - unit_cross(1, &t[0]),
+        Vec3::new(0.0, x.y, 0.0) - unit_cross(1, &t[1]),
+        Vec3::new(x.z, 0.0, x.x) - unit_cross(0, &t[2]) - unit_cross(2, &t[0]),
+        Vec3::new(0.0, x.z, x.y) - unit_cross(1, &t[2]) - unit_cross(2, &t[1]),
+        Vec3::new(0.0, 0.0, x.z) - unit_cross(2, &t[2]),
+    ];
+    BodyRegressor {
+        mass,
+        first_moment: [first(0), first(1), first(2)],
+        rotational,
+    }
+}
+
 /// `I_k x` for the inertia whose parameter `k` is 1 and the others 0, written out.
 #[inline]
 fn basis_mul(k: usize, x: &Motion) -> Force {
@@ -664,6 +723,18 @@ mod tests {
             let want = Inertia::from_params(&p).mul_motion(&a);
             let got = basis_mul(k, &a);
             assert_eq!((got.ang, got.lin), (want.ang, want.lin), "parameter {k}");
+        }
+        // The columns without their zeros are the columns.
+        let parts = body_regressor_parts(&a, &v_a, &w);
+        assert_relative_eq!(parts.mass, cols[0].lin, epsilon = 1e-14);
+        assert_relative_eq!(cols[0].ang.norm(), 0.0);
+        for c in 0..3 {
+            assert_relative_eq!(parts.first_moment[c].ang, cols[1 + c].ang, epsilon = 1e-14);
+            assert_relative_eq!(parts.first_moment[c].lin, cols[1 + c].lin, epsilon = 1e-14);
+        }
+        for k in 0..6 {
+            assert_relative_eq!(parts.rotational[k], cols[4 + k].ang, epsilon = 1e-14);
+            assert_relative_eq!(cols[4 + k].lin.norm(), 0.0);
         }
         // B(I, v) v = v ×* I v.
         let bvv = i.coriolis(&v_a, &v_a);
