@@ -1,8 +1,11 @@
 //! Calls one function of the URDF path on TIAGo N times at the state of the criterion bench
 //! `benches/urdf.rs`, for counting instructions per call with valgrind's callgrind:
-//! `cargo run --profile opt-test -p passim --example urdf_calls -- WHAT N`, WHAT one of
-//! `mass_and_bias`, `regressor`. Compare a run with N and one with 2N: the difference over N
-//! is the cost of one call without the loading.
+//! `cargo build --release -p passim --example urdf_calls`, then `valgrind --tool=callgrind
+//! target/release/examples/urdf_calls WHAT N`, WHAT one of `mass_and_bias`, `regressor`.
+//! Compare a run with N calls and one with 3N: the difference over 2N is the cost of one
+//! call without the loading. `dump N` prints the bits of `D`, `h`, `N`, `D a + F w + N` and
+//! `Yᵀ u` (and `Y` to 17 digits) at N pseudo-random states, for checking that a change
+//! keeps them (compare the output of two builds).
 
 use std::hint::black_box;
 
@@ -11,7 +14,7 @@ use passim::model::urdf::{self, UrdfOptions};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.len() < 3 {
-        eprintln!("usage: urdf_calls mass_and_bias|regressor N");
+        eprintln!("usage: urdf_calls mass_and_bias|regressor|dump N");
         std::process::exit(2);
     }
     let calls: usize = args[2].parse().expect("N: a count");

@@ -88,40 +88,6 @@ pub fn kinematics(mb: &Multibody, ws: &mut MultibodyWorkspace, q: &[f64]) {
 /// times their axes in root coordinates.
 pub fn crba(mb: &Multibody, ws: &mut MultibodyWorkspace) {
     let n = mb.dof();
-    crba_with(mb, ws, |mass, b, i, hij| {
-        mass[b * n + i] = hij;
-        mass[i * n + b] = hij;
-    });
-}
-
-/// [`crba`] with the entries `M_bi = M_ib` (`b` an ancestor of `i`, both beyond the planar
-/// root's three) of two bodies of `red`'s reduced coordinates other than the wheels written
-/// straight into their place of `D = Sᵀ M S` (`d`, `n × n`, column-major), where `S` puts
-/// them unchanged; the rest into `ws.mass` as [`crba`] does (`ws.mass`'s other entries are
-/// left as they are: zero, or what the same tree put there). The same bits as [`crba`].
-pub(crate) fn crba_reduced(mb: &Multibody, ws: &mut MultibodyWorkspace, row: &[usize], d: &mut [f64]) {
-    let nf = mb.dof();
-    let n = (d.len() as f64).sqrt() as usize;
-    debug_assert_eq!(n * n, d.len());
-    // A reduced coordinate other than the wheels' (usize::MAX for the planar root's).
-    let joint = |r: usize| (2..usize::MAX).contains(&r);
-    crba_with(mb, ws, |mass, b, i, hij| {
-        let (rb, ri) = (row[b], row[i]);
-        if joint(rb) && joint(ri) {
-            d[rb * n + ri] = hij;
-            d[ri * n + rb] = hij;
-        } else {
-            mass[b * nf + i] = hij;
-            mass[i * nf + b] = hij;
-        }
-    });
-}
-
-/// The composite-rigid-body pass of [`crba`], each entry `M_bi` (`b` an ancestor of `i` or
-/// `i` itself) handed to `store(mass, b, i, M_bi)` with `mass` the slice of `ws.mass`.
-#[inline(always)]
-fn crba_with(mb: &Multibody, ws: &mut MultibodyWorkspace, mut store: impl FnMut(&mut [f64], usize, usize, f64)) {
-    let n = mb.dof();
     debug_assert!(mb.bodies[..ROOT_BODY].iter().all(|b| b.inertia.is_zero()));
     root_frames(mb, ws);
     for (ic, body) in ws.ic.iter_mut().zip(&mb.bodies).skip(ROOT_BODY) {
@@ -138,7 +104,7 @@ fn crba_with(mb: &Multibody, ws: &mut MultibodyWorkspace, mut store: impl FnMut(
         // The body force of column i in root coordinates, and the diagonal entry.
         let f = if i < ROOT_BODY {
             let f = ws.ic[ROOT_BODY].mul_motion(&ws.axes[i]);
-            store(mass, i, i, ws.axes[i].dot(&f));
+            mass[i * n + i] = ws.axes[i].dot(&f);
             f
         } else {
             let f = if body.about_z() {
@@ -146,7 +112,7 @@ fn crba_with(mb: &Multibody, ws: &mut MultibodyWorkspace, mut store: impl FnMut(
             } else {
                 ws.ic[i].mul_motion(&body.motion_subspace())
             };
-            store(mass, i, i, body.subspace_dot(&f));
+            mass[i * n + i] = body.subspace_dot(&f);
             if i == ROOT_BODY {
                 f
             } else {
@@ -155,7 +121,9 @@ fn crba_with(mb: &Multibody, ws: &mut MultibodyWorkspace, mut store: impl FnMut(
         };
         let mut j = body.parent;
         while let Some(b) = j {
-            store(mass, b, i, ws.axes[b].dot(&f));
+            let hij = ws.axes[b].dot(&f);
+            mass[b * n + i] = hij;
+            mass[i * n + b] = hij;
             j = mb.bodies[b].parent;
         }
     }

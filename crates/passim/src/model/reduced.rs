@@ -483,10 +483,10 @@ impl UrdfRobot {
         self.check_rates(v);
         self.set_state(ws, q);
         let mb = &self.multibody;
-        // D = Sᵀ M S: the entries of two joints other than the wheels are M's (written
-        // there by the pass); the wheels' rows and columns add S's base part.
+        // D = Sᵀ M S: the entries of two joints other than the wheels are M's; the wheels'
+        // rows and columns add S's base part (no M S formed).
         let n = self.n();
-        multibody::crba_reduced(mb, &mut ws.mb, &self.body_row, ws.reduced.d.as_mut_slice());
+        multibody::crba(mb, &mut ws.mb);
         let nf = mb.dof();
         let mass = ws.mb.mass.as_slice();
         let m = |j: usize, i: usize| mass[i * nf + j];
@@ -496,6 +496,12 @@ impl UrdfRobot {
             [ws.s[(0, 1)], ws.s[(1, 1)], ws.s[(2, 1)]],
         ];
         let d = ws.reduced.d.as_mut_slice();
+        for (&il, dl) in e[2..].iter().zip(d[2 * n..].chunks_exact_mut(n)) {
+            let ml = &mass[il * nf..(il + 1) * nf];
+            for (dk, &ik) in dl[2..].iter_mut().zip(&e[2..]) {
+                *dk = ml[ik];
+            }
+        }
         for (l, &il) in e.iter().enumerate().skip(2) {
             for (w, s) in sw.iter().enumerate() {
                 let x = m(e[w], il) + (s[0] * m(0, il) + s[1] * m(1, il) + s[2] * m(2, il));

@@ -189,7 +189,7 @@ impl Transform {
     }
 
     /// `X m` for a motion vector.
-    #[inline]
+    #[inline(always)]
     pub fn apply_motion(&self, m: &Motion) -> Motion {
         Motion {
             ang: self.e * m.ang,
@@ -227,7 +227,7 @@ impl Transform {
     }
 
     /// `self ∘ first`: first A → B (`first`), then B → C (`self`).
-    #[inline]
+    #[inline(always)]
     pub fn compose(&self, first: &Transform) -> Transform {
         Transform {
             e: self.e * first.e,
