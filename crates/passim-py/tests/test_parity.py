@@ -73,6 +73,17 @@ def test_every_robot_sweeps_from_python(tmp_path, robot):
     assert list(table["status"]) == ["completed"] * 6
     scales = np.asarray(table["disturbance.scale"])
     assert np.all((scales >= 0.5) & (scales <= 1.5)) and len(set(scales.tolist())) == 3
+    # With `out`, the directory of `passim sweep`, byte for byte (figures included).
+    import subprocess
+
+    from conftest import passim_binary
+    from test_write import assert_same_directory
+
+    passim.sweep(sweep, threads=2, out=tmp_path / "py-sweep")
+    run = subprocess.run([str(passim_binary()), "sweep", str(sweep), "--out", str(tmp_path / "cli-sweep"),
+                          "--threads", "1"], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert_same_directory(tmp_path / "py-sweep", tmp_path / "cli-sweep")
 
 
 @pytest.mark.parametrize("robot", ["paper", "rigid", "paper-rigid-urdf", "tiago"])
@@ -91,3 +102,9 @@ def test_every_robot_writes_the_directory_of_passim_run(tmp_path, robot):
     written = passim.load_scenario(scenario).write(tmp_path / "py", threads=2)
     assert_same_directory(tmp_path / "py", tmp_path / "cli")
     assert len(written["figures"]) == 8 and list(written["status"]) == RUNS
+    # The GIF of one run, from the directory Python wrote: `passim animate`'s bytes.
+    run = subprocess.run([str(passim_binary()), "animate", str(tmp_path / "cli"), "apbc-changed", "--fps", "5",
+                          "--out", str(tmp_path / "cli.gif")], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    passim.animate(tmp_path / "py", "apbc-changed", out=tmp_path / "py.gif", fps=5)
+    assert (tmp_path / "py.gif").read_bytes() == (tmp_path / "cli.gif").read_bytes()
