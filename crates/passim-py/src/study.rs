@@ -97,9 +97,19 @@ pub struct PyScenario {
 /// that cannot be written an `OSError`.
 fn output_error(e: passim_report::OutputError) -> PyErr {
     match e {
-        passim_report::OutputError::Input(msg) => PyValueError::new_err(msg),
+        passim_report::OutputError::Input(msg) => PyValueError::new_err(python_words(&msg)),
         e => pyo3::exceptions::PyOSError::new_err(e.to_string()),
     }
+}
+
+/// A message of the output library in a Python caller's words: it names the command
+/// line's options (`--out DIR`, `pass --force`), where Python passes keyword arguments.
+fn python_words(msg: &str) -> String {
+    let msg = msg.replace("pass --force", "pass force=True");
+    ["out", "threads", "fps"].iter().fold(msg, |m, name| {
+        m.replace(&format!("--{name}: "), &format!("`{name}`: "))
+            .replace(&format!("--{name} "), &format!("`{name}` = "))
+    })
 }
 
 /// The dict `Scenario.write` returns.

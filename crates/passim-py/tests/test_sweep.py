@@ -242,7 +242,7 @@ def test_sweep_writes_the_directory_of_passim_sweep(sweep_file, tmp_path):
     passim.sweep(sweep_file, shard=(2, 3), out=tmp_path / "py-shard", plots=False)
     assert_same_directory(tmp_path / "py-shard", tmp_path / "cli-shard")
     # An existing directory with files of its own is refused unless force=True.
-    with pytest.raises(ValueError, match="directory exists and is not empty; pass --force"):
+    with pytest.raises(ValueError, match="`out` = .*: directory exists and is not empty; pass force=True"):
         passim.sweep(sweep_file, out=tmp_path / "py", plots=False)
     passim.sweep(sweep_file, out=tmp_path / "py", force=True)
     assert_same_directory(tmp_path / "py", tmp_path / "cli")

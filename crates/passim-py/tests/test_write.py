@@ -88,7 +88,7 @@ def test_write_refuses_bad_arguments_and_directories(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "mine.txt").write_text("a file of the user's")
-    with pytest.raises(ValueError, match="directory exists and is not empty; pass --force"):
+    with pytest.raises(ValueError, match="`out` = .*: directory exists and is not empty; pass force=True"):
         sc.write(out, plots=False)
     assert sorted(p.name for p in out.iterdir()) == ["mine.txt"]
     with pytest.raises(ValueError, match="`threads` = 0 is not allowed"):
@@ -139,9 +139,9 @@ def test_animate_draws_the_gif_of_passim_animate(tmp_path):
     assert (tmp_path / "py.gif").read_bytes() == (tmp_path / "cli.gif").read_bytes()
     assert a["frames"] == 11 and a["frame_ms"] == 200 and a["speed"] == 1
     assert a["bytes"] == len((tmp_path / "py.gif").read_bytes()) and a["size"] == (960, 480)
-    with pytest.raises(ValueError, match="file exists; pass --force"):
+    with pytest.raises(ValueError, match="`out` = .*py.gif: file exists; pass force=True to overwrite it"):
         passim.animate(tmp_path / "out", "apbc-disturbed", out=tmp_path / "py.gif", fps=5)
-    with pytest.raises(ValueError, match="expected a whole number from 1 to 50, got 0"):
+    with pytest.raises(ValueError, match="^`fps`: expected a whole number from 1 to 50, got 0$"):
         passim.animate(tmp_path / "out", "apbc-disturbed", fps=0)
     with pytest.raises(ValueError, match="nope"):
         passim.animate(tmp_path / "out", "nope")
