@@ -17,7 +17,7 @@ use clap::{Parser, Subcommand};
 use passim::Scenario;
 
 use passim_report::figure_study::FigureRun;
-use passim_report::{OutputError, Progress, Study, WriteOptions, PAPER_SCENARIO};
+use passim_report::{Progress, Study, WriteOptions, PAPER_SCENARIO};
 
 /// A usage or input error: printed as one line, exit code 2.
 #[derive(Debug)]
@@ -419,11 +419,8 @@ fn run_study<S: Study>(
         Progress::RunWarning(w) => eprintln!("warning: {w}"),
         _ => {}
     };
-    let written =
-        passim_report::write_study(sc, source, dir, out, &options, warnings, &progress).map_err(|e| match e {
-            OutputError::Input(msg) => anyhow::Error::new(UsageError(msg)),
-            e => e.into(),
-        })?;
+    // Every error of the study is exit code 2 with its one line (see `main`).
+    let written = passim_report::write_study(sc, source, dir, out, &options, warnings, &progress)?;
     eprintln!(
         "passim: simulated in {:.2} s, total {:.2} s; wrote {} CSV, summary.json, {}, report.md and {} to {}",
         written.simulation_time.as_secs_f64(),

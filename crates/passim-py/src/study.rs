@@ -18,6 +18,7 @@ use rayon::prelude::*;
 use crate::controller::PyController;
 use crate::view::{Options, Origin};
 use crate::ScenarioError;
+use passim_report::figure_study::FigureRun;
 
 /// `(eta_d, v_d, a_d)` as NumPy arrays.
 pub(crate) type Reference<'py> = (
@@ -34,12 +35,18 @@ fn read(path: &Path) -> PyResult<String> {
     std::fs::read_to_string(path).map_err(|e| ScenarioError::new_err(format!("{}: cannot read: {e}", path.display())))
 }
 
-pub(crate) fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
+/// Refuses `threads = 0`.
+fn check_threads(threads: Option<usize>) -> PyResult<()> {
     if threads == Some(0) {
         return Err(PyValueError::new_err(
             "`threads` = 0 is not allowed: expected a number >= 1",
         ));
     }
+    Ok(())
+}
+
+pub(crate) fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
+    check_threads(threads)?;
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
@@ -112,21 +119,29 @@ fn python_words(msg: &str) -> String {
     })
 }
 
-/// The dict `Scenario.write` returns.
-fn written<'py, R: passim_report::figure_study::FigureRun>(
+/// `Scenario.write` on either robot kind: the study written by the output library, and
+/// the dict the method returns.
+fn write_study<'py, S: passim_report::Study>(
     py: Python<'py>,
-    study: &impl passim_report::figure_study::FigureStudy,
-    written: &passim_report::Written<R>,
-    warnings: &[String],
+    study: &S,
+    source: &str,
+    dir: &Path,
+    out: &Path,
+    options: &passim_report::WriteOptions,
+    warnings: Vec<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let quiet = |_: passim_report::Progress<'_>| {};
+    let written = py
+        .detach(|| passim_report::write_study(study, source, dir, out, options, &warnings, &quiet))
+        .map_err(output_error)?;
     let status = PyDict::new(py);
     for r in &written.results {
         status.set_item(r.name(), passim_report::output::status_text(study, &r.outcome().status))?;
     }
     let d = PyDict::new(py);
     d.set_item("status", status)?;
-    d.set_item("figures", written.figures.clone())?;
-    d.set_item("warnings", warnings.to_vec())?;
+    d.set_item("figures", written.figures)?;
+    d.set_item("warnings", warnings)?;
     Ok(d)
 }
 
@@ -465,6 +480,7 @@ impl PyScenario {
             title: title.unwrap_or_else(|| format!("{}: {}", self.name(), kind.name())),
             time,
         };
+        check_threads(threads)?;
         match &self.origin {
             Origin::Paper { scenario, .. } => {
                 py.detach(|| passim_report::write_figure(&**scenario, &spec, &path, force, threads))
@@ -492,47 +508,15 @@ impl PyScenario {
         threads: Option<usize>,
         plots: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
-        if threads == Some(0) {
-            return Err(PyValueError::new_err(
-                "`threads` = 0 is not allowed: expected a number >= 1",
-            ));
-        }
+        check_threads(threads)?;
         let options = passim_report::WriteOptions { force, threads, plots };
-        let quiet = |_: passim_report::Progress<'_>| {};
+        let (source, dir) = (&self.source, &self.dir);
         match &self.origin {
             Origin::Paper { scenario, file } => {
-                let warnings = scenario.warnings(file);
-                let w = py
-                    .detach(|| {
-                        passim_report::write_study(
-                            &**scenario,
-                            &self.source,
-                            &self.dir,
-                            &out,
-                            &options,
-                            &warnings,
-                            &quiet,
-                        )
-                    })
-                    .map_err(output_error)?;
-                written(py, &**scenario, &w, &warnings)
+                write_study(py, &**scenario, source, dir, &out, &options, scenario.warnings(file))
             }
             Origin::Urdf { scenario, .. } => {
-                let warnings = scenario.warnings.clone();
-                let w = py
-                    .detach(|| {
-                        passim_report::write_study(
-                            &**scenario,
-                            &self.source,
-                            &self.dir,
-                            &out,
-                            &options,
-                            &warnings,
-                            &quiet,
-                        )
-                    })
-                    .map_err(output_error)?;
-                written(py, &**scenario, &w, &warnings)
+                write_study(py, &**scenario, source, dir, &out, &options, scenario.warnings.clone())
             }
         }
     }
@@ -646,14 +630,10 @@ pub fn sweep<'py>(
     let l = &plan.layout;
     let samples = l.sweep.shard_samples(shard);
     let rows = py
-        .detach(|| -> Result<Vec<SweepRow>, passim::SweepError> {
-            pool.install(|| {
-                let built = samples
-                    .par_iter()
-                    .map(|&k| plan.scenario(k))
-                    .collect::<Result<Vec<_>, _>>()?;
-                passim_report::sweep::simulate(&plan, &built, &samples, width, &|_| {})
-            })
+        .detach(|| -> Result<Vec<SweepRow>, passim_report::OutputError> {
+            let built = passim_report::sweep::build_samples(&pool, &samples, |k| plan.scenario(k))?;
+            pool.install(|| passim_report::sweep::simulate(&plan, &built, &samples, width, &|_| {}))
+                .map_err(|e| passim_report::OutputError::Failed(e.to_string()))
         })
         .map_err(scenario_error)?;
     if let Some(out) = out {

@@ -136,6 +136,17 @@ pub fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
     Ok(())
 }
 
+/// The worker threads of a study or sweep: `threads` of them (`None`: one per core).
+pub(crate) fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    if threads == Some(0) {
+        return Err(usage("--threads: expected a number >= 1, got 0".into()));
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .context("cannot start worker threads")
+}
+
 /// How [`write_study`] writes a study.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct WriteOptions {
@@ -216,16 +227,10 @@ pub fn write_study<S: Study>(
     warnings: &[String],
     progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> Result<Written<S::Run>> {
-    if options.threads == Some(0) {
-        return Err(usage("--threads: expected a number >= 1, got 0".into()));
-    }
+    let pool = pool(options.threads)?;
     let width = study::lane_width()?;
     let inputs = sc.inputs(source, dir)?;
     let mut files = manifest::OutputDir::prepare(out, options.force)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads.unwrap_or(0))
-        .build()
-        .context("cannot start worker threads")?;
     let start = Instant::now();
     progress(Progress::Started);
     // The inputs as given, so that the directory describes itself (`passim animate` reads it).
@@ -331,9 +336,7 @@ pub fn write_figure<S: Study>(
             path.display()
         )));
     }
-    if threads == Some(0) {
-        return Err(usage("threads: expected a number >= 1, got 0".into()));
-    }
+    let pool = pool(threads)?;
     let mut indices: Vec<usize> = Vec::new();
     for name in &spec.runs {
         // check_figures found every name among the runs.
@@ -344,10 +347,6 @@ pub fn write_figure<S: Study>(
         }
     }
     let width = study::lane_width()?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .context("cannot start worker threads")?;
     let results = pool.install(|| sc.simulate(width, &indices, &|_| {}))?;
     let shown: Vec<&S::Run> = spec
         .runs

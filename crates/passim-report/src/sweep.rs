@@ -25,13 +25,15 @@
 //! `sweep.json` records of a URDF robot so that `passim merge` needs no URDF file).
 
 pub(crate) mod outdir;
+
 pub use crate::sweep_plots as plots;
+pub use outdir::build_samples;
 
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::{Context, Result};
+use crate::Result;
 use passim::study::{SweepBase, SweepLayout, SweepScenario};
 use passim::{Scenario, Sweep, SweepPlan, UrdfScenario};
 use rayon::prelude::*;
@@ -240,16 +242,6 @@ impl Loaded {
     }
 }
 
-pub(crate) fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    if threads == Some(0) {
-        return Err(usage("--threads: expected a number >= 1, got 0".into()));
-    }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .context("cannot start worker threads")
-}
-
 /// How [`write_sweep`] runs a sweep.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SweepOptions {
@@ -364,7 +356,7 @@ pub fn load(path: &Path) -> Result<(Loaded, SweepPlan)> {
     Ok((loaded, plan))
 }
 
-/// Simulates the samples `samples` of `plan` (each built by [`SweepPlan::scenario`]) on the
+/// Simulates the samples `samples` of `plan` (built by [`build_samples`] from [`SweepPlan::scenario`]) on the
 /// current thread pool: the paper's runs in groups of up to `width`'s lanes, simulated
 /// together by the batched kernel where it covers them (each run's result is the scalar
 /// loop's, bit for bit), a URDF robot's one by one; the rows in sample then run order.
@@ -414,7 +406,7 @@ pub fn write_sweep(
         }
     }
     let width = crate::study::lane_width()?;
-    let pool = pool(options.threads)?;
+    let pool = crate::pool(options.threads)?;
     let (loaded, plan) = load(path)?;
     let l = &plan.layout;
     let samples = l.sweep.shard_samples(options.shard);

@@ -521,7 +521,7 @@ pub(crate) fn write_outputs(
 /// Every sample's values and scenario, built before any simulation, so that an invalid
 /// sample stops the sweep first (and the error is the first invalid sample's, whatever
 /// the threads).
-pub(crate) fn build_samples<S: Send>(
+pub fn build_samples<S: Send>(
     pool: &rayon::ThreadPool,
     samples: &[u64],
     scenario: impl Fn(u64) -> Result<(Vec<f64>, S), SweepError> + Sync,
