@@ -102,6 +102,12 @@ def test_every_robot_writes_the_directory_of_passim_run(tmp_path, robot):
     written = passim.load_scenario(scenario).write(tmp_path / "py", threads=2)
     assert_same_directory(tmp_path / "py", tmp_path / "cli")
     assert len(written["figures"]) == 8 and list(written["status"]) == RUNS
+    # One figure on its own, with the fixture's `[[figure]]` entries: the study's bytes.
+    sc = passim.load_scenario(scenario)
+    sc.figure(tmp_path / "errors.png", "errors", ["pid-nominal", "apbc-changed"], title="Errors")
+    assert (tmp_path / "errors.png").read_bytes() == (tmp_path / "cli" / "errors.png").read_bytes()
+    sc.figure(tmp_path / "alpha.png", "alpha", ["apbc-nominal", "apbc-changed"], title="Estimates")
+    assert (tmp_path / "alpha.png").read_bytes() == (tmp_path / "cli" / "alpha.png").read_bytes()
     # The GIF of one run, from the directory Python wrote: `passim animate`'s bytes.
     run = subprocess.run([str(passim_binary()), "animate", str(tmp_path / "cli"), "apbc-changed", "--fps", "5",
                           "--out", str(tmp_path / "cli.gif")], capture_output=True, text=True, timeout=600)
