@@ -386,6 +386,27 @@ const SCENARIOS: &[(&str, &[&str])] = &[
         &["`run[0].controller.damping` = -1", "a finite number ≥ 0"],
     ),
     ("task-missing.toml", &["`task`", "missing", "task-pbc"]),
+    (
+        "payload-link-unknown.toml",
+        &["`payload[0].link` = `gripper`", "one of base, link1, link2"],
+    ),
+    (
+        "payload-link2-paper-model.toml",
+        &["`payload[0].link` = `link2`", "model `paper`", "eqs. 10–11", "rigid"],
+    ),
+    ("payload-mass-zero.toml", &["`payload[0].mass` = 0", "a finite mass > 0 (kg)"]),
+    (
+        "payload-none-attached.toml",
+        &["`run.payload` = true", "at least one [[payload]]"],
+    ),
+    (
+        "payload-off-axis.toml",
+        &["`payload[0].point` = [0.5, 0.1, 0]", "on link2's axis, [d, 0, 0]", "first moments"],
+    ),
+    (
+        "payload-start-off-step.toml",
+        &["`payload[0].start` = 10.0005", "a multiple of the step 0.001 s"],
+    ),
 ];
 
 #[test]

@@ -33,6 +33,7 @@ fn faulty_scenario() -> Scenario {
         name: name.into(),
         disturbance,
         perturbation,
+        payload: false,
         actuators: false,
         friction: false,
         sensors: false,

@@ -290,29 +290,49 @@ fn disturbances_and_parameter_changes_act_from_their_start() {
     });
 }
 
-/// A payload on the paper's closed-form models is refused at load (their energies cannot
-/// place a mass off link 2's centre of mass); on URDF robots it is a run flag
-/// (`payload = true`, in the fixtures' changed runs).
+/// A payload on the closed-form models: on `rigid` it acts where α expresses it (the
+/// `[[payload]]` of `paper-rigid-urdf.toml`, at link 2's centre, attached in the changed
+/// runs: their α steps at its start and their errors differ from the runs without it); on
+/// `paper`, whose energies hold no point mass on link 2, it is refused with one line.
 #[test]
-fn a_payload_is_refused_on_the_closed_form_models_with_one_line() {
+fn a_payload_acts_on_rigid_and_is_refused_on_link_2_of_the_paper_model() {
+    let payload = "\n[[payload]]\nlink = \"link2\"\nmass = 1.0\npoint = [0.25, 0.0, 0.0]\nstart = 0.5\n";
     for robot in ["paper", "rigid"] {
         let tmp = TempDir::new("parity", &format!("payload-{robot}"));
         let text = fs::read_to_string(fixture(&tmp, robot)).unwrap();
+        let attached = text.replace("name = \"apbc-changed\"\n", "name = \"apbc-changed\"\npayload = true\n");
+        assert_ne!(attached, text, "the fixture has an apbc-changed run");
         let file = tmp.path().join("payload.toml");
-        fs::write(
-            &file,
-            format!("{text}\n[[payload]]\nlink = \"link2\"\nmass = 1.0\npoint = [0.25, 0.0, 0.0]\nstart = 0.5\n"),
-        )
-        .unwrap();
-        let out = passim(&["run", s(&file), "--out", s(&tmp.path().join("out"))]);
+        fs::write(&file, format!("{attached}{payload}")).unwrap();
+        let dir = tmp.path().join("out");
+        let out = passim(&["run", s(&file), "--out", s(&dir)]);
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{robot}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{robot}: {err}");
-        assert!(
-            err.contains("payload.toml") && err.contains("payload"),
-            "{robot}: {err}"
-        );
-        assert!(!tmp.path().join("out").exists(), "{robot}: nothing written");
+        if robot == "paper" {
+            assert_eq!(out.status.code(), Some(2), "{robot}: {err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{robot}: {err}");
+            assert!(
+                err.contains("payload.toml") && err.contains("`payload[0].link`"),
+                "{robot}: {err}"
+            );
+            assert!(!dir.exists(), "{robot}: nothing written");
+            continue;
+        }
+        assert!(out.status.success(), "{robot}: {err}");
+        // The same run without the payload: the same rows before its start, others after.
+        let (plain, _) = study(&tmp, robot);
+        let (_, with) = read_csv(&dir.join("apbc-changed.csv")).unwrap();
+        let (_, without) = read_csv(&plain.join("apbc-changed.csv")).unwrap();
+        assert_eq!(with.len(), without.len(), "{robot}: rows");
+        for (a, b) in with.iter().zip(&without) {
+            if a[0] < 0.5 {
+                assert_eq!(a, b, "{robot}: t = {} before the payload", a[0]);
+            }
+        }
+        let differ = with.iter().zip(&without).filter(|(a, b)| a[0] > 0.6 && a != b).count();
+        let late = with.iter().filter(|a| a[0] > 0.6).count();
+        assert_eq!(differ, late, "{robot}: rows after the payload that it changed");
+        let summary = fs::read_to_string(dir.join("summary.json")).unwrap();
+        assert!(summary.contains("\"payload\": true"), "{robot}: the run is flagged");
     }
 }
 

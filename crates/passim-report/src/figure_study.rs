@@ -231,7 +231,11 @@ impl FigureStudy for Scenario {
             .collect()
     }
     fn truth_labels(&self) -> [&'static str; 2] {
-        ["true α (perturbed)", "true α (nominal)"]
+        if self.payloads.is_empty() {
+            ["true α (perturbed)", "true α (nominal)"]
+        } else {
+            ["true α (payload)", "true α (no payload)"]
+        }
     }
     fn events(&self, runs: &[&RunResult], (t0, t1): (f64, f64)) -> Vec<Event> {
         let mut out: Vec<Event> = Vec::new();
@@ -252,10 +256,23 @@ impl FigureStudy for Scenario {
                 out.push(Event { t, label });
             }
         }
+        if let Some(t) = runs
+            .iter()
+            .any(|r| r.payload)
+            .then(|| first_start(&self.payloads))
+            .flatten()
+        {
+            if !out.iter().any(|e| (e.t - t).abs() <= 1e-9 * t.abs().max(1.0)) {
+                out.push(Event { t, label: "payload on" });
+            }
+        }
         out.retain(|e| e.t.is_finite() && e.t >= t0 && e.t <= t1);
         out
     }
     fn switch_on(&self, r: &RunResult) -> Option<(f64, &'static str)> {
+        if r.payload && !r.disturbance && !r.perturbation {
+            return first_start(&self.payloads).map(|t| (t, "payload on"));
+        }
         if r.disturbance {
             Some(self.disturbance.start)
         } else if r.perturbation {
@@ -274,9 +291,14 @@ impl FigureStudy for Scenario {
     }
 }
 
+/// When the first of `payloads` is attached.
+fn first_start(payloads: &[passim::study::Payload]) -> Option<f64> {
+    payloads.iter().map(|p| p.start).reduce(f64::min)
+}
+
 /// When the first payload of `sc` is attached.
 fn payload_at(sc: &UrdfScenario) -> Option<f64> {
-    sc.file.payloads.iter().map(|p| p.start).reduce(f64::min)
+    first_start(&sc.file.payloads)
 }
 
 /// Whether coordinate `i` of `sc`'s robot is a prismatic joint (in m and N).

@@ -141,7 +141,7 @@ fn run_group(scenario: &Scenario, width: LaneWidth, members: &[usize]) -> Vec<Ru
                 controller: spec.controller.name(),
                 disturbance: spec.disturbance,
                 perturbation: spec.perturbation,
-                payload: false,
+                payload: spec.payload,
                 outcome,
                 records: obs.records,
                 windows: obs.metrics.stats(),
@@ -419,9 +419,15 @@ impl Study for Scenario {
     }
     fn flags(&self, r: &RunResult) -> [(&'static str, bool); 5] {
         let spec = self.run_index(&r.name).map(|i| &self.runs[i]);
+        // The parameter change the study makes: its payloads, else the perturbation.
+        let change = if self.payloads.is_empty() {
+            ("perturbation", r.perturbation)
+        } else {
+            ("payload", r.payload)
+        };
         [
             ("disturbance", r.disturbance),
-            ("perturbation", r.perturbation),
+            change,
             ("actuators", spec.is_some_and(|s| s.actuators)),
             ("friction", spec.is_some_and(|s| s.friction)),
             ("sensors", spec.is_some_and(|s| s.sensors)),
@@ -481,7 +487,11 @@ impl Study for Scenario {
         self.disturbance.start
     }
     fn change_name(&self) -> &'static str {
-        "parameter perturbation"
+        if self.payloads.is_empty() {
+            "parameter perturbation"
+        } else {
+            "payload"
+        }
     }
     fn fairness_note(&self, pn: &RunResult, late_window: &str, span: (f64, f64)) -> Option<String> {
         crate::report::paper_gravity_note(self, pn, late_window, span)
@@ -490,7 +500,7 @@ impl Study for Scenario {
         None
     }
     fn setup_notes(&self) -> Vec<String> {
-        Vec::new()
+        self.payloads.iter().map(payload_note).collect()
     }
 }
 
@@ -787,12 +797,15 @@ impl Study for UrdfScenario {
             names.len(),
             names.join(", ")
         )];
-        for p in &self.file.payloads {
-            notes.push(format!(
-                "Payload: {} kg at ({}, {}, {}) m in `{}` from t = {} s, unknown to the controllers.",
-                p.mass, p.point[0], p.point[1], p.point[2], p.link, p.start
-            ));
-        }
+        notes.extend(self.file.payloads.iter().map(payload_note));
         notes
     }
+}
+
+/// The report's line of a payload (any robot).
+fn payload_note(p: &passim::study::Payload) -> String {
+    format!(
+        "Payload: {} kg at ({}, {}, {}) m in `{}` from t = {} s, unknown to the controllers.",
+        p.mass, p.point[0], p.point[1], p.point[2], p.link, p.start
+    )
 }

@@ -8,6 +8,7 @@ pub(crate) mod joint_limits;
 pub(crate) mod limits_section;
 pub(crate) mod metrics;
 pub(crate) mod paper_names;
+pub(crate) mod payload;
 pub(crate) mod realism;
 pub(crate) mod report_section;
 pub(crate) mod scenario;
@@ -26,6 +27,7 @@ pub use drift::{AdaptedDrift, DriftObserver};
 pub use joint_limits::{JointLimitObserver, LimitKind, LimitViolation, LimitedQuantity};
 pub use limits_section::{LimitsSection, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS};
 pub use metrics::{DynMetricsObserver, WindowStats};
+pub use payload::{Payload, CLOSED_FORM_LINKS};
 pub use realism::{
     stiff_friction, ActuatorSection, CoordinateEntry, FrictionSection, PerCoordinate, SensorSection,
     RK4_REAL_STABILITY_BOUND,
@@ -48,7 +50,7 @@ pub use task_kinematic::UrdfTaskKinematic;
 pub use task_orientation::{OrientationSpec, ROTATION_TOLERANCE};
 pub use task_scenario::{TaskSection, UrdfTaskApbc, UrdfTaskPbc, REACH_SAMPLES, SINGULAR_TOLERANCE};
 pub use urdf_scenario::{
-    urdf_hash, Payload, PerName, UrdfApbc, UrdfApbcRbf, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection,
+    urdf_hash, PerName, UrdfApbc, UrdfApbcRbf, UrdfComputedTorque, UrdfControllerSpec, UrdfDisturbanceSection,
     UrdfInitialSection, UrdfModelSection, UrdfPbc, UrdfPerturbationSection, UrdfPid, UrdfPlantSection, UrdfRbf,
     UrdfReferenceSection, UrdfRunSpec, UrdfScenarioFile,
 };

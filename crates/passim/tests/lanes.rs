@@ -33,6 +33,7 @@ fn base(file: &str) -> Scenario {
         name: "ct-disturbed".into(),
         disturbance: true,
         perturbation: true,
+        payload: false,
         actuators: false,
         friction: false,
         sensors: false,

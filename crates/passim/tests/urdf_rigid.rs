@@ -170,3 +170,56 @@ fn template_at_defaults_is_the_shipped_file() {
     assert_eq!(shipped.wheels, generated.wheels);
     assert_eq!(shipped.wheels.radius, 0.1);
 }
+
+/// A payload on the `rigid` model (its change of α, `passim::study::Payload`) and the same
+/// point mass added to the body of `robots/paper-rigid.urdf` (the URDF path, checked
+/// against Pinocchio) give the same `D`, `h` and `N` to 1e-12: on the base's and link 1's
+/// vertical axis and anywhere on link 2's axis.
+fn check_payload(link: &str, point: [f64; 3], mass: f64, q: &Vector5, v: &Vector4) -> Result<(), TestCaseError> {
+    let text = std::fs::read_to_string(repo().join("scenarios/paper-rigid.toml")).unwrap();
+    let text = format!(
+        "{text}\n[[payload]]\nlink = \"{link}\"\nmass = {mass:?}\npoint = [{:?}, {:?}, {:?}]\nstart = 1.0\n",
+        point[0], point[1], point[2]
+    );
+    let mut sc = passim::Scenario::from_toml(&text, "paper-rigid.toml").unwrap();
+    sc.runs[0].payload = true;
+    let plant = sc.plant(&sc.runs[0]);
+    prop_assert_eq!(plant.alpha_at(0.5), plant.alpha, "not attached before its start");
+    let alpha = plant.alpha_at(1.0);
+    let p = &sc.model.params;
+    let rigid = MobileManipulator::new(ModelKind::Rigid, p.geometry());
+    let red = rigid.reduced_reference(q, v, &alpha);
+
+    let mut robot = urdf::load(&repo().join("robots/paper-rigid.urdf"), &options(p)).unwrap();
+    let mut params = robot.parameters();
+    let body = robot.bodies().position(|b| b == link).unwrap();
+    let com = passim::model::spatial::Vec3::new(point[0], point[1], point[2]);
+    let added = passim::model::spatial::Inertia::from_com(mass, &com, &passim::model::spatial::Mat3::zeros());
+    for (k, x) in added.to_params().iter().enumerate() {
+        params[10 * body + k] += x;
+    }
+    robot.set_parameters(params.as_slice()).unwrap();
+    let qu = [q[0], q[1], q[2], 0.3, -1.1, q[3], q[4]];
+    let mut ws = robot.workspace();
+    let out = robot.dynamics(&mut ws, &qu, v.as_slice()).clone();
+    close("D", out.d.as_slice(), red.d.as_slice())?;
+    close("N", out.n.as_slice(), red.n.as_slice())?;
+    close("h", out.h.as_slice(), (red.f * v + red.n).as_slice())?;
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn a_payload_on_the_rigid_model_is_the_point_mass_on_the_urdf_robot(
+        q in configuration(), v in vector4(3.0), mass in 0.1f64..3.0, along in -0.5f64..1.5, link in 0usize..3,
+    ) {
+        let (name, point) = match link {
+            0 => ("base", [0.0, 0.0, 0.3 * along]),
+            1 => ("link1", [0.0, 0.0, 0.5 * along]),
+            _ => ("link2", [0.5 * along, 0.0, 0.0]),
+        };
+        check_payload(name, point, mass, &q, &v)?;
+    }
+}

@@ -33,6 +33,9 @@ pub struct Plant {
     pub disturbance: Option<TorqueDisturbance>,
     /// Time-varying parameters, if applied.
     pub perturbation: Option<ParameterPerturbation>,
+    /// Step changes of the parameters (payloads attached), each `α += delta` from its
+    /// `start` on, before the perturbation's harmonics are added.
+    pub steps: Vec<crate::ParameterStep>,
     /// Torque and rate limits of the actuators, if applied (see [`crate::Actuators`]).
     pub actuators: Option<crate::Actuators>,
     /// Friction in the plant, unknown to the controller, if applied.
@@ -46,9 +49,10 @@ impl Plant {
     /// True `α` at `t`.
     #[inline]
     pub fn alpha_at(&self, t: f64) -> Alpha {
+        let alpha = with_steps(self.alpha, &self.steps, t);
         match &self.perturbation {
-            Some(p) => p.apply(&self.alpha, t),
-            None => self.alpha,
+            Some(p) => p.apply(&alpha, t),
+            None => alpha,
         }
     }
 
@@ -61,13 +65,29 @@ impl Plant {
         }
     }
 
-    /// Times where an input switches on (`NaN` where there is none).
-    pub(crate) fn breakpoints(&self) -> [f64; 2] {
-        [
+    /// Times where an input switches on (`NaN` where there is none): the disturbance, the
+    /// perturbation, then each parameter step.
+    pub(crate) fn breakpoints(&self) -> Vec<f64> {
+        let mut out = vec![
             self.disturbance.as_ref().map_or(f64::NAN, |d| d.start),
             self.perturbation.as_ref().map_or(f64::NAN, |p| p.start),
-        ]
+        ];
+        out.extend(self.steps.iter().map(|s| s.start));
+        out
     }
+}
+
+/// `alpha` plus every step of `steps` that has started at `t`.
+#[inline]
+pub(crate) fn with_steps(mut alpha: Alpha, steps: &[crate::ParameterStep], t: f64) -> Alpha {
+    for s in steps {
+        if t >= s.start {
+            for (a, d) in alpha.iter_mut().zip(&s.delta) {
+                *a += d;
+            }
+        }
+    }
+    alpha
 }
 
 /// Initial state: `q(0)`, wheel angles and reduced rates.
@@ -493,15 +513,19 @@ impl<'a, C: Controller> Simulation<'a, C> {
     /// The steps at which the disturbance and the perturbation switch on (`usize::MAX` for
     /// none) on the fixed RK4 grid: the step that ends there takes its last stage at the
     /// left limit.
-    pub(crate) fn break_steps(&self) -> [usize; 2] {
+    pub(crate) fn break_steps(&self) -> Vec<usize> {
         let h = self.settings.step;
-        self.plant.breakpoints().map(|b| {
-            if b.is_finite() {
-                (b / h).round() as usize
-            } else {
-                usize::MAX
-            }
-        })
+        self.plant
+            .breakpoints()
+            .into_iter()
+            .map(|b| {
+                if b.is_finite() {
+                    (b / h).round() as usize
+                } else {
+                    usize::MAX
+                }
+            })
+            .collect()
     }
 
     /// The closed-loop right-hand side; `None` where `D` is singular. `N` is the length of
@@ -833,7 +857,9 @@ impl<'a, C: Controller> Simulation<'a, C> {
             &self
                 .plant
                 .breakpoints()
-                .map(|b| if b.is_finite() { b } else { f64::INFINITY }),
+                .into_iter()
+                .map(|b| if b.is_finite() { b } else { f64::INFINITY })
+                .collect::<Vec<_>>(),
             settings,
             &mut obs,
             &mut on_step,

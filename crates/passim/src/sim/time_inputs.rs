@@ -74,7 +74,7 @@ impl Terms {
 }
 
 /// The time-dependent inputs of one run.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct TimeInputs {
     pub(crate) osc: [(f64, f64); MAX_HARMONICS],
     pub(crate) n_osc: usize,
@@ -94,6 +94,8 @@ pub struct TimeInputs {
     pub(crate) pert_start: f64,
     pub(crate) has_pert: bool,
     pub(crate) alpha: Alpha,
+    /// The plant's parameter steps (payloads), added to `alpha` from their start on.
+    pub(crate) steps: Vec<crate::ParameterStep>,
 }
 
 /// The inputs at one instant.
@@ -136,6 +138,7 @@ impl TimeInputs {
             pert_start: 0.0,
             has_pert: false,
             alpha: plant.alpha,
+            steps: plant.steps.clone(),
         };
         let mut count = reference.theta_1.harmonics.len() + reference.theta_2.harmonics.len();
         if let Some(d) = &plant.disturbance {
@@ -214,7 +217,7 @@ impl TimeInputs {
         let mut vel = self.rates;
         let mut acc = [0.0; 2];
         let mut dist = Vector4::zeros();
-        let mut alpha = self.alpha;
+        let mut alpha = crate::sim::simulate::with_steps(self.alpha, &self.steps, t);
         for i in 0..self.n_osc {
             let [r, d, p] = self.feeds[i];
             let (d, p) = (d && dist_on, p && pert_on);

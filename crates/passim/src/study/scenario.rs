@@ -271,6 +271,9 @@ pub struct RunSpec {
     /// Apply `[perturbation]`.
     #[serde(default)]
     pub perturbation: bool,
+    /// Attach every `[[payload]]`.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub payload: bool,
     /// Apply `[actuators]` (limits on the torque the plant receives).
     #[serde(default, skip_serializing_if = "is_false")]
     pub actuators: bool,
@@ -308,6 +311,11 @@ pub struct Scenario {
     /// Parameter variation (applied in runs with `perturbation = true`).
     #[serde(default)]
     pub perturbation: ParameterPerturbation,
+    /// Payloads (TOML `[[payload]]`, attached in runs with `payload = true`): on a link of
+    /// [`crate::study::CLOSED_FORM_LINKS`], where the model's `α` expresses them
+    /// ([`crate::study::Payload`]).
+    #[serde(default, rename = "payload", skip_serializing_if = "Vec::is_empty")]
+    pub payloads: Vec<crate::study::Payload>,
     /// Actuator limits (applied in runs with `actuators = true`).
     #[serde(default, skip_serializing_if = "is_default")]
     pub actuators: ActuatorSection,
@@ -845,18 +853,39 @@ impl Scenario {
             pos("simulation.rtol", sim.rtol)?;
             pos("simulation.atol", sim.atol)?;
         }
+        let with_payload = self.runs.iter().any(|r| r.payload);
+        if with_payload && self.payloads.is_empty() {
+            return Err(bad(
+                "run.payload",
+                "true".into(),
+                "false, or at least one [[payload]] to attach",
+            ));
+        }
+        let geometry = self.model.params.geometry();
+        for (i, p) in self.payloads.iter().enumerate() {
+            crate::study::payload::closed_form_step(file, i, p, self.model.name, &geometry)?;
+        }
+        let payloads = self
+            .payloads
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (format!("payload[{i}]"), p.start, Vec::new()));
         for (sec, start, chans) in [
             (
-                "disturbance",
+                "disturbance".to_string(),
                 self.disturbance.start,
                 self.disturbance.channels().to_vec(),
             ),
             (
-                "perturbation",
+                "perturbation".to_string(),
                 self.perturbation.start,
                 self.perturbation.channels().to_vec(),
             ),
-        ] {
+        ]
+        .into_iter()
+        .chain(payloads)
+        {
+            let sec = sec.as_str();
             if !(start.is_finite() && start >= 0.0) {
                 return Err(bad(&format!("{sec}.start"), num(start), "a finite number >= 0"));
             }
@@ -864,15 +893,17 @@ impl Scenario {
             // that apply it would be labelled with an input they never saw.
             let applied = self.runs.iter().any(|r| match sec {
                 "disturbance" => r.disturbance,
-                _ => r.perturbation,
+                "perturbation" => r.perturbation,
+                _ => r.payload,
             });
             if applied && start >= sim.horizon {
                 return Err(bad(
                     &format!("{sec}.start"),
                     num(start),
                     &format!(
-                        "a time before simulation.horizon = {} s (runs with {sec} = true apply it from then on)",
-                        num(sim.horizon)
+                        "a time before simulation.horizon = {} s (runs with {} = true apply it from then on)",
+                        num(sim.horizon),
+                        sec.split('[').next().unwrap_or(sec)
                     ),
                 ));
             }
@@ -1268,10 +1299,28 @@ impl Scenario {
             alpha: self.model.params.alpha().component_mul(&self.plant.factors()),
             disturbance: run.disturbance.then(|| self.disturbance.clone()),
             perturbation: run.perturbation.then(|| self.perturbation.clone()),
+            steps: if run.payload { self.payload_steps() } else { Vec::new() },
             actuators: realism.actuators,
             friction: realism.friction,
             sensors: realism.sensors,
         }
+    }
+
+    /// The payloads as steps of `α` (those that do not validate left out: every loaded
+    /// scenario's do).
+    pub fn payload_steps(&self) -> Vec<crate::ParameterStep> {
+        let geometry = self.model.params.geometry();
+        self.payloads
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| {
+                let delta = crate::study::payload::closed_form_step("", i, p, self.model.name, &geometry).ok()?;
+                Some(crate::ParameterStep {
+                    start: p.start,
+                    delta: delta.as_slice().to_vec(),
+                })
+            })
+            .collect()
     }
 
     /// The initial state.

@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::model::spatial::{Inertia, Mat3, Vec3, BODY_PARAM_NAMES, N_BODY_PARAMS};
 use crate::sim::integrate::Dopri5Settings;
+use crate::study::payload::Payload;
 use crate::study::scenario::{
     check_figures, is_multiple, parse_message, IntegratorName, MetricsSection, SimulationSection,
 };
@@ -228,22 +229,6 @@ impl Default for UrdfDisturbanceSection {
             joints: BTreeMap::new(),
         }
     }
-}
-
-/// `[[payload]]`: a point mass attached to a body at `start`, unknown to the controllers.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Payload {
-    /// A link of the robot: a body, or a link merged into one by fixed joints (the
-    /// payload is then on that body, at the point carried over from the link's frame).
-    pub link: String,
-    /// Mass (kg).
-    pub mass: f64,
-    /// Where, in the link's frame (m).
-    #[serde(default)]
-    pub point: [f64; 3],
-    /// Time it is attached (s).
-    pub start: f64,
 }
 
 /// `[perturbation]`: time-varying plant parameters from `start` on (the paper's eqs.

@@ -67,6 +67,10 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
         if sims.iter().any(|s| s.plant.robot.kind != kind) {
             return None;
         }
+        // The kernel has no parameter steps (payloads): such runs take the scalar loop.
+        if sims.iter().any(|s| !s.plant.steps.is_empty()) {
+            return None;
+        }
         let law = LaneLaw::new(sims.map(|s| s.controller))?;
         let scalar_inputs = sims
             .iter()
@@ -95,7 +99,11 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
             half_r: by_lane(|i| 0.5 * geometry[i].r),
             bound: by_lane(|i| sims[i].settings.divergence_bound),
             inputs: LaneTimeInputs::new(&scalar_inputs),
-            breaks: sims.map(Simulation::break_steps),
+            // Without steps: the disturbance's and the perturbation's.
+            breaks: sims.map(|s| {
+                let b = s.break_steps();
+                [b[0], b[1]]
+            }),
             sims,
         })
     }

@@ -135,7 +135,7 @@ impl<const L: usize> LaneTimeInputs<L> {
             wheel_rates: [lanes(&|x| x.wheel_rates[0]), lanes(&|x| x.wheel_rates[1])],
             dist_scale: lanes(&|x| x.dist_scale),
             alpha: std::array::from_fn(|k| lanes(&|x| x.alpha[k])),
-            shape: Box::new(inputs[0]),
+            shape: Box::new(inputs[0].clone()),
         }
     }
 }
