@@ -94,3 +94,36 @@ fn realistic_runs_allocate_once_per_run_not_per_step() {
     assert_eq!(counts[0], counts[1], "allocations grow with the horizon: {counts:?}");
     assert!(counts[0] <= 3, "{counts:?}");
 }
+
+/// A run with a payload (a parameter step) allocates what its time inputs copy once per
+/// run, with RK4 and with Dormand–Prince: the count does not grow with the horizon.
+#[test]
+fn payload_runs_allocate_once_per_run_not_per_step() {
+    let path = format!("{}/../../scenarios/rigid-payload.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    for integrator in ["rk4", "dopri5"] {
+        let text = text.replace("integrator = \"rk4\"", &format!("integrator = \"{integrator}\""));
+        let mut sc = Scenario::from_toml(&text, &path).unwrap();
+        for p in &mut sc.payloads {
+            p.start = 0.5;
+        }
+        let mut counts = Vec::new();
+        for horizon in [1.0, 3.0] {
+            sc.simulation.horizon = horizon;
+            for w in &mut sc.metrics.windows {
+                w.start = w.start.min(0.5);
+                w.end = w.end.min(horizon);
+            }
+            let i = sc.run_index("apbc-payload").unwrap();
+            let plant = sc.plant(&sc.runs[i]);
+            assert_eq!(plant.steps.len(), 1, "the payload is attached");
+            let sim = sc.simulation(i, &plant);
+            let mut metrics = MetricsObserver::new(&sc.metrics.windows);
+            let (n, outcome) = allocations_during(|| sim.run(&mut metrics));
+            assert_eq!(outcome.unwrap().status, Status::Completed);
+            counts.push(n);
+        }
+        assert_eq!(counts[0], counts[1], "{integrator}: allocations grow with the horizon: {counts:?}");
+        assert!(counts[0] <= 4, "{integrator}: {counts:?}");
+    }
+}

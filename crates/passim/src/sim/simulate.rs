@@ -49,11 +49,11 @@ impl Plant {
     /// True `α` at `t`.
     #[inline]
     pub fn alpha_at(&self, t: f64) -> Alpha {
-        let alpha = with_steps(self.alpha, &self.steps, t);
-        match &self.perturbation {
-            Some(p) => p.apply(&alpha, t),
-            None => alpha,
-        }
+        let alpha = match &self.perturbation {
+            Some(p) => p.apply(&self.alpha, t),
+            None => self.alpha,
+        };
+        with_steps(alpha, &self.steps, t)
     }
 
     /// External torque at `t`.
@@ -65,15 +65,38 @@ impl Plant {
         }
     }
 
-    /// Times where an input switches on (`NaN` where there is none): the disturbance, the
-    /// perturbation, then each parameter step.
-    pub(crate) fn breakpoints(&self) -> Vec<f64> {
-        let mut out = vec![
+    /// Times where the disturbance and the perturbation switch on (`NaN` where there is
+    /// none); the parameter steps' are their `start`s.
+    pub(crate) fn breakpoints(&self) -> [f64; 2] {
+        [
             self.disturbance.as_ref().map_or(f64::NAN, |d| d.start),
             self.perturbation.as_ref().map_or(f64::NAN, |p| p.start),
-        ];
-        out.extend(self.steps.iter().map(|s| s.start));
-        out
+        ]
+    }
+}
+
+/// The steps of the fixed RK4 grid at which an input switches on: the disturbance's and
+/// the perturbation's (`usize::MAX` for none), and each parameter step's.
+pub(crate) struct BreakSteps<'p> {
+    pub(crate) fixed: [usize; 2],
+    steps: &'p [crate::ParameterStep],
+    h: f64,
+}
+
+impl BreakSteps<'_> {
+    /// Whether an input switches on at the end of step `k - 1` (time `k h`).
+    #[inline]
+    fn contains(&self, k: usize) -> bool {
+        self.fixed.contains(&k) || self.steps.iter().any(|s| grid_step(s.start, self.h) == k)
+    }
+}
+
+/// The grid step nearest `t` (`usize::MAX` for no time).
+fn grid_step(t: f64, h: f64) -> usize {
+    if t.is_finite() {
+        (t / h).round() as usize
+    } else {
+        usize::MAX
     }
 }
 
@@ -513,19 +536,13 @@ impl<'a, C: Controller> Simulation<'a, C> {
     /// The steps at which the disturbance and the perturbation switch on (`usize::MAX` for
     /// none) on the fixed RK4 grid: the step that ends there takes its last stage at the
     /// left limit.
-    pub(crate) fn break_steps(&self) -> Vec<usize> {
+    pub(crate) fn break_steps(&self) -> BreakSteps<'_> {
         let h = self.settings.step;
-        self.plant
-            .breakpoints()
-            .into_iter()
-            .map(|b| {
-                if b.is_finite() {
-                    (b / h).round() as usize
-                } else {
-                    usize::MAX
-                }
-            })
-            .collect()
+        BreakSteps {
+            fixed: self.plant.breakpoints().map(|b| grid_step(b, h)),
+            steps: &self.plant.steps,
+            h,
+        }
     }
 
     /// The closed-loop right-hand side; `None` where `D` is singular. `N` is the length of
@@ -749,7 +766,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
             if k == n_steps {
                 break;
             }
-            let left_limit = breaks.contains(&(k + 1));
+            let left_limit = breaks.contains(k + 1);
             let t_next = time(k + 1);
             // The four stages with the plain right-hand side, and one test per step of what
             // `rhs_checked` tests at every stage (a stage state with a non-finite entry):
@@ -848,18 +865,29 @@ impl<'a, C: Controller> Simulation<'a, C> {
             observer.borrow_mut().observe_step(&self.step_point(t, x, &ts));
             true
         };
+        // The switch-on times; a list on the heap only for a run with parameter steps.
+        let fixed = self
+            .plant
+            .breakpoints()
+            .map(|b| if b.is_finite() { b } else { f64::INFINITY });
+        let with_steps: Vec<f64>;
+        let breakpoints: &[f64] = if self.plant.steps.is_empty() {
+            &fixed
+        } else {
+            with_steps = fixed
+                .iter()
+                .copied()
+                .chain(self.plant.steps.iter().map(|s| s.start))
+                .collect();
+            &with_steps
+        };
         let res = dopri5_with_steps(
             &mut f,
             0.0,
             self.initial_state(),
             st.horizon,
             st.output_interval,
-            &self
-                .plant
-                .breakpoints()
-                .into_iter()
-                .map(|b| if b.is_finite() { b } else { f64::INFINITY })
-                .collect::<Vec<_>>(),
+            &breakpoints,
             settings,
             &mut obs,
             &mut on_step,

@@ -217,7 +217,7 @@ impl TimeInputs {
         let mut vel = self.rates;
         let mut acc = [0.0; 2];
         let mut dist = Vector4::zeros();
-        let mut alpha = crate::sim::simulate::with_steps(self.alpha, &self.steps, t);
+        let mut alpha = self.alpha;
         for i in 0..self.n_osc {
             let [r, d, p] = self.feeds[i];
             let (d, p) = (d && dist_on, p && pert_on);
@@ -259,7 +259,8 @@ impl TimeInputs {
                 a: Vector4::new(0.0, 0.0, acc[0], acc[1]),
             },
             dist,
-            alpha,
+            // The parameter steps after the harmonics, as the general loop adds them.
+            alpha: crate::sim::simulate::with_steps(alpha, &self.steps, t),
         }
     }
 }

@@ -100,10 +100,7 @@ impl<'s, 'a, const L: usize> Batch<'s, 'a, L> {
             bound: by_lane(|i| sims[i].settings.divergence_bound),
             inputs: LaneTimeInputs::new(&scalar_inputs),
             // Without steps: the disturbance's and the perturbation's.
-            breaks: sims.map(|s| {
-                let b = s.break_steps();
-                [b[0], b[1]]
-            }),
+            breaks: sims.map(|s| s.break_steps().fixed),
             sims,
         })
     }
