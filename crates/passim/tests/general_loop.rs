@@ -2,14 +2,13 @@
 //! paper's fixed-size loop ([`passim::Simulation`]):
 //!
 //! - on the paper's own models it reproduces every record of every run (continuous and
-//!   sampled control, nominal and disturbed) to 1e-10 (the loops differ only in how the
-//!   references' sines are evaluated);
+//!   sampled control, nominal, disturbed, perturbed and with a payload) bit for bit: both loops evaluate
+//!   the time inputs with the same functions (`sim/signal.rs`);
 //! - `robots/paper-rigid.urdf` run through `scenarios/paper-rigid.toml` gives the `rigid`
 //!   model's trajectories to 1e-9.
 
 use std::path::PathBuf;
 
-use approx::assert_relative_eq;
 use passim::model::urdf;
 use passim::model::urdf::UrdfOptions;
 use passim::nalgebra::DVector;
@@ -64,11 +63,16 @@ where
     out
 }
 
+/// Within `tol` (relative, absolute below 1); `tol = 0`: the same bits.
 fn close(what: &str, t: f64, got: &[f64], want: &[f64], tol: f64) {
     assert_eq!(got.len(), want.len(), "{what} at t = {t}");
     for (k, (g, w)) in got.iter().zip(want).enumerate() {
         assert!(
-            (g - w).abs() <= tol * w.abs().max(1.0),
+            if tol == 0.0 {
+                g.to_bits() == w.to_bits()
+            } else {
+                (g - w).abs() <= tol * w.abs().max(1.0)
+            },
             "{what}[{k}] at t = {t}: general {g} vs fast {w} (diff {:e})",
             g - w
         );
@@ -88,7 +92,7 @@ fn compare(run: &str, fast: &[Record], general: &[DynRecord], tol: f64, estimate
         close(&what("v"), f.t, g.v.as_slice(), f.v.as_slice(), tol);
         close(&what("τ"), f.t, g.tau.as_slice(), f.tau.as_slice(), tol);
         close(&what("τ_dist"), f.t, g.tau_dist.as_slice(), f.tau_dist.as_slice(), tol);
-        assert_relative_eq!(g.effort, f.effort, max_relative = tol, epsilon = tol);
+        close(&what("effort"), f.t, &[g.effort], &[f.effort], tol);
         assert_eq!(g.s.is_some(), f.diagnostics.s.is_some(), "{run}: s");
         if let (Some(gs), Some(fs)) = (&g.s, &f.diagnostics.s) {
             close(&what("s"), f.t, gs.as_slice(), fs.as_slice(), tol);
@@ -103,14 +107,14 @@ fn compare(run: &str, fast: &[Record], general: &[DynRecord], tol: f64, estimate
                 close(&what("α̂"), f.t, ga.as_slice(), fa.as_slice(), tol);
             }
             match (g.lyapunov, f.lyapunov) {
-                (Some(a), Some(b)) => assert_relative_eq!(a, b, max_relative = tol, epsilon = tol),
+                (Some(a), Some(b)) => close(&what("Lyapunov"), f.t, &[a], &[b], tol),
                 (a, b) => assert_eq!(a.is_some(), b.is_some(), "{run}: Lyapunov"),
             }
         }
     }
 }
 
-/// Every run of `file` through both loops on the scenario's own model.
+/// Every run of `file` through both loops on the scenario's own model: the same bits.
 fn paper_model_reproduced(file: &str, sample_period: f64) {
     // Past the disturbance's and perturbation's onset at 10 s.
     let mut sc = scenario(file, 10.5);
@@ -121,7 +125,7 @@ fn paper_model_reproduced(file: &str, sample_period: f64) {
         let controller = DynController::from_paper(&sc.runs[i].controller);
         let fast = fast_records(&sc, i);
         let general = general_records(&sc, i, &general_plant, sc.model.params.alpha(), &controller);
-        compare(&sc.runs[i].name, &fast, &general, 1e-10, true);
+        compare(&sc.runs[i].name, &fast, &general, 0.0, true);
     }
 }
 
@@ -133,6 +137,11 @@ fn the_general_loop_reproduces_the_paper_loop_on_the_paper_model() {
 #[test]
 fn the_general_loop_reproduces_the_paper_loop_on_the_rigid_model_with_sampled_control() {
     paper_model_reproduced("paper-rigid.toml", 0.005);
+}
+
+#[test]
+fn the_general_loop_reproduces_the_paper_loop_with_a_payload() {
+    paper_model_reproduced("rigid-payload.toml", 0.0);
 }
 
 /// `robots/paper-rigid.urdf` through `scenarios/paper-rigid.toml`: the URDF path's

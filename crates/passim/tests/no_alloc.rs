@@ -123,7 +123,10 @@ fn payload_runs_allocate_once_per_run_not_per_step() {
             assert_eq!(outcome.unwrap().status, Status::Completed);
             counts.push(n);
         }
-        assert_eq!(counts[0], counts[1], "{integrator}: allocations grow with the horizon: {counts:?}");
+        assert_eq!(
+            counts[0], counts[1],
+            "{integrator}: allocations grow with the horizon: {counts:?}"
+        );
         assert!(counts[0] <= 4, "{integrator}: {counts:?}");
     }
 }

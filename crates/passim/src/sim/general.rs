@@ -748,7 +748,7 @@ impl DynPlant<crate::MobileManipulator> {
                 start: q.start,
                 channels: q.channels().iter().map(|c| c.1.to_vec()).collect(),
             }),
-            steps: Vec::new(),
+            steps: p.steps.clone(),
             actuators: p.actuators.clone(),
             friction: p.friction.clone(),
             sensors: p.sensors.clone(),
@@ -1154,7 +1154,8 @@ where
         s.dist.fill(0.0);
         if let Some(d) = self.plant.disturbance.as_ref().filter(|d| t >= d.start) {
             for (i, hs) in d.channels.iter().enumerate() {
-                s.dist[i] = d.scale * hs.iter().map(|h| h.value(t)).sum::<f64>();
+                // Σ scale · value, in the order of the file, as the oscillator bank adds them.
+                s.dist[i] = hs.iter().fold(0.0, |acc, h| acc + d.scale * h.value(t));
             }
         }
         s.alpha.copy_from(&self.plant.alpha);

@@ -45,7 +45,7 @@ impl TorqueDisturbance {
         if t < self.start {
             return Vector4::zeros();
         }
-        let sum = |hs: &[Harmonic]| self.scale * hs.iter().map(|h| h.value(t)).sum::<f64>();
+        let sum = |hs: &[Harmonic]| hs.iter().fold(0.0, |acc, h| acc + self.scale * h.value(t));
         Vector4::new(sum(&self.tau_r), sum(&self.tau_l), sum(&self.tau_1), sum(&self.tau_2))
     }
 

@@ -34,24 +34,32 @@ impl Harmonic {
     /// Value, first and second time derivative at `t`.
     #[inline]
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
-        let arg = self.frequency * t + self.phase;
-        let (s, c) = arg.sin_cos();
-        let (a, w) = (self.amplitude, self.frequency);
-        match self.wave {
-            Wave::Sin => (a * s, a * w * c, -a * w * w * s),
-            Wave::Cos => (a * c, -a * w * s, -a * w * w * c),
-        }
+        let (s, c) = crate::sin_cos(self.frequency * t + self.phase);
+        term_derivatives(self.amplitude, self.frequency, self.wave == Wave::Cos, s, c)
     }
 
     /// Value at `t`.
     #[inline]
     pub fn value(&self, t: f64) -> f64 {
-        let arg = self.frequency * t + self.phase;
-        match self.wave {
-            Wave::Sin => self.amplitude * arg.sin(),
-            Wave::Cos => self.amplitude * arg.cos(),
-        }
+        let (s, c) = crate::sin_cos(self.frequency * t + self.phase);
+        term_value(self.amplitude, self.wave == Wave::Cos, s, c)
     }
+}
+
+/// `a sin(ω t + φ)` (or `a cos`, if `cos`) given the oscillator's `(s, c) = (sin, cos)(ω t + φ)`.
+/// Every loop's time inputs evaluate a harmonic with this function and
+/// [`term_derivatives`] (the oscillator bank of `sim/time_inputs.rs` too, after sharing one
+/// `sin_cos` between the harmonics of one `(ω, φ)`), so that they agree bit for bit.
+#[inline]
+pub(crate) fn term_value(a: f64, cos: bool, s: f64, c: f64) -> f64 {
+    a * if cos { c } else { s }
+}
+
+/// [`term_value`] and its first two time derivatives (angular frequency `w`).
+#[inline]
+pub(crate) fn term_derivatives(a: f64, w: f64, cos: bool, s: f64, c: f64) -> (f64, f64, f64) {
+    let (val, der) = if cos { (a * c, -a * w * s) } else { (a * s, a * w * c) };
+    (val, der, -(w * w * val))
 }
 
 /// `offset + rate · t + Σ harmonics` (`reference.theta_1`, `reference.theta_2` of a scenario).

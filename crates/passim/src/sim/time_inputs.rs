@@ -32,7 +32,7 @@ impl Term {
     /// The term's value given its oscillator's `(sin, cos)`.
     #[inline]
     fn value(&self, s: f64, c: f64) -> f64 {
-        self.amplitude * if self.cos { c } else { s }
+        crate::sim::signal::term_value(self.amplitude, self.cos, s, c)
     }
 }
 
@@ -227,16 +227,11 @@ impl TimeInputs {
             let (w, phi) = self.osc[i];
             let (s, c) = crate::sin_cos(w * t + phi);
             for term in self.reference_terms.of(i) {
-                let a = term.amplitude;
-                let (val, der) = if term.cos {
-                    (a * c, -a * w * s)
-                } else {
-                    (a * s, a * w * c)
-                };
+                let (val, der, curv) = crate::sim::signal::term_derivatives(term.amplitude, w, term.cos, s, c);
                 let k = term.index as usize;
                 pos[k] += val;
                 vel[k] += der;
-                acc[k] -= w * w * val;
+                acc[k] += curv;
             }
             if d {
                 for term in self.disturbance_terms.of(i) {
