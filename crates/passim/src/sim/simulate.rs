@@ -887,7 +887,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
             self.initial_state(),
             st.horizon,
             st.output_interval,
-            &breakpoints,
+            breakpoints,
             settings,
             &mut obs,
             &mut on_step,
