@@ -7,7 +7,10 @@
 //! scheduler ticks, too coarse for a 15 ms run. Time it pinned to one core.
 //!
 //! SCENARIO may be a paper scenario or a URDF scenario (`[model] urdf = "…"`, run by the
-//! general closed loop, `DynSimulation`); the URDF path is relative to the file.
+//! general closed loop, `DynSimulation`); the URDF path is relative to the file. With
+//! `PASSIM_LOOP=general` a paper scenario's run also takes the general loop (on the paper's
+//! model: the same records, bit for bit, `tests/general_loop.rs`), to compare the two loops'
+//! cost (`PASSIM_LOOP=general bench/instructions.sh`).
 
 use std::time::Instant;
 
@@ -63,7 +66,13 @@ fn main() {
         let Some(i) = sc.run_index(&args[2]) else {
             fail(&format!("no run {}", args[2]))
         };
+        if std::env::var("PASSIM_LOOP").is_ok_and(|v| v == "general") {
+            simulate_general(&sc, i, repeat, &mut best);
+        }
         for _ in 0..repeat.unwrap_or(1).max(1) {
+            if std::env::var("PASSIM_LOOP").is_ok_and(|v| v == "general") {
+                break;
+            }
             let mut m = MetricsObserver::new(&sc.metrics.windows);
             let start = Instant::now();
             let outcome = sc.try_simulate(i, &mut m);
@@ -76,5 +85,39 @@ fn main() {
     }
     if repeat.is_some() {
         println!("RESULT {} {simulated:?} {best:?} {best:?}", args[2]);
+    }
+}
+
+/// Run `i` of the paper scenario `sc` on the general loop (`DynSimulation` on the
+/// scenario's own model), `repeat` times; the best wall time into `best`.
+fn simulate_general(sc: &Scenario, i: usize, repeat: Option<usize>, best: &mut f64) {
+    use passim::sim::{DynInitial, DynPlant, DynReference};
+    let plant = DynPlant::from_paper(&sc.plant(&sc.runs[i]));
+    let reference = DynReference::from_paper(&sc.reference);
+    let geometry = sc.model.params.geometry();
+    let controller = passim::DynController::from_paper_on(
+        &sc.runs[i].controller,
+        Some((&sc.reference, &geometry, sc.simulation.horizon)),
+    );
+    let sim = passim::DynSimulation {
+        plant: &plant,
+        nominal: sc.model.params.alpha(),
+        reference: &reference,
+        controller: &controller,
+        initial: DynInitial::from_paper(&sc.initial_state()),
+        settings: sc.settings(),
+    };
+    for _ in 0..repeat.unwrap_or(1).max(1) {
+        let mut m = DynMetricsObserver::new(&sc.metrics.windows, 4);
+        let start = Instant::now();
+        let outcome = sim.run(&mut m);
+        *best = best.min(start.elapsed().as_secs_f64());
+        match outcome {
+            Ok(o) => println!("{:?} steps={} effort={:?} (general loop)", o.status, o.steps, m.effort()),
+            Err(e) => {
+                eprintln!("{e}");
+                std::process::exit(2)
+            }
+        }
     }
 }
