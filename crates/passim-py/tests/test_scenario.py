@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import passim
-from conftest import PAPER, passim_binary, short_paper
+from conftest import PAPER, ROOT, passim_binary, short_paper
 
 
 def read_csv(path):
@@ -173,3 +173,26 @@ def test_scenario_errors(tmp_path):
         sc.simulate("nope")
     with pytest.raises(ValueError, match=r"`threads` = 0"):
         sc.simulate_all(threads=0)
+
+
+def test_a_payload_on_the_paper_robot(tmp_path):
+    """`scenarios/rigid-payload.toml`: the payload run is the nominal run until the payload's
+    start, then another (PBC, which has no model of it, tracks worse after it). A payload on
+    the paper model's link 2 is a `ScenarioError` naming the key."""
+    sc = passim.load_scenario(ROOT / "scenarios" / "rigid-payload.toml")
+    nominal, payload = sc.simulate("pbc-nominal"), sc.simulate("pbc-payload")
+    t = nominal.data["t"]
+    before, after = t < 10.0, t > 10.5
+    for column in ("theta_1", "theta_2", "tau_1", "tau_2"):
+        assert np.array_equal(nominal.data[column][before], payload.data[column][before]), column
+    e2 = lambda r: np.sqrt(np.mean(r.data["e_2"][t >= 20.0] ** 2))  # noqa: E731
+    assert e2(payload) > 10 * e2(nominal)
+    # Adaptation learns the payload: adaptive PBC tracks θ2 better than PBC after it.
+    assert e2(sc.simulate("apbc-payload")) < 0.5 * e2(payload)
+    with_link2 = PAPER.read_text().replace(
+        'name = "apbc-nominal"\n', 'name = "apbc-nominal"\npayload = true\n', 1
+    ) + '\n[[payload]]\nlink = "link2"\nmass = 1.0\npoint = [0.25, 0.0, 0.0]\nstart = 10.0\n'
+    bad = tmp_path / "link2.toml"
+    bad.write_text(with_link2)
+    with pytest.raises(passim.ScenarioError, match=r"link2.toml: `payload\[0\].link` = `link2`.*model `paper`"):
+        passim.load_scenario(bad)
