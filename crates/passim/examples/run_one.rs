@@ -113,7 +113,12 @@ fn simulate_general(sc: &Scenario, i: usize, repeat: Option<usize>, best: &mut f
         let outcome = sim.run(&mut m);
         *best = best.min(start.elapsed().as_secs_f64());
         match outcome {
-            Ok(o) => println!("{:?} steps={} effort={:?} (general loop)", o.status, o.steps, m.effort()),
+            Ok(o) => println!(
+                "{:?} steps={} effort={:?} (general loop)",
+                o.status,
+                o.steps,
+                m.effort()
+            ),
             Err(e) => {
                 eprintln!("{e}");
                 std::process::exit(2)

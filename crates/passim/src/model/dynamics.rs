@@ -357,7 +357,7 @@ impl RobotModel for UrdfRobot {
     fn base_velocity(&self, theta: f64, v_right: f64, v_left: f64) -> [f64; 2] {
         let [r, l] = self.wheels.base_columns;
         let (vx, vy) = (r[0] * v_right + l[0] * v_left, r[1] * v_right + l[1] * v_left);
-        let (s, c) = theta.sin_cos();
+        let (s, c) = crate::sin_cos(theta);
         [c * vx - s * vy, s * vx + c * vy]
     }
     fn wheel_rates(&self, speed: f64, yaw_rate: f64) -> [f64; 2] {

@@ -370,7 +370,7 @@ impl UrdfRobot {
             let e = &ws.mb.joint_transform(ROOT_BODY).e;
             (e[(0, 1)], e[(0, 0)])
         } else {
-            q[2].sin_cos()
+            crate::sin_cos(q[2])
         };
         for (k, col) in self.wheels.base_columns.iter().enumerate() {
             let [vx, vy, w] = *col;

@@ -239,7 +239,7 @@ impl Transform {
     /// `E = rot(axis, angle)ᵀ`, `r = 0`.
     #[inline]
     pub fn rotation(axis: &Vec3, angle: f64) -> Transform {
-        let (s, c) = angle.sin_cos();
+        let (s, c) = crate::sin_cos(angle);
         // Rodrigues for a unit axis: R = c 1 + s a× + (1 − c) a aᵀ, so Rᵀ = c 1 − s a× + (1 − c) a aᵀ.
         let e = Mat3::identity() * c - skew(axis) * s + axis * axis.transpose() * (1.0 - c);
         Transform { e, r: Vec3::zeros() }

@@ -113,7 +113,7 @@ impl Body {
                 // Rodrigues' rotation about z (`Transform::rotation`) has E = [c s 0; −s c 0;
                 // 0 0 c + (1 − c)] and r = 0; E X_tree.e then has two terms per entry in
                 // rows 0 and 1 and one in row 2, and r is X_tree.r.
-                let (s, c) = q.sin_cos();
+                let (s, c) = crate::sin_cos(q);
                 let x = &self.x_tree.e;
                 let c22 = c + (1.0 - c);
                 let e = Mat3::new(
