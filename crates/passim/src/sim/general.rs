@@ -20,8 +20,9 @@ use nalgebra::allocator::Allocator;
 use nalgebra::{Const, DVector, DefaultAllocator, Dim, OVector};
 
 use crate::control::laws::{self, Adaptation, LawBuffers, Tracking, VectorN, VectorP};
+use crate::sim::signal::{term_derivatives, term_value};
 use crate::sim::simulate::{Bounded, DivergenceReason, Method, Outcome, SimulationSettings, Status};
-use crate::{AnyController, BaseReference, Harmonic, InitialState, Plant, Reference, RobotModel, Signal};
+use crate::{AnyController, BaseReference, Harmonic, InitialState, Plant, Reference, RobotModel, Signal, Wave};
 
 /// Instants at which a reference is sampled for the range of a network's inputs
 /// ([`crate::reference_ranges`]) over the horizon.
@@ -944,6 +945,62 @@ where
     /// The wheel rates the sample was made with, once one was made: [`DynSimulation::inputs`]
     /// at the same `time` and rates (the same bits) keeps it, a function of those alone.
     made_with: Option<[u64; 2]>,
+    /// The run's distinct oscillators `(ω, φ)`, evaluated once per sample.
+    osc: Oscillators,
+}
+
+/// The distinct `(ω, φ)` of a run's harmonics (the reference's, then the external
+/// torques', then the parameter variation's, each in the file's order), so that one
+/// `sin_cos` serves every harmonic of the same frequency and phase: the same bits as one
+/// `sin_cos` per harmonic, as the paper loop's oscillator bank (`sim/time_inputs.rs`).
+struct Oscillators {
+    /// `(ω, φ)` of each distinct oscillator.
+    keys: Vec<(f64, f64)>,
+    /// Which inputs use it: the reference, the external torques, the parameter variation.
+    feeds: Vec<[bool; 3]>,
+    /// `(sin, cos)(ω t + φ)` of each at the sample's time (where used).
+    values: Vec<(f64, f64)>,
+    /// The oscillator of each harmonic, in the order above.
+    of: Vec<usize>,
+}
+
+impl Oscillators {
+    fn new(groups: [Vec<&[Harmonic]>; 3]) -> Self {
+        let mut o = Self {
+            keys: Vec::new(),
+            feeds: Vec::new(),
+            values: Vec::new(),
+            of: Vec::new(),
+        };
+        for (g, lists) in groups.iter().enumerate() {
+            for h in lists.iter().flat_map(|l| l.iter()) {
+                let key = (h.frequency, h.phase);
+                let same = |k: &(f64, f64)| k.0.to_bits() == key.0.to_bits() && k.1.to_bits() == key.1.to_bits();
+                let i = match o.keys.iter().position(same) {
+                    Some(i) => i,
+                    None => {
+                        o.keys.push(key);
+                        o.feeds.push([false; 3]);
+                        o.values.push((0.0, 1.0));
+                        o.keys.len() - 1
+                    }
+                };
+                o.feeds[i][g] = true;
+                o.of.push(i);
+            }
+        }
+        o
+    }
+
+    /// Evaluates every oscillator that feeds an input that is on (`on`: the reference,
+    /// the external torques, the parameter variation) at `t`.
+    fn evaluate(&mut self, t: f64, on: [bool; 3]) {
+        for ((k, feeds), value) in self.keys.iter().zip(&self.feeds).zip(&mut self.values) {
+            if (0..3).any(|g| feeds[g] && on[g]) {
+                *value = crate::sin_cos(k.0 * t + k.1);
+            }
+        }
+    }
 }
 
 /// Every buffer of one run, made once.
@@ -1101,6 +1158,19 @@ where
                 alpha: OVector::zeros_generic(pd, Const::<1>),
                 time: 0.0,
                 made_with: None,
+                osc: Oscillators::new([
+                    self.reference.joints.iter().map(|j| j.harmonics.as_slice()).collect(),
+                    self.plant
+                        .disturbance
+                        .iter()
+                        .flat_map(|d| d.channels.iter().map(Vec::as_slice))
+                        .collect(),
+                    self.plant
+                        .perturbation
+                        .iter()
+                        .flat_map(|q| q.channels.iter().map(Vec::as_slice))
+                        .collect(),
+                ]),
             },
             z_dot: vec![0.0; self.nz()],
             held_tau: vn(),
@@ -1144,26 +1214,49 @@ where
         }
         s.made_with = Some(key);
         s.time = t;
-        self.reference.sample_into(
-            t,
-            wheel_rates,
-            s.eta_d.as_mut_slice(),
-            s.v_d.as_mut_slice(),
-            s.a_d.as_mut_slice(),
-        );
+        let dist = self.plant.disturbance.as_ref().filter(|d| t >= d.start);
+        let pert = self.plant.perturbation.as_ref().filter(|q| t >= q.start);
+        s.osc.evaluate(t, [true, dist.is_some(), pert.is_some()]);
+        // Each harmonic with its oscillator's (sin, cos), in the order `Oscillators::new`
+        // numbered them: [`Signal::eval`] and [`Harmonic::value`] term for term.
+        let (values, of) = (&s.osc.values, &s.osc.of);
+        let mut next = 0;
+        let [wr, wl] = wheel_rates;
+        let (eta_d, v_d, a_d) = (s.eta_d.as_mut_slice(), s.v_d.as_mut_slice(), s.a_d.as_mut_slice());
+        (eta_d[0], eta_d[1], v_d[0], v_d[1], a_d[0], a_d[1]) = (wr * t, wl * t, wr, wl, 0.0, 0.0);
+        for (i, sig) in self.reference.joints.iter().enumerate() {
+            let mut out = (sig.offset + sig.rate * t, sig.rate, 0.0);
+            for h in &sig.harmonics {
+                let (sn, cs) = values[of[next]];
+                next += 1;
+                let (f, fd, fdd) = term_derivatives(h.amplitude, h.frequency, h.wave == Wave::Cos, sn, cs);
+                out = (out.0 + f, out.1 + fd, out.2 + fdd);
+            }
+            (eta_d[2 + i], v_d[2 + i], a_d[2 + i]) = out;
+        }
         s.dist.fill(0.0);
-        if let Some(d) = self.plant.disturbance.as_ref().filter(|d| t >= d.start) {
+        if let Some(d) = self.plant.disturbance.as_ref() {
             for (i, hs) in d.channels.iter().enumerate() {
-                // Σ scale · value, in the order of the file, as the oscillator bank adds them.
-                s.dist[i] = hs.iter().fold(0.0, |acc, h| acc + d.scale * h.value(t));
+                if dist.is_some() {
+                    // Σ scale · value, in the order of the file, as the oscillator bank adds them.
+                    let mut acc = 0.0;
+                    for (h, &k) in hs.iter().zip(&of[next..]) {
+                        let (sn, cs) = values[k];
+                        acc += d.scale * term_value(h.amplitude, h.wave == Wave::Cos, sn, cs);
+                    }
+                    s.dist[i] = acc;
+                }
+                next += hs.len();
             }
         }
         s.alpha.copy_from(&self.plant.alpha);
-        if let Some(q) = self.plant.perturbation.as_ref().filter(|q| t >= q.start) {
+        if let Some(q) = self.plant.perturbation.as_ref().filter(|_| pert.is_some()) {
             for (k, hs) in q.channels.iter().enumerate() {
-                for h in hs {
-                    s.alpha[k] += h.value(t);
+                for (h, &o) in hs.iter().zip(&of[next..]) {
+                    let (sn, cs) = values[o];
+                    s.alpha[k] += term_value(h.amplitude, h.wave == Wave::Cos, sn, cs);
                 }
+                next += hs.len();
             }
         }
         for step in self.plant.steps.iter().filter(|s| t >= s.start) {
