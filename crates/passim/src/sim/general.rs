@@ -1259,11 +1259,7 @@ where
                 next += hs.len();
             }
         }
-        for step in self.plant.steps.iter().filter(|s| t >= s.start) {
-            for (k, d) in step.delta.iter().enumerate() {
-                s.alpha[k] += d;
-            }
-        }
+        crate::sim::simulate::add_steps(s.alpha.as_mut_slice(), &self.plant.steps, t);
     }
 
     /// Unpacks the state `x` into the pose, `η` and `v` of `w`; returns the heading.
@@ -1550,7 +1546,15 @@ where
         let n_steps = (st.horizon / h).round() as usize;
         let out_every = ((st.output_interval / h).round() as usize).max(1);
         let hold_every = st.sample_period.map(|p| ((p / h).round() as usize).max(1));
-        let breaks: Vec<usize> = self.breakpoints().map(|b| (b / h).round() as usize).collect();
+        let p = self.plant;
+        let breaks = crate::sim::simulate::BreakSteps::new(
+            h,
+            [
+                p.disturbance.as_ref().map_or(f64::NAN, |d| d.start),
+                p.perturbation.as_ref().map_or(f64::NAN, |q| q.start),
+            ],
+            &p.steps,
+        );
         // Step times as in the paper's loop: k / (1/h) where 1/h is an integer.
         let per_second = (1.0 / h).round();
         let integer_rate = per_second >= 1.0 && (per_second * h - 1.0).abs() < 1e-12;
@@ -1625,7 +1629,7 @@ where
                 break;
             }
             let t_next = time(k + 1);
-            let t_end = if breaks.contains(&(k + 1)) {
+            let t_end = if breaks.contains(k + 1) {
                 t_next.next_down()
             } else {
                 t_next

@@ -53,7 +53,9 @@ impl Plant {
             Some(p) => p.apply(&self.alpha, t),
             None => self.alpha,
         };
-        with_steps(alpha, &self.steps, t)
+        let mut alpha = alpha;
+        add_steps(alpha.as_mut_slice(), &self.steps, t);
+        alpha
     }
 
     /// External torque at `t`.
@@ -76,17 +78,28 @@ impl Plant {
 }
 
 /// The steps of the fixed RK4 grid at which an input switches on: the disturbance's and
-/// the perturbation's (`usize::MAX` for none), and each parameter step's.
+/// the perturbation's (`usize::MAX` for none), and each parameter step's. Both loops'
+/// (`Simulation`, `DynSimulation`): nothing on the heap.
 pub(crate) struct BreakSteps<'p> {
     pub(crate) fixed: [usize; 2],
     steps: &'p [crate::ParameterStep],
     h: f64,
 }
 
-impl BreakSteps<'_> {
+impl<'p> BreakSteps<'p> {
+    /// On the grid of step `h`: the disturbance's and the perturbation's `starts` (`NaN`
+    /// for none) and `steps`'.
+    pub(crate) fn new(h: f64, starts: [f64; 2], steps: &'p [crate::ParameterStep]) -> Self {
+        Self {
+            fixed: starts.map(|b| grid_step(b, h)),
+            steps,
+            h,
+        }
+    }
+
     /// Whether an input switches on at the end of step `k - 1` (time `k h`).
     #[inline]
-    fn contains(&self, k: usize) -> bool {
+    pub(crate) fn contains(&self, k: usize) -> bool {
         self.fixed.contains(&k) || self.steps.iter().any(|s| grid_step(s.start, self.h) == k)
     }
 }
@@ -100,17 +113,14 @@ fn grid_step(t: f64, h: f64) -> usize {
     }
 }
 
-/// `alpha` plus every step of `steps` that has started at `t`.
+/// Adds to `alpha` every step of `steps` that has started at `t` (both loops).
 #[inline]
-pub(crate) fn with_steps(mut alpha: Alpha, steps: &[crate::ParameterStep], t: f64) -> Alpha {
-    for s in steps {
-        if t >= s.start {
-            for (a, d) in alpha.iter_mut().zip(&s.delta) {
-                *a += d;
-            }
+pub(crate) fn add_steps(alpha: &mut [f64], steps: &[crate::ParameterStep], t: f64) {
+    for s in steps.iter().filter(|s| t >= s.start) {
+        for (a, d) in alpha.iter_mut().zip(&s.delta) {
+            *a += d;
         }
     }
-    alpha
 }
 
 /// Initial state: `q(0)`, wheel angles and reduced rates.
@@ -537,12 +547,7 @@ impl<'a, C: Controller> Simulation<'a, C> {
     /// none) on the fixed RK4 grid: the step that ends there takes its last stage at the
     /// left limit.
     pub(crate) fn break_steps(&self) -> BreakSteps<'_> {
-        let h = self.settings.step;
-        BreakSteps {
-            fixed: self.plant.breakpoints().map(|b| grid_step(b, h)),
-            steps: &self.plant.steps,
-            h,
-        }
+        BreakSteps::new(self.settings.step, self.plant.breakpoints(), &self.plant.steps)
     }
 
     /// The closed-loop right-hand side; `None` where `D` is singular. `N` is the length of

@@ -246,6 +246,8 @@ impl TimeInputs {
                 }
             }
         }
+        // The parameter steps after the harmonics, as the general loop adds them.
+        crate::sim::simulate::add_steps(alpha.as_mut_slice(), &self.steps, t);
         let [wr, wl] = self.wheel_rates;
         TimeSample {
             reference: ReferenceSample {
@@ -254,8 +256,7 @@ impl TimeInputs {
                 a: Vector4::new(0.0, 0.0, acc[0], acc[1]),
             },
             dist,
-            // The parameter steps after the harmonics, as the general loop adds them.
-            alpha: crate::sim::simulate::with_steps(alpha, &self.steps, t),
+            alpha,
         }
     }
 }
