@@ -1312,16 +1312,10 @@ mod tests {
         d
     }
 
-    const KINDS: [FigureKind; 8] = [
-        FigureKind::Tracking,
-        FigureKind::Errors,
-        FigureKind::LogErrors,
-        FigureKind::Torques,
-        FigureKind::Path,
-        FigureKind::Alpha,
-        FigureKind::DisturbanceEstimate,
-        FigureKind::Lyapunov,
-    ];
+    /// Every kind but `rbf-weights` (these runs have no network).
+    fn kinds() -> impl Iterator<Item = FigureKind> {
+        FigureKind::ALL.into_iter().filter(|k| *k != FigureKind::RbfWeights)
+    }
 
     /// The SVG text of a figure (no rasterising: fast in debug builds).
     fn render(kind: FigureKind, runs: &[&RunResult], time: Option<[f64; 2]>) -> String {
@@ -1341,7 +1335,7 @@ mod tests {
     fn draws_every_kind_deterministically() {
         let a = run("a", series(0.1, 3001), Status::Completed);
         let b = run("b", series(1e-12, 3001), Status::Completed);
-        for kind in KINDS {
+        for kind in kinds() {
             let x = render(kind, &[&a, &b], None);
             assert!(x.matches("<polyline").count() > 20, "{kind:?} draws almost nothing");
             assert_eq!(x, render(kind, &[&a, &b], None), "{kind:?} is not deterministic");
@@ -1524,7 +1518,7 @@ mod tests {
     #[test]
     fn labels_write_the_wheels_as_right_and_left() {
         let a = run("a", series(0.1, 500), Status::Completed);
-        for kind in KINDS {
+        for kind in kinds() {
             let svg = render(kind, &[&a], None);
             assert!(
                 !svg.contains("θl") && !svg.contains("θr") && !svg.contains("τl"),
@@ -1568,7 +1562,7 @@ mod tests {
         }
         let nan = run("nan", nan, diverged);
         let flat = run("flat", vec![record(0.0, 0.0); 50], Status::Completed);
-        for kind in KINDS {
+        for kind in kinds() {
             render(kind, &[], None);
             for runs in [vec![&empty], vec![&one, &nan, &flat]] {
                 render(kind, &runs, Some([1.0, 4.0]));

@@ -56,6 +56,25 @@ fn dopri5_runs_allocate_nothing() {
     check("paper.toml", IntegratorName::Dopri5, 0.0);
 }
 
+/// The allocations of whole runs of `run` over 1 s and over 3 s (windows clipped to each
+/// horizon), each run completed.
+fn allocations_at_two_horizons(sc: &mut Scenario, run: &str) -> [usize; 2] {
+    [1.0, 3.0].map(|horizon| {
+        sc.simulation.horizon = horizon;
+        for w in &mut sc.metrics.windows {
+            w.start = w.start.min(0.5);
+            w.end = w.end.min(horizon);
+        }
+        let i = sc.run_index(run).unwrap();
+        let plant = sc.plant(&sc.runs[i]);
+        let sim = sc.simulation(i, &plant);
+        let mut metrics = MetricsObserver::new(&sc.metrics.windows);
+        let (n, outcome) = allocations_during(|| sim.run(&mut metrics));
+        assert_eq!(outcome.unwrap().status, Status::Completed);
+        n
+    })
+}
+
 /// With actuators, friction and sensors, the sensors' delay line and filter are made once
 /// per run: the count does not grow with the horizon (nothing per step).
 #[test]
@@ -76,21 +95,7 @@ fn realistic_runs_allocate_once_per_run_not_per_step() {
         r.friction = true;
         r.sensors = true;
     }
-    let mut counts = Vec::new();
-    for horizon in [1.0, 3.0] {
-        sc.simulation.horizon = horizon;
-        for w in &mut sc.metrics.windows {
-            w.start = w.start.min(0.5);
-            w.end = w.end.min(horizon);
-        }
-        let i = sc.run_index("apbc-nominal").unwrap();
-        let plant = sc.plant(&sc.runs[i]);
-        let sim = sc.simulation(i, &plant);
-        let mut metrics = MetricsObserver::new(&sc.metrics.windows);
-        let (n, outcome) = allocations_during(|| sim.run(&mut metrics));
-        assert_eq!(outcome.unwrap().status, Status::Completed);
-        counts.push(n);
-    }
+    let counts = allocations_at_two_horizons(&mut sc, "apbc-nominal");
     assert_eq!(counts[0], counts[1], "allocations grow with the horizon: {counts:?}");
     assert!(counts[0] <= 3, "{counts:?}");
 }
@@ -107,22 +112,9 @@ fn payload_runs_allocate_once_per_run_not_per_step() {
         for p in &mut sc.payloads {
             p.start = 0.5;
         }
-        let mut counts = Vec::new();
-        for horizon in [1.0, 3.0] {
-            sc.simulation.horizon = horizon;
-            for w in &mut sc.metrics.windows {
-                w.start = w.start.min(0.5);
-                w.end = w.end.min(horizon);
-            }
-            let i = sc.run_index("apbc-payload").unwrap();
-            let plant = sc.plant(&sc.runs[i]);
-            assert_eq!(plant.steps.len(), 1, "the payload is attached");
-            let sim = sc.simulation(i, &plant);
-            let mut metrics = MetricsObserver::new(&sc.metrics.windows);
-            let (n, outcome) = allocations_during(|| sim.run(&mut metrics));
-            assert_eq!(outcome.unwrap().status, Status::Completed);
-            counts.push(n);
-        }
+        let i = sc.run_index("apbc-payload").unwrap();
+        assert_eq!(sc.plant(&sc.runs[i]).steps.len(), 1, "the payload is attached");
+        let counts = allocations_at_two_horizons(&mut sc, "apbc-payload");
         assert_eq!(
             counts[0], counts[1],
             "{integrator}: allocations grow with the horizon: {counts:?}"

@@ -424,7 +424,7 @@ pub fn check_figures(
                             .map(|a| format!("{a:?}"))
                             .collect::<Vec<_>>()
                             .join(" or "),
-                        kind_name(f.kind),
+                        f.kind.name(),
                     ),
                 ));
             }
@@ -465,27 +465,22 @@ impl FigureKind {
 
     /// The TOML spelling (`kind = "…"`).
     pub fn name(self) -> &'static str {
-        kind_name(self)
+        match self {
+            FigureKind::Tracking => "tracking",
+            FigureKind::Errors => "errors",
+            FigureKind::LogErrors => "log-errors",
+            FigureKind::Torques => "torques",
+            FigureKind::Path => "path",
+            FigureKind::Alpha => "alpha",
+            FigureKind::DisturbanceEstimate => "disturbance-estimate",
+            FigureKind::Lyapunov => "lyapunov",
+            FigureKind::RbfWeights => "rbf-weights",
+        }
     }
 
     /// The kind spelt `name` in TOML (`"log-errors"`, …).
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.name() == name)
-    }
-}
-
-/// The TOML spelling of a figure kind (`kind = "…"`).
-pub(crate) fn kind_name(kind: FigureKind) -> &'static str {
-    match kind {
-        FigureKind::Tracking => "tracking",
-        FigureKind::Errors => "errors",
-        FigureKind::LogErrors => "log-errors",
-        FigureKind::Torques => "torques",
-        FigureKind::Path => "path",
-        FigureKind::Alpha => "alpha",
-        FigureKind::DisturbanceEstimate => "disturbance-estimate",
-        FigureKind::Lyapunov => "lyapunov",
-        FigureKind::RbfWeights => "rbf-weights",
     }
 }
 
